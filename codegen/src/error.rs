@@ -1,0 +1,103 @@
+//! Errors of model loading: every one names the file, the item and the bad value.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// What is wrong with a robot description.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ErrorKind {
+    #[error("cannot read file: {0}")]
+    Io(String),
+    #[error("malformed XML: {0}")]
+    Xml(String),
+    #[error("malformed TOML: {0}")]
+    Toml(String),
+    #[error("missing {0}")]
+    Missing(String),
+    #[error("attribute `{attribute}` = {value:?}: {reason}")]
+    BadNumber {
+        attribute: String,
+        value: String,
+        reason: String,
+    },
+    #[error("duplicate name `{0}`")]
+    Duplicate(String),
+    #[error("unknown link `{0}`")]
+    UnknownLink(String),
+    #[error(
+        "unsupported joint type `{0}` (flexjoint supports fixed-base trees of revolute, continuous, prismatic and fixed joints)"
+    )]
+    UnsupportedJointType(String),
+    #[error("mimic joints are not supported (joint mimics `{0}`)")]
+    Mimic(String),
+    #[error(
+        "link `{link}` is the child of two joints (`{first}` and `{second}`): closed kinematic loops are not supported"
+    )]
+    ClosedLoop {
+        link: String,
+        first: String,
+        second: String,
+    },
+    #[error("several root links: {0} (a URDF must have exactly one)")]
+    SeveralRoots(String),
+    #[error("no root link: every link is the child of a joint (the tree has a cycle)")]
+    NoRoot,
+    #[error("link `{0}` is not connected to the root (it lies on a cycle)")]
+    Unreachable(String),
+    #[error("mass {0} kg: a link with <inertial> needs a positive mass")]
+    NonPositiveMass(f64),
+    #[error("inertia tensor is not positive semi-definite (principal moments {0:?})")]
+    InertiaNotPsd([f64; 3]),
+    #[error(
+        "inertia tensor violates the triangle inequality (principal moments {0:?}: each must be at most the sum of the other two)"
+    )]
+    InertiaTriangle([f64; 3]),
+    #[error("axis {0:?} has zero length")]
+    ZeroAxis([f64; 3]),
+    #[error("joint limits lower {lower} > upper {upper}")]
+    BadLimits { lower: f64, upper: f64 },
+    #[error("`{field}` = {value}: {reason}")]
+    BadParameter { field: String, value: f64, reason: String },
+    #[error("the table has an entry for joint `{0}`, which is not a movable joint of the URDF")]
+    UnknownTableJoint(String),
+    #[error("movable joint `{0}` has no entry in the transmission table")]
+    MissingTableJoint(String),
+    #[error("the URDF has no movable joint")]
+    NoMovableJoint,
+}
+
+/// A loading error located in a file, at an item (link, joint, table entry), maybe at a line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelError {
+    pub file: PathBuf,
+    pub line: Option<u32>,
+    /// For example `joint 'joint2'` or `link 'payload'`; empty for file-level errors.
+    pub item: String,
+    pub kind: ErrorKind,
+}
+
+impl ModelError {
+    pub fn new(file: &Path, line: Option<u32>, item: impl Into<String>, kind: ErrorKind) -> Self {
+        ModelError {
+            file: file.to_path_buf(),
+            line,
+            item: item.into(),
+            kind,
+        }
+    }
+}
+
+impl fmt::Display for ModelError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+        }
+        if !self.item.is_empty() {
+            write!(f, ": {}", self.item)?;
+        }
+        write!(f, ": {}", self.kind)
+    }
+}
+
+impl std::error::Error for ModelError {}

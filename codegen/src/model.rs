@@ -1,0 +1,484 @@
+//! The validated robot model: the single input of the generator and of the
+//! numeric reference algorithms.
+//!
+//! Joints are numbered depth-first from the root link, children in file order;
+//! fixed joints are merged away, so body `i` is the rigid body moved by joint `i`.
+
+use crate::error::{ErrorKind, ModelError};
+use crate::table::{self, Transmission};
+use crate::urdf::{self, RawInertial, RawOrigin, RawRobot};
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use std::collections::HashMap;
+use std::f64::consts::FRAC_PI_2;
+use std::path::{Path, PathBuf};
+
+/// File names inside a robot description folder.
+pub const URDF_FILE: &str = "robot.urdf";
+pub const TABLE_FILE: &str = "transmissions.toml";
+
+/// Default gravity in the base frame, m/s².
+pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
+
+/// A rigid transform: `x_parent = rotation · x_child + translation`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    pub rotation: Matrix3<f64>,
+    pub translation: Vector3<f64>,
+}
+
+/// cos and sin of a constant angle, exact (0, ±1) within 1e-9 rad of a multiple of π/2.
+pub fn exact_cos_sin(angle: f64) -> (f64, f64) {
+    let k = (angle / FRAC_PI_2).round();
+    if (angle - k * FRAC_PI_2).abs() < 1e-9 {
+        match (k as i64).rem_euclid(4) {
+            0 => (1.0, 0.0),
+            1 => (0.0, 1.0),
+            2 => (-1.0, 0.0),
+            _ => (0.0, -1.0),
+        }
+    } else {
+        (angle.cos(), angle.sin())
+    }
+}
+
+impl Pose {
+    pub fn identity() -> Self {
+        Pose {
+            rotation: Matrix3::identity(),
+            translation: Vector3::zeros(),
+        }
+    }
+
+    /// URDF `<origin xyz rpy>`: R = Rz(yaw) Ry(pitch) Rx(roll).
+    pub fn from_origin(o: &RawOrigin) -> Self {
+        let (cr, sr) = exact_cos_sin(o.rpy.x);
+        let (cp, sp) = exact_cos_sin(o.rpy.y);
+        let (cy, sy) = exact_cos_sin(o.rpy.z);
+        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr);
+        let ry = Matrix3::new(cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp);
+        let rz = Matrix3::new(cy, -sy, 0.0, sy, cy, 0.0, 0.0, 0.0, 1.0);
+        Pose {
+            rotation: rz * ry * rx,
+            translation: o.xyz,
+        }
+    }
+
+    /// `self ∘ child`: the pose of a frame given relative to `self`'s child frame.
+    pub fn then(&self, child: &Pose) -> Pose {
+        Pose {
+            rotation: self.rotation * child.rotation,
+            translation: self.rotation * child.translation + self.translation,
+        }
+    }
+}
+
+/// Mass properties of a rigid body in its own frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    pub mass: f64,
+    /// Centre of mass in the body frame.
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the centre of mass, body-frame axes.
+    pub inertia: Matrix3<f64>,
+}
+
+impl Body {
+    pub fn massless() -> Self {
+        Body {
+            mass: 0.0,
+            com: Vector3::zeros(),
+            inertia: Matrix3::zeros(),
+        }
+    }
+
+    fn from_inertial(i: &RawInertial) -> Self {
+        let p = Pose::from_origin(&i.origin);
+        Body {
+            mass: i.mass,
+            com: p.translation,
+            inertia: p.rotation * i.inertia * p.rotation.transpose(),
+        }
+    }
+
+    /// The same body expressed in a parent frame, `pose` mapping body to parent coordinates.
+    pub fn expressed_in(&self, pose: &Pose) -> Body {
+        Body {
+            mass: self.mass,
+            com: pose.rotation * self.com + pose.translation,
+            inertia: pose.rotation * self.inertia * pose.rotation.transpose(),
+        }
+    }
+
+    /// Two bodies in one frame combined into one (parallel-axis theorem).
+    pub fn merged(&self, other: &Body) -> Body {
+        let mass = self.mass + other.mass;
+        if mass == 0.0 {
+            return Body::massless();
+        }
+        let com = (self.com * self.mass + other.com * other.mass) / mass;
+        let shift = |b: &Body| {
+            let d = b.com - com;
+            b.inertia + (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * b.mass
+        };
+        Body {
+            mass,
+            com,
+            inertia: shift(self) + shift(other),
+        }
+    }
+
+    /// First moment m·c, body frame.
+    pub fn first_moment(&self) -> Vector3<f64> {
+        self.com * self.mass
+    }
+
+    /// Inertia about the body-frame origin: I_c + m(|c|² 1 − c cᵀ).
+    pub fn inertia_about_origin(&self) -> Matrix3<f64> {
+        let c = self.com;
+        self.inertia + (Matrix3::identity() * c.dot(&c) - c * c.transpose()) * self.mass
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Revolute with position limits.
+    Revolute,
+    /// Revolute without limits.
+    Continuous,
+    Prismatic,
+}
+
+impl JointKind {
+    pub fn is_revolute(self) -> bool {
+        !matches!(self, JointKind::Prismatic)
+    }
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+        }
+    }
+}
+
+/// A movable joint and the body it moves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    /// Index of the joint whose body carries this joint; `None`: the fixed base.
+    pub parent: Option<usize>,
+    /// Joint frame relative to the parent body frame at q = 0 (fixed joints folded in).
+    pub origin: Pose,
+    /// Unit axis in the joint frame.
+    pub axis: Vector3<f64>,
+    pub limits: Option<(f64, f64)>,
+    /// The moved body in the joint frame: the child link with all links fixed to it.
+    pub body: Body,
+    /// Links that form the body: the child link first, then the merged ones.
+    pub links: Vec<String>,
+}
+
+/// A validated robot: kinematic tree, inertias, gravity and (optionally) transmissions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotModel {
+    /// Module-safe name: the description folder's name, else the URDF's robot name.
+    pub name: String,
+    pub urdf_path: PathBuf,
+    pub table_path: Option<PathBuf>,
+    pub joints: Vec<Joint>,
+    /// Gravity acceleration g₀ in the base frame.
+    pub gravity: Vector3<f64>,
+    /// One per joint, in joint order; `None` for a rigid robot (URDF only).
+    pub transmissions: Option<Vec<Transmission>>,
+    /// Links fixed to the base; their mass carries no dynamics.
+    pub ground_links: Vec<String>,
+}
+
+fn check_inertial(file: &Path, link: &urdf::RawLink) -> Result<(), ModelError> {
+    let Some(i) = &link.inertial else { return Ok(()) };
+    let item = format!("link '{}'", link.name);
+    let fail = |kind| Err(ModelError::new(file, Some(link.line), item.clone(), kind));
+    if i.mass <= 0.0 {
+        return fail(ErrorKind::NonPositiveMass(i.mass));
+    }
+    let eig = SymmetricEigen::new(i.inertia).eigenvalues;
+    let mut p = [eig[0], eig[1], eig[2]];
+    p.sort_by(f64::total_cmp);
+    let tol = 1e-12 * p[2].abs().max(1e-12);
+    if p[0] < -tol {
+        return fail(ErrorKind::InertiaNotPsd(p));
+    }
+    if p[2] > p[0] + p[1] + tol {
+        return fail(ErrorKind::InertiaTriangle(p));
+    }
+    Ok(())
+}
+
+impl RobotModel {
+    /// Loads `DIR/robot.urdf` and, when present, `DIR/transmissions.toml`.
+    pub fn load_dir(dir: &Path) -> Result<Self, ModelError> {
+        let urdf = dir.join(URDF_FILE);
+        let table = dir.join(TABLE_FILE);
+        let mut model = Self::load(&urdf, table.exists().then_some(table.as_path()))?;
+        if let Some(name) = dir.file_name().and_then(|n| n.to_str()) {
+            model.name = name.to_string();
+        }
+        Ok(model)
+    }
+
+    /// Loads a URDF file and an optional transmission table.
+    pub fn load(urdf_path: &Path, table_path: Option<&Path>) -> Result<Self, ModelError> {
+        let read = |p: &Path| {
+            std::fs::read_to_string(p).map_err(|e| ModelError::new(p, None, "", ErrorKind::Io(e.to_string())))
+        };
+        let urdf_text = read(urdf_path)?;
+        let table = match table_path {
+            None => None,
+            Some(p) => Some((p, read(p)?)),
+        };
+        Self::from_sources(urdf_path, &urdf_text, table.as_ref().map(|(p, t)| (*p, t.as_str())))
+    }
+
+    /// Builds a model from texts; the paths only label errors.
+    pub fn from_sources(urdf_path: &Path, urdf_text: &str, table: Option<(&Path, &str)>) -> Result<Self, ModelError> {
+        let raw = urdf::parse(urdf_path, urdf_text)?;
+        let mut model = build_tree(urdf_path, &raw)?;
+        if let Some((tpath, ttext)) = table {
+            let t = table::parse(tpath, ttext)?;
+            model.attach_table(tpath, t)?;
+        }
+        Ok(model)
+    }
+
+    fn attach_table(&mut self, file: &Path, t: table::Table) -> Result<(), ModelError> {
+        let mut by_name: HashMap<&str, Transmission> = HashMap::new();
+        for (name, line, tr) in &t.entries {
+            if !self.joints.iter().any(|j| &j.name == name) {
+                return Err(ModelError::new(
+                    file,
+                    Some(*line),
+                    format!("table entry '{name}'"),
+                    ErrorKind::UnknownTableJoint(name.clone()),
+                ));
+            }
+            by_name.insert(name, *tr);
+        }
+        let mut list = Vec::with_capacity(self.joints.len());
+        for j in &self.joints {
+            match by_name.get(j.name.as_str()) {
+                Some(tr) => list.push(*tr),
+                None => {
+                    return Err(ModelError::new(
+                        file,
+                        None,
+                        format!("joint '{}'", j.name),
+                        ErrorKind::MissingTableJoint(j.name.clone()),
+                    ));
+                }
+            }
+        }
+        if let Some(g) = t.gravity {
+            self.gravity = Vector3::from(g);
+        }
+        self.transmissions = Some(list);
+        self.table_path = Some(file.to_path_buf());
+        Ok(())
+    }
+
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.joints.iter().map(|j| j.name.as_str()).collect()
+    }
+
+    /// Transmissions, or an error naming the robot when it has no table.
+    pub fn require_transmissions(&self) -> Result<&[Transmission], String> {
+        self.transmissions.as_deref().ok_or_else(|| {
+            format!(
+                "robot '{}' has no transmission table ({TABLE_FILE}); elastic quantities need one",
+                self.name
+            )
+        })
+    }
+}
+
+fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
+    let mut link_index: HashMap<&str, usize> = HashMap::new();
+    for (k, l) in raw.links.iter().enumerate() {
+        if link_index.insert(&l.name, k).is_some() {
+            return Err(ModelError::new(
+                file,
+                Some(l.line),
+                format!("link '{}'", l.name),
+                ErrorKind::Duplicate(l.name.clone()),
+            ));
+        }
+        check_inertial(file, l)?;
+    }
+    let mut joint_names: HashMap<&str, ()> = HashMap::new();
+    let mut parent_joint_of: HashMap<usize, usize> = HashMap::new(); // child link -> joint
+    for (k, j) in raw.joints.iter().enumerate() {
+        let item = format!("joint '{}'", j.name);
+        let err = |kind| ModelError::new(file, Some(j.line), item.clone(), kind);
+        if joint_names.insert(&j.name, ()).is_some() {
+            return Err(err(ErrorKind::Duplicate(j.name.clone())));
+        }
+        match j.kind.as_str() {
+            "revolute" | "continuous" | "prismatic" | "fixed" => {}
+            other => return Err(err(ErrorKind::UnsupportedJointType(other.to_string()))),
+        }
+        if let Some(m) = &j.mimic {
+            return Err(err(ErrorKind::Mimic(m.clone())));
+        }
+        if !link_index.contains_key(j.parent.as_str()) {
+            return Err(err(ErrorKind::UnknownLink(j.parent.clone())));
+        }
+        let Some(&child) = link_index.get(j.child.as_str()) else {
+            return Err(err(ErrorKind::UnknownLink(j.child.clone())));
+        };
+        if j.kind != "fixed" && j.axis.norm() < 1e-12 {
+            return Err(err(ErrorKind::ZeroAxis([j.axis.x, j.axis.y, j.axis.z])));
+        }
+        if let Some(&first) = parent_joint_of.get(&child) {
+            return Err(err(ErrorKind::ClosedLoop {
+                link: j.child.clone(),
+                first: raw.joints[first].name.clone(),
+                second: j.name.clone(),
+            }));
+        }
+        parent_joint_of.insert(child, k);
+    }
+    let roots: Vec<usize> = (0..raw.links.len())
+        .filter(|k| !parent_joint_of.contains_key(k))
+        .collect();
+    let root = match roots.as_slice() {
+        [] => return Err(ModelError::new(file, None, "", ErrorKind::NoRoot)),
+        [r] => *r,
+        many => {
+            let names: Vec<String> = many.iter().map(|&k| format!("'{}'", raw.links[k].name)).collect();
+            return Err(ModelError::new(
+                file,
+                Some(raw.links[many[1]].line),
+                "",
+                ErrorKind::SeveralRoots(names.join(", ")),
+            ));
+        }
+    };
+
+    let mut model = RobotModel {
+        name: raw.name.clone(),
+        urdf_path: file.to_path_buf(),
+        table_path: None,
+        joints: Vec::new(),
+        gravity: Vector3::from(DEFAULT_GRAVITY),
+        transmissions: None,
+        ground_links: Vec::new(),
+    };
+    let mut visited = vec![false; raw.links.len()];
+    // Depth-first pre-order, children in file order. A stack item is a link, the body it
+    // joins (or starts, when reached through a movable joint) and its pose in that body.
+    let mut stack: Vec<(usize, Option<usize>, Pose, Option<&urdf::RawJoint>)> =
+        vec![(root, None, Pose::identity(), None)];
+    while let Some((link, mut body, mut pose, via)) = stack.pop() {
+        visited[link] = true;
+        let l = &raw.links[link];
+        if let Some(j) = via {
+            let kind = match (j.kind.as_str(), j.limit) {
+                ("prismatic", _) => JointKind::Prismatic,
+                ("revolute", Some(_)) => JointKind::Revolute,
+                _ => JointKind::Continuous,
+            };
+            model.joints.push(Joint {
+                name: j.name.clone(),
+                kind,
+                parent: body,
+                origin: pose,
+                axis: j.axis.normalize(),
+                limits: if kind == JointKind::Continuous { None } else { j.limit },
+                body: Body::massless(),
+                links: Vec::new(),
+            });
+            body = Some(model.joints.len() - 1);
+            pose = Pose::identity();
+        }
+        match body {
+            None => model.ground_links.push(l.name.clone()),
+            Some(b) => {
+                if let Some(i) = &l.inertial {
+                    let part = Body::from_inertial(i).expressed_in(&pose);
+                    model.joints[b].body = model.joints[b].body.merged(&part);
+                }
+                model.joints[b].links.push(l.name.clone());
+            }
+        }
+        let children = raw.joints.iter().filter(|j| link_index[j.parent.as_str()] == link);
+        let next: Vec<_> = children
+            .map(|j| {
+                let origin = pose.then(&Pose::from_origin(&j.origin));
+                (
+                    link_index[j.child.as_str()],
+                    body,
+                    origin,
+                    (j.kind != "fixed").then_some(j),
+                )
+            })
+            .collect();
+        // Reversed so that they pop in file order.
+        stack.extend(next.into_iter().rev());
+    }
+    if let Some(k) = visited.iter().position(|v| !v) {
+        return Err(ModelError::new(
+            file,
+            Some(raw.links[k].line),
+            format!("link '{}'", raw.links[k].name),
+            ErrorKind::Unreachable(raw.links[k].name.clone()),
+        ));
+    }
+    if model.joints.is_empty() {
+        return Err(ModelError::new(file, None, "", ErrorKind::NoMovableJoint));
+    }
+    Ok(model)
+}
+
+/// The built-in descriptions folder of this source tree (`robot-descriptions/`),
+/// or `$FLEXJOINT_DESCRIPTIONS` when set.
+pub fn builtin_descriptions_dir() -> PathBuf {
+    match std::env::var_os("FLEXJOINT_DESCRIPTIONS") {
+        Some(p) => PathBuf::from(p),
+        None => {
+            let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
+                .join("robot-descriptions");
+            p.canonicalize().unwrap_or(p)
+        }
+    }
+}
+
+/// Resolves `--robot`: an existing folder, else a built-in robot's name.
+pub fn resolve_robot(arg: &str) -> Result<PathBuf, String> {
+    let p = Path::new(arg);
+    if p.is_dir() {
+        return Ok(p.to_path_buf());
+    }
+    let dir = builtin_descriptions_dir();
+    let candidate = dir.join(arg);
+    if !arg.contains(['/', '\\']) && candidate.join(URDF_FILE).is_file() {
+        return Ok(candidate);
+    }
+    let mut known: Vec<String> = std::fs::read_dir(&dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .filter(|e| e.path().join(URDF_FILE).is_file())
+                .filter_map(|e| e.file_name().into_string().ok())
+                .collect()
+        })
+        .unwrap_or_default();
+    known.sort();
+    Err(format!(
+        "robot '{arg}' is neither a folder nor a built-in robot (built-in: {})",
+        known.join(", ")
+    ))
+}

@@ -1,0 +1,153 @@
+//! The transmission table (`transmissions.toml`): gears, elasticity, damping and
+//! friction per movable joint, in the units of SPEC-NOTES section 1.
+
+use crate::error::{ErrorKind, ModelError};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+use toml::Spanned;
+
+/// One joint's transmission, physical units. Link side unless said otherwise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transmission {
+    /// k_r = motor angle / link angle.
+    pub gear_ratio: f64,
+    /// I_m [kg m²] at the motor shaft.
+    pub rotor_inertia: f64,
+    /// K [N m/rad], link side.
+    pub stiffness: f64,
+    /// D_ml [N m s/rad], acts on θ̇ − q̇.
+    pub transmission_damping: f64,
+    /// D_l [N m s/rad], acts on q̇.
+    pub link_damping: f64,
+    /// d_m [N m s/rad] at the motor shaft.
+    pub motor_damping: f64,
+    /// K_t [N m/A].
+    pub torque_constant: f64,
+    /// f_max [N m] at the motor shaft (5.2).
+    pub friction_max: f64,
+    /// ω_f [rad/s] at the motor shaft (5.2).
+    pub friction_speed: f64,
+}
+
+impl Transmission {
+    /// B = I_m k_r² (2.29): rotor inertia reflected to the link side.
+    pub fn reflected_rotor_inertia(&self) -> f64 {
+        self.rotor_inertia * self.gear_ratio * self.gear_ratio
+    }
+
+    /// D_m = d_m k_r²: motor damping reflected to the link side.
+    pub fn reflected_motor_damping(&self) -> f64 {
+        self.motor_damping * self.gear_ratio * self.gear_ratio
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTable {
+    gravity: Option<Spanned<[f64; 3]>>,
+    joints: BTreeMap<Spanned<String>, RawEntry>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEntry {
+    gear_ratio: Spanned<f64>,
+    rotor_inertia: Spanned<f64>,
+    stiffness: Spanned<f64>,
+    transmission_damping: Spanned<f64>,
+    link_damping: Spanned<f64>,
+    motor_damping: Spanned<f64>,
+    torque_constant: Spanned<f64>,
+    friction_max: Spanned<f64>,
+    friction_speed: Spanned<f64>,
+}
+
+/// A parsed, value-checked table; joint names are matched against the URDF in [`crate::model`].
+#[derive(Debug, Clone)]
+pub struct Table {
+    pub gravity: Option<[f64; 3]>,
+    /// (joint name, line of its entry, transmission), in file order of names (sorted).
+    pub entries: Vec<(String, u32, Transmission)>,
+}
+
+fn line_of(text: &str, byte: usize) -> u32 {
+    let end = byte.min(text.len());
+    text.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count() as u32 + 1
+}
+
+#[derive(Clone, Copy)]
+enum Rule {
+    Positive,
+    NonNegative,
+}
+
+/// Parses and checks a transmission table.
+pub fn parse(file: &Path, text: &str) -> Result<Table, ModelError> {
+    let raw: RawTable = toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|s| line_of(text, s.start));
+        ModelError::new(file, line, "", ErrorKind::Toml(e.message().to_string()))
+    })?;
+    let gravity = match raw.gravity {
+        None => None,
+        Some(g) => {
+            if let Some(v) = g.get_ref().iter().find(|v| !v.is_finite()) {
+                return Err(ModelError::new(
+                    file,
+                    Some(line_of(text, g.span().start)),
+                    "gravity",
+                    ErrorKind::BadParameter {
+                        field: "gravity".into(),
+                        value: *v,
+                        reason: "must be finite".into(),
+                    },
+                ));
+            }
+            Some(*g.get_ref())
+        }
+    };
+    let mut entries = Vec::new();
+    for (name, e) in raw.joints {
+        let item = format!("table entry '{}'", name.get_ref());
+        let check = |field: &str, v: &Spanned<f64>, rule: Rule| -> Result<f64, ModelError> {
+            let value = *v.get_ref();
+            let reason = if !value.is_finite() {
+                Some("must be finite")
+            } else {
+                match rule {
+                    Rule::Positive if value <= 0.0 => Some("must be positive"),
+                    Rule::NonNegative if value < 0.0 => Some("must not be negative"),
+                    _ => None,
+                }
+            };
+            match reason {
+                None => Ok(value),
+                Some(r) => Err(ModelError::new(
+                    file,
+                    Some(line_of(text, v.span().start)),
+                    item.clone(),
+                    ErrorKind::BadParameter {
+                        field: field.into(),
+                        value,
+                        reason: r.into(),
+                    },
+                )),
+            }
+        };
+        use Rule::*;
+        let t = Transmission {
+            gear_ratio: check("gear_ratio", &e.gear_ratio, Positive)?,
+            rotor_inertia: check("rotor_inertia", &e.rotor_inertia, Positive)?,
+            stiffness: check("stiffness", &e.stiffness, Positive)?,
+            transmission_damping: check("transmission_damping", &e.transmission_damping, NonNegative)?,
+            link_damping: check("link_damping", &e.link_damping, NonNegative)?,
+            motor_damping: check("motor_damping", &e.motor_damping, NonNegative)?,
+            torque_constant: check("torque_constant", &e.torque_constant, Positive)?,
+            friction_max: check("friction_max", &e.friction_max, NonNegative)?,
+            friction_speed: check("friction_speed", &e.friction_speed, Positive)?,
+        };
+        let line = line_of(text, name.span().start);
+        entries.push((name.into_inner(), line, t));
+    }
+    Ok(Table { gravity, entries })
+}

@@ -1,0 +1,274 @@
+//! A strict, position-aware URDF reader (the subset that defines dynamics).
+//!
+//! urdf-rs accepts `xyz="0 0 junk"`, NaN masses and unknown links and reports no
+//! positions, so flexjoint reads the XML itself with roxmltree and checks every
+//! number it uses; the tree-level checks are in [`crate::model`].
+
+use crate::error::{ErrorKind, ModelError};
+use nalgebra::{Matrix3, Vector3};
+use std::path::Path;
+
+/// A `<link>` as written in the file.
+#[derive(Debug, Clone)]
+pub struct RawLink {
+    pub name: String,
+    pub line: u32,
+    pub inertial: Option<RawInertial>,
+}
+
+/// An `<inertial>`: mass, centre of mass and inertia about it, in the link frame.
+#[derive(Debug, Clone)]
+pub struct RawInertial {
+    pub mass: f64,
+    pub origin: RawOrigin,
+    /// About the centre of mass, in the `<inertial><origin>` frame.
+    pub inertia: Matrix3<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RawOrigin {
+    pub xyz: Vector3<f64>,
+    pub rpy: Vector3<f64>,
+}
+
+impl Default for RawOrigin {
+    fn default() -> Self {
+        RawOrigin {
+            xyz: Vector3::zeros(),
+            rpy: Vector3::zeros(),
+        }
+    }
+}
+
+/// A `<joint>` as written in the file.
+#[derive(Debug, Clone)]
+pub struct RawJoint {
+    pub name: String,
+    pub line: u32,
+    pub kind: String,
+    pub parent: String,
+    pub child: String,
+    pub origin: RawOrigin,
+    pub axis: Vector3<f64>,
+    pub limit: Option<(f64, f64)>,
+    pub mimic: Option<String>,
+}
+
+#[derive(Debug, Clone)]
+pub struct RawRobot {
+    pub name: String,
+    pub links: Vec<RawLink>,
+    pub joints: Vec<RawJoint>,
+}
+
+struct Reader<'a> {
+    file: &'a Path,
+    doc: &'a roxmltree::Document<'a>,
+}
+
+impl<'a> Reader<'a> {
+    fn line(&self, node: roxmltree::Node) -> u32 {
+        self.doc.text_pos_at(node.range().start).row
+    }
+
+    fn err(&self, node: roxmltree::Node, item: &str, kind: ErrorKind) -> ModelError {
+        ModelError::new(self.file, Some(self.line(node)), item, kind)
+    }
+
+    fn required_attr(&self, node: roxmltree::Node<'a, 'a>, attr: &str, item: &str) -> Result<&'a str, ModelError> {
+        node.attribute(attr).ok_or_else(|| {
+            self.err(
+                node,
+                item,
+                ErrorKind::Missing(format!("attribute `{attr}` on <{}>", node.tag_name().name())),
+            )
+        })
+    }
+
+    /// Parses exactly `N` finite numbers separated by white space.
+    fn numbers<const N: usize>(
+        &self,
+        node: roxmltree::Node,
+        attr: &str,
+        text: &str,
+        item: &str,
+    ) -> Result<[f64; N], ModelError> {
+        let bad = |reason: String| {
+            self.err(
+                node,
+                item,
+                ErrorKind::BadNumber {
+                    attribute: attr.into(),
+                    value: text.into(),
+                    reason,
+                },
+            )
+        };
+        let mut out = [0.0; N];
+        let mut count = 0;
+        for word in text.split_whitespace() {
+            if count == N {
+                return Err(bad(format!("expected {N} number(s), found more")));
+            }
+            let v: f64 = word.parse().map_err(|_| bad(format!("`{word}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(bad(format!("`{word}` is not finite")));
+            }
+            out[count] = v;
+            count += 1;
+        }
+        if count != N {
+            return Err(bad(format!("expected {N} number(s), found {count}")));
+        }
+        Ok(out)
+    }
+
+    fn number_attr(&self, node: roxmltree::Node<'a, 'a>, attr: &str, item: &str) -> Result<f64, ModelError> {
+        let text = self.required_attr(node, attr, item)?;
+        Ok(self.numbers::<1>(node, attr, text, item)?[0])
+    }
+
+    fn optional_number_attr(
+        &self,
+        node: roxmltree::Node<'a, 'a>,
+        attr: &str,
+        item: &str,
+        default: f64,
+    ) -> Result<f64, ModelError> {
+        match node.attribute(attr) {
+            None => Ok(default),
+            Some(text) => Ok(self.numbers::<1>(node, attr, text, item)?[0]),
+        }
+    }
+
+    fn vec3_attr(
+        &self,
+        node: roxmltree::Node<'a, 'a>,
+        attr: &str,
+        item: &str,
+        default: [f64; 3],
+    ) -> Result<Vector3<f64>, ModelError> {
+        let v = match node.attribute(attr) {
+            None => default,
+            Some(text) => self.numbers::<3>(node, attr, text, item)?,
+        };
+        Ok(Vector3::from(v))
+    }
+
+    fn origin(&self, parent: roxmltree::Node<'a, 'a>, item: &str) -> Result<RawOrigin, ModelError> {
+        match child(parent, "origin") {
+            None => Ok(RawOrigin::default()),
+            Some(o) => Ok(RawOrigin {
+                xyz: self.vec3_attr(o, "xyz", item, [0.0; 3])?,
+                rpy: self.vec3_attr(o, "rpy", item, [0.0; 3])?,
+            }),
+        }
+    }
+
+    fn link(&self, node: roxmltree::Node<'a, 'a>) -> Result<RawLink, ModelError> {
+        let name = self.required_attr(node, "name", "link")?.to_string();
+        let item = format!("link '{name}'");
+        let inertial = match child(node, "inertial") {
+            None => None,
+            Some(inode) => {
+                let mnode = child(inode, "mass")
+                    .ok_or_else(|| self.err(inode, &item, ErrorKind::Missing("<mass> in <inertial>".into())))?;
+                let mass = self.number_attr(mnode, "value", &item)?;
+                let origin = self.origin(inode, &item)?;
+                let inode_i = child(inode, "inertia")
+                    .ok_or_else(|| self.err(inode, &item, ErrorKind::Missing("<inertia> in <inertial>".into())))?;
+                let mut c = [0.0; 6];
+                for (k, a) in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"].iter().enumerate() {
+                    c[k] = self.number_attr(inode_i, a, &item)?;
+                }
+                let inertia = Matrix3::new(c[0], c[1], c[2], c[1], c[3], c[4], c[2], c[4], c[5]);
+                Some(RawInertial { mass, origin, inertia })
+            }
+        };
+        Ok(RawLink {
+            name,
+            line: self.line(node),
+            inertial,
+        })
+    }
+
+    fn joint(&self, node: roxmltree::Node<'a, 'a>) -> Result<RawJoint, ModelError> {
+        let name = self.required_attr(node, "name", "joint")?.to_string();
+        let item = format!("joint '{name}'");
+        let kind = self.required_attr(node, "type", &item)?.to_string();
+        let link_of = |tag: &str| -> Result<String, ModelError> {
+            let n = child(node, tag).ok_or_else(|| self.err(node, &item, ErrorKind::Missing(format!("<{tag}>"))))?;
+            Ok(self.required_attr(n, "link", &item)?.to_string())
+        };
+        let parent = link_of("parent")?;
+        let child_link = link_of("child")?;
+        let origin = self.origin(node, &item)?;
+        let axis = match child(node, "axis") {
+            None => Vector3::new(1.0, 0.0, 0.0), // the URDF default
+            Some(a) => self.vec3_attr(a, "xyz", &item, [1.0, 0.0, 0.0])?,
+        };
+        let limit = match child(node, "limit") {
+            None => None,
+            Some(l) if l.attribute("lower").is_none() && l.attribute("upper").is_none() => None,
+            Some(l) => {
+                let lower = self.optional_number_attr(l, "lower", &item, 0.0)?;
+                let upper = self.optional_number_attr(l, "upper", &item, 0.0)?;
+                if lower > upper {
+                    return Err(self.err(l, &item, ErrorKind::BadLimits { lower, upper }));
+                }
+                Some((lower, upper))
+            }
+        };
+        let mimic = match child(node, "mimic") {
+            None => None,
+            Some(m) => Some(m.attribute("joint").unwrap_or("?").to_string()),
+        };
+        Ok(RawJoint {
+            name,
+            line: self.line(node),
+            kind,
+            parent,
+            child: child_link,
+            origin,
+            axis,
+            limit,
+            mimic,
+        })
+    }
+}
+
+fn child<'a>(node: roxmltree::Node<'a, 'a>, tag: &str) -> Option<roxmltree::Node<'a, 'a>> {
+    node.children().find(|c| c.is_element() && c.tag_name().name() == tag)
+}
+
+/// Reads the links and joints of a URDF document (no tree checks yet).
+pub fn parse(file: &Path, text: &str) -> Result<RawRobot, ModelError> {
+    let opts = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..Default::default()
+    };
+    let doc = roxmltree::Document::parse_with_options(text, opts).map_err(|e| {
+        let pos = e.pos();
+        ModelError::new(file, Some(pos.row), "", ErrorKind::Xml(e.to_string()))
+    })?;
+    let r = Reader { file, doc: &doc };
+    let root = doc.root_element();
+    if root.tag_name().name() != "robot" {
+        return Err(r.err(
+            root,
+            "",
+            ErrorKind::Missing(format!("<robot> root element (found <{}>)", root.tag_name().name())),
+        ));
+    }
+    let name = root.attribute("name").unwrap_or("robot").to_string();
+    let mut links = Vec::new();
+    let mut joints = Vec::new();
+    for node in root.children().filter(|n| n.is_element()) {
+        match node.tag_name().name() {
+            "link" => links.push(r.link(node)?),
+            "joint" => joints.push(r.joint(node)?),
+            _ => {} // materials, transmissions, gazebo, ... carry no rigid-body dynamics
+        }
+    }
+    Ok(RawRobot { name, links, joints })
+}
