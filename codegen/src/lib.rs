@@ -1,10 +1,16 @@
 //! flexjoint's generator: robot description → validated [`RobotModel`] →
-// Loading errors carry file, line, item and value; they are cold and rare, so their size is fine.
-#![allow(clippy::result_large_err)]
 //! symbolic dynamics → allocation-free Rust.
 
+// Loading errors carry file, line, item and value; they are cold and rare, so their size is fine.
+#![allow(clippy::result_large_err)]
+
+pub mod dynamics;
+pub mod emit;
 pub mod error;
+pub mod generate;
+pub mod lower;
 pub mod model;
+pub mod sym;
 pub mod table;
 pub mod urdf;
 

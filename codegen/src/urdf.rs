@@ -219,10 +219,7 @@ impl<'a> Reader<'a> {
                 Some((lower, upper))
             }
         };
-        let mimic = match child(node, "mimic") {
-            None => None,
-            Some(m) => Some(m.attribute("joint").unwrap_or("?").to_string()),
-        };
+        let mimic = child(node, "mimic").map(|m| m.attribute("joint").unwrap_or("?").to_string());
         Ok(RawJoint {
             name,
             line: self.line(node),

@@ -1,1 +1,1 @@
-use proc_macro::TokenStream;
+//! `robot!("dir")`: flexjoint's generated dynamics inside your own crate.

@@ -1,0 +1,483 @@
+//! Emission of lowered programs as allocation-free, panic-free Rust functions.
+//!
+//! Arguments are fixed-size arrays, destructured (no indexing); results are array
+//! literals. A body longer than [`EmitOptions::max_statements`] is split into parts
+//! that pass values through a fixed-size scratch array, so rustc stays fast and
+//! debug builds keep small stack frames.
+
+use crate::lower::{Expr, Leaf, Program};
+use proc_macro2::{Ident, Span, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::HashMap;
+
+/// Names of the joint-variable arguments, by derivative order.
+pub const ARG_NAMES: [&str; 5] = ["q", "qd", "qdd", "qddd", "qdddd"];
+
+/// Where emitted code finds its support items.
+#[derive(Debug, Clone)]
+pub struct EmitOptions {
+    /// Path of the crate that defines the traits and `math` (for example `crate` or `::flexjoint_generated`).
+    pub support: TokenStream,
+    /// Largest number of statements in one function before it is split.
+    pub max_statements: usize,
+}
+
+impl Default for EmitOptions {
+    fn default() -> Self {
+        EmitOptions {
+            support: quote!(::flexjoint_generated),
+            max_statements: 400,
+        }
+    }
+}
+
+/// Output layout of a function.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    Scalar,
+    Vector(usize),
+    Matrix(usize, usize),
+    Tensor3(usize),
+}
+
+impl Shape {
+    pub fn len(self) -> usize {
+        match self {
+            Shape::Scalar => 1,
+            Shape::Vector(n) => n,
+            Shape::Matrix(r, c) => r * c,
+            Shape::Tensor3(n) => n * n * n,
+        }
+    }
+
+    pub fn is_empty(self) -> bool {
+        self.len() == 0
+    }
+
+    fn ty(self) -> TokenStream {
+        match self {
+            Shape::Scalar => quote!(f64),
+            Shape::Vector(n) => quote!([f64; #n]),
+            Shape::Matrix(r, c) => quote!([[f64; #c]; #r]),
+            Shape::Tensor3(n) => quote!([[[f64; #n]; #n]; #n]),
+        }
+    }
+
+    fn literal(self, items: &[TokenStream]) -> TokenStream {
+        match self {
+            Shape::Scalar => items[0].clone(),
+            Shape::Vector(_) => quote!([#(#items),*]),
+            Shape::Matrix(_, c) => {
+                let rows = items.chunks(c).map(|r| quote!([#(#r),*]));
+                quote!([#(#rows),*])
+            }
+            Shape::Tensor3(n) => {
+                let planes = items.chunks(n * n).map(|p| {
+                    let rows = p.chunks(n).map(|r| quote!([#(#r),*]));
+                    quote!([#(#rows),*])
+                });
+                quote!([#(#planes),*])
+            }
+        }
+    }
+}
+
+/// A function argument: a joint-variable array of some order, or a named scalar.
+#[derive(Debug, Clone)]
+pub enum Arg {
+    /// `&[f64; dof]` holding `q⁽ᵒʳᵈᵉʳ⁾`.
+    Joints { order: u8, dof: usize },
+    /// `&[f64; len]` named `name`, whose element `k` is parameter `params[k]` of the pool.
+    Params { name: String, params: Vec<u32> },
+}
+
+/// One function to emit.
+#[derive(Debug, Clone)]
+pub struct FnSpec {
+    pub name: String,
+    pub doc: String,
+    pub args: Vec<Arg>,
+    pub shape: Shape,
+    pub program: Program,
+}
+
+fn join_mul(items: &[TokenStream]) -> TokenStream {
+    let mut out = TokenStream::new();
+    for (k, t) in items.iter().enumerate() {
+        if k > 0 {
+            out.extend(quote!(*));
+        }
+        out.extend(t.clone());
+    }
+    out
+}
+
+/// The shortest decimal within 4 ulps of `x` (2.3160000000000003 → 2.316): the
+/// round-off of folding URDF constants, not physics.
+fn short_decimal(x: f64) -> String {
+    for digits in 1..=17 {
+        let s = format!("{:.*e}", digits - 1, x);
+        if let Ok(y) = s.parse::<f64>()
+            && (y - x).abs() <= 4.0 * f64::EPSILON * x.abs()
+        {
+            return format!("{y:?}");
+        }
+    }
+    format!("{x:?}")
+}
+
+pub fn float(x: f64) -> TokenStream {
+    let lit = syn::LitFloat::new(&short_decimal(x.abs()), Span::call_site());
+    if x < 0.0 || (x == 0.0 && x.is_sign_negative()) {
+        quote!(-#lit)
+    } else {
+        quote!(#lit)
+    }
+}
+
+fn input_ident(joint: usize, order: u8) -> Ident {
+    format_ident!("{}{}", ARG_NAMES[order as usize], joint)
+}
+
+struct Ctx<'a> {
+    spec: &'a FnSpec,
+    support: &'a TokenStream,
+    /// Where a temp is read from in the current function.
+    temp_ref: &'a dyn Fn(usize) -> TokenStream,
+    param_ident: HashMap<u32, Ident>,
+}
+
+impl Ctx<'_> {
+    fn leaf(&self, l: &Leaf) -> TokenStream {
+        match *l {
+            Leaf::Const(x) => float(x),
+            Leaf::Input { joint, order } => {
+                let id = input_ident(joint, order);
+                quote!(#id)
+            }
+            Leaf::Param(k) => {
+                let id = &self.param_ident[&k];
+                quote!(#id)
+            }
+            Leaf::Temp(k) => (self.temp_ref)(k),
+        }
+    }
+
+    fn expr(&self, e: &Expr) -> TokenStream {
+        let support = self.support;
+        match e {
+            Expr::Leaf(l) => self.leaf(l),
+            Expr::Sin(l) => {
+                let x = self.leaf(l);
+                quote!(#support::math::sin(#x))
+            }
+            Expr::Cos(l) => {
+                let x = self.leaf(l);
+                quote!(#support::math::cos(#x))
+            }
+            Expr::Sum { terms, constant } => {
+                let mut out = TokenStream::new();
+                let mut first = true;
+                if *constant != 0.0 {
+                    out.extend(float(*constant));
+                    first = false;
+                }
+                for (t, k) in terms {
+                    let x = self.operand(t);
+                    let mag = k.abs();
+                    let body = if mag == 1.0 {
+                        x
+                    } else {
+                        let m = float(mag);
+                        quote!(#m * #x)
+                    };
+                    out.extend(match (first, *k < 0.0) {
+                        (true, false) => body,
+                        (true, true) => quote!(-#body),
+                        (false, false) => quote!(+ #body),
+                        (false, true) => quote!(- #body),
+                    });
+                    first = false;
+                }
+                out
+            }
+            Expr::Prod(f) => {
+                let mut num = Vec::new();
+                let mut den = Vec::new();
+                for (x, p) in f {
+                    let t = self.operand(x);
+                    let side = if *p > 0 { &mut num } else { &mut den };
+                    for _ in 0..p.unsigned_abs() {
+                        side.push(t.clone());
+                    }
+                }
+                let num = if num.is_empty() { quote!(1.0) } else { join_mul(&num) };
+                if den.is_empty() {
+                    num
+                } else {
+                    let den = join_mul(&den);
+                    quote!(#num / (#den))
+                }
+            }
+        }
+    }
+
+    /// An expression used as an operand of `*`: parenthesised when it is a sum.
+    fn operand(&self, e: &Expr) -> TokenStream {
+        let t = self.expr(e);
+        match e {
+            Expr::Sum { .. } => quote!((#t)),
+            _ => t,
+        }
+    }
+
+    fn collect_leaves(e: &Expr, out: &mut Vec<Leaf>) {
+        match e {
+            Expr::Leaf(l) | Expr::Sin(l) | Expr::Cos(l) => out.push(*l),
+            Expr::Sum { terms, .. } => terms.iter().for_each(|(t, _)| Self::collect_leaves(t, out)),
+            Expr::Prod(f) => f.iter().for_each(|(t, _)| Self::collect_leaves(t, out)),
+        }
+    }
+
+    /// Parameter list and the destructuring of the inputs that `leaves` read.
+    /// With `all_named`, unused arguments keep their plain names (they are passed on).
+    fn signature_and_prelude(&self, leaves: &[Leaf], all_named: bool) -> (Vec<TokenStream>, Vec<TokenStream>) {
+        let mut params = Vec::new();
+        let mut prelude = Vec::new();
+        for arg in &self.spec.args {
+            match arg {
+                Arg::Joints { order, dof } => {
+                    let used: Vec<bool> = (0..*dof)
+                        .map(|j| {
+                            leaves.iter().any(|l| {
+                                *l == Leaf::Input {
+                                    joint: j,
+                                    order: *order,
+                                }
+                            })
+                        })
+                        .collect();
+                    let name = ARG_NAMES[*order as usize];
+                    let any = used.iter().any(|u| *u);
+                    let pname = if any || all_named {
+                        format_ident!("{}", name)
+                    } else {
+                        format_ident!("_{}", name)
+                    };
+                    params.push(quote!(#pname: &[f64; #dof]));
+                    if any {
+                        let pats = used.iter().enumerate().map(|(j, u)| {
+                            if *u {
+                                let id = input_ident(j, *order);
+                                quote!(#id)
+                            } else {
+                                quote!(_)
+                            }
+                        });
+                        prelude.push(quote!(let [#(#pats),*] = *#pname;));
+                    }
+                }
+                Arg::Params { name, params: ps } => {
+                    let len = ps.len();
+                    let used: Vec<bool> = ps.iter().map(|k| leaves.contains(&Leaf::Param(*k))).collect();
+                    let any = used.iter().any(|u| *u);
+                    let pname = if any || all_named {
+                        format_ident!("{}", name)
+                    } else {
+                        format_ident!("_{}", name)
+                    };
+                    params.push(quote!(#pname: &[f64; #len]));
+                    if any {
+                        let pats = ps.iter().zip(&used).map(|(k, u)| {
+                            if *u {
+                                let id = &self.param_ident[k];
+                                quote!(#id)
+                            } else {
+                                quote!(_)
+                            }
+                        });
+                        prelude.push(quote!(let [#(#pats),*] = *#pname;));
+                    }
+                }
+            }
+        }
+        (params, prelude)
+    }
+}
+
+/// Emits one function (and its parts, when split) as tokens.
+pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
+    let mut param_ident = HashMap::new();
+    for arg in &spec.args {
+        if let Arg::Params { name, params } = arg {
+            for (i, k) in params.iter().enumerate() {
+                param_ident.insert(*k, format_ident!("{}{}", name, i));
+            }
+        }
+    }
+    let prog = &spec.program;
+    let name = format_ident!("{}", spec.name);
+    let doc = &spec.doc;
+    let ret = spec.shape.ty();
+    let names: Vec<Ident> = prog.stmts.iter().map(|s| format_ident!("{}", s.name)).collect();
+
+    if prog.stmts.len() <= opts.max_statements {
+        let temp_ref = |k: usize| {
+            let id = &names[k];
+            quote!(#id)
+        };
+        let ctx = Ctx {
+            spec,
+            support: &opts.support,
+            temp_ref: &temp_ref,
+            param_ident,
+        };
+        let mut leaves = Vec::new();
+        prog.stmts
+            .iter()
+            .for_each(|s| Ctx::collect_leaves(&s.expr, &mut leaves));
+        leaves.extend(prog.outputs.iter().copied());
+        let (params, prelude) = ctx.signature_and_prelude(&leaves, false);
+        let stmts = prog.stmts.iter().zip(&names).map(|(s, n)| {
+            let e = ctx.expr(&s.expr);
+            quote!(let #n = #e;)
+        });
+        let outs: Vec<TokenStream> = prog.outputs.iter().map(|l| ctx.leaf(l)).collect();
+        let body = spec.shape.literal(&outs);
+        return quote! {
+            #[doc = #doc]
+            #[inline]
+            pub fn #name(#(#params),*) -> #ret {
+                #(#prelude)*
+                #(#stmts)*
+                #body
+            }
+        };
+    }
+
+    // Split: chunks of statements; values read by a later chunk live in the scratch array `w`.
+    let chunk = opts.max_statements.max(1);
+    let n = prog.stmts.len();
+    let chunk_of = |k: usize| k / chunk;
+    let n_chunks = n.div_ceil(chunk);
+    let mut last_use = vec![0usize; n];
+    for (k, s) in prog.stmts.iter().enumerate() {
+        let mut leaves = Vec::new();
+        Ctx::collect_leaves(&s.expr, &mut leaves);
+        for l in leaves {
+            if let Leaf::Temp(t) = l {
+                last_use[t] = last_use[t].max(chunk_of(k));
+            }
+        }
+    }
+    for l in &prog.outputs {
+        if let Leaf::Temp(t) = l {
+            last_use[*t] = n_chunks; // read by the assembling function
+        }
+    }
+    let mut slot = vec![usize::MAX; n];
+    let mut free: Vec<usize> = Vec::new();
+    let mut n_slots = 0;
+    let mut live: Vec<usize> = Vec::new();
+    for c in 0..n_chunks {
+        live.retain(|&t| {
+            if last_use[t] < c {
+                free.push(slot[t]);
+                false
+            } else {
+                true
+            }
+        });
+        free.sort_unstable_by(|a, b| b.cmp(a)); // reuse the lowest slot first: deterministic
+        for t in (c * chunk)..((c + 1) * chunk).min(n) {
+            if last_use[t] > c {
+                slot[t] = free.pop().unwrap_or_else(|| {
+                    n_slots += 1;
+                    n_slots - 1
+                });
+                live.push(t);
+            }
+        }
+    }
+    let w_len = n_slots.max(1);
+    let support = &opts.support;
+    let mut parts = Vec::new();
+    let mut calls = Vec::new();
+    for c in 0..n_chunks {
+        let temp_ref = |k: usize| {
+            if chunk_of(k) == c {
+                let id = &names[k];
+                quote!(#id)
+            } else {
+                let s = slot[k];
+                quote!(w[#s])
+            }
+        };
+        let ctx = Ctx {
+            spec,
+            support,
+            temp_ref: &temp_ref,
+            param_ident: param_ident.clone(),
+        };
+        let range = (c * chunk)..((c + 1) * chunk).min(n);
+        let mut leaves = Vec::new();
+        prog.stmts[range.clone()]
+            .iter()
+            .for_each(|s| Ctx::collect_leaves(&s.expr, &mut leaves));
+        let (params, prelude) = ctx.signature_and_prelude(&leaves, false);
+        let stmts = range.clone().map(|k| {
+            let e = ctx.expr(&prog.stmts[k].expr);
+            let id = &names[k];
+            if last_use[k] > c {
+                let s = slot[k];
+                quote!(let #id = #e; w[#s] = #id;)
+            } else {
+                quote!(let #id = #e;)
+            }
+        });
+        let part = format_ident!("{}_part{}", spec.name, c);
+        let part_doc = format!("Part {} of {} of [`{}`].", c + 1, n_chunks, spec.name);
+        parts.push(quote! {
+            #[doc = #part_doc]
+            #[inline(never)]
+            fn #part(#(#params,)* w: &mut [f64; #w_len]) {
+                #(#prelude)*
+                #(#stmts)*
+            }
+        });
+        let arg_names = spec.args.iter().map(|a| match a {
+            Arg::Joints { order, .. } => format_ident!("{}", ARG_NAMES[*order as usize]),
+            Arg::Params { name, .. } => format_ident!("{}", name),
+        });
+        calls.push(quote!(#part(#(#arg_names,)* &mut w);));
+    }
+    let temp_ref = |k: usize| {
+        let s = slot[k];
+        quote!(w[#s])
+    };
+    let ctx = Ctx {
+        spec,
+        support,
+        temp_ref: &temp_ref,
+        param_ident,
+    };
+    let (params, prelude) = ctx.signature_and_prelude(&prog.outputs, true);
+    let outs: Vec<TokenStream> = prog.outputs.iter().map(|l| ctx.leaf(l)).collect();
+    let body = spec.shape.literal(&outs);
+    quote! {
+        #[doc = #doc]
+        pub fn #name(#(#params),*) -> #ret {
+            let mut w = [0.0f64; #w_len];
+            #(#calls)*
+            #(#prelude)*
+            #body
+        }
+        #(#parts)*
+    }
+}
+
+/// Formats an emitted file.
+pub fn format_file(tokens: TokenStream) -> String {
+    let file: syn::File = syn::parse2(tokens).expect("emitted code parses");
+    prettyplease::unparse(&file)
+}

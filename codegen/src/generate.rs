@@ -1,0 +1,221 @@
+//! A robot's generated module: one function per quantity, and the trait impls.
+
+use crate::dynamics::{DeriveOptions, RigidDynamics};
+
+/// Expansion limits tried by the generator (see [`crate::sym::Pool::expand_limit`]).
+pub const EXPAND_LIMITS: [usize; 2] = [1, 8];
+use crate::emit::{self, Arg, EmitOptions, FnSpec, Shape};
+use crate::lower::Program;
+use crate::model::RobotModel;
+use crate::sym::Id;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+/// What one generated function computes.
+struct Quantity {
+    name: &'static str,
+    doc: &'static str,
+    orders: u8,
+    shape: Shape,
+    roots: Vec<Id>,
+}
+
+fn flat(m: &[Vec<Id>]) -> Vec<Id> {
+    m.iter().flatten().copied().collect()
+}
+
+fn quantities(d: &RigidDynamics) -> Vec<Quantity> {
+    let n = d.dof;
+    let mut q = vec![
+        Quantity {
+            name: "mass_matrix",
+            doc: "M(q) (2.10): Σ mᵢ J_Lᵢᵀ J_Lᵢ + J_Aᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_Aᵢ, symmetric.",
+            orders: 1,
+            shape: Shape::Matrix(n, n),
+            roots: flat(&d.mass_matrix),
+        },
+        Quantity {
+            name: "christoffel",
+            doc: "Christoffel symbols of the first kind (2.22), `[i][j][k]` = c_ijk = ½(∂m_ij/∂q_k + ∂m_ik/∂q_j − ∂m_jk/∂q_i); c_ijk = c_ikj.",
+            orders: 1,
+            shape: Shape::Tensor3(n),
+            roots: d.christoffel.iter().flat_map(|p| p.iter().flatten().copied()).collect(),
+        },
+        Quantity {
+            name: "coriolis_matrix",
+            doc: "C(q, q̇) (2.22): C_ij = Σ_k c_ijk q̇_k, so that Ṁ − 2C is skew-symmetric.",
+            orders: 2,
+            shape: Shape::Matrix(n, n),
+            roots: flat(&d.coriolis_matrix),
+        },
+        Quantity {
+            name: "gravity_torque",
+            doc: "g(q) = ∂U/∂q (2.23).",
+            orders: 1,
+            shape: Shape::Vector(n),
+            roots: d.gravity_torque.clone(),
+        },
+        Quantity {
+            name: "potential_energy",
+            doc: "U(q) = −Σ mᵢ g₀ᵀ x_cᵢ.",
+            orders: 1,
+            shape: Shape::Scalar,
+            roots: vec![d.potential_energy],
+        },
+        Quantity {
+            name: "nonlinear_effects",
+            doc: "n(q, q̇) = C(q, q̇) q̇ + g(q).",
+            orders: 2,
+            shape: Shape::Vector(n),
+            roots: d.nonlinear_effects.clone(),
+        },
+    ];
+    if !d.mass_matrix_dot.is_empty() {
+        q.extend([
+            Quantity {
+                name: "mass_matrix_dot",
+                doc: "Ṁ(q, q̇) = dM/dt.",
+                orders: 2,
+                shape: Shape::Matrix(n, n),
+                roots: flat(&d.mass_matrix_dot),
+            },
+            Quantity {
+                name: "mass_matrix_ddot",
+                doc: "M̈(q, q̇, q̈) = d²M/dt².",
+                orders: 3,
+                shape: Shape::Matrix(n, n),
+                roots: flat(&d.mass_matrix_ddot),
+            },
+            Quantity {
+                name: "nonlinear_effects_dot",
+                doc: "ṅ(q, q̇, q̈) = dn/dt.",
+                orders: 3,
+                shape: Shape::Vector(n),
+                roots: d.nonlinear_effects_dot.clone(),
+            },
+            Quantity {
+                name: "nonlinear_effects_ddot",
+                doc: "n̈(q, q̇, q̈, q⁽³⁾) = d²n/dt².",
+                orders: 4,
+                shape: Shape::Vector(n),
+                roots: d.nonlinear_effects_ddot.clone(),
+            },
+        ]);
+    }
+    q
+}
+
+/// Statistics of a generated module.
+#[derive(Debug, Clone, Default)]
+pub struct ModuleStats {
+    /// (function, statements, flops)
+    pub functions: Vec<(String, usize, usize)>,
+}
+
+/// Checks that a robot name can be a Rust module name.
+pub fn module_ident(name: &str) -> Result<proc_macro2::Ident, String> {
+    syn::parse_str::<proc_macro2::Ident>(name)
+        .ok()
+        .filter(|_| !name.starts_with("r#"))
+        .ok_or_else(|| format!("robot name '{name}' is not a valid Rust module name (use letters, digits and _)"))
+}
+
+/// The `pub mod <robot> { … }` item for a model.
+pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStream, ModuleStats), String> {
+    let module = module_ident(&model.name)?;
+    // Expanding products of sums reaches sin/cos normal forms (short for small robots)
+    // but repeats shared factors (long for large ones): keep the cheaper of the two.
+    let lowered = EXPAND_LIMITS
+        .iter()
+        .map(|&expand_limit| {
+            let d = RigidDynamics::derive_with(
+                model,
+                DeriveOptions {
+                    expand_limit,
+                    ..DeriveOptions::default()
+                },
+            );
+            let progs: Vec<(Quantity, Program)> = quantities(&d)
+                .into_iter()
+                .map(|q| {
+                    let p = Program::lower(&d.pool, &q.roots);
+                    (q, p)
+                })
+                .collect();
+            let flops: usize = progs.iter().map(|(_, p)| p.flops()).sum();
+            (flops, progs)
+        })
+        .min_by_key(|(flops, _)| *flops)
+        .map(|(_, progs)| progs)
+        .ok_or("no expansion setting")?;
+    let n = model.dof();
+    let support = &opts.support;
+    let mut fns = Vec::new();
+    let mut stats = ModuleStats::default();
+    let mut trait_fns = Vec::new();
+    for (qty, program) in lowered {
+        stats
+            .functions
+            .push((qty.name.to_string(), program.stmts.len(), program.flops()));
+        let args: Vec<Arg> = (0..qty.orders).map(|order| Arg::Joints { order, dof: n }).collect();
+        let spec = FnSpec {
+            name: qty.name.to_string(),
+            doc: qty.doc.to_string(),
+            args,
+            shape: qty.shape,
+            program,
+        };
+        fns.push(emit::function(&spec, opts));
+        let name = format_ident!("{}", qty.name);
+        let params: Vec<_> = (0..qty.orders)
+            .map(|o| format_ident!("{}", emit::ARG_NAMES[o as usize]))
+            .collect();
+        let ret = match qty.shape {
+            Shape::Scalar => quote!(f64),
+            Shape::Vector(_) => quote!([f64; #n]),
+            Shape::Matrix(..) => quote!([[f64; #n]; #n]),
+            Shape::Tensor3(_) => quote!([[[f64; #n]; #n]; #n]),
+        };
+        trait_fns.push(quote! {
+            #[inline]
+            fn #name(#(#params: &[f64; #n]),*) -> #ret { #name(#(#params),*) }
+        });
+    }
+    let robot_name = &model.name;
+    let joint_names = model.joint_names();
+    let doc = format!(
+        " Dynamics of `{}` ({} joints: {}), generated by flexjoint from its robot description. Do not edit.",
+        model.name,
+        n,
+        joint_names.join(", ")
+    );
+    let tokens = quote! {
+        #[doc = #doc]
+        #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::too_many_arguments, clippy::unreadable_literal, clippy::neg_multiply)]
+        pub mod #module {
+            /// Number of joints.
+            pub const DOF: usize = #n;
+            /// Joint names, in model order (depth-first from the root).
+            pub const JOINT_NAMES: [&str; #n] = [#(#joint_names),*];
+            /// The robot, as a type implementing flexjoint's traits.
+            #[derive(Debug, Clone, Copy, Default)]
+            pub struct Robot;
+            impl #support::RigidDynamics<#n> for Robot {
+                const NAME: &'static str = #robot_name;
+                const JOINT_NAMES: [&'static str; #n] = JOINT_NAMES;
+                #(#trait_fns)*
+            }
+            #(#fns)*
+        }
+    };
+    Ok((tokens, stats))
+}
+
+/// A generated file holding the modules of several robots, formatted.
+pub fn robots_file(models: &[RobotModel], opts: &EmitOptions) -> Result<String, String> {
+    let mut items = Vec::new();
+    for m in models {
+        items.push(robot_module(m, opts)?.0);
+    }
+    Ok(emit::format_file(quote!(#(#items)*)))
+}

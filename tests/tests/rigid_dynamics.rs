@@ -1,0 +1,261 @@
+//! Generated code vs the symbolic interpreter vs the numeric reference (RNEA, CRBA),
+//! physical identities, and time derivatives vs finite differences (issue 3).
+
+use flexjoint_codegen::dynamics::{RigidDynamics as Symbolic, joint_env};
+use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
+use flexjoint_generated::RigidDynamics;
+use flexjoint_runtime::crba::{CrbaData, crba};
+use flexjoint_runtime::rnea::{RneaData, rnea};
+use flexjoint_tests::{Rng, flat, rel_err};
+
+const STATES: usize = 120;
+const TOL: f64 = 1e-10;
+
+fn model(name: &str) -> RobotModel {
+    RobotModel::load_dir(&builtin_descriptions_dir().join(name)).unwrap()
+}
+
+fn random_state<const N: usize>(rng: &mut Rng) -> ([f64; N], [f64; N], [f64; N], [f64; N]) {
+    (
+        rng.array(-3.0, 3.0),
+        rng.array(-2.0, 2.0),
+        rng.array(-5.0, 5.0),
+        rng.array(-10.0, 10.0),
+    )
+}
+
+/// generated = symbolic interpreter = numeric reference for M, g, n; the thesis's
+/// formulas (2.10) and n = C q̇ + g agree with the recursions.
+fn three_way<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
+    let m = model(name);
+    let sym = Symbolic::derive(&m);
+    let mut rd = RneaData::new(&m);
+    let mut cd = CrbaData::new(&m);
+    let mut rng = Rng::new(seed);
+    let mut worst = [0.0f64; 6];
+    for _ in 0..STATES {
+        let (q, qd, _, _) = random_state::<N>(&mut rng);
+        let gen_m = flat(&R::mass_matrix(&q));
+        let gen_g = R::gravity_torque(&q).to_vec();
+        let gen_n = R::nonlinear_effects(&q, &qd).to_vec();
+
+        let orders: [&[f64]; 2] = [&q, &qd];
+        let env = joint_env(&orders);
+        let p = &sym.pool;
+        let ids = |v: &Vec<Vec<flexjoint_codegen::sym::Id>>| v.iter().flatten().copied().collect::<Vec<_>>();
+        let sym_m = p.eval(&ids(&sym.mass_matrix), &env);
+        let sym_m_jac = p.eval(&ids(&sym.mass_matrix_jacobian), &env);
+        let sym_g = p.eval(&sym.gravity_torque, &env);
+        let sym_g_jac = p.eval(&sym.gravity_torque_jacobian, &env);
+        let sym_n = p.eval(&sym.nonlinear_effects, &env);
+        let sym_n_chr = p.eval(&sym.nonlinear_effects_christoffel, &env);
+
+        let num_m: Vec<f64> = crba(&m, &mut cd, &q).transpose().iter().copied().collect();
+        let num_g = rnea(&m, &mut rd, &q, &[0.0; N], &[0.0; N]).to_vec();
+        let num_n = rnea(&m, &mut rd, &q, &qd, &[0.0; N]).to_vec();
+
+        let errs = [
+            rel_err(&gen_m, &num_m).max(rel_err(&sym_m, &num_m)),
+            rel_err(&sym_m_jac, &num_m),
+            rel_err(&gen_g, &num_g).max(rel_err(&sym_g, &num_g)),
+            rel_err(&sym_g_jac, &num_g),
+            rel_err(&gen_n, &num_n).max(rel_err(&sym_n, &num_n)),
+            rel_err(&sym_n_chr, &num_n),
+        ];
+        for (w, e) in worst.iter_mut().zip(errs) {
+            *w = w.max(e);
+        }
+    }
+    let labels = [
+        "M (CRBA)",
+        "M (2.10)",
+        "g (RNEA)",
+        "g (Jᵀg₀)",
+        "n (RNEA)",
+        "n (C q̇ + g)",
+    ];
+    for (l, w) in labels.iter().zip(worst) {
+        assert!(w <= TOL, "{name}: {l} relative error {w:e} > {TOL:e}");
+    }
+}
+
+/// Ṁ = C + Cᵀ, Ṁ − 2C skew-symmetric, C from the Christoffel symbols, g = ∂U/∂q.
+fn identities<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
+    let mut rng = Rng::new(seed);
+    for _ in 0..STATES {
+        let (q, qd, _, _) = random_state::<N>(&mut rng);
+        let md = R::mass_matrix_dot(&q, &qd);
+        let c = R::coriolis_matrix(&q, &qd);
+        let chr = R::christoffel(&q);
+        let scale = flat(&md)
+            .iter()
+            .chain(flat(&c).iter())
+            .map(|x| x.abs())
+            .fold(1e-12, f64::max);
+        for i in 0..N {
+            for j in 0..N {
+                let sum = c[i][j] + c[j][i];
+                assert!(
+                    (md[i][j] - sum).abs() <= 1e-11 * scale,
+                    "{name}: Ṁ ≠ C + Cᵀ at ({i},{j})"
+                );
+                let s_ij = md[i][j] - 2.0 * c[i][j];
+                let s_ji = md[j][i] - 2.0 * c[j][i];
+                assert!(
+                    (s_ij + s_ji).abs() <= 1e-11 * scale,
+                    "{name}: Ṁ − 2C not skew at ({i},{j})"
+                );
+                let c_ij: f64 = (0..N).map(|k| chr[i][j][k] * qd[k]).sum();
+                assert!((c_ij - c[i][j]).abs() <= 1e-11 * scale, "{name}: C ≠ Σ c_ijk q̇_k");
+                for k in 0..N {
+                    assert_eq!(chr[i][j][k], chr[i][k][j], "c_ijk = c_ikj exactly");
+                }
+            }
+        }
+        // g = ∂U/∂q by central differences of the generated potential energy.
+        let g = R::gravity_torque(&q);
+        let h = 1e-5;
+        for k in 0..N {
+            let (mut qp, mut qm) = (q, q);
+            qp[k] += h;
+            qm[k] -= h;
+            let fd = (R::potential_energy(&qp) - R::potential_energy(&qm)) / (2.0 * h);
+            assert!(
+                (fd - g[k]).abs() <= 1e-6 * (1.0 + g[k].abs()),
+                "{name}: g[{k}] = {} but ∂U/∂q = {fd}",
+                g[k]
+            );
+        }
+    }
+}
+
+/// 4th-order central difference of f along t.
+fn ddt(f: impl Fn(f64) -> Vec<f64>, h: f64) -> Vec<f64> {
+    let (a, b, c, d) = (f(2.0 * h), f(h), f(-h), f(-2.0 * h));
+    (0..a.len())
+        .map(|i| (-a[i] + 8.0 * b[i] - 8.0 * c[i] + d[i]) / (12.0 * h))
+        .collect()
+}
+
+/// Ṁ, M̈, ṅ, n̈ against finite differences of the next-lower derivative along
+/// q(t) = q + q̇t + q̈t²/2 + q⁽³⁾t³/6 + q⁽⁴⁾t⁴/24.
+fn time_derivatives<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
+    let mut rng = Rng::new(seed);
+    let h = 1e-3;
+    for _ in 0..STATES {
+        let (q, qd, qdd, q3) = random_state::<N>(&mut rng);
+        let q4: [f64; N] = rng.array(-10.0, 10.0);
+        let at = |t: f64| -> [[f64; N]; 4] {
+            let mut s = [[0.0; N]; 4];
+            for k in 0..N {
+                s[0][k] = q[k] + qd[k] * t + qdd[k] * t * t / 2.0 + q3[k] * t.powi(3) / 6.0 + q4[k] * t.powi(4) / 24.0;
+                s[1][k] = qd[k] + qdd[k] * t + q3[k] * t * t / 2.0 + q4[k] * t.powi(3) / 6.0;
+                s[2][k] = qdd[k] + q3[k] * t + q4[k] * t * t / 2.0;
+                s[3][k] = q3[k] + q4[k] * t;
+            }
+            s
+        };
+        let checks: [(&str, Vec<f64>, Vec<f64>); 4] = [
+            (
+                "Ṁ",
+                flat(&R::mass_matrix_dot(&q, &qd)),
+                ddt(|t| flat(&R::mass_matrix(&at(t)[0])), h),
+            ),
+            (
+                "M̈",
+                flat(&R::mass_matrix_ddot(&q, &qd, &qdd)),
+                ddt(
+                    |t| {
+                        let s = at(t);
+                        flat(&R::mass_matrix_dot(&s[0], &s[1]))
+                    },
+                    h,
+                ),
+            ),
+            (
+                "ṅ",
+                R::nonlinear_effects_dot(&q, &qd, &qdd).to_vec(),
+                ddt(
+                    |t| {
+                        let s = at(t);
+                        R::nonlinear_effects(&s[0], &s[1]).to_vec()
+                    },
+                    h,
+                ),
+            ),
+            (
+                "n̈",
+                R::nonlinear_effects_ddot(&q, &qd, &qdd, &q3).to_vec(),
+                ddt(
+                    |t| {
+                        let s = at(t);
+                        R::nonlinear_effects_dot(&s[0], &s[1], &s[2]).to_vec()
+                    },
+                    h,
+                ),
+            ),
+        ];
+        for (label, exact, fd) in checks {
+            let e = rel_err(&exact, &fd);
+            assert!(e <= 1e-7, "{name}: {label} vs finite differences: relative error {e:e}");
+        }
+    }
+}
+
+macro_rules! robot_tests {
+    ($($robot:ident: $n:literal),*) => {$(
+        mod $robot {
+            use super::*;
+            use flexjoint_generated::$robot::Robot;
+            #[test]
+            fn generated_symbolic_and_numeric_agree() {
+                three_way::<Robot, $n>(stringify!($robot), 1);
+            }
+            #[test]
+            fn physical_identities_hold() {
+                identities::<Robot, $n>(stringify!($robot), 2);
+            }
+            #[test]
+            fn time_derivatives_match_finite_differences() {
+                time_derivatives::<Robot, $n>(stringify!($robot), 3);
+            }
+        }
+    )*};
+}
+
+robot_tests!(scara2: 2, rr_vertical: 2, scara4: 4, ur5: 6);
+
+#[test]
+fn hand_closed_forms_through_generated_code() {
+    use flexjoint_generated::{rr_vertical, scara2};
+    let mut rng = Rng::new(9);
+    for _ in 0..20 {
+        let q: [f64; 2] = rng.array(-3.0, 3.0);
+        let m = scara2::mass_matrix(&q);
+        let c2 = q[1].cos();
+        assert!((m[0][0] - (2.316 + 1.2 * c2)).abs() < 1e-12);
+        assert!((m[0][1] - (0.376 + 0.6 * c2)).abs() < 1e-12);
+        assert!((m[1][1] - 0.376).abs() < 1e-12);
+        assert_eq!(scara2::gravity_torque(&q), [0.0, 0.0]);
+        let g = rr_vertical::gravity_torque(&q);
+        let c12 = (q[0] + q[1]).cos();
+        assert!((g[0] + 9.81 * (2.25 * q[0].cos() + 0.5 * c12)).abs() < 1e-12);
+        assert!((g[1] + 9.81 * 0.5 * c12).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn comparison_notices_a_one_percent_inertia_error() {
+    let m = model("ur5");
+    let mut cd = CrbaData::new(&m);
+    let q = [0.3, -0.7, 1.1, 0.4, -0.2, 0.9];
+    let good = flexjoint_generated::ur5::mass_matrix(&q);
+    let num = crba(&m, &mut cd, &q).clone();
+    assert!(rel_err(&flat(&good), &num.transpose().iter().copied().collect::<Vec<_>>()) < TOL);
+    // One wrist inertia 1 % off must show far above the tolerance.
+    let mut m2 = m.clone();
+    m2.joints[3].body.inertia[(2, 2)] *= 1.01;
+    let mut cd2 = CrbaData::new(&m2);
+    let off = crba(&m2, &mut cd2, &q).clone();
+    assert!(rel_err(&flat(&good), &off.transpose().iter().copied().collect::<Vec<_>>()) > 1e-6);
+}
