@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod check;
+mod eval;
+mod numbers;
 
 #[derive(Parser)]
 #[command(
@@ -47,12 +49,85 @@ enum Command {
         #[command(flatten)]
         robot: RobotArg,
     },
+    /// Write a standalone crate with the robot's generated dynamics.
+    Generate {
+        /// A robot description folder or a built-in name.
+        #[arg(long)]
+        robot: String,
+        /// Output folder (refused when not empty, unless --force).
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace a non-empty output folder.
+        #[arg(long)]
+        force: bool,
+        /// How the crate depends on flexjoint-generated (default: a path to this checkout).
+        #[arg(long)]
+        support_dependency: Option<String>,
+    },
+    /// Evaluate M, g, C, Christoffel symbols, n and their time derivatives at one state (JSON).
+    Eval {
+        #[command(flatten)]
+        robot: RobotArg,
+        /// Joint positions, comma-separated (rad or m), model order.
+        #[arg(long, allow_hyphen_values = true)]
+        q: String,
+        /// Joint velocities (default zero).
+        #[arg(long, allow_hyphen_values = true)]
+        qd: Option<String>,
+        /// Joint accelerations (default zero).
+        #[arg(long, allow_hyphen_values = true)]
+        qdd: Option<String>,
+        /// Joint jerks (default zero).
+        #[arg(long, allow_hyphen_values = true)]
+        q3: Option<String>,
+        /// generated (built-in robots), symbolic (interpreter, any URDF) or numeric (RNEA/CRBA: M, g, n only).
+        #[arg(long)]
+        backend: Option<String>,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check { robot } => robot.load().map(|m| print!("{}", check::summary(&m))),
+        Command::Generate {
+            robot,
+            out,
+            force,
+            support_dependency,
+        } => generate(&robot, &out, force, support_dependency),
+        Command::Eval {
+            robot,
+            q,
+            qd,
+            qdd,
+            q3,
+            backend,
+        } => (|| {
+            let model = robot.load()?;
+            let n = model.dof();
+            let vec = |name: &str, v: &Option<String>| match v {
+                None => Ok(vec![0.0; n]),
+                Some(text) => numbers::list(name, text, n),
+            };
+            let state = eval::State {
+                q: numbers::list("--q", &q, n)?,
+                qd: vec("--qd", &qd)?,
+                qdd: vec("--qdd", &qdd)?,
+                q3: vec("--q3", &q3)?,
+            };
+            // Built-in robots default to their generated code, anything else to the interpreter.
+            let backend = backend.unwrap_or_else(|| {
+                if robot.urdf.is_some() {
+                    "symbolic".into()
+                } else {
+                    "generated".into()
+                }
+            });
+            let v = eval::run(&model, &backend, &state)?;
+            println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
+            Ok(())
+        })(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -61,4 +136,17 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn generate(robot: &str, out: &std::path::Path, force: bool, support: Option<String>) -> Result<(), String> {
+    let model = RobotModel::load_dir(&resolve_robot(robot)?).map_err(|e| e.to_string())?;
+    let support = support.unwrap_or_else(|| {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated");
+        let p = p.canonicalize().unwrap_or(p);
+        format!("path = {:?}", p.display().to_string())
+    });
+    let files = flexjoint_codegen::scaffold::standalone_crate(&model, &support)?;
+    flexjoint_codegen::scaffold::write_crate(out, &files, force)?;
+    eprintln!("wrote the crate for '{}' to {}", model.name, out.display());
+    Ok(())
 }

@@ -380,9 +380,10 @@ pub fn joint_env<'a>(orders: &'a [&'a [f64]]) -> impl Fn(Symbol) -> f64 + 'a {
 
 /// Copies the upper triangle onto the lower one.
 fn mirror_upper(m: &mut [Vec<Id>]) {
-    for r in 0..m.len() {
-        for s in 0..r {
-            m[r][s] = m[s][r];
+    for r in 1..m.len() {
+        let (upper, lower) = m.split_at_mut(r);
+        for (s, row) in upper.iter().enumerate() {
+            lower[0][s] = row[r];
         }
     }
 }

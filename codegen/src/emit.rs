@@ -54,12 +54,21 @@ impl Shape {
         self.len() == 0
     }
 
-    fn ty(self) -> TokenStream {
+    pub fn ty(self) -> TokenStream {
         match self {
             Shape::Scalar => quote!(f64),
-            Shape::Vector(n) => quote!([f64; #n]),
-            Shape::Matrix(r, c) => quote!([[f64; #c]; #r]),
-            Shape::Tensor3(n) => quote!([[[f64; #n]; #n]; #n]),
+            Shape::Vector(n) => {
+                let n = int(n);
+                quote!([f64; #n])
+            }
+            Shape::Matrix(r, c) => {
+                let (r, c) = (int(r), int(c));
+                quote!([[f64; #c]; #r])
+            }
+            Shape::Tensor3(n) => {
+                let n = int(n);
+                quote!([[[f64; #n]; #n]; #n])
+            }
         }
     }
 
@@ -99,6 +108,11 @@ pub struct FnSpec {
     pub args: Vec<Arg>,
     pub shape: Shape,
     pub program: Program,
+}
+
+/// An unsuffixed integer literal (`2`, not `2usize`).
+pub fn int(n: usize) -> proc_macro2::Literal {
+    proc_macro2::Literal::usize_unsuffixed(n)
 }
 
 fn join_mul(items: &[TokenStream]) -> TokenStream {
@@ -264,6 +278,7 @@ impl Ctx<'_> {
                     } else {
                         format_ident!("_{}", name)
                     };
+                    let dof = int(*dof);
                     params.push(quote!(#pname: &[f64; #dof]));
                     if any {
                         let pats = used.iter().enumerate().map(|(j, u)| {
@@ -278,7 +293,6 @@ impl Ctx<'_> {
                     }
                 }
                 Arg::Params { name, params: ps } => {
-                    let len = ps.len();
                     let used: Vec<bool> = ps.iter().map(|k| leaves.contains(&Leaf::Param(*k))).collect();
                     let any = used.iter().any(|u| *u);
                     let pname = if any || all_named {
@@ -286,6 +300,7 @@ impl Ctx<'_> {
                     } else {
                         format_ident!("_{}", name)
                     };
+                    let len = int(ps.len());
                     params.push(quote!(#pname: &[f64; #len]));
                     if any {
                         let pats = ps.iter().zip(&used).map(|(k, u)| {
@@ -317,7 +332,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
     }
     let prog = &spec.program;
     let name = format_ident!("{}", spec.name);
-    let doc = &spec.doc;
+    let doc = format!(" {}", spec.doc);
     let ret = spec.shape.ty();
     let names: Vec<Ident> = prog.stmts.iter().map(|s| format_ident!("{}", s.name)).collect();
 
@@ -399,7 +414,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
             }
         }
     }
-    let w_len = n_slots.max(1);
+    let w_len = int(n_slots.max(1));
     let support = &opts.support;
     let mut parts = Vec::new();
     let mut calls = Vec::new();
@@ -409,7 +424,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
                 let id = &names[k];
                 quote!(#id)
             } else {
-                let s = slot[k];
+                let s = int(slot[k]);
                 quote!(w[#s])
             }
         };
@@ -429,7 +444,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
             let e = ctx.expr(&prog.stmts[k].expr);
             let id = &names[k];
             if last_use[k] > c {
-                let s = slot[k];
+                let s = int(slot[k]);
                 quote!(let #id = #e; w[#s] = #id;)
             } else {
                 quote!(let #id = #e;)
@@ -452,7 +467,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
         calls.push(quote!(#part(#(#arg_names,)* &mut w);));
     }
     let temp_ref = |k: usize| {
-        let s = slot[k];
+        let s = int(slot[k]);
         quote!(w[#s])
     };
     let ctx = Ctx {

@@ -10,6 +10,7 @@ pub mod error;
 pub mod generate;
 pub mod lower;
 pub mod model;
+pub mod scaffold;
 pub mod sym;
 pub mod table;
 pub mod urdf;

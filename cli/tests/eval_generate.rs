@@ -1,0 +1,120 @@
+//! `flexjoint eval` and `flexjoint generate` from the command line.
+
+use serde_json::Value;
+use std::process::Command;
+
+fn flexjoint(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_flexjoint"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn eval(backend: &str) -> Value {
+    let (ok, out, err) = flexjoint(&[
+        "eval",
+        "--robot",
+        "ur5",
+        "--q",
+        "0.1,-0.4,0.8,0.3,-1.2,0.5",
+        "--qd",
+        "0.5,-0.3,0.2,1.0,-0.7,0.4",
+        "--backend",
+        backend,
+    ]);
+    assert!(ok, "{err}");
+    serde_json::from_str(&out).expect("JSON")
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    match v {
+        Value::Array(a) => a.iter().flat_map(numbers).collect(),
+        Value::Number(n) => vec![n.as_f64().unwrap()],
+        other => panic!("not numeric: {other}"),
+    }
+}
+
+#[test]
+fn three_backends_agree_on_m_g_n() {
+    let (gen_, sym, num) = (eval("generated"), eval("symbolic"), eval("numeric"));
+    assert_eq!(gen_["joints"][0], "shoulder_pan_joint");
+    for key in ["M", "g", "n"] {
+        let (a, b, c) = (numbers(&gen_[key]), numbers(&sym[key]), numbers(&num[key]));
+        let scale = c.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        for ((x, y), z) in a.iter().zip(&b).zip(&c) {
+            assert!(
+                (x - z).abs() <= 1e-10 * scale && (y - z).abs() <= 1e-10 * scale,
+                "{key}: {x} {y} {z}"
+            );
+        }
+    }
+    for key in ["C", "christoffel", "M_dot", "M_ddot", "n_dot", "n_ddot"] {
+        assert_eq!(numbers(&gen_[key]).len(), numbers(&sym[key]).len(), "{key}");
+        assert!(num[key].is_null(), "numeric backend has no {key}");
+    }
+    assert_eq!(numbers(&gen_["christoffel"]).len(), 216);
+}
+
+#[test]
+fn bad_numbers_and_counts_are_errors() {
+    let (ok, _, err) = flexjoint(&["eval", "--robot", "scara2", "--q", "0.1,abc"]);
+    assert!(!ok && err.contains("--q: `abc` is not a number"), "{err}");
+    let (ok, _, err) = flexjoint(&["eval", "--robot", "scara2", "--q", "0.1"]);
+    assert!(
+        !ok && err.contains("--q has 1 value(s); the robot has 2 joint(s)"),
+        "{err}"
+    );
+    let (ok, _, err) = flexjoint(&["eval", "--robot", "scara2", "--q", "0,0", "--backend", "magic"]);
+    assert!(!ok && err.contains("unknown backend 'magic'"), "{err}");
+}
+
+#[test]
+fn a_bare_urdf_defaults_to_the_interpreter() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("pendulum.urdf");
+    std::fs::write(
+        &p,
+        r#"<robot name="p"><link name="b"/><joint name="j" type="continuous"><parent link="b"/><child link="l"/><axis xyz="0 1 0"/></joint>
+        <link name="l"><inertial><origin xyz="1 0 0"/><mass value="2"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link></robot>"#,
+    )
+    .unwrap();
+    let (ok, out, err) = flexjoint(&["eval", "--urdf", p.to_str().unwrap(), "--q", "0.3"]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    // Point mass 2 kg at 1 m: M = 2, g = −m g₀ l cos q (rotation about +y lowers +x).
+    assert!((numbers(&v["M"])[0] - 2.0).abs() < 1e-12);
+    assert!((numbers(&v["g"])[0] + 2.0 * 9.81 * 0.3f64.cos()).abs() < 1e-12);
+    let (ok, _, err) = flexjoint(&[
+        "eval",
+        "--urdf",
+        p.to_str().unwrap(),
+        "--q",
+        "0.3",
+        "--backend",
+        "generated",
+    ]);
+    assert!(!ok && err.contains("has no built-in generated code"), "{err}");
+}
+
+#[test]
+fn generate_writes_a_crate_and_refuses_to_overwrite() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("scara2-dyn");
+    let (ok, _, err) = flexjoint(&["generate", "--robot", "scara2", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let lib = std::fs::read_to_string(out.join("src/lib.rs")).unwrap();
+    assert!(
+        lib.contains("pub fn mass_matrix(q: &[f64; 2]) -> [[f64; 2]; 2]"),
+        "{lib}"
+    );
+    assert!(out.join("Cargo.toml").is_file() && out.join("README.md").is_file());
+    std::fs::write(out.join("mine.txt"), "user data").unwrap();
+    let (ok, _, err) = flexjoint(&["generate", "--robot", "scara2", "--out", out.to_str().unwrap()]);
+    assert!(!ok && err.contains("is not empty; pass --force"), "{err}");
+    assert_eq!(std::fs::read_to_string(out.join("mine.txt")).unwrap(), "user data");
+}
