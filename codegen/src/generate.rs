@@ -192,7 +192,7 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
     );
     let tokens = quote! {
         #[doc = #doc]
-        #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::too_many_arguments, clippy::unreadable_literal, clippy::neg_multiply)]
+        #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::too_many_arguments, clippy::unreadable_literal, clippy::neg_multiply, clippy::let_and_return)]
         pub mod #module {
             /// Number of joints.
             pub const DOF: usize = #n;
