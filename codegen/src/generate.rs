@@ -181,6 +181,12 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
             fn #name(#(#params: &[f64; #n]),*) -> #ret { #name(#(#params),*) }
         });
     }
+    let solve = crate::solve::solve_mass_matrix(model.dof());
+    trait_fns.push(quote! {
+        #[inline]
+        fn solve_mass_matrix(m: &[[f64; #n]; #n], b: &[f64; #n]) -> Option<[f64; #n]> { solve_mass_matrix(m, b) }
+    });
+    let elastic = elastic_impl(model, support);
     let robot_name = &model.name;
     let fingerprint = proc_macro2::Literal::u64_unsuffixed(model_fingerprint(model));
     let joint_names = model.joint_names();
@@ -209,6 +215,8 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
                 #(#trait_fns)*
             }
             #(#fns)*
+            #solve
+            #elastic
         }
     };
     Ok((tokens, stats))
@@ -243,4 +251,56 @@ pub fn model_fingerprint(model: &RobotModel) -> u64 {
     text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
     })
+}
+
+/// Table constants and the `ElasticDynamics` impl, for a robot with a transmission table.
+fn elastic_impl(model: &RobotModel, support: &TokenStream) -> TokenStream {
+    let Some(ts) = &model.transmissions else {
+        return TokenStream::new();
+    };
+    let n = emit::int(model.dof());
+    let arr = |f: &dyn Fn(&crate::Transmission) -> f64| {
+        let v = ts.iter().map(|t| emit::float(f(t)));
+        quote!([#(#v),*])
+    };
+    let gear = arr(&|t| t.gear_ratio);
+    let b = arr(&|t| t.reflected_rotor_inertia());
+    let k = arr(&|t| t.stiffness);
+    let dml = arr(&|t| t.transmission_damping);
+    let dl = arr(&|t| t.link_damping);
+    let dm = arr(&|t| t.reflected_motor_damping());
+    let kt = arr(&|t| t.torque_constant);
+    let fmax = arr(&|t| t.friction_max);
+    let wf = arr(&|t| t.friction_speed);
+    quote! {
+        /// Gear ratios k_r.
+        pub const GEAR_RATIO: [f64; #n] = #gear;
+        /// B = diag(I_m k_r²) (2.29), link side.
+        pub const ROTOR_INERTIA: [f64; #n] = #b;
+        /// K, link side.
+        pub const STIFFNESS: [f64; #n] = #k;
+        /// D_ml, on θ̇ − q̇.
+        pub const TRANSMISSION_DAMPING: [f64; #n] = #dml;
+        /// D_l, on q̇.
+        pub const LINK_DAMPING: [f64; #n] = #dl;
+        /// D_m = d_m k_r², link side.
+        pub const MOTOR_DAMPING: [f64; #n] = #dm;
+        /// K_t [N m/A].
+        pub const TORQUE_CONSTANT: [f64; #n] = #kt;
+        /// f_max [N m] at the motor shaft (5.2).
+        pub const FRICTION_MAX: [f64; #n] = #fmax;
+        /// ω_f [rad/s] at the motor shaft (5.2).
+        pub const FRICTION_SPEED: [f64; #n] = #wf;
+        impl #support::ElasticDynamics<#n> for Robot {
+            const GEAR_RATIO: [f64; #n] = GEAR_RATIO;
+            const ROTOR_INERTIA: [f64; #n] = ROTOR_INERTIA;
+            const STIFFNESS: [f64; #n] = STIFFNESS;
+            const TRANSMISSION_DAMPING: [f64; #n] = TRANSMISSION_DAMPING;
+            const LINK_DAMPING: [f64; #n] = LINK_DAMPING;
+            const MOTOR_DAMPING: [f64; #n] = MOTOR_DAMPING;
+            const TORQUE_CONSTANT: [f64; #n] = TORQUE_CONSTANT;
+            const FRICTION_MAX: [f64; #n] = FRICTION_MAX;
+            const FRICTION_SPEED: [f64; #n] = FRICTION_SPEED;
+        }
+    }
 }

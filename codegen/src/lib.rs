@@ -11,6 +11,7 @@ pub mod generate;
 pub mod lower;
 pub mod model;
 pub mod scaffold;
+pub mod solve;
 pub mod sym;
 pub mod table;
 pub mod urdf;

@@ -33,6 +33,9 @@ pub mod math {
     }
 }
 
+pub mod elastic;
+pub use elastic::{ElasticDynamics, LawError, LawOutput};
+
 /// Closed-form rigid-body dynamics of an `N`-joint robot (SPEC-NOTES section 2).
 ///
 /// Arguments are joint positions `q`, velocities `qd`, accelerations `qdd` and jerks `qddd`
@@ -58,6 +61,8 @@ pub trait RigidDynamics<const N: usize> {
     fn mass_matrix_ddot(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [[f64; N]; N];
     /// ṅ.
     fn nonlinear_effects_dot(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N];
+    /// Solves M(q) x = b (unrolled LDLᵀ); `None` when M is not positive definite.
+    fn solve_mass_matrix(m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]>;
     /// n̈.
     fn nonlinear_effects_ddot(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N];
 }

@@ -1,8 +1,15 @@
-//! flexjoint's runtime: numeric reference algorithms, simulation and control on top
-//! of the generated dynamics.
+//! flexjoint's runtime: numeric reference algorithms, plants, integrators, simulation and
+//! control on top of the generated dynamics.
 
+pub mod control;
 pub mod crba;
+pub mod dynamics;
+pub mod integrate;
 pub mod kinematics;
+pub mod outer;
+pub mod plant;
 pub mod rnea;
+pub mod sim;
+pub mod trajectory;
 
-pub use flexjoint_generated::RigidDynamics;
+pub use flexjoint_generated::{ElasticDynamics, RigidDynamics};

@@ -107,8 +107,8 @@ fn identities<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
                 );
                 let c_ij: f64 = (0..N).map(|k| chr[i][j][k] * qd[k]).sum();
                 assert!((c_ij - c[i][j]).abs() <= 1e-11 * scale, "{name}: C ≠ Σ c_ijk q̇_k");
-                for k in 0..N {
-                    assert_eq!(chr[i][j][k], chr[i][k][j], "c_ijk = c_ikj exactly");
+                for (k, c_ijk) in chr[i][j].iter().enumerate() {
+                    assert_eq!(*c_ijk, chr[i][k][j], "c_ijk = c_ikj exactly");
                 }
             }
         }
@@ -258,4 +258,138 @@ fn comparison_notices_a_one_percent_inertia_error() {
     let mut cd2 = CrbaData::new(&m2);
     let off = crba(&m2, &mut cd2, &q).clone();
     assert!(rel_err(&flat(&good), &off.transpose().iter().copied().collect::<Vec<_>>()) > 1e-6);
+}
+
+fn solve_matches_nalgebra<R: RigidDynamics<N>, const N: usize>(seed: u64) {
+    let mut rng = Rng::new(seed);
+    for _ in 0..50 {
+        let q: [f64; N] = rng.array(-3.0, 3.0);
+        let b: [f64; N] = rng.array(-10.0, 10.0);
+        let m = R::mass_matrix(&q);
+        let x = R::solve_mass_matrix(&m, &b).expect("M is positive definite");
+        let mm = nalgebra::SMatrix::<f64, N, N>::from_fn(|i, j| m[i][j]);
+        let want = mm
+            .cholesky()
+            .unwrap()
+            .solve(&nalgebra::SVector::<f64, N>::from_fn(|i, _| b[i]));
+        let e = rel_err(&x, want.as_slice());
+        assert!(e < 1e-10, "solve_mass_matrix: relative error {e:e}");
+    }
+    // Not positive definite: a clear None, not garbage.
+    let mut bad = R::mass_matrix(&[0.1; N]);
+    bad[N - 1][N - 1] = -1.0;
+    assert_eq!(R::solve_mass_matrix(&bad, &[1.0; N]), None);
+    let mut nan = R::mass_matrix(&[0.1; N]);
+    nan[0][0] = f64::NAN;
+    assert_eq!(R::solve_mass_matrix(&nan, &[1.0; N]), None);
+}
+
+#[test]
+fn unrolled_ldlt_solves_like_cholesky() {
+    solve_matches_nalgebra::<flexjoint_generated::scara2::Robot, 2>(41);
+    solve_matches_nalgebra::<flexjoint_generated::scara4::Robot, 4>(42);
+    solve_matches_nalgebra::<flexjoint_generated::ur5::Robot, 6>(43);
+}
+
+/// Every generated function equals the interpreter on the same expressions, entry by entry
+/// (this covers the emission, including bodies split into parts).
+fn generated_equals_interpreter<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
+    let m = model(name);
+    let sym = Symbolic::derive(&m);
+    let p = &sym.pool;
+    let ids = |v: &Vec<Vec<flexjoint_codegen::sym::Id>>| v.iter().flatten().copied().collect::<Vec<_>>();
+    let mut rng = Rng::new(seed);
+    for _ in 0..20 {
+        let (q, qd, qdd, q3) = random_state::<N>(&mut rng);
+        let orders: [&[f64]; 4] = [&q, &qd, &qdd, &q3];
+        let env = joint_env(&orders);
+        let pairs: [(&str, Vec<f64>, Vec<f64>); 6] = [
+            (
+                "Ṁ",
+                flat(&R::mass_matrix_dot(&q, &qd)),
+                p.eval(&ids(&sym.mass_matrix_dot), &env),
+            ),
+            (
+                "M̈",
+                flat(&R::mass_matrix_ddot(&q, &qd, &qdd)),
+                p.eval(&ids(&sym.mass_matrix_ddot), &env),
+            ),
+            (
+                "ṅ",
+                R::nonlinear_effects_dot(&q, &qd, &qdd).to_vec(),
+                p.eval(&sym.nonlinear_effects_dot, &env),
+            ),
+            (
+                "n̈",
+                R::nonlinear_effects_ddot(&q, &qd, &qdd, &q3).to_vec(),
+                p.eval(&sym.nonlinear_effects_ddot, &env),
+            ),
+            (
+                "C",
+                flat(&R::coriolis_matrix(&q, &qd)),
+                p.eval(&ids(&sym.coriolis_matrix), &env),
+            ),
+            (
+                "n",
+                R::nonlinear_effects(&q, &qd).to_vec(),
+                p.eval(&sym.nonlinear_effects, &env),
+            ),
+        ];
+        for (label, a, b) in pairs {
+            for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-10 * y.abs().max(1e-6),
+                    "{name}: {label}[{k}]: generated {x} vs interpreter {y}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn generated_code_equals_the_interpreter_entrywise() {
+    generated_equals_interpreter::<flexjoint_generated::scara2::Robot, 2>("scara2", 51);
+    generated_equals_interpreter::<flexjoint_generated::scara4::Robot, 4>("scara4", 52);
+    generated_equals_interpreter::<flexjoint_generated::ur5::Robot, 6>("ur5", 53);
+}
+
+/// d/dt of the thesis's (2.10) M and of n = C q̇ + g (an independent DAG) equal the
+/// emitted Ṁ, M̈, ṅ, n̈ entry by entry, each entry to its own scale.
+#[test]
+fn independent_derivations_agree_on_time_derivatives_entrywise() {
+    let m = model("ur5");
+    let mut sym = Symbolic::derive(&m);
+    let n = sym.dof;
+    let p = &mut sym.pool;
+    let mj: Vec<_> = sym.mass_matrix_jacobian.iter().flatten().copied().collect();
+    let mj_d: Vec<_> = mj.iter().map(|&e| p.time_derivative(e)).collect();
+    let mj_dd: Vec<_> = mj_d.iter().map(|&e| p.time_derivative(e)).collect();
+    let nc_d: Vec<_> = sym
+        .nonlinear_effects_christoffel
+        .iter()
+        .map(|&e| p.time_derivative(e))
+        .collect();
+    let nc_dd: Vec<_> = nc_d.iter().map(|&e| p.time_derivative(e)).collect();
+    let md: Vec<_> = sym.mass_matrix_dot.iter().flatten().copied().collect();
+    let mdd: Vec<_> = sym.mass_matrix_ddot.iter().flatten().copied().collect();
+    let mut rng = Rng::new(61);
+    let mut worst: f64 = 0.0;
+    for _ in 0..20 {
+        let (q, qd, qdd, q3) = random_state::<6>(&mut rng);
+        let orders: [&[f64]; 4] = [&q, &qd, &qdd, &q3];
+        let env = joint_env(&orders);
+        for (a, b) in [
+            (&mj_d, &md),
+            (&mj_dd, &mdd),
+            (&nc_d, &sym.nonlinear_effects_dot),
+            (&nc_dd, &sym.nonlinear_effects_ddot),
+        ] {
+            let (x, y) = (p.eval(a, &env), p.eval(b, &env));
+            for (xi, yi) in x.iter().zip(&y) {
+                worst = worst.max((xi - yi).abs() / yi.abs().max(1e-9));
+            }
+        }
+    }
+    assert_eq!(n, 6);
+    assert!(worst < 1e-9, "worst entrywise relative difference {worst:e}");
 }

@@ -1,0 +1,123 @@
+//! Controllers for the simulation loop: feedback linearization with a pole-placed outer
+//! loop, and a joint PD on the motor side.
+
+use crate::outer::{chain_control, chain_gains};
+use crate::plant::State;
+use crate::sim::Controller;
+use crate::trajectory::Reference;
+use flexjoint_generated::ElasticDynamics;
+use std::marker::PhantomData;
+
+/// Which feedback-linearization law (SPEC-NOTES §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Law {
+    /// (3.8), q⁽⁴⁾ = v.
+    Elastic,
+    /// (3.24) corrected, q⁽⁴⁾ = v.
+    DirectDamped,
+    /// (3.30) corrected, q⁽³⁾ = v.
+    RelativeDamped,
+    /// (5.1) smooth part, q⁽³⁾ = v.
+    Ejm,
+}
+
+impl Law {
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "elastic" => Law::Elastic,
+            "direct-damped" => Law::DirectDamped,
+            "relative-damped" => Law::RelativeDamped,
+            "ejm" => Law::Ejm,
+            other => {
+                return Err(format!(
+                    "unknown law '{other}' (elastic, direct-damped, relative-damped, ejm)"
+                ));
+            }
+        })
+    }
+
+    /// Relative degree r: q⁽ʳ⁾ = v.
+    pub fn relative_degree(self) -> usize {
+        match self {
+            Law::Elastic | Law::DirectDamped => 4,
+            Law::RelativeDamped | Law::Ejm => 3,
+        }
+    }
+
+    /// τ for the measured state, with the outer loop `outer(q̈, q⁽³⁾) → v`.
+    pub fn torque<R: ElasticDynamics<N>, const N: usize>(
+        self,
+        x: &State<N>,
+        outer: impl FnOnce(&[f64; N], &[f64; N]) -> [f64; N],
+        friction_feedforward: bool,
+    ) -> Result<flexjoint_generated::LawOutput<N>, flexjoint_generated::LawError> {
+        let (q, qd, th, thd) = (&x.q, &x.qd, &x.theta, &x.thetad);
+        match self {
+            Law::Elastic => R::elastic_law_state(q, qd, th, thd, outer),
+            Law::DirectDamped => R::direct_damped_law_state(q, qd, th, thd, outer),
+            Law::RelativeDamped => R::relative_damped_law_state(q, qd, th, thd, outer),
+            Law::Ejm => R::ejm_law_state(q, qd, th, thd, outer, friction_feedforward),
+        }
+    }
+}
+
+/// Feedback linearization tracking a reference; outputs the link-side torque τ.
+pub struct FeedbackLinearization<R, Ref, const N: usize> {
+    pub law: Law,
+    pub gains: Vec<f64>,
+    pub reference: Ref,
+    pub friction_feedforward: bool,
+    _robot: PhantomData<R>,
+}
+
+impl<R: ElasticDynamics<N>, Ref: Reference<N>, const N: usize> FeedbackLinearization<R, Ref, N> {
+    /// `poles`: r negative reals for the error dynamics (r = the law's relative degree).
+    pub fn new(law: Law, poles: &[f64], reference: Ref) -> Result<Self, String> {
+        if poles.len() != law.relative_degree() {
+            return Err(format!(
+                "the {law:?} law needs {} poles, got {}",
+                law.relative_degree(),
+                poles.len()
+            ));
+        }
+        Ok(FeedbackLinearization {
+            law,
+            gains: chain_gains(poles)?,
+            reference,
+            friction_feedforward: false,
+            _robot: PhantomData,
+        })
+    }
+}
+
+impl<R: ElasticDynamics<N>, Ref: Reference<N>, const N: usize> Controller<N> for FeedbackLinearization<R, Ref, N> {
+    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], String> {
+        let yd = self.reference.eval(t);
+        let gains = &self.gains;
+        let out = self
+            .law
+            .torque::<R, N>(
+                x,
+                |qdd, q3| chain_control(gains, &yd, &[x.q, x.qd, *qdd, *q3]),
+                self.friction_feedforward,
+            )
+            .map_err(|e| e.to_string())?;
+        Ok(out.tau)
+    }
+}
+
+/// Decentralized PD on the motor position with gravity-free set point: τ = Kp(q_d − θ) + Kd(q̇_d − θ̇).
+pub struct MotorPd<Ref, const N: usize> {
+    pub kp: [f64; N],
+    pub kd: [f64; N],
+    pub reference: Ref,
+}
+
+impl<Ref: Reference<N>, const N: usize> Controller<N> for MotorPd<Ref, N> {
+    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], String> {
+        let yd = self.reference.eval(t);
+        Ok(std::array::from_fn(|i| {
+            self.kp[i] * (yd[0][i] - x.theta[i]) + self.kd[i] * (yd[1][i] - x.thetad[i])
+        }))
+    }
+}

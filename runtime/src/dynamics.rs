@@ -1,0 +1,146 @@
+//! Where a plant gets M, n, U and the drive constants: generated code, or the numeric
+//! reference on any model (for example one with perturbed masses).
+
+use crate::crba::{CrbaData, crba};
+use crate::kinematics::{KinematicsData, forward_kinematics};
+use crate::rnea::{RneaData, rnea};
+use flexjoint_codegen::RobotModel;
+use flexjoint_generated::{ElasticDynamics, RigidDynamics};
+use std::cell::RefCell;
+use std::marker::PhantomData;
+
+/// Rigid-body dynamics a plant integrates.
+pub trait Dynamics<const N: usize> {
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N];
+    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N];
+    fn potential_energy(&self, q: &[f64; N]) -> f64;
+    /// M x = b; `None` when M is not positive definite.
+    fn solve(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]>;
+}
+
+/// A robot's generated code.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Generated<R>(PhantomData<R>);
+
+impl<R> Generated<R> {
+    pub fn new() -> Self {
+        Generated(PhantomData)
+    }
+}
+
+impl<R: RigidDynamics<N>, const N: usize> Dynamics<N> for Generated<R> {
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
+        R::mass_matrix(q)
+    }
+    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+        R::nonlinear_effects(q, qd)
+    }
+    fn potential_energy(&self, q: &[f64; N]) -> f64 {
+        R::potential_energy(q)
+    }
+    fn solve(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
+        R::solve_mass_matrix(m, b)
+    }
+}
+
+/// The numeric reference (CRBA, RNEA) on a model. Allocates nothing per call.
+#[derive(Debug)]
+pub struct Numeric {
+    pub model: RobotModel,
+    crba: RefCell<CrbaData>,
+    rnea: RefCell<RneaData>,
+    kin: RefCell<KinematicsData>,
+}
+
+impl Numeric {
+    pub fn new(model: RobotModel) -> Self {
+        Numeric {
+            crba: RefCell::new(CrbaData::new(&model)),
+            rnea: RefCell::new(RneaData::new(&model)),
+            kin: RefCell::new(KinematicsData::new(&model)),
+            model,
+        }
+    }
+}
+
+impl<const N: usize> Dynamics<N> for Numeric {
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
+        let mut d = self.crba.borrow_mut();
+        let m = crba(&self.model, &mut d, q);
+        std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+    }
+    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+        let mut d = self.rnea.borrow_mut();
+        let t = rnea(&self.model, &mut d, q, qd, &[0.0; N]);
+        std::array::from_fn(|i| t[i])
+    }
+    fn potential_energy(&self, q: &[f64; N]) -> f64 {
+        let mut k = self.kin.borrow_mut();
+        forward_kinematics(&self.model, &mut k, q);
+        -self
+            .model
+            .joints
+            .iter()
+            .zip(&k.com)
+            .map(|(j, c)| j.body.mass * self.model.gravity.dot(c))
+            .sum::<f64>()
+    }
+    fn solve(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
+        let mm = nalgebra::SMatrix::<f64, N, N>::from_fn(|i, j| m[i][j]);
+        let x = mm.cholesky()?.solve(&nalgebra::SVector::<f64, N>::from_fn(|i, _| b[i]));
+        Some(std::array::from_fn(|i| x[i]))
+    }
+}
+
+/// Drive constants, link side (SPEC-NOTES section 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive<const N: usize> {
+    pub gear_ratio: [f64; N],
+    /// B = I_m k_r².
+    pub rotor_inertia: [f64; N],
+    pub stiffness: [f64; N],
+    pub transmission_damping: [f64; N],
+    pub link_damping: [f64; N],
+    /// D_m = d_m k_r².
+    pub motor_damping: [f64; N],
+    pub torque_constant: [f64; N],
+    pub friction_max: [f64; N],
+    pub friction_speed: [f64; N],
+}
+
+impl<const N: usize> Drive<N> {
+    /// The constants a generated robot was built with.
+    pub fn of<R: ElasticDynamics<N>>() -> Self {
+        Drive {
+            gear_ratio: R::GEAR_RATIO,
+            rotor_inertia: R::ROTOR_INERTIA,
+            stiffness: R::STIFFNESS,
+            transmission_damping: R::TRANSMISSION_DAMPING,
+            link_damping: R::LINK_DAMPING,
+            motor_damping: R::MOTOR_DAMPING,
+            torque_constant: R::TORQUE_CONSTANT,
+            friction_max: R::FRICTION_MAX,
+            friction_speed: R::FRICTION_SPEED,
+        }
+    }
+
+    /// From a model's table; an error when it has none or its size is not N.
+    pub fn from_model(model: &RobotModel) -> Result<Self, String> {
+        let ts = model.require_transmissions()?;
+        if ts.len() != N {
+            return Err(format!("robot '{}' has {} joints, expected {N}", model.name, ts.len()));
+        }
+        let f = |g: &dyn Fn(&flexjoint_codegen::Transmission) -> f64| std::array::from_fn(|i| g(&ts[i]));
+        Ok(Drive {
+            gear_ratio: f(&|t| t.gear_ratio),
+            rotor_inertia: f(&|t| t.reflected_rotor_inertia()),
+            stiffness: f(&|t| t.stiffness),
+            transmission_damping: f(&|t| t.transmission_damping),
+            link_damping: f(&|t| t.link_damping),
+            motor_damping: f(&|t| t.reflected_motor_damping()),
+            torque_constant: f(&|t| t.torque_constant),
+            friction_max: f(&|t| t.friction_max),
+            friction_speed: f(&|t| t.friction_speed),
+        })
+    }
+}
