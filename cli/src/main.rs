@@ -7,7 +7,9 @@ use std::process::ExitCode;
 
 mod check;
 mod eval;
+mod fl;
 mod numbers;
+mod output;
 
 #[derive(Parser)]
 #[command(
@@ -84,6 +86,70 @@ enum Command {
         #[arg(long)]
         backend: Option<String>,
     },
+    /// Evaluate a feedback-linearization law at a measured state (JSON: tau, qdd, q3).
+    Fl {
+        /// A built-in robot (name or folder).
+        #[arg(long)]
+        robot: String,
+        /// elastic | direct-damped | relative-damped | ejm
+        #[arg(long)]
+        law: String,
+        #[arg(long, allow_hyphen_values = true)]
+        q: String,
+        #[arg(long, allow_hyphen_values = true)]
+        qd: Option<String>,
+        /// Motor angles, link side (default θ = q).
+        #[arg(long, allow_hyphen_values = true)]
+        theta: Option<String>,
+        #[arg(long, allow_hyphen_values = true)]
+        thetad: Option<String>,
+        /// The new input v (q⁽⁴⁾ or q⁽³⁾ to achieve).
+        #[arg(long, allow_hyphen_values = true)]
+        v: String,
+    },
+    /// Simulate a closed loop from rest at q = 0 and write the log as CSV.
+    Simulate {
+        #[arg(long)]
+        robot: String,
+        /// rigid | elastic | relative-damped | direct-damped | ejm
+        #[arg(long)]
+        plant: String,
+        /// fl | pd
+        #[arg(long, default_value = "fl")]
+        controller: String,
+        /// The law for --controller fl (default: the plant's own).
+        #[arg(long)]
+        law: Option<String>,
+        /// step | poly | sine
+        #[arg(long, default_value = "poly")]
+        reference: String,
+        /// Target (step, poly) or amplitude (sine) per joint, default 0.5.
+        #[arg(long, allow_hyphen_values = true)]
+        target: Option<String>,
+        /// Move duration (poly) or period (sine) [s].
+        #[arg(long, default_value_t = 1.0)]
+        duration: f64,
+        #[arg(long, default_value_t = 2.0)]
+        t_end: f64,
+        /// Control rate [Hz] (zero-order hold).
+        #[arg(long, default_value_t = 1000.0)]
+        rate: f64,
+        /// Outer-loop poles, r negative reals (default −30 each).
+        #[arg(long, allow_hyphen_values = true)]
+        poles: Option<String>,
+        #[arg(long, allow_hyphen_values = true)]
+        kp: Option<String>,
+        #[arg(long, allow_hyphen_values = true)]
+        kd: Option<String>,
+        /// rk4 | dopri45
+        #[arg(long, default_value = "rk4")]
+        integrator: String,
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace an existing --out file.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -126,6 +192,70 @@ fn main() -> ExitCode {
             });
             let v = eval::run(&model, &backend, &state)?;
             println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
+            Ok(())
+        })(),
+        Command::Fl {
+            robot,
+            law,
+            q,
+            qd,
+            theta,
+            thetad,
+            v,
+        } => (|| {
+            let model = RobotModel::load_dir(&resolve_robot(&robot)?).map_err(|e| e.to_string())?;
+            let out = fl::fl(
+                &model,
+                &fl::FlArgs {
+                    law,
+                    q,
+                    qd,
+                    theta,
+                    thetad,
+                    v,
+                },
+            )?;
+            println!("{out}");
+            Ok(())
+        })(),
+        Command::Simulate {
+            robot,
+            plant,
+            controller,
+            law,
+            reference,
+            target,
+            duration,
+            t_end,
+            rate,
+            poles,
+            kp,
+            kd,
+            integrator,
+            out,
+            force,
+        } => (|| {
+            let model = RobotModel::load_dir(&resolve_robot(&robot)?).map_err(|e| e.to_string())?;
+            if out.exists() && !force {
+                return Err(format!("{} exists; pass --force to replace it", out.display()));
+            }
+            let args = fl::SimArgs {
+                plant,
+                controller,
+                law,
+                reference,
+                target,
+                duration,
+                t_end,
+                rate,
+                poles,
+                kp,
+                kd,
+                integrator,
+            };
+            let csv = fl::sim(&model, &args)?;
+            output::write_new(&out, &csv, force)?;
+            eprintln!("wrote {} ({} samples)", out.display(), csv.lines().count() - 1);
             Ok(())
         })(),
     };

@@ -118,3 +118,60 @@ fn generate_writes_a_crate_and_refuses_to_overwrite() {
     assert!(!ok && err.contains("is not empty; pass --force"), "{err}");
     assert_eq!(std::fs::read_to_string(out.join("mine.txt")).unwrap(), "user data");
 }
+
+#[test]
+fn fl_prints_tau_qdd_q3_and_simulate_writes_csv() {
+    let (ok, out, err) = flexjoint(&[
+        "fl",
+        "--robot",
+        "rr_vertical",
+        "--law",
+        "ejm",
+        "--q",
+        "0.1,-0.2",
+        "--theta",
+        "0.1,-0.19",
+        "--v",
+        "1,2",
+    ]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(numbers(&v["q3"]), vec![1.0, 2.0], "degree-3 law: q3 is the commanded v");
+    assert_eq!(numbers(&v["tau"]).len(), 2);
+    let (ok, _, err) = flexjoint(&["fl", "--robot", "scara2", "--law", "magic", "--q", "0,0", "--v", "0,0"]);
+    assert!(!ok && err.contains("unknown law 'magic'"), "{err}");
+
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("traj.csv");
+    let c = csv.to_str().unwrap();
+    let args = [
+        "simulate",
+        "--robot",
+        "scara2",
+        "--plant",
+        "elastic",
+        "--reference",
+        "poly",
+        "--target",
+        "0.5,-0.3",
+        "--t-end",
+        "1.5",
+        "--out",
+        c,
+    ];
+    let (ok, _, err) = flexjoint(&args);
+    assert!(ok, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,q1,q2,qd1,qd2,theta1,theta2,thetad1,thetad2,tau1,tau2"
+    );
+    let last: Vec<f64> = lines.last().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    assert!(
+        (last[0] - 1.5).abs() < 1e-9 && (last[1] - 0.5).abs() < 1e-3 && (last[2] + 0.3).abs() < 1e-3,
+        "{last:?}"
+    );
+    let (ok, _, err) = flexjoint(&args);
+    assert!(!ok && err.contains("exists; pass --force"), "{err}");
+}

@@ -214,10 +214,8 @@ impl<D: Dynamics<N>, const N: usize> Plant<D, N> {
     pub fn energy(&self, x: &State<N>) -> f64 {
         let m = self.dynamics.mass_matrix(&x.q);
         let mut e = self.dynamics.potential_energy(&x.q);
-        for i in 0..N {
-            for j in 0..N {
-                e += 0.5 * x.qd[i] * m[i][j] * x.qd[j];
-            }
+        for (i, row) in m.iter().enumerate() {
+            e += 0.5 * x.qd[i] * row.iter().zip(&x.qd).map(|(a, b)| a * b).sum::<f64>();
             if self.model != Model::Rigid {
                 let s = x.theta[i] - x.q[i];
                 e += 0.5 * self.drive.rotor_inertia[i] * x.thetad[i] * x.thetad[i]

@@ -50,7 +50,7 @@ fn exactness<R: ElasticDynamics<N>, const N: usize>(
     seed: u64,
     v_scale: f64,
 ) -> f64 {
-    exactness_abs::<R, N>(law, tau, states, seed, v_scale).0
+    exactness_abs::<R, N>(law, tau, states, seed, v_scale, false).0
 }
 
 /// (worst relative error, worst absolute error) of the mean q⁽ʳ⁾ against v.
@@ -60,9 +60,10 @@ fn exactness_abs<R: ElasticDynamics<N>, const N: usize>(
     states: usize,
     seed: u64,
     v_scale: f64,
+    motor_friction: bool,
 ) -> (f64, f64) {
     let mut plant = Plant::new(Generated::<R>::new(), Drive::of::<R>(), matching_plant(law));
-    plant.motor_friction = false;
+    plant.motor_friction = motor_friction;
     let mut rng = Rng::new(seed);
     let r = law.relative_degree();
     // The horizon: long enough for the v-term to dominate, short enough to stay near x0.
@@ -127,11 +128,22 @@ fn ur5_exactness_at_fifty_states_and_its_noise_floor() {
     let e = exactness::<R, 6>(Law::Elastic, &*correct::<R, 6>(Law::Elastic), 50, 12, 1000.0);
     assert!(e <= 1e-6, "ur5 elastic: {e:e}");
     // At |v| ≈ 1e4 the same runs hit the absolute floor, a few rad/s⁴, and no more.
-    let (rel, abs) = exactness_abs::<R, 6>(Law::Elastic, &*correct::<R, 6>(Law::Elastic), 20, 13, 1.0);
+    let (rel, abs) = exactness_abs::<R, 6>(Law::Elastic, &*correct::<R, 6>(Law::Elastic), 20, 13, 1.0, false);
     assert!(
         abs <= 10.0,
         "ur5 elastic at ordinary v: absolute error {abs} rad/s⁴ (relative {rel:e})"
     );
+}
+
+#[test]
+fn ejm_friction_feedforward_cancels_the_plants_friction() {
+    type R = flexjoint_generated::scara2::Robot;
+    let with_ff = |x: &State<2>, v: &[f64; 2]| Law::Ejm.torque::<R, 2>(x, |_, _| *v, true).unwrap();
+    let without = |x: &State<2>, v: &[f64; 2]| Law::Ejm.torque::<R, 2>(x, |_, _| *v, false).unwrap();
+    let (good, _) = exactness_abs::<R, 2>(Law::Ejm, &with_ff, 30, 14, 1.0, true);
+    let (bad, _) = exactness_abs::<R, 2>(Law::Ejm, &without, 30, 14, 1.0, true);
+    assert!(good <= 1e-6, "with feedforward: {good:e}");
+    assert!(bad > 1e-4, "without feedforward the friction must show: {bad:e}");
 }
 
 #[test]

@@ -1,0 +1,180 @@
+//! `flexjoint fl` (one law evaluation) and `flexjoint simulate` (a closed loop to CSV).
+
+use crate::numbers;
+use flexjoint_codegen::RobotModel;
+use flexjoint_generated::ElasticDynamics;
+use flexjoint_runtime::control::{FeedbackLinearization, Law, MotorPd};
+use flexjoint_runtime::dynamics::{Drive, Generated};
+use flexjoint_runtime::plant::{Model, Plant, State};
+use flexjoint_runtime::sim::{Integrator, SimConfig, simulate};
+use flexjoint_runtime::trajectory::{PointToPoint, Reference, Step, SumOfSines};
+use serde_json::json;
+
+pub struct FlArgs {
+    pub law: String,
+    pub q: String,
+    pub qd: Option<String>,
+    pub theta: Option<String>,
+    pub thetad: Option<String>,
+    pub v: String,
+}
+
+pub struct SimArgs {
+    pub plant: String,
+    pub controller: String,
+    pub law: Option<String>,
+    pub reference: String,
+    pub target: Option<String>,
+    pub duration: f64,
+    pub t_end: f64,
+    pub rate: f64,
+    pub poles: Option<String>,
+    pub kp: Option<String>,
+    pub kd: Option<String>,
+    pub integrator: String,
+}
+
+fn vector<const N: usize>(flag: &str, v: &Option<String>, default: [f64; N]) -> Result<[f64; N], String> {
+    match v {
+        None => Ok(default),
+        Some(t) => numbers::list(flag, t, N).map(|v| std::array::from_fn(|i| v[i])),
+    }
+}
+
+fn fl_run<R: ElasticDynamics<N>, const N: usize>(a: &FlArgs) -> Result<serde_json::Value, String> {
+    let law = Law::parse(&a.law)?;
+    let q = vector::<N>("--q", &Some(a.q.clone()), [0.0; N])?;
+    let x = State {
+        q,
+        qd: vector("--qd", &a.qd, [0.0; N])?,
+        theta: vector("--theta", &a.theta, q)?,
+        thetad: vector("--thetad", &a.thetad, [0.0; N])?,
+    };
+    let v = vector::<N>("--v", &Some(a.v.clone()), [0.0; N])?;
+    let out = law.torque::<R, N>(&x, |_, _| v, false).map_err(|e| e.to_string())?;
+    Ok(json!({"tau": out.tau.to_vec(), "qdd": out.qdd.to_vec(), "q3": out.q3.to_vec()}))
+}
+
+fn reference<const N: usize>(a: &SimArgs, start: [f64; N]) -> Result<Box<dyn Reference<N>>, String> {
+    let target = vector::<N>("--target", &a.target, [0.5; N])?;
+    Ok(match a.reference.as_str() {
+        "step" => Box::new(Step {
+            from: start,
+            to: target,
+            t0: 0.0,
+        }),
+        "poly" => Box::new(PointToPoint {
+            from: start,
+            to: target,
+            t0: 0.0,
+            duration: a.duration,
+        }),
+        "sine" => Box::new(SumOfSines {
+            offset: start,
+            terms: vec![(target, 2.0 * std::f64::consts::PI / a.duration, 0.0)],
+        }),
+        other => return Err(format!("unknown reference '{other}' (step, poly, sine)")),
+    })
+}
+
+struct Boxed<const N: usize>(Box<dyn Reference<N>>);
+impl<const N: usize> Reference<N> for Boxed<N> {
+    fn eval(&self, t: f64) -> [[f64; N]; 5] {
+        self.0.eval(t)
+    }
+}
+
+fn sim_run<R: ElasticDynamics<N>, const N: usize>(a: &SimArgs) -> Result<String, String> {
+    let model = Model::parse(&a.plant)?;
+    let plant = Plant::new(Generated::<R>::new(), Drive::of::<R>(), model);
+    let x0 = State::<N>::zeros();
+    let refr = Boxed(reference::<N>(a, x0.q)?);
+    if !(a.rate > 0.0 && a.rate.is_finite()) {
+        return Err(format!("--rate {} Hz: must be positive", a.rate));
+    }
+    let integrator = match a.integrator.as_str() {
+        "rk4" => Integrator::Rk4 { substeps: 4 },
+        "dopri45" => Integrator::Dopri45(Default::default()),
+        other => return Err(format!("unknown integrator '{other}' (rk4, dopri45)")),
+    };
+    let cfg = SimConfig {
+        t_end: a.t_end,
+        period: 1.0 / a.rate,
+        integrator,
+        ..SimConfig::default()
+    };
+    let log = match a.controller.as_str() {
+        "fl" => {
+            let law = match &a.law {
+                Some(l) => Law::parse(l)?,
+                None => match model {
+                    Model::Elastic => Law::Elastic,
+                    Model::DirectDamped => Law::DirectDamped,
+                    Model::RelativeDamped => Law::RelativeDamped,
+                    Model::Industrial => Law::Ejm,
+                    Model::Rigid => {
+                        return Err("feedback linearization needs an elastic plant; use --controller pd".into());
+                    }
+                },
+            };
+            let r = law.relative_degree();
+            let poles = match &a.poles {
+                Some(p) => numbers::list("--poles", p, r)?,
+                None => vec![-30.0; r],
+            };
+            let mut c = FeedbackLinearization::<R, _, N>::new(law, &poles, refr)?;
+            simulate(&plant, x0, &mut c, &cfg).map_err(|e| e.to_string())?
+        }
+        "pd" => {
+            let kp = vector::<N>("--kp", &a.kp, R::STIFFNESS.map(|k| 0.05 * k))?;
+            let kd = vector::<N>(
+                "--kd",
+                &a.kd,
+                std::array::from_fn(|i| 2.0 * (0.05 * R::STIFFNESS[i] * R::ROTOR_INERTIA[i]).sqrt()),
+            )?;
+            let mut c = MotorPd {
+                kp,
+                kd,
+                reference: refr,
+            };
+            simulate(&plant, x0, &mut c, &cfg).map_err(|e| e.to_string())?
+        }
+        other => return Err(format!("unknown controller '{other}' (fl, pd)")),
+    };
+    Ok(log.to_csv())
+}
+
+macro_rules! dispatch {
+    ($model:expr, $f:ident, $args:expr) => {{
+        let model: &RobotModel = $model;
+        model.require_transmissions()?;
+        macro_rules! one {
+            ($robot:ident, $n:expr) => {
+                if model.name == stringify!($robot) {
+                    if flexjoint_generated::$robot::MODEL_FINGERPRINT
+                        != flexjoint_codegen::generate::model_fingerprint(model)
+                    {
+                        return Err(format!(
+                            "the built-in code of '{}' was generated from another version of this description; rebuild",
+                            model.name
+                        ));
+                    }
+                    return $f::<flexjoint_generated::$robot::Robot, $n>($args);
+                }
+            };
+        }
+        flexjoint_generated::for_each_builtin_robot!(one);
+        Err(format!(
+            "robot '{}' has no built-in generated code: add its folder to robot-descriptions/ and rebuild",
+            model.name
+        ))
+    }};
+}
+
+pub fn fl(model: &RobotModel, a: &FlArgs) -> Result<serde_json::Value, String> {
+    dispatch!(model, fl_run, a)
+}
+
+pub fn sim(model: &RobotModel, a: &SimArgs) -> Result<String, String> {
+    dispatch!(model, sim_run, a)
+}
