@@ -14,6 +14,7 @@ pub mod scaffold;
 pub mod solve;
 pub mod sym;
 pub mod table;
+pub mod transfer;
 pub mod urdf;
 
 pub use error::{ErrorKind, ModelError};

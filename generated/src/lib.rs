@@ -36,6 +36,14 @@ pub mod math {
 pub mod elastic;
 pub use elastic::{ElasticDynamics, LawError, LawOutput};
 
+/// A closed-form 2×2 transfer matrix G_ij(s) = num[i][j](s) / den(s): descending powers
+/// of s, den monic, numerators padded to one length (SPEC-NOTES §4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairTransfer<const D: usize, const K: usize> {
+    pub den: [f64; D],
+    pub num: [[[f64; K]; 2]; 2],
+}
+
 /// Closed-form rigid-body dynamics of an `N`-joint robot (SPEC-NOTES section 2).
 ///
 /// Arguments are joint positions `q`, velocities `qd`, accelerations `qdd` and jerks `qddd`

@@ -6,6 +6,7 @@ pub mod crba;
 pub mod dynamics;
 pub mod integrate;
 pub mod kinematics;
+pub mod linear;
 pub mod outer;
 pub mod plant;
 pub mod rnea;

@@ -1,7 +1,7 @@
 //! No heap allocation in generated functions, the laws, or a plant RK4 step (a counting
 //! global allocator; this file is its own test binary, so nothing else runs in it).
 
-use flexjoint_generated::{ElasticDynamics, RigidDynamics};
+use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::dynamics::{Drive, Generated};
 use flexjoint_runtime::integrate::rk4_step;
