@@ -3,10 +3,12 @@
 
 pub mod control;
 pub mod crba;
+pub mod decouple;
 pub mod dynamics;
 pub mod integrate;
 pub mod kinematics;
 pub mod linear;
+pub mod metrics;
 pub mod outer;
 pub mod plant;
 pub mod rnea;

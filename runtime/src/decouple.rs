@@ -1,0 +1,601 @@
+//! The five linear decouplers of chapter 4 for a 2×2 G(s) = N(s)/den(s), corrected as in
+//! SPEC-NOTES §5, as frequency-domain objects and as time-domain realizations.
+//!
+//! Dynamic decouplers are built from the numerators N only: common denominators of G_ij
+//! and G_ii cancel (5.38)–(5.40).
+
+use crate::linear::{C64, POLY_CAP, Poly, Tf2};
+use nalgebra::{Matrix2, SVD};
+
+/// A rational function num(s)/den(s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rational {
+    pub num: Poly,
+    pub den: Poly,
+}
+
+impl Rational {
+    /// num/den with common powers of s cancelled.
+    pub fn new(num: Poly, den: Poly) -> Self {
+        let zeros = |p: &Poly| p.coeffs().iter().rev().take_while(|c| **c == 0.0).count();
+        let k = zeros(&num).min(zeros(&den)).min(den.degree());
+        let cut = |p: &Poly| Poly::new(&p.coeffs()[..p.coeffs().len() - k]);
+        Rational {
+            num: cut(&num),
+            den: cut(&den),
+        }
+    }
+
+    pub fn constant(c: f64) -> Self {
+        Rational {
+            num: Poly::new(&[c]),
+            den: Poly::new(&[1.0]),
+        }
+    }
+
+    pub fn eval(&self, s: C64) -> C64 {
+        self.num.eval(s) / self.den.eval(s)
+    }
+
+    pub fn is_proper(&self) -> bool {
+        self.num.is_zero() || self.num.degree() <= self.den.degree()
+    }
+
+    /// Value at s → ∞ (proper functions).
+    pub fn at_infinity(&self) -> f64 {
+        if self.num.is_zero() || self.num.degree() < self.den.degree() {
+            0.0
+        } else {
+            self.num.coeffs()[0] / self.den.coeffs()[0]
+        }
+    }
+
+    /// Poles with a positive real part (beyond round-off); a pole at s = 0 is allowed.
+    pub fn unstable_poles(&self) -> Vec<C64> {
+        let roots = self.den.roots();
+        let scale = roots.iter().map(|r| r.norm()).fold(1.0, f64::max);
+        roots.into_iter().filter(|r| r.re > 1e-9 * scale).collect()
+    }
+}
+
+/// Which decoupler (thesis chapter 4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind {
+    /// (4.10)/(4.15): D = G_r(jω₀)⁻¹ with the align algorithm's real approximation.
+    Static { omega0: f64 },
+    /// (4.25)–(4.31): G_r(jω₀) = U Σ Vᵀ, pre-compensator V, post-compensator Uᵀ.
+    Svd { omega0: f64 },
+    /// (4.36): D = G⁻¹ diag(G₁₁, G₂₂).
+    Ideal,
+    /// (4.41) (variant 1) and the three corrected variants with two unit entries.
+    Simplified(Variant),
+    /// (4.58)–(4.61): u₁ = c₁ − (G₁₂/G₁₁) u₂, u₂ = c₂ − (G₂₁/G₂₂) u₁.
+    Inverted,
+}
+
+impl Kind {
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "static" => Kind::Static { omega0: 1.0 },
+            "svd" => Kind::Svd { omega0: 10.0 },
+            "ideal" => Kind::Ideal,
+            "simplified" => Kind::Simplified(Variant::V1),
+            "simplified2" => Kind::Simplified(Variant::V2),
+            "simplified3" => Kind::Simplified(Variant::V3),
+            "simplified4" => Kind::Simplified(Variant::V4),
+            "inverted" => Kind::Inverted,
+            other => {
+                return Err(format!(
+                    "unknown decoupler '{other}' (none, static, svd, ideal, simplified[2-4], inverted)"
+                ));
+            }
+        })
+    }
+}
+
+/// Simplified-decoupler variants (SPEC-NOTES §5): every one makes G D diagonal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    /// [[1, −G₁₂/G₁₁], [−G₂₁/G₂₂, 1]] (4.41).
+    V1,
+    /// [[−G₂₂/G₂₁, 1], [1, −G₁₁/G₁₂]].
+    V2,
+    /// [[−G₂₂/G₂₁, −G₁₂/G₁₁], [1, 1]].
+    V3,
+    /// [[1, 1], [−G₂₁/G₂₂, −G₁₁/G₁₂]].
+    V4,
+}
+
+/// Why a decoupler cannot be built at this configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DesignError {
+    /// G(jω₀) (or its real approximation) is singular.
+    Singular { omega: f64 },
+    /// An entry has more zeros than poles.
+    Improper { entry: (usize, usize) },
+    /// An entry has a pole in the right half plane: it would cancel a non-minimum-phase zero.
+    UnstableCancellation { entry: (usize, usize), pole: C64 },
+    /// The inverted structure's algebraic loop has no solution: 1 − d₁₂(∞) d₂₁(∞) ≈ 0.
+    IllPosedLoop { value: f64 },
+    /// A numerator is identically zero where it is divided by.
+    ZeroEntry { entry: (usize, usize) },
+}
+
+impl std::fmt::Display for DesignError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DesignError::Singular { omega } => write!(f, "G(jω₀) is singular at ω₀ = {omega} rad/s"),
+            DesignError::Improper { entry } => {
+                write!(f, "entry D{}{} is improper (not realizable)", entry.0 + 1, entry.1 + 1)
+            }
+            DesignError::UnstableCancellation { entry, pole } => write!(
+                f,
+                "entry D{}{} has the unstable pole {:.4}{:+.4}j: it would cancel a right-half-plane zero of G",
+                entry.0 + 1,
+                entry.1 + 1,
+                pole.re,
+                pole.im
+            ),
+            DesignError::IllPosedLoop { value } => {
+                write!(
+                    f,
+                    "the inverted decoupler's algebraic loop is ill-posed: 1 − d12(∞) d21(∞) = {value:e}"
+                )
+            }
+            DesignError::ZeroEntry { entry } => write!(
+                f,
+                "G{}{} is identically zero and is divided by",
+                entry.0 + 1,
+                entry.1 + 1
+            ),
+        }
+    }
+}
+
+impl std::error::Error for DesignError {}
+
+/// A designed decoupler.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Decoupler {
+    /// No decoupling (D = I).
+    None,
+    /// Static: a real matrix.
+    Constant([[f64; 2]; 2]),
+    /// SVD: the system seen by the controller is post · G · pre; references map through post.
+    Svd { pre: [[f64; 2]; 2], post: [[f64; 2]; 2] },
+    /// Ideal or simplified: D(s) entries.
+    Dynamic([[Rational; 2]; 2]),
+    /// Inverted: the two ratios in the feedback structure.
+    Inverted { d12: Rational, d21: Rational },
+}
+
+fn cmat(g: [[C64; 2]; 2]) -> nalgebra::Matrix2<C64> {
+    nalgebra::Matrix2::new(g[0][0], g[0][1], g[1][0], g[1][1])
+}
+
+/// The align algorithm (4.25)–(4.31): a real matrix close to G₀ in phase-aligned sense.
+pub fn align(g0: [[C64; 2]; 2]) -> Result<Matrix2<f64>, DesignError> {
+    let g = cmat(g0);
+    let gh = g.adjoint();
+    let x = (gh * g)
+        .map(|c| c.re)
+        .try_inverse()
+        .ok_or(DesignError::Singular { omega: f64::NAN })?;
+    let xc = x.map(|v| C64::new(v, 0.0));
+    let gxg = g * xc * g.transpose();
+    let lam = nalgebra::Matrix2::from_diagonal(&nalgebra::Vector2::new(
+        C64::from_polar(1.0, 0.5 * gxg[(0, 0)].arg()),
+        C64::from_polar(1.0, 0.5 * gxg[(1, 1)].arg()),
+    ));
+    let k = x * (gh * lam).map(|c| c.re);
+    k.try_inverse().ok_or(DesignError::Singular { omega: f64::NAN })
+}
+
+fn to_arr(m: &Matrix2<f64>) -> [[f64; 2]; 2] {
+    [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]
+}
+
+fn ratio(num: Poly, den: Poly, denom_entry: (usize, usize)) -> Result<Rational, DesignError> {
+    if den.is_zero() {
+        return Err(DesignError::ZeroEntry { entry: denom_entry });
+    }
+    Ok(Rational::new(num, den))
+}
+
+fn check(r: &Rational, entry: (usize, usize)) -> Result<(), DesignError> {
+    if !r.is_proper() {
+        return Err(DesignError::Improper { entry });
+    }
+    if let Some(p) = r.unstable_poles().first() {
+        return Err(DesignError::UnstableCancellation { entry, pole: *p });
+    }
+    Ok(())
+}
+
+impl Decoupler {
+    /// Designs a decoupler for G(s) (for example G_q at q₀, or refreshed along q: LPV).
+    pub fn design(kind: Kind, g: &Tf2) -> Result<Self, DesignError> {
+        let n = &g.num;
+        let one = Rational::constant(1.0);
+        let neg = |p: &Poly| p.scale(-1.0);
+        match kind {
+            Kind::Static { omega0 } => {
+                let gr = align(g.eval(C64::new(0.0, omega0))).map_err(|_| DesignError::Singular { omega: omega0 })?;
+                let d = gr.try_inverse().ok_or(DesignError::Singular { omega: omega0 })?;
+                if d.iter().any(|v| !v.is_finite()) || gr.determinant().abs() < 1e-300 {
+                    return Err(DesignError::Singular { omega: omega0 });
+                }
+                Ok(Decoupler::Constant(to_arr(&d)))
+            }
+            Kind::Svd { omega0 } => {
+                let gr = align(g.eval(C64::new(0.0, omega0))).map_err(|_| DesignError::Singular { omega: omega0 })?;
+                let svd = SVD::new(gr, true, true);
+                let (u, vt) = (
+                    svd.u.ok_or(DesignError::Singular { omega: omega0 })?,
+                    svd.v_t.ok_or(DesignError::Singular { omega: omega0 })?,
+                );
+                if svd.singular_values.min() <= 1e-12 * svd.singular_values.max() {
+                    return Err(DesignError::Singular { omega: omega0 });
+                }
+                Ok(Decoupler::Svd {
+                    pre: to_arr(&vt.transpose()),
+                    post: to_arr(&u.transpose()),
+                })
+            }
+            Kind::Ideal => {
+                let delta = n[0][0].mul(&n[1][1]).add(&neg(&n[0][1].mul(&n[1][0])));
+                if delta.is_zero() {
+                    return Err(DesignError::Singular { omega: 0.0 });
+                }
+                let d = [
+                    [
+                        Rational::new(n[0][0].mul(&n[1][1]), delta),
+                        Rational::new(neg(&n[0][1].mul(&n[1][1])), delta),
+                    ],
+                    [
+                        Rational::new(neg(&n[1][0].mul(&n[0][0])), delta),
+                        Rational::new(n[0][0].mul(&n[1][1]), delta),
+                    ],
+                ];
+                for (i, row) in d.iter().enumerate() {
+                    for (j, r) in row.iter().enumerate() {
+                        check(r, (i, j))?;
+                    }
+                }
+                Ok(Decoupler::Dynamic(d))
+            }
+            Kind::Simplified(v) => {
+                let r12_11 = || ratio(neg(&n[0][1]), n[0][0], (0, 0));
+                let r21_22 = || ratio(neg(&n[1][0]), n[1][1], (1, 1));
+                let r22_21 = |_e: (usize, usize)| ratio(neg(&n[1][1]), n[1][0], (1, 0));
+                let r11_12 = |_e: (usize, usize)| ratio(neg(&n[0][0]), n[0][1], (0, 1));
+                let d = match v {
+                    Variant::V1 => [[one, r12_11()?], [r21_22()?, one]],
+                    Variant::V2 => [[r22_21((0, 0))?, one], [one, r11_12((1, 1))?]],
+                    Variant::V3 => [[r22_21((0, 0))?, r12_11()?], [one, one]],
+                    Variant::V4 => [[one, one], [r21_22()?, r11_12((1, 1))?]],
+                };
+                for (i, row) in d.iter().enumerate() {
+                    for (j, r) in row.iter().enumerate() {
+                        check(r, (i, j))?;
+                    }
+                }
+                Ok(Decoupler::Dynamic(d))
+            }
+            Kind::Inverted => {
+                let d12 = ratio(n[0][1], n[0][0], (0, 0))?;
+                let d21 = ratio(n[1][0], n[1][1], (1, 1))?;
+                check(&d12, (0, 1))?;
+                check(&d21, (1, 0))?;
+                let value = 1.0 - d12.at_infinity() * d21.at_infinity();
+                if value.abs() < 1e-9 {
+                    return Err(DesignError::IllPosedLoop { value });
+                }
+                Ok(Decoupler::Inverted { d12, d21 })
+            }
+        }
+    }
+
+    /// D(s) (for SVD: the pre-compensator V).
+    pub fn eval(&self, s: C64) -> [[C64; 2]; 2] {
+        let c = |m: &[[f64; 2]; 2]| m.map(|r| r.map(|v| C64::new(v, 0.0)));
+        match self {
+            Decoupler::None => c(&[[1.0, 0.0], [0.0, 1.0]]),
+            Decoupler::Constant(d) => c(d),
+            Decoupler::Svd { pre, .. } => c(pre),
+            Decoupler::Dynamic(d) => d.map(|r| r.map(|e| e.eval(s))),
+            Decoupler::Inverted { d12, d21 } => {
+                let (a, b) = (d12.eval(s), d21.eval(s));
+                let k = C64::new(1.0, 0.0) / (C64::new(1.0, 0.0) - a * b);
+                [[k, -a * k], [-b * k, k]]
+            }
+        }
+    }
+
+    /// The system the decentralized controller sees: G D (Uᵀ G V for SVD).
+    pub fn decoupled(&self, g: &Tf2, s: C64) -> [[C64; 2]; 2] {
+        let gd = mul(g.eval(s), self.eval(s));
+        match self {
+            Decoupler::Svd { post, .. } => mul(post.map(|r| r.map(|v| C64::new(v, 0.0))), gd),
+            _ => gd,
+        }
+    }
+}
+
+pub fn mul(a: [[C64; 2]; 2], b: [[C64; 2]; 2]) -> [[C64; 2]; 2] {
+    std::array::from_fn(|i| std::array::from_fn(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j]))
+}
+
+/// A SISO realization in controllable canonical form, frequency-scaled for conditioning,
+/// fixed capacity, whose state is kept when its coefficients change (LPV).
+///
+/// With the monic denominator s^n + a₁ s^{n−1} + … + a_n and scale w (≈ the largest pole
+/// magnitude), the states are z_k = x_k / w^k of the canonical chain x_{k}' = x_{k+1}:
+/// z_k' = w z_{k+1}, z_{n−1}' = (u − Σ a_{n−k} w^k z_k) / w^{n−1}; every entry of A is O(w)
+/// instead of spanning the coefficients' many orders of magnitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Siso {
+    order: usize,
+    /// Monic denominator coefficients a₁…a_n.
+    a: [f64; POLY_CAP],
+    /// Strictly proper numerator c₁ s^{n−1} + … + c_n.
+    c: [f64; POLY_CAP],
+    d: f64,
+    w: f64,
+    /// Scaled state z.
+    pub x: [f64; POLY_CAP],
+}
+
+impl Siso {
+    pub fn new(r: &Rational) -> Self {
+        let mut s = Siso {
+            order: 0,
+            a: [0.0; POLY_CAP],
+            c: [0.0; POLY_CAP],
+            d: 0.0,
+            w: 1.0,
+            x: [0.0; POLY_CAP],
+        };
+        s.set(r);
+        s
+    }
+
+    /// New coefficients, same state (the order and the scale stay as first set).
+    pub fn set(&mut self, r: &Rational) {
+        let den = r.den.coeffs();
+        let lead = den[0];
+        let n = den.len() - 1;
+        let num = r.num.coeffs();
+        let mut b = [0.0; POLY_CAP];
+        b[n + 1 - num.len()..n + 1].copy_from_slice(num);
+        let d = b[0] / lead;
+        for k in 0..n {
+            self.a[k] = den[k + 1] / lead;
+            self.c[k] = b[k + 1] / lead - d * self.a[k];
+        }
+        self.d = d;
+        if n != self.order {
+            self.x = [0.0; POLY_CAP];
+            self.order = n;
+            let w = self.a[..n]
+                .iter()
+                .enumerate()
+                .fold(0.0f64, |m, (k, v)| m.max(v.abs().powf(1.0 / (k + 1) as f64)));
+            self.w = if w.is_finite() && w > 0.0 { w } else { 1.0 };
+        }
+    }
+
+    pub fn order(&self) -> usize {
+        self.order
+    }
+
+    /// ż for input u.
+    fn deriv(&self, z: &[f64; POLY_CAP], u: f64) -> [f64; POLY_CAP] {
+        let n = self.order;
+        let w = self.w;
+        let mut dz = [0.0; POLY_CAP];
+        if n == 0 {
+            return dz;
+        }
+        for k in 0..n - 1 {
+            dz[k] = w * z[k + 1];
+        }
+        // x_{n-1}' = u − Σ_k a_{n−k} x_k, x_k = w^k z_k; z_{n−1}' = x_{n−1}' / w^{n−1}.
+        let mut acc = u / w.powi(n as i32 - 1);
+        for k in 0..n {
+            acc -= self.a[n - 1 - k] / w.powi((n - 1 - k) as i32) * z[k];
+        }
+        dz[n - 1] = acc;
+        dz
+    }
+
+    /// y = C x + D u = Σ c_{n−k} w^k z_k + D u.
+    pub fn output(&self, u: f64) -> f64 {
+        let n = self.order;
+        let mut y = self.d * u;
+        for k in 0..n {
+            y += self.c[n - 1 - k] * self.w.powi(k as i32) * self.x[k];
+        }
+        y
+    }
+
+    /// Direct feedthrough D.
+    pub fn feedthrough(&self) -> f64 {
+        self.d
+    }
+
+    /// y without the feedthrough part.
+    pub fn state_output(&self) -> f64 {
+        self.output(0.0)
+    }
+
+    /// Advances the state by h with u held, by RK4 substeps short enough for its poles.
+    pub fn advance(&mut self, u: f64, h: f64) {
+        let n = self.order;
+        if n == 0 {
+            return;
+        }
+        // Fujiwara bound on the pole magnitudes: 2 max_k |a_k|^(1/k).
+        let rho = 2.0
+            * self.a[..n]
+                .iter()
+                .enumerate()
+                .fold(0.0f64, |m, (k, v)| m.max(v.abs().powf(1.0 / (k + 1) as f64)));
+        let steps = ((h * rho / 1.5).ceil() as usize).clamp(1, 100_000);
+        let hs = h / steps as f64;
+        for _ in 0..steps {
+            let x0 = self.x;
+            let k1 = self.deriv(&x0, u);
+            let x1: [f64; POLY_CAP] = std::array::from_fn(|i| x0[i] + 0.5 * hs * k1[i]);
+            let k2 = self.deriv(&x1, u);
+            let x2: [f64; POLY_CAP] = std::array::from_fn(|i| x0[i] + 0.5 * hs * k2[i]);
+            let k3 = self.deriv(&x2, u);
+            let x3: [f64; POLY_CAP] = std::array::from_fn(|i| x0[i] + hs * k3[i]);
+            let k4 = self.deriv(&x3, u);
+            self.x = std::array::from_fn(|i| x0[i] + hs / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        }
+    }
+
+    /// The (scaled) realization (A, B, C, D) as dense matrices, for analysis.
+    pub fn matrices(
+        &self,
+    ) -> (
+        nalgebra::DMatrix<f64>,
+        nalgebra::DVector<f64>,
+        nalgebra::RowDVector<f64>,
+        f64,
+    ) {
+        let n = self.order;
+        let w = self.w;
+        let mut a = nalgebra::DMatrix::zeros(n, n);
+        for k in 0..n.saturating_sub(1) {
+            a[(k, k + 1)] = w;
+        }
+        for k in 0..n {
+            a[(n - 1, k)] = -self.a[n - 1 - k] / w.powi((n - 1 - k) as i32);
+        }
+        let mut b = nalgebra::DVector::zeros(n);
+        if n > 0 {
+            b[n - 1] = 1.0 / w.powi(n as i32 - 1);
+        }
+        let c = nalgebra::RowDVector::from_fn(n, |_, k| self.c[n - 1 - k] * w.powi(k as i32));
+        (a, b, c, self.d)
+    }
+}
+
+/// A decoupler running in time: u = D c, with states that carry over when the design is
+/// refreshed at a new configuration (LPV).
+#[derive(Debug, Clone)]
+pub struct Realization {
+    pub design: Decoupler,
+    entries: Option<[[Siso; 2]; 2]>,
+    loops: Option<(Siso, Siso)>,
+}
+
+impl Realization {
+    pub fn new(design: Decoupler) -> Self {
+        let mut r = Realization {
+            design,
+            entries: None,
+            loops: None,
+        };
+        r.install(design);
+        r
+    }
+
+    fn install(&mut self, d: Decoupler) {
+        match d {
+            Decoupler::Dynamic(e) => match &mut self.entries {
+                Some(s) => {
+                    for (i, row) in e.iter().enumerate() {
+                        for (j, r) in row.iter().enumerate() {
+                            s[i][j].set(r);
+                        }
+                    }
+                }
+                None => self.entries = Some(e.map(|r| r.map(|x| Siso::new(&x)))),
+            },
+            Decoupler::Inverted { d12, d21 } => match &mut self.loops {
+                Some((a, b)) => {
+                    a.set(&d12);
+                    b.set(&d21);
+                }
+                None => self.loops = Some((Siso::new(&d12), Siso::new(&d21))),
+            },
+            _ => {}
+        }
+        self.design = d;
+    }
+
+    /// Replaces the coefficients (LPV refresh), keeping the states.
+    pub fn refresh(&mut self, d: Decoupler) {
+        self.install(d);
+    }
+
+    /// u = D c at the current state (the inverted structure's algebraic loop solved).
+    pub fn output(&self, c: [f64; 2]) -> [f64; 2] {
+        match (&self.design, &self.entries, &self.loops) {
+            (Decoupler::None, _, _) => c,
+            (Decoupler::Constant(d), _, _) | (Decoupler::Svd { pre: d, .. }, _, _) => {
+                [d[0][0] * c[0] + d[0][1] * c[1], d[1][0] * c[0] + d[1][1] * c[1]]
+            }
+            (Decoupler::Dynamic(_), Some(e), _) => [
+                e[0][0].output(c[0]) + e[0][1].output(c[1]),
+                e[1][0].output(c[0]) + e[1][1].output(c[1]),
+            ],
+            (Decoupler::Inverted { .. }, _, Some((a, b))) => {
+                // u1 = c1 − (y12 + d12 u2), u2 = c2 − (y21 + d21 u1).
+                let (d12, d21) = (a.feedthrough(), b.feedthrough());
+                let r1 = c[0] - a.state_output();
+                let r2 = c[1] - b.state_output();
+                let det = 1.0 - d12 * d21;
+                [(r1 - d12 * r2) / det, (r2 - d21 * r1) / det]
+            }
+            _ => c,
+        }
+    }
+
+    /// Advances the states by h with c held (the entries' own inputs held too).
+    pub fn advance(&mut self, c: [f64; 2], h: f64) {
+        let u = self.output(c);
+        if let Some(e) = &mut self.entries {
+            for row in e.iter_mut() {
+                row[0].advance(c[0], h);
+                row[1].advance(c[1], h);
+            }
+        }
+        if let Some((a, b)) = &mut self.loops {
+            a.advance(u[1], h);
+            b.advance(u[0], h);
+        }
+    }
+
+    /// Maps a reference into the coordinates the controller works in (Uᵀ r for SVD).
+    pub fn map_reference(&self, r: [f64; 2]) -> [f64; 2] {
+        match &self.design {
+            Decoupler::Svd { post, .. } => [
+                post[0][0] * r[0] + post[0][1] * r[1],
+                post[1][0] * r[0] + post[1][1] * r[1],
+            ],
+            _ => r,
+        }
+    }
+
+    /// Maps measured outputs likewise (Uᵀ y for SVD).
+    pub fn map_output(&self, y: [f64; 2]) -> [f64; 2] {
+        self.map_reference(y)
+    }
+
+    /// The SISO blocks (for analysis): entries of a dynamic decoupler, or the two loop ratios.
+    pub fn blocks(&self) -> Vec<Siso> {
+        let mut v = Vec::new();
+        if let Some(e) = &self.entries {
+            v.extend(e.iter().flatten().copied());
+        }
+        if let Some((a, b)) = &self.loops {
+            v.push(*a);
+            v.push(*b);
+        }
+        v
+    }
+}

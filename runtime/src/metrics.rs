@@ -1,0 +1,82 @@
+//! Interaction metrics (5.25)–(5.37): RGA, RGA-number, Gershgorin radii and ratios, and
+//! step-response metrics.
+
+use crate::linear::C64;
+use nalgebra::DMatrix;
+
+/// Λ(G) = G ∘ (G⁻¹)ᵀ (5.30).
+pub fn rga(g: &DMatrix<C64>) -> Result<DMatrix<C64>, String> {
+    let inv = g.clone().try_inverse().ok_or("G is singular: the RGA is not defined")?;
+    Ok(g.component_mul(&inv.transpose()))
+}
+
+/// RGA-number Σ_i Σ_{j≠i} |λ_ij| (5.29).
+pub fn rga_number(l: &DMatrix<C64>) -> f64 {
+    let mut s = 0.0;
+    for i in 0..l.nrows() {
+        for j in 0..l.ncols() {
+            if i != j {
+                s += l[(i, j)].norm();
+            }
+        }
+    }
+    s
+}
+
+/// Gershgorin radii R_i = Σ_{j≠i} |G_ij| and ratios ζ_i = R_i / |G_ii|.
+pub fn gershgorin(g: &DMatrix<C64>) -> (Vec<f64>, Vec<f64>) {
+    let n = g.nrows();
+    let radii: Vec<f64> = (0..n)
+        .map(|i| (0..n).filter(|&j| j != i).map(|j| g[(i, j)].norm()).sum())
+        .collect();
+    let ratios = radii.iter().enumerate().map(|(i, r)| r / g[(i, i)].norm()).collect();
+    (radii, ratios)
+}
+
+/// `points` log-spaced frequencies from `min` to `max` (rad/s).
+pub fn log_grid(min: f64, max: f64, points: usize) -> Result<Vec<f64>, String> {
+    if !(min > 0.0 && max > min && points >= 2) {
+        return Err(format!(
+            "frequency grid needs 0 < min < max and at least 2 points (got {min}, {max}, {points})"
+        ));
+    }
+    Ok((0..points)
+        .map(|k| min * (max / min).powf(k as f64 / (points - 1) as f64))
+        .collect())
+}
+
+/// Step-response metrics of one channel against a constant reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepMetrics {
+    pub rmse: f64,
+    /// max |y| − |y_ref| (absolute; for a zero reference, the largest excursion).
+    pub overshoot: f64,
+    /// Last time outside the band; `None` when the response never leaves it.
+    pub settling_time: Option<f64>,
+}
+
+/// RMSE, absolute overshoot and settling time (band = `band` × |reference|, or `band`
+/// absolute for a zero reference) of `y` sampled at `t` after a step at `t0`.
+pub fn step_metrics(t: &[f64], y: &[f64], reference: f64, t0: f64, band: f64) -> StepMetrics {
+    let pairs: Vec<(f64, f64)> = t
+        .iter()
+        .zip(y)
+        .filter(|(ti, _)| **ti >= t0)
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    let n = pairs.len().max(1) as f64;
+    let rmse = (pairs.iter().map(|(_, v)| (v - reference).powi(2)).sum::<f64>() / n).sqrt();
+    let peak = pairs.iter().map(|(_, v)| v.abs()).fold(0.0, f64::max);
+    let overshoot = peak - reference.abs();
+    let width = if reference == 0.0 { band } else { band * reference.abs() };
+    let settling_time = pairs
+        .iter()
+        .rev()
+        .find(|(_, v)| (v - reference).abs() > width)
+        .map(|(ti, _)| ti - t0);
+    StepMetrics {
+        rmse,
+        overshoot,
+        settling_time,
+    }
+}

@@ -1,0 +1,369 @@
+//! The decouplers and interaction metrics (issue 5).
+
+use flexjoint_runtime::decouple::{Decoupler, Kind, Realization, Variant, align};
+use flexjoint_runtime::linear::{C64, Output, StateSpace, Tf2};
+use flexjoint_runtime::metrics::{gershgorin, log_grid, rga, rga_number};
+use flexjoint_tests::Rng;
+use nalgebra::{DMatrix, DVector};
+
+fn grid() -> Vec<f64> {
+    log_grid(1e-2, 1e4, 41).unwrap()
+}
+
+fn scara2_g(q: &[f64; 2]) -> Tf2 {
+    let g = flexjoint_generated::scara2::transfer_q(q);
+    Tf2::from_arrays(&g.den, &g.num)
+}
+
+fn rr_g(q: &[f64; 2]) -> Tf2 {
+    let g = flexjoint_generated::rr_vertical::transfer_q(q);
+    Tf2::from_arrays(&g.den, &g.num)
+}
+
+fn configs() -> Vec<[f64; 2]> {
+    let mut rng = Rng::new(81);
+    (0..8).map(|_| rng.array(-2.4, 2.4)).collect()
+}
+
+fn check_diagonal(name: &str, g: &Tf2, d: &Decoupler) -> f64 {
+    let mut worst = 0.0f64;
+    for w in grid() {
+        let m = d.decoupled(g, C64::new(0.0, w));
+        let diag = m[0][0].norm().min(m[1][1].norm());
+        worst = worst.max(m[0][1].norm().max(m[1][0].norm()) / diag);
+    }
+    assert!(worst <= 1e-9, "{name}: off-diagonal / diagonal of G·D up to {worst:e}");
+    worst
+}
+
+#[test]
+fn ideal_simplified_inverted_make_g_d_diagonal() {
+    for (robot, gf) in [("scara2", scara2_g as fn(&[f64; 2]) -> Tf2), ("rr_vertical", rr_g)] {
+        for q in configs() {
+            let g = gf(&q);
+            for kind in [
+                Kind::Ideal,
+                Kind::Simplified(Variant::V1),
+                Kind::Simplified(Variant::V2),
+                Kind::Simplified(Variant::V3),
+                Kind::Simplified(Variant::V4),
+                Kind::Inverted,
+            ] {
+                let d = Decoupler::design(kind, &g).unwrap_or_else(|e| panic!("{robot} {kind:?} at {q:?}: {e}"));
+                check_diagonal(&format!("{robot} {kind:?} at {q:?}"), &g, &d);
+            }
+        }
+    }
+}
+
+#[test]
+fn inverted_equals_ideal_and_keeps_the_diagonal() {
+    let g = scara2_g(&[0.4, 1.1]);
+    let ideal = Decoupler::design(Kind::Ideal, &g).unwrap();
+    let inv = Decoupler::design(Kind::Inverted, &g).unwrap();
+    let simp = Decoupler::design(Kind::Simplified(Variant::V1), &g).unwrap();
+    for w in grid() {
+        let s = C64::new(0.0, w);
+        let (di, dv) = (ideal.eval(s), inv.eval(s));
+        let gs = g.eval(s);
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!(
+                    (di[i][j] - dv[i][j]).norm() <= 1e-9 * di[i][j].norm().max(1e-12),
+                    "inverted ≠ ideal at ω = {w}"
+                );
+            }
+        }
+        let (gi, gv) = (ideal.decoupled(&g, s), inv.decoupled(&g, s));
+        for k in 0..2 {
+            assert!(
+                (gi[k][k] - gs[k][k]).norm() <= 1e-9 * gs[k][k].norm(),
+                "ideal: diag(G D) ≠ diag(G)"
+            );
+            assert!(
+                (gv[k][k] - gs[k][k]).norm() <= 1e-9 * gs[k][k].norm(),
+                "inverted: diag(G D) ≠ diag(G)"
+            );
+        }
+        let det = gs[0][0] * gs[1][1] - gs[0][1] * gs[1][0];
+        let gd = simp.decoupled(&g, s);
+        assert!(
+            (gd[0][0] - det / gs[1][1]).norm() <= 1e-9 * gd[0][0].norm(),
+            "simplified: (G D)11 ≠ det G / G22"
+        );
+        assert!(
+            (gd[1][1] - det / gs[0][0]).norm() <= 1e-9 * gd[1][1].norm(),
+            "simplified: (G D)22 ≠ det G / G11"
+        );
+    }
+}
+
+#[test]
+fn static_and_svd_properties() {
+    let g = scara2_g(&[0.0, 0.0]);
+    // Static at ω₀ = 1: G_r D = I exactly, and G(jω₀) D is diagonal up to the align error.
+    let Decoupler::Constant(d) = Decoupler::design(Kind::Static { omega0: 1.0 }, &g).unwrap() else {
+        panic!()
+    };
+    let g0 = g.eval(C64::new(0.0, 1.0));
+    let gr = align(g0).unwrap();
+    let dm = nalgebra::Matrix2::new(d[0][0], d[0][1], d[1][0], d[1][1]);
+    assert!((gr * dm - nalgebra::Matrix2::identity()).norm() < 1e-12);
+    // D is the least-squares real K with G(jω₀) K ≈ Λ (diagonal phases): Re(G₀ᴴ(G₀K − Λ)) = 0.
+    let gm = nalgebra::Matrix2::new(g0[0][0], g0[0][1], g0[1][0], g0[1][1]);
+    let gd = gm * dm.map(|v| C64::new(v, 0.0));
+    let lam = nalgebra::Matrix2::from_diagonal(&nalgebra::Vector2::new(
+        C64::from_polar(1.0, gd[(0, 0)].arg()),
+        C64::from_polar(1.0, gd[(1, 1)].arg()),
+    ));
+    let normal = (gm.adjoint() * (gd - lam)).map(|c| c.re);
+    assert!(
+        normal.norm() < 1e-9 * gm.norm(),
+        "normal equations of the align fit: {normal}"
+    );
+    // And at ω₀ it is less coupled than G itself.
+    let ratio =
+        |m: &nalgebra::Matrix2<C64>| m[(0, 1)].norm().max(m[(1, 0)].norm()) / m[(0, 0)].norm().min(m[(1, 1)].norm());
+    assert!(
+        ratio(&gd) < ratio(&gm),
+        "static decoupling at ω₀: {} vs original {}",
+        ratio(&gd),
+        ratio(&gm)
+    );
+    // SVD at ω₀ = 10: Uᵀ G_r V = Σ is diagonal.
+    let Decoupler::Svd { pre, post } = Decoupler::design(Kind::Svd { omega0: 10.0 }, &g).unwrap() else {
+        panic!()
+    };
+    let gr = align(g.eval(C64::new(0.0, 10.0))).unwrap();
+    let v = nalgebra::Matrix2::new(pre[0][0], pre[0][1], pre[1][0], pre[1][1]);
+    let ut = nalgebra::Matrix2::new(post[0][0], post[0][1], post[1][0], post[1][1]);
+    let sigma = ut * gr * v;
+    assert!(
+        sigma[(0, 1)].abs() < 1e-12 * sigma[(0, 0)].abs() && sigma[(1, 0)].abs() < 1e-12 * sigma[(0, 0)].abs(),
+        "{sigma}"
+    );
+}
+
+#[test]
+fn seed_example_rga_identity_but_not_decoupled() {
+    // Section 5.2.2: Λ(G) = I and RGA-number 0, yet Gershgorin ratios show strong coupling.
+    let g = DMatrix::from_row_slice(
+        4,
+        4,
+        &[
+            1.0, 1.0, 0.0, 0.0, 0.0, 0.1, 1.0, 1.0, 1.0, 1.0, 0.1, 0.0, 0.0, 0.0, 1.0, 1.0,
+        ],
+    )
+    .map(|v| C64::new(v, 0.0));
+    let l = rga(&g).unwrap();
+    for i in 0..4 {
+        for j in 0..4 {
+            let want = if i == j { 1.0 } else { 0.0 };
+            assert!(
+                (l[(i, j)] - C64::new(want, 0.0)).norm() < 1e-12,
+                "Λ[{i}][{j}] = {}",
+                l[(i, j)]
+            );
+        }
+    }
+    assert!(rga_number(&l) < 1e-12);
+    let (radii, ratios) = gershgorin(&g);
+    assert_eq!(radii, vec![1.0, 2.0, 2.0, 1.0]);
+    let want = [1.0, 20.0, 20.0, 1.0];
+    for (r, w) in ratios.iter().zip(want) {
+        assert!((r - w).abs() < 1e-12, "{ratios:?}");
+    }
+}
+
+#[test]
+fn lpv_with_frozen_q_reproduces_lti_exactly() {
+    let q0 = [0.3, -0.6];
+    for kind in [Kind::Ideal, Kind::Simplified(Variant::V1), Kind::Inverted] {
+        let d = Decoupler::design(kind, &scara2_g(&q0)).unwrap();
+        let mut lti = Realization::new(d);
+        let mut lpv = Realization::new(d);
+        for k in 0..500 {
+            let c = [(k as f64 * 0.01).sin(), 0.5 * (k as f64 * 0.013).cos()];
+            lpv.refresh(Decoupler::design(kind, &scara2_g(&q0)).unwrap());
+            assert_eq!(lti.output(c), lpv.output(c), "{kind:?} step {k}");
+            lti.advance(c, 1e-3);
+            lpv.advance(c, 1e-3);
+        }
+    }
+}
+
+/// The exact step response (matrix exponential) of plant + decoupler, unit step on channel
+/// `ch`; returns (|y_direct|, |y_cross|) maxima over [0, t_end].
+fn exact_step(ss: &StateSpace, real: &Realization, ch: usize, t_end: f64) -> (f64, f64) {
+    let np = 8;
+    let blocks = real.blocks();
+    let orders: Vec<usize> = blocks.iter().map(|b| b.order()).collect();
+    let nd: usize = orders.iter().sum();
+    let n = np + nd;
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut b = DMatrix::<f64>::zeros(n, 2);
+    a.view_mut((0, 0), (np, np)).copy_from(&ss.a);
+    let mats: Vec<_> = blocks.iter().map(|s| s.matrices()).collect();
+    let offs: Vec<usize> = orders
+        .iter()
+        .scan(np, |o, k| {
+            let r = *o;
+            *o += k;
+            Some(r)
+        })
+        .collect();
+    // u = U_x x_d + U_c c: rows of the plant input in terms of decoupler states and c.
+    let mut ux = DMatrix::<f64>::zeros(2, n);
+    let mut uc = DMatrix::<f64>::zeros(2, 2);
+    // Inputs driving each block: for dynamic decouplers c_j; for inverted u_2 (d12) and u_1 (d21).
+    let inverted = matches!(real.design, Decoupler::Inverted { .. });
+    match real.design {
+        Decoupler::None => uc = DMatrix::identity(2, 2),
+        Decoupler::Constant(d) | Decoupler::Svd { pre: d, .. } => uc = DMatrix::from_fn(2, 2, |i, j| d[i][j]),
+        _ => {}
+    }
+    if !inverted {
+        for (e, (am, bm, cm, dm)) in mats.iter().enumerate() {
+            let (i, j) = (e / 2, e % 2);
+            let o = offs[e];
+            let k = orders[e];
+            a.view_mut((o, o), (k, k)).copy_from(am);
+            for r in 0..k {
+                b[(o + r, j)] += bm[r];
+            }
+            for r in 0..k {
+                ux[(i, o + r)] += cm[r];
+            }
+            uc[(i, j)] += dm;
+        }
+    } else {
+        // [1 d12; d21 1] u = c − [C1 x1; C2 x2].
+        let (d12, d21) = (mats[0].3, mats[1].3);
+        let linv = nalgebra::Matrix2::new(1.0, d12, d21, 1.0).try_inverse().unwrap();
+        let mut cx = DMatrix::<f64>::zeros(2, n);
+        for (e, m) in mats.iter().enumerate() {
+            for r in 0..orders[e] {
+                cx[(e, offs[e] + r)] = m.2[r];
+            }
+        }
+        let l = DMatrix::from_row_slice(2, 2, linv.as_slice()).transpose();
+        ux = -(&l * &cx);
+        uc = l.clone();
+        for (e, m) in mats.iter().enumerate() {
+            let (o, k) = (offs[e], orders[e]);
+            a.view_mut((o, o), (k, k)).copy_from(&m.0);
+            let drive = if e == 0 { 1 } else { 0 }; // d12 block is driven by u2, d21 by u1
+            for r in 0..k {
+                for col in 0..n {
+                    a[(o + r, col)] += m.1[r] * ux[(drive, col)];
+                }
+                for col in 0..2 {
+                    b[(o + r, col)] += m.1[r] * uc[(drive, col)];
+                }
+            }
+        }
+    }
+    let bp = &ss.b;
+    let ax = bp * &ux;
+    for r in 0..np {
+        for col in 0..n {
+            a[(r, col)] += ax[(r, col)];
+        }
+    }
+    let bc = bp * &uc;
+    for r in 0..np {
+        for col in 0..2 {
+            b[(r, col)] += bc[(r, col)];
+        }
+    }
+    // Augmented exponential for a constant input: d/dt [x; c] = [A B; 0 0] [x; c].
+    let mut aug = DMatrix::<f64>::zeros(n + 2, n + 2);
+    aug.view_mut((0, 0), (n, n)).copy_from(&a);
+    aug.view_mut((0, n), (n, 2)).copy_from(&b);
+    let steps = 200;
+    let phi = (aug * (t_end / steps as f64)).exp();
+    let mut z = DVector::<f64>::zeros(n + 2);
+    z[n + ch] = 1.0;
+    let (mut direct, mut cross) = (0.0f64, 0.0f64);
+    for _ in 0..steps {
+        z = &phi * &z;
+        direct = direct.max(z[ch].abs());
+        cross = cross.max(z[1 - ch].abs());
+    }
+    (direct, cross)
+}
+
+#[test]
+fn time_domain_cross_channel_vanishes_with_the_dynamic_decouplers() {
+    let q0 = [0.3, -0.6];
+    let m = <flexjoint_generated::scara2::Robot as flexjoint_generated::RigidDynamics<2>>::mass_matrix(&q0);
+    let drive = flexjoint_runtime::dynamics::Drive::of::<flexjoint_generated::scara2::Robot>();
+    let ss = StateSpace::of_drive(&m, &drive).unwrap();
+    let _ = Output::Q;
+    let g = scara2_g(&q0);
+    let (d0, c0) = exact_step(&ss, &Realization::new(Decoupler::None), 0, 0.5);
+    assert!(
+        c0 > 1e-3 * d0,
+        "without decoupling the cross channel must show ({c0:e} vs {d0:e})"
+    );
+    for kind in [Kind::Ideal, Kind::Simplified(Variant::V1), Kind::Inverted] {
+        let real = Realization::new(Decoupler::design(kind, &g).unwrap());
+        for ch in 0..2 {
+            let (direct, cross) = exact_step(&ss, &real, ch, 0.5);
+            assert!(
+                cross <= 1e-8 * direct,
+                "{kind:?} step on {}: cross {cross:e} vs direct {direct:e}",
+                ch + 1
+            );
+        }
+    }
+}
+
+#[test]
+fn unrealizable_designs_are_clear_errors() {
+    // A G whose G11 has a right-half-plane zero: the simplified decoupler would cancel it.
+    use flexjoint_runtime::linear::Poly;
+    let den = Poly::new(&[1.0, 3.0, 2.0, 0.0]);
+    let g = Tf2 {
+        den,
+        num: [
+            [Poly::new(&[1.0, -1.0]), Poly::new(&[0.5])],
+            [Poly::new(&[0.2]), Poly::new(&[1.0, 2.0])],
+        ],
+    };
+    let e = Decoupler::design(Kind::Simplified(Variant::V1), &g).unwrap_err();
+    assert!(
+        e.to_string().contains("unstable pole 1.0000") && e.to_string().contains("D12"),
+        "{e}"
+    );
+    // Improper: G12/G11 with a higher-degree numerator.
+    let g2 = Tf2 {
+        den,
+        num: [
+            [Poly::new(&[1.0]), Poly::new(&[1.0, 2.0, 1.0])],
+            [Poly::new(&[0.2]), Poly::new(&[1.0, 2.0])],
+        ],
+    };
+    let e = Decoupler::design(Kind::Simplified(Variant::V1), &g2).unwrap_err();
+    assert!(e.to_string().contains("improper"), "{e}");
+    // Inverted with d12(∞) d21(∞) = 1.
+    let g3 = Tf2 {
+        den,
+        num: [
+            [Poly::new(&[1.0, 1.0]), Poly::new(&[2.0, 2.0])],
+            [Poly::new(&[1.0, 3.0]), Poly::new(&[2.0, 1.0])],
+        ],
+    };
+    let e = Decoupler::design(Kind::Inverted, &g3).unwrap_err();
+    assert!(e.to_string().contains("ill-posed"), "{e}");
+    // Singular G(jω₀).
+    let g4 = Tf2 {
+        den,
+        num: [
+            [Poly::new(&[1.0]), Poly::new(&[1.0])],
+            [Poly::new(&[1.0]), Poly::new(&[1.0])],
+        ],
+    };
+    let e = Decoupler::design(Kind::Static { omega0: 1.0 }, &g4).unwrap_err();
+    assert!(e.to_string().contains("singular"), "{e}");
+}
