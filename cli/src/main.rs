@@ -5,6 +5,7 @@ use flexjoint_codegen::{RobotModel, resolve_robot};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+mod analysis;
 mod check;
 mod eval;
 mod fl;
@@ -106,6 +107,46 @@ enum Command {
         /// The new input v (q⁽⁴⁾ or q⁽³⁾ to achieve).
         #[arg(long, allow_hyphen_values = true)]
         v: String,
+    },
+    /// Closed-form 2×2 transfer functions at q0 (JSON: den, num, freq).
+    Tf {
+        #[arg(long)]
+        robot: String,
+        /// The configuration, all joints (the pair's others are locked there).
+        #[arg(long, allow_hyphen_values = true)]
+        q0: String,
+        /// Two joints, 1-based (default 1,2).
+        #[arg(long)]
+        pair: Option<String>,
+        /// q | qd | theta | thetad
+        #[arg(long, default_value = "q")]
+        output: String,
+        /// Frequencies [rad/s] for G(jω).
+        #[arg(long)]
+        omega: Option<String>,
+    },
+    /// Interaction metrics (RGA, RGA-number, Gershgorin) of G·D over a frequency grid.
+    Analyze {
+        #[arg(long)]
+        robot: String,
+        #[arg(long, allow_hyphen_values = true)]
+        q0: String,
+        #[arg(long)]
+        pair: Option<String>,
+        #[arg(long, default_value = "q")]
+        output: String,
+        /// none | static | svd | ideal | simplified | simplified2..4 | inverted
+        #[arg(long, default_value = "none")]
+        decoupler: String,
+        #[arg(long, default_value_t = 1e-2)]
+        omega_min: f64,
+        #[arg(long, default_value_t = 1e4)]
+        omega_max: f64,
+        #[arg(long, default_value_t = 61)]
+        points: usize,
+        /// CSV instead of JSON.
+        #[arg(long)]
+        csv: bool,
     },
     /// Simulate a closed loop from rest at q = 0 and write the log as CSV.
     Simulate {
@@ -216,6 +257,57 @@ fn main() -> ExitCode {
                 },
             )?;
             println!("{out}");
+            Ok(())
+        })(),
+        Command::Tf {
+            robot,
+            q0,
+            pair,
+            output,
+            omega,
+        } => (|| {
+            let model = RobotModel::load_dir(&resolve_robot(&robot)?).map_err(|e| e.to_string())?;
+            let tf = analysis::transfer(
+                &model,
+                &q0,
+                pair.as_deref(),
+                flexjoint_runtime::linear::Output::parse(&output)?,
+            )?;
+            let omegas = match &omega {
+                None => Vec::new(),
+                Some(t) => {
+                    let n = t.split(',').count();
+                    numbers::list("--omega", t, n)?
+                }
+            };
+            println!("{}", analysis::tf_json(&tf, &omegas));
+            Ok(())
+        })(),
+        Command::Analyze {
+            robot,
+            q0,
+            pair,
+            output,
+            decoupler,
+            omega_min,
+            omega_max,
+            points,
+            csv,
+        } => (|| {
+            let model = RobotModel::load_dir(&resolve_robot(&robot)?).map_err(|e| e.to_string())?;
+            let tf = analysis::transfer(
+                &model,
+                &q0,
+                pair.as_deref(),
+                flexjoint_runtime::linear::Output::parse(&output)?,
+            )?;
+            print!(
+                "{}",
+                analysis::analyze(&tf, &decoupler, omega_min, omega_max, points, csv)?
+            );
+            if !csv {
+                println!();
+            }
             Ok(())
         })(),
         Command::Simulate {

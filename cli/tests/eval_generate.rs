@@ -175,3 +175,65 @@ fn fl_prints_tau_qdd_q3_and_simulate_writes_csv() {
     let (ok, _, err) = flexjoint(&args);
     assert!(!ok && err.contains("exists; pass --force"), "{err}");
 }
+
+#[test]
+fn tf_and_analyze_print_the_documented_shapes() {
+    let (ok, out, err) = flexjoint(&[
+        "tf", "--robot", "scara2", "--q0", "0.2,-0.4", "--output", "theta", "--omega", "1,10,100",
+    ]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["den"][0].as_f64(), Some(1.0), "monic");
+    assert_eq!(v["num"].as_array().unwrap().len(), 2);
+    assert_eq!(v["freq"].as_array().unwrap().len(), 3);
+    assert_eq!(v["freq"][1]["omega"].as_f64(), Some(10.0));
+    assert_eq!(numbers(&v["freq"][0]["G"]).len(), 8);
+
+    let (ok, out, err) = flexjoint(&[
+        "analyze",
+        "--robot",
+        "scara2",
+        "--q0",
+        "0,0",
+        "--decoupler",
+        "ideal",
+        "--points",
+        "5",
+    ]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 5);
+    for p in pts {
+        assert!(
+            p["rga_number"].as_f64().unwrap() < 1e-9,
+            "ideal decoupling: RGA-number ≈ 0: {p}"
+        );
+    }
+    let (ok, out, err) = flexjoint(&[
+        "analyze",
+        "--robot",
+        "ur5",
+        "--q0",
+        "0,0.3,0.5,0,0,0",
+        "--pair",
+        "2,3",
+        "--csv",
+        "--points",
+        "3",
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        out.starts_with("omega,rga11,rga12,rga21,rga22,rga_number,radius1,radius2,ratio1,ratio2\n"),
+        "{out}"
+    );
+    assert_eq!(out.lines().count(), 4);
+
+    let (ok, _, err) = flexjoint(&["tf", "--robot", "scara2", "--q0", "0,0", "--pair", "1,3"]);
+    assert!(
+        !ok && err.contains("--pair 1,3: two different joint numbers from 1 to 2"),
+        "{err}"
+    );
+    let (ok, _, err) = flexjoint(&["analyze", "--robot", "scara2", "--q0", "0,0", "--decoupler", "magic"]);
+    assert!(!ok && err.contains("unknown decoupler 'magic'"), "{err}");
+}

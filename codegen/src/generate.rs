@@ -317,8 +317,15 @@ fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<TokenStream,
     let support = &opts.support;
     let nn = emit::int(n);
     let mut items = Vec::new();
+    let mut arms = Vec::new();
     for i in 0..n {
         for j in (i + 1)..n {
+            let (fq, ft) = (
+                format_ident!("transfer_q_{}_{}", i, j),
+                format_ident!("transfer_theta_{}_{}", i, j),
+            );
+            let (iu, ju) = (emit::int(i), emit::int(j));
+            arms.push(quote!((#iu, #ju, false) => Some(#fq(q).into()), (#iu, #ju, true) => Some(#ft(q).into()),));
             let pt = crate::transfer::PairTransfer::derive([&ts[i], &ts[j]])
                 .map_err(|e| format!("robot '{}', joints {i}, {j}: {e}", model.name))?;
             for (label, form) in [("q", &pt.q), ("theta", &pt.theta)] {
@@ -403,5 +410,15 @@ fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<TokenStream,
             }
         }
     }
-    Ok(quote!(#(#items)*))
+    let doc = " The closed form for joints (i, j) (0-based, i < j; the others locked): G_q, or G_θ with `theta`. `None` for another pair.";
+    Ok(quote! {
+        #(#items)*
+        #[doc = #doc]
+        pub fn transfer_pair(q: &[f64; #nn], i: usize, j: usize, theta: bool) -> Option<#support::TransferCoefficients> {
+            match (i, j, theta) {
+                #(#arms)*
+                _ => None,
+            }
+        }
+    })
 }

@@ -44,6 +44,40 @@ pub struct PairTransfer<const D: usize, const K: usize> {
     pub num: [[[f64; K]; 2]; 2],
 }
 
+/// Capacity of [`TransferCoefficients`].
+pub const TRANSFER_CAPACITY: usize = 16;
+
+/// A pair's transfer matrix with run-time lengths (for choosing the pair at run time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransferCoefficients {
+    pub den: [f64; TRANSFER_CAPACITY],
+    pub den_len: usize,
+    pub num: [[[f64; TRANSFER_CAPACITY]; 2]; 2],
+    pub num_len: usize,
+}
+
+impl<const D: usize, const K: usize> From<PairTransfer<D, K>> for TransferCoefficients {
+    fn from(t: PairTransfer<D, K>) -> Self {
+        let mut out = TransferCoefficients {
+            den: [0.0; TRANSFER_CAPACITY],
+            den_len: D,
+            num: [[[0.0; TRANSFER_CAPACITY]; 2]; 2],
+            num_len: K,
+        };
+        for (o, v) in out.den.iter_mut().zip(&t.den) {
+            *o = *v;
+        }
+        for (orow, trow) in out.num.iter_mut().zip(&t.num) {
+            for (o, tn) in orow.iter_mut().zip(trow) {
+                for (a, b) in o.iter_mut().zip(tn) {
+                    *a = *b;
+                }
+            }
+        }
+        out
+    }
+}
+
 /// Closed-form rigid-body dynamics of an `N`-joint robot (SPEC-NOTES section 2).
 ///
 /// Arguments are joint positions `q`, velocities `qd`, accelerations `qdd` and jerks `qddd`

@@ -122,6 +122,14 @@ impl Tf2 {
         }
     }
 
+    /// From a generated pair's run-time-length coefficients.
+    pub fn from_coefficients(c: &flexjoint_generated::TransferCoefficients) -> Self {
+        Tf2 {
+            den: Poly::new(&c.den[..c.den_len]),
+            num: std::array::from_fn(|i| std::array::from_fn(|j| Poly::new(&c.num[i][j][..c.num_len]))),
+        }
+    }
+
     pub fn eval(&self, s: C64) -> [[C64; 2]; 2] {
         let d = self.den.eval(s);
         std::array::from_fn(|i| std::array::from_fn(|j| self.num[i][j].eval(s) / d))

@@ -1,0 +1,129 @@
+//! `flexjoint tf` (closed-form transfer functions) and `flexjoint analyze` (interaction metrics).
+
+use crate::numbers;
+use flexjoint_codegen::RobotModel;
+use flexjoint_codegen::generate::model_fingerprint;
+use flexjoint_runtime::decouple::{Decoupler, Kind};
+use flexjoint_runtime::linear::{C64, Output, Tf2};
+use flexjoint_runtime::metrics::{gershgorin, log_grid, rga, rga_number};
+use nalgebra::DMatrix;
+use serde_json::{Value, json};
+use std::fmt::Write;
+
+/// The closed form of the pair (1-based `pair`) at q₀ for `output`, from the generated code.
+pub fn transfer(model: &RobotModel, q0: &str, pair: Option<&str>, output: Output) -> Result<Tf2, String> {
+    let n = model.dof();
+    model.require_transmissions()?;
+    let q = numbers::list("--q0", q0, n)?;
+    let (i, j) = match pair {
+        None => (0, 1),
+        Some(p) => {
+            let v = numbers::list("--pair", p, 2)?;
+            let (a, b) = (v[0], v[1]);
+            if a.fract() != 0.0 || b.fract() != 0.0 || a < 1.0 || b < 1.0 || a as usize > n || b as usize > n || a == b
+            {
+                return Err(format!("--pair {p}: two different joint numbers from 1 to {n}"));
+            }
+            let (a, b) = (a as usize - 1, b as usize - 1);
+            (a.min(b), a.max(b))
+        }
+    };
+    if n < 2 {
+        return Err(format!(
+            "robot '{}' has {n} joint: transfer matrices need two",
+            model.name
+        ));
+    }
+    let theta = matches!(output, Output::Theta | Output::Thetad);
+    let mut found: Option<flexjoint_generated::TransferCoefficients> = None;
+    macro_rules! one {
+        ($robot:ident, $n:expr) => {
+            if model.name == stringify!($robot) {
+                if flexjoint_generated::$robot::MODEL_FINGERPRINT != model_fingerprint(model) {
+                    return Err(format!(
+                        "the built-in code of '{}' was generated from another version of this description; rebuild",
+                        model.name
+                    ));
+                }
+                let qa: [f64; $n] = std::array::from_fn(|k| q[k]);
+                found = flexjoint_generated::$robot::transfer_pair(&qa, i, j, theta);
+            }
+        };
+    }
+    flexjoint_generated::for_each_builtin_robot!(one);
+    let c = found.ok_or_else(|| {
+        format!(
+            "robot '{}' has no built-in closed form for joints ({}, {})",
+            model.name,
+            i + 1,
+            j + 1
+        )
+    })?;
+    let tf = Tf2::from_coefficients(&c);
+    Ok(if matches!(output, Output::Qd | Output::Thetad) {
+        tf.derivative()
+    } else {
+        tf
+    })
+}
+
+fn cplx(c: C64) -> Value {
+    json!([c.re, c.im])
+}
+
+pub fn tf_json(tf: &Tf2, omegas: &[f64]) -> Value {
+    let freq: Vec<Value> = omegas
+        .iter()
+        .map(|&w| {
+            let g = tf.eval(C64::new(0.0, w));
+            json!({"omega": w, "G": g.iter().map(|r| r.iter().map(|c| cplx(*c)).collect::<Vec<_>>()).collect::<Vec<_>>()})
+        })
+        .collect();
+    json!({
+        "den": tf.den.coeffs(),
+        "num": tf.num.iter().map(|r| r.iter().map(|p| p.coeffs().to_vec()).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        "freq": freq,
+    })
+}
+
+/// Metrics of G·D (Uᵀ G V for SVD) over a log grid, as JSON or CSV.
+pub fn analyze(tf: &Tf2, decoupler: &str, min: f64, max: f64, points: usize, csv: bool) -> Result<String, String> {
+    let design = match decoupler {
+        "none" => Decoupler::None,
+        other => Decoupler::design(Kind::parse(other)?, tf).map_err(|e| format!("decoupler '{other}': {e}"))?,
+    };
+    let grid = log_grid(min, max, points)?;
+    let mut rows = Vec::new();
+    let mut text = String::from("omega,rga11,rga12,rga21,rga22,rga_number,radius1,radius2,ratio1,ratio2\n");
+    for w in grid {
+        let m = design.decoupled(tf, C64::new(0.0, w));
+        let g = DMatrix::from_fn(2, 2, |i, j| m[i][j]);
+        let l = rga(&g).map_err(|e| format!("ω = {w} rad/s: {e}"))?;
+        let (radii, ratios) = gershgorin(&g);
+        let num = rga_number(&l);
+        let _ = writeln!(
+            text,
+            "{w:e},{:e},{:e},{:e},{:e},{num:e},{:e},{:e},{:e},{:e}",
+            l[(0, 0)].norm(),
+            l[(0, 1)].norm(),
+            l[(1, 0)].norm(),
+            l[(1, 1)].norm(),
+            radii[0],
+            radii[1],
+            ratios[0],
+            ratios[1]
+        );
+        rows.push(json!({
+            "omega": w,
+            "rga": (0..2).map(|i| (0..2).map(|j| cplx(l[(i, j)])).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "rga_number": num,
+            "gershgorin_radius": radii,
+            "gershgorin_ratio": ratios,
+        }));
+    }
+    if csv {
+        Ok(text)
+    } else {
+        Ok(json!({"decoupler": decoupler, "points": rows}).to_string())
+    }
+}
