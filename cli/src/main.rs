@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod analysis;
+mod bench;
 mod check;
 mod eval;
 mod fl;
@@ -147,6 +148,17 @@ enum Command {
         /// CSV instead of JSON.
         #[arg(long)]
         csv: bool,
+    },
+    /// Time every generated function, the laws, the decouplers and the numeric reference (build with --release).
+    Bench {
+        #[arg(long)]
+        robot: String,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Total time budget [s].
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
     },
     /// Simulate a closed loop from rest at q = 0 and write the log as CSV.
     Simulate {
@@ -310,6 +322,19 @@ fn main() -> ExitCode {
             }
             Ok(())
         })(),
+        Command::Bench { robot, json, seconds } => (|| {
+            let model = RobotModel::load_dir(&resolve_robot(&robot)?).map_err(|e| e.to_string())?;
+            if cfg!(debug_assertions) {
+                eprintln!("warning: a debug build; time with `cargo run --release -p flexjoint-cli -- bench ...`");
+            }
+            let v = bench::bench(&model, seconds)?;
+            if json {
+                println!("{v}")
+            } else {
+                print!("{}", bench::table(&v))
+            }
+            Ok(())
+        })(),
         Command::Simulate {
             robot,
             plant,
@@ -367,8 +392,18 @@ fn generate(robot: &str, out: &std::path::Path, force: bool, support: Option<Str
         let p = p.canonicalize().unwrap_or(p);
         format!("path = {:?}", p.display().to_string())
     });
+    let t = std::time::Instant::now();
     let files = flexjoint_codegen::scaffold::standalone_crate(&model, &support)?;
+    let seconds = t.elapsed().as_secs_f64();
     flexjoint_codegen::scaffold::write_crate(out, &files, force)?;
-    eprintln!("wrote the crate for '{}' to {}", model.name, out.display());
+    let lines = files
+        .iter()
+        .find(|(p, _)| p.ends_with("lib.rs"))
+        .map_or(0, |(_, t)| t.lines().count());
+    eprintln!(
+        "wrote the crate for '{}' to {} (generated in {seconds:.3} s, src/lib.rs {lines} lines)",
+        model.name,
+        out.display()
+    );
     Ok(())
 }

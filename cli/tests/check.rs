@@ -44,5 +44,5 @@ fn bad_input_exits_non_zero_with_the_message() {
 
     let (ok, _, err) = flexjoint(&["check", "--robot", "no_such_robot"]);
     assert!(!ok);
-    assert!(err.contains("robot 'no_such_robot' is neither a folder nor a built-in robot (built-in: rr_vertical, scara2, scara4, ur5)"), "{err}");
+    assert!(err.contains("robot 'no_such_robot' is neither a folder nor a built-in robot (built-in: panda, rr_vertical, scara2, scara4, ur5)"), "{err}");
 }

@@ -226,11 +226,16 @@ impl Ctx<'_> {
                     }
                 }
                 let num = if num.is_empty() { quote!(1.0) } else { join_mul(&num) };
-                if den.is_empty() {
-                    num
-                } else {
-                    let den = join_mul(&den);
-                    quote!(#num / (#den))
+                match den.len() {
+                    0 => num,
+                    1 => {
+                        let d = &den[0];
+                        quote!(#num / #d)
+                    }
+                    _ => {
+                        let den = join_mul(&den);
+                        quote!(#num / (#den))
+                    }
                 }
             }
         }

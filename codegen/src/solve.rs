@@ -42,11 +42,17 @@ pub fn solve_mass_matrix(n: usize) -> TokenStream {
         for i in (j + 1)..n {
             let lij = l(i, j);
             let mij = m(i, j);
-            let sub = (0..j).map(|k| {
-                let (lik, ljk, dk) = (l(i, k), l(j, k), d(k));
-                quote!(- #lik * #ljk * #dk)
+            let sub: Vec<_> = (0..j)
+                .map(|k| {
+                    let (lik, ljk, dk) = (l(i, k), l(j, k), d(k));
+                    quote!(- #lik * #ljk * #dk)
+                })
+                .collect();
+            body.push(if sub.is_empty() {
+                quote!(let #lij = #mij / #dj;)
+            } else {
+                quote!(let #lij = (#mij #(#sub)*) / #dj;)
             });
-            body.push(quote!(let #lij = (#mij #(#sub)*) / #dj;));
         }
     }
     // L y = b, then Lᵀ x = D⁻¹ y.

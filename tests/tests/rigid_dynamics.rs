@@ -223,7 +223,7 @@ macro_rules! robot_tests {
     )*};
 }
 
-robot_tests!(scara2: 2, rr_vertical: 2, scara4: 4, ur5: 6);
+robot_tests!(scara2: 2, rr_vertical: 2, scara4: 4, ur5: 6, panda: 7);
 
 #[test]
 fn hand_closed_forms_through_generated_code() {
