@@ -68,6 +68,9 @@ fn entry(t: (f64, f64, f64)) -> Value {
     json!({"ns_median": t.0, "ns_min": t.1, "ns_max": t.2})
 }
 
+/// A named function of the state index, to time.
+type Timed<'a> = (&'static str, Box<dyn FnMut(usize) + 'a>);
+
 /// The generated closed form of joints (1, 2) at q, as a run-time-length object.
 type TransferFn = fn(&[f64]) -> Option<flexjoint_generated::TransferCoefficients>;
 
@@ -84,7 +87,7 @@ fn run<R: ElasticDynamics<N>, const N: usize>(model: &RobotModel, seconds: f64, 
             thetad: v[3],
         })
         .collect();
-    let mut fns: Vec<(&str, Box<dyn FnMut(usize) + '_>)> = vec![
+    let mut fns: Vec<Timed<'_>> = vec![
         ("M", Box::new(|k| sink(black_box(R::mass_matrix(black_box(&s[k][0])))))),
         (
             "C",
@@ -160,8 +163,10 @@ fn run<R: ElasticDynamics<N>, const N: usize>(model: &RobotModel, seconds: f64, 
         entry(time(budget, |k| sink(black_box(pair(black_box(&s[k][0][..])))))),
     );
     let mut decouplers = Map::new();
-    if N == 2 {
-        if let Some(tf) = pair(&[0.0; N]).map(|c| Tf2::from_coefficients(&c)) {
+    if N == 2
+        && let Some(tf) = pair(&[0.0; N]).map(|c| Tf2::from_coefficients(&c))
+    {
+        {
             for kind in ["static", "svd", "ideal", "simplified", "inverted"] {
                 if let Ok(d) = Decoupler::design(Kind::parse(kind).unwrap_or(Kind::Ideal), &tf) {
                     let mut r = Realization::new(d);

@@ -155,6 +155,8 @@ impl std::fmt::Display for DesignError {
 impl std::error::Error for DesignError {}
 
 /// A designed decoupler.
+// Inline, not boxed: an LPV refresh redesigns it every control cycle and must not allocate.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Decoupler {
     /// No decoupling (D = I).
@@ -402,8 +404,8 @@ impl Siso {
         }
         // x_{n-1}' = u − Σ_k a_{n−k} x_k, x_k = w^k z_k; z_{n−1}' = x_{n−1}' / w^{n−1}.
         let mut acc = u / w.powi(n as i32 - 1);
-        for k in 0..n {
-            acc -= self.a[n - 1 - k] / w.powi((n - 1 - k) as i32) * z[k];
+        for (k, zk) in z.iter().enumerate().take(n) {
+            acc -= self.a[n - 1 - k] / w.powi((n - 1 - k) as i32) * zk;
         }
         dz[n - 1] = acc;
         dz

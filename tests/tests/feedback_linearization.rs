@@ -89,15 +89,15 @@ fn exactness_abs<R: ElasticDynamics<N>, const N: usize>(
         let mut h = 1e-5;
         let (x, _) = dopri45(&mut f, &x0, 0.0, t_end, &mut h, &TIGHT).expect("integrates");
         let fact = if r == 4 { 24.0 } else { 6.0 };
-        for i in 0..N {
+        for (i, vi) in v.iter().enumerate() {
             let t = t_end;
             let mut taylor = x0.q[i] + x0.qd[i] * t + out0.qdd[i] * t * t / 2.0;
             if r == 4 {
                 taylor += out0.q3[i] * t.powi(3) / 6.0;
             }
             let mean = fact * (x.q[i] - taylor) / t.powi(r as i32);
-            worst = worst.max((mean - v[i]).abs() / v[i].abs());
-            worst_abs = worst_abs.max((mean - v[i]).abs());
+            worst = worst.max((mean - vi).abs() / vi.abs());
+            worst_abs = worst_abs.max((mean - vi).abs());
         }
     }
     (worst, worst_abs)

@@ -1,0 +1,3 @@
+//! Library part of the `flexjoint` command (shared with its fuzz targets).
+
+pub mod numbers;
