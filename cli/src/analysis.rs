@@ -1,6 +1,6 @@
 //! `flexjoint tf` (closed-form transfer functions) and `flexjoint analyze` (interaction metrics).
 
-use crate::numbers;
+use flexjoint_cli::numbers;
 use flexjoint_codegen::RobotModel;
 use flexjoint_codegen::generate::model_fingerprint;
 use flexjoint_runtime::decouple::{Decoupler, Kind};

@@ -1,6 +1,6 @@
 //! `flexjoint fl` (one law evaluation) and `flexjoint simulate` (a closed loop to CSV).
 
-use crate::numbers;
+use flexjoint_cli::numbers;
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::{FeedbackLinearization, Law, MotorPd};

@@ -237,3 +237,27 @@ fn tf_and_analyze_print_the_documented_shapes() {
     let (ok, _, err) = flexjoint(&["analyze", "--robot", "scara2", "--q0", "0,0", "--decoupler", "magic"]);
     assert!(!ok && err.contains("unknown decoupler 'magic'"), "{err}");
 }
+
+#[test]
+fn a_failed_generation_leaves_nothing_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let desc = dir.path().join("broken");
+    std::fs::create_dir_all(&desc).unwrap();
+    std::fs::write(desc.join("robot.urdf"), "<robot name=\"b\"><link name=\"a\"/><joint name=\"j\" type=\"continuous\"><parent link=\"a\"/><child link=\"zz\"/></joint></robot>").unwrap();
+    let out = dir.path().join("out");
+    let (ok, _, err) = flexjoint(&[
+        "generate",
+        "--robot",
+        desc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("unknown link `zz`"), "{err}");
+    assert!(!out.exists(), "no half-written crate");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(leftovers.len(), 1, "only the description folder remains: {leftovers:?}");
+}

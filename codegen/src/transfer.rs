@@ -194,7 +194,7 @@ impl PairTransfer {
                 }
                 let (quot, rem) = pdiv_numeric(&mut p, &v, &zm[i]);
                 check_zero(&p, &rem, &parts, params).map_err(|e| format!("G_theta[{i}][{j}]: {e}"))?;
-                nth[i][j] = quot;
+                nth[i][j] = zero_roundoff(&mut p, quot, params);
             }
         }
         let q = finish(&mut p, det.clone(), nq);
@@ -231,6 +231,36 @@ fn check_zero(p: &Pool, rem: &Poly, parts: &[Poly], params: [u32; 3]) -> Result<
         }
     }
     Ok(())
+}
+
+/// Trailing coefficients of a quotient (the powers of s the algebra predicts, such as θ's
+/// factor s) that vanish to round-off, 1e-10 of the quotient's largest coefficient, at three
+/// generic points of (m₁₁, m₁₂, m₂₂) are exact zeros lost to floating point: a polynomial
+/// in the m's that small at generic points is taken as identically zero.
+fn zero_roundoff(p: &mut Pool, poly: Poly, params: [u32; 3]) -> Poly {
+    let samples = [[2.3, 0.4, 0.38], [0.9, -0.2, 0.7], [5.0, 1.5, 1.1]];
+    let vals: Vec<Vec<f64>> = samples
+        .iter()
+        .map(|sample| {
+            let env = |s: crate::sym::Symbol| match s {
+                crate::sym::Symbol::Param(q) => params.iter().position(|&x| x == q).map_or(f64::NAN, |i| sample[i]),
+                _ => f64::NAN,
+            };
+            p.eval(&poly, &env)
+        })
+        .collect();
+    let mut out = poly.clone();
+    for k in (1..poly.len()).rev() {
+        let negligible = vals.iter().all(|v| {
+            let scale = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            v[k].abs() <= 1e-10 * scale
+        });
+        if !negligible {
+            break;
+        }
+        out[k] = p.zero();
+    }
+    out
 }
 
 /// Cancels the common power of s, makes the denominator monic, pads numerators.

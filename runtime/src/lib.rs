@@ -10,6 +10,7 @@ pub mod kinematics;
 pub mod linear;
 pub mod metrics;
 pub mod outer;
+pub mod pid;
 pub mod plant;
 pub mod rnea;
 pub mod sim;

@@ -1,0 +1,175 @@
+//! Numerical guards (issue 8): each failure mode gives a clear error, never a panic or garbage.
+
+use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
+use flexjoint_generated::{ElasticDynamics, LawError, RigidDynamics};
+use flexjoint_runtime::control::Law;
+use flexjoint_runtime::dynamics::{Drive, Generated, Numeric};
+use flexjoint_runtime::plant::{Model, Plant, PlantError, State};
+use flexjoint_runtime::sim::{SimConfig, simulate};
+
+type S2 = flexjoint_generated::scara2::Robot;
+
+/// scara2 with one table change, to reach guards the built-in robots never trigger.
+macro_rules! variant {
+    ($name:ident, mass_scale = $ms:expr, damping = $d:expr) => {
+        struct $name;
+        impl RigidDynamics<2> for $name {
+            const NAME: &'static str = "variant";
+            const JOINT_NAMES: [&'static str; 2] = S2::JOINT_NAMES;
+            fn mass_matrix(q: &[f64; 2]) -> [[f64; 2]; 2] {
+                S2::mass_matrix(q).map(|r| r.map(|v| v * $ms))
+            }
+            fn christoffel(q: &[f64; 2]) -> [[[f64; 2]; 2]; 2] {
+                S2::christoffel(q)
+            }
+            fn coriolis_matrix(q: &[f64; 2], qd: &[f64; 2]) -> [[f64; 2]; 2] {
+                S2::coriolis_matrix(q, qd)
+            }
+            fn gravity_torque(q: &[f64; 2]) -> [f64; 2] {
+                S2::gravity_torque(q)
+            }
+            fn potential_energy(q: &[f64; 2]) -> f64 {
+                S2::potential_energy(q)
+            }
+            fn nonlinear_effects(q: &[f64; 2], qd: &[f64; 2]) -> [f64; 2] {
+                S2::nonlinear_effects(q, qd)
+            }
+            fn mass_matrix_dot(q: &[f64; 2], qd: &[f64; 2]) -> [[f64; 2]; 2] {
+                S2::mass_matrix_dot(q, qd)
+            }
+            fn mass_matrix_ddot(q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2]) -> [[f64; 2]; 2] {
+                S2::mass_matrix_ddot(q, qd, qdd)
+            }
+            fn nonlinear_effects_dot(q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2]) -> [f64; 2] {
+                S2::nonlinear_effects_dot(q, qd, qdd)
+            }
+            fn solve_mass_matrix(m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
+                S2::solve_mass_matrix(m, b)
+            }
+            fn nonlinear_effects_ddot(q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2], qddd: &[f64; 2]) -> [f64; 2] {
+                S2::nonlinear_effects_ddot(q, qd, qdd, qddd)
+            }
+        }
+        impl ElasticDynamics<2> for $name {
+            const GEAR_RATIO: [f64; 2] = S2::GEAR_RATIO;
+            const ROTOR_INERTIA: [f64; 2] = S2::ROTOR_INERTIA;
+            const STIFFNESS: [f64; 2] = S2::STIFFNESS;
+            const TRANSMISSION_DAMPING: [f64; 2] = $d;
+            const LINK_DAMPING: [f64; 2] = S2::LINK_DAMPING;
+            const MOTOR_DAMPING: [f64; 2] = S2::MOTOR_DAMPING;
+            const TORQUE_CONSTANT: [f64; 2] = S2::TORQUE_CONSTANT;
+            const FRICTION_MAX: [f64; 2] = S2::FRICTION_MAX;
+            const FRICTION_SPEED: [f64; 2] = S2::FRICTION_SPEED;
+        }
+    };
+}
+
+variant!(Massless, mass_scale = 0.0, damping = S2::TRANSMISSION_DAMPING);
+variant!(NoTransmissionDamping, mass_scale = 1.0, damping = [0.0, 12.0]);
+
+fn x0() -> State<2> {
+    State {
+        q: [0.2, 0.4],
+        qd: [0.1, -0.1],
+        theta: [0.21, 0.39],
+        thetad: [0.0, 0.0],
+    }
+}
+
+#[test]
+fn mass_matrix_not_positive_definite_is_an_error() {
+    for law in [Law::Elastic, Law::DirectDamped, Law::RelativeDamped, Law::Ejm] {
+        let e = law.torque::<Massless, 2>(&x0(), |_, _| [0.0; 2], false).unwrap_err();
+        assert_eq!(e, LawError::MassMatrixNotPositiveDefinite, "{law:?}");
+        assert_eq!(e.to_string(), "M(q) is not positive definite at this configuration");
+    }
+    let plant = Plant::new(Generated::<Massless>::new(), Drive::of::<S2>(), Model::Elastic);
+    assert_eq!(
+        plant.derivative(&x0(), &[0.0; 2]),
+        Err(PlantError::MassMatrixNotPositiveDefinite)
+    );
+    // The same through the simulation loop: an error naming the time.
+    let mut c = |_t: f64, _x: &State<2>| Ok([0.0; 2]);
+    let e = simulate(&plant, x0(), &mut c, &SimConfig::default()).unwrap_err();
+    assert_eq!(e.to_string(), "t = 0.000000 s: M(q) is not positive definite");
+    // A model whose links have no mass gives the same through the numeric reference.
+    let mut m = RobotModel::load_dir(&builtin_descriptions_dir().join("scara2")).unwrap();
+    m.joints
+        .iter_mut()
+        .for_each(|j| j.body = flexjoint_codegen::Body::massless());
+    let plant = Plant::new(Numeric::new(m), Drive::of::<S2>(), Model::Rigid);
+    assert_eq!(
+        plant.derivative(&x0(), &[1.0; 2]),
+        Err(PlantError::MassMatrixNotPositiveDefinite)
+    );
+}
+
+#[test]
+fn a_law_that_divides_by_zero_damping_is_an_error() {
+    for law in [Law::RelativeDamped, Law::Ejm] {
+        let e = law
+            .torque::<NoTransmissionDamping, 2>(&x0(), |_, _| [0.0; 2], false)
+            .unwrap_err();
+        assert_eq!(e, LawError::ZeroDamping(0), "{law:?}");
+        assert_eq!(e.to_string(), "joint 1: the law divides by a damping that is zero");
+    }
+    let e = NoTransmissionDamping::ejm_law(&[0.0; 2], &[0.0; 2], &[0.0; 2], &[0.0; 2], &[0.0; 2]).unwrap_err();
+    assert_eq!(e, LawError::ZeroDamping(0));
+    // The relative-degree-4 laws do not divide by it and still work.
+    assert!(
+        Law::Elastic
+            .torque::<NoTransmissionDamping, 2>(&x0(), |_, _| [0.0; 2], false)
+            .is_ok()
+    );
+}
+
+#[test]
+fn non_finite_or_diverging_simulations_stop_with_the_time_and_variable() {
+    let plant = Plant::new(Generated::<S2>::new(), Drive::of::<S2>(), Model::Elastic);
+    let mut nan = |t: f64, _x: &State<2>| Ok(if t > 0.0105 { [0.0, f64::NAN] } else { [0.0; 2] });
+    let e = simulate(&plant, x0(), &mut nan, &SimConfig::default()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "t = 0.011000 s: the controller's output u[2] is not finite (NaN)"
+    );
+
+    let mut huge = |_t: f64, _x: &State<2>| Ok([1e9, 0.0]);
+    let cfg = SimConfig {
+        bound: 1e3,
+        ..SimConfig::default()
+    };
+    let e = simulate(&plant, x0(), &mut huge, &cfg).unwrap_err();
+    assert!(e.message.contains("left the bound 1000 (diverging)"), "{e}");
+    assert!(e.time > 0.0 && e.time < 1.0, "{e}");
+
+    let mut ok = |_t: f64, _x: &State<2>| Ok([0.0; 2]);
+    let mut start = x0();
+    start.thetad[1] = f64::INFINITY;
+    let e = simulate(&plant, start, &mut ok, &SimConfig::default()).unwrap_err();
+    assert_eq!(e.to_string(), "t = 0.000000 s: thetad[2] is not finite (inf)");
+
+    let cfg = SimConfig {
+        period: 0.0,
+        ..SimConfig::default()
+    };
+    let e = simulate(&plant, x0(), &mut ok, &cfg).unwrap_err();
+    assert!(e.message.contains("invalid timing"), "{e}");
+}
+
+#[test]
+fn outer_loop_poles_must_be_stable() {
+    let e = flexjoint_runtime::outer::chain_gains(&[-10.0, 3.0, -5.0]).unwrap_err();
+    assert!(e.contains("pole 3 is not a finite negative number"), "{e}");
+    let e = flexjoint_runtime::control::FeedbackLinearization::<S2, flexjoint_runtime::trajectory::Step<2>, 2>::new(
+        Law::Elastic,
+        &[-1.0, -2.0, -3.0],
+        flexjoint_runtime::trajectory::Step {
+            from: [0.0; 2],
+            to: [1.0; 2],
+            t0: 0.0,
+        },
+    )
+    .err()
+    .unwrap();
+    assert!(e.contains("needs 4 poles, got 3"), "{e}");
+}

@@ -1,0 +1,129 @@
+//! Decentralized PID: tuning to the thesis's specifications, checked by running the discrete
+//! controller on the plant, and a clear error when a specification cannot be met.
+
+use flexjoint_runtime::decouple::{Rational, Siso};
+use flexjoint_runtime::linear::Tf2;
+use flexjoint_runtime::metrics::step_metrics;
+use flexjoint_runtime::pid::{Pid, PidGains, Spec, TuningError, tune};
+
+fn diagonal(theta: bool, i: usize) -> Rational {
+    let q0 = [0.0, 0.0];
+    let tf = if theta {
+        let t = flexjoint_generated::scara2::transfer_theta(&q0);
+        Tf2::from_arrays(&t.den, &t.num)
+    } else {
+        let t = flexjoint_generated::scara2::transfer_q(&q0);
+        Tf2::from_arrays(&t.den, &t.num)
+    };
+    Rational::new(tf.num[i][i], tf.den)
+}
+
+/// The discrete PID at 1 kHz (zero-order hold) on the plant, unit step: (overshoot %, settling).
+fn discrete_run(g: &Rational, gains: PidGains, t_end: f64) -> (f64, Option<f64>) {
+    let h = 1e-3;
+    let mut plant = Siso::new(g);
+    let mut pid = Pid::new(gains, h, f64::INFINITY);
+    let (mut t, mut y) = (Vec::new(), Vec::new());
+    let steps = (t_end / h) as usize;
+    for k in 0..=steps {
+        let yk = plant.output(0.0);
+        t.push(k as f64 * h);
+        y.push(yk);
+        let u = pid.step(1.0 - yk);
+        plant.advance(u, h);
+    }
+    let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
+    (100.0 * m.overshoot.max(0.0), m.settling_time)
+}
+
+#[test]
+fn joint_loops_meet_the_thesis_specification() {
+    let joint = Spec {
+        overshoot_percent: 5.0,
+        settling_time: 3.0,
+    };
+    for i in 0..2 {
+        let g = diagonal(false, i);
+        let tuned = tune(&g, joint).unwrap_or_else(|e| panic!("axis {}: {e}", i + 1));
+        assert!(
+            tuned.overshoot_percent <= 5.0 && tuned.settling_time <= 3.0,
+            "{tuned:?}"
+        );
+        // The discrete controller at 1 kHz on the same plant, over a long window, behaves as designed.
+        let (os, st) = discrete_run(&g, tuned.gains, 12.0);
+        assert!(
+            os <= 5.0 * 1.1 + 0.05,
+            "axis {}: discrete overshoot {os} % vs design {}",
+            i + 1,
+            tuned.overshoot_percent
+        );
+        let st = st.expect("settles");
+        assert!(
+            st <= 3.0 * 1.1,
+            "axis {}: discrete settling {st} s vs design {}",
+            i + 1,
+            tuned.settling_time
+        );
+    }
+}
+
+#[test]
+fn the_thesis_motor_specification_is_reported_unmeetable_for_a_single_pid_on_scara2() {
+    // The motor drags the slow link through the spring: θ keeps a slow tail that a single PID
+    // on G_θ,11 cannot remove within 0.1 s (a cascade structure is the remedy).
+    let e = tune(
+        &diagonal(true, 0),
+        Spec {
+            overshoot_percent: 1.5,
+            settling_time: 0.1,
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(e, TuningError::Unmeetable { .. }), "{e:?}");
+    assert!(
+        e.to_string()
+            .contains("cannot meet overshoot ≤ 1.5 % and settling ≤ 0.1 s"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_unmeetable_specification_is_a_clear_error() {
+    let g = diagonal(false, 0);
+    let e = tune(
+        &g,
+        Spec {
+            overshoot_percent: 0.1,
+            settling_time: 0.002,
+        },
+    )
+    .unwrap_err();
+    match &e {
+        TuningError::Unmeetable {
+            best_overshoot_percent, ..
+        } => assert!(best_overshoot_percent.is_finite()),
+        other => panic!("{other:?}"),
+    }
+    let text = e.to_string();
+    assert!(
+        text.starts_with("cannot meet overshoot ≤ 0.1 % and settling ≤ 0.002 s: the best stable design reaches"),
+        "{text}"
+    );
+}
+
+#[test]
+fn saturation_and_anti_windup() {
+    let gains = PidGains {
+        kp: 10.0,
+        ki: 50.0,
+        kd: 0.0,
+        tau: 0.001,
+    };
+    let mut pid = Pid::new(gains, 1e-3, 1.0);
+    for _ in 0..2000 {
+        assert!(pid.step(1.0).abs() <= 1.0);
+    }
+    // After two saturated seconds the integral has not wound up: a reversed error unsaturates at once.
+    let u = pid.step(-0.2);
+    assert!(u < 0.0, "the output follows the reversed error immediately: {u}");
+}
