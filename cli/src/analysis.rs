@@ -2,7 +2,6 @@
 
 use flexjoint_cli::numbers;
 use flexjoint_codegen::RobotModel;
-use flexjoint_codegen::generate::model_fingerprint;
 use flexjoint_runtime::decouple::{Decoupler, Kind};
 use flexjoint_runtime::linear::{C64, Output, Tf2};
 use flexjoint_runtime::metrics::{gershgorin, log_grid, rga, rga_number};
@@ -39,12 +38,7 @@ pub fn transfer(model: &RobotModel, q0: &str, pair: Option<&str>, output: Output
     macro_rules! one {
         ($robot:ident, $n:expr) => {
             if model.name == stringify!($robot) {
-                if flexjoint_generated::$robot::MODEL_FINGERPRINT != model_fingerprint(model) {
-                    return Err(format!(
-                        "the built-in code of '{}' was generated from another version of this description; rebuild",
-                        model.name
-                    ));
-                }
+                flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
                 let qa: [f64; $n] = std::array::from_fn(|k| q[k]);
                 found = flexjoint_generated::$robot::transfer_pair(&qa, i, j, theta);
             }

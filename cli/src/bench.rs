@@ -2,7 +2,6 @@
 //! on the same random states, in one run.
 
 use flexjoint_codegen::RobotModel;
-use flexjoint_codegen::generate::model_fingerprint;
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
@@ -201,12 +200,7 @@ pub fn bench(model: &RobotModel, seconds: f64) -> Result<Value, String> {
     macro_rules! one {
         ($robot:ident, $n:expr) => {
             if model.name == stringify!($robot) {
-                if flexjoint_generated::$robot::MODEL_FINGERPRINT != model_fingerprint(model) {
-                    return Err(format!(
-                        "the built-in code of '{}' was generated from another version of this description; rebuild",
-                        model.name
-                    ));
-                }
+                flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
                 fn pair(q: &[f64]) -> Option<flexjoint_generated::TransferCoefficients> {
                     let qa: [f64; $n] = std::array::from_fn(|k| q[k]);
                     flexjoint_generated::$robot::transfer_pair(&qa, 0, 1, false)

@@ -2,7 +2,6 @@
 
 use flexjoint_codegen::RobotModel;
 use flexjoint_codegen::dynamics::{RigidDynamics as Symbolic, joint_env};
-use flexjoint_codegen::generate::model_fingerprint;
 use flexjoint_generated::RigidDynamics;
 use serde_json::{Value, json};
 
@@ -40,12 +39,7 @@ fn try_generated(model: &RobotModel, s: &State) -> Result<Value, String> {
     macro_rules! dispatch {
         ($robot:ident, $n:expr) => {
             if model.name == stringify!($robot) {
-                if flexjoint_generated::$robot::MODEL_FINGERPRINT != model_fingerprint(model) {
-                    return Err(format!(
-                        "the built-in generated code of '{}' was made from another version of this description; rebuild, or use --backend symbolic",
-                        model.name
-                    ));
-                }
+                flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
                 return Ok(generated::<flexjoint_generated::$robot::Robot, $n>(s));
             }
         };

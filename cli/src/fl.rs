@@ -151,14 +151,7 @@ macro_rules! dispatch {
         macro_rules! one {
             ($robot:ident, $n:expr) => {
                 if model.name == stringify!($robot) {
-                    if flexjoint_generated::$robot::MODEL_FINGERPRINT
-                        != flexjoint_codegen::generate::model_fingerprint(model)
-                    {
-                        return Err(format!(
-                            "the built-in code of '{}' was generated from another version of this description; rebuild",
-                            model.name
-                        ));
-                    }
+                    flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
                     return $f::<flexjoint_generated::$robot::Robot, $n>($args);
                 }
             };

@@ -261,3 +261,30 @@ fn a_failed_generation_leaves_nothing_behind() {
         .collect();
     assert_eq!(leftovers.len(), 1, "only the description folder remains: {leftovers:?}");
 }
+
+#[test]
+fn stale_built_in_code_is_refused() {
+    // A folder named scara2 whose description differs from the one the built-in code came from.
+    let dir = tempfile::tempdir().unwrap();
+    let desc = dir.path().join("scara2");
+    std::fs::create_dir_all(&desc).unwrap();
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../robot-descriptions/scara2");
+    let urdf = std::fs::read_to_string(src.join("robot.urdf"))
+        .unwrap()
+        .replace(r#"<mass value="6.0"/>"#, r#"<mass value="6.5"/>"#);
+    std::fs::write(desc.join("robot.urdf"), urdf).unwrap();
+    std::fs::copy(src.join("transmissions.toml"), desc.join("transmissions.toml")).unwrap();
+    let d = desc.to_str().unwrap();
+    let (ok, _, err) = flexjoint(&["eval", "--robot", d, "--q", "0,0"]);
+    assert!(
+        !ok && err.contains("was made from another version of this description"),
+        "{err}"
+    );
+    let (ok, _, err) = flexjoint(&["fl", "--robot", d, "--law", "elastic", "--q", "0,0", "--v", "0,0"]);
+    assert!(!ok && err.contains("another version"), "{err}");
+    let (ok, out, err) = flexjoint(&["eval", "--robot", d, "--q", "0,0", "--backend", "symbolic"]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    // m22 grows with the heavier link: 0.376 + 0.5·0.15² + the shift of the merged COM.
+    assert!(numbers(&v["M"])[3] > 0.376 + 0.01, "{out}");
+}

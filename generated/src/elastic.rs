@@ -153,18 +153,7 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
         thetad: &[f64; N],
         outer: impl FnOnce(&[f64; N], &[f64; N]) -> [f64; N],
     ) -> Result<LawOutput<N>, LawError> {
-        let k = Self::STIFFNESS;
-        let m = Self::mass_matrix(q);
-        let n = Self::nonlinear_effects(q, qd);
-        let rhs = sub(&lin([(&k, &sub(theta, q))]), &n);
-        let qdd = Self::solve_mass_matrix(&m, &rhs).ok_or(LawError::MassMatrixNotPositiveDefinite)?;
-        let md = Self::mass_matrix_dot(q, qd);
-        let nd = Self::nonlinear_effects_dot(q, qd, &qdd);
-        let rhs = sub(&sub(&lin([(&k, &sub(thetad, qd))]), &mat_vec(&md, &qdd)), &nd);
-        let q3 = Self::solve_mass_matrix(&m, &rhs).ok_or(LawError::MassMatrixNotPositiveDefinite)?;
-        let v = outer(&qdd, &q3);
-        let tau = elastic_core::<Self, N>(&m, &md, &n, q, qd, &qdd, &q3, &v, None);
-        Ok(LawOutput { tau, qdd, q3 })
+        degree4_state::<Self, N>(q, qd, theta, thetad, outer, &[0.0; N], false)
     }
 
     /// Direct elastic-damped (2.50), law (3.24) corrected:
@@ -190,21 +179,7 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
         thetad: &[f64; N],
         outer: impl FnOnce(&[f64; N], &[f64; N]) -> [f64; N],
     ) -> Result<LawOutput<N>, LawError> {
-        let (k, dl) = (Self::STIFFNESS, Self::LINK_DAMPING);
-        let m = Self::mass_matrix(q);
-        let n = Self::nonlinear_effects(q, qd);
-        let rhs = sub(&sub(&lin([(&k, &sub(theta, q))]), &n), &lin([(&dl, qd)]));
-        let qdd = Self::solve_mass_matrix(&m, &rhs).ok_or(LawError::MassMatrixNotPositiveDefinite)?;
-        let md = Self::mass_matrix_dot(q, qd);
-        let nd = Self::nonlinear_effects_dot(q, qd, &qdd);
-        let rhs = sub(
-            &sub(&sub(&lin([(&k, &sub(thetad, qd))]), &mat_vec(&md, &qdd)), &nd),
-            &lin([(&dl, &qdd)]),
-        );
-        let q3 = Self::solve_mass_matrix(&m, &rhs).ok_or(LawError::MassMatrixNotPositiveDefinite)?;
-        let v = outer(&qdd, &q3);
-        let tau = elastic_core::<Self, N>(&m, &md, &n, q, qd, &qdd, &q3, &v, Some(thetad));
-        Ok(LawOutput { tau, qdd, q3 })
+        degree4_state::<Self, N>(q, qd, theta, thetad, outer, &Self::LINK_DAMPING, true)
     }
 
     /// Relative elastic-damped (2.44), law (3.30) corrected (Ṁ q̈, not Ṁ q̇):
@@ -331,6 +306,35 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
         }
         Ok(LawOutput { tau, qdd, q3: v })
     }
+}
+
+/// The relative-degree-4 laws from the measured state: q̈ = M⁻¹[K(θ−q) − n − D_l q̇],
+/// q⁽³⁾ = M⁻¹[K(θ̇−q̇) − Ṁ q̈ − ṅ − D_l q̈] (D_l = 0: the elastic law; `damped`: the direct
+/// elastic-damped one, which also adds D_l q⁽³⁾, D_l q̇ and D_m θ̇).
+fn degree4_state<R: ElasticDynamics<N> + ?Sized, const N: usize>(
+    q: &[f64; N],
+    qd: &[f64; N],
+    theta: &[f64; N],
+    thetad: &[f64; N],
+    outer: impl FnOnce(&[f64; N], &[f64; N]) -> [f64; N],
+    dl: &[f64; N],
+    damped: bool,
+) -> Result<LawOutput<N>, LawError> {
+    let k = R::STIFFNESS;
+    let m = R::mass_matrix(q);
+    let n = R::nonlinear_effects(q, qd);
+    let rhs = sub(&sub(&lin([(&k, &sub(theta, q))]), &n), &lin([(dl, qd)]));
+    let qdd = R::solve_mass_matrix(&m, &rhs).ok_or(LawError::MassMatrixNotPositiveDefinite)?;
+    let md = R::mass_matrix_dot(q, qd);
+    let nd = R::nonlinear_effects_dot(q, qd, &qdd);
+    let rhs = sub(
+        &sub(&sub(&lin([(&k, &sub(thetad, qd))]), &mat_vec(&md, &qdd)), &nd),
+        &lin([(dl, &qdd)]),
+    );
+    let q3 = R::solve_mass_matrix(&m, &rhs).ok_or(LawError::MassMatrixNotPositiveDefinite)?;
+    let v = outer(&qdd, &q3);
+    let tau = elastic_core::<R, N>(&m, &md, &n, q, qd, &qdd, &q3, &v, damped.then_some(thetad));
+    Ok(LawOutput { tau, qdd, q3 })
 }
 
 /// The relative-degree-4 laws' common part; `thetad` (direct-damped only) adds D_l q⁽³⁾,

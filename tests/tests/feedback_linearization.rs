@@ -146,27 +146,29 @@ fn ejm_friction_feedforward_cancels_the_plants_friction() {
     assert!(bad > 1e-4, "without feedforward the friction must show: {bad:e}");
 }
 
+/// The elastic law with q⁽³⁾ as the thesis's misprinted (3.12): M⁻¹[K(θ − q) − Ṁ q̈ − ṅ].
+fn misprint_312<R: ElasticDynamics<N>, const N: usize>(x: &State<N>, v: &[f64; N]) -> LawOutput<N> {
+    let k = R::STIFFNESS;
+    let good = Law::Elastic.torque::<R, N>(x, |_, _| *v, false).unwrap();
+    let m = R::mass_matrix(&x.q);
+    let md = R::mass_matrix_dot(&x.q, &x.qd);
+    let nd = R::nonlinear_effects_dot(&x.q, &x.qd, &good.qdd);
+    let rhs: [f64; N] = std::array::from_fn(|i| {
+        k[i] * (x.theta[i] - x.q[i]) - (0..N).map(|j| md[i][j] * good.qdd[j]).sum::<f64>() - nd[i]
+    });
+    let q3 = R::solve_mass_matrix(&m, &rhs).unwrap();
+    LawOutput {
+        tau: R::elastic_law(&x.q, &x.qd, &good.qdd, &q3, v),
+        qdd: good.qdd,
+        q3,
+    }
+}
+
 #[test]
 fn misprinted_laws_do_not_linearize() {
     type R = flexjoint_generated::rr_vertical::Robot;
     const N: usize = 2;
-    // (3.12) as printed: q⁽³⁾ = M⁻¹[K(θ − q) − Ṁ q̈ − ṅ].
-    let misprint_312 = |x: &State<N>, v: &[f64; N]| -> LawOutput<N> {
-        let k = <R as ElasticDynamics<N>>::STIFFNESS;
-        let good = Law::Elastic.torque::<R, N>(x, |_, _| *v, false).unwrap();
-        let m = <R as flexjoint_generated::RigidDynamics<N>>::mass_matrix(&x.q);
-        let md = <R as flexjoint_generated::RigidDynamics<N>>::mass_matrix_dot(&x.q, &x.qd);
-        let nd = <R as flexjoint_generated::RigidDynamics<N>>::nonlinear_effects_dot(&x.q, &x.qd, &good.qdd);
-        let rhs: [f64; N] = std::array::from_fn(|i| {
-            k[i] * (x.theta[i] - x.q[i]) - (0..N).map(|j| md[i][j] * good.qdd[j]).sum::<f64>() - nd[i]
-        });
-        let q3 = <R as flexjoint_generated::RigidDynamics<N>>::solve_mass_matrix(&m, &rhs).unwrap();
-        LawOutput {
-            tau: R::elastic_law(&x.q, &x.qd, &good.qdd, &q3, v),
-            qdd: good.qdd,
-            q3: good.q3,
-        }
-    };
+    let misprint_312 = misprint_312::<R, N>;
     let good = exactness::<R, N>(Law::Elastic, &*correct::<R, N>(Law::Elastic), 10, 21, 1.0);
     let bad = exactness::<R, N>(Law::Elastic, &misprint_312, 10, 21, 1.0);
     assert!(good <= 1e-6, "corrected (3.12): {good:e}");
@@ -287,22 +289,7 @@ fn tracking_error_decays_at_the_designed_rate() {
 fn misprinted_312_does_not_track() {
     type R = flexjoint_generated::scara2::Robot;
     const N: usize = 2;
-    let misprint = |x: &State<N>, v: &[f64; N]| -> LawOutput<N> {
-        let k = <R as ElasticDynamics<N>>::STIFFNESS;
-        let good = Law::Elastic.torque::<R, N>(x, |_, _| *v, false).unwrap();
-        let m = <R as flexjoint_generated::RigidDynamics<N>>::mass_matrix(&x.q);
-        let md = <R as flexjoint_generated::RigidDynamics<N>>::mass_matrix_dot(&x.q, &x.qd);
-        let nd = <R as flexjoint_generated::RigidDynamics<N>>::nonlinear_effects_dot(&x.q, &x.qd, &good.qdd);
-        let rhs: [f64; N] = std::array::from_fn(|i| {
-            k[i] * (x.theta[i] - x.q[i]) - (0..N).map(|j| md[i][j] * good.qdd[j]).sum::<f64>() - nd[i]
-        });
-        let q3 = <R as flexjoint_generated::RigidDynamics<N>>::solve_mass_matrix(&m, &rhs).unwrap();
-        LawOutput {
-            tau: R::elastic_law(&x.q, &x.qd, &good.qdd, &q3, v),
-            qdd: good.qdd,
-            q3,
-        }
-    };
+    let misprint = misprint_312::<R, N>;
     let poles = [-10.0, -12.0, -14.0, -16.0];
     // The same closed loop as the designed one, with the misprinted q⁽³⁾: it errs or diverges.
     if let Some((dev, end)) = tracking::<R, N>(Law::Elastic, &misprint, &poles, 1.0) {
