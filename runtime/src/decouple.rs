@@ -50,11 +50,16 @@ impl Rational {
         }
     }
 
-    /// Poles with a positive real part (beyond round-off); a pole at s = 0 is allowed.
+    /// Poles with a positive real part, or on the imaginary axis away from s = 0 (an undamped
+    /// resonance: a zero of G on the axis); a pole at s = 0 is allowed (an integrator).
     pub fn unstable_poles(&self) -> Vec<C64> {
         let roots = self.den.roots();
         let scale = roots.iter().map(|r| r.norm()).fold(1.0, f64::max);
-        roots.into_iter().filter(|r| r.re > 1e-9 * scale).collect()
+        let tol = 1e-9 * scale;
+        roots
+            .into_iter()
+            .filter(|r| r.re > tol || (r.re.abs() <= tol && r.im.abs() > tol))
+            .collect()
     }
 }
 

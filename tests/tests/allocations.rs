@@ -3,8 +3,10 @@
 
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::Law;
+use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
 use flexjoint_runtime::dynamics::{Drive, Generated};
 use flexjoint_runtime::integrate::rk4_step;
+use flexjoint_runtime::linear::Tf2;
 use flexjoint_runtime::outer::chain_control;
 use flexjoint_runtime::plant::{Model, Plant, State};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -80,6 +82,29 @@ fn control_and_plant_step<R: ElasticDynamics<N>, const N: usize>(plant: &Plant<G
     rk4_step(&mut f, &x, 1e-4).unwrap().q[0]
 }
 
+/// One full decoupled control cycle on scara2: LPV refresh from the current q (closed-form
+/// coefficients and redesign of the ratios), decoupler output and state update, plant RK4 step.
+fn decoupled_cycle(plant: &Plant<Generated<flexjoint_generated::scara2::Robot>, 2>, real: &mut Realization) -> f64 {
+    use flexjoint_runtime::decouple::Rational;
+    let x = State {
+        q: [0.3, -0.6],
+        qd: [0.2, 0.1],
+        theta: [0.31, -0.59],
+        thetad: [0.0; 2],
+    };
+    let t = flexjoint_generated::scara2::transfer_q(&x.q);
+    let g = Tf2::from_arrays(&t.den, &t.num);
+    let d12 = Rational::new(g.num[0][1], g.num[0][0]);
+    let d21 = Rational::new(g.num[1][0], g.num[1][1]);
+    real.refresh(Decoupler::Inverted { d12, d21 });
+    let c = [0.5 * (1.0 - x.q[0]), 0.4 * (0.0 - x.q[1])];
+    let u = real.output(c);
+    real.advance(c, 1e-3);
+    let tau = [100.0 * u[0], 80.0 * u[1]];
+    let mut f = |s: &State<2>| plant.derivative(s, &tau);
+    rk4_step(&mut f, &x, 2.5e-4).unwrap().q[0]
+}
+
 #[test]
 fn hot_paths_do_not_allocate() {
     let p2 = Plant::new(
@@ -92,8 +117,14 @@ fn hot_paths_do_not_allocate() {
         Drive::of::<flexjoint_generated::ur5::Robot>(),
         Model::Industrial,
     );
+    let g0 = {
+        let t = flexjoint_generated::scara2::transfer_q(&[0.3, -0.6]);
+        Tf2::from_arrays(&t.den, &t.num)
+    };
+    let mut real = Realization::new(Decoupler::design(Kind::Inverted, &g0).unwrap());
     let mut sink = 0.0;
     let n = count(|| {
+        sink += decoupled_cycle(&p2, &mut real);
         sink += every_function::<flexjoint_generated::scara2::Robot, 2>();
         sink += every_function::<flexjoint_generated::ur5::Robot, 6>();
         sink += control_and_plant_step(&p2);

@@ -336,6 +336,20 @@ fn unrealizable_designs_are_clear_errors() {
         e.to_string().contains("unstable pole 1.0000") && e.to_string().contains("D12"),
         "{e}"
     );
+    // G11 vanishing on the jω axis (zeros at ±2j): the decoupler would resonate undamped.
+    let ga = Tf2 {
+        den,
+        num: [
+            [Poly::new(&[1.0, 0.0, 4.0]), Poly::new(&[0.5])],
+            [Poly::new(&[0.2]), Poly::new(&[1.0, 2.0])],
+        ],
+    };
+    let e = Decoupler::design(Kind::Simplified(Variant::V1), &ga).unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("D12 has the unstable pole") && text.contains("2.0000j"),
+        "{text}"
+    );
     // Improper: G12/G11 with a higher-degree numerator.
     let g2 = Tf2 {
         den,
