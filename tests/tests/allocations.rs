@@ -82,6 +82,30 @@ fn control_and_plant_step<R: ElasticDynamics<N>, const N: usize>(plant: &Plant<G
     rk4_step(&mut f, &x, 1e-4).unwrap().q[0]
 }
 
+/// One decoupled cycle on a ur5 axis pair (joints 2 and 3, the others locked): LPV refresh
+/// from the closed form at the current q, decoupler output and state update, plant RK4 step.
+fn decoupled_cycle_ur5(plant: &Plant<Generated<flexjoint_generated::ur5::Robot>, 6>, real: &mut Realization) -> f64 {
+    use flexjoint_runtime::decouple::Rational;
+    let x = State {
+        q: [0.1, -0.4, 0.8, 0.3, -1.2, 0.5],
+        qd: [0.0; 6],
+        theta: [0.1, -0.39, 0.79, 0.3, -1.2, 0.5],
+        thetad: [0.0; 6],
+    };
+    let t = flexjoint_generated::ur5::transfer_q_1_2(&x.q);
+    let g = Tf2::from_arrays(&t.den, &t.num);
+    real.refresh(Decoupler::Inverted {
+        d12: Rational::new(g.num[0][1], g.num[0][0]),
+        d21: Rational::new(g.num[1][0], g.num[1][1]),
+    });
+    let c = [0.5 * (-0.3 - x.q[1]), 0.4 * (0.9 - x.q[2])];
+    let u = real.output(c);
+    real.advance(c, 1e-3);
+    let tau = [0.0, 101.0 * u[0], 101.0 * u[1], 0.0, 0.0, 0.0];
+    let mut f = |s: &State<6>| plant.derivative(s, &tau);
+    rk4_step(&mut f, &x, 2.5e-4).unwrap().q[0]
+}
+
 /// One full decoupled control cycle on scara2: LPV refresh from the current q (closed-form
 /// coefficients and redesign of the ratios), decoupler output and state update, plant RK4 step.
 fn decoupled_cycle(plant: &Plant<Generated<flexjoint_generated::scara2::Robot>, 2>, real: &mut Realization) -> f64 {
@@ -122,9 +146,15 @@ fn hot_paths_do_not_allocate() {
         Tf2::from_arrays(&t.den, &t.num)
     };
     let mut real = Realization::new(Decoupler::design(Kind::Inverted, &g0).unwrap());
+    let g6 = {
+        let t = flexjoint_generated::ur5::transfer_q_1_2(&[0.1, -0.4, 0.8, 0.3, -1.2, 0.5]);
+        Tf2::from_arrays(&t.den, &t.num)
+    };
+    let mut real6 = Realization::new(Decoupler::design(Kind::Inverted, &g6).unwrap());
     let mut sink = 0.0;
     let n = count(|| {
         sink += decoupled_cycle(&p2, &mut real);
+        sink += decoupled_cycle_ur5(&p6, &mut real6);
         sink += every_function::<flexjoint_generated::scara2::Robot, 2>();
         sink += every_function::<flexjoint_generated::ur5::Robot, 6>();
         sink += control_and_plant_step(&p2);

@@ -40,7 +40,7 @@ fn correct<R: ElasticDynamics<N>, const N: usize>(law: Law) -> Box<LawFn<N>> {
 /// Integration in the plant's own coordinates has an absolute noise floor on q⁽ʳ⁾ set by the
 /// conditioning K/m (about 1 rad/s⁴ on ur5, whose wrists have K/I ≈ 1e8 s⁻², tens of rad/s⁴
 /// with its link damping): `v_scale` makes |v| large enough that the relative check
-/// measures the law and not that floor (ur5: ×1000, horizon 0.01 s). That it is a floor and
+/// measures the law and not that floor (ur5: ×3000, horizon 0.01 s; at ×1000 one of 50 direct-damped states reads 1.07e-6). That it is a floor and
 /// not a law error: it falls as 1/|v| and with the horizon, the 2-axis robots meet 1e-6 at
 /// ordinary |v|, and the rigid inputs agree entrywise across two independent derivations.
 fn exactness<R: ElasticDynamics<N>, const N: usize>(
@@ -111,7 +111,7 @@ macro_rules! exactness_tests {
             #[test]
             fn every_law_linearizes_its_plant_exactly() {
                 for law in [Law::Elastic, Law::DirectDamped, Law::RelativeDamped, Law::Ejm] {
-                    let states = if $n > 2 { 12 } else { 50 };
+                    let states = 50;
                     let e = exactness::<R, $n>(law, &*correct::<R, $n>(law), states, 11, $v_scale);
                     assert!(e <= 1e-6, "{}: {law:?}: relative error of q^(r) = v is {e:e}", stringify!($robot));
                 }
@@ -120,7 +120,7 @@ macro_rules! exactness_tests {
     )*};
 }
 
-exactness_tests!(scara2: 2, 1.0, rr_vertical: 2, 1.0, ur5: 6, 1000.0);
+exactness_tests!(scara2: 2, 1.0, rr_vertical: 2, 1.0, ur5: 6, 3000.0);
 
 #[test]
 fn ur5_exactness_at_fifty_states_and_its_noise_floor() {
