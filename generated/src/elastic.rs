@@ -192,15 +192,7 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
         theta: &[f64; N],
         v: &[f64; N],
     ) -> Result<[f64; N], LawError> {
-        let d = Self::TRANSMISSION_DAMPING;
-        nonzero(&d)?;
-        let m = Self::mass_matrix(q);
-        let n = Self::nonlinear_effects(q, qd);
-        let s = add([&mat_vec(&m, qdd), &n, &lin([(&Self::STIFFNESS, &sub(q, theta))])]);
-        let thetad = add([qd, &div(&s, &d)]);
-        Ok(degree3_core::<Self, N>(
-            &m, q, qd, qdd, theta, &thetad, v, &d, &[0.0; N], &[0.0; N],
-        ))
+        degree3_coords::<Self, N>(q, qd, qdd, theta, v, &[0.0; N], &[0.0; N])
     }
 
     /// (3.30) corrected, from the measured state: q̈ = M⁻¹[K(θ−q) + D(θ̇−q̇) − n].
@@ -211,21 +203,7 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
         thetad: &[f64; N],
         outer: impl FnOnce(&[f64; N], &[f64; N]) -> [f64; N],
     ) -> Result<LawOutput<N>, LawError> {
-        let d = Self::TRANSMISSION_DAMPING;
-        nonzero(&d)?;
-        let m = Self::mass_matrix(q);
-        let n = Self::nonlinear_effects(q, qd);
-        let rhs = sub(
-            &add([
-                &lin([(&Self::STIFFNESS, &sub(theta, q))]),
-                &lin([(&d, &sub(thetad, qd))]),
-            ]),
-            &n,
-        );
-        let qdd = Self::solve_mass_matrix(&m, &rhs).ok_or(LawError::MassMatrixNotPositiveDefinite)?;
-        let v = outer(&qdd, &[0.0; N]);
-        let tau = degree3_core::<Self, N>(&m, q, qd, &qdd, theta, thetad, &v, &d, &[0.0; N], &[0.0; N]);
-        Ok(LawOutput { tau, qdd, q3: v })
+        degree3_state::<Self, N>(q, qd, theta, thetad, outer, &[0.0; N], &[0.0; N], false)
     }
 
     /// Complete industrial model (5.1), smooth part (SPEC-NOTES "Comau EJM"):
@@ -238,29 +216,7 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
         theta: &[f64; N],
         v: &[f64; N],
     ) -> Result<[f64; N], LawError> {
-        let dml = Self::TRANSMISSION_DAMPING;
-        nonzero(&dml)?;
-        let m = Self::mass_matrix(q);
-        let n = Self::nonlinear_effects(q, qd);
-        let s = add([
-            &mat_vec(&m, qdd),
-            &n,
-            &lin([(&Self::LINK_DAMPING, qd)]),
-            &lin([(&Self::STIFFNESS, &sub(q, theta))]),
-        ]);
-        let thetad = add([qd, &div(&s, &dml)]);
-        Ok(degree3_core::<Self, N>(
-            &m,
-            q,
-            qd,
-            qdd,
-            theta,
-            &thetad,
-            v,
-            &dml,
-            &Self::LINK_DAMPING,
-            &Self::MOTOR_DAMPING,
-        ))
+        degree3_coords::<Self, N>(q, qd, qdd, theta, v, &Self::LINK_DAMPING, &Self::MOTOR_DAMPING)
     }
 
     /// (5.1) law from the measured state: q̈ = M⁻¹[K(θ−q) + D_ml(θ̇−q̇) − n − D_l q̇].
@@ -273,38 +229,16 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
         outer: impl FnOnce(&[f64; N], &[f64; N]) -> [f64; N],
         friction_feedforward: bool,
     ) -> Result<LawOutput<N>, LawError> {
-        let dml = Self::TRANSMISSION_DAMPING;
-        nonzero(&dml)?;
-        let m = Self::mass_matrix(q);
-        let n = Self::nonlinear_effects(q, qd);
-        let rhs = sub(
-            &sub(
-                &add([
-                    &lin([(&Self::STIFFNESS, &sub(theta, q))]),
-                    &lin([(&dml, &sub(thetad, qd))]),
-                ]),
-                &n,
-            ),
-            &lin([(&Self::LINK_DAMPING, qd)]),
-        );
-        let qdd = Self::solve_mass_matrix(&m, &rhs).ok_or(LawError::MassMatrixNotPositiveDefinite)?;
-        let v = outer(&qdd, &[0.0; N]);
-        let mut tau = degree3_core::<Self, N>(
-            &m,
+        degree3_state::<Self, N>(
             q,
             qd,
-            &qdd,
             theta,
             thetad,
-            &v,
-            &dml,
+            outer,
             &Self::LINK_DAMPING,
             &Self::MOTOR_DAMPING,
-        );
-        if friction_feedforward {
-            tau = add([&tau, &Self::friction_torque(thetad)]);
-        }
-        Ok(LawOutput { tau, qdd, q3: v })
+            friction_feedforward,
+        )
     }
 }
 
@@ -372,6 +306,64 @@ fn elastic_core<R: ElasticDynamics<N> + ?Sized, const N: usize>(
         ]);
     }
     tau
+}
+
+/// The relative-degree-3 laws from (q, q̇, q̈, θ): θ̇ = q̇ + D⁻¹(M q̈ + n + D_l q̇ + K(q−θ)) with
+/// D the transmission damping (D_l = D_m = 0: the relative elastic-damped law; else (5.1)).
+fn degree3_coords<R: ElasticDynamics<N> + ?Sized, const N: usize>(
+    q: &[f64; N],
+    qd: &[f64; N],
+    qdd: &[f64; N],
+    theta: &[f64; N],
+    v: &[f64; N],
+    dl: &[f64; N],
+    dm: &[f64; N],
+) -> Result<[f64; N], LawError> {
+    let d = R::TRANSMISSION_DAMPING;
+    nonzero(&d)?;
+    let m = R::mass_matrix(q);
+    let n = R::nonlinear_effects(q, qd);
+    let s = add([
+        &mat_vec(&m, qdd),
+        &n,
+        &lin([(dl, qd)]),
+        &lin([(&R::STIFFNESS, &sub(q, theta))]),
+    ]);
+    let thetad = add([qd, &div(&s, &d)]);
+    Ok(degree3_core::<R, N>(&m, q, qd, qdd, theta, &thetad, v, &d, dl, dm))
+}
+
+/// The relative-degree-3 laws from the measured state: q̈ = M⁻¹[K(θ−q) + D(θ̇−q̇) − n − D_l q̇];
+/// with `friction_feedforward`, K_r f(K_r θ̇) (5.2) is added to τ.
+#[allow(clippy::too_many_arguments)]
+fn degree3_state<R: ElasticDynamics<N> + ?Sized, const N: usize>(
+    q: &[f64; N],
+    qd: &[f64; N],
+    theta: &[f64; N],
+    thetad: &[f64; N],
+    outer: impl FnOnce(&[f64; N], &[f64; N]) -> [f64; N],
+    dl: &[f64; N],
+    dm: &[f64; N],
+    friction_feedforward: bool,
+) -> Result<LawOutput<N>, LawError> {
+    let d = R::TRANSMISSION_DAMPING;
+    nonzero(&d)?;
+    let m = R::mass_matrix(q);
+    let n = R::nonlinear_effects(q, qd);
+    let rhs = sub(
+        &sub(
+            &add([&lin([(&R::STIFFNESS, &sub(theta, q))]), &lin([(&d, &sub(thetad, qd))])]),
+            &n,
+        ),
+        &lin([(dl, qd)]),
+    );
+    let qdd = R::solve_mass_matrix(&m, &rhs).ok_or(LawError::MassMatrixNotPositiveDefinite)?;
+    let v = outer(&qdd, &[0.0; N]);
+    let mut tau = degree3_core::<R, N>(&m, q, qd, &qdd, theta, thetad, &v, &d, dl, dm);
+    if friction_feedforward {
+        tau = add([&tau, &R::friction_torque(thetad)]);
+    }
+    Ok(LawOutput { tau, qdd, q3: v })
 }
 
 /// The relative-degree-3 laws' common part, with transmission damping `d`, link damping
