@@ -5,6 +5,7 @@ pub mod control;
 pub mod crba;
 pub mod decouple;
 pub mod dynamics;
+pub mod experiment;
 pub mod integrate;
 pub mod kinematics;
 pub mod linear;

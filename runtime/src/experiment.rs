@@ -1,0 +1,135 @@
+//! LTI decoupling experiments: the linearized plant and a decoupler joined into one linear
+//! system, discretized exactly for the control period (ZOH on the controller output c), and
+//! closed by two decentralized PIDs — so the continuous-time cancellation of G·D is kept.
+
+use crate::decouple::{Decoupler, Realization};
+use crate::linear::{Output, StateSpace};
+use crate::pid::{Pid, PidGains};
+use nalgebra::{DMatrix, DVector, Matrix2};
+
+/// ẋ = A x + B c, y = C x: plant (first 4n states) and decoupler blocks joined.
+#[derive(Debug, Clone)]
+pub struct Joined {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+}
+
+/// Joins a 2-joint plant and a realized decoupler; `out` selects the measured output.
+pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, String> {
+    if ss.n != 2 {
+        return Err(format!("decoupling experiments need a 2-joint model, got {}", ss.n));
+    }
+    let np = 8;
+    let blocks = real.blocks();
+    let orders: Vec<usize> = blocks.iter().map(|b| b.order()).collect();
+    let n = np + orders.iter().sum::<usize>();
+    let offs: Vec<usize> = orders
+        .iter()
+        .scan(np, |o, k| {
+            let r = *o;
+            *o += k;
+            Some(r)
+        })
+        .collect();
+    let mats: Vec<_> = blocks.iter().map(|s| s.matrices()).collect();
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut b = DMatrix::<f64>::zeros(n, 2);
+    a.view_mut((0, 0), (np, np)).copy_from(&ss.a);
+    // The plant input u = Ux x + Uc c.
+    let mut ux = DMatrix::<f64>::zeros(2, n);
+    let mut uc = DMatrix::<f64>::zeros(2, 2);
+    match &real.design {
+        Decoupler::None => uc = DMatrix::identity(2, 2),
+        Decoupler::Constant(d) | Decoupler::Svd { pre: d, .. } => uc = DMatrix::from_fn(2, 2, |i, j| d[i][j]),
+        Decoupler::Dynamic(_) => {
+            for (e, (am, bm, cm, dm)) in mats.iter().enumerate() {
+                let (i, j, o, k) = (e / 2, e % 2, offs[e], orders[e]);
+                a.view_mut((o, o), (k, k)).copy_from(am);
+                for r in 0..k {
+                    b[(o + r, j)] += bm[r];
+                    ux[(i, o + r)] += cm[r];
+                }
+                uc[(i, j)] += dm;
+            }
+        }
+        Decoupler::Inverted { .. } => {
+            // [1 d12; d21 1] u = c − [C₁ x₁; C₂ x₂]; block 1 (G12/G11) is driven by u₂, block 2 by u₁.
+            let (d12, d21) = (mats[0].3, mats[1].3);
+            let linv = Matrix2::new(1.0, d12, d21, 1.0)
+                .try_inverse()
+                .ok_or("ill-posed inverted loop")?;
+            let l = DMatrix::from_fn(2, 2, |i, j| linv[(i, j)]);
+            let mut cx = DMatrix::<f64>::zeros(2, n);
+            for (e, m) in mats.iter().enumerate() {
+                for r in 0..orders[e] {
+                    cx[(e, offs[e] + r)] = m.2[r];
+                }
+            }
+            ux = -(&l * &cx);
+            uc = l;
+            for (e, m) in mats.iter().enumerate() {
+                let (o, k) = (offs[e], orders[e]);
+                a.view_mut((o, o), (k, k)).copy_from(&m.0);
+                let drive = 1 - e;
+                for r in 0..k {
+                    for col in 0..n {
+                        a[(o + r, col)] += m.1[r] * ux[(drive, col)];
+                    }
+                    for col in 0..2 {
+                        b[(o + r, col)] += m.1[r] * uc[(drive, col)];
+                    }
+                }
+            }
+        }
+    }
+    let ax = &ss.b * &ux;
+    let bc = &ss.b * &uc;
+    for r in 0..np {
+        for col in 0..n {
+            a[(r, col)] += ax[(r, col)];
+        }
+        for col in 0..2 {
+            b[(r, col)] += bc[(r, col)];
+        }
+    }
+    let cp = ss.c(out);
+    let c = DMatrix::from_fn(2, n, |i, j| if j < np { cp[(i, j)] } else { 0.0 });
+    Ok(Joined { a, b, c })
+}
+
+/// Closed-loop step: two PIDs at `period` on the joined system; the reference of `moved`
+/// steps to `target` at `t_step`. Returns (t, y) with y the two outputs.
+pub fn step_response(
+    j: &Joined,
+    gains: [PidGains; 2],
+    period: f64,
+    moved: usize,
+    target: f64,
+    t_step: f64,
+    t_end: f64,
+) -> (Vec<f64>, Vec<[f64; 2]>) {
+    let n = j.a.nrows();
+    // Exact ZOH discretization: exp([A B; 0 0] h) = [Φ Γ; 0 I].
+    let mut aug = DMatrix::<f64>::zeros(n + 2, n + 2);
+    aug.view_mut((0, 0), (n, n)).copy_from(&j.a);
+    aug.view_mut((0, n), (n, 2)).copy_from(&j.b);
+    let e = (aug * period).exp();
+    let phi = e.view((0, 0), (n, n)).clone_owned();
+    let gamma = e.view((0, n), (n, 2)).clone_owned();
+    let mut pids = gains.map(|g| Pid::new(g, period, f64::INFINITY));
+    let mut x = DVector::<f64>::zeros(n);
+    let steps = (t_end / period).round() as usize;
+    let (mut ts, mut ys) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
+    for k in 0..=steps {
+        let t = k as f64 * period;
+        let y = &j.c * &x;
+        let yk = [y[0], y[1]];
+        ts.push(t);
+        ys.push(yk);
+        let r: [f64; 2] = std::array::from_fn(|i| if i == moved && t >= t_step { target } else { 0.0 });
+        let c = DVector::from_fn(2, |i, _| pids[i].step(r[i] - yk[i]));
+        x = &phi * &x + &gamma * &c;
+    }
+    (ts, ys)
+}
