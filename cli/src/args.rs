@@ -15,6 +15,11 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// Loads `--robot`: a description folder or a built-in robot's name.
+pub fn load_robot(name: &str) -> Result<RobotModel, String> {
+    RobotModel::load_dir(&resolve_robot(name)?).map_err(|e| e.to_string())
+}
+
 /// Which robot: a description folder, a built-in name, or a bare URDF.
 #[derive(Args, Debug, Clone)]
 #[group(required = true, multiple = false)]
@@ -30,7 +35,7 @@ pub struct RobotArg {
 impl RobotArg {
     pub fn load(&self) -> Result<RobotModel, String> {
         match (&self.robot, &self.urdf) {
-            (Some(r), _) => RobotModel::load_dir(&resolve_robot(r)?).map_err(|e| e.to_string()),
+            (Some(r), _) => load_robot(r),
             (None, Some(u)) => RobotModel::load(u, None).map_err(|e| e.to_string()),
             (None, None) => Err("give --robot or --urdf".into()),
         }

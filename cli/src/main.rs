@@ -1,9 +1,8 @@
 //! `flexjoint`: load, generate, evaluate and study elastic-joint robots.
 
 use clap::Parser;
-use flexjoint_cli::args::{Cli, Command};
+use flexjoint_cli::args::{Cli, Command, load_robot};
 use flexjoint_cli::numbers;
-use flexjoint_codegen::{RobotModel, resolve_robot};
 use std::process::ExitCode;
 
 mod analysis;
@@ -65,7 +64,7 @@ fn main() -> ExitCode {
             thetad,
             v,
         } => (|| {
-            let model = RobotModel::load_dir(&resolve_robot(&robot)?).map_err(|e| e.to_string())?;
+            let model = load_robot(&robot)?;
             let out = fl::fl(
                 &model,
                 &fl::FlArgs {
@@ -87,7 +86,7 @@ fn main() -> ExitCode {
             output,
             omega,
         } => (|| {
-            let model = RobotModel::load_dir(&resolve_robot(&robot)?).map_err(|e| e.to_string())?;
+            let model = load_robot(&robot)?;
             let tf = analysis::transfer(
                 &model,
                 &q0,
@@ -115,7 +114,7 @@ fn main() -> ExitCode {
             points,
             csv,
         } => (|| {
-            let model = RobotModel::load_dir(&resolve_robot(&robot)?).map_err(|e| e.to_string())?;
+            let model = load_robot(&robot)?;
             let tf = analysis::transfer(
                 &model,
                 &q0,
@@ -132,7 +131,7 @@ fn main() -> ExitCode {
             Ok(())
         })(),
         Command::Bench { robot, json, seconds } => (|| {
-            let model = RobotModel::load_dir(&resolve_robot(&robot)?).map_err(|e| e.to_string())?;
+            let model = load_robot(&robot)?;
             if cfg!(debug_assertions) {
                 eprintln!("warning: a debug build; time with `cargo run --release -p flexjoint-cli -- bench ...`");
             }
@@ -161,7 +160,7 @@ fn main() -> ExitCode {
             out,
             force,
         } => (|| {
-            let model = RobotModel::load_dir(&resolve_robot(&robot)?).map_err(|e| e.to_string())?;
+            let model = load_robot(&robot)?;
             if out.exists() && !force {
                 return Err(format!("{} exists; pass --force to replace it", out.display()));
             }
@@ -195,7 +194,7 @@ fn main() -> ExitCode {
 }
 
 fn generate(robot: &str, out: &std::path::Path, force: bool, support: Option<String>) -> Result<(), String> {
-    let model = RobotModel::load_dir(&resolve_robot(robot)?).map_err(|e| e.to_string())?;
+    let model = load_robot(robot)?;
     let support = support.unwrap_or_else(|| {
         let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated");
         let p = p.canonicalize().unwrap_or(p);

@@ -1,18 +1,7 @@
 //! `flexjoint check`: summaries of good robots, clear non-zero exits for bad ones.
 
-use std::process::Command;
-
-fn flexjoint(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_flexjoint"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+mod common;
+use common::flexjoint;
 
 #[test]
 fn check_builtin_robot_prints_summary() {

@@ -1,19 +1,9 @@
 //! `flexjoint eval` and `flexjoint generate` from the command line.
 
 use serde_json::Value;
-use std::process::Command;
 
-fn flexjoint(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_flexjoint"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+mod common;
+use common::flexjoint;
 
 fn eval(backend: &str) -> Value {
     let (ok, out, err) = flexjoint(&[

@@ -16,13 +16,8 @@ fn main() {
 const STATES: usize = 64;
 
 fn states<const N: usize>() -> Vec<State<N>> {
-    let mut x = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = move || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut rng = flexjoint_runtime::sample::XorShift::new(0x9E37_79B9_7F4A_7C15u64, -1.0, 1.0);
+    let mut next = move || rng.next_value();
     (0..STATES)
         .map(|_| {
             let q: [f64; N] = std::array::from_fn(|_| next());

@@ -14,16 +14,8 @@ const STATES: usize = 64;
 
 /// Deterministic pseudo-random states, made before timing.
 fn states<const N: usize>() -> Vec<[[f64; N]; 4]> {
-    let mut x = 0x2545_F491_4F6C_DD1Du64;
-    let mut next = move || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
-    };
-    (0..STATES)
-        .map(|_| std::array::from_fn(|_| std::array::from_fn(|_| next())))
-        .collect()
+    let mut rng = flexjoint_runtime::sample::XorShift::new(0x2545_F491_4F6C_DD1Du64, -2.0, 2.0);
+    (0..STATES).map(|_| std::array::from_fn(|_| rng.array())).collect()
 }
 
 macro_rules! robot_benches {

@@ -14,6 +14,7 @@ pub mod outer;
 pub mod pid;
 pub mod plant;
 pub mod rnea;
+pub mod sample;
 pub mod sim;
 pub mod trajectory;
 
