@@ -145,6 +145,24 @@ pub enum Command {
         #[arg(long)]
         csv: bool,
     },
+    /// The decoupling study of the thesis's chapter 5: tables, figures and report.html.
+    Study {
+        /// A 2-axis robot with a transmission table (built-in name or folder).
+        #[arg(long, default_value = "scara2")]
+        robot: String,
+        /// Output folder (refused when not empty, unless --force).
+        #[arg(long, default_value = "study-out")]
+        out: PathBuf,
+        /// Write into a non-empty output folder (files of the same name are replaced).
+        #[arg(long)]
+        force: bool,
+        /// A shortened study: unit steps and shorter runs (seconds, for a quick look).
+        #[arg(long)]
+        quick: bool,
+        /// Control period [s] (default 0.001: 1 kHz).
+        #[arg(long)]
+        period: Option<f64>,
+    },
     /// Time every generated function, the laws, the decouplers and the numeric reference (build with --release).
     Bench {
         #[arg(long)]

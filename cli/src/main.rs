@@ -10,6 +10,7 @@ mod bench;
 mod check;
 mod eval;
 mod fl;
+mod study;
 
 mod output;
 
@@ -130,6 +131,13 @@ fn main() -> ExitCode {
             }
             Ok(())
         })(),
+        Command::Study {
+            robot,
+            out,
+            force,
+            quick,
+            period,
+        } => load_robot(&robot).and_then(|m| study::study(&m, &out, force, quick, period)),
         Command::Bench { robot, json, seconds } => (|| {
             let model = load_robot(&robot)?;
             if cfg!(debug_assertions) {

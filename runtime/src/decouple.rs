@@ -220,8 +220,31 @@ fn check(r: &Rational, entry: (usize, usize)) -> Result<(), DesignError> {
 }
 
 impl Decoupler {
-    /// Designs a decoupler for G(s) (for example G_q at q₀, or refreshed along q: LPV).
+    /// Designs a decoupler for G(s) (for example G_q at q₀, or refreshed along q: LPV),
+    /// checking that it is realizable: proper, no unstable cancellation, a well-posed loop.
     pub fn design(kind: Kind, g: &Tf2) -> Result<Self, DesignError> {
+        let d = Self::formulas(kind, g)?;
+        match &d {
+            Decoupler::Dynamic(e) => {
+                for (i, row) in e.iter().enumerate() {
+                    for (j, r) in row.iter().enumerate() {
+                        check(r, (i, j))?;
+                    }
+                }
+            }
+            Decoupler::Inverted { d12, d21 } => {
+                check(d12, (0, 1))?;
+                check(d21, (1, 0))?;
+            }
+            _ => {}
+        }
+        Ok(d)
+    }
+
+    /// The LPV refresh (5.38)–(5.40): the formulas of [`Decoupler::design`] at a new G(s, q),
+    /// without the pole checks (they find roots and allocate; run them over a configuration
+    /// grid at design time). Zero entries and an ill-posed loop are still refused.
+    pub fn formulas(kind: Kind, g: &Tf2) -> Result<Self, DesignError> {
         let n = &g.num;
         let one = Rational::constant(1.0);
         let neg = |p: &Poly| p.scale(-1.0);
@@ -264,11 +287,6 @@ impl Decoupler {
                         Rational::new(n[0][0].mul(&n[1][1]), delta),
                     ],
                 ];
-                for (i, row) in d.iter().enumerate() {
-                    for (j, r) in row.iter().enumerate() {
-                        check(r, (i, j))?;
-                    }
-                }
                 Ok(Decoupler::Dynamic(d))
             }
             Kind::Simplified(v) => {
@@ -282,18 +300,11 @@ impl Decoupler {
                     Variant::V3 => [[r22_21((0, 0))?, r12_11()?], [one, one]],
                     Variant::V4 => [[one, one], [r21_22()?, r11_12((1, 1))?]],
                 };
-                for (i, row) in d.iter().enumerate() {
-                    for (j, r) in row.iter().enumerate() {
-                        check(r, (i, j))?;
-                    }
-                }
                 Ok(Decoupler::Dynamic(d))
             }
             Kind::Inverted => {
                 let d12 = ratio(n[0][1], n[0][0], (0, 0))?;
                 let d21 = ratio(n[1][0], n[1][1], (1, 1))?;
-                check(&d12, (0, 1))?;
-                check(&d21, (1, 0))?;
                 let value = 1.0 - d12.at_infinity() * d21.at_infinity();
                 if value.abs() < 1e-9 {
                     return Err(DesignError::IllPosedLoop { value });

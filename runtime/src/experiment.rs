@@ -4,15 +4,17 @@
 
 use crate::decouple::{Decoupler, Realization};
 use crate::linear::{Output, StateSpace};
-use crate::pid::{Pid, PidGains};
+use crate::pid::{AxisController, AxisLoop};
 use nalgebra::{DMatrix, DVector, Matrix2};
 
-/// ẋ = A x + B c, y = C x: plant (first 4n states) and decoupler blocks joined.
+/// ẋ = A x + B c, y = C x: plant (first 4n states) and decoupler blocks joined; `cv` gives
+/// the velocity of a position output (the cascade loops' inner measurement; zero otherwise).
 #[derive(Debug, Clone)]
 pub struct Joined {
     pub a: DMatrix<f64>,
     pub b: DMatrix<f64>,
     pub c: DMatrix<f64>,
+    pub cv: DMatrix<f64>,
 }
 
 /// Joins a 2-joint plant and a realized decoupler; `out` selects the measured output.
@@ -93,16 +95,28 @@ pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, 
             b[(r, col)] += bc[(r, col)];
         }
     }
-    let cp = ss.c(out);
-    let c = DMatrix::from_fn(2, n, |i, j| if j < np { cp[(i, j)] } else { 0.0 });
-    Ok(Joined { a, b, c })
+    let widen = |cp: DMatrix<f64>| DMatrix::from_fn(2, n, |i, j| if j < np { cp[(i, j)] } else { 0.0 });
+    let cv = match out {
+        Output::Q => widen(ss.c(Output::Qd)),
+        Output::Theta => widen(ss.c(Output::Thetad)),
+        Output::Qd | Output::Thetad => DMatrix::zeros(2, n),
+    };
+    Ok(Joined {
+        a,
+        b,
+        c: widen(ss.c(out)),
+        cv,
+    })
 }
 
-/// Closed-loop step: two PIDs at `period` on the joined system; the reference of `moved`
-/// steps to `target` at `t_step`. Returns (t, y) with y the two outputs.
+/// Closed-loop step: two decentralized loops at `period` on the joined system; the reference
+/// of `moved` steps to `target` at `t_step`. `post` maps references and measurements into the
+/// controller's coordinates (Uᵀ for SVD). Returns (t, y) with y the two outputs.
+#[allow(clippy::too_many_arguments)]
 pub fn step_response(
     j: &Joined,
-    gains: [PidGains; 2],
+    loops: [AxisLoop; 2],
+    post: Option<[[f64; 2]; 2]>,
     period: f64,
     moved: usize,
     target: f64,
@@ -117,18 +131,24 @@ pub fn step_response(
     let e = (aug * period).exp();
     let phi = e.view((0, 0), (n, n)).clone_owned();
     let gamma = e.view((0, n), (n, 2)).clone_owned();
-    let mut pids = gains.map(|g| Pid::new(g, period, f64::INFINITY));
+    let mut ctrl = loops.map(|l| AxisController::new(l, period, f64::INFINITY));
+    let map = |v: [f64; 2]| match post {
+        Some(p) => [p[0][0] * v[0] + p[0][1] * v[1], p[1][0] * v[0] + p[1][1] * v[1]],
+        None => v,
+    };
     let mut x = DVector::<f64>::zeros(n);
     let steps = (t_end / period).round() as usize;
     let (mut ts, mut ys) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
     for k in 0..=steps {
         let t = k as f64 * period;
         let y = &j.c * &x;
+        let yv = &j.cv * &x;
         let yk = [y[0], y[1]];
         ts.push(t);
         ys.push(yk);
         let r: [f64; 2] = std::array::from_fn(|i| if i == moved && t >= t_step { target } else { 0.0 });
-        let c = DVector::from_fn(2, |i, _| pids[i].step(r[i] - yk[i]));
+        let (rm, ym, yvm) = (map(r), map(yk), map([yv[0], yv[1]]));
+        let c = DVector::from_fn(2, |i, _| ctrl[i].step(rm[i], ym[i], yvm[i]));
         x = &phi * &x + &gamma * &c;
     }
     (ts, ys)

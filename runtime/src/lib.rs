@@ -16,6 +16,7 @@ pub mod plant;
 pub mod rnea;
 pub mod sample;
 pub mod sim;
+pub mod study;
 pub mod trajectory;
 
 pub use flexjoint_generated::{ElasticDynamics, RigidDynamics};

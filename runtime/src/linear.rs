@@ -88,6 +88,27 @@ impl Poly {
         Poly::new(&c[..self.len + 1])
     }
 
+    /// Quotient and remainder of self / d (long division; d must not be zero).
+    pub fn div_rem(&self, d: &Poly) -> (Poly, Poly) {
+        let (a, b) = (self.coeffs(), d.coeffs());
+        if b.len() > a.len() || d.is_zero() {
+            return (Poly::new(&[0.0]), *self);
+        }
+        let mut r = [0.0; POLY_CAP];
+        r[..a.len()].copy_from_slice(a);
+        let nq = a.len() - b.len() + 1;
+        let mut q = [0.0; POLY_CAP];
+        for k in 0..nq {
+            let f = r[k] / b[0];
+            q[k] = f;
+            for (j, bj) in b.iter().enumerate() {
+                r[k + j] -= f * bj;
+            }
+            r[k] = 0.0;
+        }
+        (Poly::new(&q[..nq]), Poly::new(&r[nq..a.len()]))
+    }
+
     /// Roots (eigenvalues of the companion matrix).
     pub fn roots(&self) -> Vec<C64> {
         let c = self.coeffs();

@@ -4,6 +4,7 @@
 use crate::decouple::{Rational, Siso};
 use crate::linear::{C64, Poly};
 use crate::metrics::step_metrics;
+use nalgebra::{DMatrix, DVector};
 
 /// Gains of u = Kp e + Ki ∫e + Kd ė_f, with ė_f the derivative filtered by 1/(1 + s Td/N).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,7 +22,7 @@ impl PidGains {
         let (kp, ki, kd, t) = (self.kp, self.ki, self.kd, self.tau);
         let num = Poly::new(&[kd + kp * t, kp + ki * t, ki]);
         let den = Poly::new(&[t, 1.0, 0.0]);
-        Rational { num, den }
+        Rational::new(num, den)
     }
 }
 
@@ -141,17 +142,27 @@ pub fn closed_loop_step(g: &Rational, c: &Rational, min_t_end: f64) -> Option<(V
     let slowest = roots.iter().map(|r| -r.re).fold(f64::INFINITY, f64::min);
     let t_end = min_t_end.max(6.0 / slowest).min(10.0 * min_t_end);
     let dt = t_end / 1500.0;
-    let mut sys = Siso::new(&Rational { num: ln, den });
+    // Exact discretization of the (frequency-scaled) realization: exp([A B; 0 0] dt) = [Φ Γ; 0 1],
+    // so stiff loops cost no more than slow ones.
+    let (a, b, c, d) = Siso::new(&Rational::new(ln, den)).matrices();
+    let n = a.nrows();
+    let mut aug = DMatrix::<f64>::zeros(n + 1, n + 1);
+    aug.view_mut((0, 0), (n, n)).copy_from(&a);
+    aug.view_mut((0, n), (n, 1)).copy_from(&b);
+    let e = (aug * dt).exp();
+    let phi = e.view((0, 0), (n, n)).clone_owned();
+    let gamma = e.view((0, n), (n, 1)).clone_owned();
     let steps = 1500;
     let (mut t, mut y) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
+    let mut x = DVector::<f64>::zeros(n);
     for k in 0..=steps {
         t.push(k as f64 * dt);
-        let v = sys.output(1.0);
+        let v = (&c * &x)[0] + d;
         if !v.is_finite() || v.abs() > 1e6 {
             return None;
         }
         y.push(v);
-        sys.advance(1.0, dt);
+        x = &phi * &x + &gamma;
     }
     Some((t, y))
 }
@@ -167,7 +178,7 @@ fn dc_sign(g: &Rational) -> f64 {
 }
 
 /// (ω_c T_d, ω_c T_i) pairs of the search: derivative and integral action relative to the crossover.
-const SHAPES: [(f64, f64); 12] = [
+pub const SHAPES: [(f64, f64); 12] = [
     (0.25, 4.0),
     (0.5, 4.0),
     (1.0, 4.0),
@@ -186,73 +197,213 @@ const SHAPES: [(f64, f64); 12] = [
 /// grid of crossovers ω_c and derivative/integral shapes, Kp sets |C(jω_c) G(jω_c)| = 1; of
 /// the stable designs meeting the spec, the one settling first wins.
 pub fn tune(g: &Rational, spec: Spec) -> Result<Tuned, TuningError> {
+    tune_below(g, spec, f64::INFINITY)
+}
+
+/// [`tune`] with the crossover kept at or below `max_crossover` [rad/s] (a discrete loop at
+/// period h should stay well under the sampling frequency 2π/h).
+pub fn tune_below(g: &Rational, spec: Spec, max_crossover: f64) -> Result<Tuned, TuningError> {
+    search(g, spec, max_crossover, &SHAPES).into_result(spec)
+}
+
+/// The outcome of a tuning search: the best design meeting the spec, else the one that
+/// violates it least (by the larger of overshoot/spec and settling/spec).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Search {
+    pub meeting: Option<Tuned>,
+    pub least_bad: Option<Tuned>,
+    any_gain: bool,
+}
+
+impl Search {
+    /// The design to run with and whether it meets the spec.
+    pub fn best_effort(&self) -> Option<(Tuned, bool)> {
+        self.meeting.map(|t| (t, true)).or(self.least_bad.map(|t| (t, false)))
+    }
+
+    fn into_result(self, spec: Spec) -> Result<Tuned, TuningError> {
+        match (self.meeting, self.least_bad) {
+            (Some(b), _) => Ok(b),
+            (None, Some(t)) => Err(TuningError::Unmeetable {
+                spec,
+                best_overshoot_percent: t.overshoot_percent,
+                best_settling_time: t.settling_time.is_finite().then_some(t.settling_time),
+            }),
+            (None, None) if !self.any_gain => Err(TuningError::NoGain),
+            (None, None) => Err(TuningError::Unmeetable {
+                spec,
+                best_overshoot_percent: f64::INFINITY,
+                best_settling_time: None,
+            }),
+        }
+    }
+}
+
+/// PID shapes of the search, or none (a proportional gain only).
+const PROPORTIONAL: [(f64, f64); 1] = [(0.0, f64::INFINITY)];
+
+/// The deterministic search behind [`tune`]; `shapes` are (ω_c T_d, ω_c T_i) pairs, T_i = ∞
+/// for no integral action. A design that never settles has settling time ∞.
+pub fn search(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)]) -> Search {
     let t_end = 2.0 * spec.settling_time;
-    let mut best: Option<Tuned> = None;
-    let mut least_bad: Option<(f64, f64, Option<f64>)> = None; // (violation, overshoot, settling)
-    let mut any_gain = false;
-    let omegas: Vec<f64> = (0..56).map(|k| 0.02 * 10f64.powf(k as f64 * 5.0 / 55.0)).collect();
-    for &wc in &omegas {
-        for (td_ratio, ti_ratio) in SHAPES {
+    let mut out = Search {
+        meeting: None,
+        least_bad: None,
+        any_gain: false,
+    };
+    let mut least_violation = f64::INFINITY;
+    let sign = dc_sign(g);
+    let omegas = (0..56)
+        .map(|k| 0.02 * 10f64.powf(k as f64 * 5.0 / 55.0))
+        .filter(|w| *w <= max_crossover);
+    for wc in omegas {
+        for &(td_ratio, ti_ratio) in shapes {
             let td = td_ratio / wc;
-            let ti = ti_ratio / wc;
+            let ki_rel = 1.0 / (ti_ratio / wc);
+            let tau = if td > 0.0 { td / 10.0 } else { 0.0 };
             let shape = PidGains {
                 kp: 1.0,
-                ki: 1.0 / ti,
+                ki: ki_rel,
                 kd: td,
-                tau: td / 10.0,
+                tau,
             };
             let s = C64::new(0.0, wc);
             let mag = (shape.transfer().eval(s) * g.eval(s)).norm();
             if !(mag.is_finite() && mag > 0.0) {
                 continue;
             }
-            any_gain = true;
-            let kp = 1.0 / mag;
+            out.any_gain = true;
             // A negative plant gain needs a negative controller gain.
-            let sign = dc_sign(g);
+            let kp = sign / mag;
             let gains = PidGains {
-                kp: sign * kp,
-                ki: sign * kp / ti,
-                kd: sign * kp * td,
-                tau: td / 10.0,
+                kp,
+                ki: kp * ki_rel,
+                kd: kp * td,
+                tau,
             };
             let Some((t, y)) = closed_loop_step(g, &gains.transfer(), t_end) else {
                 continue;
             };
             let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
             let os = 100.0 * m.overshoot.max(0.0);
-            let st = m.settling_time.map(|v| v.max(0.0));
-            let meets = os <= spec.overshoot_percent && st.is_some_and(|v| v <= spec.settling_time);
-            if meets {
-                let cand = Tuned {
-                    gains,
-                    overshoot_percent: os,
-                    settling_time: st.unwrap_or(0.0),
-                    crossover: wc,
-                };
-                if best.is_none_or(|b| cand.settling_time < b.settling_time - 1e-12) {
-                    best = Some(cand);
+            let st = m.settling_time.map_or(f64::INFINITY, |v| v.max(0.0));
+            let cand = Tuned {
+                gains,
+                overshoot_percent: os,
+                settling_time: st,
+                crossover: wc,
+            };
+            if os <= spec.overshoot_percent && st <= spec.settling_time {
+                if out.meeting.is_none_or(|b| st < b.settling_time - 1e-12) {
+                    out.meeting = Some(cand);
                 }
             } else {
-                let violation = (os / spec.overshoot_percent.max(1e-9)).max(st.map_or(1e9, |v| v / spec.settling_time));
-                if least_bad.is_none_or(|(v, _, _)| violation < v) {
-                    least_bad = Some((violation, os, st));
+                let violation = (os / spec.overshoot_percent.max(1e-9)).max(st / spec.settling_time);
+                if violation < least_violation {
+                    least_violation = violation;
+                    out.least_bad = Some(cand);
                 }
             }
         }
     }
-    match (best, least_bad) {
-        (Some(b), _) => Ok(b),
-        (None, Some((_, os, st))) => Err(TuningError::Unmeetable {
-            spec,
-            best_overshoot_percent: os,
-            best_settling_time: st,
-        }),
-        (None, None) if !any_gain => Err(TuningError::NoGain),
-        (None, None) => Err(TuningError::Unmeetable {
-            spec,
-            best_overshoot_percent: f64::INFINITY,
-            best_settling_time: None,
-        }),
+    out
+}
+
+/// One axis's decentralized loop: a PID on the error, or cascade position/velocity loops
+/// (c = C_v(s)[K_p (r − y) − ẏ], the velocity measured).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AxisLoop {
+    Pid(PidGains),
+    Cascade { kp: f64, velocity: PidGains },
+}
+
+impl AxisLoop {
+    /// The closed loop y/r on the position plant `g` (continuous design).
+    pub fn closed_loop(&self, g: &Rational) -> Rational {
+        match self {
+            AxisLoop::Pid(p) => feedback(&p.transfer(), g),
+            AxisLoop::Cascade { kp, velocity } => {
+                let inner = feedback(&velocity.transfer(), &times_s(g));
+                feedback(&Rational::constant(*kp), &Rational::new(inner.num, inner.den.times_s()))
+            }
+        }
     }
+}
+
+/// C G / (1 + C G).
+pub fn feedback(c: &Rational, g: &Rational) -> Rational {
+    let ln = c.num.mul(&g.num);
+    Rational::new(ln, c.den.mul(&g.den).add(&ln))
+}
+
+/// s·G (the velocity of a position output).
+pub fn times_s(g: &Rational) -> Rational {
+    Rational::new(g.num.times_s(), g.den)
+}
+
+/// A running axis controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisController {
+    pub design: AxisLoop,
+    pid: Pid,
+}
+
+impl AxisController {
+    pub fn new(design: AxisLoop, period: f64, limit: f64) -> Self {
+        let g = match design {
+            AxisLoop::Pid(g) | AxisLoop::Cascade { velocity: g, .. } => g,
+        };
+        AxisController {
+            design,
+            pid: Pid::new(g, period, limit),
+        }
+    }
+
+    /// The command for reference r, measurement y and its velocity yd (unused by a PID).
+    pub fn step(&mut self, r: f64, y: f64, yd: f64) -> f64 {
+        match self.design {
+            AxisLoop::Pid(_) => self.pid.step(r - y),
+            AxisLoop::Cascade { kp, .. } => self.pid.step(kp * (r - y) - yd),
+        }
+    }
+}
+
+/// A tuned cascade: the velocity loop and the position loop around it, each with what it achieves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TunedCascade {
+    pub design: AxisLoop,
+    pub velocity: Tuned,
+    pub velocity_meets: bool,
+    pub position: Tuned,
+    pub position_meets: bool,
+}
+
+/// Tunes cascade loops on the position plant `g`: the velocity PID on s·G to `velocity_spec`,
+/// then the position gain K_p on T_v(s)/s to `position_spec` (fastest settling wins). When a
+/// spec cannot be met the least-violating design is kept and flagged.
+pub fn tune_cascade(
+    g: &Rational,
+    velocity_spec: Spec,
+    position_spec: Spec,
+    max_crossover: f64,
+) -> Result<TunedCascade, TuningError> {
+    let gv = times_s(g);
+    let (velocity, velocity_meets) = search(&gv, velocity_spec, max_crossover, &SHAPES)
+        .best_effort()
+        .ok_or(TuningError::NoGain)?;
+    let inner = feedback(&velocity.gains.transfer(), &gv);
+    let outer = Rational::new(inner.num, inner.den.times_s());
+    let (position, position_meets) = search(&outer, position_spec, max_crossover, &PROPORTIONAL)
+        .best_effort()
+        .ok_or(TuningError::NoGain)?;
+    Ok(TunedCascade {
+        design: AxisLoop::Cascade {
+            kp: position.gains.kp,
+            velocity: velocity.gains,
+        },
+        velocity,
+        velocity_meets,
+        position,
+        position_meets,
+    })
 }

@@ -5,7 +5,7 @@ use flexjoint_runtime::decouple::{Decoupler, Kind, Rational, Realization, Varian
 use flexjoint_runtime::experiment::{join, step_response};
 use flexjoint_runtime::linear::{Output, StateSpace, Tf2};
 use flexjoint_runtime::metrics::step_metrics;
-use flexjoint_runtime::pid::{PidGains, Spec, tune};
+use flexjoint_runtime::pid::{AxisLoop, PidGains, Spec, tune};
 
 type R = flexjoint_generated::scara2::Robot;
 
@@ -38,7 +38,7 @@ fn decoupled_systems_keep_the_stationary_axis_still() {
 
     let run = |d: Decoupler, gains: [PidGains; 2]| {
         let j = join(&ss, &Realization::new(d), Output::Q).unwrap();
-        step_response(&j, gains, 1e-3, 0, 1.0, 0.0, 6.0).1
+        step_response(&j, gains.map(AxisLoop::Pid), None, 1e-3, 0, 1.0, 0.0, 6.0).1
     };
     let none = run(Decoupler::None, original);
     let (moved0, cross0) = (rmse(&none, 0, 1.0), rmse(&none, 1, 0.0));

@@ -1,0 +1,346 @@
+//! The study's figures built from its results.
+
+use super::plots::{Figure, Panel, Series};
+use flexjoint_runtime::linear::C64;
+use flexjoint_runtime::study::frequency::Mat2;
+use flexjoint_runtime::study::sampled::{NONLINEAR, controller_title};
+use flexjoint_runtime::study::{Experiment, OUTPUTS, StudyResult, System, output_name};
+
+fn db(c: C64) -> f64 {
+    20.0 * c.norm().max(1e-300).log10()
+}
+
+/// Phase in degrees, unwrapped along the frequency grid.
+fn phase(v: &[C64]) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::with_capacity(v.len());
+    for c in v {
+        let mut p = c.arg().to_degrees();
+        if let Some(prev) = out.last() {
+            while p - prev > 180.0 {
+                p -= 360.0;
+            }
+            while p - prev < -180.0 {
+                p += 360.0;
+            }
+        }
+        out.push(p);
+    }
+    out
+}
+
+/// Magnitudes below `floor` dB under the figure's peak are drawn at the floor (an exactly
+/// cancelled entry would otherwise stretch the axis to −300 dB).
+fn clamp_floor(series: &mut [Series], span: f64) {
+    let peak = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
+    for s in series {
+        for p in &mut s.points {
+            p.1 = p.1.max(peak - span);
+        }
+    }
+}
+
+fn entry(m: &[Mat2], i: usize, j: usize) -> Vec<C64> {
+    m.iter().map(|g| g[i][j]).collect()
+}
+
+fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usize, bool)], magnitude: bool) -> Figure {
+    let mut panels = Vec::new();
+    for i in 0..2 {
+        for j in 0..2 {
+            let mut series: Vec<Series> = curves
+                .iter()
+                .map(|(label, m, color, dashed)| {
+                    let e = entry(m, i, j);
+                    let ys: Vec<f64> = if magnitude {
+                        e.iter().map(|c| db(*c)).collect()
+                    } else {
+                        phase(&e)
+                    };
+                    Series {
+                        name: label.clone(),
+                        points: omegas.iter().copied().zip(ys).collect(),
+                        color: *color,
+                        dashed: *dashed,
+                    }
+                })
+                .collect();
+            if magnitude {
+                clamp_floor(&mut series, 200.0);
+            }
+            panels.push(Panel {
+                title: format!("entry ({}, {})", i + 1, j + 1),
+                x_label: "ω [rad/s]".into(),
+                y_label: if magnitude {
+                    "|·| [dB]".into()
+                } else {
+                    "phase [deg]".into()
+                },
+                log_x: true,
+                series,
+            });
+        }
+    }
+    Figure {
+        name: name.into(),
+        title: title.into(),
+        rows: 2,
+        cols: 2,
+        panels,
+    }
+}
+
+/// (label, points, palette index).
+type Curve = (String, Vec<(f64, f64)>, usize);
+
+fn step_panel(title: &str, y_label: &str, curves: Vec<Curve>) -> Panel {
+    Panel {
+        title: title.into(),
+        x_label: "t [s]".into(),
+        y_label: y_label.into(),
+        log_x: false,
+        series: curves
+            .into_iter()
+            .map(|(name, points, color)| Series {
+                name,
+                points,
+                color,
+                dashed: false,
+            })
+            .collect(),
+    }
+}
+
+/// Every figure of the study, in report order: (section, figure).
+pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
+    let mut v = Vec::new();
+    for out in OUTPUTS {
+        for moved in 1..=2 {
+            let panels = (0..2)
+                .map(|axis| {
+                    let curves = System::ALL
+                        .iter()
+                        .enumerate()
+                        .filter_map(|(k, s)| {
+                            r.traces
+                                .iter()
+                                .find(|t| {
+                                    t.experiment == Experiment::Lti
+                                        && t.output == out
+                                        && t.system == s.name()
+                                        && t.moved_axis == moved
+                                })
+                                .map(|t| {
+                                    (
+                                        s.title().to_string(),
+                                        t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
+                                        k,
+                                    )
+                                })
+                        })
+                        .collect();
+                    step_panel(&format!("axis {}", axis + 1), output_name(out), curves)
+                })
+                .collect();
+            v.push((
+                "lti",
+                Figure {
+                    name: format!("step_lti_{}_axis{moved}", output_name(out)),
+                    title: format!(
+                        "LTI: unit step of axis {moved}'s {} reference, the other held at 0",
+                        output_name(out)
+                    ),
+                    rows: 1,
+                    cols: 2,
+                    panels,
+                },
+            ));
+        }
+    }
+    if let Some(f) = &r.frequency {
+        let g = f
+            .systems
+            .iter()
+            .find(|(s, _)| *s == System::Original)
+            .map(|(_, m)| m.as_slice());
+        if let Some(g) = g {
+            for mag in [true, false] {
+                v.push((
+                    "frequency",
+                    bode(
+                        &format!("bode_original_{}", if mag { "magnitude" } else { "phase" }),
+                        &format!("G_q(jω) at q = 0: {}", if mag { "magnitude" } else { "phase" }),
+                        &f.omegas,
+                        &[("G".into(), g, 0, false)],
+                        mag,
+                    ),
+                ));
+            }
+            for (k, (s, m)) in f
+                .systems
+                .iter()
+                .enumerate()
+                .filter(|(_, (s, _))| *s != System::Original)
+            {
+                for mag in [true, false] {
+                    v.push((
+                        "frequency",
+                        bode(
+                            &format!("bode_{}_{}", s.name(), if mag { "magnitude" } else { "phase" }),
+                            &format!(
+                                "{} decoupling at q = 0: G vs the decoupled system ({})",
+                                s.title(),
+                                if mag { "magnitude" } else { "phase" }
+                            ),
+                            &f.omegas,
+                            &[
+                                ("G".into(), g, 0, true),
+                                (format!("{} decoupled", s.title()), m.as_slice(), k, false),
+                            ],
+                            mag,
+                        ),
+                    ));
+                }
+            }
+        }
+        let metric_fig =
+            |name: &str, title: &str, data: &[(System, Vec<[f64; 2]>)], labels: [&str; 2], log_y: bool| Figure {
+                name: name.into(),
+                title: title.into(),
+                rows: 1,
+                cols: 2,
+                panels: (0..2)
+                    .map(|e| Panel {
+                        title: labels[e].into(),
+                        x_label: "ω [rad/s]".into(),
+                        y_label: if log_y { "log10".into() } else { "".into() },
+                        log_x: true,
+                        series: data
+                            .iter()
+                            .enumerate()
+                            .map(|(k, (s, vals))| Series {
+                                name: s.title().into(),
+                                points: f
+                                    .omegas
+                                    .iter()
+                                    .zip(vals)
+                                    .map(|(w, x)| (*w, if log_y { x[e].max(1e-16).log10() } else { x[e] }))
+                                    .collect(),
+                                color: k,
+                                dashed: false,
+                            })
+                            .collect(),
+                    })
+                    .collect(),
+            };
+        v.push((
+            "frequency",
+            metric_fig(
+                "rga",
+                "RGA of each system's matrix at q = 0",
+                &f.rga,
+                ["|λ11|", "|λ12|"],
+                false,
+            ),
+        ));
+        v.push((
+            "frequency",
+            metric_fig(
+                "gershgorin",
+                "Gershgorin ratios ζ_i = Σ_{j≠i}|G_ij| / |G_ii| at q = 0",
+                &f.gershgorin,
+                ["log10 ζ1", "log10 ζ2"],
+                true,
+            ),
+        ));
+    }
+    if let Some(l) = &r.lpv_frequency {
+        for (name, data, what) in [
+            ("lpv_bode_g", &l.g, "G_q(jω, q)"),
+            ("lpv_bode_simplified", &l.simplified, "G_q D_simplified(q)"),
+        ] {
+            let curves: Vec<(String, &[Mat2], usize, bool)> = data
+                .iter()
+                .zip(&l.configurations)
+                .enumerate()
+                .map(|(k, (m, q))| (format!("q = ({:.2}, {:.2})", q[0], q[1]), m.as_slice(), k, false))
+                .collect();
+            v.push((
+                "lpv",
+                bode(
+                    name,
+                    &format!("{what} magnitude along the LPV trajectory"),
+                    &l.omegas,
+                    &curves,
+                    true,
+                ),
+            ));
+        }
+    }
+    let lpv_panels = (0..2)
+        .map(|axis| {
+            let curves = System::ALL
+                .iter()
+                .enumerate()
+                .filter_map(|(k, s)| {
+                    r.traces
+                        .iter()
+                        .find(|t| t.experiment == Experiment::Lpv && t.system == s.name())
+                        .map(|t| {
+                            (
+                                s.title().to_string(),
+                                t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
+                                k,
+                            )
+                        })
+                })
+                .collect();
+            step_panel(&format!("axis {}", axis + 1), "q [rad]", curves)
+        })
+        .collect();
+    v.push((
+        "lpv",
+        Figure {
+            name: "step_lpv".into(),
+            title: "LPV model: axis 1 and then axis 2 step".into(),
+            rows: 1,
+            cols: 2,
+            panels: lpv_panels,
+        },
+    ));
+    let nl_panels = (0..2)
+        .map(|axis| {
+            let curves = NONLINEAR
+                .iter()
+                .enumerate()
+                .filter_map(|(k, c)| {
+                    r.traces
+                        .iter()
+                        .find(|t| t.experiment == Experiment::Nonlinear && t.system == *c)
+                        .map(|t| {
+                            (
+                                controller_title(c).to_string(),
+                                t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
+                                k,
+                            )
+                        })
+                })
+                .collect();
+            step_panel(&format!("axis {}", axis + 1), "q [rad]", curves)
+        })
+        .collect();
+    v.push((
+        "nonlinear",
+        Figure {
+            name: "step_nonlinear".into(),
+            title: "Nonlinear industrial model with friction: unit step on axis 1".into(),
+            rows: 1,
+            cols: 2,
+            panels: nl_panels,
+        },
+    ));
+    v
+}

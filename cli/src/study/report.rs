@@ -1,0 +1,217 @@
+//! The self-contained HTML report and the findings the numbers support.
+
+use super::tables::{Table, esc, num};
+use flexjoint_codegen::RobotModel;
+use flexjoint_runtime::linear::Output;
+use flexjoint_runtime::study::{Experiment, StudyConfig, StudyResult, System};
+use std::fmt::Write;
+
+fn stationary(r: &StudyResult, e: Experiment, out: Output, system: &str, target: f64) -> Option<(f64, f64)> {
+    // Step on axis 1, axis 2 stationary.
+    r.find(e, out, system, 1, target, 2)
+        .map(|x| (x.metrics.rmse, x.metrics.overshoot))
+}
+
+/// Plain statements computed from the results: the acceptance relations and the comparisons
+/// with the thesis's findings.
+pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
+    let mut v = Vec::new();
+    let t1 = cfg.targets.first().copied().unwrap_or(1.0);
+    // LTI structural relations on every output, both directions.
+    for out in flexjoint_runtime::study::OUTPUTS {
+        let name = flexjoint_runtime::study::output_name(out);
+        let mut worst = 0.0f64;
+        for s in [System::Ideal, System::Simplified, System::Inverted] {
+            for moved in 1..=2 {
+                let other = 3 - moved;
+                if let (Some(m), Some(c)) = (
+                    r.find(Experiment::Lti, out, s.name(), moved, t1, moved),
+                    r.find(Experiment::Lti, out, s.name(), moved, t1, other),
+                ) {
+                    worst = worst.max(c.metrics.rmse / m.metrics.rmse);
+                }
+            }
+        }
+        v.push(format!(
+            "LTI {name}: ideal, simplified and inverted keep the stationary axis at ≤ {} of the moved axis's RMSE (required ≤ 1e-6): {}.",
+            num(worst),
+            if worst <= 1e-6 { "holds" } else { "FAILS" }
+        ));
+    }
+    // Static and SVD vs the original, stationary axis, q.
+    for s in [System::Static, System::Svd] {
+        let mut parts = Vec::new();
+        for moved in 1..=2 {
+            let other = 3 - moved;
+            if let (Some(o), Some(d)) = (
+                r.find(Experiment::Lti, Output::Q, System::Original.name(), moved, t1, other),
+                r.find(Experiment::Lti, Output::Q, s.name(), moved, t1, other),
+            ) {
+                let ratio = d.metrics.rmse / o.metrics.rmse;
+                parts.push(format!(
+                    "step on axis {moved}: stationary-axis RMSE {} vs {} original ({})",
+                    num(d.metrics.rmse),
+                    num(o.metrics.rmse),
+                    if ratio > 1.0 {
+                        format!("{:.2}× worse", ratio)
+                    } else {
+                        format!("{:.2}× lower", 1.0 / ratio)
+                    }
+                ));
+            }
+        }
+        let thesis = match s {
+            System::Static => "the thesis finds the static decoupler worsens coupling",
+            _ => "the thesis finds SVD reduces it near ω₀",
+        };
+        v.push(format!("{} (q): {}; {thesis}.", s.title(), parts.join("; ")));
+    }
+    // Nonlinear acceptance.
+    if let Some((rd, od)) = stationary(r, Experiment::Nonlinear, Output::Q, "decentralized", t1) {
+        for c in ["lpv_simplified", "lpv_inverted", "fl"] {
+            if let Some((rc, oc)) = stationary(r, Experiment::Nonlinear, Output::Q, c, t1) {
+                let (kr, ko) = (rd / rc, od / oc);
+                let verdict = if c == "fl" {
+                    String::new()
+                } else if kr >= 5.0 && ko >= 10.0 {
+                    " (target ≥ 5× and ≥ 10×: met)".into()
+                } else {
+                    " (target ≥ 5× and ≥ 10×: MISSED)".into()
+                };
+                v.push(format!(
+                    "Nonlinear, unit step on axis 1, {}: stationary-axis RMSE {} → {} ({kr:.1}× lower), overshoot {} → {} ({ko:.1}× lower){verdict}; the thesis reports about 9× and 40×.",
+                    flexjoint_runtime::study::sampled::controller_title(c),
+                    num(rd),
+                    num(rc),
+                    num(od),
+                    num(oc),
+                ));
+            }
+        }
+    }
+    let unmet: Vec<String> = r
+        .tuning
+        .iter()
+        .filter(|t| !t.meets || t.velocity.is_some_and(|v| !v.2))
+        .map(|t| {
+            format!(
+                "{} {} axis {} ({:.2} % / {:.3} s)",
+                flexjoint_runtime::study::output_name(t.output),
+                t.system.name(),
+                t.axis,
+                t.achieved.overshoot_percent,
+                t.achieved.settling_time
+            )
+        })
+        .collect();
+    if unmet.is_empty() {
+        v.push("Every loop meets its specification.".into());
+    } else {
+        v.push(format!(
+            "Specifications NOT met (the least-violating design is used and reported): {}.",
+            unmet.join("; ")
+        ));
+    }
+    v
+}
+
+const STYLE: &str = "body{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em;color:#222}\
+table{border-collapse:collapse;margin:1em 0;font-size:13px}caption{font-weight:bold;text-align:left;padding:4px 0}\
+td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}th{background:#f0f0f0}\
+figure{margin:1em 0}figure svg{max-width:100%;height:auto}figcaption{font-size:13px;color:#555}";
+
+#[allow(clippy::too_many_arguments)]
+pub fn html(
+    model: &RobotModel,
+    cfg: &StudyConfig,
+    r: &StudyResult,
+    tables: &[Table],
+    svgs: &[(&str, String, String, String)],
+    findings: &[String],
+    compute: f64,
+    total: f64,
+) -> String {
+    let mut s = format!(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>flexjoint study: {}</title><style>{STYLE}</style></head><body>",
+        esc(&model.name)
+    );
+    let _ = write!(
+        s,
+        "<h1>Decoupling study: {}</h1><p>The thesis's chapter 5 on robot <b>{}</b>: control period {} ms, steps {:?}, \
+         static decoupler at ω₀ = {} rad/s, SVD at {} rad/s. Computed in {compute:.1} s ({total:.1} s with figures).</p>",
+        esc(&model.name),
+        esc(&model.name),
+        cfg.period * 1e3,
+        cfg.targets,
+        cfg.static_omega,
+        cfg.svd_omega
+    );
+    s.push_str("<h2>Findings</h2><ul>");
+    for f in findings {
+        let _ = write!(s, "<li>{}</li>", esc(f));
+    }
+    s.push_str("</ul>");
+    let table = |s: &mut String, prefix: &str| {
+        for t in tables.iter().filter(|t| t.name.starts_with(prefix)) {
+            s.push_str(&t.html());
+        }
+    };
+    let figs = |s: &mut String, section: &str| {
+        for (sec, name, title, svg) in svgs {
+            if *sec == section {
+                let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
+                let _ = write!(
+                    s,
+                    "<figure id=\"{}\">{body}<figcaption>{}</figcaption></figure>",
+                    esc(name),
+                    esc(title)
+                );
+            }
+        }
+    };
+    s.push_str(
+        "<h2>Decentralized loops</h2><p>Each system's loops are tuned at q = 0 on the diagonal of its own open loop: \
+         G_ii for the original, ideal and inverted systems, the decoupled diagonal for static, SVD and simplified. Joint \
+         position: PID; motor position: cascade position (P) and velocity (PID) loops; velocities: PID. Designs include the \
+         sampling delay, crossover ≤ a tenth of the sampling frequency. A design that cannot meet its specification is \
+         reported as such and the least-violating one is used.</p>",
+    );
+    table(&mut s, "tuning");
+    s.push_str(
+        "<h2>LTI experiments</h2><p>The model linearized at q = 0 (thesis 5.3–5.4). A step on one axis, the other held at 0. \
+         Plant and decoupler are integrated together and discretized exactly, so the decouplers' cancellation is kept: \
+         ideal, simplified and inverted leave the stationary axis at round-off. Velocity outputs use the position output's \
+         decoupler. Overshoot is absolute (max|y| − |y_ref|); the stationary axis's settling band is 2 % of the other \
+         axis's step, '-' when it never leaves it.</p>",
+    );
+    table(&mut s, "lti_");
+    figs(&mut s, "lti");
+    s.push_str(
+        "<h2>Frequency analysis</h2><p>Bode diagrams of G_q and of each decoupled system at q = 0, RGA entries and Gershgorin \
+         ratios of every system's matrix versus frequency.</p>",
+    );
+    figs(&mut s, "frequency");
+    s.push_str(
+        "<h2>LPV model</h2><p>The linear elastic model with M(q) re-evaluated at the current q; ideal, simplified and inverted \
+         decouplers re-designed from the closed form G(s, q) every control cycle (checked realizable on a 9 × 9 grid of \
+         configurations first). Each axis is measured from its own step; axis 1's window includes axis 2's step.</p>",
+    );
+    table(&mut s, "lpv");
+    figs(&mut s, "lpv");
+    s.push_str(
+        "<h2>Nonlinear industrial model</h2><p>The full model (5.1) with Coriolis, centrifugal, gravity and saturated motor \
+         friction; PIDs tuned at q = 0; LPV decouplers re-designed every cycle; and, beyond the thesis (its section 6.2), \
+         the feedback-linearization law for this model with friction feedforward and error poles ",
+    );
+    let _ = write!(s, "{:?}.</p>", cfg.fl_poles);
+    table(&mut s, "nonlinear_");
+    table(&mut s, "controller_cost");
+    figs(&mut s, "nonlinear");
+    let _ = write!(
+        s,
+        "<h2>Data</h2><p>Every number above is in <code>metrics.csv</code> ({} rows) and <code>tables/*.csv</code>; \
+         figures are in <code>figures/</code> as SVG and PNG.</p></body></html>",
+        r.rows.len()
+    );
+    s
+}

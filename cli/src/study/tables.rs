@@ -1,0 +1,361 @@
+//! The study's tables (like the thesis's 5.1–5.10 and A.1–A.6) and the tidy metrics file.
+
+use flexjoint_runtime::linear::Output;
+use flexjoint_runtime::metrics::StepMetrics;
+use flexjoint_runtime::pid::AxisLoop;
+use flexjoint_runtime::study::sampled::{NONLINEAR, controller_title};
+use flexjoint_runtime::study::{Experiment, OUTPUTS, StudyResult, System, output_name};
+use std::fmt::Write;
+
+/// A table: cells as shown (markdown, HTML) and as written (CSV, full precision).
+#[derive(Debug, Clone)]
+pub struct Table {
+    pub name: String,
+    pub title: String,
+    pub header: Vec<String>,
+    pub shown: Vec<Vec<String>>,
+    pub raw: Vec<Vec<String>>,
+}
+
+impl Table {
+    fn new(name: &str, title: &str, header: &[&str]) -> Self {
+        Table {
+            name: name.into(),
+            title: title.into(),
+            header: header.iter().map(|s| s.to_string()).collect(),
+            shown: Vec::new(),
+            raw: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, cells: Vec<(String, String)>) {
+        self.shown.push(cells.iter().map(|c| c.0.clone()).collect());
+        self.raw.push(cells.into_iter().map(|c| c.1).collect());
+    }
+
+    pub fn markdown(&self) -> String {
+        let mut s = format!(
+            "**{}**\n\n| {} |\n|{}\n",
+            self.title,
+            self.header.join(" | "),
+            "---|".repeat(self.header.len())
+        );
+        for r in &self.shown {
+            let _ = writeln!(s, "| {} |", r.join(" | "));
+        }
+        s
+    }
+
+    pub fn csv(&self) -> String {
+        let mut s = self.header.iter().map(|h| csv_cell(h)).collect::<Vec<_>>().join(",");
+        s.push('\n');
+        for r in &self.raw {
+            s.push_str(&r.iter().map(|c| csv_cell(c)).collect::<Vec<_>>().join(","));
+            s.push('\n');
+        }
+        s
+    }
+
+    pub fn html(&self) -> String {
+        let mut s = format!("<table><caption>{}</caption><thead><tr>", esc(&self.title));
+        for h in &self.header {
+            let _ = write!(s, "<th>{}</th>", esc(h));
+        }
+        s.push_str("</tr></thead><tbody>");
+        for r in &self.shown {
+            s.push_str("<tr>");
+            for c in r {
+                let _ = write!(s, "<td>{}</td>", esc(c));
+            }
+            s.push_str("</tr>");
+        }
+        s.push_str("</tbody></table>");
+        s
+    }
+}
+
+fn csv_cell(c: &str) -> String {
+    if c.contains([',', '"', '\n']) {
+        format!("\"{}\"", c.replace('"', "\"\""))
+    } else {
+        c.to_string()
+    }
+}
+
+pub fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// A number as shown: four significant figures, scientific below 1e-3.
+pub fn num(v: f64) -> String {
+    if !v.is_finite() {
+        format!("{v}")
+    } else if v == 0.0 {
+        "0".into()
+    } else if v.abs() < 1e-3 || v.abs() >= 1e5 {
+        format!("{v:.1e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+fn cell(v: f64) -> (String, String) {
+    (num(v), format!("{v}"))
+}
+
+fn settling(m: &StepMetrics) -> (String, String) {
+    match m.settling_time {
+        Some(t) => (format!("{t:.4}"), format!("{t}")),
+        None => ("-".into(), String::new()),
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Metric {
+    Rmse,
+    Overshoot,
+    Settling,
+}
+
+impl Metric {
+    const ALL: [Metric; 3] = [Metric::Rmse, Metric::Overshoot, Metric::Settling];
+    fn name(self) -> &'static str {
+        match self {
+            Metric::Rmse => "rmse",
+            Metric::Overshoot => "overshoot",
+            Metric::Settling => "settling",
+        }
+    }
+    fn title(self) -> &'static str {
+        match self {
+            Metric::Rmse => "RMSE",
+            Metric::Overshoot => "absolute overshoot",
+            Metric::Settling => "settling time [s]",
+        }
+    }
+    fn of(self, m: &StepMetrics) -> (String, String) {
+        match self {
+            Metric::Rmse => cell(m.rmse),
+            Metric::Overshoot => cell(m.overshoot),
+            Metric::Settling => settling(m),
+        }
+    }
+}
+
+fn unit(out: Output) -> &'static str {
+    match out {
+        Output::Q | Output::Theta => "rad",
+        Output::Qd | Output::Thetad => "rad/s",
+    }
+}
+
+fn output_title(out: Output) -> &'static str {
+    match out {
+        Output::Q => "joint position q",
+        Output::Theta => "motor position θ",
+        Output::Qd => "link velocity q̇",
+        Output::Thetad => "motor velocity θ̇",
+    }
+}
+
+/// Every table of the study, in report order.
+pub fn all(r: &StudyResult, targets: &[f64]) -> Vec<Table> {
+    let mut v = vec![tuning(r)];
+    for out in OUTPUTS {
+        for m in Metric::ALL {
+            v.push(lti(r, targets, out, m));
+        }
+    }
+    v.push(lpv(r));
+    for m in Metric::ALL {
+        v.push(nonlinear(r, targets, m));
+    }
+    v.push(costs(r));
+    v
+}
+
+fn tuning(r: &StudyResult) -> Table {
+    let mut t = Table::new(
+        "tuning",
+        "Decentralized loops tuned at q = 0 on each system's diagonal (design on the continuous loop with the sampling delay)",
+        &[
+            "output",
+            "system",
+            "axis",
+            "structure",
+            "Kp",
+            "Ki",
+            "Kd",
+            "tau [s]",
+            "position Kp",
+            "spec",
+            "overshoot [%]",
+            "settling [s]",
+            "meets",
+            "velocity loop",
+        ],
+    );
+    for row in &r.tuning {
+        let (structure, g, pos) = match row.design {
+            AxisLoop::Pid(g) => ("PID", g, None),
+            AxisLoop::Cascade { kp, velocity } => ("cascade P + PID(velocity)", velocity, Some(kp)),
+        };
+        let spec = format!("≤ {} %, ≤ {} s", row.spec.overshoot_percent, row.spec.settling_time);
+        let vel = row.velocity.map_or(String::new(), |(s, a, meets)| {
+            format!(
+                "{:.2} % / {:.3} s vs ≤ {} % / ≤ {} s: {}",
+                a.overshoot_percent,
+                a.settling_time,
+                s.overshoot_percent,
+                s.settling_time,
+                if meets { "met" } else { "NOT met" }
+            )
+        });
+        let txt = |s: String| (s.clone(), s);
+        t.push(vec![
+            txt(output_name(row.output).into()),
+            txt(row.system.name().into()),
+            txt(row.axis.to_string()),
+            txt(structure.into()),
+            cell(g.kp),
+            cell(g.ki),
+            cell(g.kd),
+            cell(g.tau),
+            pos.map_or((String::new(), String::new()), cell),
+            txt(spec),
+            cell(row.achieved.overshoot_percent),
+            cell(row.achieved.settling_time),
+            txt(if row.meets { "yes".into() } else { "NO".into() }),
+            txt(vel),
+        ]);
+    }
+    t
+}
+
+fn lti(r: &StudyResult, targets: &[f64], out: Output, m: Metric) -> Table {
+    let mut header = vec!["n", "Target"];
+    header.extend(System::ALL.iter().map(|s| s.title()));
+    let mut t = Table::new(
+        &format!("lti_{}_{}", output_name(out), m.name()),
+        &format!(
+            "LTI {} response: {} with steps of 1 axis (target [{}]) per output n",
+            output_title(out),
+            m.title(),
+            unit(out)
+        ),
+        &header,
+    );
+    for moved in 1..=2 {
+        for &target in targets {
+            for axis in 1..=2 {
+                let reference = if axis == moved { target } else { 0.0 };
+                let mut cells = vec![(axis.to_string(), axis.to_string()), cell(reference)];
+                for s in System::ALL {
+                    cells.push(match r.find(Experiment::Lti, out, s.name(), moved, target, axis) {
+                        Some(row) => m.of(&row.metrics),
+                        None => ("n/a".into(), String::new()),
+                    });
+                }
+                t.push(cells);
+            }
+        }
+    }
+    t
+}
+
+fn lpv(r: &StudyResult) -> Table {
+    let mut header = vec!["Metric", "n", "T."];
+    header.extend(System::ALL.iter().map(|s| s.title()));
+    let mut t = Table::new(
+        "lpv",
+        "LPV model q response: RMSE, overshoot and settling time (axis 1 steps first, then axis 2; each axis measured from its own step)",
+        &header,
+    );
+    for m in Metric::ALL {
+        for axis in 1..=2 {
+            let row0 = r
+                .rows
+                .iter()
+                .find(|x| x.experiment == Experiment::Lpv && x.axis == axis);
+            let target = row0.map_or(0.0, |x| x.target);
+            let mut cells = vec![
+                (m.title().into(), m.title().into()),
+                (axis.to_string(), axis.to_string()),
+                cell(target),
+            ];
+            for s in System::ALL {
+                cells.push(match r.find(Experiment::Lpv, Output::Q, s.name(), axis, target, axis) {
+                    Some(row) => m.of(&row.metrics),
+                    None => ("n/a".into(), String::new()),
+                });
+            }
+            t.push(cells);
+        }
+    }
+    t
+}
+
+fn nonlinear(r: &StudyResult, targets: &[f64], m: Metric) -> Table {
+    let mut header = vec!["n", "Target"];
+    header.extend(NONLINEAR.iter().map(|c| controller_title(c)));
+    let mut t = Table::new(
+        &format!("nonlinear_{}", m.name()),
+        &format!(
+            "Nonlinear industrial model (5.1) with friction, step on axis 1: joint position q {}",
+            m.title()
+        ),
+        &header,
+    );
+    for &target in targets {
+        for axis in 1..=2 {
+            let reference = if axis == 1 { target } else { 0.0 };
+            let mut cells = vec![(axis.to_string(), axis.to_string()), cell(reference)];
+            for c in NONLINEAR {
+                cells.push(match r.find(Experiment::Nonlinear, Output::Q, c, 1, target, axis) {
+                    Some(row) => m.of(&row.metrics),
+                    None => ("n/a".into(), String::new()),
+                });
+            }
+            t.push(cells);
+        }
+    }
+    t
+}
+
+fn costs(r: &StudyResult) -> Table {
+    let mut t = Table::new(
+        "controller_cost",
+        "Controller cost per control cycle (measured: each controller replayed on its own nonlinear run, best of 3)",
+        &["controller", "ns per cycle"],
+    );
+    for (name, ns) in &r.costs {
+        t.push(vec![
+            (controller_title(name).into(), name.to_string()),
+            (format!("{ns:.0}"), format!("{ns}")),
+        ]);
+    }
+    t
+}
+
+/// The tidy file: one row per axis of every run.
+pub fn metrics_csv(r: &StudyResult) -> String {
+    let mut s =
+        String::from("experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time\n");
+    for row in &r.rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{}",
+            row.experiment.name(),
+            output_name(row.output),
+            row.system,
+            row.moved_axis,
+            row.target,
+            row.axis,
+            row.reference,
+            row.metrics.rmse,
+            row.metrics.overshoot,
+            row.metrics.settling_time.map_or(String::new(), |t| t.to_string())
+        );
+    }
+    s
+}

@@ -1,0 +1,172 @@
+//! Each system's decentralized loops, tuned at q₀ = 0 on the diagonal of its own open loop.
+//! Joint position q: PID; motor position θ: cascade position/velocity loops (a single PID on θ
+//! cannot meet 1.5 % / 0.1 s: the motor drags the slower link through the spring); link and
+//! motor velocities: PID. Velocity outputs use the decoupler of their position output
+//! (G_q̇ = s G_q: the ratios are the same), so their diagonals are s times the position ones.
+
+use super::systems::{self, System, Transfers};
+use super::{OUTPUTS, StudyConfig, output_name};
+use crate::decouple::{Decoupler, Rational};
+use crate::linear::{Output, Poly, Tf2};
+use crate::pid::{AxisLoop, SHAPES, Search, Spec, Tuned, TunedCascade, search, times_s, tune_cascade};
+
+/// The position output whose transfer matrix a velocity output's decoupler is designed on.
+pub fn base_output(out: Output) -> Output {
+    match out {
+        Output::Qd => Output::Q,
+        Output::Thetad => Output::Theta,
+        o => o,
+    }
+}
+
+/// One tuned axis, for the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuningRow {
+    pub output: Output,
+    pub system: System,
+    /// 1-based.
+    pub axis: usize,
+    pub design: AxisLoop,
+    pub spec: Spec,
+    /// What the continuous design achieves on the diagonal it was tuned on.
+    pub achieved: Tuned,
+    pub meets: bool,
+    /// The inner velocity loop of a cascade: its spec, achievement and whether it meets it.
+    pub velocity: Option<(Spec, Tuned, bool)>,
+}
+
+/// One system's design for one output.
+#[derive(Debug, Clone)]
+pub struct Design {
+    pub output: Output,
+    pub system: System,
+    /// G of the base output at q₀ and the decoupler designed on it.
+    pub g: Tf2,
+    pub decoupler: Decoupler,
+    pub diagonal: [Rational; 2],
+    pub loops: [AxisLoop; 2],
+    pub rows: [TuningRow; 2],
+}
+
+/// All designs of the study.
+#[derive(Debug, Clone)]
+pub struct Designs {
+    pub all: Vec<Design>,
+}
+
+impl Designs {
+    pub fn get(&self, output: Output, system: System) -> Option<&Design> {
+        self.all.iter().find(|d| d.output == output && d.system == system)
+    }
+
+    pub fn tuning_rows(&self) -> Vec<TuningRow> {
+        self.all.iter().flat_map(|d| d.rows.iter().cloned()).collect()
+    }
+}
+
+/// Searches already made: systems share diagonals (original, ideal and inverted all see G_ii;
+/// the motor-velocity loops are the cascade's inner loops).
+#[derive(Default)]
+struct Cache {
+    pid: Vec<(Rational, Spec, Search)>,
+    cascade: Vec<(Rational, TunedCascade)>,
+}
+
+impl Cache {
+    fn search(&mut self, g: &Rational, spec: Spec, cap: f64) -> Search {
+        if let Some((_, _, s)) = self.pid.iter().find(|(r, sp, _)| r == g && *sp == spec) {
+            return *s;
+        }
+        let s = search(g, spec, cap, &SHAPES);
+        self.pid.push((*g, spec, s));
+        s
+    }
+}
+
+/// The half-sample delay of the zero-order hold, as a first-order Padé factor (1 − sh/2)/(1 + sh/2)
+/// of one full period (ZOH plus the backward-Euler derivative): the continuous tuning then
+/// accounts for the discrete controller's phase lag.
+pub fn with_sampling_delay(g: &Rational, period: f64) -> Rational {
+    let h = period / 2.0;
+    Rational::new(g.num.mul(&Poly::new(&[-h, 1.0])), g.den.mul(&Poly::new(&[h, 1.0])))
+}
+
+/// Designs every output × system at q₀ = 0.
+pub fn design_all(transfers: &Transfers, cfg: &StudyConfig) -> Result<Designs, String> {
+    let mut all = Vec::new();
+    let mut cache = Cache::default();
+    for out in OUTPUTS {
+        let base = base_output(out);
+        let g = transfers.of(base, &[0.0, 0.0]);
+        for system in System::ALL {
+            all.push(design_one(out, system, &g, cfg, &mut cache)?);
+        }
+    }
+    Ok(Designs { all })
+}
+
+fn design_one(out: Output, system: System, g: &Tf2, cfg: &StudyConfig, cache: &mut Cache) -> Result<Design, String> {
+    let name = output_name(out);
+    let decoupler = systems::decoupler(system, g, cfg.static_omega, cfg.svd_omega)
+        .map_err(|e| format!("{} decoupler on G_{name} at q = 0: {e}", system.title()))?;
+    let velocity = out != base_output(out);
+    let diagonal = systems::diagonal(system, &decoupler, g).map(|r| if velocity { times_s(&r) } else { r });
+    let specs = &cfg.specs;
+    let cap = cfg.max_crossover();
+    let mut tune_axis = |i: usize| -> Result<TuningRow, String> {
+        let fail = |e: String| format!("tuning axis {} of the {} system on {name}: {e}", i + 1, system.title());
+        let d = &with_sampling_delay(&diagonal[i], cfg.period);
+        let mut pid = |spec: Spec| -> Result<TuningRow, String> {
+            let (achieved, meets) = cache
+                .search(d, spec, cap)
+                .best_effort()
+                .ok_or_else(|| fail("no stable design on the frequency grid".into()))?;
+            Ok(TuningRow {
+                output: out,
+                system,
+                axis: i + 1,
+                design: AxisLoop::Pid(achieved.gains),
+                spec,
+                achieved,
+                meets,
+                velocity: None,
+            })
+        };
+        match out {
+            Output::Q => pid(specs.joint),
+            Output::Qd => pid(specs.link_velocity),
+            Output::Thetad => pid(specs.motor_velocity),
+            Output::Theta => {
+                let c = match cache.cascade.iter().find(|(r, _)| r == d) {
+                    Some((_, c)) => *c,
+                    None => {
+                        let c =
+                            tune_cascade(d, specs.motor_velocity, specs.motor, cap).map_err(|e| fail(e.to_string()))?;
+                        cache.cascade.push((*d, c));
+                        c
+                    }
+                };
+                Ok(TuningRow {
+                    output: out,
+                    system,
+                    axis: i + 1,
+                    design: c.design,
+                    spec: specs.motor,
+                    achieved: c.position,
+                    meets: c.position_meets,
+                    velocity: Some((specs.motor_velocity, c.velocity, c.velocity_meets)),
+                })
+            }
+        }
+    };
+    let rows = [tune_axis(0)?, tune_axis(1)?];
+    Ok(Design {
+        output: out,
+        system,
+        g: *g,
+        decoupler,
+        diagonal,
+        loops: [rows[0].design, rows[1].design],
+        rows,
+    })
+}

@@ -1,0 +1,267 @@
+//! The decoupling study of the thesis's chapter 5, end to end on a 2-axis robot: decentralized
+//! loops tuned on each system's own diagonal, the LTI, LPV and nonlinear experiments, and the
+//! tidy records every table and figure is made from.
+
+pub mod frequency;
+pub mod loops;
+pub mod lti;
+pub mod sampled;
+pub mod systems;
+
+use crate::linear::Output;
+use crate::metrics::{StepMetrics, step_metrics};
+use crate::pid::Spec;
+pub use systems::{System, Transfers};
+
+/// The specifications each loop is tuned to (thesis section 5.4; the velocity loops' are ours).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Specs {
+    /// Joint position q: overshoot ≤ 5 %, 2 % settling ≤ 3 s (Comau's, section 5.4.1).
+    pub joint: Spec,
+    /// Motor position θ: ≤ 1.5 %, ≤ 0.1 s (section 5.4.2).
+    pub motor: Spec,
+    /// Link velocity q̇ loops.
+    pub link_velocity: Spec,
+    /// Motor velocity θ̇ loops, also the inner loop of the motor-position cascade.
+    pub motor_velocity: Spec,
+}
+
+impl Specs {
+    pub fn thesis() -> Self {
+        let spec = |overshoot_percent, settling_time| Spec {
+            overshoot_percent,
+            settling_time,
+        };
+        Specs {
+            joint: spec(5.0, 3.0),
+            motor: spec(1.5, 0.1),
+            link_velocity: spec(5.0, 1.0),
+            motor_velocity: spec(15.0, 0.15),
+        }
+    }
+}
+
+/// Settings of the whole study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyConfig {
+    /// Control period [s] (1 ms: 1 kHz).
+    pub period: f64,
+    /// Step sizes (the thesis: 1…5 rad or rad/s).
+    pub targets: Vec<f64>,
+    /// ω₀ of the static and SVD decouplers [rad/s] (the seed: 1 and 10).
+    pub static_omega: f64,
+    pub svd_omega: f64,
+    pub specs: Specs,
+    /// LTI run length per output (q, θ, q̇, θ̇) [s]; the step is at t = 0.
+    pub lti_duration: [f64; 4],
+    /// LPV experiment: (time, target) of axis 1 and axis 2, and the run length.
+    pub lpv_steps: [(f64, f64); 2],
+    pub lpv_duration: f64,
+    /// Nonlinear experiment: step time on axis 1 and run length.
+    pub nonlinear_step: f64,
+    pub nonlinear_duration: f64,
+    /// Poles of the feedback-linearization error dynamics (three: the EJM law has relative degree 3).
+    pub fl_poles: [f64; 3],
+    /// RK4 substeps per control period for the sampled (LPV, nonlinear) runs.
+    pub substeps: usize,
+    /// Points kept per trace for the figures.
+    pub trace_points: usize,
+}
+
+impl StudyConfig {
+    /// The thesis's settings (chapter 5).
+    pub fn thesis() -> Self {
+        StudyConfig {
+            period: 1e-3,
+            targets: vec![1.0, 2.0, 3.0, 4.0, 5.0],
+            static_omega: 1.0,
+            svd_omega: 10.0,
+            specs: Specs::thesis(),
+            lti_duration: [10.0, 1.0, 3.0, 1.0],
+            lpv_steps: [(6.0, 1.0), (12.0, 2.0)],
+            lpv_duration: 18.0,
+            nonlinear_step: 5.0,
+            nonlinear_duration: 20.0,
+            fl_poles: [-10.0, -10.0, -10.0],
+            substeps: 4,
+            trace_points: 1500,
+        }
+    }
+
+    /// A shortened study (unit steps, shorter runs) for tests and quick looks.
+    pub fn quick() -> Self {
+        StudyConfig {
+            targets: vec![1.0],
+            lti_duration: [6.0, 0.6, 2.0, 0.6],
+            lpv_steps: [(1.0, 1.0), (5.0, 2.0)],
+            lpv_duration: 9.0,
+            nonlinear_step: 1.0,
+            nonlinear_duration: 6.0,
+            trace_points: 600,
+            ..Self::thesis()
+        }
+    }
+
+    /// The crossover ceiling of every tuned loop: a tenth of the sampling frequency.
+    pub fn max_crossover(&self) -> f64 {
+        0.1 * 2.0 * std::f64::consts::PI / self.period
+    }
+
+    pub fn lti_duration_of(&self, out: Output) -> f64 {
+        self.lti_duration[output_index(out)]
+    }
+}
+
+pub const OUTPUTS: [Output; 4] = [Output::Q, Output::Theta, Output::Qd, Output::Thetad];
+
+fn output_index(out: Output) -> usize {
+    match out {
+        Output::Q => 0,
+        Output::Theta => 1,
+        Output::Qd => 2,
+        Output::Thetad => 3,
+    }
+}
+
+/// The name in `metrics.csv`.
+pub fn output_name(out: Output) -> &'static str {
+    match out {
+        Output::Q => "q",
+        Output::Theta => "theta",
+        Output::Qd => "qd",
+        Output::Thetad => "thetad",
+    }
+}
+
+/// Which experiment a record belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Experiment {
+    Lti,
+    Lpv,
+    Nonlinear,
+}
+
+impl Experiment {
+    pub fn name(self) -> &'static str {
+        match self {
+            Experiment::Lti => "lti",
+            Experiment::Lpv => "lpv",
+            Experiment::Nonlinear => "nonlinear",
+        }
+    }
+}
+
+/// One row of `metrics.csv`: one axis of one run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub experiment: Experiment,
+    pub output: Output,
+    /// System (LTI, LPV) or controller (nonlinear) name.
+    pub system: &'static str,
+    /// 1-based axis whose reference steps (LPV: the axis this row's window belongs to).
+    pub moved_axis: usize,
+    pub target: f64,
+    /// 1-based axis measured.
+    pub axis: usize,
+    /// Its reference after the step.
+    pub reference: f64,
+    pub metrics: StepMetrics,
+}
+
+/// A response for the figures (decimated).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trace {
+    pub experiment: Experiment,
+    pub output: Output,
+    pub system: &'static str,
+    pub moved_axis: usize,
+    pub target: f64,
+    pub t: Vec<f64>,
+    pub y: Vec<[f64; 2]>,
+}
+
+/// Metrics of one axis against `reference` from `t0` on. A zero-reference axis uses a band of
+/// 2 % of `step` (the other axis's step), as the thesis's tables do for the stationary axis.
+pub fn axis_metrics(t: &[f64], y: &[[f64; 2]], axis: usize, reference: f64, step: f64, t0: f64) -> StepMetrics {
+    let v: Vec<f64> = y.iter().map(|p| p[axis]).collect();
+    let band = if reference == 0.0 { 0.02 * step.abs() } else { 0.02 };
+    step_metrics(t, &v, reference, t0, band)
+}
+
+/// Keeps about `points` samples (every k-th) of a response.
+pub fn decimate(t: &[f64], y: &[[f64; 2]], points: usize) -> (Vec<f64>, Vec<[f64; 2]>) {
+    let k = t.len().div_ceil(points.max(2)).max(1);
+    let idx: Vec<usize> = (0..t.len())
+        .step_by(k)
+        .chain(std::iter::once(t.len().saturating_sub(1)))
+        .collect();
+    let mut idx = idx;
+    idx.dedup();
+    (
+        idx.iter().filter_map(|&i| t.get(i).copied()).collect(),
+        idx.iter().filter_map(|&i| y.get(i).copied()).collect(),
+    )
+}
+
+/// Everything the study measured.
+#[derive(Debug, Clone, Default)]
+pub struct StudyResult {
+    pub rows: Vec<Row>,
+    pub traces: Vec<Trace>,
+    pub tuning: Vec<loops::TuningRow>,
+    /// (controller, ns per control cycle, measured by replaying its nonlinear run).
+    pub costs: Vec<(&'static str, f64)>,
+    pub frequency: Option<frequency::FrequencyData>,
+    pub lpv_frequency: Option<frequency::LpvFrequency>,
+}
+
+impl StudyResult {
+    /// The rows of one experiment, output, system, moved axis, target and axis.
+    pub fn find(
+        &self,
+        experiment: Experiment,
+        output: Output,
+        system: &str,
+        moved_axis: usize,
+        target: f64,
+        axis: usize,
+    ) -> Option<&Row> {
+        self.rows.iter().find(|r| {
+            r.experiment == experiment
+                && r.output == output
+                && r.system == system
+                && r.moved_axis == moved_axis
+                && r.target == target
+                && r.axis == axis
+        })
+    }
+}
+
+/// Progress of a long study: (stage, done, total).
+pub type Progress<'a> = &'a mut dyn FnMut(&str, usize, usize);
+
+/// Runs the whole study on robot R (2 axes) with its generated closed forms.
+pub fn run<R: crate::ElasticDynamics<2>>(
+    transfers: Transfers,
+    cfg: &StudyConfig,
+    progress: Progress<'_>,
+) -> Result<StudyResult, String> {
+    let mut out = StudyResult::default();
+    let designs = loops::design_all(&transfers, cfg)?;
+    out.tuning = designs.tuning_rows();
+    lti::run::<R>(&transfers, cfg, &designs, &mut out, progress)?;
+    out.frequency = Some(frequency::at_rest(&transfers, cfg, &designs)?);
+    sampled::run_lpv::<R>(&transfers, cfg, &designs, &mut out, progress)?;
+    // Configurations along the original system's LPV run, for the LPV Bode figures.
+    if let Some(tr) = out
+        .traces
+        .iter()
+        .find(|t| t.experiment == Experiment::Lpv && t.system == System::Original.name())
+    {
+        let n = tr.t.len();
+        let picks: Vec<[f64; 2]> = (0..6).filter_map(|k| tr.y.get(k * (n - 1) / 5).copied()).collect();
+        out.lpv_frequency = Some(frequency::along(&transfers, &picks)?);
+    }
+    sampled::run_nonlinear::<R>(&transfers, cfg, &designs, &mut out, progress)?;
+    Ok(out)
+}

@@ -1,0 +1,152 @@
+//! The systems the decoupling study compares and the diagonal each one's decentralized
+//! controller is tuned on (thesis section 5.4).
+
+use crate::decouple::{Decoupler, DesignError, Kind, Rational, Variant};
+use crate::linear::{C64, Output, Poly, Tf2};
+
+/// One of the six closed-loop systems of tables 5.1–5.7.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum System {
+    Original,
+    Static,
+    Svd,
+    Ideal,
+    Simplified,
+    Inverted,
+}
+
+impl System {
+    pub const ALL: [System; 6] = [
+        System::Original,
+        System::Static,
+        System::Svd,
+        System::Ideal,
+        System::Simplified,
+        System::Inverted,
+    ];
+
+    /// The name in `metrics.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            System::Original => "original",
+            System::Static => "static",
+            System::Svd => "svd",
+            System::Ideal => "ideal",
+            System::Simplified => "simplified",
+            System::Inverted => "inverted",
+        }
+    }
+
+    /// The column title of the tables.
+    pub fn title(self) -> &'static str {
+        match self {
+            System::Original => "Original",
+            System::Static => "Static",
+            System::Svd => "SVD",
+            System::Ideal => "Ideal",
+            System::Simplified => "Simplified",
+            System::Inverted => "Inverted",
+        }
+    }
+
+    /// The decoupler's kind (`None` for the original system). Static at ω₀ = `static_omega`,
+    /// SVD at `svd_omega` (the seed: 1 and 10 rad/s).
+    pub fn kind(self, static_omega: f64, svd_omega: f64) -> Option<Kind> {
+        match self {
+            System::Original => None,
+            System::Static => Some(Kind::Static { omega0: static_omega }),
+            System::Svd => Some(Kind::Svd { omega0: svd_omega }),
+            System::Ideal => Some(Kind::Ideal),
+            System::Simplified => Some(Kind::Simplified(Variant::V1)),
+            System::Inverted => Some(Kind::Inverted),
+        }
+    }
+
+    /// Whether the decoupler is re-designed along q in the LPV experiments (ideal,
+    /// simplified and inverted are functions of G(s, q); static and SVD are constant matrices).
+    pub fn is_dynamic(self) -> bool {
+        matches!(self, System::Ideal | System::Simplified | System::Inverted)
+    }
+}
+
+/// The plant's closed-form transfer matrices at a configuration (generated code).
+#[derive(Debug, Clone, Copy)]
+pub struct Transfers {
+    /// G_q(s, q): motor torque τ_m → joint position q.
+    pub q: fn(&[f64; 2]) -> Tf2,
+    /// G_θ(s, q): motor torque τ_m → motor position θ (link side).
+    pub theta: fn(&[f64; 2]) -> Tf2,
+}
+
+impl Transfers {
+    /// G for `out` at `q` (velocity outputs: s·G).
+    pub fn of(&self, out: Output, q: &[f64; 2]) -> Tf2 {
+        match out {
+            Output::Q => (self.q)(q),
+            Output::Theta => (self.theta)(q),
+            Output::Qd => (self.q)(q).derivative(),
+            Output::Thetad => (self.theta)(q).derivative(),
+        }
+    }
+}
+
+/// The system's decoupler designed on G.
+pub fn decoupler(system: System, g: &Tf2, static_omega: f64, svd_omega: f64) -> Result<Decoupler, DesignError> {
+    match system.kind(static_omega, svd_omega) {
+        None => Ok(Decoupler::None),
+        Some(kind) => Decoupler::design(kind, g),
+    }
+}
+
+/// The diagonal entries of the system the controller sees (G D, or Uᵀ G V for SVD), as
+/// rational functions: G_ii for the original, ideal and inverted systems; (G D)_ii for
+/// static and SVD; det G / G_jj for simplified (4.41), with the common factor den cancelled.
+pub fn diagonal(system: System, d: &Decoupler, g: &Tf2) -> [Rational; 2] {
+    let n = &g.num;
+    if matches!(system, System::Original | System::Ideal | System::Inverted) {
+        return std::array::from_fn(|i| Rational::new(n[i][i], g.den));
+    }
+    match d {
+        Decoupler::None | Decoupler::Inverted { .. } => std::array::from_fn(|i| Rational::new(n[i][i], g.den)),
+        Decoupler::Constant(m) => {
+            std::array::from_fn(|i| Rational::new(n[i][0].scale(m[0][i]).add(&n[i][1].scale(m[1][i])), g.den))
+        }
+        Decoupler::Svd { pre, post } => std::array::from_fn(|i| {
+            // (Uᵀ G V)_ii = Σ_{k,l} post_ik G_kl pre_li.
+            let mut acc = Poly::new(&[0.0]);
+            for k in 0..2 {
+                for l in 0..2 {
+                    acc = acc.add(&n[k][l].scale(post[i][k] * pre[l][i]));
+                }
+            }
+            Rational::new(acc, g.den)
+        }),
+        Decoupler::Dynamic(_) => {
+            let det = n[0][0].mul(&n[1][1]).add(&n[0][1].mul(&n[1][0]).scale(-1.0));
+            [cancel_den(&det, g, n[1][1]), cancel_den(&det, g, n[0][0])]
+        }
+    }
+}
+
+/// det N / (den · n_jj) with the common factor cancelled: det G = det N / den² has the poles
+/// of den only once, so den₀ = den / sᵏ (its roots away from 0) divides det N, and
+/// det N / (den · n_jj) = (det N / den₀) / (sᵏ n_jj). The division is checked by evaluation;
+/// when it fails the uncancelled form is kept.
+fn cancel_den(det: &Poly, g: &Tf2, njj: Poly) -> Rational {
+    let full = Rational::new(*det, g.den.mul(&njj));
+    let c = g.den.coeffs();
+    let k = c.iter().rev().take_while(|v| **v == 0.0).count().min(c.len() - 1);
+    let den0 = Poly::new(&c[..c.len() - k]);
+    let (quot, _rem) = det.div_rem(&den0);
+    let mut rest = njj;
+    for _ in 0..k {
+        rest = rest.times_s();
+    }
+    let cancelled = Rational::new(quot, rest);
+    let agrees = [0.3, 3.0, 30.0, 300.0].iter().all(|&w| {
+        let s = C64::new(0.0, w);
+        let (a, b) = (full.eval(s), cancelled.eval(s));
+        (a - b).norm() <= 1e-7 * a.norm().max(1e-300)
+    });
+    if agrees { cancelled } else { full }
+}
