@@ -1,0 +1,180 @@
+//! The decoupling study's acceptance relations (issue 6), on the shortened study so that CI
+//! guards them: LTI structure for every output, the nonlinear coupling reduction, tuned loops
+//! that keep their specification once discrete, and each system's diagonal against G·D.
+
+use flexjoint_runtime::linear::{C64, Output, Poly, Tf2};
+use flexjoint_runtime::study::loops::design_all;
+use flexjoint_runtime::study::systems::{System, Transfers, decoupler, diagonal};
+use flexjoint_runtime::study::{self, Experiment, OUTPUTS, StudyConfig, StudyResult};
+
+type R = flexjoint_generated::scara2::Robot;
+
+fn transfers() -> Transfers {
+    Transfers {
+        q: |q| {
+            let t = flexjoint_generated::scara2::transfer_q(q);
+            Tf2::from_arrays(&t.den, &t.num)
+        },
+        theta: |q| {
+            let t = flexjoint_generated::scara2::transfer_theta(q);
+            Tf2::from_arrays(&t.den, &t.num)
+        },
+    }
+}
+
+fn quick() -> &'static StudyResult {
+    static R: std::sync::OnceLock<StudyResult> = std::sync::OnceLock::new();
+    R.get_or_init(|| study::run::<R>(transfers(), &StudyConfig::quick(), &mut |_, _, _| {}).unwrap())
+}
+
+#[test]
+fn each_systems_diagonal_is_the_diagonal_of_the_matrix_its_controller_sees() {
+    // The tuned-on diagonals are built symbolically (with den cancelled for simplified); the
+    // reference is G(jω)·D(jω) (Uᵀ G V for SVD) evaluated numerically.
+    for out in [Output::Q, Output::Theta] {
+        for q in [[0.0, 0.0], [0.4, -1.1], [-2.0, 2.5]] {
+            let g = transfers().of(out, &q);
+            for s in System::ALL {
+                let d = decoupler(s, &g, 1.0, 10.0).unwrap();
+                let diag = diagonal(s, &d, &g);
+                for w in [0.05, 0.7, 9.0, 80.0, 600.0, 5000.0] {
+                    let jw = C64::new(0.0, w);
+                    let h = d.decoupled(&g, jw);
+                    for i in 0..2 {
+                        let (a, b) = (diag[i].eval(jw), h[i][i]);
+                        assert!(
+                            (a - b).norm() <= 1e-8 * b.norm(),
+                            "{out:?} {s:?} q={q:?} ω={w} entry {i}: {a} vs {b}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn polynomial_division_recovers_quotient_and_remainder() {
+    let b = Poly::new(&[2.0, -3.0, 0.5, 7.0]);
+    let q = Poly::new(&[1.5, 0.0, -4.0]);
+    let r = Poly::new(&[0.25, -1.0]);
+    let (q2, r2) = b.mul(&q).add(&r).div_rem(&b);
+    let close = |x: &Poly, y: &Poly| {
+        x.coeffs().len() == y.coeffs().len() && x.coeffs().iter().zip(y.coeffs()).all(|(u, v)| (u - v).abs() < 1e-12)
+    };
+    assert!(close(&q2, &q), "{q2:?}");
+    // The remainder comes back with the divisor's degree − 1 coefficients (leading zeros dropped).
+    assert!(close(&r2, &r), "{r2:?}");
+}
+
+#[test]
+fn lti_decoupled_systems_hold_the_stationary_axis_for_every_output() {
+    let r = quick();
+    for out in OUTPUTS {
+        for moved in 1..=2 {
+            let other = 3 - moved;
+            let get = |s: System, axis| {
+                r.find(Experiment::Lti, out, s.name(), moved, 1.0, axis)
+                    .unwrap()
+                    .metrics
+            };
+            for s in [System::Ideal, System::Simplified, System::Inverted] {
+                let (m, c) = (get(s, moved), get(s, other));
+                assert!(
+                    c.rmse <= 1e-6 * m.rmse,
+                    "{out:?} {s:?} step on {moved}: stationary RMSE {:e} vs {:e}",
+                    c.rmse,
+                    m.rmse
+                );
+            }
+            let (m, c) = (get(System::Original, moved), get(System::Original, other));
+            assert!(c.rmse > 1e-3 * m.rmse, "{out:?}: the original system is coupled");
+            // Inverted reproduces ideal's moved axis (both tuned as the original: diag(G·D) = diag G).
+            let trace = |s: System| {
+                r.traces
+                    .iter()
+                    .find(|t| {
+                        t.experiment == Experiment::Lti
+                            && t.output == out
+                            && t.system == s.name()
+                            && t.moved_axis == moved
+                    })
+                    .unwrap()
+            };
+            let (a, b) = (trace(System::Ideal), trace(System::Inverted));
+            let scale = a.y.iter().map(|v| v[moved - 1].abs()).fold(0.0, f64::max);
+            let dev =
+                a.y.iter()
+                    .zip(&b.y)
+                    .map(|(u, v)| (u[moved - 1] - v[moved - 1]).abs())
+                    .fold(0.0, f64::max);
+            assert!(
+                dev <= 1e-9 * scale,
+                "{out:?} step on {moved}: inverted vs ideal {dev:e}"
+            );
+            let o = trace(System::Original);
+            let dev_o =
+                a.y.iter()
+                    .zip(&o.y)
+                    .map(|(u, v)| (u[moved - 1] - v[moved - 1]).abs())
+                    .fold(0.0, f64::max);
+            assert!(
+                dev_o > 1e-6 * scale,
+                "{out:?}: the original's moved axis differs (it is coupled)"
+            );
+        }
+    }
+}
+
+#[test]
+fn nonlinear_lpv_decouplers_cut_the_stationary_axis_coupling() {
+    let r = quick();
+    let get = |c: &str| r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 2).unwrap().metrics;
+    let base = get("decentralized");
+    for c in ["lpv_simplified", "lpv_inverted"] {
+        let m = get(c);
+        let (kr, ko) = (base.rmse / m.rmse, base.overshoot / m.overshoot);
+        assert!(kr >= 5.0 && ko >= 10.0, "{c}: RMSE {kr:.1}×, overshoot {ko:.1}× lower");
+    }
+    // The moved axis still reaches its target under every controller.
+    for c in ["decentralized", "lpv_simplified", "lpv_inverted", "fl"] {
+        let m = r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 1).unwrap().metrics;
+        assert!(m.settling_time.is_some_and(|t| t < 4.0), "{c}: {m:?}");
+    }
+    assert_eq!(r.costs.len(), 4);
+    assert!(r.costs.iter().all(|(_, ns)| ns.is_finite() && *ns > 0.0));
+}
+
+#[test]
+fn tuned_joint_loops_keep_their_specification_in_the_discrete_loop() {
+    // Designed on the continuous loop with the sampling delay; checked on the exactly
+    // discretized 1 kHz closed loop of the experiment (an independent simulation).
+    let cfg = StudyConfig::quick();
+    let designs = design_all(&transfers(), &cfg).unwrap();
+    let r = quick();
+    for t in designs.tuning_rows().iter().filter(|t| t.output == Output::Q) {
+        assert!(t.meets, "{t:?}");
+        if !matches!(t.system, System::Ideal | System::Inverted | System::Simplified) {
+            continue; // the original, static and SVD systems stay coupled, which disturbs the moved axis too
+        }
+        let m = r
+            .find(Experiment::Lti, Output::Q, t.system.name(), t.axis, 1.0, t.axis)
+            .unwrap()
+            .metrics;
+        let slack = 1.05;
+        assert!(
+            m.overshoot <= slack * 0.05 + 1e-3,
+            "{:?} axis {}: overshoot {}",
+            t.system,
+            t.axis,
+            m.overshoot
+        );
+        assert!(
+            m.settling_time.is_some_and(|s| s <= slack * 3.0),
+            "{:?} axis {}: {:?}",
+            t.system,
+            t.axis,
+            m.settling_time
+        );
+    }
+}
