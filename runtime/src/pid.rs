@@ -178,7 +178,12 @@ fn dc_sign(g: &Rational) -> f64 {
 }
 
 /// (ω_c T_d, ω_c T_i) pairs of the search: derivative and integral action relative to the crossover.
-pub const SHAPES: [(f64, f64); 12] = [
+pub const SHAPES: [(f64, f64); 17] = [
+    (0.0, 1.0),
+    (0.0, 2.0),
+    (0.0, 4.0),
+    (0.0, 8.0),
+    (0.0, 16.0),
     (0.25, 4.0),
     (0.5, 4.0),
     (1.0, 4.0),
@@ -245,13 +250,39 @@ const PROPORTIONAL: [(f64, f64); 1] = [(0.0, f64::INFINITY)];
 /// The deterministic search behind [`tune`]; `shapes` are (ω_c T_d, ω_c T_i) pairs, T_i = ∞
 /// for no integral action. A design that never settles has settling time ∞.
 pub fn search(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)]) -> Search {
-    let t_end = 2.0 * spec.settling_time;
+    let (all, any_gain) = candidates(g, spec, max_crossover, shapes);
     let mut out = Search {
         meeting: None,
         least_bad: None,
-        any_gain: false,
+        any_gain,
     };
     let mut least_violation = f64::INFINITY;
+    for (cand, meets) in all {
+        if meets {
+            if out.meeting.is_none_or(|b| cand.settling_time < b.settling_time - 1e-12) {
+                out.meeting = Some(cand);
+            }
+        } else {
+            let v = violation(&cand, spec);
+            if v < least_violation {
+                least_violation = v;
+                out.least_bad = Some(cand);
+            }
+        }
+    }
+    out
+}
+
+/// How far a design is from `spec`: the larger of overshoot/spec and settling/spec.
+fn violation(t: &Tuned, spec: Spec) -> f64 {
+    (t.overshoot_percent / spec.overshoot_percent.max(1e-9)).max(t.settling_time / spec.settling_time)
+}
+
+/// Every stable candidate of the grid with whether it meets `spec`; and whether any had gain.
+pub fn candidates(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)]) -> (Vec<(Tuned, bool)>, bool) {
+    let t_end = 2.0 * spec.settling_time;
+    let mut all = Vec::new();
+    let mut any_gain = false;
     let sign = dc_sign(g);
     let omegas = (0..56)
         .map(|k| 0.02 * 10f64.powf(k as f64 * 5.0 / 55.0))
@@ -272,7 +303,7 @@ pub fn search(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)
             if !(mag.is_finite() && mag > 0.0) {
                 continue;
             }
-            out.any_gain = true;
+            any_gain = true;
             // A negative plant gain needs a negative controller gain.
             let kp = sign / mag;
             let gains = PidGains {
@@ -293,20 +324,10 @@ pub fn search(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)
                 settling_time: st,
                 crossover: wc,
             };
-            if os <= spec.overshoot_percent && st <= spec.settling_time {
-                if out.meeting.is_none_or(|b| st < b.settling_time - 1e-12) {
-                    out.meeting = Some(cand);
-                }
-            } else {
-                let violation = (os / spec.overshoot_percent.max(1e-9)).max(st / spec.settling_time);
-                if violation < least_violation {
-                    least_violation = violation;
-                    out.least_bad = Some(cand);
-                }
-            }
+            all.push((cand, os <= spec.overshoot_percent && st <= spec.settling_time));
         }
     }
-    out
+    (all, any_gain)
 }
 
 /// One axis's decentralized loop: a PID on the error, or cascade position/velocity loops
@@ -378,9 +399,10 @@ pub struct TunedCascade {
     pub position_meets: bool,
 }
 
-/// Tunes cascade loops on the position plant `g`: the velocity PID on s·G to `velocity_spec`,
-/// then the position gain K_p on T_v(s)/s to `position_spec` (fastest settling wins). When a
-/// spec cannot be met the least-violating design is kept and flagged.
+/// Tunes cascade loops on the position plant `g`: velocity PIDs on s·G meeting `velocity_spec`
+/// (the fastest first), each with the position gain K_p on T_v(s)/s that meets `position_spec`
+/// soonest; the pair meeting both and settling first wins. When a spec cannot be met the
+/// least-violating design is kept and flagged.
 pub fn tune_cascade(
     g: &Rational,
     velocity_spec: Spec,
@@ -388,22 +410,52 @@ pub fn tune_cascade(
     max_crossover: f64,
 ) -> Result<TunedCascade, TuningError> {
     let gv = times_s(g);
-    let (velocity, velocity_meets) = search(&gv, velocity_spec, max_crossover, &SHAPES)
-        .best_effort()
-        .ok_or(TuningError::NoGain)?;
-    let inner = feedback(&velocity.gains.transfer(), &gv);
-    let outer = Rational::new(inner.num, inner.den.times_s());
-    let (position, position_meets) = search(&outer, position_spec, max_crossover, &PROPORTIONAL)
-        .best_effort()
-        .ok_or(TuningError::NoGain)?;
-    Ok(TunedCascade {
-        design: AxisLoop::Cascade {
-            kp: position.gains.kp,
-            velocity: velocity.gains,
-        },
-        velocity,
-        velocity_meets,
-        position,
-        position_meets,
-    })
+    // The velocity designs to try: the fastest ones meeting their spec (else the least violating).
+    let (mut inner, any_gain) = candidates(&gv, velocity_spec, max_crossover, &SHAPES);
+    if !any_gain || inner.is_empty() {
+        return Err(TuningError::NoGain);
+    }
+    inner.sort_by(|a, b| {
+        b.1.cmp(&a.1).then(
+            violation(&a.0, velocity_spec)
+                .max(0.0)
+                .total_cmp(&violation(&b.0, velocity_spec))
+                .then(a.0.settling_time.total_cmp(&b.0.settling_time)),
+        )
+    });
+    let mut best: Option<(TunedCascade, f64)> = None;
+    for (velocity, velocity_meets) in inner.into_iter().take(CASCADE_INNER_TRIES) {
+        let closed = feedback(&velocity.gains.transfer(), &gv);
+        let outer = Rational::new(closed.num, closed.den.times_s());
+        let Some((position, position_meets)) =
+            search(&outer, position_spec, max_crossover, &PROPORTIONAL).best_effort()
+        else {
+            continue;
+        };
+        // Meeting both specs first, then the position loop's settling (or violation).
+        let score = match (position_meets, velocity_meets) {
+            (true, true) => position.settling_time / position_spec.settling_time,
+            (true, false) => 1e3 + violation(&velocity, velocity_spec),
+            (false, _) => 1e6 + violation(&position, position_spec),
+        };
+        if best.as_ref().is_none_or(|(_, s)| score < *s) {
+            best = Some((
+                TunedCascade {
+                    design: AxisLoop::Cascade {
+                        kp: position.gains.kp,
+                        velocity: velocity.gains,
+                    },
+                    velocity,
+                    velocity_meets,
+                    position,
+                    position_meets,
+                },
+                score,
+            ));
+        }
+    }
+    best.map(|b| b.0).ok_or(TuningError::NoGain)
 }
+
+/// How many velocity-loop designs the cascade search tries an outer loop on.
+const CASCADE_INNER_TRIES: usize = 24;

@@ -146,13 +146,17 @@ fn nonlinear_lpv_decouplers_cut_the_stationary_axis_coupling() {
 }
 
 #[test]
-fn tuned_joint_loops_keep_their_specification_in_the_discrete_loop() {
+fn tuned_position_loops_keep_their_specification_in_the_discrete_loop() {
     // Designed on the continuous loop with the sampling delay; checked on the exactly
     // discretized 1 kHz closed loop of the experiment (an independent simulation).
     let cfg = StudyConfig::quick();
     let designs = design_all(&transfers(), &cfg).unwrap();
     let r = quick();
-    for t in designs.tuning_rows().iter().filter(|t| t.output == Output::Q) {
+    for t in designs
+        .tuning_rows()
+        .iter()
+        .filter(|t| matches!(t.output, Output::Q | Output::Theta))
+    {
         assert!(t.meets, "{t:?}");
         if !matches!(t.system, System::Ideal | System::Inverted | System::Simplified) {
             continue; // the original, static and SVD systems stay coupled, which disturbs the moved axis too

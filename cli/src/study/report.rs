@@ -89,26 +89,32 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             }
         }
     }
-    let unmet: Vec<String> = r
-        .tuning
-        .iter()
-        .filter(|t| !t.meets || t.velocity.is_some_and(|v| !v.2))
-        .map(|t| {
-            format!(
-                "{} {} axis {} ({:.2} % / {:.3} s)",
-                flexjoint_runtime::study::output_name(t.output),
-                t.system.name(),
-                t.axis,
-                t.achieved.overshoot_percent,
-                t.achieved.settling_time
-            )
-        })
-        .collect();
+    let mut unmet = Vec::new();
+    for t in &r.tuning {
+        let name = format!(
+            "{} {} axis {}",
+            flexjoint_runtime::study::output_name(t.output),
+            t.system.name(),
+            t.axis
+        );
+        if !t.meets {
+            unmet.push(format!(
+                "{name}: {:.2} % / {:.3} s against ≤ {} % / ≤ {} s",
+                t.achieved.overshoot_percent, t.achieved.settling_time, t.spec.overshoot_percent, t.spec.settling_time
+            ));
+        }
+        if let Some((spec, a, false)) = t.velocity {
+            unmet.push(format!(
+                "{name}, inner velocity loop (the position loop is met): {:.2} % / {:.3} s against ≤ {} % / ≤ {} s",
+                a.overshoot_percent, a.settling_time, spec.overshoot_percent, spec.settling_time
+            ));
+        }
+    }
     if unmet.is_empty() {
         v.push("Every loop meets its specification.".into());
     } else {
         v.push(format!(
-            "Specifications NOT met (the least-violating design is used and reported): {}.",
+            "Specifications not met (the least-violating design is used, and reported in the tuning table): {}.",
             unmet.join("; ")
         ));
     }

@@ -36,7 +36,7 @@ impl Specs {
             joint: spec(5.0, 3.0),
             motor: spec(1.5, 0.1),
             link_velocity: spec(5.0, 1.0),
-            motor_velocity: spec(15.0, 0.15),
+            motor_velocity: spec(15.0, 0.1),
         }
     }
 }
