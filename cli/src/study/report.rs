@@ -64,7 +64,49 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             System::Static => "the thesis finds the static decoupler worsens coupling",
             _ => "the thesis finds SVD reduces it near ω₀",
         };
-        v.push(format!("{} (q): {}; {thesis}.", s.title(), parts.join("; ")));
+        // Why: the interaction where each loop works, its crossover, against the original's.
+        let mut why = Vec::new();
+        if let Some(f) = &r.frequency {
+            let zeta = |sys: System, i: usize, w: f64| {
+                let k = f
+                    .omegas
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| (a.1 / w).ln().abs().total_cmp(&(b.1 / w).ln().abs()))?
+                    .0;
+                f.gershgorin.iter().find(|(x, _)| *x == sys).map(|(_, z)| z[k][i])
+            };
+            // A step on axis j disturbs axis i through row i of the matrix: ζ_i near loop j's crossover.
+            for t in r.tuning.iter().filter(|t| t.output == Output::Q && t.system == s) {
+                let (j, w) = (t.axis, t.achieved.crossover);
+                let i = 3 - j;
+                if let (Some(zd), Some(zo)) = (zeta(s, i - 1, w), zeta(System::Original, i - 1, w)) {
+                    why.push(format!(
+                        "a step on axis {j} reaches axis {i} through row {i}, whose Gershgorin ratio at loop {j}'s crossover ({w:.2} rad/s) is ζ{i} = {} against {} for G ({})",
+                        num(zd),
+                        num(zo),
+                        if zd > zo { "more interaction" } else { "less" }
+                    ));
+                }
+            }
+        }
+        let omega0 = if s == System::Static {
+            cfg.static_omega
+        } else {
+            cfg.svd_omega
+        };
+        let svd_note = if s == System::Svd {
+            " Uᵀ G V is nearly diagonal there, but SVD's loops act on the singular directions Uᵀ y: a step of one joint \
+             drives both loops, and loops of unequal speed leave joint-space coupling where the rotation does not cancel."
+        } else {
+            ""
+        };
+        v.push(format!(
+            "{} (q): {}; {thesis}. The constant compensator is matched at ω₀ = {omega0} rad/s only; {}.{svd_note}",
+            s.title(),
+            parts.join("; "),
+            why.join("; ")
+        ));
     }
     // Nonlinear acceptance.
     if let Some((rd, od)) = stationary(r, Experiment::Nonlinear, Output::Q, "decentralized", t1) {
