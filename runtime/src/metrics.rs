@@ -51,7 +51,8 @@ pub struct StepMetrics {
     pub rmse: f64,
     /// max |y| − |y_ref| (absolute; for a zero reference, the largest excursion).
     pub overshoot: f64,
-    /// Last time outside the band; `None` when the response never leaves it.
+    /// Last time outside the band; `None` when the response never leaves it, ∞ when it is
+    /// still outside at the end of the record (it does not settle within the window).
     pub settling_time: Option<f64>,
 }
 
@@ -69,11 +70,11 @@ pub fn step_metrics(t: &[f64], y: &[f64], reference: f64, t0: f64, band: f64) ->
     let peak = pairs.iter().map(|(_, v)| v.abs()).fold(0.0, f64::max);
     let overshoot = peak - reference.abs();
     let width = if reference == 0.0 { band } else { band * reference.abs() };
-    let settling_time = pairs
-        .iter()
-        .rev()
-        .find(|(_, v)| (v - reference).abs() > width)
-        .map(|(ti, _)| ti - t0);
+    let outside = |v: f64| (v - reference).abs() > width;
+    let settling_time = match pairs.last() {
+        Some((_, v)) if outside(*v) => Some(f64::INFINITY),
+        _ => pairs.iter().rev().find(|(_, v)| outside(*v)).map(|(ti, _)| ti - t0),
+    };
     StepMetrics {
         rmse,
         overshoot,

@@ -182,3 +182,62 @@ fn tuned_position_loops_keep_their_specification_in_the_discrete_loop() {
         );
     }
 }
+
+#[test]
+fn step_metrics_match_a_hand_computation() {
+    use flexjoint_runtime::metrics::step_metrics;
+    let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+    // Overshoots to 1.1, lands inside ±2 % at t = 3 s.
+    let m = step_metrics(&t, &[0.0, 1.1, 0.95, 1.01, 1.0], 1.0, 0.0, 0.02);
+    assert!((m.overshoot - 0.1).abs() < 1e-12);
+    assert_eq!(m.settling_time, Some(2.0));
+    // Errors −1, 0.1, −0.05, 0.01, 0.
+    let rmse = ((1.0 + 0.01 + 0.0025 + 0.0001) / 5.0f64).sqrt();
+    assert!((m.rmse - rmse).abs() < 1e-12);
+    // A zero reference inside its absolute band throughout: no settling time.
+    assert_eq!(
+        step_metrics(&t, &[0.0, 0.01, -0.015, 0.0, 0.0], 0.0, 0.0, 0.02).settling_time,
+        None
+    );
+    // Still outside at the end: it does not settle within the record.
+    assert_eq!(
+        step_metrics(&t, &[0.0, 0.5, 0.8, 0.9, 0.95], 1.0, 0.0, 0.02).settling_time,
+        Some(f64::INFINITY)
+    );
+    // Samples before the step time are ignored.
+    let m = step_metrics(&t, &[5.0, 5.0, 1.0, 1.0, 1.0], 1.0, 2.0, 0.02);
+    assert_eq!((m.rmse, m.overshoot, m.settling_time), (0.0, 0.0, None));
+}
+
+#[test]
+fn lti_structure_holds_on_another_robot() {
+    // rr_vertical: a vertical arm with other inertias and drives; the relation is structural.
+    type V = flexjoint_generated::rr_vertical::Robot;
+    let tr = Transfers {
+        q: |q| {
+            let t = flexjoint_generated::rr_vertical::transfer_q(q);
+            Tf2::from_arrays(&t.den, &t.num)
+        },
+        theta: |q| {
+            let t = flexjoint_generated::rr_vertical::transfer_theta(q);
+            Tf2::from_arrays(&t.den, &t.num)
+        },
+    };
+    let cfg = StudyConfig::quick();
+    let designs = design_all(&tr, &cfg).unwrap();
+    let mut r = StudyResult::default();
+    study::lti::run::<V>(&tr, &cfg, &designs, &mut r, &mut |_, _, _| {}).unwrap();
+    for out in OUTPUTS {
+        for moved in 1..=2 {
+            for s in [System::Ideal, System::Simplified, System::Inverted] {
+                let get = |axis| {
+                    r.find(Experiment::Lti, out, s.name(), moved, 1.0, axis)
+                        .unwrap()
+                        .metrics
+                        .rmse
+                };
+                assert!(get(3 - moved) <= 1e-6 * get(moved), "{out:?} {s:?} step on {moved}");
+            }
+        }
+    }
+}

@@ -113,10 +113,33 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
         for c in ["lpv_simplified", "lpv_inverted", "fl"] {
             if let Some((rc, oc)) = stationary(r, Experiment::Nonlinear, Output::Q, c, t1) {
                 let (kr, ko) = (rd / rc, od / oc);
+                let gravity = r.gravity_coupling[1];
                 let verdict = if c == "fl" {
                     String::new()
                 } else if kr >= 5.0 && ko >= 10.0 {
                     " (target ≥ 5× and ≥ 10×: met)".into()
+                } else if gravity > 1e-9 {
+                    let free = |name: &str| {
+                        r.without_gravity
+                            .iter()
+                            .find(|x| x.system == name && x.axis == 2 && x.target == t1)
+                            .map(|x| (x.metrics.rmse, x.metrics.overshoot))
+                    };
+                    let evidence = match (free("decentralized"), free(c)) {
+                        (Some((a, b)), Some((x, y))) => format!(
+                            "; on the same robot without gravity the cut is {:.1}× in RMSE and {:.1}× in overshoot",
+                            a / x,
+                            b / y
+                        ),
+                        _ => String::new(),
+                    };
+                    format!(
+                        " (target ≥ 5× and ≥ 10×: MISSED. Gravity couples the axes here — axis 2's gravity torque changes by \
+                         {} N m when axis 1 moves {} rad — and the decouplers are built from the linearized model, which \
+                         has no gravity term{evidence})",
+                        num(gravity),
+                        flexjoint_runtime::study::GRAVITY_PROBE
+                    )
                 } else {
                     " (target ≥ 5× and ≥ 10×: MISSED)".into()
                 };

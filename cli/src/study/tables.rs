@@ -105,6 +105,7 @@ fn cell(v: f64) -> (String, String) {
 
 fn settling(m: &StepMetrics) -> (String, String) {
     match m.settling_time {
+        Some(t) if t.is_infinite() => ("not settled".into(), "inf".into()),
         Some(t) => (format!("{t:.4}"), format!("{t}")),
         None => ("-".into(), String::new()),
     }

@@ -20,9 +20,10 @@ pub struct Specs {
     pub joint: Spec,
     /// Motor position θ: ≤ 1.5 %, ≤ 0.1 s (section 5.4.2).
     pub motor: Spec,
-    /// Link velocity q̇ loops.
+    /// Link velocity q̇ loops: ≤ 5 %, ≤ 1 s.
     pub link_velocity: Spec,
-    /// Motor velocity θ̇ loops, also the inner loop of the motor-position cascade.
+    /// Motor velocity θ̇ loops, also the inner loop of the motor-position cascade: ≤ 15 %,
+    /// ≤ 0.15 s (a velocity loop tolerates more overshoot; it must be fast for the 0.1 s spec).
     pub motor_velocity: Spec,
 }
 
@@ -36,7 +37,7 @@ impl Specs {
             joint: spec(5.0, 3.0),
             motor: spec(1.5, 0.1),
             link_velocity: spec(5.0, 1.0),
-            motor_velocity: spec(15.0, 0.1),
+            motor_velocity: spec(15.0, 0.15),
         }
     }
 }
@@ -213,7 +214,16 @@ pub struct StudyResult {
     pub costs: Vec<(&'static str, f64)>,
     pub frequency: Option<frequency::FrequencyData>,
     pub lpv_frequency: Option<frequency::LpvFrequency>,
+    /// |g_i(q) − g_i(0)| [N m] when the other axis alone moves to `GRAVITY_PROBE` rad: the
+    /// coupling through gravity, which the linearized model behind the decouplers leaves out.
+    pub gravity_coupling: [f64; 2],
+    /// Nonlinear unit-step rows of the linear controllers on the robot without gravity
+    /// (only when gravity couples the axes).
+    pub without_gravity: Vec<Row>,
 }
+
+/// The displacement [rad] at which `gravity_coupling` is measured.
+pub const GRAVITY_PROBE: f64 = 0.5;
 
 impl StudyResult {
     /// The rows of one experiment, output, system, moved axis, target and axis.
@@ -247,6 +257,12 @@ pub fn run<R: crate::ElasticDynamics<2>>(
     progress: Progress<'_>,
 ) -> Result<StudyResult, String> {
     let mut out = StudyResult::default();
+    let g0 = R::gravity_torque(&[0.0, 0.0]);
+    out.gravity_coupling = std::array::from_fn(|i| {
+        let mut q = [0.0; 2];
+        q[1 - i] = GRAVITY_PROBE;
+        (R::gravity_torque(&q)[i] - g0[i]).abs()
+    });
     let designs = loops::design_all(&transfers, cfg)?;
     out.tuning = designs.tuning_rows();
     lti::run::<R>(&transfers, cfg, &designs, &mut out, progress)?;

@@ -232,7 +232,29 @@ fn cycle_cost<C: Controller<2>>(make: impl Fn() -> Result<C, String>, log: &Log<
     Ok(best)
 }
 
+/// The robot's dynamics without the gravity torque (a diagnostic plant).
+#[derive(Debug, Clone, Copy)]
+pub struct WithoutGravity<R>(pub Generated<R>);
+
+impl<R: crate::RigidDynamics<2>> Dynamics<2> for WithoutGravity<R> {
+    fn mass_matrix(&self, q: &[f64; 2]) -> [[f64; 2]; 2] {
+        R::mass_matrix(q)
+    }
+    fn nonlinear_effects(&self, q: &[f64; 2], qd: &[f64; 2]) -> [f64; 2] {
+        let (n, g) = (R::nonlinear_effects(q, qd), R::gravity_torque(q));
+        [n[0] - g[0], n[1] - g[1]]
+    }
+    fn potential_energy(&self, _q: &[f64; 2]) -> f64 {
+        0.0
+    }
+    fn solve(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
+        R::solve_mass_matrix(m, b)
+    }
+}
+
 /// Tables 5.8–5.10: the industrial model (5.1) with friction, a step on axis 1 at t_step.
+/// When gravity couples the axes, the decentralized and LPV runs are repeated for the unit
+/// step on the same robot without gravity, so that the report can show what gravity costs.
 pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
     transfers: &Transfers,
     cfg: &StudyConfig,
@@ -240,12 +262,52 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
     out: &mut StudyResult,
     progress: Progress<'_>,
 ) -> Result<(), String> {
+    run_nonlinear_on::<R, _>(
+        Generated::<R>::new(),
+        &NONLINEAR,
+        transfers,
+        cfg,
+        designs,
+        out,
+        progress,
+    )?;
+    if out.gravity_coupling.iter().any(|g| *g > 1e-9) {
+        let mut scratch = StudyResult::default();
+        let one = StudyConfig {
+            targets: cfg.targets.iter().take(1).copied().collect(),
+            ..cfg.clone()
+        };
+        let linear = ["decentralized", "lpv_simplified", "lpv_inverted"];
+        run_nonlinear_on::<R, _>(
+            WithoutGravity(Generated::<R>::new()),
+            &linear,
+            transfers,
+            &one,
+            designs,
+            &mut scratch,
+            &mut |_, _, _| {},
+        )?;
+        out.without_gravity = scratch.rows;
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
+    dynamics: D,
+    controllers: &[&'static str],
+    transfers: &Transfers,
+    cfg: &StudyConfig,
+    designs: &Designs,
+    out: &mut StudyResult,
+    progress: Progress<'_>,
+) -> Result<(), String> {
     let drive = Drive::of::<R>();
-    let mut plant = Plant::new(Generated::<R>::new(), drive, Model::Industrial);
+    let mut plant = Plant::new(dynamics, drive, Model::Industrial);
     plant.motor_friction = true;
-    let total = NONLINEAR.len() * cfg.targets.len();
+    let total = controllers.len() * cfg.targets.len();
     let mut done = 0;
-    for name in NONLINEAR {
+    for &name in controllers {
         for (k, &target) in cfg.targets.iter().enumerate() {
             progress("nonlinear experiment", done, total);
             done += 1;
