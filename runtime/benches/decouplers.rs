@@ -23,18 +23,82 @@ fn closed_form_coefficients_at_new_q(b: divan::Bencher) {
     });
 }
 
-/// Coefficients plus the ratio form of the LPV simplified decoupler, without the
-/// realizability check (its root finding is a design-time check).
+/// Coefficients plus the LPV simplified decoupler's formulas, without the realizability
+/// check (its root finding is a design-time check).
 #[divan::bench]
 fn lpv_simplified_update(b: divan::Bencher) {
-    use flexjoint_runtime::decouple::Rational;
     let mut k = 0.0f64;
     b.bench_local(|| {
         k += 0.001;
         let t = g(black_box(&[k.sin(), k.cos()]));
-        let d12 = Rational::new(t.num[0][1].scale(-1.0), t.num[0][0]);
-        let d21 = Rational::new(t.num[1][0].scale(-1.0), t.num[1][1]);
-        black_box((d12, d21))
+        black_box(Decoupler::formulas(Kind::Simplified(Variant::V1), &t))
+    });
+}
+
+/// One cycle of each controller of the study's nonlinear experiment (decentralized PIDs,
+/// LPV simplified and inverted with the per-cycle refresh, feedback linearization) on a
+/// moving state; compare each with `decentralized` of the same run.
+#[divan::bench(args = ["decentralized", "lpv_simplified", "lpv_inverted", "fl"])]
+fn study_controller_cycle(b: divan::Bencher, name: &str) {
+    use flexjoint_runtime::control::{FeedbackLinearization, Law};
+    use flexjoint_runtime::linear::Output;
+    use flexjoint_runtime::plant::State;
+    use flexjoint_runtime::sim::Controller;
+    use flexjoint_runtime::study::sampled::{DecoupledController, Steps};
+    use flexjoint_runtime::study::{StudyConfig, System, Transfers, loops};
+    let tr = Transfers {
+        q: g,
+        theta: |q| {
+            let t = flexjoint_generated::scara2::transfer_theta(q);
+            Tf2::from_arrays(&t.den, &t.num)
+        },
+    };
+    let cfg = StudyConfig::quick();
+    let designs = loops::design_all(&tr, &cfg).unwrap();
+    let reference = Steps {
+        at: [0.0, f64::INFINITY],
+        to: [1.0, 0.0],
+    };
+    let mut c: Box<dyn Controller<2>> = match name {
+        "fl" => {
+            let step = flexjoint_runtime::trajectory::Step {
+                from: [0.0; 2],
+                to: [1.0, 0.0],
+                t0: 0.0,
+            };
+            let mut fl =
+                FeedbackLinearization::<flexjoint_generated::scara2::Robot, _, 2>::new(Law::Ejm, &cfg.fl_poles, step)
+                    .unwrap();
+            fl.friction_feedforward = true;
+            Box::new(fl)
+        }
+        _ => {
+            let (system, lpv) = match name {
+                "decentralized" => (System::Original, None),
+                "lpv_simplified" => (System::Simplified, Some(Kind::Simplified(Variant::V1))),
+                _ => (System::Inverted, Some(Kind::Inverted)),
+            };
+            let d = designs.get(Output::Q, system).unwrap();
+            Box::new(DecoupledController::new(
+                d.loops,
+                d.decoupler,
+                lpv,
+                &tr,
+                reference,
+                cfg.period,
+            ))
+        }
+    };
+    let mut k = 0.0f64;
+    b.bench_local(|| {
+        k += 0.001;
+        let x = State {
+            q: [0.3 * k.sin(), -0.6 * k.cos()],
+            qd: [0.2 * k.cos(), 0.1],
+            theta: [0.3 * k.sin() + 1e-3, -0.6 * k.cos()],
+            thetad: [0.2 * k.cos(), 0.1],
+        };
+        black_box(c.control(k, black_box(&x)))
     });
 }
 

@@ -178,7 +178,7 @@ pub fn all(r: &StudyResult, targets: &[f64]) -> Vec<Table> {
 fn tuning(r: &StudyResult) -> Table {
     let mut t = Table::new(
         "tuning",
-        "Decentralized loops tuned at q = 0 on each system's diagonal (design on the continuous loop with the sampling delay)",
+        "Decentralized loops tuned at q = 0 on each system's diagonal: the design's figures (continuous loop with the sampling delay), then the same axis in the discrete LTI experiment at the control rate (the coupled systems' figures include the coupling)",
         &[
             "output",
             "system",
@@ -194,9 +194,25 @@ fn tuning(r: &StudyResult) -> Table {
             "settling [s]",
             "meets",
             "velocity loop",
+            "discrete loop: overshoot [%]",
+            "discrete loop: settling [s]",
         ],
     );
+    let first = r
+        .rows
+        .iter()
+        .find(|x| x.experiment == Experiment::Lti)
+        .map_or(1.0, |x| x.target);
     for row in &r.tuning {
+        // The same axis in the discrete LTI experiment, for its own first step.
+        let discrete = r.find(
+            Experiment::Lti,
+            row.output,
+            row.system.name(),
+            row.axis,
+            first,
+            row.axis,
+        );
         let (structure, g, pos) = match row.design {
             AxisLoop::Pid(g) => ("PID", g, None),
             AxisLoop::Cascade { kp, velocity } => ("cascade P + PID(velocity)", velocity, Some(kp)),
@@ -228,6 +244,10 @@ fn tuning(r: &StudyResult) -> Table {
             cell(row.achieved.settling_time),
             txt(if row.meets { "yes".into() } else { "NO".into() }),
             txt(vel),
+            discrete.map_or((String::new(), String::new()), |x| {
+                cell(100.0 * x.metrics.overshoot / x.target)
+            }),
+            discrete.map_or((String::new(), String::new()), |x| settling(&x.metrics)),
         ]);
     }
     t

@@ -2,7 +2,6 @@
 //! q₀ (figures 5.9–5.23), RGA and Gershgorin ratios vs frequency, and G along the LPV
 //! trajectory (figures 5.28–5.32).
 
-use super::StudyConfig;
 use super::loops::Designs;
 use super::systems::{System, Transfers};
 use crate::decouple::{Decoupler, Kind};
@@ -28,9 +27,8 @@ fn dm(g: &Mat2) -> DMatrix<C64> {
     DMatrix::from_fn(2, 2, |i, j| g[i][j])
 }
 
-pub fn at_rest(transfers: &Transfers, cfg: &StudyConfig, designs: &Designs) -> Result<FrequencyData, String> {
+pub fn at_rest(transfers: &Transfers, designs: &Designs) -> Result<FrequencyData, String> {
     let omegas = log_grid(1e-1, 1e4, 241)?;
-    let _ = cfg;
     let g = transfers.of(Output::Q, &[0.0, 0.0]);
     let mut systems = Vec::new();
     let mut rgas = Vec::new();

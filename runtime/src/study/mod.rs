@@ -266,7 +266,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
     let designs = loops::design_all(&transfers, cfg)?;
     out.tuning = designs.tuning_rows();
     lti::run::<R>(&transfers, cfg, &designs, &mut out, progress)?;
-    out.frequency = Some(frequency::at_rest(&transfers, cfg, &designs)?);
+    out.frequency = Some(frequency::at_rest(&transfers, &designs)?);
     sampled::run_lpv::<R>(&transfers, cfg, &designs, &mut out, progress)?;
     // Configurations along the original system's LPV run, for the LPV Bode figures.
     if let Some(tr) = out
