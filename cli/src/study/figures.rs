@@ -4,7 +4,7 @@ use super::plots::{Figure, Panel, Series};
 use flexjoint_runtime::linear::C64;
 use flexjoint_runtime::study::frequency::Mat2;
 use flexjoint_runtime::study::sampled::{NONLINEAR, controller_title};
-use flexjoint_runtime::study::{Experiment, OUTPUTS, StudyResult, System, output_name};
+use flexjoint_runtime::study::{Experiment, OUTPUTS, StudyResult, System, Trace, output_name};
 
 fn db(c: C64) -> f64 {
     20.0 * c.norm().max(1e-300).log10()
@@ -114,49 +114,64 @@ fn step_panel(title: &str, y_label: &str, curves: Vec<Curve>) -> Panel {
     }
 }
 
+/// Two panels (axis 1, axis 2), one curve per (name, title) of `systems` whose trace `pick` finds.
+fn step_figure<'a>(
+    name: String,
+    title: String,
+    y_label: &str,
+    systems: &[(&str, &str)],
+    pick: impl Fn(&str) -> Option<&'a Trace>,
+) -> Figure {
+    let panels = (0..2)
+        .map(|axis| {
+            let curves = systems
+                .iter()
+                .enumerate()
+                .filter_map(|(k, (sys, label))| {
+                    pick(sys).map(|t| {
+                        (
+                            label.to_string(),
+                            t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
+                            k,
+                        )
+                    })
+                })
+                .collect();
+            step_panel(&format!("axis {}", axis + 1), y_label, curves)
+        })
+        .collect();
+    Figure {
+        name,
+        title,
+        rows: 1,
+        cols: 2,
+        panels,
+    }
+}
+
 /// Every figure of the study, in report order: (section, figure).
 pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
     let mut v = Vec::new();
+    let systems: Vec<(&str, &str)> = System::ALL.iter().map(|s| (s.name(), s.title())).collect();
     for out in OUTPUTS {
         for moved in 1..=2 {
-            let panels = (0..2)
-                .map(|axis| {
-                    let curves = System::ALL
-                        .iter()
-                        .enumerate()
-                        .filter_map(|(k, s)| {
-                            r.traces
-                                .iter()
-                                .find(|t| {
-                                    t.experiment == Experiment::Lti
-                                        && t.output == out
-                                        && t.system == s.name()
-                                        && t.moved_axis == moved
-                                })
-                                .map(|t| {
-                                    (
-                                        s.title().to_string(),
-                                        t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
-                                        k,
-                                    )
-                                })
-                        })
-                        .collect();
-                    step_panel(&format!("axis {}", axis + 1), output_name(out), curves)
+            let pick = |sys: &str| {
+                r.traces.iter().find(|t| {
+                    t.experiment == Experiment::Lti && t.output == out && t.system == sys && t.moved_axis == moved
                 })
-                .collect();
+            };
             v.push((
                 "lti",
-                Figure {
-                    name: format!("step_lti_{}_axis{moved}", output_name(out)),
-                    title: format!(
+                step_figure(
+                    format!("step_lti_{}_axis{moved}", output_name(out)),
+                    format!(
                         "LTI: unit step of axis {moved}'s {} reference, the other held at 0",
                         output_name(out)
                     ),
-                    rows: 1,
-                    cols: 2,
-                    panels,
-                },
+                    output_name(out),
+                    &systems,
+                    pick,
+                ),
             ));
         }
     }
@@ -280,67 +295,27 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             ));
         }
     }
-    let lpv_panels = (0..2)
-        .map(|axis| {
-            let curves = System::ALL
-                .iter()
-                .enumerate()
-                .filter_map(|(k, s)| {
-                    r.traces
-                        .iter()
-                        .find(|t| t.experiment == Experiment::Lpv && t.system == s.name())
-                        .map(|t| {
-                            (
-                                s.title().to_string(),
-                                t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
-                                k,
-                            )
-                        })
-                })
-                .collect();
-            step_panel(&format!("axis {}", axis + 1), "q [rad]", curves)
-        })
-        .collect();
+    let pick = |e: Experiment| move |sys: &str| r.traces.iter().find(|t| t.experiment == e && t.system == sys);
     v.push((
         "lpv",
-        Figure {
-            name: "step_lpv".into(),
-            title: "LPV model: axis 1 and then axis 2 step".into(),
-            rows: 1,
-            cols: 2,
-            panels: lpv_panels,
-        },
+        step_figure(
+            "step_lpv".into(),
+            "LPV model: axis 1 and then axis 2 step".into(),
+            "q [rad]",
+            &systems,
+            pick(Experiment::Lpv),
+        ),
     ));
-    let nl_panels = (0..2)
-        .map(|axis| {
-            let curves = NONLINEAR
-                .iter()
-                .enumerate()
-                .filter_map(|(k, c)| {
-                    r.traces
-                        .iter()
-                        .find(|t| t.experiment == Experiment::Nonlinear && t.system == *c)
-                        .map(|t| {
-                            (
-                                controller_title(c).to_string(),
-                                t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
-                                k,
-                            )
-                        })
-                })
-                .collect();
-            step_panel(&format!("axis {}", axis + 1), "q [rad]", curves)
-        })
-        .collect();
+    let controllers: Vec<(&str, &str)> = NONLINEAR.iter().map(|c| (*c, controller_title(c))).collect();
     v.push((
         "nonlinear",
-        Figure {
-            name: "step_nonlinear".into(),
-            title: "Nonlinear industrial model with friction: unit step on axis 1".into(),
-            rows: 1,
-            cols: 2,
-            panels: nl_panels,
-        },
+        step_figure(
+            "step_nonlinear".into(),
+            "Nonlinear industrial model with friction: unit step on axis 1".into(),
+            "q [rad]",
+            &controllers,
+            pick(Experiment::Nonlinear),
+        ),
     ));
     v
 }

@@ -93,38 +93,30 @@ where
             .filter(|q| q.0.is_finite() && q.1.is_finite())
             .collect()
     };
+    // The same drawing on a logarithmic or a linear x axis (different coordinate types).
+    macro_rules! fill {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(&p.x_label)
+                .y_desc(&p.y_label)
+                .label_style(("sans-serif", 12))
+                .draw()?;
+            for s in &p.series {
+                let style = PALETTE[s.color % PALETTE.len()].stroke_width(if s.dashed { 1 } else { 2 });
+                chart
+                    .draw_series(LineSeries::new(lines(s), style))?
+                    .label(s.name.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+            }
+            legend(&mut chart)?;
+        }};
+    }
     if p.log_x {
-        let mut chart = b.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_desc(&p.x_label)
-            .y_desc(&p.y_label)
-            .label_style(("sans-serif", 12))
-            .draw()?;
-        for s in &p.series {
-            let style = PALETTE[s.color % PALETTE.len()].stroke_width(if s.dashed { 1 } else { 2 });
-            chart
-                .draw_series(LineSeries::new(lines(s), style))?
-                .label(s.name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
-        }
-        legend(&mut chart)?;
+        fill!(b.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?);
     } else {
-        let mut chart = b.build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_desc(&p.x_label)
-            .y_desc(&p.y_label)
-            .label_style(("sans-serif", 12))
-            .draw()?;
-        for s in &p.series {
-            let style = PALETTE[s.color % PALETTE.len()].stroke_width(if s.dashed { 1 } else { 2 });
-            chart
-                .draw_series(LineSeries::new(lines(s), style))?
-                .label(s.name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
-        }
-        legend(&mut chart)?;
+        fill!(b.build_cartesian_2d(x0..x1, y0..y1)?);
     }
     Ok(())
 }

@@ -4,7 +4,7 @@
 
 use super::loops::Designs;
 use super::systems::{System, Transfers};
-use super::{Experiment, OUTPUTS, Progress, Row, StudyConfig, StudyResult, Trace, axis_metrics, decimate, output_name};
+use super::{Experiment, OUTPUTS, Progress, Row, StudyConfig, StudyResult, axis_metrics, output_name};
 use crate::decouple::{Decoupler, Realization};
 use crate::dynamics::Drive;
 use crate::experiment::{join, step_response};
@@ -65,16 +65,16 @@ pub fn run<R: crate::ElasticDynamics<2>>(
                         });
                     }
                     if k == 0 {
-                        let (td, yd) = decimate(&t, &y, cfg.trace_points);
-                        out.traces.push(Trace {
-                            experiment: Experiment::Lti,
+                        out.push_trace(
+                            Experiment::Lti,
                             output,
-                            system: system.name(),
-                            moved_axis: moved + 1,
+                            system.name(),
+                            moved + 1,
                             target,
-                            t: td,
-                            y: yd,
-                        });
+                            &t,
+                            &y,
+                            cfg.trace_points,
+                        );
                     }
                 }
             }

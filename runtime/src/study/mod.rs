@@ -226,6 +226,31 @@ pub struct StudyResult {
 pub const GRAVITY_PROBE: f64 = 0.5;
 
 impl StudyResult {
+    /// Keeps a response for the figures, decimated to about `points` samples.
+    #[allow(clippy::too_many_arguments)]
+    pub fn push_trace(
+        &mut self,
+        experiment: Experiment,
+        output: Output,
+        system: &'static str,
+        moved_axis: usize,
+        target: f64,
+        t: &[f64],
+        y: &[[f64; 2]],
+        points: usize,
+    ) {
+        let (t, y) = decimate(t, y, points);
+        self.traces.push(Trace {
+            experiment,
+            output,
+            system,
+            moved_axis,
+            target,
+            t,
+            y,
+        });
+    }
+
     /// The rows of one experiment, output, system, moved axis, target and axis.
     pub fn find(
         &self,

@@ -5,7 +5,7 @@
 
 use super::loops::Designs;
 use super::systems::{System, Transfers};
-use super::{Experiment, Progress, Row, StudyConfig, StudyResult, Trace, axis_metrics, decimate};
+use super::{Experiment, Progress, Row, StudyConfig, StudyResult, axis_metrics};
 use crate::control::{FeedbackLinearization, Law};
 use crate::decouple::{Decoupler, Kind, Realization};
 use crate::dynamics::{Drive, Dynamics, Generated};
@@ -189,16 +189,16 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
                 metrics: axis_metrics(&t, &y, axis, target, target, reference.at[axis]),
             });
         }
-        let (td, yd) = decimate(&t, &y, cfg.trace_points);
-        out.traces.push(Trace {
-            experiment: Experiment::Lpv,
-            output: Output::Q,
-            system: system.name(),
-            moved_axis: 0,
-            target: 0.0,
-            t: td,
-            y: yd,
-        });
+        out.push_trace(
+            Experiment::Lpv,
+            Output::Q,
+            system.name(),
+            0,
+            0.0,
+            &t,
+            &y,
+            cfg.trace_points,
+        );
     }
     progress("LPV experiment", System::ALL.len(), System::ALL.len());
     Ok(())
@@ -379,16 +379,16 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
                 });
             }
             if k == 0 {
-                let (td, yd) = decimate(&t, &y, cfg.trace_points);
-                out.traces.push(Trace {
-                    experiment: Experiment::Nonlinear,
-                    output: Output::Q,
-                    system: name,
-                    moved_axis: 1,
+                out.push_trace(
+                    Experiment::Nonlinear,
+                    Output::Q,
+                    name,
+                    1,
                     target,
-                    t: td,
-                    y: yd,
-                });
+                    &t,
+                    &y,
+                    cfg.trace_points,
+                );
             }
         }
     }
