@@ -141,7 +141,17 @@ pub fn simulate<D: Dynamics<N>, const N: usize>(
                 let mut f = |s: &State<N>| plant.derivative(s, &u);
                 let mut y = x;
                 for _ in 0..n {
-                    y = rk4_step(&mut f, &y, hs).map_err(|e| err(t, plant_msg(e)))?;
+                    y = rk4_step(&mut f, &y, hs).map_err(|e| {
+                        err(
+                            t,
+                            format!(
+                                "{} (inside the period from this sample: q = {:?}, largest state entry {:.3e})",
+                                plant_msg(e),
+                                x.q,
+                                x.max_abs()
+                            ),
+                        )
+                    })?;
                 }
                 y
             }

@@ -91,7 +91,11 @@ fn mass_matrix_not_positive_definite_is_an_error() {
     // The same through the simulation loop: an error naming the time.
     let mut c = |_t: f64, _x: &State<2>| Ok([0.0; 2]);
     let e = simulate(&plant, x0(), &mut c, &SimConfig::default()).unwrap_err();
-    assert_eq!(e.to_string(), "t = 0.000000 s: M(q) is not positive definite");
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with("t = 0.000000 s: M(q) is not positive definite (inside the period from this sample: q = ["),
+        "{msg}"
+    );
     // A model whose links have no mass gives the same through the numeric reference.
     let mut m = RobotModel::load_dir(&builtin_descriptions_dir().join("scara2")).unwrap();
     m.joints

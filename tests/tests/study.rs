@@ -241,3 +241,27 @@ fn lti_structure_holds_on_another_robot() {
         }
     }
 }
+
+#[test]
+fn a_diverging_run_is_reported_and_the_others_go_on() {
+    // At 500 Hz the feedback-linearization loop (which cancels the ~100 rad/s elastic modes
+    // through a 2 ms hold) diverges; the decentralized and LPV runs still complete.
+    let cfg = StudyConfig {
+        period: 2e-3,
+        ..StudyConfig::quick()
+    };
+    let designs = design_all(&transfers(), &cfg).unwrap();
+    let mut r = StudyResult::default();
+    study::sampled::run_nonlinear::<R>(&transfers(), &cfg, &designs, &mut r, &mut |_, _, _| {}).unwrap();
+    assert!(
+        r.failures
+            .iter()
+            .any(|f| f.contains("Feedback linearization") && f.contains("t = ")),
+        "{:?}",
+        r.failures
+    );
+    assert!(r.find(Experiment::Nonlinear, Output::Q, "fl", 1, 1.0, 1).is_none());
+    for c in ["decentralized", "lpv_simplified", "lpv_inverted"] {
+        assert!(r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 2).is_some(), "{c}");
+    }
+}

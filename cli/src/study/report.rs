@@ -15,7 +15,11 @@ fn stationary(r: &StudyResult, e: Experiment, out: Output, system: &str, target:
 /// Plain statements computed from the results: the acceptance relations and the comparisons
 /// with the thesis's findings.
 pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
-    let mut v = Vec::new();
+    let mut v: Vec<String> = r
+        .failures
+        .iter()
+        .map(|f| format!("FAILED RUN (its table cells read n/a): {f}."))
+        .collect();
     let t1 = cfg.targets.first().copied().unwrap_or(1.0);
     // LTI structural relations on every output, both directions.
     for out in flexjoint_runtime::study::OUTPUTS {

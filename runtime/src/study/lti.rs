@@ -41,15 +41,17 @@ pub fn run<R: crate::ElasticDynamics<2>>(
                     if let Some((i, v)) = y
                         .iter()
                         .enumerate()
-                        .find(|(_, v)| !(v[0].is_finite() && v[1].is_finite()))
+                        .find(|(_, v)| !(v[0].abs() <= 1e6 && v[1].abs() <= 1e6))
                     {
-                        return Err(format!(
-                            "LTI {} with the {} system diverged at t = {:.3} s ({:?})",
+                        out.failures.push(format!(
+                            "LTI {} with the {} system, step {target} on axis {}: diverged at t = {:.3} s ({:?})",
                             output_name(output),
                             system.title(),
+                            moved + 1,
                             t[i],
                             v
                         ));
+                        continue;
                     }
                     for axis in 0..2 {
                         let reference = if axis == moved { target } else { 0.0 };

@@ -220,6 +220,8 @@ pub struct StudyResult {
     /// Nonlinear unit-step rows of the linear controllers on the robot without gravity
     /// (only when gravity couples the axes).
     pub without_gravity: Vec<Row>,
+    /// Runs that diverged or failed (a result, not an abort): what, when and why.
+    pub failures: Vec<String>,
 }
 
 /// The displacement [rad] at which `gravity_coupling` is measured.

@@ -173,8 +173,14 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
             check_lpv_grid(kind, transfers, 9)?;
         }
         let mut c = DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period);
-        let log = simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.lpv_duration))
-            .map_err(|e| format!("LPV experiment, {} system: {e}", system.title()))?;
+        let log = match simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.lpv_duration)) {
+            Ok(log) => log,
+            Err(e) => {
+                out.failures
+                    .push(format!("LPV experiment, {} system: {e}", system.title()));
+                continue;
+            }
+        };
         let (t, y) = split(&log, Output::Q);
         for axis in 0..2 {
             let target = reference.to[axis];
@@ -333,7 +339,13 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
                     Ok(fl)
                 };
                 let mut c = make().map_err(fail)?;
-                let log = simulate(&plant, State::zeros(), &mut c, &sc).map_err(|e| fail(e.to_string()))?;
+                let log = match simulate(&plant, State::zeros(), &mut c, &sc) {
+                    Ok(log) => log,
+                    Err(e) => {
+                        out.failures.push(fail(e.to_string()));
+                        continue;
+                    }
+                };
                 let cost = if k == 0 {
                     Some(cycle_cost(make, &log).map_err(fail)?)
                 } else {
@@ -353,7 +365,13 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
                 let d = designs.get(Output::Q, system).ok_or("no q design")?;
                 let make = || DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period);
                 let mut c = make();
-                let log = simulate(&plant, State::zeros(), &mut c, &sc).map_err(|e| fail(e.to_string()))?;
+                let log = match simulate(&plant, State::zeros(), &mut c, &sc) {
+                    Ok(log) => log,
+                    Err(e) => {
+                        out.failures.push(fail(e.to_string()));
+                        continue;
+                    }
+                };
                 let cost = if k == 0 {
                     Some(cycle_cost(|| Ok(make()), &log)?)
                 } else {
