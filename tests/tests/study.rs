@@ -265,3 +265,46 @@ fn a_diverging_run_is_reported_and_the_others_go_on() {
         assert!(r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 2).is_some(), "{c}");
     }
 }
+
+#[test]
+fn the_lpv_plant_is_the_linearized_model_at_the_current_configuration() {
+    // ẋ of the LPV plant (5.6) at any state equals A(q) x + B τ_m of the state space built
+    // independently from M(q) and the drives.
+    use flexjoint_runtime::dynamics::{Drive, Generated};
+    use flexjoint_runtime::linear::StateSpace;
+    use flexjoint_runtime::plant::{Input, Model, Plant, State};
+    use flexjoint_runtime::study::sampled::LpvModel;
+    let mut plant = Plant::new(LpvModel(Generated::<R>::new()), Drive::of::<R>(), Model::Industrial);
+    plant.motor_friction = false;
+    plant.input = Input::MotorTorque;
+    let mut rng = flexjoint_tests::Rng::new(7);
+    for _ in 0..20 {
+        let v = |rng: &mut flexjoint_tests::Rng, s: f64| rng.array::<2>(-s, s);
+        let x = State {
+            q: v(&mut rng, 3.0),
+            qd: v(&mut rng, 2.0),
+            theta: v(&mut rng, 3.0),
+            thetad: v(&mut rng, 2.0),
+        };
+        let u = v(&mut rng, 5.0);
+        let d = plant.derivative(&x, &u).unwrap();
+        let ss = StateSpace::of_drive(
+            &<R as flexjoint_generated::RigidDynamics<2>>::mass_matrix(&x.q),
+            &Drive::of::<R>(),
+        )
+        .unwrap();
+        let xv = nalgebra::DVector::from_iterator(8, x.q.iter().chain(&x.qd).chain(&x.theta).chain(&x.thetad).copied());
+        let uv = nalgebra::DVector::from_column_slice(&u);
+        let lin = &ss.a * xv + &ss.b * uv;
+        let got: Vec<f64> =
+            d.q.iter()
+                .chain(&d.qd)
+                .chain(&d.theta)
+                .chain(&d.thetad)
+                .copied()
+                .collect();
+        for (k, (a, b)) in got.iter().zip(lin.iter()).enumerate() {
+            assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "entry {k}: {a} vs {b}");
+        }
+    }
+}

@@ -42,6 +42,31 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             if worst <= 1e-6 { "holds" } else { "FAILS" }
         ));
     }
+    // Inverted ≡ ideal on the moved axis (both run with the original's tuning).
+    let mut dev = 0.0f64;
+    for t in r
+        .traces
+        .iter()
+        .filter(|t| t.experiment == Experiment::Lti && t.system == System::Ideal.name())
+    {
+        let twin = r.traces.iter().find(|u| {
+            u.experiment == Experiment::Lti
+                && u.system == System::Inverted.name()
+                && u.output == t.output
+                && u.moved_axis == t.moved_axis
+        });
+        if let Some(u) = twin {
+            let a = t.moved_axis - 1;
+            let scale = t.y.iter().map(|v| v[a].abs()).fold(1e-300, f64::max);
+            for (p, q) in t.y.iter().zip(&u.y) {
+                dev = dev.max((p[a] - q[a]).abs() / scale);
+            }
+        }
+    }
+    v.push(format!(
+        "LTI, every output: inverted decoupling reproduces ideal decoupling's moved-axis response to {} of its peak, with the original system's tuning.",
+        num(dev)
+    ));
     // Static and SVD vs the original, stationary axis, q.
     for s in [System::Static, System::Svd] {
         let mut parts = Vec::new();
