@@ -1,4 +1,4 @@
-//! No heap allocation in generated functions, the laws, or a plant RK4 step (a counting
+//! No heap allocation in generated functions, the laws, the study's controllers, or a plant RK4 step (a counting
 //! global allocator; this file is its own test binary, so nothing else runs in it).
 
 use flexjoint_generated::ElasticDynamics;
@@ -129,6 +129,70 @@ fn decoupled_cycle(plant: &Plant<Generated<flexjoint_generated::scara2::Robot>, 
     rk4_step(&mut f, &x, 2.5e-4).unwrap().q[0]
 }
 
+/// The study's nonlinear-experiment controllers on scara2, and a few states to run them on.
+fn study_controllers() -> (Vec<Box<dyn flexjoint_runtime::sim::Controller<2>>>, Vec<State<2>>) {
+    use flexjoint_runtime::control::FeedbackLinearization;
+    use flexjoint_runtime::linear::Output;
+    use flexjoint_runtime::study::sampled::{DecoupledController, Steps};
+    use flexjoint_runtime::study::{StudyConfig, System, Transfers, loops};
+    type S2 = flexjoint_generated::scara2::Robot;
+    let tr = Transfers {
+        q: |q| {
+            let t = flexjoint_generated::scara2::transfer_q(q);
+            Tf2::from_arrays(&t.den, &t.num)
+        },
+        theta: |q| {
+            let t = flexjoint_generated::scara2::transfer_theta(q);
+            Tf2::from_arrays(&t.den, &t.num)
+        },
+    };
+    let cfg = StudyConfig::quick();
+    let designs = loops::design_all(&tr, &cfg).unwrap();
+    let reference = Steps {
+        at: [0.0, f64::INFINITY],
+        to: [1.0, 0.0],
+    };
+    let mut v: Vec<Box<dyn flexjoint_runtime::sim::Controller<2>>> = Vec::new();
+    for (system, lpv) in [
+        (System::Original, None),
+        (
+            System::Simplified,
+            Some(Kind::Simplified(flexjoint_runtime::decouple::Variant::V1)),
+        ),
+        (System::Inverted, Some(Kind::Inverted)),
+    ] {
+        let d = designs.get(Output::Q, system).unwrap();
+        v.push(Box::new(DecoupledController::new(
+            d.loops,
+            d.decoupler,
+            lpv,
+            &tr,
+            reference,
+            cfg.period,
+        )));
+    }
+    let step = flexjoint_runtime::trajectory::Step {
+        from: [0.0; 2],
+        to: [1.0, 0.0],
+        t0: 0.0,
+    };
+    let mut fl = FeedbackLinearization::<S2, _, 2>::new(Law::Ejm, &cfg.fl_poles, step).unwrap();
+    fl.friction_feedforward = true;
+    v.push(Box::new(fl));
+    let states = (0..5)
+        .map(|k| {
+            let a = k as f64 * 0.3;
+            State {
+                q: [a.sin(), -0.5 * a],
+                qd: [0.2, a.cos()],
+                theta: [a.sin() + 1e-3, -0.5 * a],
+                thetad: [0.2, a.cos()],
+            }
+        })
+        .collect();
+    (v, states)
+}
+
 #[test]
 fn hot_paths_do_not_allocate() {
     let p2 = Plant::new(
@@ -151,8 +215,16 @@ fn hot_paths_do_not_allocate() {
         Tf2::from_arrays(&t.den, &t.num)
     };
     let mut real6 = Realization::new(Decoupler::design(Kind::Inverted, &g6).unwrap());
+    // The study's controllers (designed outside the count): LPV decoupled PIDs and the FL law.
+    let (mut study_controllers, states) = study_controllers();
     let mut sink = 0.0;
     let n = count(|| {
+        for c in study_controllers.iter_mut() {
+            for (k, x) in states.iter().enumerate() {
+                let u = c.control(k as f64 * 1e-3, x).unwrap();
+                sink += u[0] + u[1];
+            }
+        }
         sink += decoupled_cycle(&p2, &mut real);
         sink += decoupled_cycle_ur5(&p6, &mut real6);
         sink += every_function::<flexjoint_generated::scara2::Robot, 2>();
