@@ -28,17 +28,22 @@ fn phase(v: &[C64]) -> Vec<f64> {
     out
 }
 
-/// Magnitudes below `floor` dB under the figure's peak are drawn at the floor (an exactly
-/// cancelled entry would otherwise stretch the axis to −300 dB).
-fn clamp_floor(series: &mut [Series], span: f64) {
-    let peak = series
+/// Magnitudes more than `span` dB under the figure's peak (all panels) are drawn at that
+/// floor: an exactly cancelled entry is round-off, which would otherwise fill its panel with noise.
+fn clamp_floor(panels: &mut [Panel], span: f64) {
+    let peak = panels
         .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1)))
         .filter(|v| v.is_finite())
         .fold(f64::NEG_INFINITY, f64::max);
-    for s in series {
-        for p in &mut s.points {
-            p.1 = p.1.max(peak - span);
+    for p in panels.iter_mut() {
+        let mut all_under = true;
+        for q in p.series.iter_mut().flat_map(|s| s.points.iter_mut()) {
+            all_under &= q.1 < peak - span;
+            q.1 = q.1.max(peak - span);
+        }
+        if all_under {
+            p.title = format!("{}: cancelled (all under the peak − {span} dB)", p.title);
         }
     }
 }
@@ -51,7 +56,7 @@ fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usi
     let mut panels = Vec::new();
     for i in 0..2 {
         for j in 0..2 {
-            let mut series: Vec<Series> = curves
+            let series: Vec<Series> = curves
                 .iter()
                 .map(|(label, m, color, dashed)| {
                     let e = entry(m, i, j);
@@ -68,9 +73,6 @@ fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usi
                     }
                 })
                 .collect();
-            if magnitude {
-                clamp_floor(&mut series, 200.0);
-            }
             panels.push(Panel {
                 title: format!("entry ({}, {})", i + 1, j + 1),
                 x_label: "ω [rad/s]".into(),
@@ -84,9 +86,14 @@ fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usi
             });
         }
     }
+    let mut title = title.to_string();
+    if magnitude {
+        clamp_floor(&mut panels, 200.0);
+        title.push_str(" (floor: peak − 200 dB)");
+    }
     Figure {
         name: name.into(),
-        title: title.into(),
+        title,
         rows: 2,
         cols: 2,
         panels,

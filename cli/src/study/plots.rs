@@ -67,7 +67,12 @@ fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     if log {
         return (lo, hi.max(lo * 10.0));
     }
-    let pad = ((hi - lo) * 0.06).max(1e-9 * hi.abs().max(1.0)).max(1e-12);
+    // A flat curve gets a visible band around it, not a sliver of round-off.
+    let pad = if hi - lo <= 1e-6 * hi.abs().max(1.0) {
+        (0.05 * hi.abs()).max(1.0)
+    } else {
+        (hi - lo) * 0.06
+    };
     (lo - pad, hi + pad)
 }
 

@@ -204,6 +204,26 @@ pub fn decimate(t: &[f64], y: &[[f64; 2]], points: usize) -> (Vec<f64>, Vec<[f64
     )
 }
 
+/// `points` configurations at equal arc length along the path `y` (its ends included).
+pub fn along_path(y: &[[f64; 2]], points: usize) -> Vec<[f64; 2]> {
+    let mut arc = vec![0.0];
+    for w in y.windows(2) {
+        let d = ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt();
+        arc.push(arc.last().copied().unwrap_or(0.0) + d);
+    }
+    let total = arc.last().copied().unwrap_or(0.0);
+    (0..points)
+        .filter_map(|k| {
+            let s = total * k as f64 / (points.max(2) - 1) as f64;
+            let i = arc
+                .iter()
+                .position(|a| *a >= s - 1e-12)
+                .unwrap_or(arc.len().saturating_sub(1));
+            y.get(i).copied()
+        })
+        .collect()
+}
+
 /// Everything the study measured.
 #[derive(Debug, Clone, Default)]
 pub struct StudyResult {
@@ -295,14 +315,14 @@ pub fn run<R: crate::ElasticDynamics<2>>(
     lti::run::<R>(&transfers, cfg, &designs, &mut out, progress)?;
     out.frequency = Some(frequency::at_rest(&transfers, &designs)?);
     sampled::run_lpv::<R>(&transfers, cfg, &designs, &mut out, progress)?;
-    // Configurations along the original system's LPV run, for the LPV Bode figures.
+    // Configurations along the original system's LPV run, for the LPV Bode figures: six
+    // points at equal arc length of the path q(t).
     if let Some(tr) = out
         .traces
         .iter()
         .find(|t| t.experiment == Experiment::Lpv && t.system == System::Original.name())
     {
-        let n = tr.t.len();
-        let picks: Vec<[f64; 2]> = (0..6).filter_map(|k| tr.y.get(k * (n - 1) / 5).copied()).collect();
+        let picks = along_path(&tr.y, 6);
         out.lpv_frequency = Some(frequency::along(&transfers, &picks)?);
     }
     sampled::run_nonlinear::<R>(&transfers, cfg, &designs, &mut out, progress)?;
