@@ -340,6 +340,18 @@ fn nonlinear(r: &StudyResult, targets: &[f64], m: Metric) -> Table {
             t.push(cells);
         }
     }
+    // Each controller's cost per control cycle, as the last row (the same figures as `controller_cost`).
+    let mut cells = vec![
+        ("cost".to_string(), "cost".to_string()),
+        ("ns/cycle".into(), "ns/cycle".into()),
+    ];
+    for c in NONLINEAR {
+        cells.push(match r.costs.iter().find(|(n, _)| *n == c) {
+            Some((_, ns)) => (format!("{ns:.0}"), format!("{ns}")),
+            None => ("n/a".into(), String::new()),
+        });
+    }
+    t.push(cells);
     t
 }
 
