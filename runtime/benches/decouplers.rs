@@ -44,8 +44,8 @@ fn study_controller_cycle(b: divan::Bencher, name: &str) {
     use flexjoint_runtime::linear::Output;
     use flexjoint_runtime::plant::State;
     use flexjoint_runtime::sim::Controller;
-    use flexjoint_runtime::study::sampled::{DecoupledController, Steps};
-    use flexjoint_runtime::study::{StudyConfig, System, Transfers, loops};
+    use flexjoint_runtime::study::sampled::{DecoupledController, Steps, decoupled_controller};
+    use flexjoint_runtime::study::{StudyConfig, Transfers, loops};
     let tr = Transfers {
         q: g,
         theta: |q| {
@@ -73,11 +73,7 @@ fn study_controller_cycle(b: divan::Bencher, name: &str) {
             Box::new(fl)
         }
         _ => {
-            let (system, lpv) = match name {
-                "decentralized" => (System::Original, None),
-                "lpv_simplified" => (System::Simplified, Some(Kind::Simplified(Variant::V1))),
-                _ => (System::Inverted, Some(Kind::Inverted)),
-            };
+            let (system, lpv) = decoupled_controller(name);
             let d = designs.get(Output::Q, system).unwrap();
             Box::new(DecoupledController::new(
                 d.loops,

@@ -109,28 +109,48 @@ pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, 
     })
 }
 
-/// Closed-loop step: two decentralized loops at `period` on the joined system; the reference
-/// of `moved` steps to `target` at `t_step`. `post` maps references and measurements into the
-/// controller's coordinates (Uᵀ for SVD). Returns (t, y) with y the two outputs.
-#[allow(clippy::too_many_arguments)]
+/// The joined system sampled with a zero-order hold on c: x⁺ = Φ x + Γ c, exactly.
+#[derive(Debug, Clone)]
+pub struct Sampled {
+    pub phi: DMatrix<f64>,
+    pub gamma: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+    pub cv: DMatrix<f64>,
+    pub period: f64,
+}
+
+impl Joined {
+    /// Exact ZOH discretization: exp([A B; 0 0] h) = [Φ Γ; 0 I].
+    pub fn sample(&self, period: f64) -> Sampled {
+        let n = self.a.nrows();
+        let mut aug = DMatrix::<f64>::zeros(n + 2, n + 2);
+        aug.view_mut((0, 0), (n, n)).copy_from(&self.a);
+        aug.view_mut((0, n), (n, 2)).copy_from(&self.b);
+        let e = (aug * period).exp();
+        Sampled {
+            phi: e.view((0, 0), (n, n)).clone_owned(),
+            gamma: e.view((0, n), (n, 2)).clone_owned(),
+            c: self.c.clone(),
+            cv: self.cv.clone(),
+            period,
+        }
+    }
+}
+
+/// Closed-loop step: two decentralized loops at the sampling period on the joined system;
+/// the reference of `moved` steps to `target` at `t_step`. `post` maps references and
+/// measurements into the controller's coordinates (Uᵀ for SVD). Returns (t, y), y the outputs.
 pub fn step_response(
-    j: &Joined,
+    s: &Sampled,
     loops: [AxisLoop; 2],
     post: Option<[[f64; 2]; 2]>,
-    period: f64,
     moved: usize,
     target: f64,
     t_step: f64,
     t_end: f64,
 ) -> (Vec<f64>, Vec<[f64; 2]>) {
-    let n = j.a.nrows();
-    // Exact ZOH discretization: exp([A B; 0 0] h) = [Φ Γ; 0 I].
-    let mut aug = DMatrix::<f64>::zeros(n + 2, n + 2);
-    aug.view_mut((0, 0), (n, n)).copy_from(&j.a);
-    aug.view_mut((0, n), (n, 2)).copy_from(&j.b);
-    let e = (aug * period).exp();
-    let phi = e.view((0, 0), (n, n)).clone_owned();
-    let gamma = e.view((0, n), (n, 2)).clone_owned();
+    let period = s.period;
+    let n = s.phi.nrows();
     let mut ctrl = loops.map(|l| AxisController::new(l, period, f64::INFINITY));
     let map = |v: [f64; 2]| match post {
         Some(p) => [p[0][0] * v[0] + p[0][1] * v[1], p[1][0] * v[0] + p[1][1] * v[1]],
@@ -141,15 +161,15 @@ pub fn step_response(
     let (mut ts, mut ys) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
     for k in 0..=steps {
         let t = k as f64 * period;
-        let y = &j.c * &x;
-        let yv = &j.cv * &x;
+        let y = &s.c * &x;
+        let yv = &s.cv * &x;
         let yk = [y[0], y[1]];
         ts.push(t);
         ys.push(yk);
         let r: [f64; 2] = std::array::from_fn(|i| if i == moved && t >= t_step { target } else { 0.0 });
         let (rm, ym, yvm) = (map(r), map(yk), map([yv[0], yv[1]]));
         let c = DVector::from_fn(2, |i, _| ctrl[i].step(rm[i], ym[i], yvm[i]));
-        x = &phi * &x + &gamma * &c;
+        x = &s.phi * &x + &s.gamma * &c;
     }
     (ts, ys)
 }

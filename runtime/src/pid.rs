@@ -418,7 +418,6 @@ pub fn tune_cascade(
     inner.sort_by(|a, b| {
         b.1.cmp(&a.1).then(
             violation(&a.0, velocity_spec)
-                .max(0.0)
                 .total_cmp(&violation(&b.0, velocity_spec))
                 .then(a.0.settling_time.total_cmp(&b.0.settling_time)),
         )

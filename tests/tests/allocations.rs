@@ -133,8 +133,8 @@ fn decoupled_cycle(plant: &Plant<Generated<flexjoint_generated::scara2::Robot>, 
 fn study_controllers() -> (Vec<Box<dyn flexjoint_runtime::sim::Controller<2>>>, Vec<State<2>>) {
     use flexjoint_runtime::control::FeedbackLinearization;
     use flexjoint_runtime::linear::Output;
-    use flexjoint_runtime::study::sampled::{DecoupledController, Steps};
-    use flexjoint_runtime::study::{StudyConfig, System, Transfers, loops};
+    use flexjoint_runtime::study::sampled::{DecoupledController, Steps, decoupled_controller};
+    use flexjoint_runtime::study::{StudyConfig, Transfers, loops};
     type S2 = flexjoint_generated::scara2::Robot;
     let tr = Transfers {
         q: |q| {
@@ -153,14 +153,8 @@ fn study_controllers() -> (Vec<Box<dyn flexjoint_runtime::sim::Controller<2>>>, 
         to: [1.0, 0.0],
     };
     let mut v: Vec<Box<dyn flexjoint_runtime::sim::Controller<2>>> = Vec::new();
-    for (system, lpv) in [
-        (System::Original, None),
-        (
-            System::Simplified,
-            Some(Kind::Simplified(flexjoint_runtime::decouple::Variant::V1)),
-        ),
-        (System::Inverted, Some(Kind::Inverted)),
-    ] {
+    for name in ["decentralized", "lpv_simplified", "lpv_inverted"] {
+        let (system, lpv) = decoupled_controller(name);
         let d = designs.get(Output::Q, system).unwrap();
         v.push(Box::new(DecoupledController::new(
             d.loops,

@@ -29,7 +29,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
                 .get(output, system)
                 .ok_or_else(|| format!("no design for {} on {}", system.title(), output_name(output)))?;
             let real = Realization::new(d.decoupler);
-            let joined = join(&ss, &real, output)?;
+            let sampled = join(&ss, &real, output)?.sample(cfg.period);
             let post = match d.decoupler {
                 Decoupler::Svd { post, .. } => Some(post),
                 _ => None,
@@ -37,7 +37,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
             let t_end = cfg.lti_duration_of(output);
             for moved in 0..2 {
                 for (k, &target) in cfg.targets.iter().enumerate() {
-                    let (t, y) = step_response(&joined, d.loops, post, cfg.period, moved, target, 0.0, t_end);
+                    let (t, y) = step_response(&sampled, d.loops, post, moved, target, 0.0, t_end);
                     if let Some((i, v)) = y
                         .iter()
                         .enumerate()

@@ -224,6 +224,15 @@ pub fn controller_title(name: &str) -> &'static str {
     }
 }
 
+/// The system whose tuned q loops a decoupled nonlinear controller runs, and its LPV kind.
+pub fn decoupled_controller(name: &str) -> (System, Option<Kind>) {
+    match name {
+        "lpv_simplified" => (System::Simplified, Some(Kind::Simplified(crate::decouple::Variant::V1))),
+        "lpv_inverted" => (System::Inverted, Some(Kind::Inverted)),
+        _ => (System::Original, None),
+    }
+}
+
 /// Nanoseconds per control cycle: the controller replayed on its run's states (best of 3).
 fn cycle_cost<C: Controller<2>>(make: impl Fn() -> Result<C, String>, log: &Log<2>) -> Result<f64, String> {
     let mut best = f64::INFINITY;
@@ -311,6 +320,11 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
     let drive = Drive::of::<R>();
     let mut plant = Plant::new(dynamics, drive, Model::Industrial);
     plant.motor_friction = true;
+    for &name in controllers.iter().filter(|n| **n != "fl") {
+        if let (_, Some(kind)) = decoupled_controller(name) {
+            check_lpv_grid(kind, transfers, 9)?;
+        }
+    }
     let total = controllers.len() * cfg.targets.len();
     let mut done = 0;
     for &name in controllers {
@@ -354,14 +368,7 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
                 (log, cost)
             } else {
                 plant.input = Input::MotorTorque;
-                let (system, lpv) = match name {
-                    "decentralized" => (System::Original, None),
-                    "lpv_simplified" => (System::Simplified, System::Simplified.kind(0.0, 0.0)),
-                    _ => (System::Inverted, Some(Kind::Inverted)),
-                };
-                if let Some(kind) = lpv {
-                    check_lpv_grid(kind, transfers, 9)?;
-                }
+                let (system, lpv) = decoupled_controller(name);
                 let d = designs.get(Output::Q, system).ok_or("no q design")?;
                 let make = || DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period);
                 let mut c = make();
