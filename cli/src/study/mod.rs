@@ -54,8 +54,9 @@ fn run_builtin(model: &RobotModel, cfg: &StudyConfig, progress: study::Progress<
     })
 }
 
-/// The output folder must be new or empty, unless `force`.
-fn prepare_out(out: &Path, force: bool) -> Result<(), String> {
+/// The output folder must be new or empty, unless `force` (checked before the study runs;
+/// nothing is created until it has succeeded, so a failed study leaves nothing behind).
+fn check_out(out: &Path, force: bool) -> Result<(), String> {
     if out.exists() {
         if !out.is_dir() {
             return Err(format!("{} exists and is not a folder", out.display()));
@@ -71,8 +72,14 @@ fn prepare_out(out: &Path, force: bool) -> Result<(), String> {
             ));
         }
     }
-    std::fs::create_dir_all(out.join("tables")).map_err(|e| format!("{}: {e}", out.display()))?;
-    std::fs::create_dir_all(out.join("figures")).map_err(|e| format!("{}: {e}", out.display()))?;
+    Ok(())
+}
+
+fn create_out(out: &Path) -> Result<(), String> {
+    for sub in ["tables", "figures"] {
+        let d = out.join(sub);
+        std::fs::create_dir_all(&d).map_err(|e| format!("{}: {e}", d.display()))?;
+    }
     Ok(())
 }
 
@@ -88,7 +95,7 @@ pub fn study(model: &RobotModel, out: &Path, force: bool, quick: bool, period: O
         }
         cfg.period = p;
     }
-    prepare_out(out, force)?;
+    check_out(out, force)?;
     let start = Instant::now();
     let bar = ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr());
     bar.set_style(
@@ -103,6 +110,7 @@ pub fn study(model: &RobotModel, out: &Path, force: bool, quick: bool, period: O
     };
     let result = run_builtin(model, &cfg, &mut progress)?;
     let compute = start.elapsed().as_secs_f64();
+    create_out(out)?;
     let tables = tables::all(&result, &cfg.targets);
     let figures = figures::all(&result);
     bar.set_message("figures");
