@@ -127,3 +127,26 @@ fn saturation_and_anti_windup() {
     let u = pid.step(-0.2);
     assert!(u < 0.0, "the output follows the reversed error immediately: {u}");
 }
+
+#[test]
+fn margins_match_the_textbook_loops() {
+    use flexjoint_runtime::linear::Poly;
+    use flexjoint_runtime::pid::margins;
+    // L = 1 / (s (s + 1)): |L| = 1 at ω² = (√5 − 1)/2, PM = 90° − atan ω; no phase crossover.
+    let l = Rational::new(Poly::new(&[1.0]), Poly::new(&[1.0, 1.0, 0.0]));
+    let m = margins(&l);
+    let wc = ((5f64.sqrt() - 1.0) / 2.0).sqrt();
+    let pm = 90.0 - wc.atan().to_degrees();
+    assert!((m.phase_deg - pm).abs() < 0.05, "{m:?} vs {pm}");
+    assert!(m.gain_db.is_infinite());
+    // L = k / (s + 1)³: −180° at ω = √3 where |L| = k/8, so GM = 20 log₁₀(8/k).
+    let k = 2.0;
+    let l = Rational::new(Poly::new(&[k]), Poly::new(&[1.0, 3.0, 3.0, 1.0]));
+    let m = margins(&l);
+    let gm = 20.0 * (8.0 / k).log10();
+    assert!((m.gain_db - gm).abs() < 0.05, "{m:?} vs {gm}");
+    // |L| = 1 where (1 + ω²)^{3/2} = 2: ω = √(2^{2/3} − 1); PM = 180° − 3 atan ω.
+    let w = (2f64.powf(2.0 / 3.0) - 1.0).sqrt();
+    let pm = 180.0 - 3.0 * w.atan().to_degrees();
+    assert!((m.phase_deg - pm).abs() < 0.05, "{m:?} vs {pm}");
+}

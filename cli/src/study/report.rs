@@ -204,6 +204,29 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             ));
         }
     }
+    let all_margins = r.tuning.iter().flat_map(|t| {
+        let name = format!(
+            "{} {} axis {}",
+            flexjoint_runtime::study::output_name(t.output),
+            t.system.name(),
+            t.axis
+        );
+        std::iter::once((t.margins, name.clone()))
+            .chain(t.velocity_margins.map(|m| (m, format!("{name} (inner loop)"))))
+    });
+    let (mut pm, mut gm) = ((f64::INFINITY, String::new()), (f64::INFINITY, String::new()));
+    for (m, name) in all_margins {
+        if m.phase_deg < pm.0 {
+            pm = (m.phase_deg, name.clone());
+        }
+        if m.gain_db < gm.0 {
+            gm = (m.gain_db, name);
+        }
+    }
+    v.push(format!(
+        "Stability margins of the tuned loops (sampling delay included): the smallest phase margin is {:.1}° ({}), the smallest gain margin {:.1} dB ({}).",
+        pm.0, pm.1, gm.0, gm.1
+    ));
     if unmet.is_empty() {
         v.push("Every loop meets its specification.".into());
     } else {

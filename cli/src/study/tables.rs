@@ -196,6 +196,9 @@ fn tuning(r: &StudyResult) -> Table {
             "velocity loop",
             "discrete loop: overshoot [%]",
             "discrete loop: settling [s]",
+            "phase margin [deg]",
+            "gain margin [dB]",
+            "velocity loop margins [deg, dB]",
         ],
     );
     let first = r
@@ -248,6 +251,11 @@ fn tuning(r: &StudyResult) -> Table {
                 cell(100.0 * x.metrics.overshoot / x.target)
             }),
             discrete.map_or((String::new(), String::new()), |x| settling(&x.metrics)),
+            cell(row.margins.phase_deg),
+            cell(row.margins.gain_db),
+            row.velocity_margins.map_or((String::new(), String::new()), |m| {
+                txt(format!("{}, {}", num(m.phase_deg), num(m.gain_db)))
+            }),
         ]);
     }
     t

@@ -8,7 +8,10 @@ use super::systems::{self, System, Transfers};
 use super::{OUTPUTS, StudyConfig, output_name};
 use crate::decouple::{Decoupler, Rational};
 use crate::linear::{Output, Poly, Tf2};
-use crate::pid::{AxisLoop, SHAPES, Search, Spec, Tuned, TunedCascade, search, times_s, tune_cascade};
+use crate::pid::{
+    AxisLoop, Margins, SHAPES, Search, Spec, Tuned, TunedCascade, feedback, margins, open_loop, search, times_s,
+    tune_cascade,
+};
 
 /// The position output whose transfer matrix a velocity output's decoupler is designed on.
 pub fn base_output(out: Output) -> Output {
@@ -33,6 +36,10 @@ pub struct TuningRow {
     pub meets: bool,
     /// The inner velocity loop of a cascade: its spec, achievement and whether it meets it.
     pub velocity: Option<(Spec, Tuned, bool)>,
+    /// Margins of the loop (a cascade: of its outer, position loop), sampling delay included.
+    pub margins: Margins,
+    /// Margins of a cascade's inner velocity loop.
+    pub velocity_margins: Option<Margins>,
 }
 
 /// One system's design for one output.
@@ -130,6 +137,8 @@ fn design_one(out: Output, system: System, g: &Tf2, cfg: &StudyConfig, cache: &m
                 achieved,
                 meets,
                 velocity: None,
+                margins: margins(&open_loop(&achieved.gains.transfer(), d)),
+                velocity_margins: None,
             })
         };
         match out {
@@ -146,6 +155,9 @@ fn design_one(out: Output, system: System, g: &Tf2, cfg: &StudyConfig, cache: &m
                         c
                     }
                 };
+                let gv = times_s(d);
+                let inner = feedback(&c.velocity.gains.transfer(), &gv);
+                let outer = Rational::new(inner.num, inner.den.times_s());
                 Ok(TuningRow {
                     output: out,
                     system,
@@ -155,6 +167,8 @@ fn design_one(out: Output, system: System, g: &Tf2, cfg: &StudyConfig, cache: &m
                     achieved: c.position,
                     meets: c.position_meets,
                     velocity: Some((specs.motor_velocity, c.velocity, c.velocity_meets)),
+                    margins: margins(&open_loop(&Rational::constant(c.position.gains.kp), &outer)),
+                    velocity_margins: Some(margins(&open_loop(&c.velocity.gains.transfer(), &gv))),
                 })
             }
         }
