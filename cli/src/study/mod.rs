@@ -120,8 +120,16 @@ pub fn study(model: &RobotModel, out: &Path, force: bool, quick: bool, period: O
         bar.set_position(k as u64);
         let svg = plots::svg(f)?;
         write_new(&out.join("figures").join(format!("{}.svg", f.name)), &svg, true)?;
+        // Through a temporary sibling and a rename, like every other file written (the name
+        // keeps its .png ending: the encoder is chosen by it).
         let png = out.join("figures").join(format!("{}.png", f.name));
-        plots::png(f, &png)?;
+        let tmp = out
+            .join("figures")
+            .join(format!(".{}.tmp-{}.png", f.name, std::process::id()));
+        plots::png(f, &tmp).inspect_err(|_| {
+            let _ = std::fs::remove_file(&tmp);
+        })?;
+        std::fs::rename(&tmp, &png).map_err(|e| format!("{}: {e}", png.display()))?;
         svgs.push((*section, f.name.clone(), f.title.clone(), svg));
     }
     bar.finish_and_clear();
