@@ -324,7 +324,11 @@ pub fn candidates(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, 
                 settling_time: st,
                 crossover: wc,
             };
-            all.push((cand, os <= spec.overshoot_percent && st <= spec.settling_time));
+            // A design meets the spec with usable robustness only (margins computed for those alone).
+            let meets = os <= spec.overshoot_percent
+                && st <= spec.settling_time
+                && robust(&margins(&open_loop(&gains.transfer(), g)));
+            all.push((cand, meets));
         }
     }
     (all, any_gain)
@@ -512,6 +516,14 @@ pub fn margins(l: &Rational) -> Margins {
         }
     }
     out
+}
+
+/// The smallest margins a tuned design must keep: 45° of phase and 6 dB of gain.
+pub const MIN_PHASE_MARGIN_DEG: f64 = 45.0;
+pub const MIN_GAIN_MARGIN_DB: f64 = 6.0;
+
+fn robust(m: &Margins) -> bool {
+    m.phase_deg >= MIN_PHASE_MARGIN_DEG && m.gain_db >= MIN_GAIN_MARGIN_DB
 }
 
 /// The loop transfer C(s) G(s).
