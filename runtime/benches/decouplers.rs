@@ -40,51 +40,14 @@ fn lpv_simplified_update(b: divan::Bencher) {
 /// moving state; compare each with `decentralized` of the same run.
 #[divan::bench(args = ["decentralized", "lpv_simplified", "lpv_inverted", "fl"])]
 fn study_controller_cycle(b: divan::Bencher, name: &str) {
-    use flexjoint_runtime::control::{FeedbackLinearization, Law};
-    use flexjoint_runtime::linear::Output;
     use flexjoint_runtime::plant::State;
     use flexjoint_runtime::sim::Controller;
-    use flexjoint_runtime::study::sampled::{DecoupledController, Steps, decoupled_controller};
-    use flexjoint_runtime::study::{StudyConfig, Transfers, loops};
-    let tr = Transfers {
-        q: g,
-        theta: |q| {
-            let t = flexjoint_generated::scara2::transfer_theta(q);
-            Tf2::from_arrays(&t.den, &t.num)
-        },
-    };
+    use flexjoint_runtime::study::sampled::NonlinearController;
+    use flexjoint_runtime::study::{StudyConfig, loops};
+    let tr = flexjoint_runtime::transfers!(flexjoint_generated::scara2);
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
-    let reference = Steps {
-        at: [0.0, f64::INFINITY],
-        to: [1.0, 0.0],
-    };
-    let mut c: Box<dyn Controller<2>> = match name {
-        "fl" => {
-            let step = flexjoint_runtime::trajectory::Step {
-                from: [0.0; 2],
-                to: [1.0, 0.0],
-                t0: 0.0,
-            };
-            let mut fl =
-                FeedbackLinearization::<flexjoint_generated::scara2::Robot, _, 2>::new(Law::Ejm, &cfg.fl_poles, step)
-                    .unwrap();
-            fl.friction_feedforward = true;
-            Box::new(fl)
-        }
-        _ => {
-            let (system, lpv) = decoupled_controller(name);
-            let d = designs.get(Output::Q, system).unwrap();
-            Box::new(DecoupledController::new(
-                d.loops,
-                d.decoupler,
-                lpv,
-                &tr,
-                reference,
-                cfg.period,
-            ))
-        }
-    };
+    let mut c = NonlinearController::<flexjoint_generated::scara2::Robot>::new(name, 1.0, &designs, &tr, &cfg).unwrap();
     let mut k = 0.0f64;
     b.bench_local(|| {
         k += 0.001;

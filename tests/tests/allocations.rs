@@ -130,49 +130,19 @@ fn decoupled_cycle(plant: &Plant<Generated<flexjoint_generated::scara2::Robot>, 
 }
 
 /// The study's nonlinear-experiment controllers on scara2, and a few states to run them on.
-fn study_controllers() -> (Vec<Box<dyn flexjoint_runtime::sim::Controller<2>>>, Vec<State<2>>) {
-    use flexjoint_runtime::control::FeedbackLinearization;
-    use flexjoint_runtime::linear::Output;
-    use flexjoint_runtime::study::sampled::{DecoupledController, Steps, decoupled_controller};
-    use flexjoint_runtime::study::{StudyConfig, Transfers, loops};
-    type S2 = flexjoint_generated::scara2::Robot;
-    let tr = Transfers {
-        q: |q| {
-            let t = flexjoint_generated::scara2::transfer_q(q);
-            Tf2::from_arrays(&t.den, &t.num)
-        },
-        theta: |q| {
-            let t = flexjoint_generated::scara2::transfer_theta(q);
-            Tf2::from_arrays(&t.den, &t.num)
-        },
-    };
+fn study_controllers() -> (
+    Vec<flexjoint_runtime::study::sampled::NonlinearController<flexjoint_generated::scara2::Robot>>,
+    Vec<State<2>>,
+) {
+    use flexjoint_runtime::study::sampled::{NONLINEAR, NonlinearController};
+    use flexjoint_runtime::study::{StudyConfig, loops};
+    let tr = flexjoint_runtime::transfers!(flexjoint_generated::scara2);
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
-    let reference = Steps {
-        at: [0.0, f64::INFINITY],
-        to: [1.0, 0.0],
-    };
-    let mut v: Vec<Box<dyn flexjoint_runtime::sim::Controller<2>>> = Vec::new();
-    for name in ["decentralized", "lpv_simplified", "lpv_inverted"] {
-        let (system, lpv) = decoupled_controller(name);
-        let d = designs.get(Output::Q, system).unwrap();
-        v.push(Box::new(DecoupledController::new(
-            d.loops,
-            d.decoupler,
-            lpv,
-            &tr,
-            reference,
-            cfg.period,
-        )));
-    }
-    let step = flexjoint_runtime::trajectory::Step {
-        from: [0.0; 2],
-        to: [1.0, 0.0],
-        t0: 0.0,
-    };
-    let mut fl = FeedbackLinearization::<S2, _, 2>::new(Law::Ejm, &cfg.fl_poles, step).unwrap();
-    fl.friction_feedforward = true;
-    v.push(Box::new(fl));
+    let v = NONLINEAR
+        .iter()
+        .map(|name| NonlinearController::new(name, 1.0, &designs, &tr, &cfg).unwrap())
+        .collect();
     let states = (0..5)
         .map(|k| {
             let a = k as f64 * 0.3;
@@ -215,7 +185,7 @@ fn hot_paths_do_not_allocate() {
     let n = count(|| {
         for c in study_controllers.iter_mut() {
             for (k, x) in states.iter().enumerate() {
-                let u = c.control(k as f64 * 1e-3, x).unwrap();
+                let u = flexjoint_runtime::sim::Controller::control(c, k as f64 * 1e-3, x).unwrap();
                 sink += u[0] + u[1];
             }
         }

@@ -2,7 +2,7 @@
 //! guards them: LTI structure for every output, the nonlinear coupling reduction, tuned loops
 //! that keep their specification once discrete, and each system's diagonal against G·D.
 
-use flexjoint_runtime::linear::{C64, Output, Poly, Tf2};
+use flexjoint_runtime::linear::{C64, Output, Poly};
 use flexjoint_runtime::study::loops::design_all;
 use flexjoint_runtime::study::systems::{System, Transfers, decoupler, diagonal};
 use flexjoint_runtime::study::{self, Experiment, OUTPUTS, StudyConfig, StudyResult};
@@ -10,16 +10,7 @@ use flexjoint_runtime::study::{self, Experiment, OUTPUTS, StudyConfig, StudyResu
 type R = flexjoint_generated::scara2::Robot;
 
 fn transfers() -> Transfers {
-    Transfers {
-        q: |q| {
-            let t = flexjoint_generated::scara2::transfer_q(q);
-            Tf2::from_arrays(&t.den, &t.num)
-        },
-        theta: |q| {
-            let t = flexjoint_generated::scara2::transfer_theta(q);
-            Tf2::from_arrays(&t.den, &t.num)
-        },
-    }
+    flexjoint_runtime::transfers!(flexjoint_generated::scara2)
 }
 
 fn quick() -> &'static StudyResult {
@@ -213,16 +204,7 @@ fn step_metrics_match_a_hand_computation() {
 fn lti_structure_holds_on_another_robot() {
     // rr_vertical: a vertical arm with other inertias and drives; the relation is structural.
     type V = flexjoint_generated::rr_vertical::Robot;
-    let tr = Transfers {
-        q: |q| {
-            let t = flexjoint_generated::rr_vertical::transfer_q(q);
-            Tf2::from_arrays(&t.den, &t.num)
-        },
-        theta: |q| {
-            let t = flexjoint_generated::rr_vertical::transfer_theta(q);
-            Tf2::from_arrays(&t.den, &t.num)
-        },
-    };
+    let tr = flexjoint_runtime::transfers!(flexjoint_generated::rr_vertical);
     let cfg = StudyConfig::quick();
     let designs = design_all(&tr, &cfg).unwrap();
     let mut r = StudyResult::default();

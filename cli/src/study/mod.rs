@@ -7,8 +7,7 @@ mod tables;
 
 use crate::output::write_new;
 use flexjoint_codegen::RobotModel;
-use flexjoint_runtime::linear::Tf2;
-use flexjoint_runtime::study::{self, StudyConfig, StudyResult, Transfers};
+use flexjoint_runtime::study::{self, StudyConfig, StudyResult};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::Path;
 use std::time::Instant;
@@ -28,16 +27,7 @@ fn run_builtin(model: &RobotModel, cfg: &StudyConfig, progress: study::Progress<
         ($robot:ident, 2) => {
             if model.name == stringify!($robot) {
                 flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
-                let transfers = Transfers {
-                    q: |q| {
-                        let t = flexjoint_generated::$robot::transfer_q(q);
-                        Tf2::from_arrays(&t.den, &t.num)
-                    },
-                    theta: |q| {
-                        let t = flexjoint_generated::$robot::transfer_theta(q);
-                        Tf2::from_arrays(&t.den, &t.num)
-                    },
-                };
+                let transfers = flexjoint_runtime::transfers!(flexjoint_generated::$robot);
                 result = Some(study::run::<flexjoint_generated::$robot::Robot>(
                     transfers, cfg, progress,
                 )?);

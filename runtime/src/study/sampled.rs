@@ -16,6 +16,24 @@ use crate::sim::{Controller, Integrator, Log, SimConfig, simulate};
 use crate::trajectory::Step;
 use std::time::Instant;
 
+/// The closed-form transfer matrices of a generated 2-axis robot module:
+/// `transfers!(flexjoint_generated::scara2)`.
+#[macro_export]
+macro_rules! transfers {
+    ($($m:ident)::+) => {
+        $crate::study::Transfers {
+            q: |q| {
+                let t = $($m)::+::transfer_q(q);
+                $crate::linear::Tf2::from_arrays(&t.den, &t.num)
+            },
+            theta: |q| {
+                let t = $($m)::+::transfer_theta(q);
+                $crate::linear::Tf2::from_arrays(&t.den, &t.num)
+            },
+        }
+    };
+}
+
 /// The LPV model (5.6): the linearized elastic-joint equations with M evaluated at the
 /// current q — no Coriolis, centrifugal or gravity terms.
 #[derive(Debug, Clone, Copy)]
@@ -224,6 +242,73 @@ pub fn controller_title(name: &str) -> &'static str {
     }
 }
 
+/// The nonlinear experiment's reference: axis 1 steps to `target` at the step time.
+pub fn nonlinear_reference(cfg: &StudyConfig, target: f64) -> Steps {
+    Steps {
+        at: [cfg.nonlinear_step, f64::INFINITY],
+        to: [target, 0.0],
+    }
+}
+
+/// One controller of the nonlinear experiment, by its name in [`NONLINEAR`].
+// Inline: one value per run, and nothing allocated.
+#[allow(clippy::large_enum_variant)]
+pub enum NonlinearController<R> {
+    /// Decentralized PIDs, alone or behind an LPV decoupler; outputs τ_m.
+    Decoupled(DecoupledController),
+    /// The EJM feedback-linearization law with friction feedforward; outputs τ (link side).
+    Fl(FeedbackLinearization<R, Step<2>, 2>),
+}
+
+impl<R: crate::ElasticDynamics<2>> NonlinearController<R> {
+    /// The controller `name` for a step of axis 1 to `target`, with the study's designs.
+    pub fn new(
+        name: &str,
+        target: f64,
+        designs: &Designs,
+        transfers: &Transfers,
+        cfg: &StudyConfig,
+    ) -> Result<Self, String> {
+        if name == "fl" {
+            let step = Step {
+                from: [0.0; 2],
+                to: [target, 0.0],
+                t0: cfg.nonlinear_step,
+            };
+            let mut fl = FeedbackLinearization::new(Law::Ejm, &cfg.fl_poles, step)?;
+            fl.friction_feedforward = true;
+            return Ok(NonlinearController::Fl(fl));
+        }
+        let (system, lpv) = decoupled_controller(name);
+        let d = designs.get(Output::Q, system).ok_or("no q design")?;
+        Ok(NonlinearController::Decoupled(DecoupledController::new(
+            d.loops,
+            d.decoupler,
+            lpv,
+            transfers,
+            nonlinear_reference(cfg, target),
+            cfg.period,
+        )))
+    }
+
+    /// What the plant's input is for this controller's output.
+    pub fn input(&self) -> Input {
+        match self {
+            NonlinearController::Decoupled(_) => Input::MotorTorque,
+            NonlinearController::Fl(_) => Input::LinkTorque,
+        }
+    }
+}
+
+impl<R: crate::ElasticDynamics<2>> Controller<2> for NonlinearController<R> {
+    fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], String> {
+        match self {
+            NonlinearController::Decoupled(c) => c.control(t, x),
+            NonlinearController::Fl(c) => c.control(t, x),
+        }
+    }
+}
+
 /// The system whose tuned q loops a decoupled nonlinear controller runs, and its LPV kind.
 pub fn decoupled_controller(name: &str) -> (System, Option<Kind>) {
     match name {
@@ -331,60 +416,23 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
         for (k, &target) in cfg.targets.iter().enumerate() {
             progress("nonlinear experiment", done, total);
             done += 1;
-            let reference = Steps {
-                at: [cfg.nonlinear_step, f64::INFINITY],
-                to: [target, 0.0],
-            };
+            let reference = nonlinear_reference(cfg, target);
             let sc = sim_config(cfg, cfg.nonlinear_duration);
             let fail = |e: String| format!("nonlinear experiment, {}, target {target}: {e}", controller_title(name));
-            let (log, cost) = if name == "fl" {
-                plant.input = Input::LinkTorque;
-                let make = || -> Result<FeedbackLinearization<R, Step<2>, 2>, String> {
-                    let mut fl = FeedbackLinearization::new(
-                        Law::Ejm,
-                        &cfg.fl_poles,
-                        Step {
-                            from: [0.0; 2],
-                            to: [target, 0.0],
-                            t0: cfg.nonlinear_step,
-                        },
-                    )?;
-                    fl.friction_feedforward = true;
-                    Ok(fl)
-                };
-                let mut c = make().map_err(fail)?;
-                let log = match simulate(&plant, State::zeros(), &mut c, &sc) {
-                    Ok(log) => log,
-                    Err(e) => {
-                        out.failures.push(fail(e.to_string()));
-                        continue;
-                    }
-                };
-                let cost = if k == 0 {
-                    Some(cycle_cost(make, &log).map_err(fail)?)
-                } else {
-                    None
-                };
-                (log, cost)
+            let make = || NonlinearController::<R>::new(name, target, designs, transfers, cfg);
+            let mut c = make().map_err(fail)?;
+            plant.input = c.input();
+            let log = match simulate(&plant, State::zeros(), &mut c, &sc) {
+                Ok(log) => log,
+                Err(e) => {
+                    out.failures.push(fail(e.to_string()));
+                    continue;
+                }
+            };
+            let cost = if k == 0 {
+                Some(cycle_cost(make, &log).map_err(fail)?)
             } else {
-                plant.input = Input::MotorTorque;
-                let (system, lpv) = decoupled_controller(name);
-                let d = designs.get(Output::Q, system).ok_or("no q design")?;
-                let make = || DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period);
-                let mut c = make();
-                let log = match simulate(&plant, State::zeros(), &mut c, &sc) {
-                    Ok(log) => log,
-                    Err(e) => {
-                        out.failures.push(fail(e.to_string()));
-                        continue;
-                    }
-                };
-                let cost = if k == 0 {
-                    Some(cycle_cost(|| Ok(make()), &log)?)
-                } else {
-                    None
-                };
-                (log, cost)
+                None
             };
             if let Some(ns) = cost {
                 out.costs.push((name, ns));
