@@ -193,102 +193,22 @@ fn lpv_with_frozen_q_reproduces_lti_exactly() {
 }
 
 /// The exact step response (matrix exponential) of plant + decoupler, unit step on channel
-/// `ch`; returns (|y_direct|, |y_cross|) maxima over [0, t_end].
+/// `ch`; returns (|y_direct|, |y_cross|) maxima over [0, t_end]. The joined system and its
+/// exact sampling are the experiments' own (`experiment::join`, `Joined::sample`).
 fn exact_step(ss: &StateSpace, real: &Realization, ch: usize, t_end: f64) -> (f64, f64) {
-    let np = 8;
-    let blocks = real.blocks();
-    let orders: Vec<usize> = blocks.iter().map(|b| b.order()).collect();
-    let nd: usize = orders.iter().sum();
-    let n = np + nd;
-    let mut a = DMatrix::<f64>::zeros(n, n);
-    let mut b = DMatrix::<f64>::zeros(n, 2);
-    a.view_mut((0, 0), (np, np)).copy_from(&ss.a);
-    let mats: Vec<_> = blocks.iter().map(|s| s.matrices()).collect();
-    let offs: Vec<usize> = orders
-        .iter()
-        .scan(np, |o, k| {
-            let r = *o;
-            *o += k;
-            Some(r)
-        })
-        .collect();
-    // u = U_x x_d + U_c c: rows of the plant input in terms of decoupler states and c.
-    let mut ux = DMatrix::<f64>::zeros(2, n);
-    let mut uc = DMatrix::<f64>::zeros(2, 2);
-    // Inputs driving each block: for dynamic decouplers c_j; for inverted u_2 (d12) and u_1 (d21).
-    let inverted = matches!(real.design, Decoupler::Inverted { .. });
-    match real.design {
-        Decoupler::None => uc = DMatrix::identity(2, 2),
-        Decoupler::Constant(d) | Decoupler::Svd { pre: d, .. } => uc = DMatrix::from_fn(2, 2, |i, j| d[i][j]),
-        _ => {}
-    }
-    if !inverted {
-        for (e, (am, bm, cm, dm)) in mats.iter().enumerate() {
-            let (i, j) = (e / 2, e % 2);
-            let o = offs[e];
-            let k = orders[e];
-            a.view_mut((o, o), (k, k)).copy_from(am);
-            for r in 0..k {
-                b[(o + r, j)] += bm[r];
-            }
-            for r in 0..k {
-                ux[(i, o + r)] += cm[r];
-            }
-            uc[(i, j)] += dm;
-        }
-    } else {
-        // [1 d12; d21 1] u = c − [C1 x1; C2 x2].
-        let (d12, d21) = (mats[0].3, mats[1].3);
-        let linv = nalgebra::Matrix2::new(1.0, d12, d21, 1.0).try_inverse().unwrap();
-        let mut cx = DMatrix::<f64>::zeros(2, n);
-        for (e, m) in mats.iter().enumerate() {
-            for r in 0..orders[e] {
-                cx[(e, offs[e] + r)] = m.2[r];
-            }
-        }
-        let l = DMatrix::from_row_slice(2, 2, linv.as_slice()).transpose();
-        ux = -(&l * &cx);
-        uc = l.clone();
-        for (e, m) in mats.iter().enumerate() {
-            let (o, k) = (offs[e], orders[e]);
-            a.view_mut((o, o), (k, k)).copy_from(&m.0);
-            let drive = if e == 0 { 1 } else { 0 }; // d12 block is driven by u2, d21 by u1
-            for r in 0..k {
-                for col in 0..n {
-                    a[(o + r, col)] += m.1[r] * ux[(drive, col)];
-                }
-                for col in 0..2 {
-                    b[(o + r, col)] += m.1[r] * uc[(drive, col)];
-                }
-            }
-        }
-    }
-    let bp = &ss.b;
-    let ax = bp * &ux;
-    for r in 0..np {
-        for col in 0..n {
-            a[(r, col)] += ax[(r, col)];
-        }
-    }
-    let bc = bp * &uc;
-    for r in 0..np {
-        for col in 0..2 {
-            b[(r, col)] += bc[(r, col)];
-        }
-    }
-    // Augmented exponential for a constant input: d/dt [x; c] = [A B; 0 0] [x; c].
-    let mut aug = DMatrix::<f64>::zeros(n + 2, n + 2);
-    aug.view_mut((0, 0), (n, n)).copy_from(&a);
-    aug.view_mut((0, n), (n, 2)).copy_from(&b);
     let steps = 200;
-    let phi = (aug * (t_end / steps as f64)).exp();
-    let mut z = DVector::<f64>::zeros(n + 2);
-    z[n + ch] = 1.0;
+    let s = flexjoint_runtime::experiment::join(ss, real, flexjoint_runtime::linear::Output::Q)
+        .unwrap()
+        .sample(t_end / steps as f64);
+    let mut c = DVector::<f64>::zeros(2);
+    c[ch] = 1.0;
+    let mut x = DVector::<f64>::zeros(s.phi.nrows());
     let (mut direct, mut cross) = (0.0f64, 0.0f64);
     for _ in 0..steps {
-        z = &phi * &z;
-        direct = direct.max(z[ch].abs());
-        cross = cross.max(z[1 - ch].abs());
+        x = &s.phi * &x + &s.gamma * &c;
+        let y = &s.c * &x;
+        direct = direct.max(y[ch].abs());
+        cross = cross.max(y[1 - ch].abs());
     }
     (direct, cross)
 }
