@@ -6,17 +6,14 @@
 
 pub mod dynamics;
 pub mod emit;
-pub mod error;
 pub mod generate;
 pub mod lower;
-pub mod model;
 pub mod scaffold;
 pub mod solve;
 pub mod sym;
-pub mod table;
 pub mod transfer;
-pub mod urdf;
 
-pub use error::{ErrorKind, ModelError};
-pub use model::{Body, Joint, JointKind, Pose, RobotModel, builtin_descriptions_dir, resolve_robot};
-pub use table::Transmission;
+pub use flexjoint_model::{
+    Body, ErrorKind, Joint, JointKind, ModelError, ModelWarning, Pose, RobotModel, Transmission,
+    builtin_descriptions_dir, error, model, resolve_robot, table, urdf,
+};

@@ -1,7 +1,7 @@
 //! Composite-rigid-body algorithm, numeric, world frame: the joint-space inertia M(q).
 
 use crate::kinematics::{KinematicsData, forward_kinematics};
-use flexjoint_codegen::{JointKind, RobotModel};
+use flexjoint_model::{JointKind, RobotModel};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// Work space of [`crba`].

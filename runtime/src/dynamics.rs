@@ -4,8 +4,8 @@
 use crate::crba::{CrbaData, crba};
 use crate::kinematics::{KinematicsData, forward_kinematics};
 use crate::rnea::{RneaData, rnea};
-use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
+use flexjoint_model::RobotModel;
 use std::cell::RefCell;
 use std::marker::PhantomData;
 
@@ -130,7 +130,7 @@ impl<const N: usize> Drive<N> {
         if ts.len() != N {
             return Err(format!("robot '{}' has {} joints, expected {N}", model.name, ts.len()));
         }
-        let f = |g: &dyn Fn(&flexjoint_codegen::Transmission) -> f64| std::array::from_fn(|i| g(&ts[i]));
+        let f = |g: &dyn Fn(&flexjoint_model::Transmission) -> f64| std::array::from_fn(|i| g(&ts[i]));
         Ok(Drive {
             gear_ratio: f(&|t| t.gear_ratio),
             rotor_inertia: f(&|t| t.reflected_rotor_inertia()),

@@ -1,7 +1,7 @@
 //! Numeric forward kinematics in the world frame, the shared first pass of the
 //! reference algorithms (written independently of the symbolic derivation).
 
-use flexjoint_codegen::{JointKind, RobotModel};
+use flexjoint_model::{JointKind, RobotModel};
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
 /// World-frame kinematic state of every body (the "data" of a computation).

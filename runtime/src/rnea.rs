@@ -1,7 +1,7 @@
 //! Recursive Newton–Euler inverse dynamics, numeric, world frame: τ = M q̈ + C q̇ + g.
 
 use crate::kinematics::{KinematicsData, forward_kinematics};
-use flexjoint_codegen::{JointKind, RobotModel};
+use flexjoint_model::{JointKind, RobotModel};
 use nalgebra::Vector3;
 
 /// Work space of [`rnea`]; allocate once per model, reuse per call.

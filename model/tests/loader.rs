@@ -2,7 +2,7 @@
 //! every validation error with its message.
 
 use approx::assert_relative_eq;
-use flexjoint_codegen::{ErrorKind, JointKind, ModelError, RobotModel, builtin_descriptions_dir};
+use flexjoint_model::{ErrorKind, JointKind, ModelError, RobotModel, builtin_descriptions_dir};
 use std::path::Path;
 
 fn load(name: &str) -> RobotModel {
@@ -174,11 +174,7 @@ fn urdf_errors_name_file_item_and_value() {
     let cases: Vec<(String, &str)> = vec![
         (
             replace(r#"<mass value="1"/>"#, r#"<mass value="-2"/>"#),
-            "bad.urdf:4: link 'a': mass -2 kg",
-        ),
-        (
-            replace(r#"<mass value="1"/>"#, r#"<mass value="0"/>"#),
-            "link 'a': mass 0 kg",
+            "bad.urdf:4: link 'a': mass -2 kg is negative",
         ),
         (
             replace(r#"<mass value="1"/>"#, r#"<mass value="NaN"/>"#),
@@ -203,15 +199,6 @@ fn urdf_errors_name_file_item_and_value() {
         (
             replace(r#"ixx="0.1" ixy="0""#, r#"ixx="0.1" ixy="0.5""#),
             "inertia tensor is not positive semi-definite",
-        ),
-        (
-            replace(
-                r#"izz="0.1"/></inertial></link>
-  <joint name="j2""#,
-                r#"izz="0.3"/></inertial></link>
-  <joint name="j2""#,
-            ),
-            "link 'a': inertia tensor violates the triangle inequality",
         ),
         (
             replace(r#"<axis xyz="0 0 2"/>"#, r#"<axis xyz="0 0 0"/>"#),

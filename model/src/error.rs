@@ -44,14 +44,16 @@ pub enum ErrorKind {
     NoRoot,
     #[error("link `{0}` is not connected to the root (it lies on a cycle)")]
     Unreachable(String),
-    #[error("mass {0} kg: a link with <inertial> needs a positive mass")]
-    NonPositiveMass(f64),
-    #[error("inertia tensor is not positive semi-definite (principal moments {0:?})")]
-    InertiaNotPsd([f64; 3]),
+    #[error("mass {0} kg is negative")]
+    NegativeMass(f64),
     #[error(
-        "inertia tensor violates the triangle inequality (principal moments {0:?}: each must be at most the sum of the other two)"
+        "inertia tensor is not positive semi-definite (principal moments {0:?}; round-off below 1e-9 of the largest is accepted)"
     )]
-    InertiaTriangle([f64; 3]),
+    InertiaNotPsd([f64; 3]),
+    #[error("a second <{tag}> (the first is at line {first_line}): the URDF allows one")]
+    DuplicateElement { tag: String, first_line: u32 },
+    #[error("the URDF has no <link>")]
+    NoLinks,
     #[error("axis {0:?} has zero length")]
     ZeroAxis([f64; 3]),
     #[error("joint limits lower {lower} > upper {upper}")]
@@ -101,3 +103,59 @@ impl fmt::Display for ModelError {
 }
 
 impl std::error::Error for ModelError {}
+
+/// Something a description does that loads but deserves the user's attention.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WarningKind {
+    #[error(
+        "inertia tensor violates the triangle inequality by {excess:.2e} of the largest moment (principal moments {moments:?}); kept as given"
+    )]
+    InertiaTriangle { moments: [f64; 3], excess: f64 },
+}
+
+/// A warning located like a [`ModelError`]: file, line, item.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelWarning {
+    pub file: PathBuf,
+    pub line: Option<u32>,
+    pub item: String,
+    pub kind: WarningKind,
+}
+
+impl fmt::Display for ModelWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+        }
+        if !self.item.is_empty() {
+            write!(f, ": {}", self.item)?;
+        }
+        write!(f, ": {}", self.kind)
+    }
+}
+
+/// Line numbers of byte offsets; `\n`, `\r\n` and a lone `\r` each end a line.
+/// Built once per file, so locating every item of a large file stays linear.
+pub struct LineIndex {
+    starts: Vec<usize>,
+}
+
+impl LineIndex {
+    pub fn new(text: &str) -> Self {
+        let b = text.as_bytes();
+        let mut starts = vec![0];
+        for (k, &c) in b.iter().enumerate() {
+            let ends_line = c == b'\n' || (c == b'\r' && b.get(k + 1) != Some(&b'\n'));
+            if ends_line {
+                starts.push(k + 1);
+            }
+        }
+        LineIndex { starts }
+    }
+
+    /// 1-based line of the byte at `offset`.
+    pub fn line(&self, offset: usize) -> u32 {
+        u32::try_from(self.starts.partition_point(|&s| s <= offset)).unwrap_or(u32::MAX)
+    }
+}

@@ -4,7 +4,7 @@
 //! Joints are numbered depth-first from the root link, children in file order;
 //! fixed joints are merged away, so body `i` is the rigid body moved by joint `i`.
 
-use crate::error::{ErrorKind, ModelError};
+use crate::error::{ErrorKind, ModelError, ModelWarning, WarningKind};
 use crate::table::{self, Transmission};
 use crate::urdf::{self, RawInertial, RawOrigin, RawRobot};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
@@ -27,9 +27,11 @@ pub struct Pose {
 }
 
 /// cos and sin of a constant angle, exact (0, ±1) within 1e-9 rad of a multiple of π/2.
+/// Only for |k| ≤ 1e6 multiples: beyond that k·fl(π/2) is off by more than the tolerance
+/// and the snap would pick the wrong quadrant, so huge angles use libm's exact reduction.
 pub fn exact_cos_sin(angle: f64) -> (f64, f64) {
     let k = (angle / FRAC_PI_2).round();
-    if (angle - k * FRAC_PI_2).abs() < 1e-9 {
+    if k.abs() <= 1e6 && (angle - k * FRAC_PI_2).abs() < 1e-9 {
         match (k as i64).rem_euclid(4) {
             0 => (1.0, 0.0),
             1 => (0.0, 1.0),
@@ -109,13 +111,15 @@ impl Body {
         }
     }
 
-    /// Two bodies in one frame combined into one (parallel-axis theorem).
+    /// Two bodies in one frame combined into one (parallel-axis theorem). Massless parts
+    /// keep their rotational inertia (as Pinocchio does for a mass-0 inertial).
     pub fn merged(&self, other: &Body) -> Body {
         let mass = self.mass + other.mass;
-        if mass == 0.0 {
-            return Body::massless();
-        }
-        let com = (self.com * self.mass + other.com * other.mass) / mass;
+        let com = if mass > 0.0 {
+            (self.com * self.mass + other.com * other.mass) / mass
+        } else {
+            Vector3::zeros()
+        };
         let shift = |b: &Body| {
             let d = b.com - com;
             b.inertia + (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * b.mass
@@ -193,34 +197,59 @@ pub struct RobotModel {
     pub transmissions: Option<Vec<Transmission>>,
     /// Links fixed to the base; their mass carries no dynamics.
     pub ground_links: Vec<String>,
+    /// What loaded but deserves attention (the CLI prints these on stderr).
+    pub warnings: Vec<ModelWarning>,
 }
 
-fn check_inertial(file: &Path, link: &urdf::RawLink) -> Result<(), ModelError> {
-    let Some(i) = &link.inertial else { return Ok(()) };
+/// Relative tolerance of the inertia checks: vendor files carry round-off such as a
+/// principal moment of −2e-22 beside 3e-6.
+pub const INERTIA_TOLERANCE: f64 = 1e-9;
+
+/// Checks an `<inertial>`: mass ≥ 0 (0 is a massless frame link, as ROS exports them),
+/// inertia positive semi-definite up to [`INERTIA_TOLERANCE`] of its largest moment. A
+/// triangle-inequality violation is a warning: identified vendor inertias have them.
+fn check_inertial(file: &Path, link: &urdf::RawLink) -> Result<Option<ModelWarning>, ModelError> {
+    let Some(i) = &link.inertial else { return Ok(None) };
     let item = format!("link '{}'", link.name);
     let fail = |kind| Err(ModelError::new(file, Some(link.line), item.clone(), kind));
-    if i.mass <= 0.0 {
-        return fail(ErrorKind::NonPositiveMass(i.mass));
+    if i.mass < 0.0 {
+        return fail(ErrorKind::NegativeMass(i.mass));
     }
     let eig = SymmetricEigen::new(i.inertia).eigenvalues;
     let mut p = [eig[0], eig[1], eig[2]];
     p.sort_by(f64::total_cmp);
-    let tol = 1e-12 * p[2].abs().max(1e-12);
-    if p[0] < -tol {
+    let scale = p[0].abs().max(p[2].abs());
+    if p[0] < -INERTIA_TOLERANCE * scale {
         return fail(ErrorKind::InertiaNotPsd(p));
     }
-    if p[2] > p[0] + p[1] + tol {
-        return fail(ErrorKind::InertiaTriangle(p));
+    let excess = p[2] - (p[0] + p[1]);
+    if scale > 0.0 && excess > INERTIA_TOLERANCE * scale {
+        return Ok(Some(ModelWarning {
+            file: file.to_path_buf(),
+            line: Some(link.line),
+            item,
+            kind: WarningKind::InertiaTriangle {
+                moments: p,
+                excess: excess / scale,
+            },
+        }));
     }
-    Ok(())
+    Ok(None)
 }
 
 impl RobotModel {
-    /// Loads `DIR/robot.urdf` and, when present, `DIR/transmissions.toml`.
+    /// Loads `DIR/robot.urdf` and, when present, `DIR/transmissions.toml`. A table entry
+    /// that exists but cannot be read (a dangling or looping link, no permission) is an
+    /// error, never "no table".
     pub fn load_dir(dir: &Path) -> Result<Self, ModelError> {
         let urdf = dir.join(URDF_FILE);
         let table = dir.join(TABLE_FILE);
-        let mut model = Self::load(&urdf, table.exists().then_some(table.as_path()))?;
+        let has_table = match std::fs::symlink_metadata(&table) {
+            Ok(_) => true,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
+            Err(e) => return Err(ModelError::new(&table, None, "", ErrorKind::Io(e.to_string()))),
+        };
+        let mut model = Self::load(&urdf, has_table.then_some(table.as_path()))?;
         if let Some(name) = dir.file_name().and_then(|n| n.to_str()) {
             model.name = name.to_string();
         }
@@ -306,6 +335,10 @@ impl RobotModel {
 }
 
 fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
+    if raw.links.is_empty() {
+        return Err(ModelError::new(file, None, "", ErrorKind::NoLinks));
+    }
+    let mut warnings = Vec::new();
     let mut link_index: HashMap<&str, usize> = HashMap::new();
     for (k, l) in raw.links.iter().enumerate() {
         if link_index.insert(&l.name, k).is_some() {
@@ -316,7 +349,7 @@ fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
                 ErrorKind::Duplicate(l.name.clone()),
             ));
         }
-        check_inertial(file, l)?;
+        warnings.extend(check_inertial(file, l)?);
     }
     let mut joint_names: HashMap<&str, ()> = HashMap::new();
     let mut parent_joint_of: HashMap<usize, usize> = HashMap::new(); // child link -> joint
@@ -351,6 +384,11 @@ fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
         }
         parent_joint_of.insert(child, k);
     }
+    // Joints by parent link, in file order: the traversal below stays linear in the file.
+    let mut children_of: Vec<Vec<usize>> = vec![Vec::new(); raw.links.len()];
+    for (k, j) in raw.joints.iter().enumerate() {
+        children_of[link_index[j.parent.as_str()]].push(k);
+    }
     let roots: Vec<usize> = (0..raw.links.len())
         .filter(|k| !parent_joint_of.contains_key(k))
         .collect();
@@ -376,6 +414,7 @@ fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
         gravity: Vector3::from(DEFAULT_GRAVITY),
         transmissions: None,
         ground_links: Vec::new(),
+        warnings,
     };
     let mut visited = vec![false; raw.links.len()];
     // Depth-first pre-order, children in file order. A stack item is a link, the body it
@@ -414,9 +453,10 @@ fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
                 model.joints[b].links.push(l.name.clone());
             }
         }
-        let children = raw.joints.iter().filter(|j| link_index[j.parent.as_str()] == link);
-        let next: Vec<_> = children
-            .map(|j| {
+        let next: Vec<_> = children_of[link]
+            .iter()
+            .map(|&k| {
+                let j = &raw.joints[k];
                 let origin = pose.then(&Pose::from_origin(&j.origin));
                 (
                     link_index[j.child.as_str()],

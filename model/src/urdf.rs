@@ -3,8 +3,12 @@
 //! urdf-rs accepts `xyz="0 0 junk"`, NaN masses and unknown links and reports no
 //! positions, so flexjoint reads the XML itself with roxmltree and checks every
 //! number it uses; the tree-level checks are in [`crate::model`].
+//!
+//! Only elements in the `<robot>` element's own namespace are URDF (a `<gazebo:link>` is not);
+//! each of `<inertial>`, `<mass>`, `<inertia>`, `<origin>`, `<axis>`, `<limit>`, `<parent>`,
+//! `<child>` and `<mimic>` may appear once where it is read.
 
-use crate::error::{ErrorKind, ModelError};
+use crate::error::{ErrorKind, LineIndex, ModelError};
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;
 
@@ -61,14 +65,47 @@ pub struct RawRobot {
     pub joints: Vec<RawJoint>,
 }
 
+/// The largest magnitude accepted for a length, angle, mass, inertia or axis component.
+/// Beyond it the products of the dynamics (m·r², B·K², ...) overflow or lose all precision.
+pub const MAX_MAGNITUDE: f64 = 1e12;
+
 struct Reader<'a> {
     file: &'a Path,
-    doc: &'a roxmltree::Document<'a>,
+    lines: LineIndex,
+    namespace: Option<&'a str>,
 }
 
 impl<'a> Reader<'a> {
     fn line(&self, node: roxmltree::Node) -> u32 {
-        self.doc.text_pos_at(node.range().start).row
+        self.lines.line(node.range().start)
+    }
+
+    /// The one child element `<tag>` of `node`, if any; a second one is an error.
+    fn child(
+        &self,
+        node: roxmltree::Node<'a, 'a>,
+        tag: &str,
+        item: &str,
+    ) -> Result<Option<roxmltree::Node<'a, 'a>>, ModelError> {
+        let mut found = node
+            .children()
+            .filter(|c| self.is_urdf(*c) && c.tag_name().name() == tag);
+        let first = found.next();
+        if let (Some(f), Some(second)) = (first, found.next()) {
+            return Err(self.err(
+                second,
+                item,
+                ErrorKind::DuplicateElement {
+                    tag: tag.into(),
+                    first_line: self.line(f),
+                },
+            ));
+        }
+        Ok(first)
+    }
+
+    fn is_urdf(&self, node: roxmltree::Node) -> bool {
+        node.is_element() && node.tag_name().namespace() == self.namespace
     }
 
     fn err(&self, node: roxmltree::Node, item: &str, kind: ErrorKind) -> ModelError {
@@ -114,6 +151,12 @@ impl<'a> Reader<'a> {
             if !v.is_finite() {
                 return Err(bad(format!("`{word}` is not finite")));
             }
+            if v.abs() > self.max_magnitude(attr) {
+                return Err(bad(format!(
+                    "`{word}` exceeds the supported magnitude {:e}",
+                    self.max_magnitude(attr)
+                )));
+            }
             out[count] = v;
             count += 1;
         }
@@ -121,6 +164,14 @@ impl<'a> Reader<'a> {
             return Err(bad(format!("expected {N} number(s), found {count}")));
         }
         Ok(out)
+    }
+
+    /// Joint limits and efforts may be huge stand-ins for "none"; every other number is bounded.
+    fn max_magnitude(&self, attr: &str) -> f64 {
+        match attr {
+            "lower" | "upper" | "effort" | "velocity" => f64::MAX,
+            _ => MAX_MAGNITUDE,
+        }
     }
 
     fn number_attr(&self, node: roxmltree::Node<'a, 'a>, attr: &str, item: &str) -> Result<f64, ModelError> {
@@ -156,7 +207,7 @@ impl<'a> Reader<'a> {
     }
 
     fn origin(&self, parent: roxmltree::Node<'a, 'a>, item: &str) -> Result<RawOrigin, ModelError> {
-        match child(parent, "origin") {
+        match self.child(parent, "origin", item)? {
             None => Ok(RawOrigin::default()),
             Some(o) => Ok(RawOrigin {
                 xyz: self.vec3_attr(o, "xyz", item, [0.0; 3])?,
@@ -168,14 +219,16 @@ impl<'a> Reader<'a> {
     fn link(&self, node: roxmltree::Node<'a, 'a>) -> Result<RawLink, ModelError> {
         let name = self.required_attr(node, "name", "link")?.to_string();
         let item = format!("link '{name}'");
-        let inertial = match child(node, "inertial") {
+        let inertial = match self.child(node, "inertial", &item)? {
             None => None,
             Some(inode) => {
-                let mnode = child(inode, "mass")
+                let mnode = self
+                    .child(inode, "mass", &item)?
                     .ok_or_else(|| self.err(inode, &item, ErrorKind::Missing("<mass> in <inertial>".into())))?;
                 let mass = self.number_attr(mnode, "value", &item)?;
                 let origin = self.origin(inode, &item)?;
-                let inode_i = child(inode, "inertia")
+                let inode_i = self
+                    .child(inode, "inertia", &item)?
                     .ok_or_else(|| self.err(inode, &item, ErrorKind::Missing("<inertia> in <inertial>".into())))?;
                 let mut c = [0.0; 6];
                 for (k, a) in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"].iter().enumerate() {
@@ -197,17 +250,19 @@ impl<'a> Reader<'a> {
         let item = format!("joint '{name}'");
         let kind = self.required_attr(node, "type", &item)?.to_string();
         let link_of = |tag: &str| -> Result<String, ModelError> {
-            let n = child(node, tag).ok_or_else(|| self.err(node, &item, ErrorKind::Missing(format!("<{tag}>"))))?;
+            let n = self
+                .child(node, tag, &item)?
+                .ok_or_else(|| self.err(node, &item, ErrorKind::Missing(format!("<{tag}>"))))?;
             Ok(self.required_attr(n, "link", &item)?.to_string())
         };
         let parent = link_of("parent")?;
         let child_link = link_of("child")?;
         let origin = self.origin(node, &item)?;
-        let axis = match child(node, "axis") {
+        let axis = match self.child(node, "axis", &item)? {
             None => Vector3::new(1.0, 0.0, 0.0), // the URDF default
             Some(a) => self.vec3_attr(a, "xyz", &item, [1.0, 0.0, 0.0])?,
         };
-        let limit = match child(node, "limit") {
+        let limit = match self.child(node, "limit", &item)? {
             None => None,
             Some(l) if l.attribute("lower").is_none() && l.attribute("upper").is_none() => None,
             Some(l) => {
@@ -219,7 +274,9 @@ impl<'a> Reader<'a> {
                 Some((lower, upper))
             }
         };
-        let mimic = child(node, "mimic").map(|m| m.attribute("joint").unwrap_or("?").to_string());
+        let mimic = self
+            .child(node, "mimic", &item)?
+            .map(|m| m.attribute("joint").unwrap_or("?").to_string());
         Ok(RawJoint {
             name,
             line: self.line(node),
@@ -234,22 +291,29 @@ impl<'a> Reader<'a> {
     }
 }
 
-fn child<'a>(node: roxmltree::Node<'a, 'a>, tag: &str) -> Option<roxmltree::Node<'a, 'a>> {
-    node.children().find(|c| c.is_element() && c.tag_name().name() == tag)
-}
-
 /// Reads the links and joints of a URDF document (no tree checks yet).
 pub fn parse(file: &Path, text: &str) -> Result<RawRobot, ModelError> {
+    // XML normalizes `\r\n` and a lone `\r` to `\n` before parsing (XML 1.0, 2.11); doing it
+    // first keeps roxmltree's error rows and our line numbers right for old Mac line endings.
+    let text: std::borrow::Cow<str> = if text.contains('\r') {
+        text.replace("\r\n", "\n").replace('\r', "\n").into()
+    } else {
+        text.into()
+    };
     let opts = roxmltree::ParsingOptions {
         allow_dtd: true,
         ..Default::default()
     };
-    let doc = roxmltree::Document::parse_with_options(text, opts).map_err(|e| {
+    let doc = roxmltree::Document::parse_with_options(&text, opts).map_err(|e| {
         let pos = e.pos();
         ModelError::new(file, Some(pos.row), "", ErrorKind::Xml(e.to_string()))
     })?;
-    let r = Reader { file, doc: &doc };
     let root = doc.root_element();
+    let r = Reader {
+        file,
+        lines: LineIndex::new(&text),
+        namespace: root.tag_name().namespace(),
+    };
     if root.tag_name().name() != "robot" {
         return Err(r.err(
             root,
@@ -260,7 +324,7 @@ pub fn parse(file: &Path, text: &str) -> Result<RawRobot, ModelError> {
     let name = root.attribute("name").unwrap_or("robot").to_string();
     let mut links = Vec::new();
     let mut joints = Vec::new();
-    for node in root.children().filter(|n| n.is_element()) {
+    for node in root.children().filter(|n| r.is_urdf(*n)) {
         match node.tag_name().name() {
             "link" => links.push(r.link(node)?),
             "joint" => joints.push(r.joint(node)?),

@@ -1,7 +1,8 @@
 //! The transmission table (`transmissions.toml`): gears, elasticity, damping and
 //! friction per movable joint, in the units of SPEC-NOTES section 1.
 
-use crate::error::{ErrorKind, ModelError};
+use crate::error::{ErrorKind, LineIndex, ModelError};
+use crate::urdf::MAX_MAGNITUDE;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -71,11 +72,6 @@ pub struct Table {
     pub entries: Vec<(String, u32, Transmission)>,
 }
 
-fn line_of(text: &str, byte: usize) -> u32 {
-    let end = byte.min(text.len());
-    text.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count() as u32 + 1
-}
-
 #[derive(Clone, Copy)]
 enum Rule {
     Positive,
@@ -84,22 +80,37 @@ enum Rule {
 
 /// Parses and checks a transmission table.
 pub fn parse(file: &Path, text: &str) -> Result<Table, ModelError> {
+    let lines = LineIndex::new(text);
+    let line_of = |byte: usize| lines.line(byte);
     let raw: RawTable = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| line_of(text, s.start));
-        ModelError::new(file, line, "", ErrorKind::Toml(e.message().to_string()))
+        let line = e.span().map(|s| line_of(s.start));
+        let mut message = e.message().to_string();
+        // The parser's duplicate-key message does not say which key; its span does.
+        if let Some(key) = e.span().and_then(|s| text.get(s)).map(str::trim)
+            && message.contains("duplicate")
+            && !key.is_empty()
+            && !message.contains(key)
+        {
+            message = format!("{message}: `{key}`");
+        }
+        ModelError::new(file, line, "", ErrorKind::Toml(message))
     })?;
     let gravity = match raw.gravity {
         None => None,
         Some(g) => {
-            if let Some(v) = g.get_ref().iter().find(|v| !v.is_finite()) {
+            if let Some(v) = g
+                .get_ref()
+                .iter()
+                .find(|v| !(v.is_finite() && v.abs() <= MAX_MAGNITUDE))
+            {
                 return Err(ModelError::new(
                     file,
-                    Some(line_of(text, g.span().start)),
+                    Some(line_of(g.span().start)),
                     "gravity",
                     ErrorKind::BadParameter {
                         field: "gravity".into(),
                         value: *v,
-                        reason: "must be finite".into(),
+                        reason: format!("must be finite, at most {MAX_MAGNITUDE:e} in magnitude"),
                     },
                 ));
             }
@@ -113,6 +124,8 @@ pub fn parse(file: &Path, text: &str) -> Result<Table, ModelError> {
             let value = *v.get_ref();
             let reason = if !value.is_finite() {
                 Some("must be finite")
+            } else if value.abs() > MAX_MAGNITUDE {
+                Some("exceeds the supported magnitude 1e12 (the reflected quantities would overflow)")
             } else {
                 match rule {
                     Rule::Positive if value <= 0.0 => Some("must be positive"),
@@ -124,7 +137,7 @@ pub fn parse(file: &Path, text: &str) -> Result<Table, ModelError> {
                 None => Ok(value),
                 Some(r) => Err(ModelError::new(
                     file,
-                    Some(line_of(text, v.span().start)),
+                    Some(line_of(v.span().start)),
                     item.clone(),
                     ErrorKind::BadParameter {
                         field: field.into(),
@@ -146,7 +159,7 @@ pub fn parse(file: &Path, text: &str) -> Result<Table, ModelError> {
             friction_max: check("friction_max", &e.friction_max, NonNegative)?,
             friction_speed: check("friction_speed", &e.friction_speed, Positive)?,
         };
-        let line = line_of(text, name.span().start);
+        let line = line_of(name.span().start);
         entries.push((name.into_inner(), line, t));
     }
     Ok(Table { gravity, entries })
