@@ -2,6 +2,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use flexjoint_codegen::{RobotModel, resolve_robot};
+use crate::CliError;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -15,9 +16,17 @@ pub struct Cli {
     pub command: Command,
 }
 
-/// Loads `--robot`: a description folder or a built-in robot's name.
-pub fn load_robot(name: &str) -> Result<RobotModel, String> {
-    RobotModel::load_dir(&resolve_robot(name)?).map_err(|e| e.to_string())
+/// Loads `--robot`: a description folder or a built-in robot's name. The model's warnings
+/// go to stderr.
+pub fn load_robot(name: &str) -> Result<RobotModel, CliError> {
+    Ok(warn(RobotModel::load_dir(&resolve_robot(name)?)?))
+}
+
+fn warn(m: RobotModel) -> RobotModel {
+    for w in &m.warnings {
+        crate::console::note(&format!("warning: {w}"));
+    }
+    m
 }
 
 /// Which robot: a description folder, a built-in name, or a bare URDF.
@@ -33,11 +42,11 @@ pub struct RobotArg {
 }
 
 impl RobotArg {
-    pub fn load(&self) -> Result<RobotModel, String> {
+    pub fn load(&self) -> Result<RobotModel, CliError> {
         match (&self.robot, &self.urdf) {
             (Some(r), _) => load_robot(r),
-            (None, Some(u)) => RobotModel::load(u, None).map_err(|e| e.to_string()),
-            (None, None) => Err("give --robot or --urdf".into()),
+            (None, Some(u)) => Ok(warn(RobotModel::load(u, None)?)),
+            (None, None) => Err(CliError::Message("give --robot or --urdf".into())),
         }
     }
 }

@@ -1,12 +1,12 @@
 //! `flexjoint fl` (one law evaluation) and `flexjoint simulate` (a closed loop to CSV).
 
-use flexjoint_cli::numbers;
+use flexjoint_cli::{CliError, numbers};
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::{FeedbackLinearization, Law, MotorPd};
 use flexjoint_runtime::dynamics::{Drive, Generated};
 use flexjoint_runtime::plant::{Model, Plant, State};
-use flexjoint_runtime::sim::{Integrator, SimConfig, simulate};
+use flexjoint_runtime::sim::{CsvRecorder, Integrator, RunError, SimConfig, simulate_into};
 use flexjoint_runtime::trajectory::{PointToPoint, Reference, Step, SumOfSines};
 use serde_json::json;
 
@@ -41,7 +41,7 @@ fn vector<const N: usize>(flag: &str, v: &Option<String>, default: [f64; N]) -> 
     }
 }
 
-fn fl_run<R: ElasticDynamics<N>, const N: usize>(a: &FlArgs) -> Result<serde_json::Value, String> {
+fn fl_run<R: ElasticDynamics<N>, const N: usize>(a: &FlArgs) -> Result<serde_json::Value, CliError> {
     let law = Law::parse(&a.law)?;
     let q = vector::<N>("--q", &Some(a.q.clone()), [0.0; N])?;
     let x = State {
@@ -52,7 +52,17 @@ fn fl_run<R: ElasticDynamics<N>, const N: usize>(a: &FlArgs) -> Result<serde_jso
     };
     let v = vector::<N>("--v", &Some(a.v.clone()), [0.0; N])?;
     let out = law.torque::<R, N>(&x, |_, _| v, false).map_err(|e| e.to_string())?;
-    Ok(json!({"tau": out.tau.to_vec(), "qdd": out.qdd.to_vec(), "q3": out.q3.to_vec()}))
+    let v = json!({"tau": out.tau.to_vec(), "qdd": out.qdd.to_vec(), "q3": out.q3.to_vec()});
+    let inputs = format!(
+        "--q {} --qd {} --theta {} --thetad {} --v {}",
+        a.q,
+        a.qd.as_deref().unwrap_or("0"),
+        a.theta.as_deref().unwrap_or("q"),
+        a.thetad.as_deref().unwrap_or("0"),
+        a.v
+    );
+    flexjoint_cli::reject_non_finite(&v, &inputs)?;
+    Ok(v)
 }
 
 fn reference<const N: usize>(a: &SimArgs, start: [f64; N]) -> Result<Box<dyn Reference<N>>, String> {
@@ -84,18 +94,20 @@ impl<const N: usize> Reference<N> for Boxed<N> {
     }
 }
 
-fn sim_run<R: ElasticDynamics<N>, const N: usize>(a: &SimArgs) -> Result<String, String> {
+fn sim_run<R: ElasticDynamics<N>, const N: usize>(
+    (a, out): (&SimArgs, &mut dyn std::io::Write),
+) -> Result<usize, CliError> {
     let model = Model::parse(&a.plant)?;
     let plant = Plant::new(Generated::<R>::new(), Drive::of::<R>(), model);
     let x0 = State::<N>::zeros();
     let refr = Boxed(reference::<N>(a, x0.q)?);
     if !(a.rate > 0.0 && a.rate.is_finite()) {
-        return Err(format!("--rate {} Hz: must be positive", a.rate));
+        return Err(format!("--rate {} Hz: must be positive", a.rate).into());
     }
     let integrator = match a.integrator.as_str() {
         "rk4" => Integrator::Rk4 { substeps: 4 },
         "dopri45" => Integrator::Dopri45(Default::default()),
-        other => return Err(format!("unknown integrator '{other}' (rk4, dopri45)")),
+        other => return Err(format!("unknown integrator '{other}' (rk4, dopri45)").into()),
     };
     let cfg = SimConfig {
         t_end: a.t_end,
@@ -103,7 +115,8 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(a: &SimArgs) -> Result<String,
         integrator,
         ..SimConfig::default()
     };
-    let log = match a.controller.as_str() {
+    let mut rec = CsvRecorder::new::<N>(out).map_err(|e| format!("writing the log: {e}"))?;
+    let run = match a.controller.as_str() {
         "fl" => {
             let law = match &a.law {
                 Some(l) => Law::parse(l)?,
@@ -113,7 +126,9 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(a: &SimArgs) -> Result<String,
                     Model::RelativeDamped => Law::RelativeDamped,
                     Model::Industrial => Law::Ejm,
                     Model::Rigid => {
-                        return Err("feedback linearization needs an elastic plant; use --controller pd".into());
+                        return Err(CliError::Message(
+                            "feedback linearization needs an elastic plant; use --controller pd".into(),
+                        ));
                     }
                 },
             };
@@ -123,7 +138,7 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(a: &SimArgs) -> Result<String,
                 None => vec![-30.0; r],
             };
             let mut c = FeedbackLinearization::<R, _, N>::new(law, &poles, refr)?;
-            simulate(&plant, x0, &mut c, &cfg).map_err(|e| e.to_string())?
+            simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
         }
         "pd" => {
             let kp = vector::<N>("--kp", &a.kp, R::STIFFNESS.map(|k| 0.05 * k))?;
@@ -137,11 +152,15 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(a: &SimArgs) -> Result<String,
                 kd,
                 reference: refr,
             };
-            simulate(&plant, x0, &mut c, &cfg).map_err(|e| e.to_string())?
+            simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
         }
-        other => return Err(format!("unknown controller '{other}' (fl, pd)")),
+        other => return Err(format!("unknown controller '{other}' (fl, pd)").into()),
     };
-    Ok(log.to_csv())
+    match run {
+        Ok(()) => Ok(rec.rows),
+        Err(RunError::Sim(e)) => Err(e.to_string().into()),
+        Err(RunError::Record(e)) => Err(format!("writing the log: {e}").into()),
+    }
 }
 
 macro_rules! dispatch {
@@ -157,17 +176,18 @@ macro_rules! dispatch {
             };
         }
         flexjoint_generated::for_each_builtin_robot!(one);
-        Err(format!(
+        Err(CliError::Message(format!(
             "robot '{}' has no built-in generated code: add its folder to robot-descriptions/ and rebuild",
             model.name
-        ))
+        )))
     }};
 }
 
-pub fn fl(model: &RobotModel, a: &FlArgs) -> Result<serde_json::Value, String> {
+pub fn fl(model: &RobotModel, a: &FlArgs) -> Result<serde_json::Value, CliError> {
     dispatch!(model, fl_run, a)
 }
 
-pub fn sim(model: &RobotModel, a: &SimArgs) -> Result<String, String> {
-    dispatch!(model, sim_run, a)
+/// Runs the closed loop and streams its log as CSV into `out`; returns the number of samples.
+pub fn sim(model: &RobotModel, a: &SimArgs, out: &mut dyn std::io::Write) -> Result<usize, CliError> {
+    dispatch!(model, sim_run, (a, out))
 }

@@ -1,7 +1,46 @@
-//! Library part of the `flexjoint` command (shared with its fuzz targets).
+//! Library part of the `flexjoint` command (shared with its fuzz targets and tests).
+
+// Model errors carry file, line, item and value; they are cold and rare.
+#![allow(clippy::result_large_err)]
 
 pub mod args;
+pub mod console;
 pub mod numbers;
+pub mod output;
+
+/// Why a command failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error(transparent)]
+    Model(#[from] flexjoint_codegen::ModelError),
+    #[error(transparent)]
+    Output(#[from] output::OutputError),
+    #[error("stdout: {0}")]
+    Stdout(std::io::Error),
+    /// The reader of stdout went away: not an error to report, the command just stops.
+    #[error("stdout is closed")]
+    BrokenPipe,
+    #[error("{at} is not finite (±∞ or NaN): the result overflows f64 arithmetic at {inputs}")]
+    NonFinite { at: String, inputs: String },
+    #[error("{0}")]
+    Message(String),
+}
+
+impl From<String> for CliError {
+    fn from(s: String) -> Self {
+        CliError::Message(s)
+    }
+}
+
+impl CliError {
+    pub fn from_stdout(e: std::io::Error) -> Self {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            CliError::BrokenPipe
+        } else {
+            CliError::Stdout(e)
+        }
+    }
+}
 
 /// Built-in generated code must have been generated from this very description.
 pub fn check_current(model: &flexjoint_codegen::RobotModel, generated_fingerprint: u64) -> Result<(), String> {
@@ -12,5 +51,41 @@ pub fn check_current(model: &flexjoint_codegen::RobotModel, generated_fingerprin
             "the built-in generated code of '{}' was made from another version of this description; rebuild, or use --backend symbolic where offered",
             model.name
         ))
+    }
+}
+
+/// Refuses a JSON result holding a non-finite number. serde_json turns ±∞ and NaN into
+/// `null`, so a `null` inside a numeric array is one; a whole quantity that is `null`
+/// (not computed by a backend) is not. `inputs` names what was given, for the message.
+pub fn reject_non_finite(v: &serde_json::Value, inputs: &str) -> Result<(), CliError> {
+    fn walk(v: &serde_json::Value, path: &mut String, inside_array: bool) -> Option<String> {
+        match v {
+            serde_json::Value::Null if inside_array => Some(path.clone()),
+            serde_json::Value::Array(items) => items.iter().enumerate().find_map(|(k, x)| {
+                let len = path.len();
+                path.push_str(&format!("[{k}]"));
+                let found = walk(x, path, true);
+                path.truncate(len);
+                found
+            }),
+            serde_json::Value::Object(map) => map.iter().find_map(|(key, x)| {
+                let len = path.len();
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(key);
+                let found = walk(x, path, inside_array);
+                path.truncate(len);
+                found
+            }),
+            _ => None,
+        }
+    }
+    match walk(v, &mut String::new(), false) {
+        None => Ok(()),
+        Some(at) => Err(CliError::NonFinite {
+            at,
+            inputs: inputs.to_string(),
+        }),
     }
 }

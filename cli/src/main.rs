@@ -2,7 +2,9 @@
 
 use clap::Parser;
 use flexjoint_cli::args::{Cli, Command, load_robot};
-use flexjoint_cli::numbers;
+use flexjoint_cli::console::{self, note};
+use flexjoint_cli::output::{self, AtomicFile, OutputDir};
+use flexjoint_cli::{CliError, numbers};
 use std::process::ExitCode;
 
 mod analysis;
@@ -12,12 +14,18 @@ mod eval;
 mod fl;
 mod study;
 
-mod output;
-
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Check { robot } => robot.load().map(|m| print!("{}", check::summary(&m))),
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            // Help and version go to stdout, usage errors to stderr; neither may panic.
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    output::install_interrupt_cleanup();
+    let result: Result<(), CliError> = match cli.command {
+        Command::Check { robot } => robot.load().and_then(|m| console::print(&check::summary(&m))),
         Command::Generate {
             robot,
             out,
@@ -31,7 +39,7 @@ fn main() -> ExitCode {
             qdd,
             q3,
             backend,
-        } => (|| {
+        } => (|| -> Result<(), CliError> {
             let model = robot.load()?;
             let n = model.dof();
             let vec = |name: &str, v: &Option<String>| match v {
@@ -53,8 +61,13 @@ fn main() -> ExitCode {
                 }
             });
             let v = eval::run(&model, &backend, &state)?;
-            println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
-            Ok(())
+            let inputs = [("--q", Some(&q)), ("--qd", qd.as_ref()), ("--qdd", qdd.as_ref()), ("--q3", q3.as_ref())]
+                .iter()
+                .filter_map(|(f, v)| v.map(|v| format!("{f} {v}")))
+                .collect::<Vec<_>>()
+                .join(" ");
+            flexjoint_cli::reject_non_finite(&v, &inputs)?;
+            console::print(&format!("{}\n", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?))
         })(),
         Command::Fl {
             robot,
@@ -64,7 +77,7 @@ fn main() -> ExitCode {
             theta,
             thetad,
             v,
-        } => (|| {
+        } => (|| -> Result<(), CliError> {
             let model = load_robot(&robot)?;
             let out = fl::fl(
                 &model,
@@ -77,8 +90,7 @@ fn main() -> ExitCode {
                     v,
                 },
             )?;
-            println!("{out}");
-            Ok(())
+            console::print(&format!("{out}\n"))
         })(),
         Command::Tf {
             robot,
@@ -86,7 +98,7 @@ fn main() -> ExitCode {
             pair,
             output,
             omega,
-        } => (|| {
+        } => (|| -> Result<(), CliError> {
             let model = load_robot(&robot)?;
             let tf = analysis::transfer(
                 &model,
@@ -101,8 +113,9 @@ fn main() -> ExitCode {
                     numbers::list("--omega", t, n)?
                 }
             };
-            println!("{}", analysis::tf_json(&tf, &omegas));
-            Ok(())
+            let v = analysis::tf_json(&tf, &omegas);
+            flexjoint_cli::reject_non_finite(&v, &format!("--q0 {q0} --omega {}", omega.as_deref().unwrap_or("")))?;
+            console::print(&format!("{v}\n"))
         })(),
         Command::Analyze {
             robot,
@@ -114,7 +127,7 @@ fn main() -> ExitCode {
             omega_max,
             points,
             csv,
-        } => (|| {
+        } => (|| -> Result<(), CliError> {
             let model = load_robot(&robot)?;
             let tf = analysis::transfer(
                 &model,
@@ -122,14 +135,11 @@ fn main() -> ExitCode {
                 pair.as_deref(),
                 flexjoint_runtime::linear::Output::parse(&output)?,
             )?;
-            print!(
-                "{}",
-                analysis::analyze(&tf, &decoupler, omega_min, omega_max, points, csv)?
-            );
+            let mut text = analysis::analyze(&tf, &decoupler, omega_min, omega_max, points, csv)?;
             if !csv {
-                println!();
+                text.push('\n');
             }
-            Ok(())
+            console::print(&text)
         })(),
         Command::Study {
             robot,
@@ -138,18 +148,17 @@ fn main() -> ExitCode {
             quick,
             period,
         } => load_robot(&robot).and_then(|m| study::study(&m, &out, force, quick, period)),
-        Command::Bench { robot, json, seconds } => (|| {
+        Command::Bench { robot, json, seconds } => (|| -> Result<(), CliError> {
             let model = load_robot(&robot)?;
             if cfg!(debug_assertions) {
-                eprintln!("warning: a debug build; time with `cargo run --release -p flexjoint-cli -- bench ...`");
+                note("warning: a debug build; time with `cargo run --release -p flexjoint-cli -- bench ...`");
             }
             let v = bench::bench(&model, seconds)?;
             if json {
-                println!("{v}")
+                console::print(&format!("{v}\n"))
             } else {
-                print!("{}", bench::table(&v))
+                console::print(&bench::table(&v))
             }
-            Ok(())
         })(),
         Command::Simulate {
             robot,
@@ -167,11 +176,10 @@ fn main() -> ExitCode {
             integrator,
             out,
             force,
-        } => (|| {
+        } => (|| -> Result<(), CliError> {
             let model = load_robot(&robot)?;
-            if out.exists() && !force {
-                return Err(format!("{} exists; pass --force to replace it", out.display()));
-            }
+            // Checked (and the temporary created) before the run, so a refusal costs nothing.
+            let mut file = AtomicFile::create(&out, force)?;
             let args = fl::SimArgs {
                 plant,
                 controller,
@@ -186,23 +194,34 @@ fn main() -> ExitCode {
                 kd,
                 integrator,
             };
-            let csv = fl::sim(&model, &args)?;
-            output::write_new(&out, &csv, force)?;
-            eprintln!("wrote {} ({} samples)", out.display(), csv.lines().count() - 1);
+            let samples = {
+                let mut w = std::io::BufWriter::new(&mut file);
+                let n = fl::sim(&model, &args, &mut w)?;
+                std::io::Write::flush(&mut w).map_err(|e| CliError::Message(format!("{}: {e}", out.display())))?;
+                n
+            };
+            file.commit()?;
+            note(&format!("wrote {} ({samples} samples)", out.display()));
             Ok(())
         })(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(CliError::BrokenPipe) => ExitCode::from(141),
         Err(e) => {
-            eprintln!("error: {e}");
+            note(&format!("error: {e}"));
             ExitCode::FAILURE
         }
     }
 }
 
-fn generate(robot: &str, out: &std::path::Path, force: bool, support: Option<String>) -> Result<(), String> {
+fn generate(robot: &str, out: &std::path::Path, force: bool, support: Option<String>) -> Result<(), CliError> {
     let model = load_robot(robot)?;
+    let protect: Vec<&std::path::Path> = std::iter::once(&model.urdf_path)
+        .chain(&model.table_path)
+        .filter_map(|p| p.parent())
+        .collect();
+    let mut dir = OutputDir::create(out, force, &protect)?;
     let support = support.unwrap_or_else(|| {
         let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated");
         let p = p.canonicalize().unwrap_or(p);
@@ -211,15 +230,18 @@ fn generate(robot: &str, out: &std::path::Path, force: bool, support: Option<Str
     let t = std::time::Instant::now();
     let files = flexjoint_codegen::scaffold::standalone_crate(&model, &support)?;
     let seconds = t.elapsed().as_secs_f64();
-    flexjoint_codegen::scaffold::write_crate(out, &files, force)?;
+    for (rel, text) in &files {
+        dir.write(&rel.to_string_lossy(), text.as_bytes())?;
+    }
+    dir.commit()?;
     let lines = files
         .iter()
         .find(|(p, _)| p.ends_with("lib.rs"))
         .map_or(0, |(_, t)| t.lines().count());
-    eprintln!(
+    note(&format!(
         "wrote the crate for '{}' to {} (generated in {seconds:.3} s, src/lib.rs {lines} lines)",
         model.name,
         out.display()
-    );
+    ));
     Ok(())
 }

@@ -33,11 +33,14 @@ pub fn gershgorin(g: &DMatrix<C64>) -> (Vec<f64>, Vec<f64>) {
     (radii, ratios)
 }
 
+/// The most points a frequency grid may have (checked before anything is allocated).
+pub const MAX_GRID_POINTS: usize = 100_000;
+
 /// `points` log-spaced frequencies from `min` to `max` (rad/s).
 pub fn log_grid(min: f64, max: f64, points: usize) -> Result<Vec<f64>, String> {
-    if !(min > 0.0 && max > min && points >= 2) {
+    if !(min > 0.0 && max > min && max.is_finite() && (2..=MAX_GRID_POINTS).contains(&points)) {
         return Err(format!(
-            "frequency grid needs 0 < min < max and at least 2 points (got {min}, {max}, {points})"
+            "frequency grid needs finite 0 < min < max and 2 to {MAX_GRID_POINTS} points (got {min}, {max}, {points})"
         ));
     }
     Ok((0..points)

@@ -4,7 +4,7 @@
 use crate::dynamics::Dynamics;
 use crate::integrate::{IntegrationError, Tolerance, dopri45, rk4_step};
 use crate::plant::{Plant, PlantError, State};
-use std::fmt::Write;
+use std::io;
 
 /// A discrete-time controller: the plant input u (the plant's `Input`) at sample time t.
 pub trait Controller<const N: usize> {
@@ -57,27 +57,83 @@ pub struct Log<const N: usize> {
     pub tau: Vec<[f64; N]>,
 }
 
-impl<const N: usize> Log<N> {
-    /// CSV with header `t,q1..,qd1..,theta1..,thetad1..,tau1..` (1-based joints).
-    pub fn to_csv(&self) -> String {
-        let mut s = String::from("t");
+/// Receives every logged sample of a run, in time order.
+pub trait Recorder<const N: usize> {
+    type Error;
+    fn record(&mut self, t: f64, x: &State<N>, tau: &[f64; N]) -> Result<(), Self::Error>;
+}
+
+impl<const N: usize> Recorder<N> for Log<N> {
+    type Error = std::convert::Infallible;
+    fn record(&mut self, t: f64, x: &State<N>, tau: &[f64; N]) -> Result<(), Self::Error> {
+        self.t.push(t);
+        self.x.push(*x);
+        self.tau.push(*tau);
+        Ok(())
+    }
+}
+
+/// Streams samples as CSV, header `t,q1..,qd1..,theta1..,thetad1..,tau1..` (1-based joints):
+/// memory stays constant however long the run.
+pub struct CsvRecorder<W: io::Write> {
+    out: W,
+    pub rows: usize,
+}
+
+impl<W: io::Write> CsvRecorder<W> {
+    /// Writes the header.
+    pub fn new<const N: usize>(mut out: W) -> io::Result<Self> {
+        write!(out, "t")?;
         for name in ["q", "qd", "theta", "thetad", "tau"] {
             for i in 1..=N {
-                let _ = write!(s, ",{name}{i}");
+                write!(out, ",{name}{i}")?;
             }
         }
-        s.push('\n');
-        for ((t, x), tau) in self.t.iter().zip(&self.x).zip(&self.tau) {
-            let _ = write!(s, "{t}");
-            for v in [&x.q, &x.qd, &x.theta, &x.thetad, tau] {
-                for e in v {
-                    let _ = write!(s, ",{e}");
-                }
-            }
-            s.push('\n');
-        }
-        s
+        writeln!(out)?;
+        Ok(CsvRecorder { out, rows: 0 })
     }
+
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+}
+
+impl<W: io::Write, const N: usize> Recorder<N> for CsvRecorder<W> {
+    type Error = io::Error;
+    fn record(&mut self, t: f64, x: &State<N>, tau: &[f64; N]) -> io::Result<()> {
+        write!(self.out, "{t}")?;
+        for v in [&x.q, &x.qd, &x.theta, &x.thetad, tau] {
+            for e in v {
+                write!(self.out, ",{e}")?;
+            }
+        }
+        self.rows += 1;
+        writeln!(self.out)
+    }
+}
+
+impl<const N: usize> Log<N> {
+    /// The log as CSV text (the format of [`CsvRecorder`]).
+    pub fn to_csv(&self) -> String {
+        let mut rec = match CsvRecorder::new::<N>(Vec::new()) {
+            Ok(r) => r,
+            Err(_) => return String::new(), // writing to a Vec cannot fail
+        };
+        for ((t, x), tau) in self.t.iter().zip(&self.x).zip(&self.tau) {
+            let _ = rec.record(*t, x, tau);
+        }
+        String::from_utf8(rec.into_inner()).unwrap_or_default()
+    }
+}
+
+/// The most control periods one run may take (t_end / period): 1e8, a day at 1 kHz.
+pub const MAX_STEPS: f64 = 1e8;
+
+/// A run that failed: in the simulation, or in the recorder of its samples.
+#[derive(Debug)]
+pub enum RunError<E> {
+    Sim(SimError),
+    Record(E),
 }
 
 /// A failed run, located in time.
@@ -89,26 +145,47 @@ fn plant_msg(e: PlantError) -> String {
     }
 }
 
-/// Runs the closed loop from x0 over [0, t_end].
+/// Runs the closed loop from x0 over [0, t_end], keeping the log in memory.
 pub fn simulate<D: Dynamics<N>, const N: usize>(
     plant: &Plant<D, N>,
     x0: State<N>,
     controller: &mut impl Controller<N>,
     cfg: &SimConfig,
 ) -> Result<Log<N>, SimError> {
-    let err = |t: f64, message: String| SimError { time: t, message };
-    if !(cfg.period > 0.0 && cfg.t_end >= 0.0) {
+    let mut log = Log::default();
+    match simulate_into(plant, x0, controller, cfg, &mut log) {
+        Ok(()) => Ok(log),
+        Err(RunError::Sim(e)) => Err(e),
+        Err(RunError::Record(never)) => match never {},
+    }
+}
+
+/// Runs the closed loop from x0 over [0, t_end], handing each logged sample to `rec`.
+pub fn simulate_into<D: Dynamics<N>, R: Recorder<N>, const N: usize>(
+    plant: &Plant<D, N>,
+    x0: State<N>,
+    controller: &mut impl Controller<N>,
+    cfg: &SimConfig,
+    rec: &mut R,
+) -> Result<(), RunError<R::Error>> {
+    let err = |t: f64, message: String| RunError::Sim(SimError { time: t, message });
+    if !(cfg.period > 0.0 && cfg.period.is_finite() && cfg.t_end >= 0.0 && cfg.t_end.is_finite()) {
         return Err(err(
             0.0,
             format!("invalid timing: period {} s, t_end {} s", cfg.period, cfg.t_end),
         ));
     }
-    let steps = (cfg.t_end / cfg.period).round() as usize;
-    let mut log = Log {
-        t: Vec::with_capacity(steps + 1),
-        x: Vec::with_capacity(steps + 1),
-        tau: Vec::new(),
-    };
+    let steps = (cfg.t_end / cfg.period).round();
+    if steps > MAX_STEPS {
+        return Err(err(
+            0.0,
+            format!(
+                "t_end {} s at a period of {} s is {steps:e} control periods; at most {MAX_STEPS:e} per run",
+                cfg.t_end, cfg.period
+            ),
+        ));
+    }
+    let steps = steps as usize;
     let mut x = x0;
     let mut h = cfg.period;
     for k in 0..=steps {
@@ -127,9 +204,7 @@ pub fn simulate<D: Dynamics<N>, const N: usize>(
             ));
         }
         if k % cfg.log_every.max(1) == 0 {
-            log.t.push(t);
-            log.x.push(x);
-            log.tau.push(plant.link_torque(&u));
+            rec.record(t, &x, &plant.link_torque(&u)).map_err(RunError::Record)?;
         }
         if k == steps {
             break;
@@ -157,9 +232,9 @@ pub fn simulate<D: Dynamics<N>, const N: usize>(
             }
             Integrator::Dopri45(tol) => {
                 let mut f = |_t: f64, s: &State<N>| plant.derivative(s, &u).map_err(plant_msg);
-                dopri45(&mut f, &x, t, t + cfg.period, &mut h, &tol)?.0
+                dopri45(&mut f, &x, t, t + cfg.period, &mut h, &tol).map_err(RunError::Sim)?.0
             }
         };
     }
-    Ok(log)
+    Ok(())
 }

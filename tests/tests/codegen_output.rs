@@ -90,9 +90,16 @@ fn a_new_robot_folder_becomes_a_no_std_crate_that_matches_the_reference() {
         .unwrap();
     let files = scaffold::standalone_crate(&m, &format!("path = {:?}", support.display().to_string())).unwrap();
     let krate = tmp.path().join("my_arm_dynamics");
-    scaffold::write_crate(&krate, &files, false).unwrap();
+    let write = |force| -> Result<(), flexjoint_cli::output::OutputError> {
+        let mut dir = flexjoint_cli::output::OutputDir::create(&krate, force, &[])?;
+        for (rel, text) in &files {
+            dir.write(&rel.to_string_lossy(), text.as_bytes())?;
+        }
+        dir.commit()
+    };
+    write(false).unwrap();
     // A second write without force must refuse and keep the crate.
-    let err = scaffold::write_crate(&krate, &files, false).unwrap_err();
+    let err = write(false).unwrap_err().to_string();
     assert!(err.contains("is not empty; pass --force"), "{err}");
 
     // An example that prints M and g at a fixed state.

@@ -5,7 +5,9 @@ mod plots;
 mod report;
 mod tables;
 
-use crate::output::write_new;
+use flexjoint_cli::CliError;
+use flexjoint_cli::console;
+use flexjoint_cli::output::OutputDir;
 use flexjoint_codegen::RobotModel;
 use flexjoint_runtime::study::{self, StudyConfig, StudyResult};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -44,36 +46,9 @@ fn run_builtin(model: &RobotModel, cfg: &StudyConfig, progress: study::Progress<
     })
 }
 
-/// The output folder must be new or empty, unless `force` (checked before the study runs;
-/// nothing is created until it has succeeded, so a failed study leaves nothing behind).
-fn check_out(out: &Path, force: bool) -> Result<(), String> {
-    if out.exists() {
-        if !out.is_dir() {
-            return Err(format!("{} exists and is not a folder", out.display()));
-        }
-        let non_empty = std::fs::read_dir(out)
-            .map_err(|e| format!("{}: {e}", out.display()))?
-            .next()
-            .is_some();
-        if non_empty && !force {
-            return Err(format!(
-                "{} is not empty; pass --force to write into it (files of the same name are replaced)",
-                out.display()
-            ));
-        }
-    }
-    Ok(())
-}
-
-fn create_out(out: &Path) -> Result<(), String> {
-    for sub in ["tables", "figures"] {
-        let d = out.join(sub);
-        std::fs::create_dir_all(&d).map_err(|e| format!("{}: {e}", d.display()))?;
-    }
-    Ok(())
-}
-
-pub fn study(model: &RobotModel, out: &Path, force: bool, quick: bool, period: Option<f64>) -> Result<(), String> {
+/// Runs the study and writes it to `out` (see [`OutputDir`]: staged beside it, moved into
+/// place at the end, locked against a concurrent study).
+pub fn study(model: &RobotModel, out: &Path, force: bool, quick: bool, period: Option<f64>) -> Result<(), CliError> {
     let mut cfg = if quick {
         StudyConfig::quick()
     } else {
@@ -81,11 +56,15 @@ pub fn study(model: &RobotModel, out: &Path, force: bool, quick: bool, period: O
     };
     if let Some(p) = period {
         if !(p.is_finite() && p > 0.0 && p <= 0.1) {
-            return Err(format!("--period {p}: a control period in (0, 0.1] s"));
+            return Err(format!("--period {p}: a control period in (0, 0.1] s").into());
         }
         cfg.period = p;
     }
-    check_out(out, force)?;
+    let protect: Vec<&Path> = std::iter::once(&model.urdf_path)
+        .chain(&model.table_path)
+        .filter_map(|p| p.parent())
+        .collect();
+    let mut dir = OutputDir::create(out, force, &protect)?;
     let start = Instant::now();
     let bar = ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr());
     bar.set_style(
@@ -100,7 +79,6 @@ pub fn study(model: &RobotModel, out: &Path, force: bool, quick: bool, period: O
     };
     let result = run_builtin(model, &cfg, &mut progress)?;
     let compute = start.elapsed().as_secs_f64();
-    create_out(out)?;
     let tables = tables::all(&result, &cfg.targets);
     let figures = figures::all(&result);
     bar.set_message("figures");
@@ -109,40 +87,34 @@ pub fn study(model: &RobotModel, out: &Path, force: bool, quick: bool, period: O
     for (k, (section, f)) in figures.iter().enumerate() {
         bar.set_position(k as u64);
         let svg = plots::svg(f)?;
-        write_new(&out.join("figures").join(format!("{}.svg", f.name)), &svg, true)?;
-        // Through a temporary sibling and a rename, like every other file written (the name
-        // keeps its .png ending: the encoder is chosen by it).
-        let png = out.join("figures").join(format!("{}.png", f.name));
-        let tmp = out
-            .join("figures")
-            .join(format!(".{}.tmp-{}.png", f.name, std::process::id()));
-        plots::png(f, &tmp).inspect_err(|_| {
-            let _ = std::fs::remove_file(&tmp);
-        })?;
-        std::fs::rename(&tmp, &png).map_err(|e| format!("{}: {e}", png.display()))?;
+        dir.write(&format!("figures/{}.svg", f.name), svg.as_bytes())?;
+        // The PNG encoder writes by path: into the staging folder, like every other file.
+        plots::png(f, &dir.stage_path(&format!("figures/{}.png", f.name))?)?;
         svgs.push((*section, f.name.clone(), f.title.clone(), svg));
     }
     bar.finish_and_clear();
     for t in &tables {
-        write_new(&out.join("tables").join(format!("{}.csv", t.name)), &t.csv(), true)?;
+        dir.write(&format!("tables/{}.csv", t.name), t.csv().as_bytes())?;
     }
-    write_new(&out.join("metrics.csv"), &tables::metrics_csv(&result), true)?;
+    dir.write("metrics.csv", tables::metrics_csv(&result).as_bytes())?;
     let findings = report::findings(&result, &cfg);
     let total = start.elapsed().as_secs_f64();
     let html = report::html(model, &cfg, &result, &tables, &svgs, &findings, compute, total);
-    write_new(&out.join("report.html"), &html, true)?;
+    dir.write("report.html", html.as_bytes())?;
+    dir.commit()?;
+    let mut text = String::new();
     for t in &tables {
-        println!("{}", t.markdown());
+        text += &format!("{}\n", t.markdown());
     }
-    println!("**Findings**\n");
+    text += "**Findings**\n\n";
     for f in &findings {
-        println!("- {f}");
+        text += &format!("- {f}\n");
     }
-    println!(
-        "\nwrote {} ({} tables, {} figures as SVG and PNG, metrics.csv, report.html) in {total:.1} s",
+    text += &format!(
+        "\nwrote {} ({} tables, {} figures as SVG and PNG, metrics.csv, report.html) in {total:.1} s\n",
         out.display(),
         tables.len(),
         svgs.len()
     );
-    Ok(())
+    console::print(&text)
 }
