@@ -1,8 +1,8 @@
 //! The command line's grammar (clap), separate from its execution so that it can be fuzzed.
 
+use crate::CliError;
 use clap::{Args, Parser, Subcommand};
 use flexjoint_codegen::{RobotModel, resolve_robot};
-use crate::CliError;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -66,12 +66,17 @@ pub enum Command {
         /// Output folder (refused when not empty, unless --force).
         #[arg(long)]
         out: PathBuf,
-        /// Replace a non-empty output folder.
+        /// Write into a non-empty output folder: files flexjoint wrote there before are
+        /// replaced or removed, nothing else is touched.
         #[arg(long)]
         force: bool,
-        /// How the crate depends on flexjoint-generated (default: a path to this checkout).
+        /// How the crate depends on flexjoint-generated: a version (`0.1`) or an inline TOML
+        /// table body (`git = "…"`); default: a path to this checkout's generated/.
         #[arg(long)]
         support_dependency: Option<String>,
+        /// The package name (default `<robot>-dynamics`).
+        #[arg(long)]
+        name: Option<String>,
     },
     /// Evaluate M, g, C, Christoffel symbols, n and their time derivatives at one state (JSON).
     Eval {

@@ -1,5 +1,6 @@
 //! `flexjoint eval`: every rigid quantity at one state, as JSON, from one of three backends.
 
+use flexjoint_cli::CliError;
 use flexjoint_codegen::RobotModel;
 use flexjoint_codegen::dynamics::{RigidDynamics as Symbolic, joint_env};
 use flexjoint_generated::RigidDynamics;
@@ -51,14 +52,14 @@ fn try_generated(model: &RobotModel, s: &State) -> Result<Value, String> {
     ))
 }
 
-fn symbolic(model: &RobotModel, s: &State) -> Value {
-    let d = Symbolic::derive(model);
+fn symbolic(model: &RobotModel, s: &State) -> Result<Value, CliError> {
+    let d = Symbolic::derive(model)?;
     let n = d.dof;
     let orders: [&[f64]; 4] = [&s.q, &s.qd, &s.qdd, &s.q3];
     let env = joint_env(&orders);
     let p = &d.pool;
     let m2 = |m: &Vec<Vec<flexjoint_codegen::sym::Id>>| mat(m.iter().map(|r| p.eval(r, &env)));
-    json!({
+    Ok(json!({
         "M": m2(&d.mass_matrix),
         "g": p.eval(&d.gravity_torque, &env),
         "C": m2(&d.coriolis_matrix),
@@ -68,7 +69,7 @@ fn symbolic(model: &RobotModel, s: &State) -> Value {
         "M_ddot": m2(&d.mass_matrix_ddot),
         "n_dot": p.eval(&d.nonlinear_effects_dot, &env),
         "n_ddot": p.eval(&d.nonlinear_effects_ddot, &env),
-    })
+    }))
 }
 
 /// The numeric reference computes M (CRBA), g and n (RNEA); the other quantities are null.
@@ -87,12 +88,12 @@ fn numeric(model: &RobotModel, s: &State) -> Value {
     })
 }
 
-pub fn run(model: &RobotModel, backend: &str, s: &State) -> Result<Value, String> {
+pub fn run(model: &RobotModel, backend: &str, s: &State) -> Result<Value, CliError> {
     let mut v = match backend {
         "generated" => try_generated(model, s)?,
-        "symbolic" => symbolic(model, s),
+        "symbolic" => symbolic(model, s)?,
         "numeric" => numeric(model, s),
-        other => return Err(format!("unknown backend '{other}' (generated, symbolic, numeric)")),
+        other => return Err(format!("unknown backend '{other}' (generated, symbolic, numeric)").into()),
     };
     v["joints"] = json!(model.joint_names());
     Ok(v)

@@ -15,6 +15,8 @@ pub enum CliError {
     Model(#[from] flexjoint_codegen::ModelError),
     #[error(transparent)]
     Output(#[from] output::OutputError),
+    #[error(transparent)]
+    Derive(#[from] flexjoint_codegen::dynamics::DeriveError),
     #[error("stdout: {0}")]
     Stdout(std::io::Error),
     /// The reader of stdout went away: not an error to report, the command just stops.

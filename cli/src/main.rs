@@ -31,7 +31,8 @@ fn main() -> ExitCode {
             out,
             force,
             support_dependency,
-        } => generate(&robot, &out, force, support_dependency),
+            name,
+        } => generate(&robot, &out, force, support_dependency.as_deref(), name.as_deref()),
         Command::Eval {
             robot,
             q,
@@ -61,13 +62,21 @@ fn main() -> ExitCode {
                 }
             });
             let v = eval::run(&model, &backend, &state)?;
-            let inputs = [("--q", Some(&q)), ("--qd", qd.as_ref()), ("--qdd", qdd.as_ref()), ("--q3", q3.as_ref())]
-                .iter()
-                .filter_map(|(f, v)| v.map(|v| format!("{f} {v}")))
-                .collect::<Vec<_>>()
-                .join(" ");
+            let inputs = [
+                ("--q", Some(&q)),
+                ("--qd", qd.as_ref()),
+                ("--qdd", qdd.as_ref()),
+                ("--q3", q3.as_ref()),
+            ]
+            .iter()
+            .filter_map(|(f, v)| v.map(|v| format!("{f} {v}")))
+            .collect::<Vec<_>>()
+            .join(" ");
             flexjoint_cli::reject_non_finite(&v, &inputs)?;
-            console::print(&format!("{}\n", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?))
+            console::print(&format!(
+                "{}\n",
+                serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+            ))
         })(),
         Command::Fl {
             robot,
@@ -215,20 +224,29 @@ fn main() -> ExitCode {
     }
 }
 
-fn generate(robot: &str, out: &std::path::Path, force: bool, support: Option<String>) -> Result<(), CliError> {
+fn generate(
+    robot: &str,
+    out: &std::path::Path,
+    force: bool,
+    support: Option<&str>,
+    name: Option<&str>,
+) -> Result<(), CliError> {
+    use flexjoint_codegen::scaffold::Support;
+    let support = match support {
+        Some(text) => Support::parse(text)?,
+        None => {
+            let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated");
+            Support::Path(p.canonicalize().unwrap_or(p))
+        }
+    };
     let model = load_robot(robot)?;
     let protect: Vec<&std::path::Path> = std::iter::once(&model.urdf_path)
         .chain(&model.table_path)
         .filter_map(|p| p.parent())
         .collect();
     let mut dir = OutputDir::create(out, force, &protect)?;
-    let support = support.unwrap_or_else(|| {
-        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated");
-        let p = p.canonicalize().unwrap_or(p);
-        format!("path = {:?}", p.display().to_string())
-    });
     let t = std::time::Instant::now();
-    let files = flexjoint_codegen::scaffold::standalone_crate(&model, &support)?;
+    let files = flexjoint_codegen::scaffold::standalone_crate(&model, &support, name)?;
     let seconds = t.elapsed().as_secs_f64();
     for (rel, text) in &files {
         dir.write(&rel.to_string_lossy(), text.as_bytes())?;

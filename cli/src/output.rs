@@ -144,7 +144,9 @@ fn special_kind(_: &fs::FileType) -> &'static str {
 }
 
 fn parent_of(path: &Path) -> &Path {
-    path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
+    path.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
 }
 
 fn name_of(path: &Path) -> String {
@@ -231,9 +233,7 @@ impl AtomicFile {
         let dir = parent_of(dest);
         fs::create_dir_all(dir).map_err(io_err(dir))?;
         let prefix = format!(".{}.", name_of(dest));
-        let file = temp_builder(&prefix, 0o666)
-            .tempfile_in(dir)
-            .map_err(io_err(dir))?;
+        let file = temp_builder(&prefix, 0o666).tempfile_in(dir).map_err(io_err(dir))?;
         register(file.path());
         Ok(Sink::Temp {
             file,
@@ -260,8 +260,7 @@ impl AtomicFile {
                     if let Ok(m) = fs::metadata(&dest) {
                         let _ = fs::set_permissions(&tmp, m.permissions());
                     }
-                    file.persist(&dest)
-                        .map_err(|e| io_err(&self.target)(e.error))?;
+                    file.persist(&dest).map_err(|e| io_err(&self.target)(e.error))?;
                 } else {
                     file.persist_noclobber(&dest).map_err(|e| {
                         if e.error.kind() == io::ErrorKind::AlreadyExists {
@@ -500,7 +499,11 @@ impl OutputDir {
     /// Stages one file.
     pub fn write(&mut self, rel: &str, bytes: &[u8]) -> Result<(), OutputError> {
         let p = self.stage_path(rel)?;
-        let mut f = OpenOptions::new().write(true).create_new(true).open(&p).map_err(io_err(&p))?;
+        let mut f = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&p)
+            .map_err(io_err(&p))?;
         f.write_all(bytes).and_then(|()| f.sync_all()).map_err(io_err(&p))
     }
 

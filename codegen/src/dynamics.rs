@@ -129,6 +129,30 @@ fn transpose(m: &M3) -> M3 {
     t
 }
 
+/// Most joints the symbolic derivation accepts (the numeric backend has no such limit).
+pub const MAX_SYMBOLIC_JOINTS: usize = 24;
+
+/// Default [`DeriveOptions::max_terms`]: about 3 GB of expression store, far above what a
+/// 7-axis arm needs, far below what exhausts this 24 GB machine.
+pub const MAX_TERMS: usize = 40_000_000;
+
+/// Why a derivation was refused; checked before memory runs out, never after.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DeriveError {
+    #[error(
+        "robot '{robot}' has {joints} joints; the symbolic derivation supports at most {MAX_SYMBOLIC_JOINTS} (the numeric backend has no limit: eval --backend numeric)"
+    )]
+    TooManyJoints { robot: String, joints: usize },
+    #[error(
+        "robot '{robot}': the symbolic expressions exceed {limit} terms (a memory guard); the numeric backend has no limit (eval --backend numeric)"
+    )]
+    ExpressionBudget { robot: String, limit: usize },
+    #[error(
+        "robot '{robot}': a constant of the derived dynamics overflows f64 (±∞ or NaN); the description's magnitudes are too large"
+    )]
+    NonFinite { robot: String },
+}
+
 /// Options of the derivation.
 #[derive(Debug, Clone, Copy)]
 pub struct DeriveOptions {
@@ -136,6 +160,8 @@ pub struct DeriveOptions {
     pub time_derivatives: bool,
     /// Largest product of sums that is expanded (see [`Pool::expand_limit`]).
     pub expand_limit: usize,
+    /// Expression-store budget (see [`Pool::budget`]).
+    pub max_terms: usize,
 }
 
 impl Default for DeriveOptions {
@@ -143,19 +169,27 @@ impl Default for DeriveOptions {
         DeriveOptions {
             time_derivatives: true,
             expand_limit: 8,
+            max_terms: MAX_TERMS,
         }
     }
 }
 
 impl RigidDynamics {
-    pub fn derive(model: &RobotModel) -> Self {
+    pub fn derive(model: &RobotModel) -> Result<Self, DeriveError> {
         Self::derive_with(model, DeriveOptions::default())
     }
 
-    pub fn derive_with(model: &RobotModel, opts: DeriveOptions) -> Self {
+    pub fn derive_with(model: &RobotModel, opts: DeriveOptions) -> Result<Self, DeriveError> {
         let n = model.dof();
+        if n > MAX_SYMBOLIC_JOINTS {
+            return Err(DeriveError::TooManyJoints {
+                robot: model.name.clone(),
+                joints: n,
+            });
+        }
         let mut p = Pool::new();
         p.expand_limit = opts.expand_limit;
+        p.budget = opts.max_terms;
         let zero = p.zero();
 
         // Relative motion of each body: x_parent = r_rel · x_body + t_rel.
@@ -350,7 +384,18 @@ impl RigidDynamics {
                 .map(|&e| out.pool.time_derivative(e))
                 .collect();
         }
-        out
+        if out.pool.exceeded() {
+            return Err(DeriveError::ExpressionBudget {
+                robot: model.name.clone(),
+                limit: opts.max_terms,
+            });
+        }
+        if out.pool.non_finite() {
+            return Err(DeriveError::NonFinite {
+                robot: model.name.clone(),
+            });
+        }
+        Ok(out)
     }
 
     fn symmetric_time_derivative(&mut self, m: &[Vec<Id>]) -> Vec<Vec<Id>> {

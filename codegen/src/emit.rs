@@ -141,6 +141,16 @@ fn short_decimal(x: f64) -> String {
 }
 
 pub fn float(x: f64) -> TokenStream {
+    // The derivation refuses non-finite constants; should one get here, it stays valid Rust.
+    if x.is_nan() {
+        return quote!(f64::NAN);
+    } else if x.is_infinite() {
+        return if x > 0.0 {
+            quote!(f64::INFINITY)
+        } else {
+            quote!(f64::NEG_INFINITY)
+        };
+    }
     let lit = syn::LitFloat::new(&short_decimal(x.abs()), Span::call_site());
     if x < 0.0 || (x == 0.0 && x.is_sign_negative()) {
         quote!(-#lit)
@@ -497,7 +507,8 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
 }
 
 /// Formats an emitted file.
-pub fn format_file(tokens: TokenStream) -> String {
-    let file: syn::File = syn::parse2(tokens).expect("emitted code parses");
-    prettyplease::unparse(&file)
+pub fn format_file(tokens: TokenStream) -> Result<String, String> {
+    syn::parse2::<syn::File>(tokens)
+        .map(|file| prettyplease::unparse(&file))
+        .map_err(|e| format!("internal error: the emitted code does not parse ({e})"))
 }

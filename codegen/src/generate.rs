@@ -127,14 +127,15 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
     // but repeats shared factors (long for large ones): keep the cheaper of the two.
     let lowered = EXPAND_LIMITS
         .iter()
-        .map(|&expand_limit| {
+        .map(|&expand_limit| -> Result<_, String> {
             let d = RigidDynamics::derive_with(
                 model,
                 DeriveOptions {
                     expand_limit,
                     ..DeriveOptions::default()
                 },
-            );
+            )
+            .map_err(|e| e.to_string())?;
             let progs: Vec<(Quantity, Program)> = quantities(&d)
                 .into_iter()
                 .map(|q| {
@@ -143,8 +144,10 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
                 })
                 .collect();
             let flops: usize = progs.iter().map(|(_, p)| p.flops()).sum();
-            (flops, progs)
+            Ok((flops, progs))
         })
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
         .min_by_key(|(flops, _)| *flops)
         .map(|(_, progs)| progs)
         .ok_or("no expansion setting")?;
@@ -235,14 +238,14 @@ pub fn robots_file(models: &[RobotModel], opts: &EmitOptions) -> Result<String, 
         let n = emit::int(m.dof());
         entries.push(quote!($m!(#id, #n);));
     }
-    Ok(emit::format_file(quote! {
+    emit::format_file(quote! {
         #(#items)*
         /// Invokes `$m!(module, DOF)` for every built-in robot.
         #[macro_export]
         macro_rules! for_each_builtin_robot {
             ($m:ident) => { #(#entries)* };
         }
-    }))
+    })
 }
 
 /// A hash of everything in a model that the generated code depends on (not its paths):

@@ -9,33 +9,141 @@ const CARGO_TOML: &str = include_str!("../templates/Cargo.toml.tera");
 const LIB_RS: &str = include_str!("../templates/lib.rs.tera");
 const README: &str = include_str!("../templates/README.md.tera");
 
-/// Files of a standalone crate, relative path → contents.
-pub fn standalone_crate(model: &RobotModel, support_dependency: &str) -> Result<Vec<(PathBuf, String)>, String> {
+/// How the generated crate depends on `flexjoint-generated`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Support {
+    /// A local checkout's `generated/` folder.
+    Path(PathBuf),
+    /// A registry version requirement, such as `0.1`.
+    Version(String),
+    /// The body of an inline TOML table, such as `git = "…", branch = "main"`.
+    Inline(String),
+}
+
+impl Support {
+    /// Reads `--support-dependency`: a version requirement or an inline-table body.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let t = text.trim();
+        let version_like = !t.is_empty()
+            && t.chars()
+                .all(|c| c.is_ascii_alphanumeric() || ".^~=<>*, -+".contains(c));
+        if t.contains('=') && !t.starts_with(['=', '<', '>', '^', '~']) {
+            let probe = format!("dep = {{ {t} }}");
+            toml::from_str::<toml::Table>(&probe).map_err(|e| {
+                format!(
+                    "--support-dependency `{t}` is not the body of a TOML inline table: {}",
+                    e.message()
+                )
+            })?;
+            Ok(Support::Inline(t.to_string()))
+        } else if version_like {
+            Ok(Support::Version(t.to_string()))
+        } else {
+            Err(format!(
+                "--support-dependency `{t}`: give a version (0.1) or an inline table body (path = \"…\")"
+            ))
+        }
+    }
+
+    fn toml_body(&self) -> String {
+        match self {
+            Support::Path(p) => format!("path = {}", toml_string(&p.display().to_string())),
+            Support::Version(v) => format!("version = {}", toml_string(v)),
+            Support::Inline(t) => t.clone(),
+        }
+    }
+}
+
+/// A TOML basic string, quoted and escaped.
+fn toml_string(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}
+
+/// Text safe inside a line comment (`//!`, `#`) or a Markdown line: control characters and
+/// line separators are written as escapes, so a name cannot start a new line of code.
+pub fn one_line(s: &str) -> String {
+    s.chars()
+        .flat_map(|c| {
+            if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}' | '\u{85}') {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect()
+}
+
+/// The package name: `--name`, else `<robot>-dynamics` (underscores as dashes). Cargo's rules
+/// plus a Rust library name: an ASCII letter first, then letters, digits, `-` or `_`, at most
+/// 64 characters, and the `_` form not a Rust keyword.
+pub fn package_name(model: &RobotModel, name: Option<&str>) -> Result<String, String> {
+    let derived;
+    let name = match name {
+        Some(n) => n,
+        None => {
+            derived = format!("{}-dynamics", model.name.replace('_', "-").trim_start_matches('-'));
+            &derived
+        }
+    };
+    let ok = name.len() <= 64
+        && name.starts_with(|c: char| c.is_ascii_alphabetic())
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        && syn::parse_str::<syn::Ident>(&name.replace('-', "_")).is_ok();
+    if ok {
+        Ok(name.to_string())
+    } else {
+        Err(format!(
+            "package name `{}` is not valid (an ASCII letter, then letters, digits, - or _, at most 64, not a Rust keyword); choose one with --name",
+            one_line(name)
+        ))
+    }
+}
+
+/// Files of a standalone crate, relative path → contents. Names from the description reach
+/// the files only as escaped strings or one-line comment text.
+pub fn standalone_crate(
+    model: &RobotModel,
+    support: &Support,
+    package: Option<&str>,
+) -> Result<Vec<(PathBuf, String)>, String> {
+    let crate_name = package_name(model, package)?;
     let opts = EmitOptions {
         support: quote::quote!(::flexjoint_generated),
         ..EmitOptions::default()
     };
     let (tokens, stats) = generate::robot_module(model, &opts)?;
-    let module = emit::format_file(tokens);
-    let crate_name = format!("{}-dynamics", model.name.replace('_', "-"));
+    let module = emit::format_file(tokens)?;
+    let source = model.urdf_path.parent().unwrap_or(Path::new(".")).display().to_string();
     let mut ctx = tera::Context::new();
-    ctx.insert("robot", &model.name);
+    ctx.insert("robot", &model.name); // a valid Rust identifier (checked by robot_module)
     ctx.insert("crate_name", &crate_name);
+    ctx.insert("crate_name_toml", &toml_string(&crate_name));
     ctx.insert("crate_name_ident", &crate_name.replace('-', "_"));
-    ctx.insert("dof", &model.dof());
-    ctx.insert("joints", &model.joint_names().join(", "));
     ctx.insert(
-        "source",
-        &model.urdf_path.parent().unwrap_or(Path::new(".")).display().to_string(),
+        "description_toml",
+        &toml_string(&format!(
+            "Allocation-free dynamics of the robot `{}`, generated by flexjoint",
+            model.name
+        )),
     );
-    ctx.insert("support_dependency", support_dependency);
+    ctx.insert("dof", &model.dof());
+    ctx.insert("joints", &one_line(&model.joint_names().join(", ")));
+    ctx.insert("source", &one_line(&source));
+    ctx.insert("support_dependency", &support.toml_body());
     ctx.insert("module", &module);
     let names: Vec<&str> = stats.functions.iter().map(|f| f.0.as_str()).collect();
     ctx.insert("functions", &names);
     let render =
         |name: &str, t: &str| tera::Tera::one_off(t, &ctx, false).map_err(|e| format!("template {name}: {e:?}"));
+    let cargo_toml = render("Cargo.toml", CARGO_TOML)?;
+    toml::from_str::<toml::Table>(&cargo_toml).map_err(|e| {
+        format!(
+            "internal error: the generated Cargo.toml does not parse: {}",
+            e.message()
+        )
+    })?;
     Ok(vec![
-        (PathBuf::from("Cargo.toml"), render("Cargo.toml", CARGO_TOML)?),
+        (PathBuf::from("Cargo.toml"), cargo_toml),
         (PathBuf::from("src/lib.rs"), render("lib.rs", LIB_RS)?),
         (PathBuf::from("README.md"), render("README.md", README)?),
     ])

@@ -70,6 +70,14 @@ pub struct Pool {
     dt_memo: HashMap<Id, Id>,
     /// Largest term count a product of sums is expanded into.
     pub expand_limit: usize,
+    /// Most entries (nodes plus their terms and factors) the pool may hold: a memory guard.
+    /// Past it [`Pool::intern`] stores nothing more, returns zero and sets [`Pool::exceeded`];
+    /// results are then garbage and must be refused by the caller.
+    pub budget: usize,
+    entries: usize,
+    exceeded: bool,
+    /// A constant or coefficient overflowed to ±∞ or NaN while folding.
+    non_finite: bool,
 }
 
 impl Default for Pool {
@@ -87,6 +95,10 @@ impl Pool {
             diff_memo: HashMap::new(),
             dt_memo: HashMap::new(),
             expand_limit: 64,
+            budget: usize::MAX,
+            entries: 0,
+            exceeded: false,
+            non_finite: false,
         };
         p.intern(Node::Const(bits(0.0)));
         p.intern(Node::Const(bits(1.0)));
@@ -109,11 +121,36 @@ impl Pool {
         &self.params[index as usize]
     }
 
+    /// Whether the [`Pool::budget`] was exceeded (every result since is void).
+    pub fn exceeded(&self) -> bool {
+        self.exceeded
+    }
+
+    /// Whether a folded constant overflowed (a result holds ±∞ or NaN).
+    pub fn non_finite(&self) -> bool {
+        self.non_finite
+    }
+
     /// Stores a node once; returns the id of the existing copy if there is one.
     pub fn intern(&mut self, node: Node) -> Id {
         if let Some(&id) = self.index.get(&node) {
             return id;
         }
+        let (size, finite) = match &node {
+            Node::Const(b) => (1, val(*b).is_finite()),
+            Node::Sum { terms, constant } => (
+                1 + terms.len(),
+                val(*constant).is_finite() && terms.iter().all(|t| val(t.1).is_finite()),
+            ),
+            Node::Prod(f) => (1 + f.len(), true),
+            Node::Var(_) | Node::Sin(_) | Node::Cos(_) => (1, true),
+        };
+        if self.exceeded || self.entries + size > self.budget || self.nodes.len() >= u32::MAX as usize {
+            self.exceeded = true;
+            return Id(0);
+        }
+        self.non_finite |= !finite;
+        self.entries += size;
         let id = Id(self.nodes.len() as u32);
         self.nodes.push(node.clone());
         self.index.insert(node, id);

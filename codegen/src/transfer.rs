@@ -199,6 +199,9 @@ impl PairTransfer {
         }
         let q = finish(&mut p, det.clone(), nq);
         let theta = finish(&mut p, det, nth);
+        if p.non_finite() {
+            return Err("a coefficient of the closed form overflows f64 (±∞ or NaN)".into());
+        }
         Ok(PairTransfer {
             pool: p,
             params,

@@ -5,7 +5,7 @@ use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
 
 fn derive(name: &str) -> RigidDynamics {
     let m = RobotModel::load_dir(&builtin_descriptions_dir().join(name)).unwrap();
-    RigidDynamics::derive(&m)
+    RigidDynamics::derive(&m).unwrap()
 }
 
 #[test]

@@ -53,6 +53,24 @@ impl Poly {
         self.coeffs().iter().fold(C64::new(0.0, 0.0), |acc, c| acc * s + c)
     }
 
+    /// p(s) as `(m, k)` with p(s) = m·sᵏ and m of moderate size, so that no power of s
+    /// under- or overflows: for |s| ≤ 1, k is the order of p's zero at 0 and m = p(s)/sᵏ by
+    /// Horner; for |s| > 1, k is the degree and m = Σ cᵢ (1/s)ⁱ.
+    pub fn eval_scaled(&self, s: C64) -> (C64, i32) {
+        let c = self.coeffs();
+        let zero = C64::new(0.0, 0.0);
+        if s.norm() <= 1.0 {
+            let low = c.iter().rposition(|x| *x != 0.0).unwrap_or(0);
+            let m = c[..=low].iter().fold(zero, |acc, x| acc * s + x);
+            (m, (c.len() - 1 - low) as i32)
+        } else {
+            let r = s.norm();
+            let z = C64::new(s.re / r / r, -s.im / r / r);
+            let m = c.iter().rev().fold(zero, |acc, x| acc * z + x);
+            (m, (c.len() - 1) as i32)
+        }
+    }
+
     pub fn mul(&self, o: &Poly) -> Poly {
         let mut c = [0.0; POLY_CAP];
         for (i, a) in self.coeffs().iter().enumerate() {
@@ -127,6 +145,31 @@ impl Poly {
     }
 }
 
+/// a / b without intermediate over- or underflow (Smith, 1962).
+pub fn smith_div(a: C64, b: C64) -> C64 {
+    if b.re.abs() >= b.im.abs() {
+        let r = b.im / b.re;
+        let den = b.re + b.im * r;
+        C64::new((a.re + a.im * r) / den, (a.im - a.re * r) / den)
+    } else {
+        let r = b.re / b.im;
+        let den = b.re * r + b.im;
+        C64::new((a.re * r + a.im) / den, (a.im * r - a.re) / den)
+    }
+}
+
+/// x·sᵏ one factor at a time: the magnitude moves monotonically from |x| to |x||s|ᵏ, so
+/// nothing overflows that the result does not.
+fn times_power(mut x: C64, s: C64, k: i32) -> C64 {
+    for _ in 0..k.max(0) {
+        x *= s;
+    }
+    for _ in 0..(-k).max(0) {
+        x = smith_div(x, s);
+    }
+    x
+}
+
 /// A 2×2 transfer matrix G_ij(s) = num[i][j](s) / den(s).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tf2 {
@@ -151,16 +194,38 @@ impl Tf2 {
         }
     }
 
+    /// G(s), finite wherever the true value is representable: powers of s are factored out
+    /// ([`Poly::eval_scaled`]) and the quotient taken by Smith's algorithm, so that
+    /// ω = 1e-200 or 1e30 rad/s neither under- nor overflows on the way.
     pub fn eval(&self, s: C64) -> [[C64; 2]; 2] {
-        let d = self.den.eval(s);
-        std::array::from_fn(|i| std::array::from_fn(|j| self.num[i][j].eval(s) / d))
+        let (d, kd) = self.den.eval_scaled(s);
+        std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                let (n, kn) = self.num[i][j].eval_scaled(s);
+                times_power(smith_div(n, d), s, kn - kd)
+            })
+        })
     }
 
-    /// s·G (the velocity outputs).
+    /// s·G (the velocity outputs), with a common factor s of numerators and denominator
+    /// cancelled (G has a pole at 0, so s·G is the lower-order form).
     pub fn derivative(&self) -> Tf2 {
-        Tf2 {
-            den: self.den,
-            num: self.num.map(|r| r.map(|p| p.times_s())),
+        let num = self.num.map(|r| r.map(|p| p.times_s()));
+        let ends_in_zero = |p: &Poly| p.coeffs().last() == Some(&0.0) && p.degree() > 0;
+        if ends_in_zero(&self.den) && num.iter().flatten().all(|p| ends_in_zero(p) || p.is_zero()) {
+            let drop_s = |p: &Poly| {
+                if p.is_zero() {
+                    *p
+                } else {
+                    Poly::new(&p.coeffs()[..p.coeffs().len() - 1])
+                }
+            };
+            Tf2 {
+                den: drop_s(&self.den),
+                num: num.map(|r| r.map(|p| drop_s(&p))),
+            }
+        } else {
+            Tf2 { den: self.den, num }
         }
     }
 }

@@ -232,7 +232,9 @@ pub fn simulate_into<D: Dynamics<N>, R: Recorder<N>, const N: usize>(
             }
             Integrator::Dopri45(tol) => {
                 let mut f = |_t: f64, s: &State<N>| plant.derivative(s, &u).map_err(plant_msg);
-                dopri45(&mut f, &x, t, t + cfg.period, &mut h, &tol).map_err(RunError::Sim)?.0
+                dopri45(&mut f, &x, t, t + cfg.period, &mut h, &tol)
+                    .map_err(RunError::Sim)?
+                    .0
             }
         };
     }

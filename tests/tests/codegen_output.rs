@@ -88,7 +88,7 @@ fn a_new_robot_folder_becomes_a_no_std_crate_that_matches_the_reference() {
         .join("../generated")
         .canonicalize()
         .unwrap();
-    let files = scaffold::standalone_crate(&m, &format!("path = {:?}", support.display().to_string())).unwrap();
+    let files = scaffold::standalone_crate(&m, &scaffold::Support::Path(support), None).unwrap();
     let krate = tmp.path().join("my_arm_dynamics");
     let write = |force| -> Result<(), flexjoint_cli::output::OutputError> {
         let mut dir = flexjoint_cli::output::OutputDir::create(&krate, force, &[])?;

@@ -35,7 +35,7 @@ fn loader_inputs() {
         if let Ok(model) = r
             && model.dof() <= 3
         {
-            let d = flexjoint_codegen::dynamics::RigidDynamics::derive(&model);
+            let d = flexjoint_codegen::dynamics::RigidDynamics::derive(&model).unwrap();
             let q = vec![0.3; model.dof()];
             let orders: [&[f64]; 1] = [&q];
             let g = d

@@ -28,7 +28,7 @@ fn random_state<const N: usize>(rng: &mut Rng) -> ([f64; N], [f64; N], [f64; N],
 /// formulas (2.10) and n = C q̇ + g agree with the recursions.
 fn three_way<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
     let m = model(name);
-    let sym = Symbolic::derive(&m);
+    let sym = Symbolic::derive(&m).unwrap();
     let mut rd = RneaData::new(&m);
     let mut cd = CrbaData::new(&m);
     let mut rng = Rng::new(seed);
@@ -295,7 +295,7 @@ fn unrolled_ldlt_solves_like_cholesky() {
 /// (this covers the emission, including bodies split into parts).
 fn generated_equals_interpreter<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
     let m = model(name);
-    let sym = Symbolic::derive(&m);
+    let sym = Symbolic::derive(&m).unwrap();
     let p = &sym.pool;
     let ids = |v: &Vec<Vec<flexjoint_codegen::sym::Id>>| v.iter().flatten().copied().collect::<Vec<_>>();
     let mut rng = Rng::new(seed);
@@ -358,7 +358,7 @@ fn generated_code_equals_the_interpreter_entrywise() {
 #[test]
 fn independent_derivations_agree_on_time_derivatives_entrywise() {
     let m = model("ur5");
-    let mut sym = Symbolic::derive(&m);
+    let mut sym = Symbolic::derive(&m).unwrap();
     let n = sym.dof;
     let p = &mut sym.pool;
     let mj: Vec<_> = sym.mass_matrix_jacobian.iter().flatten().copied().collect();
