@@ -46,10 +46,8 @@ pub enum ErrorKind {
     Unreachable(String),
     #[error("mass {0} kg is negative")]
     NegativeMass(f64),
-    #[error(
-        "inertia tensor is not positive semi-definite (principal moments {0:?}; round-off below 1e-9 of the largest is accepted)"
-    )]
-    InertiaNotPsd([f64; 3]),
+    #[error("inertia tensor has a negative moment about a link axis ({axis} = {value}): not a body")]
+    NegativeInertia { axis: &'static str, value: f64 },
     #[error("a second <{tag}> (the first is at line {first_line}): the URDF allows one")]
     DuplicateElement { tag: String, first_line: u32 },
     #[error("the URDF has no <link>")]
@@ -107,6 +105,10 @@ impl std::error::Error for ModelError {}
 /// Something a description does that loads but deserves the user's attention.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum WarningKind {
+    #[error(
+        "inertia tensor is not positive semi-definite (principal moments {moments:?}) although its diagonal is: kept as given; the usual cause is an exporter's sign convention for ixy, ixz, iyz. M(q) is checked for positive definiteness wherever it is factorized"
+    )]
+    InertiaNotPsd { moments: [f64; 3] },
     #[error(
         "inertia tensor violates the triangle inequality by {excess:.2e} of the largest moment (principal moments {moments:?}); kept as given"
     )]

@@ -205,9 +205,13 @@ pub struct RobotModel {
 /// principal moment of −2e-22 beside 3e-6.
 pub const INERTIA_TOLERANCE: f64 = 1e-9;
 
-/// Checks an `<inertial>`: mass ≥ 0 (0 is a massless frame link, as ROS exports them),
-/// inertia positive semi-definite up to [`INERTIA_TOLERANCE`] of its largest moment. A
-/// triangle-inequality violation is a warning: identified vendor inertias have them.
+/// Principal moments below this [kg m²] are zero whatever their sign (icub has 1e-35).
+pub const INERTIA_FLOOR: f64 = 1e-15;
+
+/// Checks an `<inertial>`: mass ≥ 0 (0 is a massless frame link, as ROS exports them) and
+/// no negative moment about a link axis (errors). An indefinite tensor with a positive
+/// diagonal, beyond [`INERTIA_TOLERANCE`] of its largest moment, and a triangle-inequality
+/// violation are warnings: vendor files have both, and Pinocchio loads them.
 fn check_inertial(file: &Path, link: &urdf::RawLink) -> Result<Option<ModelWarning>, ModelError> {
     let Some(i) = &link.inertial else { return Ok(None) };
     let item = format!("link '{}'", link.name);
@@ -219,20 +223,32 @@ fn check_inertial(file: &Path, link: &urdf::RawLink) -> Result<Option<ModelWarni
     let mut p = [eig[0], eig[1], eig[2]];
     p.sort_by(f64::total_cmp);
     let scale = p[0].abs().max(p[2].abs());
-    if p[0] < -INERTIA_TOLERANCE * scale {
-        return fail(ErrorKind::InertiaNotPsd(p));
+    let tol = INERTIA_TOLERANCE * scale + INERTIA_FLOOR;
+    for (k, axis) in ["ixx", "iyy", "izz"].into_iter().enumerate() {
+        if i.inertia[(k, k)] < -tol {
+            return fail(ErrorKind::NegativeInertia {
+                axis,
+                value: i.inertia[(k, k)],
+            });
+        }
     }
-    let excess = p[2] - (p[0] + p[1]);
-    if scale > 0.0 && excess > INERTIA_TOLERANCE * scale {
-        return Ok(Some(ModelWarning {
+    let warn = |kind| {
+        Ok(Some(ModelWarning {
             file: file.to_path_buf(),
             line: Some(link.line),
-            item,
-            kind: WarningKind::InertiaTriangle {
-                moments: p,
-                excess: excess / scale,
-            },
-        }));
+            item: item.clone(),
+            kind,
+        }))
+    };
+    if p[0] < -tol {
+        return warn(WarningKind::InertiaNotPsd { moments: p });
+    }
+    let excess = p[2] - (p[0] + p[1]);
+    if excess > tol {
+        return warn(WarningKind::InertiaTriangle {
+            moments: p,
+            excess: excess / scale,
+        });
     }
     Ok(None)
 }

@@ -227,11 +227,35 @@ fn inertia_round_off_is_accepted_and_real_violations_are_not() {
             &format!(r#"<inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/>"#),
         )
     };
-    assert!(load(&inertia("-2e-22", "3e-6", "3e-6")).is_ok());
+    let m = load(&inertia("-2e-22", "3e-6", "3e-6")).unwrap();
+    assert!(
+        m.warnings.is_empty(),
+        "round-off is not worth a warning: {:?}",
+        m.warnings
+    );
+    // Numerically zero tensors (icub's heads: ±2.4e-35) are zero.
+    let zero_ish = with(
+        r#"<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/>"#,
+        r#"<inertia ixx="0" ixy="2.40741e-35" ixz="0" iyy="0" iyz="0" izz="0"/>"#,
+    );
+    assert!(load(&zero_ish).unwrap().warnings.is_empty());
     let e = err(&inertia("-1e-8", "3e-6", "3e-6"));
     assert!(
-        e.contains("link 'a': inertia tensor is not positive semi-definite"),
+        e.contains("link 'a': inertia tensor has a negative moment about a link axis (ixx = -0.00000001)"),
         "{e}"
+    );
+    // Positive diagonal, indefinite (tiago's antennas, romeo's body): a warning naming it.
+    let indefinite = with(
+        r#"<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/>"#,
+        r#"<inertia ixx="0.0564204" ixy="7.26322e-05" ixz="-0.0575115" iyy="0.0521042" iyz="-3.39086e-05" izz="0.021185"/>"#,
+    );
+    let m = load(&indefinite).expect("loads with a warning");
+    assert_eq!(m.warnings.len(), 1);
+    assert!(matches!(m.warnings[0].kind, WarningKind::InertiaNotPsd { moments } if moments[0] < -0.02));
+    let text = m.warnings[0].to_string();
+    assert!(
+        text.starts_with("r.urdf:4: link 'a': inertia tensor is not positive semi-definite"),
+        "{text}"
     );
 }
 
@@ -245,7 +269,9 @@ fn triangle_inequality_violations_are_warnings_naming_link_and_moments() {
     assert_eq!(m.warnings.len(), 1);
     let w = &m.warnings[0];
     assert_eq!(w.item, "link 'a'");
-    let WarningKind::InertiaTriangle { moments, excess } = w.kind;
+    let WarningKind::InertiaTriangle { moments, excess } = w.kind else {
+        panic!("{w}")
+    };
     assert_eq!(moments, [0.1, 0.1, 0.2004]);
     assert!((excess - 0.0004 / 0.2004).abs() < 1e-12, "{excess}");
     let text = w.to_string();

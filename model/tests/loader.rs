@@ -194,11 +194,7 @@ fn urdf_errors_name_file_item_and_value() {
         ),
         (
             replace(r#"ixx="0.1" ixy="0""#, r#"ixx="-0.1" ixy="0""#),
-            "link 'a': inertia tensor is not positive semi-definite",
-        ),
-        (
-            replace(r#"ixx="0.1" ixy="0""#, r#"ixx="0.1" ixy="0.5""#),
-            "inertia tensor is not positive semi-definite",
+            "link 'a': inertia tensor has a negative moment about a link axis (ixx = -0.1)",
         ),
         (
             replace(r#"<axis xyz="0 0 2"/>"#, r#"<axis xyz="0 0 0"/>"#),
