@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs each fuzz target for a bounded time (default 60 s). Needs cargo-fuzz
+# Runs each fuzz target (loader, table, cli_args) for a bounded time (default 60 s each). Needs cargo-fuzz
 # (`cargo install cargo-fuzz`); cargo-fuzz's sanitizer flags need nightly features, so the
 # stable compiler is asked for them with RUSTC_BOOTSTRAP=1. Crashing inputs land in
 # fuzz/artifacts/<target>/; copy them to tests/fuzz-regressions/ so the test suite keeps them.
@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../fuzz"
 secs=${1:-60}
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
-for target in loader cli_args; do
+for target in loader table cli_args; do
   mkdir -p "corpus/$target"
   cp -n seeds/$target/* "corpus/$target/" 2>/dev/null || true
   RUSTC_BOOTSTRAP=1 cargo fuzz run "$target" "corpus/$target" -- -max_total_time="$secs" -print_final_stats=1 2>&1 \

@@ -153,6 +153,7 @@ pub enum Command {
         omega_min: f64,
         #[arg(long, default_value_t = 1e4)]
         omega_max: f64,
+        /// Points of the log-spaced frequency grid, 2 to 100 000.
         #[arg(long, default_value_t = 61)]
         points: usize,
         /// CSV instead of JSON.
@@ -184,7 +185,7 @@ pub enum Command {
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
-        /// Total time budget [s].
+        /// Total time budget [s], at most 3600.
         #[arg(long, default_value_t = 10.0)]
         seconds: f64,
     },
@@ -210,6 +211,7 @@ pub enum Command {
         /// Move duration (poly) or period (sine) [s].
         #[arg(long, default_value_t = 1.0)]
         duration: f64,
+        /// End time [s]; at most 1e8 control periods per run (the log is streamed to --out).
         #[arg(long, default_value_t = 2.0)]
         t_end: f64,
         /// Control rate [Hz] (zero-order hold).

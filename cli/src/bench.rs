@@ -186,8 +186,8 @@ fn run<R: ElasticDynamics<N>, const N: usize>(model: &RobotModel, seconds: f64, 
 
 pub fn bench(model: &RobotModel, seconds: f64) -> Result<Value, String> {
     model.require_transmissions()?;
-    if !(seconds > 0.0 && seconds.is_finite()) {
-        return Err(format!("--seconds {seconds}: must be positive"));
+    if !(seconds > 0.0 && seconds <= 3600.0) {
+        return Err(format!("--seconds {seconds}: a time budget in (0, 3600] s"));
     }
     macro_rules! one {
         ($robot:ident, $n:expr) => {

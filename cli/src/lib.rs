@@ -1,8 +1,5 @@
 //! Library part of the `flexjoint` command (shared with its fuzz targets and tests).
 
-// Model errors carry file, line, item and value; they are cold and rare.
-#![allow(clippy::result_large_err)]
-
 pub mod args;
 pub mod console;
 pub mod numbers;
@@ -12,7 +9,7 @@ pub mod output;
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     #[error(transparent)]
-    Model(#[from] flexjoint_codegen::ModelError),
+    Model(Box<flexjoint_codegen::ModelError>),
     #[error(transparent)]
     Output(#[from] output::OutputError),
     #[error(transparent)]
@@ -26,6 +23,12 @@ pub enum CliError {
     NonFinite { at: String, inputs: String },
     #[error("{0}")]
     Message(String),
+}
+
+impl From<flexjoint_codegen::ModelError> for CliError {
+    fn from(e: flexjoint_codegen::ModelError) -> Self {
+        CliError::Model(Box::new(e))
+    }
 }
 
 impl From<String> for CliError {

@@ -349,6 +349,7 @@ impl FolderLock {
             // The holder before us may have removed the file after we opened it: then the
             // lock is on an orphan inode, and we start again.
             if same_file(&file, &path) {
+                register(&path);
                 return Ok(FolderLock { path, _file: file });
             }
         }
@@ -371,6 +372,7 @@ fn same_file(_: &File, _: &Path) -> bool {
 
 impl Drop for FolderLock {
     fn drop(&mut self) {
+        unregister(&self.path);
         let _ = fs::remove_file(&self.path);
     }
 }

@@ -506,6 +506,22 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
     }
 }
 
+/// Text safe inside a comment (`//!`, `/** */`, `#`) or a Markdown line: control characters
+/// and line separators are written as escapes and `*/` is broken up, so a name cannot end
+/// the comment or start a new line of code.
+pub fn one_line(s: &str) -> String {
+    s.replace("*/", "* /")
+        .chars()
+        .flat_map(|c| {
+            if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}' | '\u{85}') {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect()
+}
+
 /// Formats an emitted file.
 pub fn format_file(tokens: TokenStream) -> Result<String, String> {
     syn::parse2::<syn::File>(tokens)

@@ -1,6 +1,6 @@
 //! A standalone generated crate (Cargo.toml, src/lib.rs, README.md) from tera templates.
 
-use crate::emit::{self, EmitOptions};
+use crate::emit::{self, EmitOptions, one_line};
 use crate::generate;
 use crate::model::RobotModel;
 use std::path::{Path, PathBuf};
@@ -57,20 +57,6 @@ impl Support {
 /// A TOML basic string, quoted and escaped.
 fn toml_string(s: &str) -> String {
     toml::Value::String(s.to_string()).to_string()
-}
-
-/// Text safe inside a line comment (`//!`, `#`) or a Markdown line: control characters and
-/// line separators are written as escapes, so a name cannot start a new line of code.
-pub fn one_line(s: &str) -> String {
-    s.chars()
-        .flat_map(|c| {
-            if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}' | '\u{85}') {
-                c.escape_default().collect::<Vec<_>>()
-            } else {
-                vec![c]
-            }
-        })
-        .collect()
 }
 
 /// The package name: `--name`, else `<robot>-dynamics` (underscores as dashes). Cargo's rules

@@ -11,4 +11,5 @@ fuzz_target!(|data: &[u8]| {
     for n in 0..4 {
         let _ = flexjoint_cli::numbers::list("--q", &text, n);
     }
+    let _ = flexjoint_codegen::scaffold::Support::parse(&text);
 });

@@ -17,8 +17,9 @@ fuzz_target!(|data: &[u8]| {
     );
     if let Ok(model) = result {
         // A valid model must also derive and evaluate without panicking.
-        if model.dof() <= 3 {
-            let d = flexjoint_codegen::dynamics::RigidDynamics::derive(&model);
+        if model.dof() <= 3
+            && let Ok(d) = flexjoint_codegen::dynamics::RigidDynamics::derive(&model)
+        {
             let q = vec![0.3; model.dof()];
             let orders: [&[f64]; 1] = [&q];
             let _ = d.pool.eval(&d.gravity_torque, &flexjoint_codegen::dynamics::joint_env(&orders));

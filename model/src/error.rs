@@ -44,9 +44,9 @@ pub enum ErrorKind {
     NoRoot,
     #[error("link `{0}` is not connected to the root (it lies on a cycle)")]
     Unreachable(String),
-    #[error("mass {0} kg is negative")]
+    #[error("mass {} kg is negative", Num(*.0))]
     NegativeMass(f64),
-    #[error("inertia tensor has a negative moment about a link axis ({axis} = {value}): not a body")]
+    #[error("inertia tensor has a negative moment about a link axis ({axis} = {}): not a body", Num(*value))]
     NegativeInertia { axis: &'static str, value: f64 },
     #[error("a second <{tag}> (the first is at line {first_line}): the URDF allows one")]
     DuplicateElement { tag: String, first_line: u32 },
@@ -56,7 +56,7 @@ pub enum ErrorKind {
     ZeroAxis([f64; 3]),
     #[error("joint limits lower {lower} > upper {upper}")]
     BadLimits { lower: f64, upper: f64 },
-    #[error("`{field}` = {value}: {reason}")]
+    #[error("`{field}` = {}: {reason}", Num(*value))]
     BadParameter { field: String, value: f64, reason: String },
     #[error("the table has an entry for joint `{0}`, which is not a movable joint of the URDF")]
     UnknownTableJoint(String),
@@ -64,6 +64,21 @@ pub enum ErrorKind {
     MissingTableJoint(String),
     #[error("the URDF has no movable joint")]
     NoMovableJoint,
+}
+
+/// A number as a person writes it: plain when moderate, in exponent form when huge or tiny
+/// (`1e200`, not two hundred digits).
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if a != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
 }
 
 /// A loading error located in a file, at an item (link, joint, table entry), maybe at a line.

@@ -2,6 +2,9 @@
 //! foreign namespaces, links in place of files, old line endings, ROS-style frame links and
 //! vendor inertias, and a linear-time tree build.
 
+// ModelError is the loader's cold, documented error type; its size is fine here.
+#![allow(clippy::result_large_err)]
+
 use flexjoint_model::error::WarningKind;
 use flexjoint_model::model::exact_cos_sin;
 use flexjoint_model::{ErrorKind, ModelError, RobotModel};
@@ -241,7 +244,7 @@ fn inertia_round_off_is_accepted_and_real_violations_are_not() {
     assert!(load(&zero_ish).unwrap().warnings.is_empty());
     let e = err(&inertia("-1e-8", "3e-6", "3e-6"));
     assert!(
-        e.contains("link 'a': inertia tensor has a negative moment about a link axis (ixx = -0.00000001)"),
+        e.contains("link 'a': inertia tensor has a negative moment about a link axis (ixx = -1e-8)"),
         "{e}"
     );
     // Positive diagonal, indefinite (tiago's antennas, romeo's body): a warning naming it.

@@ -34,14 +34,33 @@ fn loader_inputs() {
         );
         if let Ok(model) = r
             && model.dof() <= 3
+            && let Ok(d) = flexjoint_codegen::dynamics::RigidDynamics::derive(&model)
         {
-            let d = flexjoint_codegen::dynamics::RigidDynamics::derive(&model).unwrap();
             let q = vec![0.3; model.dof()];
             let orders: [&[f64]; 1] = [&q];
             let g = d
                 .pool
                 .eval(&d.gravity_torque, &flexjoint_codegen::dynamics::joint_env(&orders));
             assert!(g.iter().all(|v| v.is_finite()), "{}: g = {g:?}", p.display());
+        }
+    }
+}
+
+#[test]
+fn table_inputs() {
+    let urdf =
+        std::fs::read_to_string(flexjoint_codegen::builtin_descriptions_dir().join("scara2/robot.urdf")).unwrap();
+    for p in inputs("table") {
+        let text = String::from_utf8_lossy(&std::fs::read(&p).unwrap()).into_owned();
+        let r = flexjoint_codegen::RobotModel::from_sources(
+            Path::new("robot.urdf"),
+            &urdf,
+            Some((Path::new("fuzz.toml"), &text)),
+        );
+        if let Ok(model) = r {
+            for t in model.transmissions.iter().flatten() {
+                assert!(t.reflected_rotor_inertia().is_finite(), "{}", p.display());
+            }
         }
     }
 }
@@ -56,5 +75,6 @@ fn cli_args_inputs() {
         for n in 0..4 {
             let _ = flexjoint_cli::numbers::list("--q", &text, n);
         }
+        let _ = flexjoint_codegen::scaffold::Support::parse(&text);
     }
 }

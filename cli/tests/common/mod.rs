@@ -3,6 +3,7 @@
 use std::process::Command;
 
 /// (success, stdout, stderr) of `flexjoint args…`.
+#[allow(dead_code)]
 pub fn flexjoint(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_flexjoint"))
         .args(args)
@@ -13,4 +14,47 @@ pub fn flexjoint(args: &[&str]) -> (bool, String, String) {
         String::from_utf8_lossy(&out.stdout).into(),
         String::from_utf8_lossy(&out.stderr).into(),
     )
+}
+
+/// The same, run in `dir` (exit status kept: a signal or 141 matters to some tests).
+#[allow(dead_code)]
+pub fn flexjoint_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_flexjoint"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+/// A copy of a built-in description in `dir/name` (a user's own folder).
+#[allow(dead_code)]
+pub fn copy_description(builtin: &str, dir: &std::path::Path, name: &str) -> std::path::PathBuf {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../robot-descriptions")
+        .join(builtin);
+    let dst = dir.join(name);
+    std::fs::create_dir_all(&dst).unwrap();
+    for f in ["robot.urdf", "transmissions.toml"] {
+        std::fs::copy(src.join(f), dst.join(f)).unwrap();
+    }
+    dst
+}
+
+/// Every entry below `dir`, relative, sorted (files and folders).
+#[allow(dead_code)]
+pub fn tree(dir: &std::path::Path) -> Vec<String> {
+    fn walk(base: &std::path::Path, d: &std::path::Path, out: &mut Vec<String>) {
+        let Ok(rd) = std::fs::read_dir(d) else { return };
+        for e in rd.flatten() {
+            let p = e.path();
+            out.push(p.strip_prefix(base).unwrap().display().to_string());
+            if e.file_type().map(|t| t.is_dir()).unwrap_or(false) {
+                walk(base, &p, out);
+            }
+        }
+    }
+    let mut v = Vec::new();
+    walk(dir, dir, &mut v);
+    v.sort();
+    v
 }
