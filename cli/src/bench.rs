@@ -65,7 +65,7 @@ type Timed<'a> = (&'static str, Box<dyn FnMut(usize) + 'a>);
 /// The generated closed form of joints (1, 2) at q, as a run-time-length object.
 type TransferFn = fn(&[f64]) -> Option<flexjoint_generated::TransferCoefficients>;
 
-fn run<R: ElasticDynamics<N>, const N: usize>(model: &RobotModel, seconds: f64, pair: TransferFn) -> Value {
+fn run<R: ElasticDynamics<N> + Default, const N: usize>(model: &RobotModel, seconds: f64, pair: TransferFn) -> Value {
     let gains = [24.0, 50.0, 35.0, 10.0];
     let yd = [[0.1; N]; 5];
     let s = states::<N>();
@@ -79,35 +79,44 @@ fn run<R: ElasticDynamics<N>, const N: usize>(model: &RobotModel, seconds: f64, 
         })
         .collect();
     let mut fns: Vec<Timed<'_>> = vec![
-        ("M", Box::new(|k| sink(black_box(R::mass_matrix(black_box(&s[k][0])))))),
+        (
+            "M",
+            Box::new(|k| sink(black_box(R::default().mass_matrix(black_box(&s[k][0]))))),
+        ),
         (
             "C",
-            Box::new(|k| sink(black_box(R::coriolis_matrix(black_box(&s[k][0]), &s[k][1])))),
+            Box::new(|k| sink(black_box(R::default().coriolis_matrix(black_box(&s[k][0]), &s[k][1])))),
         ),
         (
             "g",
-            Box::new(|k| sink(black_box(R::gravity_torque(black_box(&s[k][0]))))),
+            Box::new(|k| sink(black_box(R::default().gravity_torque(black_box(&s[k][0]))))),
         ),
         (
             "n",
-            Box::new(|k| sink(black_box(R::nonlinear_effects(black_box(&s[k][0]), &s[k][1])))),
+            Box::new(|k| sink(black_box(R::default().nonlinear_effects(black_box(&s[k][0]), &s[k][1])))),
         ),
         (
             "christoffel",
-            Box::new(|k| sink(black_box(R::christoffel(black_box(&s[k][0]))))),
+            Box::new(|k| sink(black_box(R::default().christoffel(black_box(&s[k][0]))))),
         ),
         (
             "M_dot",
-            Box::new(|k| sink(black_box(R::mass_matrix_dot(black_box(&s[k][0]), &s[k][1])))),
+            Box::new(|k| sink(black_box(R::default().mass_matrix_dot(black_box(&s[k][0]), &s[k][1])))),
         ),
         (
             "M_ddot",
-            Box::new(|k| sink(black_box(R::mass_matrix_ddot(black_box(&s[k][0]), &s[k][1], &s[k][2])))),
+            Box::new(|k| {
+                sink(black_box(R::default().mass_matrix_ddot(
+                    black_box(&s[k][0]),
+                    &s[k][1],
+                    &s[k][2],
+                )))
+            }),
         ),
         (
             "n_dot",
             Box::new(|k| {
-                sink(black_box(R::nonlinear_effects_dot(
+                sink(black_box(R::default().nonlinear_effects_dot(
                     black_box(&s[k][0]),
                     &s[k][1],
                     &s[k][2],
@@ -117,7 +126,7 @@ fn run<R: ElasticDynamics<N>, const N: usize>(model: &RobotModel, seconds: f64, 
         (
             "n_ddot",
             Box::new(|k| {
-                sink(black_box(R::nonlinear_effects_ddot(
+                sink(black_box(R::default().nonlinear_effects_ddot(
                     black_box(&s[k][0]),
                     &s[k][1],
                     &s[k][2],
@@ -138,8 +147,13 @@ fn run<R: ElasticDynamics<N>, const N: usize>(model: &RobotModel, seconds: f64, 
             Box::new(move |k| {
                 let x = black_box(&xs[k]);
                 sink(black_box(
-                    law.torque::<R, N>(x, |qdd, q3| chain_control(g, &yd, &[x.q, x.qd, *qdd, *q3]), false)
-                        .ok(),
+                    law.torque(
+                        &R::default(),
+                        x,
+                        |qdd, q3| chain_control(g, &yd, &[x.q, x.qd, *qdd, *q3]),
+                        false,
+                    )
+                    .ok(),
                 ));
             }),
         ));

@@ -18,21 +18,21 @@ fn mat(rows: impl IntoIterator<Item = Vec<f64>>) -> Value {
     Value::from(rows.into_iter().map(Value::from).collect::<Vec<_>>())
 }
 
-fn generated<R: RigidDynamics<N>, const N: usize>(s: &State) -> Value {
+fn generated<R: RigidDynamics<N> + Default, const N: usize>(s: &State) -> Value {
     let a = |v: &[f64]| -> [f64; N] { std::array::from_fn(|k| v[k]) };
     let (q, qd, qdd, q3) = (a(&s.q), a(&s.qd), a(&s.qdd), a(&s.q3));
     let m2 = |m: [[f64; N]; N]| mat(m.iter().map(|r| r.to_vec()));
-    let chr = R::christoffel(&q);
+    let chr = R::default().christoffel(&q);
     json!({
-        "M": m2(R::mass_matrix(&q)),
-        "g": R::gravity_torque(&q).to_vec(),
-        "C": m2(R::coriolis_matrix(&q, &qd)),
+        "M": m2(R::default().mass_matrix(&q)),
+        "g": R::default().gravity_torque(&q).to_vec(),
+        "C": m2(R::default().coriolis_matrix(&q, &qd)),
         "christoffel": Value::from(chr.iter().map(|p| m2(*p)).collect::<Vec<_>>()),
-        "n": R::nonlinear_effects(&q, &qd).to_vec(),
-        "M_dot": m2(R::mass_matrix_dot(&q, &qd)),
-        "M_ddot": m2(R::mass_matrix_ddot(&q, &qd, &qdd)),
-        "n_dot": R::nonlinear_effects_dot(&q, &qd, &qdd).to_vec(),
-        "n_ddot": R::nonlinear_effects_ddot(&q, &qd, &qdd, &q3).to_vec(),
+        "n": R::default().nonlinear_effects(&q, &qd).to_vec(),
+        "M_dot": m2(R::default().mass_matrix_dot(&q, &qd)),
+        "M_ddot": m2(R::default().mass_matrix_ddot(&q, &qd, &qdd)),
+        "n_dot": R::default().nonlinear_effects_dot(&q, &qd, &qdd).to_vec(),
+        "n_ddot": R::default().nonlinear_effects_ddot(&q, &qd, &qdd, &q3).to_vec(),
     })
 }
 

@@ -4,7 +4,7 @@ use flexjoint_cli::{CliError, numbers};
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::{FeedbackLinearization, Law, MotorPd};
-use flexjoint_runtime::dynamics::{Drive, Generated};
+use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::plant::{Model, Plant, State};
 use flexjoint_runtime::sim::{CsvRecorder, Integrator, RunError, SimConfig, simulate_into};
 use flexjoint_runtime::trajectory::{PointToPoint, Reference, Step, SumOfSines};
@@ -41,7 +41,7 @@ fn vector<const N: usize>(flag: &str, v: &Option<String>, default: [f64; N]) -> 
     }
 }
 
-fn fl_run<R: ElasticDynamics<N>, const N: usize>(a: &FlArgs) -> Result<serde_json::Value, CliError> {
+fn fl_run<R: ElasticDynamics<N> + Default, const N: usize>(a: &FlArgs) -> Result<serde_json::Value, CliError> {
     let law = Law::parse(&a.law)?;
     let q = vector::<N>("--q", &Some(a.q.clone()), [0.0; N])?;
     let x = State {
@@ -51,7 +51,9 @@ fn fl_run<R: ElasticDynamics<N>, const N: usize>(a: &FlArgs) -> Result<serde_jso
         thetad: vector("--thetad", &a.thetad, [0.0; N])?,
     };
     let v = vector::<N>("--v", &Some(a.v.clone()), [0.0; N])?;
-    let out = law.torque::<R, N>(&x, |_, _| v, false).map_err(|e| e.to_string())?;
+    let out = law
+        .torque(&R::default(), &x, |_, _| v, false)
+        .map_err(|e| e.to_string())?;
     let v = json!({"tau": out.tau.to_vec(), "qdd": out.qdd.to_vec(), "q3": out.q3.to_vec()});
     let inputs = format!(
         "--q {} --qd {} --theta {} --thetad {} --v {}",
@@ -94,11 +96,11 @@ impl<const N: usize> Reference<N> for Boxed<N> {
     }
 }
 
-fn sim_run<R: ElasticDynamics<N>, const N: usize>(
+fn sim_run<R: ElasticDynamics<N> + Default, const N: usize>(
     (a, out): (&SimArgs, &mut dyn std::io::Write),
 ) -> Result<usize, CliError> {
     let model = Model::parse(&a.plant)?;
-    let plant = Plant::new(Generated::<R>::new(), Drive::of::<R>(), model);
+    let plant = Plant::new(Generated::new(R::default()), *R::default().drive(), model);
     let x0 = State::<N>::zeros();
     let refr = Boxed(reference::<N>(a, x0.q)?);
     if !(a.rate > 0.0 && a.rate.is_finite()) {
@@ -137,15 +139,17 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
                 Some(p) => numbers::list("--poles", p, r)?,
                 None => vec![-30.0; r],
             };
-            let mut c = FeedbackLinearization::<R, _, N>::new(law, &poles, refr)?;
+            let mut c = FeedbackLinearization::<R, _, N>::new(R::default(), law, &poles, refr)?;
             simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
         }
         "pd" => {
-            let kp = vector::<N>("--kp", &a.kp, R::STIFFNESS.map(|k| 0.05 * k))?;
+            let kp = vector::<N>("--kp", &a.kp, R::default().drive().stiffness.map(|k| 0.05 * k))?;
             let kd = vector::<N>(
                 "--kd",
                 &a.kd,
-                std::array::from_fn(|i| 2.0 * (0.05 * R::STIFFNESS[i] * R::ROTOR_INERTIA[i]).sqrt()),
+                std::array::from_fn(|i| {
+                    2.0 * (0.05 * R::default().drive().stiffness[i] * R::default().drive().rotor_inertia[i]).sqrt()
+                }),
             )?;
             let mut c = MotorPd {
                 kp,

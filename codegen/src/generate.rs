@@ -1,6 +1,6 @@
 //! A robot's generated module: one function per quantity, and the trait impls.
 
-use crate::dynamics::{DeriveOptions, RigidDynamics};
+use crate::dynamics::{DeriveOptions, Layout, Quantity, QuantityKind, RigidDynamics};
 
 /// Expansion limits tried by the generator (see [`crate::sym::Pool::expand_limit`]).
 pub const EXPAND_LIMITS: [usize; 2] = [1, 8];
@@ -11,98 +11,14 @@ use crate::sym::Id;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
-/// What one generated function computes.
-struct Quantity {
-    name: &'static str,
-    doc: &'static str,
-    orders: u8,
-    shape: Shape,
-    roots: Vec<Id>,
-}
-
-fn flat(m: &[Vec<Id>]) -> Vec<Id> {
-    m.iter().flatten().copied().collect()
-}
-
-fn quantities(d: &RigidDynamics) -> Vec<Quantity> {
-    let n = d.dof;
-    let mut q = vec![
-        Quantity {
-            name: "mass_matrix",
-            doc: "M(q), the joint-space inertia of (2.10) (Σ mᵢ J_Lᵢᵀ J_Lᵢ + J_Aᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_Aᵢ), by the composite-rigid-body recursion; symmetric.",
-            orders: 1,
-            shape: Shape::Matrix(n, n),
-            roots: flat(&d.mass_matrix),
-        },
-        Quantity {
-            name: "christoffel",
-            doc: "Christoffel symbols of the first kind (2.22), `[i][j][k]` = c_ijk = ½(∂m_ij/∂q_k + ∂m_ik/∂q_j − ∂m_jk/∂q_i); c_ijk = c_ikj.",
-            orders: 1,
-            shape: Shape::Tensor3(n),
-            roots: d.christoffel.iter().flat_map(|p| p.iter().flatten().copied()).collect(),
-        },
-        Quantity {
-            name: "coriolis_matrix",
-            doc: "C(q, q̇) (2.22): C_ij = Σ_k c_ijk q̇_k, so that Ṁ − 2C is skew-symmetric.",
-            orders: 2,
-            shape: Shape::Matrix(n, n),
-            roots: flat(&d.coriolis_matrix),
-        },
-        Quantity {
-            name: "gravity_torque",
-            doc: "g(q) = ∂U/∂q (2.23), by the Newton–Euler recursion at rest.",
-            orders: 1,
-            shape: Shape::Vector(n),
-            roots: d.gravity_torque.clone(),
-        },
-        Quantity {
-            name: "potential_energy",
-            doc: "U(q) = −Σ mᵢ g₀ᵀ x_cᵢ.",
-            orders: 1,
-            shape: Shape::Scalar,
-            roots: vec![d.potential_energy],
-        },
-        Quantity {
-            name: "nonlinear_effects",
-            doc: "n(q, q̇) = C(q, q̇) q̇ + g(q), by the Newton–Euler recursion with q̈ = 0.",
-            orders: 2,
-            shape: Shape::Vector(n),
-            roots: d.nonlinear_effects.clone(),
-        },
-    ];
-    if !d.mass_matrix_dot.is_empty() {
-        q.extend([
-            Quantity {
-                name: "mass_matrix_dot",
-                doc: "Ṁ(q, q̇) = dM/dt.",
-                orders: 2,
-                shape: Shape::Matrix(n, n),
-                roots: flat(&d.mass_matrix_dot),
-            },
-            Quantity {
-                name: "mass_matrix_ddot",
-                doc: "M̈(q, q̇, q̈) = d²M/dt².",
-                orders: 3,
-                shape: Shape::Matrix(n, n),
-                roots: flat(&d.mass_matrix_ddot),
-            },
-            Quantity {
-                name: "nonlinear_effects_dot",
-                doc: "ṅ(q, q̇, q̈) = dn/dt.",
-                orders: 3,
-                shape: Shape::Vector(n),
-                roots: d.nonlinear_effects_dot.clone(),
-            },
-            Quantity {
-                name: "nonlinear_effects_ddot",
-                doc: "n̈(q, q̇, q̈, q⁽³⁾) = d²n/dt².",
-                orders: 4,
-                shape: Shape::Vector(n),
-                roots: d.nonlinear_effects_ddot.clone(),
-            },
-        ]);
+/// The emitted layout of a quantity's outputs.
+fn shape(kind: QuantityKind, n: usize) -> Shape {
+    match kind.layout() {
+        Layout::Scalar => Shape::Scalar,
+        Layout::Vector => Shape::Vector(n),
+        Layout::Matrix => Shape::Matrix(n, n),
+        Layout::Tensor3 => Shape::Tensor3(n),
     }
-    q
 }
 
 /// Statistics of a generated module.
@@ -136,7 +52,8 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
                 },
             )
             .map_err(|e| e.to_string())?;
-            let progs: Vec<(Quantity, Program)> = quantities(&d)
+            let progs: Vec<(Quantity, Program)> = d
+                .quantities()
                 .into_iter()
                 .map(|q| {
                     let p = Program::lower(&d.pool, &q.roots);
@@ -159,35 +76,35 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
     for (qty, program) in lowered {
         stats
             .functions
-            .push((qty.name.to_string(), program.stmts.len(), program.flops()));
-        let args: Vec<Arg> = (0..qty.orders)
+            .push((qty.kind.name().to_string(), program.stmts.len(), program.flops()));
+        let args: Vec<Arg> = (0..qty.kind.orders())
             .map(|order| Arg::Joints {
                 order,
                 dof: model.dof(),
             })
             .collect();
         let spec = FnSpec {
-            name: qty.name.to_string(),
-            doc: qty.doc.to_string(),
+            name: qty.kind.name().to_string(),
+            doc: qty.kind.doc().to_string(),
             args,
-            shape: qty.shape,
+            shape: shape(qty.kind, model.dof()),
             program,
         };
         fns.push(emit::function(&spec, opts));
-        let name = format_ident!("{}", qty.name);
-        let params: Vec<_> = (0..qty.orders)
+        let name = format_ident!("{}", qty.kind.name());
+        let params: Vec<_> = (0..qty.kind.orders())
             .map(|o| format_ident!("{}", emit::ARG_NAMES[o as usize]))
             .collect();
-        let ret = qty.shape.ty();
+        let ret = shape(qty.kind, model.dof()).ty();
         trait_fns.push(quote! {
             #[inline]
-            fn #name(#(#params: &[f64; #n]),*) -> #ret { #name(#(#params),*) }
+            fn #name(&self, #(#params: &[f64; #n]),*) -> #ret { #name(#(#params),*) }
         });
     }
     let solve = crate::solve::solve_mass_matrix(model.dof());
     trait_fns.push(quote! {
         #[inline]
-        fn solve_mass_matrix(m: &[[f64; #n]; #n], b: &[f64; #n]) -> Option<[f64; #n]> { solve_mass_matrix(m, b) }
+        fn solve_mass_matrix(&self, m: &[[f64; #n]; #n], b: &[f64; #n]) -> Option<[f64; #n]> { solve_mass_matrix(m, b) }
     });
     let elastic = elastic_impl(model, support);
     let transfer = transfer_items(model, opts)?;
@@ -214,8 +131,8 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
             #[derive(Debug, Clone, Copy, Default)]
             pub struct Robot;
             impl #support::RigidDynamics<#n> for Robot {
-                const NAME: &'static str = #robot_name;
-                const JOINT_NAMES: [&'static str; #n] = JOINT_NAMES;
+                fn name(&self) -> &str { #robot_name }
+                fn joint_names(&self) -> [&str; #n] { JOINT_NAMES }
                 #(#trait_fns)*
             }
             #(#fns)*
@@ -296,16 +213,25 @@ fn elastic_impl(model: &RobotModel, support: &TokenStream) -> TokenStream {
         pub const FRICTION_MAX: [f64; #n] = #fmax;
         /// ω_f [rad/s] at the motor shaft (5.2).
         pub const FRICTION_SPEED: [f64; #n] = #wf;
+        /// The table as the laws read it.
+        pub const DRIVE: #support::Drive<#n> = #support::Drive {
+            gear_ratio: GEAR_RATIO,
+            rotor_inertia: ROTOR_INERTIA,
+            stiffness: STIFFNESS,
+            transmission_damping: TRANSMISSION_DAMPING,
+            link_damping: LINK_DAMPING,
+            motor_damping: MOTOR_DAMPING,
+            torque_constant: TORQUE_CONSTANT,
+            friction_max: FRICTION_MAX,
+            friction_speed: FRICTION_SPEED,
+        };
         impl #support::ElasticDynamics<#n> for Robot {
-            const GEAR_RATIO: [f64; #n] = GEAR_RATIO;
-            const ROTOR_INERTIA: [f64; #n] = ROTOR_INERTIA;
-            const STIFFNESS: [f64; #n] = STIFFNESS;
-            const TRANSMISSION_DAMPING: [f64; #n] = TRANSMISSION_DAMPING;
-            const LINK_DAMPING: [f64; #n] = LINK_DAMPING;
-            const MOTOR_DAMPING: [f64; #n] = MOTOR_DAMPING;
-            const TORQUE_CONSTANT: [f64; #n] = TORQUE_CONSTANT;
-            const FRICTION_MAX: [f64; #n] = FRICTION_MAX;
-            const FRICTION_SPEED: [f64; #n] = FRICTION_SPEED;
+            #[inline]
+            fn drive(&self) -> &#support::Drive<#n> { &DRIVE }
+            #[inline]
+            fn transfer_pair(&self, q: &[f64; #n], i: usize, j: usize, theta: bool) -> Option<#support::TransferCoefficients> {
+                transfer_pair(q, i, j, theta)
+            }
         }
     }
 }

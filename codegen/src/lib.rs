@@ -4,14 +4,12 @@
 // Loading errors carry file, line, item and value; they are cold and rare, so their size is fine.
 #![allow(clippy::result_large_err)]
 
-pub mod dynamics;
 pub mod emit;
 pub mod generate;
-pub mod lower;
 pub mod scaffold;
 pub mod solve;
-pub mod sym;
-pub mod transfer;
+
+pub use flexjoint_symbolic::{dynamics, lower, sym, transfer};
 
 pub use flexjoint_model::{
     Body, ErrorKind, Joint, JointKind, ModelError, ModelWarning, Pose, RobotModel, Transmission,

@@ -34,7 +34,7 @@ pub mod math {
 }
 
 pub mod elastic;
-pub use elastic::{ElasticDynamics, LawError, LawOutput};
+pub use elastic::{Drive, ElasticDynamics, LawError, LawOutput};
 
 /// A closed-form 2×2 transfer matrix G_ij(s) = num[i][j](s) / den(s): descending powers
 /// of s, den monic, numerators padded to one length (SPEC-NOTES §4).
@@ -78,35 +78,138 @@ impl<const D: usize, const K: usize> From<PairTransfer<D, K>> for TransferCoeffi
     }
 }
 
-/// Closed-form rigid-body dynamics of an `N`-joint robot (SPEC-NOTES section 2).
+/// Closed-form rigid-body dynamics of an `N`-joint robot (SPEC-NOTES section 2), from its
+/// generated code (a zero-sized robot type) or from the run-time backend (a derived program).
 ///
 /// Arguments are joint positions `q`, velocities `qd`, accelerations `qdd` and jerks `qddd`
 /// in model order; SI units.
 pub trait RigidDynamics<const N: usize> {
-    const NAME: &'static str;
-    const JOINT_NAMES: [&'static str; N];
+    /// The robot's name.
+    fn name(&self) -> &str;
+    /// Joint names, in model order.
+    fn joint_names(&self) -> [&str; N];
     /// M(q) (2.10).
-    fn mass_matrix(q: &[f64; N]) -> [[f64; N]; N];
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N];
     /// c_ijk (2.22), `[i][j][k]`.
-    fn christoffel(q: &[f64; N]) -> [[[f64; N]; N]; N];
+    fn christoffel(&self, q: &[f64; N]) -> [[[f64; N]; N]; N];
     /// C(q, q̇), C_ij = Σ_k c_ijk q̇_k.
-    fn coriolis_matrix(q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N];
+    fn coriolis_matrix(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N];
     /// g(q) = ∂U/∂q.
-    fn gravity_torque(q: &[f64; N]) -> [f64; N];
+    fn gravity_torque(&self, q: &[f64; N]) -> [f64; N];
     /// U(q).
-    fn potential_energy(q: &[f64; N]) -> f64;
+    fn potential_energy(&self, q: &[f64; N]) -> f64;
     /// n = C q̇ + g.
-    fn nonlinear_effects(q: &[f64; N], qd: &[f64; N]) -> [f64; N];
+    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N];
     /// Ṁ.
-    fn mass_matrix_dot(q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N];
+    fn mass_matrix_dot(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N];
     /// M̈.
-    fn mass_matrix_ddot(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [[f64; N]; N];
+    fn mass_matrix_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [[f64; N]; N];
     /// ṅ.
-    fn nonlinear_effects_dot(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N];
-    /// Solves M(q) x = b (unrolled LDLᵀ); `None` when M is not positive definite.
-    fn solve_mass_matrix(m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]>;
+    fn nonlinear_effects_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N];
     /// n̈.
-    fn nonlinear_effects_ddot(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N];
+    fn nonlinear_effects_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N];
+    /// Solves M(q) x = b (LDLᵀ); `None` when M is not positive definite.
+    fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]>;
+}
+
+/// A reference to a robot is that robot (so controllers can borrow a run-time backend).
+impl<T: RigidDynamics<N> + ?Sized, const N: usize> RigidDynamics<N> for &T {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn joint_names(&self) -> [&str; N] {
+        (**self).joint_names()
+    }
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
+        (**self).mass_matrix(q)
+    }
+    fn christoffel(&self, q: &[f64; N]) -> [[[f64; N]; N]; N] {
+        (**self).christoffel(q)
+    }
+    fn coriolis_matrix(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
+        (**self).coriolis_matrix(q, qd)
+    }
+    fn gravity_torque(&self, q: &[f64; N]) -> [f64; N] {
+        (**self).gravity_torque(q)
+    }
+    fn potential_energy(&self, q: &[f64; N]) -> f64 {
+        (**self).potential_energy(q)
+    }
+    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+        (**self).nonlinear_effects(q, qd)
+    }
+    fn mass_matrix_dot(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
+        (**self).mass_matrix_dot(q, qd)
+    }
+    fn mass_matrix_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [[f64; N]; N] {
+        (**self).mass_matrix_ddot(q, qd, qdd)
+    }
+    fn nonlinear_effects_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
+        (**self).nonlinear_effects_dot(q, qd, qdd)
+    }
+    fn nonlinear_effects_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
+        (**self).nonlinear_effects_ddot(q, qd, qdd, qddd)
+    }
+    fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
+        (**self).solve_mass_matrix(m, b)
+    }
+}
+
+impl<T: ElasticDynamics<N> + ?Sized, const N: usize> ElasticDynamics<N> for &T {
+    fn drive(&self) -> &Drive<N> {
+        (**self).drive()
+    }
+    fn transfer_pair(&self, q: &[f64; N], i: usize, j: usize, theta: bool) -> Option<TransferCoefficients> {
+        (**self).transfer_pair(q, i, j, theta)
+    }
+}
+
+/// A pivot below this fraction of its diagonal entry means M is not positive definite.
+pub const PIVOT_TOLERANCE: f64 = 1e-12;
+
+/// Solves M x = b by LDLᵀ (M symmetric; the upper triangle is read); `None` when a pivot is
+/// not positive (M not positive definite, or not finite). The reference of the unrolled
+/// solve the generator emits for each robot (`solve_mass_matrix`), same operations in the
+/// same order; the run-time backend uses it.
+pub fn solve_ldlt<const N: usize>(m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
+    let mut l = [[0.0; N]; N];
+    let mut d = [0.0; N];
+    for j in 0..N {
+        let mut dj = m.get(j)?.get(j).copied()?;
+        for k in 0..j {
+            let ljk = *l.get(j)?.get(k)?;
+            dj -= ljk * ljk * d.get(k)?;
+        }
+        let mjj = *m.get(j)?.get(j)?;
+        if dj <= PIVOT_TOLERANCE * mjj || dj.is_nan() {
+            return None;
+        }
+        *d.get_mut(j)? = dj;
+        for i in (j + 1)..N {
+            let mut lij = *m.get(j)?.get(i)?;
+            for k in 0..j {
+                lij -= l.get(i)?.get(k)? * l.get(j)?.get(k)? * d.get(k)?;
+            }
+            *l.get_mut(i)?.get_mut(j)? = lij / dj;
+        }
+    }
+    let mut y = [0.0; N];
+    for i in 0..N {
+        let mut yi = *b.get(i)?;
+        for k in 0..i {
+            yi -= l.get(i)?.get(k)? * y.get(k)?;
+        }
+        *y.get_mut(i)? = yi;
+    }
+    let mut x = [0.0; N];
+    for i in (0..N).rev() {
+        let mut xi = y.get(i)? / d.get(i)?;
+        for k in (i + 1)..N {
+            xi -= l.get(k)?.get(i)? * x.get(k)?;
+        }
+        *x.get_mut(i)? = xi;
+    }
+    Some(x)
 }
 
 #[cfg(feature = "builtin")]

@@ -47,7 +47,7 @@ fn study_controller_cycle(b: divan::Bencher, name: &str) {
     let tr = flexjoint_runtime::transfers!(flexjoint_generated::scara2);
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
-    let mut c = NonlinearController::<flexjoint_generated::scara2::Robot>::new(name, 1.0, &designs, &tr, &cfg).unwrap();
+    let mut c = NonlinearController::new(flexjoint_generated::scara2::Robot, name, 1.0, &designs, &tr, &cfg).unwrap();
     let mut k = 0.0f64;
     b.bench_local(|| {
         k += 0.001;

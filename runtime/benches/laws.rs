@@ -3,7 +3,7 @@
 
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::Law;
-use flexjoint_runtime::dynamics::{Drive, Generated};
+use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::integrate::rk4_step;
 use flexjoint_runtime::outer::chain_control;
 use flexjoint_runtime::plant::{Model, Plant, State};
@@ -31,7 +31,7 @@ fn states<const N: usize>() -> Vec<State<N>> {
         .collect()
 }
 
-fn law<R: ElasticDynamics<N>, const N: usize>(b: divan::Bencher, law: Law) {
+fn law<R: ElasticDynamics<N> + Default, const N: usize>(b: divan::Bencher, law: Law) {
     let s = states::<N>();
     let gains = [24.0, 50.0, 35.0, 10.0];
     let g = &gains[..law.relative_degree()];
@@ -40,15 +40,20 @@ fn law<R: ElasticDynamics<N>, const N: usize>(b: divan::Bencher, law: Law) {
         for x in &s {
             let x = black_box(x);
             black_box(
-                law.torque::<R, N>(x, |qdd, q3| chain_control(g, &yd, &[x.q, x.qd, *qdd, *q3]), false)
-                    .ok(),
+                law.torque(
+                    &R::default(),
+                    x,
+                    |qdd, q3| chain_control(g, &yd, &[x.q, x.qd, *qdd, *q3]),
+                    false,
+                )
+                .ok(),
             );
         }
     });
 }
 
-fn rk4<R: ElasticDynamics<N>, const N: usize>(b: divan::Bencher) {
-    let plant = Plant::new(Generated::<R>::new(), Drive::of::<R>(), Model::Industrial);
+fn rk4<R: ElasticDynamics<N> + Default, const N: usize>(b: divan::Bencher) {
+    let plant = Plant::new(Generated::new(R::default()), *R::default().drive(), Model::Industrial);
     let s = states::<N>();
     let u = [1.0; N];
     b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| {

@@ -31,47 +31,47 @@ macro_rules! robot_benches {
             #[divan::bench]
             fn mass_matrix(b: divan::Bencher) {
                 let s = states::<$n>();
-                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::mass_matrix(black_box(&x[0]))); });
+                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::default().mass_matrix(black_box(&x[0]))); });
             }
             #[divan::bench]
             fn gravity_torque(b: divan::Bencher) {
                 let s = states::<$n>();
-                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::gravity_torque(black_box(&x[0]))); });
+                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::default().gravity_torque(black_box(&x[0]))); });
             }
             #[divan::bench]
             fn nonlinear_effects(b: divan::Bencher) {
                 let s = states::<$n>();
-                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::nonlinear_effects(black_box(&x[0]), &x[1])); });
+                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::default().nonlinear_effects(black_box(&x[0]), &x[1])); });
             }
             #[divan::bench]
             fn coriolis_matrix(b: divan::Bencher) {
                 let s = states::<$n>();
-                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::coriolis_matrix(black_box(&x[0]), &x[1])); });
+                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::default().coriolis_matrix(black_box(&x[0]), &x[1])); });
             }
             #[divan::bench]
             fn christoffel(b: divan::Bencher) {
                 let s = states::<$n>();
-                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::christoffel(black_box(&x[0]))); });
+                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::default().christoffel(black_box(&x[0]))); });
             }
             #[divan::bench]
             fn mass_matrix_dot(b: divan::Bencher) {
                 let s = states::<$n>();
-                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::mass_matrix_dot(black_box(&x[0]), &x[1])); });
+                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::default().mass_matrix_dot(black_box(&x[0]), &x[1])); });
             }
             #[divan::bench]
             fn mass_matrix_ddot(b: divan::Bencher) {
                 let s = states::<$n>();
-                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::mass_matrix_ddot(black_box(&x[0]), &x[1], &x[2])); });
+                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::default().mass_matrix_ddot(black_box(&x[0]), &x[1], &x[2])); });
             }
             #[divan::bench]
             fn nonlinear_effects_dot(b: divan::Bencher) {
                 let s = states::<$n>();
-                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::nonlinear_effects_dot(black_box(&x[0]), &x[1], &x[2])); });
+                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::default().nonlinear_effects_dot(black_box(&x[0]), &x[1], &x[2])); });
             }
             #[divan::bench]
             fn nonlinear_effects_ddot(b: divan::Bencher) {
                 let s = states::<$n>();
-                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::nonlinear_effects_ddot(black_box(&x[0]), &x[1], &x[2], &x[3])); });
+                b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| for x in &s { black_box(R::default().nonlinear_effects_ddot(black_box(&x[0]), &x[1], &x[2], &x[3])); });
             }
             #[divan::bench]
             fn numeric_crba(b: divan::Bencher) {

@@ -6,7 +6,6 @@ use crate::plant::State;
 use crate::sim::Controller;
 use crate::trajectory::Reference;
 use flexjoint_generated::ElasticDynamics;
-use std::marker::PhantomData;
 
 /// Which feedback-linearization law (SPEC-NOTES §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,18 +44,19 @@ impl Law {
     }
 
     /// τ for the measured state, with the outer loop `outer(q̈, q⁽³⁾) → v`.
-    pub fn torque<R: ElasticDynamics<N>, const N: usize>(
+    pub fn torque<R: ElasticDynamics<N> + ?Sized, const N: usize>(
         self,
+        robot: &R,
         x: &State<N>,
         outer: impl FnOnce(&[f64; N], &[f64; N]) -> [f64; N],
         friction_feedforward: bool,
     ) -> Result<flexjoint_generated::LawOutput<N>, flexjoint_generated::LawError> {
         let (q, qd, th, thd) = (&x.q, &x.qd, &x.theta, &x.thetad);
         match self {
-            Law::Elastic => R::elastic_law_state(q, qd, th, thd, outer),
-            Law::DirectDamped => R::direct_damped_law_state(q, qd, th, thd, outer),
-            Law::RelativeDamped => R::relative_damped_law_state(q, qd, th, thd, outer),
-            Law::Ejm => R::ejm_law_state(q, qd, th, thd, outer, friction_feedforward),
+            Law::Elastic => robot.elastic_law_state(q, qd, th, thd, outer),
+            Law::DirectDamped => robot.direct_damped_law_state(q, qd, th, thd, outer),
+            Law::RelativeDamped => robot.relative_damped_law_state(q, qd, th, thd, outer),
+            Law::Ejm => robot.ejm_law_state(q, qd, th, thd, outer, friction_feedforward),
         }
     }
 }
@@ -67,12 +67,12 @@ pub struct FeedbackLinearization<R, Ref, const N: usize> {
     pub gains: Vec<f64>,
     pub reference: Ref,
     pub friction_feedforward: bool,
-    _robot: PhantomData<R>,
+    pub robot: R,
 }
 
 impl<R: ElasticDynamics<N>, Ref: Reference<N>, const N: usize> FeedbackLinearization<R, Ref, N> {
     /// `poles`: r negative reals for the error dynamics (r = the law's relative degree).
-    pub fn new(law: Law, poles: &[f64], reference: Ref) -> Result<Self, String> {
+    pub fn new(robot: R, law: Law, poles: &[f64], reference: Ref) -> Result<Self, String> {
         if poles.len() != law.relative_degree() {
             return Err(format!(
                 "the {law:?} law needs {} poles, got {}",
@@ -85,7 +85,7 @@ impl<R: ElasticDynamics<N>, Ref: Reference<N>, const N: usize> FeedbackLineariza
             gains: chain_gains(poles)?,
             reference,
             friction_feedforward: false,
-            _robot: PhantomData,
+            robot,
         })
     }
 }
@@ -96,7 +96,8 @@ impl<R: ElasticDynamics<N>, Ref: Reference<N>, const N: usize> Controller<N> for
         let gains = &self.gains;
         let out = self
             .law
-            .torque::<R, N>(
+            .torque(
+                &self.robot,
                 x,
                 |qdd, q3| chain_control(gains, &yd, &[x.q, x.qd, *qdd, *q3]),
                 self.friction_feedforward,

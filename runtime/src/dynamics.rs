@@ -4,10 +4,9 @@
 use crate::crba::{CrbaData, crba};
 use crate::kinematics::{KinematicsData, forward_kinematics};
 use crate::rnea::{RneaData, rnea};
-use flexjoint_generated::{ElasticDynamics, RigidDynamics};
+use flexjoint_generated::RigidDynamics;
 use flexjoint_model::RobotModel;
 use std::cell::RefCell;
-use std::marker::PhantomData;
 
 /// Rigid-body dynamics a plant integrates.
 pub trait Dynamics<const N: usize> {
@@ -18,28 +17,29 @@ pub trait Dynamics<const N: usize> {
     fn solve(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]>;
 }
 
-/// A robot's generated code.
+/// A robot's derived dynamics, compiled (generated code) or run-time (the program backend):
+/// anything implementing [`RigidDynamics`].
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Generated<R>(PhantomData<R>);
+pub struct Generated<R>(pub R);
 
 impl<R> Generated<R> {
-    pub fn new() -> Self {
-        Generated(PhantomData)
+    pub fn new(robot: R) -> Self {
+        Generated(robot)
     }
 }
 
 impl<R: RigidDynamics<N>, const N: usize> Dynamics<N> for Generated<R> {
     fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
-        R::mass_matrix(q)
+        self.0.mass_matrix(q)
     }
     fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
-        R::nonlinear_effects(q, qd)
+        self.0.nonlinear_effects(q, qd)
     }
     fn potential_energy(&self, q: &[f64; N]) -> f64 {
-        R::potential_energy(q)
+        self.0.potential_energy(q)
     }
     fn solve(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
-        R::solve_mass_matrix(m, b)
+        self.0.solve_mass_matrix(m, b)
     }
 }
 
@@ -92,55 +92,24 @@ impl<const N: usize> Dynamics<N> for Numeric {
     }
 }
 
-/// Drive constants, link side (SPEC-NOTES section 1).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Drive<const N: usize> {
-    pub gear_ratio: [f64; N],
-    /// B = I_m k_r².
-    pub rotor_inertia: [f64; N],
-    pub stiffness: [f64; N],
-    pub transmission_damping: [f64; N],
-    pub link_damping: [f64; N],
-    /// D_m = d_m k_r².
-    pub motor_damping: [f64; N],
-    pub torque_constant: [f64; N],
-    pub friction_max: [f64; N],
-    pub friction_speed: [f64; N],
-}
+pub use flexjoint_generated::Drive;
 
-impl<const N: usize> Drive<N> {
-    /// The constants a generated robot was built with.
-    pub fn of<R: ElasticDynamics<N>>() -> Self {
-        Drive {
-            gear_ratio: R::GEAR_RATIO,
-            rotor_inertia: R::ROTOR_INERTIA,
-            stiffness: R::STIFFNESS,
-            transmission_damping: R::TRANSMISSION_DAMPING,
-            link_damping: R::LINK_DAMPING,
-            motor_damping: R::MOTOR_DAMPING,
-            torque_constant: R::TORQUE_CONSTANT,
-            friction_max: R::FRICTION_MAX,
-            friction_speed: R::FRICTION_SPEED,
-        }
+/// The drive constants of a model's table; an error when it has none or its size is not N.
+pub fn drive_of_model<const N: usize>(model: &RobotModel) -> Result<Drive<N>, String> {
+    let ts = model.require_transmissions()?;
+    if ts.len() != N {
+        return Err(format!("robot '{}' has {} joints, expected {N}", model.name, ts.len()));
     }
-
-    /// From a model's table; an error when it has none or its size is not N.
-    pub fn from_model(model: &RobotModel) -> Result<Self, String> {
-        let ts = model.require_transmissions()?;
-        if ts.len() != N {
-            return Err(format!("robot '{}' has {} joints, expected {N}", model.name, ts.len()));
-        }
-        let f = |g: &dyn Fn(&flexjoint_model::Transmission) -> f64| std::array::from_fn(|i| g(&ts[i]));
-        Ok(Drive {
-            gear_ratio: f(&|t| t.gear_ratio),
-            rotor_inertia: f(&|t| t.reflected_rotor_inertia()),
-            stiffness: f(&|t| t.stiffness),
-            transmission_damping: f(&|t| t.transmission_damping),
-            link_damping: f(&|t| t.link_damping),
-            motor_damping: f(&|t| t.reflected_motor_damping()),
-            torque_constant: f(&|t| t.torque_constant),
-            friction_max: f(&|t| t.friction_max),
-            friction_speed: f(&|t| t.friction_speed),
-        })
-    }
+    let f = |g: &dyn Fn(&flexjoint_model::Transmission) -> f64| std::array::from_fn(|i| g(&ts[i]));
+    Ok(Drive {
+        gear_ratio: f(&|t| t.gear_ratio),
+        rotor_inertia: f(&|t| t.reflected_rotor_inertia()),
+        stiffness: f(&|t| t.stiffness),
+        transmission_damping: f(&|t| t.transmission_damping),
+        link_damping: f(&|t| t.link_damping),
+        motor_damping: f(&|t| t.reflected_motor_damping()),
+        torque_constant: f(&|t| t.torque_constant),
+        friction_max: f(&|t| t.friction_max),
+        friction_speed: f(&|t| t.friction_speed),
+    })
 }

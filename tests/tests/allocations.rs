@@ -4,7 +4,7 @@
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
-use flexjoint_runtime::dynamics::{Drive, Generated};
+use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::integrate::rk4_step;
 use flexjoint_runtime::linear::Tf2;
 use flexjoint_runtime::outer::chain_control;
@@ -34,7 +34,7 @@ fn count(f: impl FnOnce()) -> usize {
     ALLOCATIONS.load(Ordering::SeqCst) - before
 }
 
-fn every_function<R: ElasticDynamics<N>, const N: usize>() -> f64 {
+fn every_function<R: ElasticDynamics<N> + Default, const N: usize>() -> f64 {
     let q = [0.3; N];
     let x = State {
         q,
@@ -42,26 +42,38 @@ fn every_function<R: ElasticDynamics<N>, const N: usize>() -> f64 {
         theta: [0.31; N],
         thetad: [0.1; N],
     };
-    let mut acc = R::mass_matrix(&q)[0][0] + R::christoffel(&q)[0][0][0] + R::coriolis_matrix(&q, &q)[0][0];
-    acc += R::gravity_torque(&q)[0] + R::potential_energy(&q) + R::nonlinear_effects(&q, &q)[0];
-    acc += R::mass_matrix_dot(&q, &q)[0][0] + R::mass_matrix_ddot(&q, &q, &q)[0][0];
-    acc += R::nonlinear_effects_dot(&q, &q, &q)[0] + R::nonlinear_effects_ddot(&q, &q, &q, &q)[0];
-    acc += R::solve_mass_matrix(&R::mass_matrix(&q), &q).map_or(0.0, |v| v[0]);
+    let mut acc = R::default().mass_matrix(&q)[0][0]
+        + R::default().christoffel(&q)[0][0][0]
+        + R::default().coriolis_matrix(&q, &q)[0][0];
+    acc += R::default().gravity_torque(&q)[0]
+        + R::default().potential_energy(&q)
+        + R::default().nonlinear_effects(&q, &q)[0];
+    acc += R::default().mass_matrix_dot(&q, &q)[0][0] + R::default().mass_matrix_ddot(&q, &q, &q)[0][0];
+    acc += R::default().nonlinear_effects_dot(&q, &q, &q)[0] + R::default().nonlinear_effects_ddot(&q, &q, &q, &q)[0];
+    acc += R::default()
+        .solve_mass_matrix(&R::default().mass_matrix(&q), &q)
+        .map_or(0.0, |v| v[0]);
     let gains = [1.0, 2.0, 3.0, 4.0];
     let yd = [[0.1; N]; 5];
     for law in [Law::Elastic, Law::DirectDamped, Law::RelativeDamped, Law::Ejm] {
         let g = &gains[..law.relative_degree()];
         let out = law
-            .torque::<R, N>(&x, |qdd, q3| chain_control(g, &yd, &[x.q, x.qd, *qdd, *q3]), true)
+            .torque(
+                &R::default(),
+                &x,
+                |qdd, q3| chain_control(g, &yd, &[x.q, x.qd, *qdd, *q3]),
+                true,
+            )
             .unwrap();
         acc += out.tau[0];
     }
-    acc += R::elastic_law(&q, &q, &q, &q, &q)[0] + R::direct_damped_law(&q, &q, &q, &q, &q)[0];
-    acc += R::relative_damped_law(&q, &q, &q, &q, &q).unwrap()[0] + R::ejm_law(&q, &q, &q, &q, &q).unwrap()[0];
+    acc += R::default().elastic_law(&q, &q, &q, &q, &q)[0] + R::default().direct_damped_law(&q, &q, &q, &q, &q)[0];
+    acc += R::default().relative_damped_law(&q, &q, &q, &q, &q).unwrap()[0]
+        + R::default().ejm_law(&q, &q, &q, &q, &q).unwrap()[0];
     acc
 }
 
-fn control_and_plant_step<R: ElasticDynamics<N>, const N: usize>(plant: &Plant<Generated<R>, N>) -> f64 {
+fn control_and_plant_step<R: ElasticDynamics<N> + Default, const N: usize>(plant: &Plant<Generated<R>, N>) -> f64 {
     let x = State {
         q: [0.3; N],
         qd: [0.2; N],
@@ -71,7 +83,8 @@ fn control_and_plant_step<R: ElasticDynamics<N>, const N: usize>(plant: &Plant<G
     let gains = [6.0, 11.0, 6.0];
     let yd = [[0.1; N]; 5];
     let u = Law::Ejm
-        .torque::<R, N>(
+        .torque(
+            &R::default(),
             &x,
             |qdd, _| chain_control(&gains, &yd, &[x.q, x.qd, *qdd, [0.0; N]]),
             true,
@@ -141,7 +154,9 @@ fn study_controllers() -> (
     let designs = loops::design_all(&tr, &cfg).unwrap();
     let v = NONLINEAR
         .iter()
-        .map(|name| NonlinearController::new(name, 1.0, &designs, &tr, &cfg).unwrap())
+        .map(|name| {
+            NonlinearController::new(flexjoint_generated::scara2::Robot, name, 1.0, &designs, &tr, &cfg).unwrap()
+        })
         .collect();
     let states = (0..5)
         .map(|k| {
@@ -160,13 +175,13 @@ fn study_controllers() -> (
 #[test]
 fn hot_paths_do_not_allocate() {
     let p2 = Plant::new(
-        Generated::<flexjoint_generated::scara2::Robot>::new(),
-        Drive::of::<flexjoint_generated::scara2::Robot>(),
+        Generated::new(flexjoint_generated::scara2::Robot),
+        *flexjoint_generated::scara2::Robot.drive(),
         Model::Industrial,
     );
     let p6 = Plant::new(
-        Generated::<flexjoint_generated::ur5::Robot>::new(),
-        Drive::of::<flexjoint_generated::ur5::Robot>(),
+        Generated::new(flexjoint_generated::ur5::Robot),
+        *flexjoint_generated::ur5::Robot.drive(),
         Model::Industrial,
     );
     let g0 = {

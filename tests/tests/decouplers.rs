@@ -216,8 +216,8 @@ fn exact_step(ss: &StateSpace, real: &Realization, ch: usize, t_end: f64) -> (f6
 #[test]
 fn time_domain_cross_channel_vanishes_with_the_dynamic_decouplers() {
     let q0 = [0.3, -0.6];
-    let m = <flexjoint_generated::scara2::Robot as flexjoint_generated::RigidDynamics<2>>::mass_matrix(&q0);
-    let drive = flexjoint_runtime::dynamics::Drive::of::<flexjoint_generated::scara2::Robot>();
+    let m = flexjoint_generated::RigidDynamics::<2>::mass_matrix(&flexjoint_generated::scara2::Robot, &q0);
+    let drive = flexjoint_generated::scara2::DRIVE;
     let ss = StateSpace::of_drive(&m, &drive).unwrap();
     let _ = Output::Q;
     let g = scara2_g(&q0);

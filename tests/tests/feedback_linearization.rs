@@ -5,7 +5,7 @@
 use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
 use flexjoint_generated::{ElasticDynamics, LawOutput};
 use flexjoint_runtime::control::Law;
-use flexjoint_runtime::dynamics::{Drive, Generated, Numeric};
+use flexjoint_runtime::dynamics::{Generated, Numeric};
 use flexjoint_runtime::integrate::{Tolerance, dopri45};
 use flexjoint_runtime::outer::{chain_control, chain_gains};
 use flexjoint_runtime::plant::{Model, Plant, State};
@@ -30,8 +30,8 @@ fn matching_plant(law: Law) -> Model {
 /// A law variant under test: τ from the state, given a fixed v.
 type LawFn<const N: usize> = dyn Fn(&State<N>, &[f64; N]) -> LawOutput<N>;
 
-fn correct<R: ElasticDynamics<N>, const N: usize>(law: Law) -> Box<LawFn<N>> {
-    Box::new(move |x, v| law.torque::<R, N>(x, |_, _| *v, false).expect("law evaluates"))
+fn correct<R: ElasticDynamics<N> + Default, const N: usize>(law: Law) -> Box<LawFn<N>> {
+    Box::new(move |x, v| law.torque(&R::default(), x, |_, _| *v, false).expect("law evaluates"))
 }
 
 /// Worst relative error |mean q⁽ʳ⁾ over [0, T] − v| / |v| over random states, where the
@@ -43,7 +43,7 @@ fn correct<R: ElasticDynamics<N>, const N: usize>(law: Law) -> Box<LawFn<N>> {
 /// measures the law and not that floor (ur5: ×3000, horizon 0.01 s; at ×1000 one of 50 direct-damped states reads 1.07e-6). That it is a floor and
 /// not a law error: it falls as 1/|v| and with the horizon, the 2-axis robots meet 1e-6 at
 /// ordinary |v|, and the rigid inputs agree entrywise across two independent derivations.
-fn exactness<R: ElasticDynamics<N>, const N: usize>(
+fn exactness<R: ElasticDynamics<N> + Default, const N: usize>(
     law: Law,
     tau: &LawFn<N>,
     states: usize,
@@ -54,7 +54,7 @@ fn exactness<R: ElasticDynamics<N>, const N: usize>(
 }
 
 /// (worst relative error, worst absolute error) of the mean q⁽ʳ⁾ against v.
-fn exactness_abs<R: ElasticDynamics<N>, const N: usize>(
+fn exactness_abs<R: ElasticDynamics<N> + Default, const N: usize>(
     law: Law,
     tau: &LawFn<N>,
     states: usize,
@@ -62,7 +62,7 @@ fn exactness_abs<R: ElasticDynamics<N>, const N: usize>(
     v_scale: f64,
     motor_friction: bool,
 ) -> (f64, f64) {
-    let mut plant = Plant::new(Generated::<R>::new(), Drive::of::<R>(), matching_plant(law));
+    let mut plant = Plant::new(Generated::new(R::default()), *R::default().drive(), matching_plant(law));
     plant.motor_friction = motor_friction;
     let mut rng = Rng::new(seed);
     let r = law.relative_degree();
@@ -138,8 +138,8 @@ fn ur5_exactness_at_fifty_states_and_its_noise_floor() {
 #[test]
 fn ejm_friction_feedforward_cancels_the_plants_friction() {
     type R = flexjoint_generated::scara2::Robot;
-    let with_ff = |x: &State<2>, v: &[f64; 2]| Law::Ejm.torque::<R, 2>(x, |_, _| *v, true).unwrap();
-    let without = |x: &State<2>, v: &[f64; 2]| Law::Ejm.torque::<R, 2>(x, |_, _| *v, false).unwrap();
+    let with_ff = |x: &State<2>, v: &[f64; 2]| Law::Ejm.torque(&R::default(), x, |_, _| *v, true).unwrap();
+    let without = |x: &State<2>, v: &[f64; 2]| Law::Ejm.torque(&R::default(), x, |_, _| *v, false).unwrap();
     let (good, _) = exactness_abs::<R, 2>(Law::Ejm, &with_ff, 30, 14, 1.0, true);
     let (bad, _) = exactness_abs::<R, 2>(Law::Ejm, &without, 30, 14, 1.0, true);
     assert!(good <= 1e-6, "with feedforward: {good:e}");
@@ -147,18 +147,18 @@ fn ejm_friction_feedforward_cancels_the_plants_friction() {
 }
 
 /// The elastic law with q⁽³⁾ as the thesis's misprinted (3.12): M⁻¹[K(θ − q) − Ṁ q̈ − ṅ].
-fn misprint_312<R: ElasticDynamics<N>, const N: usize>(x: &State<N>, v: &[f64; N]) -> LawOutput<N> {
-    let k = R::STIFFNESS;
-    let good = Law::Elastic.torque::<R, N>(x, |_, _| *v, false).unwrap();
-    let m = R::mass_matrix(&x.q);
-    let md = R::mass_matrix_dot(&x.q, &x.qd);
-    let nd = R::nonlinear_effects_dot(&x.q, &x.qd, &good.qdd);
+fn misprint_312<R: ElasticDynamics<N> + Default, const N: usize>(x: &State<N>, v: &[f64; N]) -> LawOutput<N> {
+    let k = R::default().drive().stiffness;
+    let good = Law::Elastic.torque(&R::default(), x, |_, _| *v, false).unwrap();
+    let m = R::default().mass_matrix(&x.q);
+    let md = R::default().mass_matrix_dot(&x.q, &x.qd);
+    let nd = R::default().nonlinear_effects_dot(&x.q, &x.qd, &good.qdd);
     let rhs: [f64; N] = std::array::from_fn(|i| {
         k[i] * (x.theta[i] - x.q[i]) - (0..N).map(|j| md[i][j] * good.qdd[j]).sum::<f64>() - nd[i]
     });
-    let q3 = R::solve_mass_matrix(&m, &rhs).unwrap();
+    let q3 = R::default().solve_mass_matrix(&m, &rhs).unwrap();
     LawOutput {
-        tau: R::elastic_law(&x.q, &x.qd, &good.qdd, &q3, v),
+        tau: R::default().elastic_law(&x.q, &x.qd, &good.qdd, &q3, v),
         qdd: good.qdd,
         q3,
     }
@@ -176,9 +176,11 @@ fn misprinted_laws_do_not_linearize() {
 
     // (3.24) as printed: n̈ where d²(n + D_l q̇)/dt² is needed, i.e. without B K⁻¹ D_l q⁽³⁾.
     let misprint_324 = |x: &State<N>, v: &[f64; N]| -> LawOutput<N> {
-        let mut out = Law::DirectDamped.torque::<R, N>(x, |_, _| *v, false).unwrap();
+        let mut out = Law::DirectDamped.torque(&R::default(), x, |_, _| *v, false).unwrap();
         for i in 0..N {
-            out.tau[i] -= R::ROTOR_INERTIA[i] / R::STIFFNESS[i] * R::LINK_DAMPING[i] * out.q3[i];
+            out.tau[i] -= R::default().drive().rotor_inertia[i] / R::default().drive().stiffness[i]
+                * R::default().drive().link_damping[i]
+                * out.q3[i];
         }
         out
     };
@@ -227,13 +229,13 @@ fn predicted_error(gains: &[f64], e0: &[f64], t: f64) -> f64 {
 
 /// Tracks the reference from an initial offset; returns (worst |e − predicted| over the
 /// run, |e| at the end) for joint 1, or `None` when the closed loop could not be integrated.
-fn tracking<R: ElasticDynamics<N>, const N: usize>(
+fn tracking<R: ElasticDynamics<N> + Default, const N: usize>(
     law: Law,
     tau: &LawFn<N>,
     poles: &[f64],
     t_end: f64,
 ) -> Option<(f64, f64)> {
-    let mut plant = Plant::new(Generated::<R>::new(), Drive::of::<R>(), matching_plant(law));
+    let mut plant = Plant::new(Generated::new(R::default()), *R::default().drive(), matching_plant(law));
     plant.motor_friction = false;
     let gains = chain_gains(poles).unwrap();
     let yd = reference::<N>();
@@ -304,14 +306,19 @@ fn misprinted_312_does_not_track() {
 fn relative_damped_internal_dynamics_stay_bounded() {
     type R = flexjoint_generated::scara2::Robot;
     const N: usize = 2;
-    let plant = Plant::new(Generated::<R>::new(), Drive::of::<R>(), Model::RelativeDamped);
+    let plant = Plant::new(
+        Generated::new(R::default()),
+        *R::default().drive(),
+        Model::RelativeDamped,
+    );
     let gains = chain_gains(&[-10.0, -12.0, -14.0]).unwrap();
     let yd = reference::<N>();
     let x0 = State::at_rest(yd.eval(0.0)[0]);
     let mut f = |t: f64, x: &State<N>| {
         let r = yd.eval(t);
         let out = Law::RelativeDamped
-            .torque::<R, N>(
+            .torque(
+                &R::default(),
                 x,
                 |qdd, _| chain_control(&gains, &r, &[x.q, x.qd, *qdd, [0.0; N]]),
                 false,
@@ -357,7 +364,7 @@ fn ten_percent_model_errors_keep_the_loop_stable() {
         j.body.mass *= f;
         j.body.inertia *= f;
     }
-    let mut drive = Drive::<N>::of::<R>();
+    let mut drive = *R::default().drive();
     drive.stiffness = [drive.stiffness[0] * 0.9, drive.stiffness[1] * 1.1];
     let plant = Plant::new(Numeric::new(model), drive, Model::Elastic);
     // A 10 % stiffness error leaves ≈ 0.1 K/m ≈ 7.5e3 s⁻² of spring uncancelled (≈ 87 rad/s):
@@ -371,7 +378,12 @@ fn ten_percent_model_errors_keep_the_loop_stable() {
     let mut f = |t: f64, x: &State<N>| {
         let r = yd.eval(t);
         let out = Law::Elastic
-            .torque::<R, N>(x, |qdd, q3| chain_control(&gains, &r, &[x.q, x.qd, *qdd, *q3]), false)
+            .torque(
+                &R::default(),
+                x,
+                |qdd, q3| chain_control(&gains, &r, &[x.q, x.qd, *qdd, *q3]),
+                false,
+            )
             .map_err(|e| e.to_string())?;
         plant.derivative(x, &out.tau).map_err(|e| format!("{e:?}"))
     };
@@ -399,8 +411,8 @@ fn ten_percent_model_errors_keep_the_loop_stable() {
 
 #[test]
 fn undamped_elastic_plant_conserves_energy() {
-    fn check<R: ElasticDynamics<N>, const N: usize>(name: &str) {
-        let plant = Plant::new(Generated::<R>::new(), Drive::of::<R>(), Model::Elastic);
+    fn check<R: ElasticDynamics<N> + Default, const N: usize>(name: &str) {
+        let plant = Plant::new(Generated::new(R::default()), *R::default().drive(), Model::Elastic);
         let mut rng = Rng::new(31);
         let q: [f64; N] = rng.array(-1.0, 1.0);
         let x0 = State {

@@ -7,65 +7,81 @@ use flexjoint_runtime::dynamics::{Drive, Generated, Numeric};
 use flexjoint_runtime::plant::{Model, Plant, PlantError, State};
 use flexjoint_runtime::sim::{SimConfig, simulate};
 
-type S2 = flexjoint_generated::scara2::Robot;
-
 /// scara2 with one table change, to reach guards the built-in robots never trigger.
 macro_rules! variant {
     ($name:ident, mass_scale = $ms:expr, damping = $d:expr) => {
+        #[derive(Default)]
         struct $name;
         impl RigidDynamics<2> for $name {
-            const NAME: &'static str = "variant";
-            const JOINT_NAMES: [&'static str; 2] = S2::JOINT_NAMES;
-            fn mass_matrix(q: &[f64; 2]) -> [[f64; 2]; 2] {
-                S2::mass_matrix(q).map(|r| r.map(|v| v * $ms))
+            fn name(&self) -> &str {
+                "variant"
             }
-            fn christoffel(q: &[f64; 2]) -> [[[f64; 2]; 2]; 2] {
-                S2::christoffel(q)
+            fn joint_names(&self) -> [&str; 2] {
+                S2.joint_names()
             }
-            fn coriolis_matrix(q: &[f64; 2], qd: &[f64; 2]) -> [[f64; 2]; 2] {
-                S2::coriolis_matrix(q, qd)
+            fn mass_matrix(&self, q: &[f64; 2]) -> [[f64; 2]; 2] {
+                S2.mass_matrix(q).map(|r| r.map(|v| v * $ms))
             }
-            fn gravity_torque(q: &[f64; 2]) -> [f64; 2] {
-                S2::gravity_torque(q)
+            fn christoffel(&self, q: &[f64; 2]) -> [[[f64; 2]; 2]; 2] {
+                S2.christoffel(q)
             }
-            fn potential_energy(q: &[f64; 2]) -> f64 {
-                S2::potential_energy(q)
+            fn coriolis_matrix(&self, q: &[f64; 2], qd: &[f64; 2]) -> [[f64; 2]; 2] {
+                S2.coriolis_matrix(q, qd)
             }
-            fn nonlinear_effects(q: &[f64; 2], qd: &[f64; 2]) -> [f64; 2] {
-                S2::nonlinear_effects(q, qd)
+            fn gravity_torque(&self, q: &[f64; 2]) -> [f64; 2] {
+                S2.gravity_torque(q)
             }
-            fn mass_matrix_dot(q: &[f64; 2], qd: &[f64; 2]) -> [[f64; 2]; 2] {
-                S2::mass_matrix_dot(q, qd)
+            fn potential_energy(&self, q: &[f64; 2]) -> f64 {
+                S2.potential_energy(q)
             }
-            fn mass_matrix_ddot(q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2]) -> [[f64; 2]; 2] {
-                S2::mass_matrix_ddot(q, qd, qdd)
+            fn nonlinear_effects(&self, q: &[f64; 2], qd: &[f64; 2]) -> [f64; 2] {
+                S2.nonlinear_effects(q, qd)
             }
-            fn nonlinear_effects_dot(q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2]) -> [f64; 2] {
-                S2::nonlinear_effects_dot(q, qd, qdd)
+            fn mass_matrix_dot(&self, q: &[f64; 2], qd: &[f64; 2]) -> [[f64; 2]; 2] {
+                S2.mass_matrix_dot(q, qd)
             }
-            fn solve_mass_matrix(m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
-                S2::solve_mass_matrix(m, b)
+            fn mass_matrix_ddot(&self, q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2]) -> [[f64; 2]; 2] {
+                S2.mass_matrix_ddot(q, qd, qdd)
             }
-            fn nonlinear_effects_ddot(q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2], qddd: &[f64; 2]) -> [f64; 2] {
-                S2::nonlinear_effects_ddot(q, qd, qdd, qddd)
+            fn nonlinear_effects_dot(&self, q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2]) -> [f64; 2] {
+                S2.nonlinear_effects_dot(q, qd, qdd)
+            }
+            fn solve_mass_matrix(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
+                S2.solve_mass_matrix(m, b)
+            }
+            fn nonlinear_effects_ddot(&self, q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2], qddd: &[f64; 2]) -> [f64; 2] {
+                S2.nonlinear_effects_ddot(q, qd, qdd, qddd)
             }
         }
         impl ElasticDynamics<2> for $name {
-            const GEAR_RATIO: [f64; 2] = S2::GEAR_RATIO;
-            const ROTOR_INERTIA: [f64; 2] = S2::ROTOR_INERTIA;
-            const STIFFNESS: [f64; 2] = S2::STIFFNESS;
-            const TRANSMISSION_DAMPING: [f64; 2] = $d;
-            const LINK_DAMPING: [f64; 2] = S2::LINK_DAMPING;
-            const MOTOR_DAMPING: [f64; 2] = S2::MOTOR_DAMPING;
-            const TORQUE_CONSTANT: [f64; 2] = S2::TORQUE_CONSTANT;
-            const FRICTION_MAX: [f64; 2] = S2::FRICTION_MAX;
-            const FRICTION_SPEED: [f64; 2] = S2::FRICTION_SPEED;
+            fn drive(&self) -> &Drive<2> {
+                const D: Drive<2> = Drive {
+                    transmission_damping: $d,
+                    ..flexjoint_generated::scara2::DRIVE
+                };
+                &D
+            }
+            fn transfer_pair(
+                &self,
+                q: &[f64; 2],
+                i: usize,
+                j: usize,
+                theta: bool,
+            ) -> Option<flexjoint_generated::TransferCoefficients> {
+                S2.transfer_pair(q, i, j, theta)
+            }
         }
     };
 }
 
-variant!(Massless, mass_scale = 0.0, damping = S2::TRANSMISSION_DAMPING);
+variant!(
+    Massless,
+    mass_scale = 0.0,
+    damping = flexjoint_generated::scara2::TRANSMISSION_DAMPING
+);
 variant!(NoTransmissionDamping, mass_scale = 1.0, damping = [0.0, 12.0]);
+
+const S2: flexjoint_generated::scara2::Robot = flexjoint_generated::scara2::Robot;
 
 fn x0() -> State<2> {
     State {
@@ -79,11 +95,11 @@ fn x0() -> State<2> {
 #[test]
 fn mass_matrix_not_positive_definite_is_an_error() {
     for law in [Law::Elastic, Law::DirectDamped, Law::RelativeDamped, Law::Ejm] {
-        let e = law.torque::<Massless, 2>(&x0(), |_, _| [0.0; 2], false).unwrap_err();
+        let e = law.torque(&Massless, &x0(), |_, _| [0.0; 2], false).unwrap_err();
         assert_eq!(e, LawError::MassMatrixNotPositiveDefinite, "{law:?}");
         assert_eq!(e.to_string(), "M(q) is not positive definite at this configuration");
     }
-    let plant = Plant::new(Generated::<Massless>::new(), Drive::of::<S2>(), Model::Elastic);
+    let plant = Plant::new(Generated::new(Massless), *S2.drive(), Model::Elastic);
     assert_eq!(
         plant.derivative(&x0(), &[0.0; 2]),
         Err(PlantError::MassMatrixNotPositiveDefinite)
@@ -101,7 +117,7 @@ fn mass_matrix_not_positive_definite_is_an_error() {
     m.joints
         .iter_mut()
         .for_each(|j| j.body = flexjoint_codegen::Body::massless());
-    let plant = Plant::new(Numeric::new(m), Drive::of::<S2>(), Model::Rigid);
+    let plant = Plant::new(Numeric::new(m), *S2.drive(), Model::Rigid);
     assert_eq!(
         plant.derivative(&x0(), &[1.0; 2]),
         Err(PlantError::MassMatrixNotPositiveDefinite)
@@ -112,24 +128,26 @@ fn mass_matrix_not_positive_definite_is_an_error() {
 fn a_law_that_divides_by_zero_damping_is_an_error() {
     for law in [Law::RelativeDamped, Law::Ejm] {
         let e = law
-            .torque::<NoTransmissionDamping, 2>(&x0(), |_, _| [0.0; 2], false)
+            .torque(&NoTransmissionDamping, &x0(), |_, _| [0.0; 2], false)
             .unwrap_err();
         assert_eq!(e, LawError::ZeroDamping(0), "{law:?}");
         assert_eq!(e.to_string(), "joint 1: the law divides by a damping that is zero");
     }
-    let e = NoTransmissionDamping::ejm_law(&[0.0; 2], &[0.0; 2], &[0.0; 2], &[0.0; 2], &[0.0; 2]).unwrap_err();
+    let e = NoTransmissionDamping
+        .ejm_law(&[0.0; 2], &[0.0; 2], &[0.0; 2], &[0.0; 2], &[0.0; 2])
+        .unwrap_err();
     assert_eq!(e, LawError::ZeroDamping(0));
     // The relative-degree-4 laws do not divide by it and still work.
     assert!(
         Law::Elastic
-            .torque::<NoTransmissionDamping, 2>(&x0(), |_, _| [0.0; 2], false)
+            .torque(&NoTransmissionDamping, &x0(), |_, _| [0.0; 2], false)
             .is_ok()
     );
 }
 
 #[test]
 fn non_finite_or_diverging_simulations_stop_with_the_time_and_variable() {
-    let plant = Plant::new(Generated::<S2>::new(), Drive::of::<S2>(), Model::Elastic);
+    let plant = Plant::new(Generated::new(S2), *S2.drive(), Model::Elastic);
     let mut nan = |t: f64, _x: &State<2>| Ok(if t > 0.0105 { [0.0, f64::NAN] } else { [0.0; 2] });
     let e = simulate(&plant, x0(), &mut nan, &SimConfig::default()).unwrap_err();
     assert_eq!(
@@ -164,7 +182,8 @@ fn non_finite_or_diverging_simulations_stop_with_the_time_and_variable() {
 fn outer_loop_poles_must_be_stable() {
     let e = flexjoint_runtime::outer::chain_gains(&[-10.0, 3.0, -5.0]).unwrap_err();
     assert!(e.contains("pole 3 is not a finite negative number"), "{e}");
-    let e = flexjoint_runtime::control::FeedbackLinearization::<S2, flexjoint_runtime::trajectory::Step<2>, 2>::new(
+    let e = flexjoint_runtime::control::FeedbackLinearization::<_, flexjoint_runtime::trajectory::Step<2>, 2>::new(
+        S2,
         Law::Elastic,
         &[-1.0, -2.0, -3.0],
         flexjoint_runtime::trajectory::Step {

@@ -16,8 +16,8 @@ fn rmse(y: &[[f64; 2]], axis: usize, r: f64) -> f64 {
 #[test]
 fn decoupled_systems_keep_the_stationary_axis_still() {
     let q0 = [0.0, 0.0];
-    let m = <R as flexjoint_generated::RigidDynamics<2>>::mass_matrix(&q0);
-    let ss = StateSpace::of_drive(&m, &flexjoint_runtime::dynamics::Drive::of::<R>()).unwrap();
+    let m = flexjoint_generated::RigidDynamics::<2>::mass_matrix(&R::default(), &q0);
+    let ss = StateSpace::of_drive(&m, &flexjoint_generated::scara2::DRIVE).unwrap();
     let t = flexjoint_generated::scara2::transfer_q(&q0);
     let g = Tf2::from_arrays(&t.den, &t.num);
     let spec = Spec {

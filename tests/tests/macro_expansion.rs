@@ -21,12 +21,12 @@ fn macro_module_matches_build_time_module() {
             flexjoint_generated::rr_vertical::nonlinear_effects(&q, &qd)
         );
         let q4: [f64; 4] = rng.array(-1.0, 1.0);
-        let a = flat(&<scara4::Robot as RigidDynamics<4>>::mass_matrix(&q4));
+        let a = flat(&RigidDynamics::<4>::mass_matrix(&scara4::Robot, &q4));
         let b = flat(&flexjoint_generated::scara4::mass_matrix(&q4));
         assert_eq!(rel_err(&a, &b), 0.0);
     }
     assert_eq!(
-        <rr_vertical::Robot as RigidDynamics<2>>::JOINT_NAMES,
+        RigidDynamics::<2>::joint_names(&rr_vertical::Robot),
         ["shoulder", "elbow"]
     );
 }

@@ -26,7 +26,7 @@ fn random_state<const N: usize>(rng: &mut Rng) -> ([f64; N], [f64; N], [f64; N],
 
 /// generated = symbolic interpreter = numeric reference for M, g, n; the thesis's
 /// formulas (2.10) and n = C q̇ + g agree with the recursions.
-fn three_way<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
+fn three_way<R: RigidDynamics<N> + Default, const N: usize>(name: &str, seed: u64) {
     let m = model(name);
     let sym = Symbolic::derive(&m).unwrap();
     let mut rd = RneaData::new(&m);
@@ -35,9 +35,9 @@ fn three_way<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
     let mut worst = [0.0f64; 6];
     for _ in 0..STATES {
         let (q, qd, _, _) = random_state::<N>(&mut rng);
-        let gen_m = flat(&R::mass_matrix(&q));
-        let gen_g = R::gravity_torque(&q).to_vec();
-        let gen_n = R::nonlinear_effects(&q, &qd).to_vec();
+        let gen_m = flat(&R::default().mass_matrix(&q));
+        let gen_g = R::default().gravity_torque(&q).to_vec();
+        let gen_n = R::default().nonlinear_effects(&q, &qd).to_vec();
 
         let orders: [&[f64]; 2] = [&q, &qd];
         let env = joint_env(&orders);
@@ -80,13 +80,13 @@ fn three_way<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
 }
 
 /// Ṁ = C + Cᵀ, Ṁ − 2C skew-symmetric, C from the Christoffel symbols, g = ∂U/∂q.
-fn identities<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
+fn identities<R: RigidDynamics<N> + Default, const N: usize>(name: &str, seed: u64) {
     let mut rng = Rng::new(seed);
     for _ in 0..STATES {
         let (q, qd, _, _) = random_state::<N>(&mut rng);
-        let md = R::mass_matrix_dot(&q, &qd);
-        let c = R::coriolis_matrix(&q, &qd);
-        let chr = R::christoffel(&q);
+        let md = R::default().mass_matrix_dot(&q, &qd);
+        let c = R::default().coriolis_matrix(&q, &qd);
+        let chr = R::default().christoffel(&q);
         let scale = flat(&md)
             .iter()
             .chain(flat(&c).iter())
@@ -113,13 +113,13 @@ fn identities<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
             }
         }
         // g = ∂U/∂q by central differences of the generated potential energy.
-        let g = R::gravity_torque(&q);
+        let g = R::default().gravity_torque(&q);
         let h = 1e-5;
         for k in 0..N {
             let (mut qp, mut qm) = (q, q);
             qp[k] += h;
             qm[k] -= h;
-            let fd = (R::potential_energy(&qp) - R::potential_energy(&qm)) / (2.0 * h);
+            let fd = (R::default().potential_energy(&qp) - R::default().potential_energy(&qm)) / (2.0 * h);
             assert!(
                 (fd - g[k]).abs() <= 1e-6 * (1.0 + g[k].abs()),
                 "{name}: g[{k}] = {} but ∂U/∂q = {fd}",
@@ -139,7 +139,7 @@ fn ddt(f: impl Fn(f64) -> Vec<f64>, h: f64) -> Vec<f64> {
 
 /// Ṁ, M̈, ṅ, n̈ against finite differences of the next-lower derivative along
 /// q(t) = q + q̇t + q̈t²/2 + q⁽³⁾t³/6 + q⁽⁴⁾t⁴/24.
-fn time_derivatives<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
+fn time_derivatives<R: RigidDynamics<N> + Default, const N: usize>(name: &str, seed: u64) {
     let mut rng = Rng::new(seed);
     let h = 1e-3;
     for _ in 0..STATES {
@@ -158,38 +158,38 @@ fn time_derivatives<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) 
         let checks: [(&str, Vec<f64>, Vec<f64>); 4] = [
             (
                 "Ṁ",
-                flat(&R::mass_matrix_dot(&q, &qd)),
-                ddt(|t| flat(&R::mass_matrix(&at(t)[0])), h),
+                flat(&R::default().mass_matrix_dot(&q, &qd)),
+                ddt(|t| flat(&R::default().mass_matrix(&at(t)[0])), h),
             ),
             (
                 "M̈",
-                flat(&R::mass_matrix_ddot(&q, &qd, &qdd)),
+                flat(&R::default().mass_matrix_ddot(&q, &qd, &qdd)),
                 ddt(
                     |t| {
                         let s = at(t);
-                        flat(&R::mass_matrix_dot(&s[0], &s[1]))
+                        flat(&R::default().mass_matrix_dot(&s[0], &s[1]))
                     },
                     h,
                 ),
             ),
             (
                 "ṅ",
-                R::nonlinear_effects_dot(&q, &qd, &qdd).to_vec(),
+                R::default().nonlinear_effects_dot(&q, &qd, &qdd).to_vec(),
                 ddt(
                     |t| {
                         let s = at(t);
-                        R::nonlinear_effects(&s[0], &s[1]).to_vec()
+                        R::default().nonlinear_effects(&s[0], &s[1]).to_vec()
                     },
                     h,
                 ),
             ),
             (
                 "n̈",
-                R::nonlinear_effects_ddot(&q, &qd, &qdd, &q3).to_vec(),
+                R::default().nonlinear_effects_ddot(&q, &qd, &qdd, &q3).to_vec(),
                 ddt(
                     |t| {
                         let s = at(t);
-                        R::nonlinear_effects_dot(&s[0], &s[1], &s[2]).to_vec()
+                        R::default().nonlinear_effects_dot(&s[0], &s[1], &s[2]).to_vec()
                     },
                     h,
                 ),
@@ -260,13 +260,13 @@ fn comparison_notices_a_one_percent_inertia_error() {
     assert!(rel_err(&flat(&good), &off.transpose().iter().copied().collect::<Vec<_>>()) > 1e-6);
 }
 
-fn solve_matches_nalgebra<R: RigidDynamics<N>, const N: usize>(seed: u64) {
+fn solve_matches_nalgebra<R: RigidDynamics<N> + Default, const N: usize>(seed: u64) {
     let mut rng = Rng::new(seed);
     for _ in 0..50 {
         let q: [f64; N] = rng.array(-3.0, 3.0);
         let b: [f64; N] = rng.array(-10.0, 10.0);
-        let m = R::mass_matrix(&q);
-        let x = R::solve_mass_matrix(&m, &b).expect("M is positive definite");
+        let m = R::default().mass_matrix(&q);
+        let x = R::default().solve_mass_matrix(&m, &b).expect("M is positive definite");
         let mm = nalgebra::SMatrix::<f64, N, N>::from_fn(|i, j| m[i][j]);
         let want = mm
             .cholesky()
@@ -276,12 +276,12 @@ fn solve_matches_nalgebra<R: RigidDynamics<N>, const N: usize>(seed: u64) {
         assert!(e < 1e-10, "solve_mass_matrix: relative error {e:e}");
     }
     // Not positive definite: a clear None, not garbage.
-    let mut bad = R::mass_matrix(&[0.1; N]);
+    let mut bad = R::default().mass_matrix(&[0.1; N]);
     bad[N - 1][N - 1] = -1.0;
-    assert_eq!(R::solve_mass_matrix(&bad, &[1.0; N]), None);
-    let mut nan = R::mass_matrix(&[0.1; N]);
+    assert_eq!(R::default().solve_mass_matrix(&bad, &[1.0; N]), None);
+    let mut nan = R::default().mass_matrix(&[0.1; N]);
     nan[0][0] = f64::NAN;
-    assert_eq!(R::solve_mass_matrix(&nan, &[1.0; N]), None);
+    assert_eq!(R::default().solve_mass_matrix(&nan, &[1.0; N]), None);
 }
 
 #[test]
@@ -293,7 +293,7 @@ fn unrolled_ldlt_solves_like_cholesky() {
 
 /// Every generated function equals the interpreter on the same expressions, entry by entry
 /// (this covers the emission, including bodies split into parts).
-fn generated_equals_interpreter<R: RigidDynamics<N>, const N: usize>(name: &str, seed: u64) {
+fn generated_equals_interpreter<R: RigidDynamics<N> + Default, const N: usize>(name: &str, seed: u64) {
     let m = model(name);
     let sym = Symbolic::derive(&m).unwrap();
     let p = &sym.pool;
@@ -306,32 +306,32 @@ fn generated_equals_interpreter<R: RigidDynamics<N>, const N: usize>(name: &str,
         let pairs: [(&str, Vec<f64>, Vec<f64>); 6] = [
             (
                 "Ṁ",
-                flat(&R::mass_matrix_dot(&q, &qd)),
+                flat(&R::default().mass_matrix_dot(&q, &qd)),
                 p.eval(&ids(&sym.mass_matrix_dot), &env),
             ),
             (
                 "M̈",
-                flat(&R::mass_matrix_ddot(&q, &qd, &qdd)),
+                flat(&R::default().mass_matrix_ddot(&q, &qd, &qdd)),
                 p.eval(&ids(&sym.mass_matrix_ddot), &env),
             ),
             (
                 "ṅ",
-                R::nonlinear_effects_dot(&q, &qd, &qdd).to_vec(),
+                R::default().nonlinear_effects_dot(&q, &qd, &qdd).to_vec(),
                 p.eval(&sym.nonlinear_effects_dot, &env),
             ),
             (
                 "n̈",
-                R::nonlinear_effects_ddot(&q, &qd, &qdd, &q3).to_vec(),
+                R::default().nonlinear_effects_ddot(&q, &qd, &qdd, &q3).to_vec(),
                 p.eval(&sym.nonlinear_effects_ddot, &env),
             ),
             (
                 "C",
-                flat(&R::coriolis_matrix(&q, &qd)),
+                flat(&R::default().coriolis_matrix(&q, &qd)),
                 p.eval(&ids(&sym.coriolis_matrix), &env),
             ),
             (
                 "n",
-                R::nonlinear_effects(&q, &qd).to_vec(),
+                R::default().nonlinear_effects(&q, &qd).to_vec(),
                 p.eval(&sym.nonlinear_effects, &env),
             ),
         ];

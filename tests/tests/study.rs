@@ -2,6 +2,7 @@
 //! guards them: LTI structure for every output, the nonlinear coupling reduction, tuned loops
 //! that keep their specification once discrete, and each system's diagonal against G·D.
 
+use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::linear::{C64, Output, Poly};
 use flexjoint_runtime::study::loops::design_all;
 use flexjoint_runtime::study::systems::{System, Transfers, decoupler, diagonal};
@@ -14,8 +15,8 @@ fn transfers() -> Transfers {
 }
 
 fn quick() -> &'static StudyResult {
-    static R: std::sync::OnceLock<StudyResult> = std::sync::OnceLock::new();
-    R.get_or_init(|| study::run::<R>(transfers(), &StudyConfig::quick(), &mut |_, _, _| {}).unwrap())
+    static QUICK: std::sync::OnceLock<StudyResult> = std::sync::OnceLock::new();
+    QUICK.get_or_init(|| study::run(&R::default(), transfers(), &StudyConfig::quick(), &mut |_, _, _| {}).unwrap())
 }
 
 #[test]
@@ -208,7 +209,7 @@ fn lti_structure_holds_on_another_robot() {
     let cfg = StudyConfig::quick();
     let designs = design_all(&tr, &cfg).unwrap();
     let mut r = StudyResult::default();
-    study::lti::run::<V>(&tr, &cfg, &designs, &mut r, &mut |_, _, _| {}).unwrap();
+    study::lti::run(&V::default(), &tr, &cfg, &designs, &mut r, &mut |_, _, _| {}).unwrap();
     for out in OUTPUTS {
         for moved in 1..=2 {
             for s in [System::Ideal, System::Simplified, System::Inverted] {
@@ -234,7 +235,7 @@ fn a_diverging_run_is_reported_and_the_others_go_on() {
     };
     let designs = design_all(&transfers(), &cfg).unwrap();
     let mut r = StudyResult::default();
-    study::sampled::run_nonlinear::<R>(&transfers(), &cfg, &designs, &mut r, &mut |_, _, _| {}).unwrap();
+    study::sampled::run_nonlinear(&R::default(), &transfers(), &cfg, &designs, &mut r, &mut |_, _, _| {}).unwrap();
     assert!(
         r.failures
             .iter()
@@ -252,11 +253,15 @@ fn a_diverging_run_is_reported_and_the_others_go_on() {
 fn the_lpv_plant_is_the_linearized_model_at_the_current_configuration() {
     // ẋ of the LPV plant (5.6) at any state equals A(q) x + B τ_m of the state space built
     // independently from M(q) and the drives.
-    use flexjoint_runtime::dynamics::{Drive, Generated};
+    use flexjoint_runtime::dynamics::Generated;
     use flexjoint_runtime::linear::StateSpace;
     use flexjoint_runtime::plant::{Input, Model, Plant, State};
     use flexjoint_runtime::study::sampled::LpvModel;
-    let mut plant = Plant::new(LpvModel(Generated::<R>::new()), Drive::of::<R>(), Model::Industrial);
+    let mut plant = Plant::new(
+        LpvModel(Generated::new(R::default())),
+        *R::default().drive(),
+        Model::Industrial,
+    );
     plant.motor_friction = false;
     plant.input = Input::MotorTorque;
     let mut rng = flexjoint_tests::Rng::new(7);
@@ -271,8 +276,8 @@ fn the_lpv_plant_is_the_linearized_model_at_the_current_configuration() {
         let u = v(&mut rng, 5.0);
         let d = plant.derivative(&x, &u).unwrap();
         let ss = StateSpace::of_drive(
-            &<R as flexjoint_generated::RigidDynamics<2>>::mass_matrix(&x.q),
-            &Drive::of::<R>(),
+            &flexjoint_generated::RigidDynamics::<2>::mass_matrix(&R::default(), &x.q),
+            R::default().drive(),
         )
         .unwrap();
         let xv = nalgebra::DVector::from_iterator(8, x.q.iter().chain(&x.qd).chain(&x.theta).chain(&x.thetad).copied());

@@ -1,7 +1,6 @@
 //! Closed-form transfer functions vs the numeric state-space model (issue 5).
 
 use flexjoint_generated::ElasticDynamics;
-use flexjoint_runtime::dynamics::Drive;
 use flexjoint_runtime::linear::{C64, Output, StateSpace, Tf2};
 use flexjoint_tests::Rng;
 
@@ -47,12 +46,12 @@ fn poles_match(tf: &Tf2, ss: &StateSpace) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn check_robot<R: ElasticDynamics<2>>(name: &str, q: impl Fn(&[f64; 2]) -> (Tf2, Tf2)) {
+fn check_robot<R: ElasticDynamics<2> + Default>(name: &str, q: impl Fn(&[f64; 2]) -> (Tf2, Tf2)) {
     let mut rng = Rng::new(71);
     for _ in 0..24 {
         let q0: [f64; 2] = rng.array(-2.5, 2.5);
         let (tq, tth) = q(&q0);
-        let ss = StateSpace::of_drive(&R::mass_matrix(&q0), &Drive::of::<R>()).unwrap();
+        let ss = StateSpace::of_drive(&R::default().mass_matrix(&q0), R::default().drive()).unwrap();
         for (tf, out) in [
             (&tq, Output::Q),
             (&tq, Output::Qd),
@@ -98,8 +97,8 @@ fn ur5_pair_with_the_others_locked_matches_state_space() {
     let mut rng = Rng::new(72);
     for _ in 0..20 {
         let q0: [f64; 6] = rng.array(-2.5, 2.5);
-        let m = <r::Robot as flexjoint_generated::RigidDynamics<6>>::mass_matrix(&q0);
-        let ss = StateSpace::pair_of_drive(&m, &Drive::of::<r::Robot>(), 1, 2).unwrap();
+        let m = flexjoint_generated::RigidDynamics::<6>::mass_matrix(&r::Robot, &q0);
+        let ss = StateSpace::pair_of_drive(&m, r::Robot.drive(), 1, 2).unwrap();
         let (a, b) = (r::transfer_q_1_2(&q0), r::transfer_theta_1_2(&q0));
         let (tq, tth) = (Tf2::from_arrays(&a.den, &a.num), Tf2::from_arrays(&b.den, &b.num));
         for (tf, out) in [(&tq, Output::Q), (&tth, Output::Theta), (&tth, Output::Thetad)] {
@@ -130,8 +129,8 @@ fn both_numeric_paths_and_the_closed_form_agree() {
     let mut rng = Rng::new(73);
     for _ in 0..10 {
         let q0: [f64; 6] = rng.array(-2.5, 2.5);
-        let m = <r::Robot as flexjoint_generated::RigidDynamics<6>>::mass_matrix(&q0);
-        let ss = StateSpace::pair_of_drive(&m, &Drive::of::<r::Robot>(), 0, 1).unwrap();
+        let m = flexjoint_generated::RigidDynamics::<6>::mass_matrix(&r::Robot, &q0);
+        let ss = StateSpace::pair_of_drive(&m, r::Robot.drive(), 0, 1).unwrap();
         let a = r::transfer_theta_0_1(&q0);
         let tf = Tf2::from_arrays(&a.den, &a.num);
         for w in grid() {

@@ -30,8 +30,11 @@ fn run_builtin(model: &RobotModel, cfg: &StudyConfig, progress: study::Progress<
             if model.name == stringify!($robot) {
                 flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
                 let transfers = flexjoint_runtime::transfers!(flexjoint_generated::$robot);
-                result = Some(study::run::<flexjoint_generated::$robot::Robot>(
-                    transfers, cfg, progress,
+                result = Some(study::run(
+                    &flexjoint_generated::$robot::Robot,
+                    transfers,
+                    cfg,
+                    progress,
                 )?);
             }
         };

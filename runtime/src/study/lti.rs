@@ -6,11 +6,11 @@ use super::loops::Designs;
 use super::systems::{System, Transfers};
 use super::{Experiment, OUTPUTS, Progress, Row, StudyConfig, StudyResult, axis_metrics, output_name};
 use crate::decouple::{Decoupler, Realization};
-use crate::dynamics::Drive;
 use crate::experiment::{join, step_response};
 use crate::linear::StateSpace;
 
 pub fn run<R: crate::ElasticDynamics<2>>(
+    robot: &R,
     _transfers: &Transfers,
     cfg: &StudyConfig,
     designs: &Designs,
@@ -18,7 +18,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
     progress: Progress<'_>,
 ) -> Result<(), String> {
     let q0 = [0.0, 0.0];
-    let ss = StateSpace::of_drive(&R::mass_matrix(&q0), &Drive::of::<R>())?;
+    let ss = StateSpace::of_drive(&robot.mass_matrix(&q0), robot.drive())?;
     let total = OUTPUTS.len() * System::ALL.len();
     let mut done = 0;
     for output in OUTPUTS {

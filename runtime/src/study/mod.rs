@@ -299,22 +299,23 @@ pub type Progress<'a> = &'a mut dyn FnMut(&str, usize, usize);
 
 /// Runs the whole study on robot R (2 axes) with its generated closed forms.
 pub fn run<R: crate::ElasticDynamics<2>>(
+    robot: &R,
     transfers: Transfers,
     cfg: &StudyConfig,
     progress: Progress<'_>,
 ) -> Result<StudyResult, String> {
     let mut out = StudyResult::default();
-    let g0 = R::gravity_torque(&[0.0, 0.0]);
+    let g0 = robot.gravity_torque(&[0.0, 0.0]);
     out.gravity_coupling = std::array::from_fn(|i| {
         let mut q = [0.0; 2];
         q[1 - i] = GRAVITY_PROBE;
-        (R::gravity_torque(&q)[i] - g0[i]).abs()
+        (robot.gravity_torque(&q)[i] - g0[i]).abs()
     });
     let designs = loops::design_all(&transfers, cfg)?;
     out.tuning = designs.tuning_rows();
-    lti::run::<R>(&transfers, cfg, &designs, &mut out, progress)?;
+    lti::run(robot, &transfers, cfg, &designs, &mut out, progress)?;
     out.frequency = Some(frequency::at_rest(&transfers, &designs)?);
-    sampled::run_lpv::<R>(&transfers, cfg, &designs, &mut out, progress)?;
+    sampled::run_lpv(robot, &transfers, cfg, &designs, &mut out, progress)?;
     // Configurations along the original system's LPV run, for the LPV Bode figures: six
     // points at equal arc length of the path q(t).
     if let Some(tr) = out
@@ -325,6 +326,6 @@ pub fn run<R: crate::ElasticDynamics<2>>(
         let picks = along_path(&tr.y, 6);
         out.lpv_frequency = Some(frequency::along(&transfers, &picks)?);
     }
-    sampled::run_nonlinear::<R>(&transfers, cfg, &designs, &mut out, progress)?;
+    sampled::run_nonlinear(robot, &transfers, cfg, &designs, &mut out, progress)?;
     Ok(out)
 }

@@ -8,7 +8,7 @@ use super::systems::{System, Transfers};
 use super::{Experiment, Progress, Row, StudyConfig, StudyResult, axis_metrics};
 use crate::control::{FeedbackLinearization, Law};
 use crate::decouple::{Decoupler, Kind, Realization};
-use crate::dynamics::{Drive, Dynamics, Generated};
+use crate::dynamics::{Dynamics, Generated};
 use crate::linear::Output;
 use crate::pid::{AxisController, AxisLoop};
 use crate::plant::{Input, Model, Plant, State};
@@ -166,14 +166,14 @@ fn split(log: &Log<2>, out: Output) -> (Vec<f64>, Vec<[f64; 2]>) {
 
 /// Table 5.7: axis 1 to 1 rad at 6 s, axis 2 to 2 rad at 12 s, on the LPV model.
 pub fn run_lpv<R: crate::ElasticDynamics<2>>(
+    robot: &R,
     transfers: &Transfers,
     cfg: &StudyConfig,
     designs: &Designs,
     out: &mut StudyResult,
     progress: Progress<'_>,
 ) -> Result<(), String> {
-    let drive = Drive::of::<R>();
-    let mut plant = Plant::new(LpvModel(Generated::<R>::new()), drive, Model::Industrial);
+    let mut plant = Plant::new(LpvModel(Generated::new(robot)), *robot.drive(), Model::Industrial);
     plant.motor_friction = false;
     plant.input = Input::MotorTorque;
     let reference = Steps {
@@ -263,6 +263,7 @@ pub enum NonlinearController<R> {
 impl<R: crate::ElasticDynamics<2>> NonlinearController<R> {
     /// The controller `name` for a step of axis 1 to `target`, with the study's designs.
     pub fn new(
+        robot: R,
         name: &str,
         target: f64,
         designs: &Designs,
@@ -275,7 +276,7 @@ impl<R: crate::ElasticDynamics<2>> NonlinearController<R> {
                 to: [target, 0.0],
                 t0: cfg.nonlinear_step,
             };
-            let mut fl = FeedbackLinearization::new(Law::Ejm, &cfg.fl_poles, step)?;
+            let mut fl = FeedbackLinearization::new(robot, Law::Ejm, &cfg.fl_poles, step)?;
             fl.friction_feedforward = true;
             return Ok(NonlinearController::Fl(fl));
         }
@@ -338,17 +339,17 @@ pub struct WithoutGravity<R>(pub Generated<R>);
 
 impl<R: crate::RigidDynamics<2>> Dynamics<2> for WithoutGravity<R> {
     fn mass_matrix(&self, q: &[f64; 2]) -> [[f64; 2]; 2] {
-        R::mass_matrix(q)
+        self.0.0.mass_matrix(q)
     }
     fn nonlinear_effects(&self, q: &[f64; 2], qd: &[f64; 2]) -> [f64; 2] {
-        let (n, g) = (R::nonlinear_effects(q, qd), R::gravity_torque(q));
+        let (n, g) = (self.0.0.nonlinear_effects(q, qd), self.0.0.gravity_torque(q));
         [n[0] - g[0], n[1] - g[1]]
     }
     fn potential_energy(&self, _q: &[f64; 2]) -> f64 {
         0.0
     }
     fn solve(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
-        R::solve_mass_matrix(m, b)
+        self.0.0.solve_mass_matrix(m, b)
     }
 }
 
@@ -356,14 +357,16 @@ impl<R: crate::RigidDynamics<2>> Dynamics<2> for WithoutGravity<R> {
 /// When gravity couples the axes, the decentralized and LPV runs are repeated for the unit
 /// step on the same robot without gravity, so that the report can show what gravity costs.
 pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
+    robot: &R,
     transfers: &Transfers,
     cfg: &StudyConfig,
     designs: &Designs,
     out: &mut StudyResult,
     progress: Progress<'_>,
 ) -> Result<(), String> {
-    run_nonlinear_on::<R, _>(
-        Generated::<R>::new(),
+    run_nonlinear_on(
+        robot,
+        Generated::new(robot),
         &NONLINEAR,
         transfers,
         cfg,
@@ -378,8 +381,9 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
             ..cfg.clone()
         };
         let linear = ["decentralized", "lpv_simplified", "lpv_inverted"];
-        run_nonlinear_on::<R, _>(
-            WithoutGravity(Generated::<R>::new()),
+        run_nonlinear_on(
+            robot,
+            WithoutGravity(Generated::new(robot)),
             &linear,
             transfers,
             &one,
@@ -394,6 +398,7 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
 
 #[allow(clippy::too_many_arguments)]
 fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
+    robot: &R,
     dynamics: D,
     controllers: &[&'static str],
     transfers: &Transfers,
@@ -402,8 +407,7 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
     out: &mut StudyResult,
     progress: Progress<'_>,
 ) -> Result<(), String> {
-    let drive = Drive::of::<R>();
-    let mut plant = Plant::new(dynamics, drive, Model::Industrial);
+    let mut plant = Plant::new(dynamics, *robot.drive(), Model::Industrial);
     plant.motor_friction = true;
     for &name in controllers.iter().filter(|n| **n != "fl") {
         if let (_, Some(kind)) = decoupled_controller(name) {
@@ -419,7 +423,7 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
             let reference = nonlinear_reference(cfg, target);
             let sc = sim_config(cfg, cfg.nonlinear_duration);
             let fail = |e: String| format!("nonlinear experiment, {}, target {target}: {e}", controller_title(name));
-            let make = || NonlinearController::<R>::new(name, target, designs, transfers, cfg);
+            let make = || NonlinearController::new(robot, name, target, designs, transfers, cfg);
             let mut c = make().map_err(fail)?;
             plant.input = c.input();
             let log = match simulate(&plant, State::zeros(), &mut c, &sc) {

@@ -6,7 +6,7 @@
 //! enters through m₁₁, m₁₂, m₂₂ only; they are parameters here, the table constants numbers.
 
 use crate::sym::{Id, Pool};
-use crate::table::Transmission;
+use flexjoint_model::Transmission;
 
 /// A polynomial in s, descending powers, coefficients in a pool.
 pub type Poly = Vec<Id>;

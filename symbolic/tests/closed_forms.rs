@@ -1,7 +1,7 @@
 //! Hand-checkable closed forms (issue 3) through the symbolic interpreter.
 
-use flexjoint_codegen::dynamics::{RigidDynamics, joint_env};
-use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
+use flexjoint_model::{RobotModel, builtin_descriptions_dir};
+use flexjoint_symbolic::dynamics::{RigidDynamics, joint_env};
 
 fn derive(name: &str) -> RigidDynamics {
     let m = RobotModel::load_dir(&builtin_descriptions_dir().join(name)).unwrap();

@@ -1,8 +1,8 @@
 //! Property tests of the symbolic engine: simplification, CSE/lowering and differentiation
 //! preserve values at random points.
 
-use flexjoint_codegen::lower::{Expr, Leaf, Program};
-use flexjoint_codegen::sym::{Id, Pool, Symbol};
+use flexjoint_symbolic::lower::{Expr, Leaf, Program};
+use flexjoint_symbolic::sym::{Id, Pool, Symbol};
 use proptest::prelude::*;
 
 /// An expression tree, evaluated directly (no simplification) as the reference.
