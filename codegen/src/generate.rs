@@ -2,12 +2,10 @@
 
 use crate::dynamics::{DeriveOptions, Layout, Quantity, QuantityKind, RigidDynamics};
 
-/// Expansion limits tried by the generator (see [`crate::sym::Pool::expand_limit`]).
-pub const EXPAND_LIMITS: [usize; 2] = [1, 8];
+pub use crate::dynamics::EXPAND_LIMITS;
 use crate::emit::{self, Arg, EmitOptions, FnSpec, Shape};
 use crate::lower::Program;
 use crate::model::RobotModel;
-use crate::sym::Id;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
@@ -258,14 +256,7 @@ fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<TokenStream,
             let pt = crate::transfer::PairTransfer::derive([&ts[i], &ts[j]])
                 .map_err(|e| format!("robot '{}', joints {i}, {j}: {e}", model.name))?;
             for (label, form) in [("q", &pt.q), ("theta", &pt.theta)] {
-                let d = form.den.len();
-                let k = form.num[0][0].len();
-                let mut roots: Vec<Id> = form.den.clone();
-                for row in &form.num {
-                    for num in row {
-                        roots.extend(num.iter().copied());
-                    }
-                }
+                let (roots, d, k) = form.flat();
                 let program = Program::lower(&pt.pool, &roots);
                 let coeff_name = format!("transfer_{label}_coefficients_{i}_{j}");
                 let spec = FnSpec {

@@ -13,6 +13,7 @@ pub mod metrics;
 pub mod outer;
 pub mod pid;
 pub mod plant;
+pub mod program;
 pub mod rnea;
 pub mod sample;
 pub mod sim;

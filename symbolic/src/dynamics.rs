@@ -129,6 +129,10 @@ fn transpose(m: &M3) -> M3 {
     t
 }
 
+/// Expansion limits tried when lowering for execution, the cheaper kept (see
+/// [`crate::sym::Pool::expand_limit`]): the generator and the run-time backend both use them.
+pub const EXPAND_LIMITS: [usize; 2] = [1, 8];
+
 /// Most joints the symbolic derivation accepts (the numeric backend has no such limit).
 pub const MAX_SYMBOLIC_JOINTS: usize = 24;
 

@@ -69,7 +69,9 @@ enum Out {
 pub struct Tape {
     ops: Vec<Op>,
     outputs: Vec<Out>,
-    inputs: usize,
+    dof: usize,
+    orders: usize,
+    params: usize,
     registers: usize,
 }
 
@@ -187,7 +189,9 @@ impl Tape {
         Tape {
             ops: b.ops,
             outputs,
-            inputs: temp_base,
+            dof,
+            orders,
+            params,
             registers: b.high + 1,
         }
     }
@@ -211,14 +215,24 @@ impl Tape {
         self.ops.is_empty()
     }
 
-    /// Runs the program: `inputs` (joint orders, then parameters) into `out`, with `regs` as
-    /// the register file. Returns `false`, computing nothing, when a slice is too short.
-    pub fn run(&self, inputs: &[f64], regs: &mut [f64], out: &mut [f64]) -> bool {
-        if inputs.len() < self.inputs || regs.len() < self.registers || out.len() < self.outputs.len() {
+    /// Runs the program into `out`: `orders[o]` holds q⁽ᵒ⁾ (one value per joint), `params`
+    /// the parameters, `regs` is the register file. Returns `false`, computing nothing, when a
+    /// slice has the wrong length.
+    pub fn run(&self, orders: &[&[f64]], params: &[f64], regs: &mut [f64], out: &mut [f64]) -> bool {
+        if orders.len() != self.orders
+            || orders.iter().any(|o| o.len() != self.dof)
+            || params.len() != self.params
+            || regs.len() < self.registers
+            || out.len() != self.outputs.len()
+        {
             return false;
         }
         let (head, _) = regs.split_at_mut(self.registers);
-        head[..self.inputs].copy_from_slice(&inputs[..self.inputs]);
+        for (k, o) in orders.iter().enumerate() {
+            head[k * self.dof..(k + 1) * self.dof].copy_from_slice(o);
+        }
+        let p0 = self.orders * self.dof;
+        head[p0..p0 + self.params].copy_from_slice(params);
         // Register indices were checked against `registers` when the tape was built.
         for op in &self.ops {
             match *op {

@@ -99,6 +99,20 @@ pub struct TransferForm {
     pub num: [[Poly; 2]; 2],
 }
 
+impl TransferForm {
+    /// Coefficients flat, as the generated coefficient functions return them:
+    /// [den; num₁₁; num₁₂; num₂₁; num₂₂], with the lengths of den and of each numerator.
+    pub fn flat(&self) -> (Vec<Id>, usize, usize) {
+        let mut roots: Vec<Id> = self.den.clone();
+        for row in &self.num {
+            for num in row {
+                roots.extend(num.iter().copied());
+            }
+        }
+        (roots, self.den.len(), self.num[0][0].len())
+    }
+}
+
 /// Both outputs of the pair, and the ratios the decouplers need.
 #[derive(Debug, Clone)]
 pub struct PairTransfer {

@@ -1,0 +1,316 @@
+//! The run-time backend: a robot description that has no compiled code runs through the
+//! generator's own derivation and lowering, executed by [`Tape`]s into one preallocated
+//! register file. Same expressions, same operation order as the generated code, so results
+//! agree to round-off; nothing is allocated per call.
+
+use flexjoint_generated::{Drive, ElasticDynamics, RigidDynamics, TRANSFER_CAPACITY, TransferCoefficients, solve_ldlt};
+use flexjoint_model::RobotModel;
+use flexjoint_symbolic::dynamics::{DeriveError, QuantityKind, RigidDynamics as Derivation};
+use flexjoint_symbolic::lower::Program;
+use flexjoint_symbolic::tape::Tape;
+use flexjoint_symbolic::transfer::PairTransfer;
+use std::cell::RefCell;
+
+/// Why a model cannot run on the run-time backend.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BackendError {
+    #[error(transparent)]
+    Derive(#[from] DeriveError),
+    #[error("robot '{robot}' has {joints} joints; this command was built for {expected}")]
+    JointCount {
+        robot: String,
+        joints: usize,
+        expected: usize,
+    },
+    #[error("robot '{0}' has no transmission table (transmissions.toml); elastic quantities need one")]
+    NoTable(String),
+    #[error("robot '{robot}', joints {i} and {j}: {reason}")]
+    Transfer {
+        robot: String,
+        i: usize,
+        j: usize,
+        reason: String,
+    },
+}
+
+/// The rigid dynamics of any model, run from derived programs.
+#[derive(Debug)]
+pub struct Interpreted<const N: usize> {
+    name: String,
+    joint_names: Vec<String>,
+    tapes: Vec<(QuantityKind, Tape)>,
+    regs: RefCell<Vec<f64>>,
+}
+
+impl<const N: usize> Interpreted<N> {
+    /// Derives and lowers every quantity of `model` (the cheaper of the generator's two
+    /// expansion settings, as the generator chooses).
+    pub fn new(model: &RobotModel) -> Result<Self, BackendError> {
+        if model.dof() != N {
+            return Err(BackendError::JointCount {
+                robot: model.name.clone(),
+                joints: model.dof(),
+                expected: N,
+            });
+        }
+        let mut best: Option<(usize, Vec<(QuantityKind, Program)>)> = None;
+        for expand_limit in flexjoint_symbolic::dynamics::EXPAND_LIMITS {
+            let d = Derivation::derive_with(
+                model,
+                flexjoint_symbolic::dynamics::DeriveOptions {
+                    expand_limit,
+                    ..Default::default()
+                },
+            )?;
+            let progs: Vec<(QuantityKind, Program)> = d
+                .quantities()
+                .into_iter()
+                .map(|q| (q.kind, Program::lower(&d.pool, &q.roots)))
+                .collect();
+            let flops = progs.iter().map(|(_, p)| p.flops()).sum();
+            if best.as_ref().is_none_or(|(f, _)| flops < *f) {
+                best = Some((flops, progs));
+            }
+        }
+        let tapes: Vec<(QuantityKind, Tape)> = best
+            .map(|(_, p)| p)
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(k, p)| (k, Tape::new(&p, N, k.orders() as usize, 0)))
+            .collect();
+        let registers = tapes.iter().map(|(_, t)| t.registers()).max().unwrap_or(0);
+        Ok(Interpreted {
+            name: model.name.clone(),
+            joint_names: model.joints.iter().map(|j| j.name.clone()).collect(),
+            tapes,
+            regs: RefCell::new(vec![0.0; registers]),
+        })
+    }
+
+    /// Runs quantity `kind` into `out`. Every quantity is derived and the register file is
+    /// never borrowed twice (nothing calls back), so this always runs; were it not to, `out`
+    /// is NaN, which every consumer refuses, never silent zeros.
+    fn run(&self, kind: QuantityKind, orders: &[&[f64]], out: &mut [f64]) {
+        let ran = match (self.tapes.iter().find(|(k, _)| *k == kind), self.regs.try_borrow_mut()) {
+            (Some((_, tape)), Ok(mut regs)) => tape.run(orders, &[], &mut regs, out),
+            _ => false,
+        };
+        if !ran {
+            out.fill(f64::NAN);
+        }
+    }
+
+    /// Operations per quantity (a size measure, for the bench).
+    pub fn operations(&self) -> Vec<(&'static str, usize)> {
+        self.tapes.iter().map(|(k, t)| (k.name(), t.len())).collect()
+    }
+}
+
+impl<const N: usize> RigidDynamics<N> for Interpreted<N> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn joint_names(&self) -> [&str; N] {
+        std::array::from_fn(|i| self.joint_names.get(i).map_or("", String::as_str))
+    }
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
+        let mut m = [[0.0; N]; N];
+        self.run(QuantityKind::MassMatrix, &[q], m.as_flattened_mut());
+        m
+    }
+    fn christoffel(&self, q: &[f64; N]) -> [[[f64; N]; N]; N] {
+        let mut c = [[[0.0; N]; N]; N];
+        self.run(QuantityKind::Christoffel, &[q], c.as_flattened_mut().as_flattened_mut());
+        c
+    }
+    fn coriolis_matrix(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
+        let mut m = [[0.0; N]; N];
+        self.run(QuantityKind::CoriolisMatrix, &[q, qd], m.as_flattened_mut());
+        m
+    }
+    fn gravity_torque(&self, q: &[f64; N]) -> [f64; N] {
+        let mut g = [0.0; N];
+        self.run(QuantityKind::GravityTorque, &[q], &mut g);
+        g
+    }
+    fn potential_energy(&self, q: &[f64; N]) -> f64 {
+        let mut u = [0.0];
+        self.run(QuantityKind::PotentialEnergy, &[q], &mut u);
+        u[0]
+    }
+    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+        let mut n = [0.0; N];
+        self.run(QuantityKind::NonlinearEffects, &[q, qd], &mut n);
+        n
+    }
+    fn mass_matrix_dot(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
+        let mut m = [[0.0; N]; N];
+        self.run(QuantityKind::MassMatrixDot, &[q, qd], m.as_flattened_mut());
+        m
+    }
+    fn mass_matrix_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [[f64; N]; N] {
+        let mut m = [[0.0; N]; N];
+        self.run(QuantityKind::MassMatrixDdot, &[q, qd, qdd], m.as_flattened_mut());
+        m
+    }
+    fn nonlinear_effects_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
+        let mut n = [0.0; N];
+        self.run(QuantityKind::NonlinearEffectsDot, &[q, qd, qdd], &mut n);
+        n
+    }
+    fn nonlinear_effects_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
+        let mut n = [0.0; N];
+        self.run(QuantityKind::NonlinearEffectsDdot, &[q, qd, qdd, qddd], &mut n);
+        n
+    }
+    fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
+        solve_ldlt(m, b)
+    }
+}
+
+/// One pair's closed forms: programs from (m_ii, m_ij, m_jj) to the flat coefficients.
+#[derive(Debug)]
+struct PairTapes {
+    i: usize,
+    j: usize,
+    /// (tape, den length, numerator length) for q and for θ.
+    forms: [(Tape, usize, usize); 2],
+}
+
+/// The run-time backend of an elastic robot: rigid programs, the table, and the transfer
+/// closed forms of every joint pair.
+#[derive(Debug)]
+pub struct InterpretedElastic<const N: usize> {
+    rigid: Interpreted<N>,
+    drive: Drive<N>,
+    pairs: Vec<PairTapes>,
+    coefficients: RefCell<Vec<f64>>,
+}
+
+impl<const N: usize> InterpretedElastic<N> {
+    pub fn new(model: &RobotModel) -> Result<Self, BackendError> {
+        let rigid = Interpreted::new(model)?;
+        let ts = model
+            .transmissions
+            .as_deref()
+            .ok_or_else(|| BackendError::NoTable(model.name.clone()))?;
+        let drive =
+            crate::dynamics::drive_of_model::<N>(model).map_err(|_| BackendError::NoTable(model.name.clone()))?;
+        let mut pairs = Vec::new();
+        let mut registers = rigid.regs.borrow().len();
+        let mut longest = 0;
+        for i in 0..N {
+            for j in (i + 1)..N {
+                let pt = PairTransfer::derive([&ts[i], &ts[j]]).map_err(|reason| BackendError::Transfer {
+                    robot: model.name.clone(),
+                    i,
+                    j,
+                    reason,
+                })?;
+                let form = |f: &flexjoint_symbolic::transfer::TransferForm| {
+                    let (roots, d, k) = f.flat();
+                    let tape = Tape::new(&Program::lower(&pt.pool, &roots), N, 0, 3);
+                    (tape, d, k)
+                };
+                let forms = [form(&pt.q), form(&pt.theta)];
+                for (t, d, k) in &forms {
+                    if *d > TRANSFER_CAPACITY || *k > TRANSFER_CAPACITY {
+                        return Err(BackendError::Transfer {
+                            robot: model.name.clone(),
+                            i,
+                            j,
+                            reason: format!("degree above the capacity {TRANSFER_CAPACITY}"),
+                        });
+                    }
+                    registers = registers.max(t.registers());
+                    longest = longest.max(t.outputs());
+                }
+                pairs.push(PairTapes { i, j, forms });
+            }
+        }
+        rigid.regs.replace(vec![0.0; registers]);
+        Ok(InterpretedElastic {
+            rigid,
+            drive,
+            pairs,
+            coefficients: RefCell::new(vec![0.0; longest]),
+        })
+    }
+}
+
+impl<const N: usize> RigidDynamics<N> for InterpretedElastic<N> {
+    fn name(&self) -> &str {
+        self.rigid.name()
+    }
+    fn joint_names(&self) -> [&str; N] {
+        self.rigid.joint_names()
+    }
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
+        self.rigid.mass_matrix(q)
+    }
+    fn christoffel(&self, q: &[f64; N]) -> [[[f64; N]; N]; N] {
+        self.rigid.christoffel(q)
+    }
+    fn coriolis_matrix(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
+        self.rigid.coriolis_matrix(q, qd)
+    }
+    fn gravity_torque(&self, q: &[f64; N]) -> [f64; N] {
+        self.rigid.gravity_torque(q)
+    }
+    fn potential_energy(&self, q: &[f64; N]) -> f64 {
+        self.rigid.potential_energy(q)
+    }
+    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+        self.rigid.nonlinear_effects(q, qd)
+    }
+    fn mass_matrix_dot(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
+        self.rigid.mass_matrix_dot(q, qd)
+    }
+    fn mass_matrix_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [[f64; N]; N] {
+        self.rigid.mass_matrix_ddot(q, qd, qdd)
+    }
+    fn nonlinear_effects_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
+        self.rigid.nonlinear_effects_dot(q, qd, qdd)
+    }
+    fn nonlinear_effects_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
+        self.rigid.nonlinear_effects_ddot(q, qd, qdd, qddd)
+    }
+    fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
+        solve_ldlt(m, b)
+    }
+}
+
+impl<const N: usize> ElasticDynamics<N> for InterpretedElastic<N> {
+    fn drive(&self) -> &Drive<N> {
+        &self.drive
+    }
+
+    fn transfer_pair(&self, q: &[f64; N], i: usize, j: usize, theta: bool) -> Option<TransferCoefficients> {
+        let pair = self.pairs.iter().find(|p| p.i == i && p.j == j)?;
+        let (tape, d, k) = &pair.forms[usize::from(theta)];
+        let m = self.mass_matrix(q);
+        let params = [*m.get(i)?.get(i)?, *m.get(i)?.get(j)?, *m.get(j)?.get(j)?];
+        let mut regs = self.rigid.regs.try_borrow_mut().ok()?;
+        let mut flat = self.coefficients.try_borrow_mut().ok()?;
+        let out = flat.get_mut(..tape.outputs())?;
+        if !tape.run(&[], &params, &mut regs, out) {
+            return None;
+        }
+        let mut c = TransferCoefficients {
+            den: [0.0; TRANSFER_CAPACITY],
+            den_len: *d,
+            num: [[[0.0; TRANSFER_CAPACITY]; 2]; 2],
+            num_len: *k,
+        };
+        c.den.get_mut(..*d)?.copy_from_slice(out.get(..*d)?);
+        for e in 0..4 {
+            let src = out.get(d + e * k..d + (e + 1) * k)?;
+            c.num
+                .get_mut(e / 2)?
+                .get_mut(e % 2)?
+                .get_mut(..*k)?
+                .copy_from_slice(src);
+        }
+        Some(c)
+    }
+}

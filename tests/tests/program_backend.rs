@@ -1,0 +1,168 @@
+//! The run-time backend (derived programs executed by tapes) against the compiled generated
+//! code of every built-in robot: rigid quantities, the four laws, the closed-form transfer
+//! coefficients of every joint pair, and the loop LDLᵀ against the unrolled one.
+
+use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
+use flexjoint_generated::{ElasticDynamics, RigidDynamics, solve_ldlt};
+use flexjoint_runtime::control::Law;
+use flexjoint_runtime::plant::State;
+use flexjoint_runtime::program::InterpretedElastic;
+use flexjoint_tests::{Rng, flat, rel_err};
+
+fn model(name: &str) -> RobotModel {
+    RobotModel::load_dir(&builtin_descriptions_dir().join(name)).unwrap()
+}
+
+fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed: u64) {
+    let run = InterpretedElastic::<N>::new(&model(name)).unwrap();
+    assert_eq!(run.name(), name);
+    assert_eq!(run.joint_names(), compiled.joint_names());
+    // Generated code prints each constant as the shortest decimal within 4 ulps (0.96, not
+    // 0.9599999999999999); the run-time backend keeps the model's values.
+    let fields = |d: &flexjoint_generated::Drive<N>| -> Vec<f64> {
+        [
+            d.gear_ratio,
+            d.rotor_inertia,
+            d.stiffness,
+            d.transmission_damping,
+            d.link_damping,
+            d.motor_damping,
+            d.torque_constant,
+            d.friction_max,
+            d.friction_speed,
+        ]
+        .iter()
+        .flatten()
+        .copied()
+        .collect()
+    };
+    for (a, b) in fields(run.drive()).iter().zip(fields(compiled.drive())) {
+        assert!((a - b).abs() <= 4.0 * f64::EPSILON * b.abs(), "{name}: {a} vs {b}");
+    }
+    let mut rng = Rng::new(seed);
+    let mut worst = 0.0f64;
+    let mut check = |what: &str, a: &[f64], b: &[f64], tol: f64| {
+        let e = rel_err(a, b);
+        assert!(e <= tol, "{name}: {what}: {e:e}");
+        worst = worst.max(e);
+    };
+    for _ in 0..20 {
+        let q: [f64; N] = rng.array(-2.5, 2.5);
+        let qd: [f64; N] = rng.array(-2.0, 2.0);
+        let qdd: [f64; N] = rng.array(-5.0, 5.0);
+        let q3: [f64; N] = rng.array(-10.0, 10.0);
+        check(
+            "M",
+            &flat(&run.mass_matrix(&q)),
+            &flat(&compiled.mass_matrix(&q)),
+            1e-13,
+        );
+        let (a, b) = (run.christoffel(&q), compiled.christoffel(&q));
+        let (a, b): (Vec<f64>, Vec<f64>) = (
+            a.iter().flat_map(|p| flat(p)).collect(),
+            b.iter().flat_map(|p| flat(p)).collect(),
+        );
+        check("christoffel", &a, &b, 1e-13);
+        check(
+            "C",
+            &flat(&run.coriolis_matrix(&q, &qd)),
+            &flat(&compiled.coriolis_matrix(&q, &qd)),
+            1e-13,
+        );
+        check("g", &run.gravity_torque(&q), &compiled.gravity_torque(&q), 1e-13);
+        check(
+            "U",
+            &[run.potential_energy(&q)],
+            &[compiled.potential_energy(&q)],
+            1e-13,
+        );
+        check(
+            "n",
+            &run.nonlinear_effects(&q, &qd),
+            &compiled.nonlinear_effects(&q, &qd),
+            1e-13,
+        );
+        check(
+            "Mdot",
+            &flat(&run.mass_matrix_dot(&q, &qd)),
+            &flat(&compiled.mass_matrix_dot(&q, &qd)),
+            1e-13,
+        );
+        check(
+            "Mddot",
+            &flat(&run.mass_matrix_ddot(&q, &qd, &qdd)),
+            &flat(&compiled.mass_matrix_ddot(&q, &qd, &qdd)),
+            1e-13,
+        );
+        check(
+            "ndot",
+            &run.nonlinear_effects_dot(&q, &qd, &qdd),
+            &compiled.nonlinear_effects_dot(&q, &qd, &qdd),
+            1e-13,
+        );
+        check(
+            "nddot",
+            &run.nonlinear_effects_ddot(&q, &qd, &qdd, &q3),
+            &compiled.nonlinear_effects_ddot(&q, &qd, &qdd, &q3),
+            1e-13,
+        );
+        // The loop LDLᵀ performs the unrolled one's operations in its order: identical.
+        let m = compiled.mass_matrix(&q);
+        assert_eq!(solve_ldlt(&m, &qdd), compiled.solve_mass_matrix(&m, &qdd), "{name}");
+
+        let x = State {
+            q,
+            qd,
+            theta: std::array::from_fn(|i| q[i] + 0.01 * qd[i]),
+            thetad: std::array::from_fn(|i| qd[i] - 0.1 * q[i]),
+        };
+        for law in [Law::Elastic, Law::DirectDamped, Law::RelativeDamped, Law::Ejm] {
+            let (a, b) = (
+                law.torque(&run, &x, |_, _| q3, true).unwrap(),
+                law.torque(compiled, &x, |_, _| q3, true).unwrap(),
+            );
+            check(&format!("{law:?} tau"), &a.tau, &b.tau, 1e-11);
+            check(&format!("{law:?} qdd"), &a.qdd, &b.qdd, 1e-11);
+        }
+        for i in 0..N {
+            for j in (i + 1)..N {
+                for theta in [false, true] {
+                    let (a, b) = (
+                        run.transfer_pair(&q, i, j, theta).unwrap(),
+                        compiled.transfer_pair(&q, i, j, theta).unwrap(),
+                    );
+                    assert_eq!((a.den_len, a.num_len), (b.den_len, b.num_len));
+                    check("transfer den", &a.den, &b.den, 1e-13);
+                    for r in 0..2 {
+                        for c in 0..2 {
+                            check("transfer num", &a.num[r][c], &b.num[r][c], 1e-13);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(run.transfer_pair(&[0.0; N], 0, N, false).is_none());
+    eprintln!("{name}: worst relative difference {worst:e}");
+}
+
+#[test]
+fn the_run_time_backend_computes_what_the_generated_code_computes() {
+    compare(&flexjoint_generated::scara2::Robot, "scara2", 1);
+    compare(&flexjoint_generated::rr_vertical::Robot, "rr_vertical", 2);
+    compare(&flexjoint_generated::scara4::Robot, "scara4", 3);
+    compare(&flexjoint_generated::ur5::Robot, "ur5", 4);
+}
+
+#[test]
+fn a_description_it_cannot_run_is_an_error() {
+    let e = InterpretedElastic::<3>::new(&model("scara2")).unwrap_err();
+    assert!(
+        e.to_string().contains("has 2 joints; this command was built for 3"),
+        "{e}"
+    );
+    let mut rigid = model("scara2");
+    rigid.transmissions = None;
+    let e = InterpretedElastic::<2>::new(&rigid).unwrap_err();
+    assert!(e.to_string().contains("no transmission table"), "{e}");
+}
