@@ -59,8 +59,8 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
         );
         let (a, b) = (run.christoffel(&q), compiled.christoffel(&q));
         let (a, b): (Vec<f64>, Vec<f64>) = (
-            a.iter().flat_map(|p| flat(p)).collect(),
-            b.iter().flat_map(|p| flat(p)).collect(),
+            a.iter().flat_map(flat).collect(),
+            b.iter().flat_map(flat).collect(),
         );
         check("christoffel", &a, &b, 1e-13);
         check(
