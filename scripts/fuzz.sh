@@ -7,9 +7,11 @@ set -euo pipefail
 cd "$(dirname "$0")/../fuzz"
 secs=${1:-60}
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
+# Build first, unfiltered: a compile error must show, not vanish in the filter below.
+RUSTC_BOOTSTRAP=1 cargo fuzz build
 for target in loader table cli_args; do
   mkdir -p "corpus/$target"
   cp -n seeds/$target/* "corpus/$target/" 2>/dev/null || true
   RUSTC_BOOTSTRAP=1 cargo fuzz run "$target" "corpus/$target" -- -max_total_time="$secs" -print_final_stats=1 2>&1 \
-    | grep -E "stat::number_of_executed_units|stat::average_exec_per_sec|ERROR|panicked|SUMMARY|Done" || true
+    | grep -E "stat::number_of_executed_units|stat::average_exec_per_sec|ERROR|panicked|SUMMARY|^Done" || true
 done

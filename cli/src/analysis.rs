@@ -1,7 +1,9 @@
 //! `flexjoint tf` (closed-form transfer functions) and `flexjoint analyze` (interaction metrics).
 
-use flexjoint_cli::numbers;
+use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
+use flexjoint_cli::{CliError, numbers};
 use flexjoint_codegen::RobotModel;
+use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::decouple::{Decoupler, Kind};
 use flexjoint_runtime::linear::{C64, Output, Tf2};
 use flexjoint_runtime::metrics::{gershgorin, log_grid, rga, rga_number};
@@ -9,56 +11,64 @@ use nalgebra::DMatrix;
 use serde_json::{Value, json};
 use std::fmt::Write;
 
-/// The closed form of the pair (1-based `pair`) at q₀ for `output`, from the generated code.
-pub fn transfer(model: &RobotModel, q0: &str, pair: Option<&str>, output: Output) -> Result<Tf2, String> {
+/// `tf` and `analyze`: the closed form of one pair at one configuration.
+struct TransferCommand<'a> {
+    q: &'a [f64],
+    pair: (usize, usize),
+    theta: bool,
+}
+
+impl RobotCommand for TransferCommand<'_> {
+    type Output = (flexjoint_generated::TransferCoefficients, Backend);
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, b: Backend) -> Result<Self::Output, CliError> {
+        let q: [f64; N] = std::array::from_fn(|k| self.q[k]);
+        let (i, j) = self.pair;
+        let c = robot.transfer_pair(&q, i, j, self.theta).ok_or_else(|| {
+            CliError::Message(format!(
+                "robot '{}' has no closed form for joints ({}, {})",
+                robot.name(),
+                i + 1,
+                j + 1
+            ))
+        })?;
+        Ok((c, b))
+    }
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Self::Output, CliError> {
+        Err(CliError::Message(format!(
+            "robot '{}' has no transmission table; transfer functions need one",
+            robot.name()
+        )))
+    }
+}
+
+/// The closed form of the pair (1-based `pair`) at q₀ for `output`.
+pub fn transfer(
+    model: &RobotModel,
+    backend: BackendChoice,
+    q0: &str,
+    pair: Option<&str>,
+    output: Output,
+) -> Result<(Tf2, Backend), CliError> {
     let n = model.dof();
-    model.require_transmissions()?;
-    let q = numbers::list("--q0", q0, n)?;
-    let (i, j) = match pair {
-        None => (0, 1),
-        Some(p) => {
-            let v = numbers::list("--pair", p, 2)?;
-            let (a, b) = (v[0], v[1]);
-            if a.fract() != 0.0 || b.fract() != 0.0 || a < 1.0 || b < 1.0 || a as usize > n || b as usize > n || a == b
-            {
-                return Err(format!("--pair {p}: two different joint numbers from 1 to {n}"));
-            }
-            let (a, b) = (a as usize - 1, b as usize - 1);
-            (a.min(b), a.max(b))
-        }
-    };
     if n < 2 {
-        return Err(format!(
-            "robot '{}' has {n} joint: transfer matrices need two",
-            model.name
-        ));
+        return Err(format!("robot '{}' has {n} joint: transfer matrices need two", model.name).into());
     }
+    let q = numbers::list("--q0", q0, n)?;
+    let pair = match pair {
+        None => (0, 1),
+        Some(p) => numbers::pair(p, n)?,
+    };
     let theta = matches!(output, Output::Theta | Output::Thetad);
-    let mut found: Option<flexjoint_generated::TransferCoefficients> = None;
-    macro_rules! one {
-        ($robot:ident, $n:expr) => {
-            if model.name == stringify!($robot) {
-                flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
-                let qa: [f64; $n] = std::array::from_fn(|k| q[k]);
-                found = flexjoint_generated::$robot::transfer_pair(&qa, i, j, theta);
-            }
-        };
-    }
-    flexjoint_generated::for_each_builtin_robot!(one);
-    let c = found.ok_or_else(|| {
-        format!(
-            "robot '{}' has no built-in closed form for joints ({}, {})",
-            model.name,
-            i + 1,
-            j + 1
-        )
-    })?;
+    let (c, b) = dispatch(model, backend, TransferCommand { q: &q, pair, theta })?;
     let tf = Tf2::from_coefficients(&c);
-    Ok(if matches!(output, Output::Qd | Output::Thetad) {
-        tf.derivative()
-    } else {
-        tf
-    })
+    Ok((
+        if matches!(output, Output::Qd | Output::Thetad) {
+            tf.derivative()
+        } else {
+            tf
+        },
+        b,
+    ))
 }
 
 fn cplx(c: C64) -> Value {

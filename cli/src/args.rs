@@ -1,6 +1,7 @@
 //! The command line's grammar (clap), separate from its execution so that it can be fuzzed.
 
 use crate::CliError;
+pub use crate::robot::BackendChoice;
 use clap::{Args, Parser, Subcommand};
 use flexjoint_codegen::{RobotModel, resolve_robot};
 use std::path::PathBuf;
@@ -29,25 +30,48 @@ fn warn(m: RobotModel) -> RobotModel {
     m
 }
 
-/// Which robot: a description folder, a built-in name, or a bare URDF.
+/// The backends of `eval`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum EvalBackend {
+    #[default]
+    Auto,
+    #[value(alias = "generated")]
+    Compiled,
+    Runtime,
+    Symbolic,
+    Numeric,
+}
+
+/// Which robot: a description folder, a built-in name, or a URDF file (with a table).
 #[derive(Args, Debug, Clone)]
-#[group(required = true, multiple = false)]
 pub struct RobotArg {
-    /// A robot description folder (robot.urdf + transmissions.toml) or a built-in name (scara2, ...).
-    #[arg(long)]
+    /// A robot description folder (robot.urdf and, for elastic models, transmissions.toml) or
+    /// the name of a built-in robot (scara2, rr_vertical, scara4, ur5, panda).
+    #[arg(long, conflicts_with = "urdf")]
     pub robot: Option<String>,
-    /// A URDF file alone (a rigid robot: no transmission table).
+    /// A URDF file (without --table: a rigid robot).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
+    /// The transmission table (TOML) for --urdf.
+    #[arg(long, requires = "urdf")]
+    pub table: Option<PathBuf>,
 }
 
 impl RobotArg {
-    pub fn load(&self) -> Result<RobotModel, CliError> {
-        match (&self.robot, &self.urdf) {
-            (Some(r), _) => load_robot(r),
-            (None, Some(u)) => Ok(warn(RobotModel::load(u, None)?)),
-            (None, None) => Err(CliError::Message("give --robot or --urdf".into())),
+    /// The robot given, or the built-in `default` when none is.
+    pub fn load_or(&self, default: Option<&str>) -> Result<RobotModel, CliError> {
+        match (&self.robot, &self.urdf, default) {
+            (Some(r), _, _) => load_robot(r),
+            (None, Some(u), _) => Ok(warn(RobotModel::load(u, self.table.as_deref())?)),
+            (None, None, Some(d)) => load_robot(d),
+            (None, None, None) => Err(CliError::Message(
+                "give --robot DIR|NAME or --urdf FILE [--table FILE]".into(),
+            )),
         }
+    }
+
+    pub fn load(&self) -> Result<RobotModel, CliError> {
+        self.load_or(None)
     }
 }
 
@@ -60,9 +84,8 @@ pub enum Command {
     },
     /// Write a standalone crate with the robot's generated dynamics.
     Generate {
-        /// A robot description folder or a built-in name.
-        #[arg(long)]
-        robot: String,
+        #[command(flatten)]
+        robot: RobotArg,
         /// Output folder (refused when not empty, unless --force).
         #[arg(long)]
         out: PathBuf,
@@ -94,15 +117,16 @@ pub enum Command {
         /// Joint jerks (default zero).
         #[arg(long, allow_hyphen_values = true)]
         q3: Option<String>,
-        /// generated (built-in robots), symbolic (interpreter, any URDF) or numeric (RNEA/CRBA: M, g, n only).
-        #[arg(long)]
-        backend: Option<String>,
+        /// auto (compiled code for an unchanged built-in robot, else runtime), compiled (alias
+        /// generated), runtime (the derived programs, any description), symbolic (the expression
+        /// interpreter, slow) or numeric (RNEA/CRBA: M, g, n only; no joint limit).
+        #[arg(long, value_enum, default_value_t = EvalBackend::Auto)]
+        backend: EvalBackend,
     },
     /// Evaluate a feedback-linearization law at a measured state (JSON: tau, qdd, q3).
     Fl {
-        /// A built-in robot (name or folder).
-        #[arg(long)]
-        robot: String,
+        #[command(flatten)]
+        robot: RobotArg,
         /// elastic | direct-damped | relative-damped | ejm
         #[arg(long)]
         law: String,
@@ -118,11 +142,14 @@ pub enum Command {
         /// The new input v (q⁽⁴⁾ or q⁽³⁾ to achieve).
         #[arg(long, allow_hyphen_values = true)]
         v: String,
+        /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
+        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+        backend: BackendChoice,
     },
     /// Closed-form 2×2 transfer functions at q0 (JSON: den, num, freq).
     Tf {
-        #[arg(long)]
-        robot: String,
+        #[command(flatten)]
+        robot: RobotArg,
         /// The configuration, all joints (the pair's others are locked there).
         #[arg(long, allow_hyphen_values = true)]
         q0: String,
@@ -135,11 +162,14 @@ pub enum Command {
         /// Frequencies [rad/s] for G(jω).
         #[arg(long)]
         omega: Option<String>,
+        /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
+        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+        backend: BackendChoice,
     },
     /// Interaction metrics (RGA, RGA-number, Gershgorin) of G·D over a frequency grid.
     Analyze {
-        #[arg(long)]
-        robot: String,
+        #[command(flatten)]
+        robot: RobotArg,
         #[arg(long, allow_hyphen_values = true)]
         q0: String,
         #[arg(long)]
@@ -159,12 +189,14 @@ pub enum Command {
         /// CSV instead of JSON.
         #[arg(long)]
         csv: bool,
+        /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
+        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+        backend: BackendChoice,
     },
     /// The decoupling study of the thesis's chapter 5: tables, figures and report.html.
     Study {
-        /// A 2-axis robot with a transmission table (built-in name or folder).
-        #[arg(long, default_value = "scara2")]
-        robot: String,
+        #[command(flatten)]
+        robot: RobotArg,
         /// Output folder (refused when not empty, unless --force).
         #[arg(long, default_value = "study-out")]
         out: PathBuf,
@@ -177,22 +209,34 @@ pub enum Command {
         /// Control period [s] (default 0.001: 1 kHz).
         #[arg(long)]
         period: Option<f64>,
+        /// The two joints studied, 1-based (default 1,2); the others are locked at --q0.
+        #[arg(long)]
+        pair: Option<String>,
+        /// Where the other joints are locked, all joints [rad or m] (default zeros).
+        #[arg(long, allow_hyphen_values = true)]
+        q0: Option<String>,
+        /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
+        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+        backend: BackendChoice,
     },
     /// Time every generated function, the laws, the decouplers and the numeric reference (build with --release).
     Bench {
-        #[arg(long)]
-        robot: String,
+        #[command(flatten)]
+        robot: RobotArg,
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
         /// Total time budget [s], at most 3600.
         #[arg(long, default_value_t = 10.0)]
         seconds: f64,
+        /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
+        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+        backend: BackendChoice,
     },
     /// Simulate a closed loop from rest at q = 0 and write the log as CSV.
     Simulate {
-        #[arg(long)]
-        robot: String,
+        #[command(flatten)]
+        robot: RobotArg,
         /// rigid | elastic | relative-damped | direct-damped | ejm
         #[arg(long)]
         plant: String,
@@ -232,5 +276,8 @@ pub enum Command {
         /// Replace an existing --out file.
         #[arg(long)]
         force: bool,
+        /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
+        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+        backend: BackendChoice,
     },
 }

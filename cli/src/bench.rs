@@ -1,13 +1,16 @@
 //! `flexjoint bench`: ns per call of every generated function and of the numeric reference,
 //! on the same random states, in one run.
 
+use flexjoint_cli::CliError;
+use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_codegen::RobotModel;
-use flexjoint_generated::ElasticDynamics;
+use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
 use flexjoint_runtime::linear::Tf2;
 use flexjoint_runtime::outer::chain_control;
 use flexjoint_runtime::plant::State;
+use flexjoint_runtime::program::InterpretedElastic;
 use flexjoint_runtime::{crba, rnea};
 use serde_json::{Map, Value, json};
 use std::hint::black_box;
@@ -62,51 +65,43 @@ fn entry(t: (f64, f64, f64)) -> Value {
 /// A named function of the state index, to time.
 type Timed<'a> = (&'static str, Box<dyn FnMut(usize) + 'a>);
 
-/// The generated closed form of joints (1, 2) at q, as a run-time-length object.
-type TransferFn = fn(&[f64]) -> Option<flexjoint_generated::TransferCoefficients>;
-
-fn run<R: ElasticDynamics<N> + Default, const N: usize>(model: &RobotModel, seconds: f64, pair: TransferFn) -> Value {
+/// The functions of `robot` to time, on the states `s` (and `xs` for the laws).
+fn functions<'a, R: ElasticDynamics<N>, const N: usize>(
+    robot: &'a R,
+    s: &'a [[[f64; N]; 4]],
+    xs: &'a [State<N>],
+) -> Vec<Timed<'a>> {
     let gains = [24.0, 50.0, 35.0, 10.0];
     let yd = [[0.1; N]; 5];
-    let s = states::<N>();
-    let xs: Vec<State<N>> = s
-        .iter()
-        .map(|v| State {
-            q: v[0],
-            qd: v[1],
-            theta: std::array::from_fn(|i| v[0][i] + 0.005 * v[2][i]),
-            thetad: v[3],
-        })
-        .collect();
     let mut fns: Vec<Timed<'_>> = vec![
         (
             "M",
-            Box::new(|k| sink(black_box(R::default().mass_matrix(black_box(&s[k][0]))))),
+            Box::new(|k| sink(black_box(robot.mass_matrix(black_box(&s[k][0]))))),
         ),
         (
             "C",
-            Box::new(|k| sink(black_box(R::default().coriolis_matrix(black_box(&s[k][0]), &s[k][1])))),
+            Box::new(|k| sink(black_box(robot.coriolis_matrix(black_box(&s[k][0]), &s[k][1])))),
         ),
         (
             "g",
-            Box::new(|k| sink(black_box(R::default().gravity_torque(black_box(&s[k][0]))))),
+            Box::new(|k| sink(black_box(robot.gravity_torque(black_box(&s[k][0]))))),
         ),
         (
             "n",
-            Box::new(|k| sink(black_box(R::default().nonlinear_effects(black_box(&s[k][0]), &s[k][1])))),
+            Box::new(|k| sink(black_box(robot.nonlinear_effects(black_box(&s[k][0]), &s[k][1])))),
         ),
         (
             "christoffel",
-            Box::new(|k| sink(black_box(R::default().christoffel(black_box(&s[k][0]))))),
+            Box::new(|k| sink(black_box(robot.christoffel(black_box(&s[k][0]))))),
         ),
         (
             "M_dot",
-            Box::new(|k| sink(black_box(R::default().mass_matrix_dot(black_box(&s[k][0]), &s[k][1])))),
+            Box::new(|k| sink(black_box(robot.mass_matrix_dot(black_box(&s[k][0]), &s[k][1])))),
         ),
         (
             "M_ddot",
             Box::new(|k| {
-                sink(black_box(R::default().mass_matrix_ddot(
+                sink(black_box(robot.mass_matrix_ddot(
                     black_box(&s[k][0]),
                     &s[k][1],
                     &s[k][2],
@@ -116,7 +111,7 @@ fn run<R: ElasticDynamics<N> + Default, const N: usize>(model: &RobotModel, seco
         (
             "n_dot",
             Box::new(|k| {
-                sink(black_box(R::default().nonlinear_effects_dot(
+                sink(black_box(robot.nonlinear_effects_dot(
                     black_box(&s[k][0]),
                     &s[k][1],
                     &s[k][2],
@@ -126,7 +121,7 @@ fn run<R: ElasticDynamics<N> + Default, const N: usize>(model: &RobotModel, seco
         (
             "n_ddot",
             Box::new(|k| {
-                sink(black_box(R::default().nonlinear_effects_ddot(
+                sink(black_box(robot.nonlinear_effects_ddot(
                     black_box(&s[k][0]),
                     &s[k][1],
                     &s[k][2],
@@ -141,16 +136,16 @@ fn run<R: ElasticDynamics<N> + Default, const N: usize>(model: &RobotModel, seco
         ("fl_relative_damped", Law::RelativeDamped),
         ("fl_ejm", Law::Ejm),
     ] {
-        let (g, xs) = (&gains[..law.relative_degree()], &xs);
+        let g = gains[..law.relative_degree()].to_vec();
         fns.push((
             name,
             Box::new(move |k| {
                 let x = black_box(&xs[k]);
                 sink(black_box(
                     law.torque(
-                        &R::default(),
+                        robot,
                         x,
-                        |qdd, q3| chain_control(g, &yd, &[x.q, x.qd, *qdd, *q3]),
+                        |qdd, q3| chain_control(&g, &yd, &[x.q, x.qd, *qdd, *q3]),
                         false,
                     )
                     .ok(),
@@ -158,18 +153,68 @@ fn run<R: ElasticDynamics<N> + Default, const N: usize>(model: &RobotModel, seco
             }),
         ));
     }
+    fns.push((
+        "transfer_coefficients",
+        Box::new(move |k| sink(black_box(robot.transfer_pair(black_box(&s[k][0]), 0, 1, false)))),
+    ));
+    fns
+}
+
+fn law_states<const N: usize>(s: &[[[f64; N]; 4]]) -> Vec<State<N>> {
+    s.iter()
+        .map(|v| State {
+            q: v[0],
+            qd: v[1],
+            theta: std::array::from_fn(|i| v[0][i] + 0.005 * v[2][i]),
+            thetad: v[3],
+        })
+        .collect()
+}
+
+/// Median of three timing rounds.
+const ROUNDS: usize = 3;
+
+fn run<R: ElasticDynamics<N>, const N: usize>(
+    robot: &R,
+    runtime: Option<&InterpretedElastic<N>>,
+    model: &RobotModel,
+    seconds: f64,
+) -> Value {
+    let s = states::<N>();
+    let xs = law_states(&s);
+    let mut main = functions(robot, &s, &xs);
+    let mut alt = runtime.map(|rt| functions(rt, &s, &xs));
+    let slots = main.len() * if alt.is_some() { 2 } else { 1 } + 6;
+    let budget = seconds / slots as f64;
     let mut out = Map::new();
-    let budget = seconds / (fns.len() + 6) as f64;
-    for (name, f) in fns.iter_mut() {
-        out.insert(name.to_string(), entry(time(budget, f)));
+    let mut rt_out = Map::new();
+    let mut ratios = Map::new();
+    // Interleaved: each round times the compiled function, then the run-time one.
+    for (k, (name, f)) in main.iter_mut().enumerate() {
+        let mut c = Vec::new();
+        let mut r = Vec::new();
+        for _ in 0..ROUNDS {
+            c.push(time(budget / ROUNDS as f64, &mut *f));
+            if let Some(alt) = alt.as_mut() {
+                r.push(time(budget / ROUNDS as f64, &mut alt[k].1));
+            }
+        }
+        out.insert(name.to_string(), entry(median_round(&c)));
+        if !r.is_empty() {
+            rt_out.insert(name.to_string(), entry(median_round(&r)));
+            let mut q: Vec<f64> = c.iter().zip(&r).map(|(a, b)| b.0 / a.0).collect();
+            q.sort_by(f64::total_cmp);
+            ratios.insert(
+                name.to_string(),
+                json!({"median": q[q.len() / 2], "min": q[0], "max": q[q.len() - 1]}),
+            );
+        }
     }
-    out.insert(
-        "transfer_coefficients".into(),
-        entry(time(budget, |k| sink(black_box(pair(black_box(&s[k][0][..])))))),
-    );
     let mut decouplers = Map::new();
     if N == 2
-        && let Some(tf) = pair(&[0.0; N]).map(|c| Tf2::from_coefficients(&c))
+        && let Some(tf) = robot
+            .transfer_pair(&[0.0; N], 0, 1, false)
+            .map(|c| Tf2::from_coefficients(&c))
     {
         {
             for kind in ["static", "svd", "ideal", "simplified", "inverted"] {
@@ -195,30 +240,53 @@ fn run<R: ElasticDynamics<N> + Default, const N: usize>(model: &RobotModel, seco
         "rnea_nle": entry(time(budget, |k| sink(black_box(rnea::rnea(model, &mut rd, black_box(&s[k][0]), &s[k][1], &zero)[0])))),
         "rnea_gravity": entry(time(budget, |k| sink(black_box(rnea::rnea(model, &mut rd, black_box(&s[k][0]), &zero, &zero)[0])))),
     });
-    json!({"robot": model.name, "dof": N, "states": STATES, "repetitions": REPS, "functions": out, "decouplers": decouplers, "numeric": numeric})
+    let mut v = json!({"robot": model.name, "dof": N, "states": STATES, "repetitions": REPS, "rounds": ROUNDS, "functions": out, "decouplers": decouplers, "numeric": numeric});
+    if runtime.is_some() {
+        v["runtime"] = Value::Object(rt_out);
+        v["runtime_ratio"] = Value::Object(ratios);
+    }
+    v
 }
 
-pub fn bench(model: &RobotModel, seconds: f64) -> Result<Value, String> {
-    model.require_transmissions()?;
-    if !(seconds > 0.0 && seconds <= 3600.0) {
-        return Err(format!("--seconds {seconds}: a time budget in (0, 3600] s"));
-    }
-    macro_rules! one {
-        ($robot:ident, $n:expr) => {
-            if model.name == stringify!($robot) {
-                flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
-                fn pair(q: &[f64]) -> Option<flexjoint_generated::TransferCoefficients> {
-                    let qa: [f64; $n] = std::array::from_fn(|k| q[k]);
-                    flexjoint_generated::$robot::transfer_pair(&qa, 0, 1, false)
-                }
-                return Ok(run::<flexjoint_generated::$robot::Robot, $n>(
-                    model, seconds, pair,
-                ));
+/// The median round (by its median).
+fn median_round(r: &[(f64, f64, f64)]) -> (f64, f64, f64) {
+    let mut v = r.to_vec();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v[v.len() / 2]
+}
+
+struct BenchCommand<'a> {
+    model: &'a RobotModel,
+    seconds: f64,
+}
+
+impl RobotCommand for BenchCommand<'_> {
+    type Output = Value;
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, backend: Backend) -> Result<Value, CliError> {
+        // A built-in robot is timed side by side with its run-time backend.
+        let rt = match backend {
+            Backend::Compiled => {
+                Some(InterpretedElastic::<N>::new(self.model).map_err(|e| CliError::Message(e.to_string()))?)
             }
+            Backend::Runtime => None,
         };
+        let mut v = run(robot, rt.as_ref(), self.model, self.seconds);
+        v["backend"] = backend.as_str().into();
+        Ok(v)
     }
-    flexjoint_generated::for_each_builtin_robot!(one);
-    Err(format!("robot '{}' has no built-in generated code to time", model.name))
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Value, CliError> {
+        Err(CliError::Message(format!(
+            "robot '{}' has no transmission table; bench times the laws too and needs one",
+            robot.name()
+        )))
+    }
+}
+
+pub fn bench(model: &RobotModel, backend: BackendChoice, seconds: f64) -> Result<Value, CliError> {
+    if !(seconds > 0.0 && seconds <= 3600.0) {
+        return Err(format!("--seconds {seconds}: a time budget in (0, 3600] s").into());
+    }
+    dispatch(model, backend, BenchCommand { model, seconds })
 }
 
 /// A short human-readable table.
@@ -229,7 +297,7 @@ pub fn table(v: &Value) -> String {
         v["dof"],
         v["repetitions"]
     );
-    for section in ["functions", "decouplers", "numeric"] {
+    for section in ["functions", "runtime", "decouplers", "numeric"] {
         if let Some(m) = v[section].as_object() {
             for (k, e) in m {
                 s += &format!(
@@ -239,6 +307,17 @@ pub fn table(v: &Value) -> String {
                     e["ns_max"].as_f64().unwrap_or(f64::NAN)
                 );
             }
+        }
+    }
+    if let Some(m) = v["runtime_ratio"].as_object() {
+        s += "  runtime / compiled, same run, interleaved (median [min, max] of the rounds' ratios):\n";
+        for (k, e) in m {
+            s += &format!(
+                "  ratio      {k:22} {:10.2} [{:.2}, {:.2}]\n",
+                e["median"].as_f64().unwrap_or(f64::NAN),
+                e["min"].as_f64().unwrap_or(f64::NAN),
+                e["max"].as_f64().unwrap_or(f64::NAN)
+            );
         }
     }
     s

@@ -1,9 +1,11 @@
-//! `flexjoint eval`: every rigid quantity at one state, as JSON, from one of three backends.
+//! `flexjoint eval`: every rigid quantity at one state, as JSON, from one of four backends.
 
 use flexjoint_cli::CliError;
+use flexjoint_cli::args::EvalBackend;
+use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_codegen::RobotModel;
 use flexjoint_codegen::dynamics::{RigidDynamics as Symbolic, joint_env};
-use flexjoint_generated::RigidDynamics;
+use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use serde_json::{Value, json};
 
 /// The state of an evaluation; missing orders are zero.
@@ -18,38 +20,35 @@ fn mat(rows: impl IntoIterator<Item = Vec<f64>>) -> Value {
     Value::from(rows.into_iter().map(Value::from).collect::<Vec<_>>())
 }
 
-fn generated<R: RigidDynamics<N> + Default, const N: usize>(s: &State) -> Value {
+fn derived<R: RigidDynamics<N>, const N: usize>(robot: &R, s: &State) -> Value {
     let a = |v: &[f64]| -> [f64; N] { std::array::from_fn(|k| v[k]) };
     let (q, qd, qdd, q3) = (a(&s.q), a(&s.qd), a(&s.qdd), a(&s.q3));
     let m2 = |m: [[f64; N]; N]| mat(m.iter().map(|r| r.to_vec()));
-    let chr = R::default().christoffel(&q);
+    let chr = robot.christoffel(&q);
     json!({
-        "M": m2(R::default().mass_matrix(&q)),
-        "g": R::default().gravity_torque(&q).to_vec(),
-        "C": m2(R::default().coriolis_matrix(&q, &qd)),
+        "M": m2(robot.mass_matrix(&q)),
+        "g": robot.gravity_torque(&q).to_vec(),
+        "C": m2(robot.coriolis_matrix(&q, &qd)),
         "christoffel": Value::from(chr.iter().map(|p| m2(*p)).collect::<Vec<_>>()),
-        "n": R::default().nonlinear_effects(&q, &qd).to_vec(),
-        "M_dot": m2(R::default().mass_matrix_dot(&q, &qd)),
-        "M_ddot": m2(R::default().mass_matrix_ddot(&q, &qd, &qdd)),
-        "n_dot": R::default().nonlinear_effects_dot(&q, &qd, &qdd).to_vec(),
-        "n_ddot": R::default().nonlinear_effects_ddot(&q, &qd, &qdd, &q3).to_vec(),
+        "n": robot.nonlinear_effects(&q, &qd).to_vec(),
+        "M_dot": m2(robot.mass_matrix_dot(&q, &qd)),
+        "M_ddot": m2(robot.mass_matrix_ddot(&q, &qd, &qdd)),
+        "n_dot": robot.nonlinear_effects_dot(&q, &qd, &qdd).to_vec(),
+        "n_ddot": robot.nonlinear_effects_ddot(&q, &qd, &qdd, &q3).to_vec(),
     })
 }
 
-fn try_generated(model: &RobotModel, s: &State) -> Result<Value, String> {
-    macro_rules! dispatch {
-        ($robot:ident, $n:expr) => {
-            if model.name == stringify!($robot) {
-                flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
-                return Ok(generated::<flexjoint_generated::$robot::Robot, $n>(s));
-            }
-        };
+/// `eval` on the compiled or the run-time backend.
+struct EvalCommand<'a>(&'a State);
+
+impl RobotCommand for EvalCommand<'_> {
+    type Output = (Value, Backend);
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, b: Backend) -> Result<Self::Output, CliError> {
+        self.rigid(robot, b)
     }
-    flexjoint_generated::for_each_builtin_robot!(dispatch);
-    Err(format!(
-        "robot '{}' has no built-in generated code; use --backend symbolic (or numeric)",
-        model.name
-    ))
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, b: Backend) -> Result<Self::Output, CliError> {
+        Ok((derived(robot, self.0), b))
+    }
 }
 
 fn symbolic(model: &RobotModel, s: &State) -> Result<Value, CliError> {
@@ -88,13 +87,18 @@ fn numeric(model: &RobotModel, s: &State) -> Value {
     })
 }
 
-pub fn run(model: &RobotModel, backend: &str, s: &State) -> Result<Value, CliError> {
-    let mut v = match backend {
-        "generated" => try_generated(model, s)?,
-        "symbolic" => symbolic(model, s)?,
-        "numeric" => numeric(model, s),
-        other => return Err(format!("unknown backend '{other}' (generated, symbolic, numeric)").into()),
+pub fn run(model: &RobotModel, backend: EvalBackend, s: &State) -> Result<Value, CliError> {
+    let (mut v, name) = match backend {
+        EvalBackend::Auto => {
+            let (v, b) = dispatch(model, BackendChoice::Auto, EvalCommand(s))?;
+            (v, b.as_str())
+        }
+        EvalBackend::Compiled => (dispatch(model, BackendChoice::Compiled, EvalCommand(s))?.0, "compiled"),
+        EvalBackend::Runtime => (dispatch(model, BackendChoice::Runtime, EvalCommand(s))?.0, "runtime"),
+        EvalBackend::Symbolic => (symbolic(model, s)?, "symbolic"),
+        EvalBackend::Numeric => (numeric(model, s), "numeric"),
     };
+    v["backend"] = json!(name);
     v["joints"] = json!(model.joint_names());
     Ok(v)
 }

@@ -1,8 +1,9 @@
 //! `flexjoint fl` (one law evaluation) and `flexjoint simulate` (a closed loop to CSV).
 
+use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_cli::{CliError, numbers};
 use flexjoint_codegen::RobotModel;
-use flexjoint_generated::ElasticDynamics;
+use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::control::{FeedbackLinearization, Law, MotorPd};
 use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::plant::{Model, Plant, State};
@@ -41,7 +42,7 @@ fn vector<const N: usize>(flag: &str, v: &Option<String>, default: [f64; N]) -> 
     }
 }
 
-fn fl_run<R: ElasticDynamics<N> + Default, const N: usize>(a: &FlArgs) -> Result<serde_json::Value, CliError> {
+fn fl_run<R: ElasticDynamics<N>, const N: usize>(robot: &R, a: &FlArgs) -> Result<serde_json::Value, CliError> {
     let law = Law::parse(&a.law)?;
     let q = vector::<N>("--q", &Some(a.q.clone()), [0.0; N])?;
     let x = State {
@@ -51,9 +52,7 @@ fn fl_run<R: ElasticDynamics<N> + Default, const N: usize>(a: &FlArgs) -> Result
         thetad: vector("--thetad", &a.thetad, [0.0; N])?,
     };
     let v = vector::<N>("--v", &Some(a.v.clone()), [0.0; N])?;
-    let out = law
-        .torque(&R::default(), &x, |_, _| v, false)
-        .map_err(|e| e.to_string())?;
+    let out = law.torque(robot, &x, |_, _| v, false).map_err(|e| e.to_string())?;
     let v = json!({"tau": out.tau.to_vec(), "qdd": out.qdd.to_vec(), "q3": out.q3.to_vec()});
     let inputs = format!(
         "--q {} --qd {} --theta {} --thetad {} --v {}",
@@ -96,11 +95,12 @@ impl<const N: usize> Reference<N> for Boxed<N> {
     }
 }
 
-fn sim_run<R: ElasticDynamics<N> + Default, const N: usize>(
+fn sim_run<R: ElasticDynamics<N>, const N: usize>(
+    robot: &R,
     (a, out): (&SimArgs, &mut dyn std::io::Write),
 ) -> Result<usize, CliError> {
     let model = Model::parse(&a.plant)?;
-    let plant = Plant::new(Generated::new(R::default()), *R::default().drive(), model);
+    let plant = Plant::new(Generated::new(robot), *robot.drive(), model);
     let x0 = State::<N>::zeros();
     let refr = Boxed(reference::<N>(a, x0.q)?);
     if !(a.rate > 0.0 && a.rate.is_finite()) {
@@ -139,16 +139,16 @@ fn sim_run<R: ElasticDynamics<N> + Default, const N: usize>(
                 Some(p) => numbers::list("--poles", p, r)?,
                 None => vec![-30.0; r],
             };
-            let mut c = FeedbackLinearization::<R, _, N>::new(R::default(), law, &poles, refr)?;
+            let mut c = FeedbackLinearization::<_, _, N>::new(robot, law, &poles, refr)?;
             simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
         }
         "pd" => {
-            let kp = vector::<N>("--kp", &a.kp, R::default().drive().stiffness.map(|k| 0.05 * k))?;
+            let kp = vector::<N>("--kp", &a.kp, robot.drive().stiffness.map(|k| 0.05 * k))?;
             let kd = vector::<N>(
                 "--kd",
                 &a.kd,
                 std::array::from_fn(|i| {
-                    2.0 * (0.05 * R::default().drive().stiffness[i] * R::default().drive().rotor_inertia[i]).sqrt()
+                    2.0 * (0.05 * robot.drive().stiffness[i] * robot.drive().rotor_inertia[i]).sqrt()
                 }),
             )?;
             let mut c = MotorPd {
@@ -167,31 +167,54 @@ fn sim_run<R: ElasticDynamics<N> + Default, const N: usize>(
     }
 }
 
-macro_rules! dispatch {
-    ($model:expr, $f:ident, $args:expr) => {{
-        let model: &RobotModel = $model;
-        model.require_transmissions()?;
-        macro_rules! one {
-            ($robot:ident, $n:expr) => {
-                if model.name == stringify!($robot) {
-                    flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
-                    return $f::<flexjoint_generated::$robot::Robot, $n>($args);
-                }
-            };
-        }
-        flexjoint_generated::for_each_builtin_robot!(one);
-        Err(CliError::Message(format!(
-            "robot '{}' has no built-in generated code: add its folder to robot-descriptions/ and rebuild",
-            model.name
-        )))
-    }};
+/// `fl` on whatever backend runs the robot.
+struct FlCommand<'a>(&'a FlArgs);
+
+impl RobotCommand for FlCommand<'_> {
+    type Output = serde_json::Value;
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(
+        self,
+        robot: &R,
+        backend: Backend,
+    ) -> Result<Self::Output, CliError> {
+        let mut v = fl_run(robot, self.0)?;
+        v["backend"] = backend.as_str().into();
+        Ok(v)
+    }
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Self::Output, CliError> {
+        Err(no_table(robot.name()))
+    }
 }
 
-pub fn fl(model: &RobotModel, a: &FlArgs) -> Result<serde_json::Value, CliError> {
-    dispatch!(model, fl_run, a)
+/// `simulate` on whatever backend runs the robot; the log streams into the writer.
+struct SimCommand<'a>(&'a SimArgs, &'a mut dyn std::io::Write);
+
+impl RobotCommand for SimCommand<'_> {
+    type Output = usize;
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Self::Output, CliError> {
+        sim_run(robot, (self.0, self.1))
+    }
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Self::Output, CliError> {
+        Err(no_table(robot.name()))
+    }
+}
+
+fn no_table(robot: &str) -> CliError {
+    CliError::Message(format!(
+        "robot '{robot}' has no transmission table (transmissions.toml, or --table with --urdf); this command needs one"
+    ))
+}
+
+pub fn fl(model: &RobotModel, backend: BackendChoice, a: &FlArgs) -> Result<serde_json::Value, CliError> {
+    dispatch(model, backend, FlCommand(a))
 }
 
 /// Runs the closed loop and streams its log as CSV into `out`; returns the number of samples.
-pub fn sim(model: &RobotModel, a: &SimArgs, out: &mut dyn std::io::Write) -> Result<usize, CliError> {
-    dispatch!(model, sim_run, (a, out))
+pub fn sim(
+    model: &RobotModel,
+    backend: BackendChoice,
+    a: &SimArgs,
+    out: &mut dyn std::io::Write,
+) -> Result<usize, CliError> {
+    dispatch(model, backend, SimCommand(a, out))
 }

@@ -4,6 +4,7 @@ pub mod args;
 pub mod console;
 pub mod numbers;
 pub mod output;
+pub mod robot;
 
 /// Why a command failed.
 #[derive(Debug, thiserror::Error)]
@@ -44,18 +45,6 @@ impl CliError {
         } else {
             CliError::Stdout(e)
         }
-    }
-}
-
-/// Built-in generated code must have been generated from this very description.
-pub fn check_current(model: &flexjoint_codegen::RobotModel, generated_fingerprint: u64) -> Result<(), String> {
-    if generated_fingerprint == flexjoint_codegen::generate::model_fingerprint(model) {
-        Ok(())
-    } else {
-        Err(format!(
-            "the built-in generated code of '{}' was made from another version of this description; rebuild, or use --backend symbolic where offered",
-            model.name
-        ))
     }
 }
 

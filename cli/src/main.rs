@@ -1,7 +1,7 @@
 //! `flexjoint`: load, generate, evaluate and study elastic-joint robots.
 
 use clap::Parser;
-use flexjoint_cli::args::{Cli, Command, load_robot};
+use flexjoint_cli::args::{Cli, Command};
 use flexjoint_cli::console::{self, note};
 use flexjoint_cli::output::{self, AtomicFile, OutputDir};
 use flexjoint_cli::{CliError, numbers};
@@ -32,7 +32,9 @@ fn main() -> ExitCode {
             force,
             support_dependency,
             name,
-        } => generate(&robot, &out, force, support_dependency.as_deref(), name.as_deref()),
+        } => robot
+            .load()
+            .and_then(|m| generate(&m, &out, force, support_dependency.as_deref(), name.as_deref())),
         Command::Eval {
             robot,
             q,
@@ -53,15 +55,7 @@ fn main() -> ExitCode {
                 qdd: vec("--qdd", &qdd)?,
                 q3: vec("--q3", &q3)?,
             };
-            // Built-in robots default to their generated code, anything else to the interpreter.
-            let backend = backend.unwrap_or_else(|| {
-                if robot.urdf.is_some() {
-                    "symbolic".into()
-                } else {
-                    "generated".into()
-                }
-            });
-            let v = eval::run(&model, &backend, &state)?;
+            let v = eval::run(&model, backend, &state)?;
             let inputs = [
                 ("--q", Some(&q)),
                 ("--qd", qd.as_ref()),
@@ -86,10 +80,12 @@ fn main() -> ExitCode {
             theta,
             thetad,
             v,
+            backend,
         } => (|| -> Result<(), CliError> {
-            let model = load_robot(&robot)?;
+            let model = robot.load()?;
             let out = fl::fl(
                 &model,
+                backend,
                 &fl::FlArgs {
                     law,
                     q,
@@ -107,10 +103,12 @@ fn main() -> ExitCode {
             pair,
             output,
             omega,
+            backend,
         } => (|| -> Result<(), CliError> {
-            let model = load_robot(&robot)?;
-            let tf = analysis::transfer(
+            let model = robot.load()?;
+            let (tf, used) = analysis::transfer(
                 &model,
+                backend,
                 &q0,
                 pair.as_deref(),
                 flexjoint_runtime::linear::Output::parse(&output)?,
@@ -122,7 +120,8 @@ fn main() -> ExitCode {
                     numbers::list("--omega", t, n)?
                 }
             };
-            let v = analysis::tf_json(&tf, &omegas);
+            let mut v = analysis::tf_json(&tf, &omegas);
+            v["backend"] = used.as_str().into();
             flexjoint_cli::reject_non_finite(&v, &format!("--q0 {q0} --omega {}", omega.as_deref().unwrap_or("")))?;
             console::print(&format!("{v}\n"))
         })(),
@@ -136,10 +135,12 @@ fn main() -> ExitCode {
             omega_max,
             points,
             csv,
+            backend,
         } => (|| -> Result<(), CliError> {
-            let model = load_robot(&robot)?;
-            let tf = analysis::transfer(
+            let model = robot.load()?;
+            let (tf, _) = analysis::transfer(
                 &model,
+                backend,
                 &q0,
                 pair.as_deref(),
                 flexjoint_runtime::linear::Output::parse(&output)?,
@@ -156,13 +157,34 @@ fn main() -> ExitCode {
             force,
             quick,
             period,
-        } => load_robot(&robot).and_then(|m| study::study(&m, &out, force, quick, period)),
-        Command::Bench { robot, json, seconds } => (|| -> Result<(), CliError> {
-            let model = load_robot(&robot)?;
+            pair,
+            q0,
+            backend,
+        } => robot.load_or(Some("scara2")).and_then(|m| {
+            study::study(
+                &m,
+                &study::StudyArgs {
+                    out: &out,
+                    force,
+                    quick,
+                    period,
+                    pair: pair.as_deref(),
+                    q0: q0.as_deref(),
+                    backend,
+                },
+            )
+        }),
+        Command::Bench {
+            robot,
+            json,
+            seconds,
+            backend,
+        } => (|| -> Result<(), CliError> {
+            let model = robot.load()?;
             if cfg!(debug_assertions) {
                 note("warning: a debug build; time with `cargo run --release -p flexjoint-cli -- bench ...`");
             }
-            let v = bench::bench(&model, seconds)?;
+            let v = bench::bench(&model, backend, seconds)?;
             if json {
                 console::print(&format!("{v}\n"))
             } else {
@@ -185,8 +207,9 @@ fn main() -> ExitCode {
             integrator,
             out,
             force,
+            backend,
         } => (|| -> Result<(), CliError> {
-            let model = load_robot(&robot)?;
+            let model = robot.load()?;
             // Checked (and the temporary created) before the run, so a refusal costs nothing.
             let mut file = AtomicFile::create(&out, force)?;
             let args = fl::SimArgs {
@@ -205,7 +228,7 @@ fn main() -> ExitCode {
             };
             let samples = {
                 let mut w = std::io::BufWriter::new(&mut file);
-                let n = fl::sim(&model, &args, &mut w)?;
+                let n = fl::sim(&model, backend, &args, &mut w)?;
                 std::io::Write::flush(&mut w).map_err(|e| CliError::Message(format!("{}: {e}", out.display())))?;
                 n
             };
@@ -225,7 +248,7 @@ fn main() -> ExitCode {
 }
 
 fn generate(
-    robot: &str,
+    model: &flexjoint_codegen::RobotModel,
     out: &std::path::Path,
     force: bool,
     support: Option<&str>,
@@ -239,14 +262,13 @@ fn generate(
             Support::Path(p.canonicalize().unwrap_or(p))
         }
     };
-    let model = load_robot(robot)?;
     let protect: Vec<&std::path::Path> = std::iter::once(&model.urdf_path)
         .chain(&model.table_path)
         .filter_map(|p| p.parent())
         .collect();
     let mut dir = OutputDir::create(out, force, &protect)?;
     let t = std::time::Instant::now();
-    let files = flexjoint_codegen::scaffold::standalone_crate(&model, &support, name)?;
+    let files = flexjoint_codegen::scaffold::standalone_crate(model, &support, name)?;
     let seconds = t.elapsed().as_secs_f64();
     for (rel, text) in &files {
         dir.write(&rel.to_string_lossy(), text.as_bytes())?;

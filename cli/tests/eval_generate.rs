@@ -60,11 +60,11 @@ fn bad_numbers_and_counts_are_errors() {
         "{err}"
     );
     let (ok, _, err) = flexjoint(&["eval", "--robot", "scara2", "--q", "0,0", "--backend", "magic"]);
-    assert!(!ok && err.contains("unknown backend 'magic'"), "{err}");
+    assert!(!ok && err.contains("invalid value 'magic' for '--backend"), "{err}");
 }
 
 #[test]
-fn a_bare_urdf_defaults_to_the_interpreter() {
+fn a_bare_urdf_runs_on_the_run_time_backend() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("pendulum.urdf");
     std::fs::write(
@@ -75,10 +75,24 @@ fn a_bare_urdf_defaults_to_the_interpreter() {
     .unwrap();
     let (ok, out, err) = flexjoint(&["eval", "--urdf", p.to_str().unwrap(), "--q", "0.3"]);
     assert!(ok, "{err}");
+    assert!(err.contains("backend: runtime"), "{err}");
     let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["backend"], "runtime");
     // Point mass 2 kg at 1 m: M = 2, g = −m g₀ l cos q (rotation about +y lowers +x).
     assert!((numbers(&v["M"])[0] - 2.0).abs() < 1e-12);
     assert!((numbers(&v["g"])[0] + 2.0 * 9.81 * 0.3f64.cos()).abs() < 1e-12);
+    let (ok, out, err) = flexjoint(&[
+        "eval",
+        "--urdf",
+        p.to_str().unwrap(),
+        "--q",
+        "0.3",
+        "--backend",
+        "symbolic",
+    ]);
+    assert!(ok, "{err}");
+    let s: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(numbers(&s["M"]), numbers(&v["M"]));
     let (ok, _, err) = flexjoint(&[
         "eval",
         "--urdf",
@@ -88,7 +102,10 @@ fn a_bare_urdf_defaults_to_the_interpreter() {
         "--backend",
         "generated",
     ]);
-    assert!(!ok && err.contains("has no built-in generated code"), "{err}");
+    assert!(
+        !ok && err.contains("has no compiled code (it is not a built-in robot)"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -253,7 +270,7 @@ fn a_failed_generation_leaves_nothing_behind() {
 }
 
 #[test]
-fn stale_built_in_code_is_refused() {
+fn a_changed_built_in_runs_on_the_run_time_backend() {
     // A folder named scara2 whose description differs from the one the built-in code came from.
     let dir = tempfile::tempdir().unwrap();
     let desc = dir.path().join("scara2");
@@ -265,16 +282,37 @@ fn stale_built_in_code_is_refused() {
     std::fs::write(desc.join("robot.urdf"), urdf).unwrap();
     std::fs::copy(src.join("transmissions.toml"), desc.join("transmissions.toml")).unwrap();
     let d = desc.to_str().unwrap();
-    let (ok, _, err) = flexjoint(&["eval", "--robot", d, "--q", "0,0"]);
+    // Not an error: a user description, on the run-time backend.
+    let (ok, out, err) = flexjoint(&["eval", "--robot", d, "--q", "0,0"]);
+    assert!(ok && err.contains("backend: runtime"), "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    // m22 grows with the heavier link: 0.376 + 0.5·0.15² + the shift of the merged COM.
+    assert!(numbers(&v["M"])[3] > 0.376 + 0.01, "{out}");
+    let (ok, out, err) = flexjoint(&["eval", "--robot", d, "--q", "0,0", "--backend", "symbolic"]);
+    assert!(ok, "{err}");
+    let s: Value = serde_json::from_str(&out).unwrap();
+    assert!(rel(&numbers(&s["M"]), &numbers(&v["M"])) < 1e-14);
+    // Asking for the compiled code is refused: it was built from another version.
+    let (ok, _, err) = flexjoint(&[
+        "fl",
+        "--robot",
+        d,
+        "--law",
+        "elastic",
+        "--q",
+        "0,0",
+        "--v",
+        "0,0",
+        "--backend",
+        "compiled",
+    ]);
     assert!(
         !ok && err.contains("was made from another version of this description"),
         "{err}"
     );
-    let (ok, _, err) = flexjoint(&["fl", "--robot", d, "--law", "elastic", "--q", "0,0", "--v", "0,0"]);
-    assert!(!ok && err.contains("another version"), "{err}");
-    let (ok, out, err) = flexjoint(&["eval", "--robot", d, "--q", "0,0", "--backend", "symbolic"]);
-    assert!(ok, "{err}");
-    let v: Value = serde_json::from_str(&out).unwrap();
-    // m22 grows with the heavier link: 0.376 + 0.5·0.15² + the shift of the merged COM.
-    assert!(numbers(&v["M"])[3] > 0.376 + 0.01, "{out}");
+}
+
+fn rel(a: &[f64], b: &[f64]) -> f64 {
+    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
 }

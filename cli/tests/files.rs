@@ -305,7 +305,12 @@ fn a_closed_stdout_ends_quietly_and_a_full_one_is_an_error() {
     drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(141), "{}", stderr(&out));
-    assert!(stderr(&out).is_empty(), "{}", stderr(&out));
+    // Only the backend note: no error, no panic.
+    assert!(
+        stderr(&out).lines().all(|l| l.starts_with("backend: ")),
+        "{}",
+        stderr(&out)
+    );
 
     let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_flexjoint"))

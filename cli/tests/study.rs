@@ -91,7 +91,10 @@ fn study_refuses_robots_it_cannot_study_and_bad_periods() {
     let o = dir.path().join("x");
     let o = o.to_str().unwrap();
     let (ok, _, stderr) = flexjoint(&["study", "--robot", "ur5", "--out", o]);
-    assert!(!ok && stderr.contains("ur5") && stderr.contains("2-axis"), "{stderr}");
+    assert!(
+        !ok && stderr.contains("robot 'ur5' has 6 joints: choose the two to study with --pair"),
+        "{stderr}"
+    );
     assert!(!dir.path().join("x").exists(), "a failed study leaves nothing behind");
     let (ok, _, stderr) = flexjoint(&["study", "--period=-1", "--out", o]);
     assert!(!ok && stderr.contains("--period -1"), "{stderr}");

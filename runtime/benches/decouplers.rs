@@ -44,7 +44,7 @@ fn study_controller_cycle(b: divan::Bencher, name: &str) {
     use flexjoint_runtime::sim::Controller;
     use flexjoint_runtime::study::sampled::NonlinearController;
     use flexjoint_runtime::study::{StudyConfig, loops};
-    let tr = flexjoint_runtime::transfers!(flexjoint_generated::scara2);
+    let tr = flexjoint_runtime::study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap();
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
     let mut c = NonlinearController::new(flexjoint_generated::scara2::Robot, name, 1.0, &designs, &tr, &cfg).unwrap();

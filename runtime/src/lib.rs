@@ -11,6 +11,7 @@ pub mod kinematics;
 pub mod linear;
 pub mod metrics;
 pub mod outer;
+pub mod pair;
 pub mod pid;
 pub mod plant;
 pub mod program;

@@ -144,12 +144,12 @@ fn decoupled_cycle(plant: &Plant<Generated<flexjoint_generated::scara2::Robot>, 
 
 /// The study's nonlinear-experiment controllers on scara2, and a few states to run them on.
 fn study_controllers() -> (
-    Vec<flexjoint_runtime::study::sampled::NonlinearController<flexjoint_generated::scara2::Robot>>,
+    Vec<flexjoint_runtime::study::sampled::NonlinearController<'static, flexjoint_generated::scara2::Robot>>,
     Vec<State<2>>,
 ) {
     use flexjoint_runtime::study::sampled::{NONLINEAR, NonlinearController};
     use flexjoint_runtime::study::{StudyConfig, loops};
-    let tr = flexjoint_runtime::transfers!(flexjoint_generated::scara2);
+    let tr = flexjoint_runtime::study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap();
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
     let v = NONLINEAR

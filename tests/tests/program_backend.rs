@@ -58,10 +58,7 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
             1e-13,
         );
         let (a, b) = (run.christoffel(&q), compiled.christoffel(&q));
-        let (a, b): (Vec<f64>, Vec<f64>) = (
-            a.iter().flat_map(flat).collect(),
-            b.iter().flat_map(flat).collect(),
-        );
+        let (a, b): (Vec<f64>, Vec<f64>) = (a.iter().flat_map(flat).collect(), b.iter().flat_map(flat).collect());
         check("christoffel", &a, &b, 1e-13);
         check(
             "C",

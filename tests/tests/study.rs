@@ -10,13 +10,13 @@ use flexjoint_runtime::study::{self, Experiment, OUTPUTS, StudyConfig, StudyResu
 
 type R = flexjoint_generated::scara2::Robot;
 
-fn transfers() -> Transfers {
-    flexjoint_runtime::transfers!(flexjoint_generated::scara2)
+fn transfers() -> Transfers<'static> {
+    flexjoint_runtime::study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap()
 }
 
 fn quick() -> &'static StudyResult {
     static QUICK: std::sync::OnceLock<StudyResult> = std::sync::OnceLock::new();
-    QUICK.get_or_init(|| study::run(&R::default(), transfers(), &StudyConfig::quick(), &mut |_, _, _| {}).unwrap())
+    QUICK.get_or_init(|| study::run(&R::default(), &StudyConfig::quick(), &mut |_, _, _| {}).unwrap())
 }
 
 #[test]
@@ -205,7 +205,7 @@ fn step_metrics_match_a_hand_computation() {
 fn lti_structure_holds_on_another_robot() {
     // rr_vertical: a vertical arm with other inertias and drives; the relation is structural.
     type V = flexjoint_generated::rr_vertical::Robot;
-    let tr = flexjoint_runtime::transfers!(flexjoint_generated::rr_vertical);
+    let tr = flexjoint_runtime::study::Transfers::new(&flexjoint_generated::rr_vertical::Robot).unwrap();
     let cfg = StudyConfig::quick();
     let designs = design_all(&tr, &cfg).unwrap();
     let mut r = StudyResult::default();

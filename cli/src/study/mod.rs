@@ -8,50 +8,83 @@ mod tables;
 use flexjoint_cli::CliError;
 use flexjoint_cli::console;
 use flexjoint_cli::output::OutputDir;
+use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_codegen::RobotModel;
+use flexjoint_generated::{ElasticDynamics, RigidDynamics};
+use flexjoint_runtime::pair::PairRobot;
 use flexjoint_runtime::study::{self, StudyConfig, StudyResult};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::Path;
 use std::time::Instant;
 
-/// Runs the study for a built-in 2-axis robot with its generated closed forms.
-fn run_builtin(model: &RobotModel, cfg: &StudyConfig, progress: study::Progress<'_>) -> Result<StudyResult, String> {
-    model.require_transmissions()?;
-    if model.dof() != 2 {
-        return Err(format!(
-            "robot '{}' has {} joints: the decoupling study needs a 2-axis robot (scara2, rr_vertical)",
-            model.name,
-            model.dof()
-        ));
+/// What the study runs on: a pair of joints (the robot itself for a 2-axis robot), the
+/// others locked at `q0`.
+pub struct Selection {
+    pub pair: (usize, usize),
+    pub q0: Vec<f64>,
+}
+
+struct StudyCommand<'a> {
+    selection: &'a Selection,
+    cfg: &'a StudyConfig,
+    progress: study::Progress<'a>,
+}
+
+impl RobotCommand for StudyCommand<'_> {
+    type Output = StudyResult;
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<StudyResult, CliError> {
+        let q0: [f64; N] = std::array::from_fn(|k| self.selection.q0.get(k).copied().unwrap_or(0.0));
+        let (i, j) = self.selection.pair;
+        let pair = PairRobot::new(robot, i, j, q0)?;
+        Ok(study::run(&pair, self.cfg, self.progress)?)
     }
-    let mut result = None;
-    macro_rules! one {
-        ($robot:ident, 2) => {
-            if model.name == stringify!($robot) {
-                flexjoint_cli::check_current(model, flexjoint_generated::$robot::MODEL_FINGERPRINT)?;
-                let transfers = flexjoint_runtime::transfers!(flexjoint_generated::$robot);
-                result = Some(study::run(
-                    &flexjoint_generated::$robot::Robot,
-                    transfers,
-                    cfg,
-                    progress,
-                )?);
-            }
-        };
-        ($robot:ident, $n:literal) => {};
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<StudyResult, CliError> {
+        Err(CliError::Message(format!(
+            "robot '{}' has no transmission table (transmissions.toml): the study needs the elastic model",
+            robot.name()
+        )))
     }
-    flexjoint_generated::for_each_builtin_robot!(one);
-    result.ok_or_else(|| {
-        format!(
-            "robot '{}' has no built-in generated code: add its folder to robot-descriptions/ and rebuild",
-            model.name
-        )
-    })
+}
+
+/// Which joints and where the others are locked, from `--pair` and `--q0`.
+pub fn selection(model: &RobotModel, pair: Option<&str>, q0: Option<&str>) -> Result<Selection, CliError> {
+    let n = model.dof();
+    if n < 2 {
+        return Err(format!("robot '{}' has {n} joint: the decoupling study needs two", model.name).into());
+    }
+    let pair = match pair {
+        Some(p) => flexjoint_cli::numbers::pair(p, n)?,
+        None if n == 2 => (0, 1),
+        None => {
+            return Err(format!(
+                "robot '{}' has {n} joints: choose the two to study with --pair I,J (1-based; the others are locked at --q0, default zeros)",
+                model.name
+            )
+            .into());
+        }
+    };
+    let q0 = match q0 {
+        Some(t) => flexjoint_cli::numbers::list("--q0", t, n)?,
+        None => vec![0.0; n],
+    };
+    Ok(Selection { pair, q0 })
 }
 
 /// Runs the study and writes it to `out` (see [`OutputDir`]: staged beside it, moved into
 /// place at the end, locked against a concurrent study).
-pub fn study(model: &RobotModel, out: &Path, force: bool, quick: bool, period: Option<f64>) -> Result<(), CliError> {
+pub struct StudyArgs<'a> {
+    pub out: &'a Path,
+    pub force: bool,
+    pub quick: bool,
+    pub period: Option<f64>,
+    pub pair: Option<&'a str>,
+    pub q0: Option<&'a str>,
+    pub backend: BackendChoice,
+}
+
+pub fn study(model: &RobotModel, a: &StudyArgs<'_>) -> Result<(), CliError> {
+    let (out, force, quick, period) = (a.out, a.force, a.quick, a.period);
+    let selection = selection(model, a.pair, a.q0)?;
     let mut cfg = if quick {
         StudyConfig::quick()
     } else {
@@ -80,7 +113,15 @@ pub fn study(model: &RobotModel, out: &Path, force: bool, quick: bool, period: O
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
-    let result = run_builtin(model, &cfg, &mut progress)?;
+    let result = dispatch(
+        model,
+        a.backend,
+        StudyCommand {
+            selection: &selection,
+            cfg: &cfg,
+            progress: &mut progress,
+        },
+    )?;
     let compute = start.elapsed().as_secs_f64();
     let tables = tables::all(&result, &cfg.targets);
     let figures = figures::all(&result);

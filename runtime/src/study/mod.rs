@@ -297,13 +297,14 @@ impl StudyResult {
 /// Progress of a long study: (stage, done, total).
 pub type Progress<'a> = &'a mut dyn FnMut(&str, usize, usize);
 
-/// Runs the whole study on robot R (2 axes) with its generated closed forms.
+/// Runs the whole study on a 2-axis robot (compiled, run-time, or a joint pair of a larger
+/// one): its dynamics and its closed-form transfer matrices are all it needs.
 pub fn run<R: crate::ElasticDynamics<2>>(
     robot: &R,
-    transfers: Transfers,
     cfg: &StudyConfig,
     progress: Progress<'_>,
 ) -> Result<StudyResult, String> {
+    let transfers = Transfers::new(robot)?;
     let mut out = StudyResult::default();
     let g0 = robot.gravity_torque(&[0.0, 0.0]);
     out.gravity_coupling = std::array::from_fn(|i| {

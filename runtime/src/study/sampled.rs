@@ -16,24 +16,6 @@ use crate::sim::{Controller, Integrator, Log, SimConfig, simulate};
 use crate::trajectory::Step;
 use std::time::Instant;
 
-/// The closed-form transfer matrices of a generated 2-axis robot module:
-/// `transfers!(flexjoint_generated::scara2)`.
-#[macro_export]
-macro_rules! transfers {
-    ($($m:ident)::+) => {
-        $crate::study::Transfers {
-            q: |q| {
-                let t = $($m)::+::transfer_q(q);
-                $crate::linear::Tf2::from_arrays(&t.den, &t.num)
-            },
-            theta: |q| {
-                let t = $($m)::+::transfer_theta(q);
-                $crate::linear::Tf2::from_arrays(&t.den, &t.num)
-            },
-        }
-    };
-}
-
 /// The LPV model (5.6): the linearized elastic-joint equations with M evaluated at the
 /// current q — no Coriolis, centrifugal or gravity terms.
 #[derive(Debug, Clone, Copy)]
@@ -70,22 +52,22 @@ impl Steps {
 /// The study's digital controller: two decentralized loops on q, behind a decoupler that is
 /// constant or, for an LPV kind, re-designed from the closed form G_q(s, q) every cycle. Its
 /// output is the motor torque τ_m.
-#[derive(Debug, Clone)]
-pub struct DecoupledController {
+#[derive(Clone)]
+pub struct DecoupledController<'a> {
     pub loops: [AxisController; 2],
     pub realization: Realization,
     pub lpv: Option<Kind>,
-    pub transfer_q: fn(&[f64; 2]) -> crate::linear::Tf2,
+    pub transfers: Transfers<'a>,
     pub reference: Steps,
     pub period: f64,
 }
 
-impl DecoupledController {
+impl<'a> DecoupledController<'a> {
     pub fn new(
         loops: [AxisLoop; 2],
         decoupler: Decoupler,
         lpv: Option<Kind>,
-        transfers: &Transfers,
+        transfers: &Transfers<'a>,
         reference: Steps,
         period: f64,
     ) -> Self {
@@ -93,17 +75,17 @@ impl DecoupledController {
             loops: loops.map(|l| AxisController::new(l, period, f64::INFINITY)),
             realization: Realization::new(decoupler),
             lpv,
-            transfer_q: transfers.q,
+            transfers: *transfers,
             reference,
             period,
         }
     }
 }
 
-impl Controller<2> for DecoupledController {
+impl Controller<2> for DecoupledController<'_> {
     fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], String> {
         if let Some(kind) = self.lpv {
-            let g = (self.transfer_q)(&x.q);
+            let g = self.transfers.of(Output::Q, &x.q);
             let d = Decoupler::formulas(kind, &g).map_err(|e| format!("LPV redesign at q = {:?}: {e}", x.q))?;
             self.realization.refresh(d);
         }
@@ -133,7 +115,7 @@ pub fn check_lpv_grid(kind: Kind, transfers: &Transfers, points: usize) -> Resul
                 -pi + 2.0 * pi * a as f64 / (points - 1) as f64,
                 -pi + 2.0 * pi * b as f64 / (points - 1) as f64,
             ];
-            Decoupler::design(kind, &(transfers.q)(&q))
+            Decoupler::design(kind, &transfers.of(Output::Q, &q))
                 .map_err(|e| format!("the LPV {kind:?} decoupler is not realizable at q = {q:?}: {e}"))?;
         }
     }
@@ -253,21 +235,21 @@ pub fn nonlinear_reference(cfg: &StudyConfig, target: f64) -> Steps {
 /// One controller of the nonlinear experiment, by its name in [`NONLINEAR`].
 // Inline: one value per run, and nothing allocated.
 #[allow(clippy::large_enum_variant)]
-pub enum NonlinearController<R> {
+pub enum NonlinearController<'a, R> {
     /// Decentralized PIDs, alone or behind an LPV decoupler; outputs τ_m.
-    Decoupled(DecoupledController),
+    Decoupled(DecoupledController<'a>),
     /// The EJM feedback-linearization law with friction feedforward; outputs τ (link side).
     Fl(FeedbackLinearization<R, Step<2>, 2>),
 }
 
-impl<R: crate::ElasticDynamics<2>> NonlinearController<R> {
+impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
     /// The controller `name` for a step of axis 1 to `target`, with the study's designs.
     pub fn new(
         robot: R,
         name: &str,
         target: f64,
         designs: &Designs,
-        transfers: &Transfers,
+        transfers: &Transfers<'a>,
         cfg: &StudyConfig,
     ) -> Result<Self, String> {
         if name == "fl" {
@@ -301,7 +283,7 @@ impl<R: crate::ElasticDynamics<2>> NonlinearController<R> {
     }
 }
 
-impl<R: crate::ElasticDynamics<2>> Controller<2> for NonlinearController<R> {
+impl<R: crate::ElasticDynamics<2>> Controller<2> for NonlinearController<'_, R> {
     fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], String> {
         match self {
             NonlinearController::Decoupled(c) => c.control(t, x),

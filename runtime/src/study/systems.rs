@@ -70,22 +70,47 @@ impl System {
 }
 
 /// The plant's closed-form transfer matrices at a configuration (generated code).
-#[derive(Debug, Clone, Copy)]
-pub struct Transfers {
-    /// G_q(s, q): motor torque τ_m → joint position q.
-    pub q: fn(&[f64; 2]) -> Tf2,
-    /// G_θ(s, q): motor torque τ_m → motor position θ (link side).
-    pub theta: fn(&[f64; 2]) -> Tf2,
+#[derive(Clone, Copy)]
+pub struct Transfers<'a> {
+    source: &'a dyn TransferSource,
 }
 
-impl Transfers {
-    /// G for `out` at `q` (velocity outputs: s·G).
+/// Where the study reads G(s, q): the closed forms of a 2-axis robot (compiled, run-time,
+/// or a joint pair of a larger one).
+pub trait TransferSource {
+    /// G_q (motor torque τ_m → joint position q) or, with `theta`, G_θ (→ motor position θ).
+    fn closed_form(&self, q: &[f64; 2], theta: bool) -> Option<Tf2>;
+}
+
+impl<R: crate::ElasticDynamics<2>> TransferSource for R {
+    fn closed_form(&self, q: &[f64; 2], theta: bool) -> Option<Tf2> {
+        self.transfer_pair(q, 0, 1, theta).map(|c| Tf2::from_coefficients(&c))
+    }
+}
+
+impl<'a> Transfers<'a> {
+    /// The closed forms of `robot`; an error when it has none for its pair.
+    pub fn new(robot: &'a dyn TransferSource) -> Result<Self, String> {
+        for theta in [false, true] {
+            if robot.closed_form(&[0.0; 2], theta).is_none() {
+                return Err("the robot has no closed-form transfer matrix for its pair of joints".into());
+            }
+        }
+        Ok(Transfers { source: robot })
+    }
+
+    /// G for `out` at `q` (velocity outputs: s·G). [`Transfers::new`] checked that the
+    /// closed forms exist, so the NaN fallback (refused by every design step) never shows.
     pub fn of(&self, out: Output, q: &[f64; 2]) -> Tf2 {
-        match out {
-            Output::Q => (self.q)(q),
-            Output::Theta => (self.theta)(q),
-            Output::Qd => (self.q)(q).derivative(),
-            Output::Thetad => (self.theta)(q).derivative(),
+        let theta = matches!(out, Output::Theta | Output::Thetad);
+        let g = self.source.closed_form(q, theta).unwrap_or_else(|| Tf2 {
+            den: Poly::new(&[f64::NAN]),
+            num: [[Poly::new(&[f64::NAN]); 2]; 2],
+        });
+        if matches!(out, Output::Qd | Output::Thetad) {
+            g.derivative()
+        } else {
+            g
         }
     }
 }

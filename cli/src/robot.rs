@@ -1,0 +1,116 @@
+//! One dispatch from a loaded description to the code that runs it: the compiled generated
+//! code when the description is a built-in robot as it was built (name and fingerprint), the
+//! run-time backend (the same derivation, executed) for anything else.
+
+use crate::CliError;
+use flexjoint_codegen::RobotModel;
+use flexjoint_generated::{ElasticDynamics, RigidDynamics};
+use flexjoint_runtime::program::{Interpreted, InterpretedElastic};
+
+/// Which backend a command may use (`--backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum BackendChoice {
+    /// Compiled code for a built-in robot as built, the run-time backend otherwise.
+    #[default]
+    Auto,
+    /// Only the compiled generated code (a built-in robot, unchanged since the build).
+    #[value(alias = "generated")]
+    Compiled,
+    /// The run-time backend, even for a built-in robot (same results to round-off).
+    Runtime,
+}
+
+/// The backend a command ran on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    Compiled,
+    Runtime,
+}
+
+impl Backend {
+    /// As it appears in JSON (`"backend"`) and on stderr.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Backend::Compiled => "compiled",
+            Backend::Runtime => "runtime",
+        }
+    }
+}
+
+/// Most joints the run-time backend is compiled for (each joint count is its own
+/// monomorphized code); larger robots run by joint pair (`--pair`) or on the numeric backend.
+pub const MAX_RUNTIME_JOINTS: usize = 12;
+
+/// What a command does with a robot, whichever backend and joint count.
+pub trait RobotCommand {
+    type Output;
+    /// With a transmission table.
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(
+        self,
+        robot: &R,
+        backend: Backend,
+    ) -> Result<Self::Output, CliError>;
+    /// Without one (a bare URDF); commands that need the table refuse here.
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, backend: Backend) -> Result<Self::Output, CliError>;
+}
+
+/// Runs `cmd` on `model` and says on stderr which backend it used.
+pub fn dispatch<C: RobotCommand>(model: &RobotModel, choice: BackendChoice, cmd: C) -> Result<C::Output, CliError> {
+    let fingerprint = flexjoint_codegen::generate::model_fingerprint(model);
+    if choice != BackendChoice::Runtime {
+        macro_rules! one {
+            ($robot:ident, $n:expr) => {
+                if model.name == stringify!($robot) {
+                    if fingerprint == flexjoint_generated::$robot::MODEL_FINGERPRINT {
+                        crate::console::note(&format!("backend: compiled code of the built-in robot '{}'", model.name));
+                        return cmd.elastic(&flexjoint_generated::$robot::Robot, Backend::Compiled);
+                    } else if choice == BackendChoice::Compiled {
+                        return Err(CliError::Message(format!(
+                            "the built-in generated code of '{}' was made from another version of this description; rebuild, or use --backend runtime",
+                            model.name
+                        )));
+                    }
+                }
+            };
+        }
+        flexjoint_generated::for_each_builtin_robot!(one);
+        if choice == BackendChoice::Compiled {
+            return Err(CliError::Message(format!(
+                "robot '{}' has no compiled code (it is not a built-in robot); use --backend runtime or auto",
+                model.name
+            )));
+        }
+    }
+    let started = std::time::Instant::now();
+    macro_rules! sizes {
+        ($($n:literal)*) => {
+            match model.dof() {
+                $($n => {
+                    let out = if model.transmissions.is_some() {
+                        let robot = InterpretedElastic::<$n>::new(model).map_err(|e| CliError::Message(e.to_string()))?;
+                        announce(model, started);
+                        cmd.elastic(&robot, Backend::Runtime)
+                    } else {
+                        let robot = Interpreted::<$n>::new(model).map_err(|e| CliError::Message(e.to_string()))?;
+                        announce(model, started);
+                        cmd.rigid(&robot, Backend::Runtime)
+                    };
+                    return out;
+                })*
+                n => Err(CliError::Message(format!(
+                    "robot '{}' has {n} joints; the run-time backend handles up to {MAX_RUNTIME_JOINTS} (study a joint pair with --pair, or use eval --backend numeric)",
+                    model.name
+                ))),
+            }
+        };
+    }
+    sizes!(1 2 3 4 5 6 7 8 9 10 11 12)
+}
+
+fn announce(model: &RobotModel, started: std::time::Instant) {
+    crate::console::note(&format!(
+        "backend: runtime (derived from {} in {:.2} s)",
+        model.urdf_path.display(),
+        started.elapsed().as_secs_f64()
+    ));
+}
