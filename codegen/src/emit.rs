@@ -126,20 +126,6 @@ fn join_mul(items: &[TokenStream]) -> TokenStream {
     out
 }
 
-/// The shortest decimal within 4 ulps of `x` (2.3160000000000003 → 2.316): the
-/// round-off of folding URDF constants, not physics.
-fn short_decimal(x: f64) -> String {
-    for digits in 1..=17 {
-        let s = format!("{:.*e}", digits - 1, x);
-        if let Ok(y) = s.parse::<f64>()
-            && (y - x).abs() <= 4.0 * f64::EPSILON * x.abs()
-        {
-            return format!("{y:?}");
-        }
-    }
-    format!("{x:?}")
-}
-
 pub fn float(x: f64) -> TokenStream {
     // The derivation refuses non-finite constants; should one get here, it stays valid Rust.
     if x.is_nan() {
@@ -151,7 +137,7 @@ pub fn float(x: f64) -> TokenStream {
             quote!(f64::NEG_INFINITY)
         };
     }
-    let lit = syn::LitFloat::new(&short_decimal(x.abs()), Span::call_site());
+    let lit = syn::LitFloat::new(&crate::lower::shortest_decimal(x.abs()), Span::call_site());
     if x < 0.0 || (x == 0.0 && x.is_sign_negative()) {
         quote!(-#lit)
     } else {

@@ -1,7 +1,7 @@
 //! The run-time backend: a robot description that has no compiled code runs through the
 //! generator's own derivation and lowering, executed by [`Tape`]s into one preallocated
-//! register file. Same expressions, same operation order as the generated code, so results
-//! agree to round-off; nothing is allocated per call.
+//! register file. Same expressions, same constants, same operation order as the generated
+//! code, so a built-in robot gives the compiled code's numbers; nothing is allocated per call.
 
 use flexjoint_generated::{Drive, ElasticDynamics, RigidDynamics, TRANSFER_CAPACITY, TransferCoefficients, solve_ldlt};
 use flexjoint_model::RobotModel;
@@ -194,8 +194,24 @@ impl<const N: usize> InterpretedElastic<N> {
             .transmissions
             .as_deref()
             .ok_or_else(|| BackendError::NoTable(model.name.clone()))?;
-        let drive =
+        // The table as the generated code has it (constants printed as shortest decimals).
+        let mut drive =
             crate::dynamics::drive_of_model::<N>(model).map_err(|_| BackendError::NoTable(model.name.clone()))?;
+        for field in [
+            &mut drive.gear_ratio,
+            &mut drive.rotor_inertia,
+            &mut drive.stiffness,
+            &mut drive.transmission_damping,
+            &mut drive.link_damping,
+            &mut drive.motor_damping,
+            &mut drive.torque_constant,
+            &mut drive.friction_max,
+            &mut drive.friction_speed,
+        ] {
+            for v in field.iter_mut() {
+                *v = flexjoint_symbolic::lower::emitted_value(*v);
+            }
+        }
         let mut pairs = Vec::new();
         let mut registers = rigid.regs.borrow().len();
         let mut longest = 0;

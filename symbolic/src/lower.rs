@@ -7,6 +7,30 @@
 use crate::sym::{Id, Node, Pool, Symbol};
 use std::collections::HashMap;
 
+/// The shortest decimal within 4 ulps of `x` (2.3160000000000003 → 2.316): the round-off of
+/// folding URDF constants, not physics. The generator prints constants this way.
+pub fn shortest_decimal(x: f64) -> String {
+    for digits in 1..=17 {
+        let s = format!("{:.*e}", digits - 1, x);
+        if let Ok(y) = s.parse::<f64>()
+            && (y - x).abs() <= 4.0 * f64::EPSILON * x.abs()
+        {
+            return format!("{y:?}");
+        }
+    }
+    format!("{x:?}")
+}
+
+/// The value a constant has in emitted code (its [`shortest_decimal`], sign kept), so that
+/// the run-time backend computes with exactly the compiled code's constants.
+pub fn emitted_value(x: f64) -> f64 {
+    if !x.is_finite() || x == 0.0 {
+        return x;
+    }
+    let m: f64 = shortest_decimal(x.abs()).parse().unwrap_or(x.abs());
+    if x < 0.0 { -m } else { m }
+}
+
 /// A value a lowered expression can read.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Leaf {

@@ -1,12 +1,14 @@
 //! Execution of a lowered [`Program`] at run time: the program flattened once into register
 //! operations, then run any number of times into a caller's register file, allocating
-//! nothing. It computes what the emitted Rust of the same program computes, in the same
-//! order of operations, so the two agree to round-off.
+//! nothing. It performs the emitted Rust's arithmetic exactly: the same constants
+//! ([`emitted_value`]), the same association (`c + k·a·b − …`, left to right), powers as
+//! repeated products and negative powers as one division, so compiled and run-time results
+//! are the same numbers.
 //!
 //! Register layout: inputs `q⁽ᵒ⁾ⱼ` at `o·dof + j`, then parameters, then one register per
 //! statement, then scratch for nested subexpressions.
 
-use crate::lower::{Expr, Leaf, Program};
+use crate::lower::{Expr, Leaf, Program, emitted_value};
 
 /// One register operation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,14 +29,18 @@ enum Op {
         dst: u32,
         src: u32,
     },
-    /// dst += k · src
-    AddScaled {
+    /// dst = −src
+    Neg {
         dst: u32,
         src: u32,
-        k: f64,
     },
     /// dst += src
     Add {
+        dst: u32,
+        src: u32,
+    },
+    /// dst −= src
+    Sub {
         dst: u32,
         src: u32,
     },
@@ -43,17 +49,10 @@ enum Op {
         dst: u32,
         src: u32,
     },
-    /// dst = srcᵖ
-    Powi {
+    /// dst /= src
+    Div {
         dst: u32,
         src: u32,
-        p: i32,
-    },
-    /// dst *= srcᵖ
-    MulPowi {
-        dst: u32,
-        src: u32,
-        p: i32,
     },
 }
 
@@ -86,7 +85,7 @@ struct Builder {
 impl Builder {
     fn leaf(&self, l: &Leaf) -> Result<u32, f64> {
         let r = match *l {
-            Leaf::Const(x) => return Err(x),
+            Leaf::Const(x) => return Err(emitted_value(x)),
             Leaf::Input { joint, order } => order as usize * self.dof + joint,
             Leaf::Param(k) => self.dof * self.orders + k as usize,
             Leaf::Temp(k) => self.temp_base + k,
@@ -131,33 +130,94 @@ impl Builder {
                     Op::Cos { dst, src }
                 });
             }
+            // Emitted as `c + a − m·b …` (the constant first when non-zero), left to right.
             Expr::Sum { terms, constant } => {
-                self.ops.push(Op::Const { dst, value: *constant });
-                for (t, k) in terms {
-                    let src = self.operand(t, scratch);
-                    self.ops.push(if *k == 1.0 {
-                        Op::Add { dst, src }
-                    } else {
-                        Op::AddScaled { dst, src, k: *k }
-                    });
-                }
-            }
-            Expr::Prod(factors) => {
                 let mut first = true;
-                for (f, p) in factors {
-                    let src = self.operand(f, scratch);
-                    self.ops.push(match (first, *p) {
-                        (true, 1) => Op::Copy { dst, src },
-                        (true, p) => Op::Powi { dst, src, p },
-                        (false, 1) => Op::Mul { dst, src },
-                        (false, p) => Op::MulPowi { dst, src, p },
+                if *constant != 0.0 {
+                    self.ops.push(Op::Const {
+                        dst,
+                        value: emitted_value(*constant),
+                    });
+                    first = false;
+                }
+                for (t, k) in terms {
+                    let mag = k.abs();
+                    let src = if mag == 1.0 {
+                        self.operand(t, scratch)
+                    } else {
+                        self.scaled(t, emitted_value(mag), scratch as u32, scratch + 1);
+                        scratch as u32
+                    };
+                    self.ops.push(match (first, *k < 0.0) {
+                        (true, false) => Op::Copy { dst, src },
+                        (true, true) => Op::Neg { dst, src },
+                        (false, false) => Op::Add { dst, src },
+                        (false, true) => Op::Sub { dst, src },
                     });
                     first = false;
                 }
                 if first {
-                    self.ops.push(Op::Const { dst, value: 1.0 });
+                    self.ops.push(Op::Const { dst, value: 0.0 });
                 }
             }
+            Expr::Prod(factors) => self.product(factors, None, dst, scratch),
+        }
+    }
+
+    /// `m · t` as emitted: `m * a * b / d` for a product `t`, `m * (t)` otherwise.
+    fn scaled(&mut self, t: &Expr, m: f64, dst: u32, scratch: usize) {
+        self.high = self.high.max(scratch);
+        if let Expr::Prod(factors) = t {
+            self.product(factors, Some(m), dst, scratch);
+        } else {
+            let src = self.operand(t, scratch);
+            self.ops.push(Op::Const { dst, value: m });
+            self.ops.push(Op::Mul { dst, src });
+        }
+    }
+
+    /// A product as emitted: `[m *] a * a * b` over the positive powers (repeated), then one
+    /// division by the product of the negative ones; `1.0` when there is no positive factor.
+    fn product(&mut self, factors: &[(Expr, i32)], scale: Option<f64>, dst: u32, scratch: usize) {
+        self.high = self.high.max(scratch + 1);
+        let mut started = false;
+        if let Some(m) = scale {
+            self.ops.push(Op::Const { dst, value: m });
+            started = true;
+        }
+        let mut den: Vec<u32> = Vec::new();
+        let mut next = scratch;
+        for (f, p) in factors {
+            // A power other than 1 always has a leaf base; other factors appear once.
+            let src = self.operand(f, next);
+            if src == next as u32 {
+                next += 1;
+                self.high = self.high.max(next);
+            }
+            for _ in 0..p.unsigned_abs() {
+                if *p > 0 {
+                    self.ops.push(if started {
+                        Op::Mul { dst, src }
+                    } else {
+                        Op::Copy { dst, src }
+                    });
+                    started = true;
+                } else {
+                    den.push(src);
+                }
+            }
+        }
+        if !started {
+            self.ops.push(Op::Const { dst, value: 1.0 });
+        }
+        if let Some((first, rest)) = den.split_first() {
+            let d = next as u32;
+            self.high = self.high.max(next + 1);
+            self.ops.push(Op::Copy { dst: d, src: *first });
+            for &src in rest {
+                self.ops.push(Op::Mul { dst: d, src });
+            }
+            self.ops.push(Op::Div { dst, src: d });
         }
     }
 }
@@ -240,11 +300,11 @@ impl Tape {
                 Op::Copy { dst, src } => head[dst as usize] = head[src as usize],
                 Op::Sin { dst, src } => head[dst as usize] = head[src as usize].sin(),
                 Op::Cos { dst, src } => head[dst as usize] = head[src as usize].cos(),
-                Op::AddScaled { dst, src, k } => head[dst as usize] += k * head[src as usize],
+                Op::Neg { dst, src } => head[dst as usize] = -head[src as usize],
                 Op::Add { dst, src } => head[dst as usize] += head[src as usize],
+                Op::Sub { dst, src } => head[dst as usize] -= head[src as usize],
                 Op::Mul { dst, src } => head[dst as usize] *= head[src as usize],
-                Op::Powi { dst, src, p } => head[dst as usize] = head[src as usize].powi(p),
-                Op::MulPowi { dst, src, p } => head[dst as usize] *= head[src as usize].powi(p),
+                Op::Div { dst, src } => head[dst as usize] /= head[src as usize],
             }
         }
         for (o, src) in out.iter_mut().zip(&self.outputs) {

@@ -1,6 +1,7 @@
 //! The run-time backend (derived programs executed by tapes) against the compiled generated
 //! code of every built-in robot: rigid quantities, the four laws, the closed-form transfer
-//! coefficients of every joint pair, and the loop LDLᵀ against the unrolled one.
+//! coefficients of every joint pair, and the loop LDLᵀ against the unrolled one. The tape
+//! performs the emitted arithmetic with the emitted constants, so they must be equal.
 
 use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
 use flexjoint_generated::{ElasticDynamics, RigidDynamics, solve_ldlt};
@@ -18,7 +19,7 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
     assert_eq!(run.name(), name);
     assert_eq!(run.joint_names(), compiled.joint_names());
     // Generated code prints each constant as the shortest decimal within 4 ulps (0.96, not
-    // 0.9599999999999999); the run-time backend keeps the model's values.
+    // 0.9599999999999999); the run-time backend uses the same values.
     let fields = |d: &flexjoint_generated::Drive<N>| -> Vec<f64> {
         [
             d.gear_ratio,
@@ -37,7 +38,7 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
         .collect()
     };
     for (a, b) in fields(run.drive()).iter().zip(fields(compiled.drive())) {
-        assert!((a - b).abs() <= 4.0 * f64::EPSILON * b.abs(), "{name}: {a} vs {b}");
+        assert_eq!(*a, b, "{name}");
     }
     let mut rng = Rng::new(seed);
     let mut worst = 0.0f64;
@@ -51,57 +52,47 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
         let qd: [f64; N] = rng.array(-2.0, 2.0);
         let qdd: [f64; N] = rng.array(-5.0, 5.0);
         let q3: [f64; N] = rng.array(-10.0, 10.0);
-        check(
-            "M",
-            &flat(&run.mass_matrix(&q)),
-            &flat(&compiled.mass_matrix(&q)),
-            1e-13,
-        );
+        check("M", &flat(&run.mass_matrix(&q)), &flat(&compiled.mass_matrix(&q)), 0.0);
         let (a, b) = (run.christoffel(&q), compiled.christoffel(&q));
         let (a, b): (Vec<f64>, Vec<f64>) = (a.iter().flat_map(flat).collect(), b.iter().flat_map(flat).collect());
-        check("christoffel", &a, &b, 1e-13);
+        check("christoffel", &a, &b, 0.0);
         check(
             "C",
             &flat(&run.coriolis_matrix(&q, &qd)),
             &flat(&compiled.coriolis_matrix(&q, &qd)),
-            1e-13,
+            0.0,
         );
-        check("g", &run.gravity_torque(&q), &compiled.gravity_torque(&q), 1e-13);
-        check(
-            "U",
-            &[run.potential_energy(&q)],
-            &[compiled.potential_energy(&q)],
-            1e-13,
-        );
+        check("g", &run.gravity_torque(&q), &compiled.gravity_torque(&q), 0.0);
+        check("U", &[run.potential_energy(&q)], &[compiled.potential_energy(&q)], 0.0);
         check(
             "n",
             &run.nonlinear_effects(&q, &qd),
             &compiled.nonlinear_effects(&q, &qd),
-            1e-13,
+            0.0,
         );
         check(
             "Mdot",
             &flat(&run.mass_matrix_dot(&q, &qd)),
             &flat(&compiled.mass_matrix_dot(&q, &qd)),
-            1e-13,
+            0.0,
         );
         check(
             "Mddot",
             &flat(&run.mass_matrix_ddot(&q, &qd, &qdd)),
             &flat(&compiled.mass_matrix_ddot(&q, &qd, &qdd)),
-            1e-13,
+            0.0,
         );
         check(
             "ndot",
             &run.nonlinear_effects_dot(&q, &qd, &qdd),
             &compiled.nonlinear_effects_dot(&q, &qd, &qdd),
-            1e-13,
+            0.0,
         );
         check(
             "nddot",
             &run.nonlinear_effects_ddot(&q, &qd, &qdd, &q3),
             &compiled.nonlinear_effects_ddot(&q, &qd, &qdd, &q3),
-            1e-13,
+            0.0,
         );
         // The loop LDLᵀ performs the unrolled one's operations in its order: identical.
         let m = compiled.mass_matrix(&q);
@@ -118,8 +109,8 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
                 law.torque(&run, &x, |_, _| q3, true).unwrap(),
                 law.torque(compiled, &x, |_, _| q3, true).unwrap(),
             );
-            check(&format!("{law:?} tau"), &a.tau, &b.tau, 1e-11);
-            check(&format!("{law:?} qdd"), &a.qdd, &b.qdd, 1e-11);
+            check(&format!("{law:?} tau"), &a.tau, &b.tau, 0.0);
+            check(&format!("{law:?} qdd"), &a.qdd, &b.qdd, 0.0);
         }
         for i in 0..N {
             for j in (i + 1)..N {
@@ -129,10 +120,10 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
                         compiled.transfer_pair(&q, i, j, theta).unwrap(),
                     );
                     assert_eq!((a.den_len, a.num_len), (b.den_len, b.num_len));
-                    check("transfer den", &a.den, &b.den, 1e-13);
+                    check("transfer den", &a.den, &b.den, 0.0);
                     for r in 0..2 {
                         for c in 0..2 {
-                            check("transfer num", &a.num[r][c], &b.num[r][c], 1e-13);
+                            check("transfer num", &a.num[r][c], &b.num[r][c], 0.0);
                         }
                     }
                 }
