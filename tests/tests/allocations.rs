@@ -34,7 +34,7 @@ fn count(f: impl FnOnce()) -> usize {
     ALLOCATIONS.load(Ordering::SeqCst) - before
 }
 
-fn every_function<R: ElasticDynamics<N> + Default, const N: usize>() -> f64 {
+fn every_function<R: ElasticDynamics<N>, const N: usize>(robot: &R) -> f64 {
     let q = [0.3; N];
     let x = State {
         q,
@@ -42,16 +42,16 @@ fn every_function<R: ElasticDynamics<N> + Default, const N: usize>() -> f64 {
         theta: [0.31; N],
         thetad: [0.1; N],
     };
-    let mut acc = R::default().mass_matrix(&q)[0][0]
-        + R::default().christoffel(&q)[0][0][0]
-        + R::default().coriolis_matrix(&q, &q)[0][0];
-    acc += R::default().gravity_torque(&q)[0]
-        + R::default().potential_energy(&q)
-        + R::default().nonlinear_effects(&q, &q)[0];
-    acc += R::default().mass_matrix_dot(&q, &q)[0][0] + R::default().mass_matrix_ddot(&q, &q, &q)[0][0];
-    acc += R::default().nonlinear_effects_dot(&q, &q, &q)[0] + R::default().nonlinear_effects_ddot(&q, &q, &q, &q)[0];
-    acc += R::default()
-        .solve_mass_matrix(&R::default().mass_matrix(&q), &q)
+    let mut acc = robot.mass_matrix(&q)[0][0]
+        + robot.christoffel(&q)[0][0][0]
+        + robot.coriolis_matrix(&q, &q)[0][0];
+    acc += robot.gravity_torque(&q)[0]
+        + robot.potential_energy(&q)
+        + robot.nonlinear_effects(&q, &q)[0];
+    acc += robot.mass_matrix_dot(&q, &q)[0][0] + robot.mass_matrix_ddot(&q, &q, &q)[0][0];
+    acc += robot.nonlinear_effects_dot(&q, &q, &q)[0] + robot.nonlinear_effects_ddot(&q, &q, &q, &q)[0];
+    acc += robot
+        .solve_mass_matrix(&robot.mass_matrix(&q), &q)
         .map_or(0.0, |v| v[0]);
     let gains = [1.0, 2.0, 3.0, 4.0];
     let yd = [[0.1; N]; 5];
@@ -59,7 +59,7 @@ fn every_function<R: ElasticDynamics<N> + Default, const N: usize>() -> f64 {
         let g = &gains[..law.relative_degree()];
         let out = law
             .torque(
-                &R::default(),
+                robot,
                 &x,
                 |qdd, q3| chain_control(g, &yd, &[x.q, x.qd, *qdd, *q3]),
                 true,
@@ -67,9 +67,14 @@ fn every_function<R: ElasticDynamics<N> + Default, const N: usize>() -> f64 {
             .unwrap();
         acc += out.tau[0];
     }
-    acc += R::default().elastic_law(&q, &q, &q, &q, &q)[0] + R::default().direct_damped_law(&q, &q, &q, &q, &q)[0];
-    acc += R::default().relative_damped_law(&q, &q, &q, &q, &q).unwrap()[0]
-        + R::default().ejm_law(&q, &q, &q, &q, &q).unwrap()[0];
+    acc += robot.elastic_law(&q, &q, &q, &q, &q)[0] + robot.direct_damped_law(&q, &q, &q, &q, &q)[0];
+    acc += robot.relative_damped_law(&q, &q, &q, &q, &q).unwrap()[0]
+        + robot.ejm_law(&q, &q, &q, &q, &q).unwrap()[0];
+    for i in 0..N {
+        for j in (i + 1)..N {
+            acc += robot.transfer_pair(&q, i, j, true).map_or(0.0, |c| c.den[0]);
+        }
+    }
     acc
 }
 
@@ -194,6 +199,12 @@ fn hot_paths_do_not_allocate() {
         Tf2::from_arrays(&t.den, &t.num)
     };
     let mut real6 = Realization::new(Decoupler::design(Kind::Inverted, &g6).unwrap());
+    // The run-time backend (derived outside the count) runs from its preallocated registers.
+    let load = |name: &str| {
+        flexjoint_codegen::RobotModel::load_dir(&flexjoint_codegen::builtin_descriptions_dir().join(name)).unwrap()
+    };
+    let runtime2 = flexjoint_runtime::program::InterpretedElastic::<2>::new(&load("scara2")).unwrap();
+    let runtime6 = flexjoint_runtime::program::InterpretedElastic::<6>::new(&load("ur5")).unwrap();
     // The study's controllers (designed outside the count): LPV decoupled PIDs and the FL law.
     let (mut study_controllers, states) = study_controllers();
     let mut sink = 0.0;
@@ -206,8 +217,10 @@ fn hot_paths_do_not_allocate() {
         }
         sink += decoupled_cycle(&p2, &mut real);
         sink += decoupled_cycle_ur5(&p6, &mut real6);
-        sink += every_function::<flexjoint_generated::scara2::Robot, 2>();
-        sink += every_function::<flexjoint_generated::ur5::Robot, 6>();
+        sink += every_function(&flexjoint_generated::scara2::Robot);
+        sink += every_function(&flexjoint_generated::ur5::Robot);
+        sink += every_function(&runtime2);
+        sink += every_function(&runtime6);
         sink += control_and_plant_step(&p2);
         sink += control_and_plant_step(&p6);
     });
