@@ -42,12 +42,8 @@ fn every_function<R: ElasticDynamics<N>, const N: usize>(robot: &R) -> f64 {
         theta: [0.31; N],
         thetad: [0.1; N],
     };
-    let mut acc = robot.mass_matrix(&q)[0][0]
-        + robot.christoffel(&q)[0][0][0]
-        + robot.coriolis_matrix(&q, &q)[0][0];
-    acc += robot.gravity_torque(&q)[0]
-        + robot.potential_energy(&q)
-        + robot.nonlinear_effects(&q, &q)[0];
+    let mut acc = robot.mass_matrix(&q)[0][0] + robot.christoffel(&q)[0][0][0] + robot.coriolis_matrix(&q, &q)[0][0];
+    acc += robot.gravity_torque(&q)[0] + robot.potential_energy(&q) + robot.nonlinear_effects(&q, &q)[0];
     acc += robot.mass_matrix_dot(&q, &q)[0][0] + robot.mass_matrix_ddot(&q, &q, &q)[0][0];
     acc += robot.nonlinear_effects_dot(&q, &q, &q)[0] + robot.nonlinear_effects_ddot(&q, &q, &q, &q)[0];
     acc += robot
@@ -68,8 +64,7 @@ fn every_function<R: ElasticDynamics<N>, const N: usize>(robot: &R) -> f64 {
         acc += out.tau[0];
     }
     acc += robot.elastic_law(&q, &q, &q, &q, &q)[0] + robot.direct_damped_law(&q, &q, &q, &q, &q)[0];
-    acc += robot.relative_damped_law(&q, &q, &q, &q, &q).unwrap()[0]
-        + robot.ejm_law(&q, &q, &q, &q, &q).unwrap()[0];
+    acc += robot.relative_damped_law(&q, &q, &q, &q, &q).unwrap()[0] + robot.ejm_law(&q, &q, &q, &q, &q).unwrap()[0];
     for i in 0..N {
         for j in (i + 1)..N {
             acc += robot.transfer_pair(&q, i, j, true).map_or(0.0, |c| c.den[0]);

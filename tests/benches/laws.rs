@@ -1,5 +1,5 @@
 //! Feedback-linearization laws (state form, with the outer loop) and one RK4 step of the
-//! industrial plant (5.1). `cargo bench -p flexjoint-runtime --bench laws`
+//! industrial plant (5.1). `cargo bench -p flexjoint-tests --bench laws`
 
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::Law;

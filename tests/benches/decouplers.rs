@@ -1,5 +1,5 @@
 //! The LPV update (closed-form coefficients at a new q, and the decoupler redesign) and
-//! one step of each realized decoupler. `cargo bench -p flexjoint-runtime --bench decouplers`
+//! one step of each realized decoupler. `cargo bench -p flexjoint-tests --bench decouplers`
 
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization, Variant};
 use flexjoint_runtime::linear::Tf2;

@@ -1,5 +1,5 @@
 //! Generated rigid dynamics vs the numeric reference (RNEA, CRBA) in the same run.
-//! `cargo bench -p flexjoint-runtime --bench rigid`
+//! `cargo bench -p flexjoint-tests --bench rigid`
 
 use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
 use flexjoint_generated::RigidDynamics;
