@@ -271,6 +271,13 @@ impl RobotCommand for BenchCommand<'_> {
             Backend::Runtime => None,
         };
         let mut v = run(robot, rt.as_ref(), self.model, self.seconds);
+        if let Some(rt) = &rt {
+            v["runtime_operations"] = rt
+                .operations()
+                .into_iter()
+                .map(|(k, n)| (k.to_string(), json!(n)))
+                .collect();
+        }
         v["backend"] = backend.as_str().into();
         Ok(v)
     }
@@ -308,6 +315,14 @@ pub fn table(v: &Value) -> String {
                 );
             }
         }
+    }
+    if let Some(m) = v["runtime_operations"].as_object() {
+        s += "  run-time tape operations per call:";
+        for (k, n) in m {
+            s += &format!(" {k} {n},");
+        }
+        s.pop();
+        s += "\n";
     }
     if let Some(m) = v["runtime_ratio"].as_object() {
         s += "  runtime / compiled, same run, interleaved (median [min, max] of the rounds' ratios):\n";

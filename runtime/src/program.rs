@@ -254,6 +254,13 @@ impl<const N: usize> InterpretedElastic<N> {
     }
 }
 
+impl<const N: usize> InterpretedElastic<N> {
+    /// Operations per rigid quantity (a size measure, for the bench).
+    pub fn operations(&self) -> Vec<(&'static str, usize)> {
+        self.rigid.operations()
+    }
+}
+
 impl<const N: usize> RigidDynamics<N> for InterpretedElastic<N> {
     fn name(&self) -> &str {
         self.rigid.name()

@@ -12,48 +12,158 @@ use crate::lower::{Expr, Leaf, Program, emitted_value};
 
 /// One register operation.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[rustfmt::skip]
 enum Op {
-    Const {
-        dst: u32,
-        value: f64,
-    },
-    Copy {
-        dst: u32,
-        src: u32,
-    },
-    Sin {
-        dst: u32,
-        src: u32,
-    },
-    Cos {
-        dst: u32,
-        src: u32,
-    },
+    Const { dst: u32, value: f64 },
+    Copy { dst: u32, src: u32 },
+    Sin { dst: u32, src: u32 },
+    Cos { dst: u32, src: u32 },
     /// dst = −src
-    Neg {
-        dst: u32,
-        src: u32,
-    },
+    Neg { dst: u32, src: u32 },
     /// dst += src
-    Add {
-        dst: u32,
-        src: u32,
-    },
+    Add { dst: u32, src: u32 },
     /// dst −= src
-    Sub {
-        dst: u32,
-        src: u32,
-    },
+    Sub { dst: u32, src: u32 },
     /// dst *= src
-    Mul {
-        dst: u32,
-        src: u32,
-    },
+    Mul { dst: u32, src: u32 },
     /// dst /= src
-    Div {
-        dst: u32,
-        src: u32,
-    },
+    Div { dst: u32, src: u32 },
+    // Fused by `fuse` (each the same roundings, in the same order, as the pair it replaces):
+    /// dst = a · b
+    Mul3 { dst: u32, a: u32, b: u32 },
+    /// dst = k · a
+    MulK { dst: u32, a: u32, k: f64 },
+    /// dst = a + b
+    Add3 { dst: u32, a: u32, b: u32 },
+    /// dst = a − b
+    Sub3 { dst: u32, a: u32, b: u32 },
+    /// dst += a · b
+    AddMul { dst: u32, a: u32, b: u32 },
+    /// dst −= a · b
+    SubMul { dst: u32, a: u32, b: u32 },
+    /// dst += k · a
+    AddMulK { dst: u32, a: u32, k: f64 },
+    /// dst −= k · a
+    SubMulK { dst: u32, a: u32, k: f64 },
+}
+
+impl Op {
+    fn dst(&self) -> u32 {
+        match *self {
+            Op::Const { dst, .. }
+            | Op::Copy { dst, .. }
+            | Op::Sin { dst, .. }
+            | Op::Cos { dst, .. }
+            | Op::Neg { dst, .. }
+            | Op::Add { dst, .. }
+            | Op::Sub { dst, .. }
+            | Op::Mul { dst, .. }
+            | Op::Div { dst, .. }
+            | Op::Mul3 { dst, .. }
+            | Op::MulK { dst, .. }
+            | Op::Add3 { dst, .. }
+            | Op::Sub3 { dst, .. }
+            | Op::AddMul { dst, .. }
+            | Op::SubMul { dst, .. }
+            | Op::AddMulK { dst, .. }
+            | Op::SubMulK { dst, .. } => dst,
+        }
+    }
+
+    /// Registers read (at most three; `u32::MAX` for none).
+    fn reads(&self) -> [u32; 3] {
+        const X: u32 = u32::MAX;
+        match *self {
+            Op::Const { .. } => [X; 3],
+            Op::Copy { src, .. } | Op::Sin { src, .. } | Op::Cos { src, .. } | Op::Neg { src, .. } => [src, X, X],
+            Op::Add { dst, src } | Op::Sub { dst, src } | Op::Mul { dst, src } | Op::Div { dst, src } => [dst, src, X],
+            Op::Mul3 { a, b, .. } | Op::Add3 { a, b, .. } | Op::Sub3 { a, b, .. } => [a, b, X],
+            Op::MulK { a, .. } => [a, X, X],
+            Op::AddMul { dst, a, b } | Op::SubMul { dst, a, b } => [dst, a, b],
+            Op::AddMulK { dst, a, .. } | Op::SubMulK { dst, a, .. } => [dst, a, X],
+        }
+    }
+}
+
+/// Fuses adjacent operations whose intermediate dies at once: `x = a; x *= b` → `x = a·b`,
+/// `x = k; x *= a` → `x = k·a`, `x = a; x ± b` → `x = a ± b`, and a product consumed only by
+/// the next accumulation → `d ± a·b` / `d ± k·a`. Each fused op performs the same IEEE
+/// operations in the same order (no fused multiply-add), so results are unchanged.
+fn fuse(ops: Vec<Op>, registers: usize, outputs: &[Out]) -> Vec<Op> {
+    let pair = |x: Op, y: Op| -> Option<Op> {
+        match (x, y) {
+            (Op::Copy { dst, src: a }, Op::Mul { dst: d, src: b }) if d == dst && b != dst => {
+                Some(Op::Mul3 { dst, a, b })
+            }
+            (Op::Const { dst, value: k }, Op::Mul { dst: d, src: a }) if d == dst && a != dst => {
+                Some(Op::MulK { dst, a, k })
+            }
+            (Op::Copy { dst, src: a }, Op::Add { dst: d, src: b }) if d == dst && b != dst => {
+                Some(Op::Add3 { dst, a, b })
+            }
+            (Op::Copy { dst, src: a }, Op::Sub { dst: d, src: b }) if d == dst && b != dst => {
+                Some(Op::Sub3 { dst, a, b })
+            }
+            _ => None,
+        }
+    };
+    let mut first: Vec<Op> = Vec::with_capacity(ops.len());
+    let mut it = ops.into_iter().peekable();
+    while let Some(x) = it.next() {
+        match it.peek().and_then(|&y| pair(x, y)) {
+            Some(f) => {
+                it.next();
+                first.push(f);
+            }
+            None => first.push(x),
+        }
+    }
+    // Backwards liveness: for op k, is its result read at or after op k + 2, before it is
+    // overwritten? (`live` holds the registers read from position p + 1 on.)
+    let n = first.len();
+    let mut live = vec![false; registers];
+    for o in outputs {
+        if let Out::Reg(r) = o {
+            live[*r as usize] = true;
+        }
+    }
+    let mut read_after_next = vec![true; n];
+    for p in (0..n).rev() {
+        if p >= 1 {
+            read_after_next[p - 1] = live[first[p - 1].dst() as usize];
+        }
+        let op = first[p];
+        live[op.dst() as usize] = false;
+        for r in op.reads() {
+            if r != u32::MAX {
+                live[r as usize] = true;
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(n);
+    let mut k = 0;
+    while k < n {
+        let x = first[k];
+        let s = x.dst();
+        let fused = first.get(k + 1).and_then(|&y| match (x, y) {
+            (Op::Mul3 { a, b, .. }, Op::Add { dst, src }) if src == s && dst != s => Some(Op::AddMul { dst, a, b }),
+            (Op::Mul3 { a, b, .. }, Op::Sub { dst, src }) if src == s && dst != s => Some(Op::SubMul { dst, a, b }),
+            (Op::MulK { a, k, .. }, Op::Add { dst, src }) if src == s && dst != s => Some(Op::AddMulK { dst, a, k }),
+            (Op::MulK { a, k, .. }, Op::Sub { dst, src }) if src == s && dst != s => Some(Op::SubMulK { dst, a, k }),
+            _ => None,
+        });
+        match fused {
+            Some(f) if !read_after_next[k] => {
+                out.push(f);
+                k += 2;
+            }
+            _ => {
+                out.push(x);
+                k += 1;
+            }
+        }
+    }
+    out
 }
 
 /// Where an output is read from.
@@ -238,7 +348,7 @@ impl Tape {
         for (k, s) in program.stmts.iter().enumerate() {
             b.expr(&s.expr, (temp_base + k) as u32, scratch);
         }
-        let outputs = program
+        let outputs: Vec<Out> = program
             .outputs
             .iter()
             .map(|l| match b.leaf(l) {
@@ -246,13 +356,14 @@ impl Tape {
                 Err(x) => Out::Const(x),
             })
             .collect();
+        let registers = b.high + 1;
         Tape {
-            ops: b.ops,
+            ops: fuse(b.ops, registers, &outputs),
             outputs,
             dof,
             orders,
             params,
-            registers: b.high + 1,
+            registers,
         }
     }
 
@@ -305,6 +416,14 @@ impl Tape {
                 Op::Sub { dst, src } => head[dst as usize] -= head[src as usize],
                 Op::Mul { dst, src } => head[dst as usize] *= head[src as usize],
                 Op::Div { dst, src } => head[dst as usize] /= head[src as usize],
+                Op::Mul3 { dst, a, b } => head[dst as usize] = head[a as usize] * head[b as usize],
+                Op::MulK { dst, a, k } => head[dst as usize] = k * head[a as usize],
+                Op::Add3 { dst, a, b } => head[dst as usize] = head[a as usize] + head[b as usize],
+                Op::Sub3 { dst, a, b } => head[dst as usize] = head[a as usize] - head[b as usize],
+                Op::AddMul { dst, a, b } => head[dst as usize] += head[a as usize] * head[b as usize],
+                Op::SubMul { dst, a, b } => head[dst as usize] -= head[a as usize] * head[b as usize],
+                Op::AddMulK { dst, a, k } => head[dst as usize] += k * head[a as usize],
+                Op::SubMulK { dst, a, k } => head[dst as usize] -= k * head[a as usize],
             }
         }
         for (o, src) in out.iter_mut().zip(&self.outputs) {
