@@ -45,6 +45,13 @@ enum Op {
     AddMulK { dst: u32, a: u32, k: f64 },
     /// dst −= k · a
     SubMulK { dst: u32, a: u32, k: f64 },
+    /// dst = r[f₀] · r[f₁] · … (left to right), factors `factors[start..start + len]`.
+    Product { dst: u32, start: u32, len: u32 },
+    /// dst = k · r[f₀] · r[f₁] · … (left to right).
+    ScaledProduct { dst: u32, start: u32, len: u32, k: f64 },
+    /// dst += kᵢ · r[aᵢ] for each term of `terms[start..start + len]`, in order
+    /// (a subtraction `dst −= k·a` is the term (−k, a): the same rounding).
+    Axpy { dst: u32, start: u32, len: u32 },
 }
 
 impl Op {
@@ -66,7 +73,10 @@ impl Op {
             | Op::AddMul { dst, .. }
             | Op::SubMul { dst, .. }
             | Op::AddMulK { dst, .. }
-            | Op::SubMulK { dst, .. } => dst,
+            | Op::SubMulK { dst, .. }
+            | Op::Product { dst, .. }
+            | Op::ScaledProduct { dst, .. }
+            | Op::Axpy { dst, .. } => dst,
         }
     }
 
@@ -81,8 +91,188 @@ impl Op {
             Op::MulK { a, .. } => [a, X, X],
             Op::AddMul { dst, a, b } | Op::SubMul { dst, a, b } => [dst, a, b],
             Op::AddMulK { dst, a, .. } | Op::SubMulK { dst, a, .. } => [dst, a, X],
+            // Runs read their tables too: see `Runs::reads`.
+            Op::Product { .. } | Op::ScaledProduct { .. } => [X; 3],
+            Op::Axpy { dst, .. } => [dst, X, X],
         }
     }
+}
+
+/// Side tables of the run operations.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Runs {
+    factors: Vec<u32>,
+    terms: Vec<(f64, u32)>,
+}
+
+impl Runs {
+    /// Every register `op` reads, its tables included.
+    fn reads(&self, op: &Op, mut f: impl FnMut(u32)) {
+        for r in op.reads() {
+            if r != u32::MAX {
+                f(r);
+            }
+        }
+        match *op {
+            Op::Product { start, len, .. } | Op::ScaledProduct { start, len, .. } => self.factors
+                [start as usize..(start + len) as usize]
+                .iter()
+                .for_each(|&r| f(r)),
+            Op::Axpy { start, len, .. } => self.terms[start as usize..(start + len) as usize]
+                .iter()
+                .for_each(|&(_, r)| f(r)),
+            _ => {}
+        }
+    }
+}
+
+/// For each op: is its result read at or after the op two places on, before it is
+/// overwritten? (Backwards liveness; `live` holds the registers read from p + 1 on.)
+fn read_after_next(ops: &[Op], runs: &Runs, registers: usize, outputs: &[Out]) -> Vec<bool> {
+    let mut live = vec![false; registers];
+    for o in outputs {
+        if let Out::Reg(r) = o {
+            live[*r as usize] = true;
+        }
+    }
+    let mut after = vec![true; ops.len()];
+    for p in (0..ops.len()).rev() {
+        if p >= 1 {
+            after[p - 1] = live[ops[p - 1].dst() as usize];
+        }
+        live[ops[p].dst() as usize] = false;
+        runs.reads(&ops[p], |r| live[r as usize] = true);
+    }
+    after
+}
+
+/// Writes a result straight where it is copied or negated: `s = X; d = s` → `d = X` and
+/// `s = k·a; d = −s` → `d = (−k)·a` (−(k·a) = (−k)·a exactly), when s dies at once and X
+/// neither accumulates into its destination nor reads d.
+fn rename(ops: Vec<Op>, runs: &Runs, registers: usize, outputs: &[Out]) -> Vec<Op> {
+    let after = read_after_next(&ops, runs, registers, outputs);
+    let mut out = Vec::with_capacity(ops.len());
+    let mut k = 0;
+    while k < ops.len() {
+        let x = ops[k];
+        let s = x.dst();
+        let reads_target = |d: u32| {
+            let mut hit = false;
+            runs.reads(&x, |r| hit |= r == d);
+            hit
+        };
+        let renamed = match (x, ops.get(k + 1)) {
+            (_, Some(&Op::Copy { dst: d, src })) if src == s && d != s && !after[k] && !reads_target(d) => match x {
+                Op::Mul3 { a, b, .. } => Some(Op::Mul3 { dst: d, a, b }),
+                Op::MulK { a, k, .. } => Some(Op::MulK { dst: d, a, k }),
+                Op::Add3 { a, b, .. } => Some(Op::Add3 { dst: d, a, b }),
+                Op::Sub3 { a, b, .. } => Some(Op::Sub3 { dst: d, a, b }),
+                Op::Product { start, len, .. } => Some(Op::Product { dst: d, start, len }),
+                Op::ScaledProduct { start, len, k, .. } => Some(Op::ScaledProduct { dst: d, start, len, k }),
+                _ => None,
+            },
+            (Op::MulK { a, k: c, .. }, Some(&Op::Neg { dst: d, src })) if src == s && d != s && !after[k] && a != d => {
+                Some(Op::MulK { dst: d, a, k: -c })
+            }
+            (Op::ScaledProduct { start, len, k: c, .. }, Some(&Op::Neg { dst: d, src }))
+                if src == s && d != s && !after[k] && !reads_target(d) =>
+            {
+                Some(Op::ScaledProduct {
+                    dst: d,
+                    start,
+                    len,
+                    k: -c,
+                })
+            }
+            _ => None,
+        };
+        match renamed {
+            Some(op) => {
+                out.push(op);
+                k += 2;
+            }
+            None => {
+                out.push(x);
+                k += 1;
+            }
+        }
+    }
+    out
+}
+
+/// Collapses chains into runs: `d = a·b; d *= c; …` into one [`Op::Product`], and
+/// consecutive `d ± k·a` into one [`Op::Axpy`]; one dispatch instead of one per operation.
+fn runs(ops: Vec<Op>) -> (Vec<Op>, Runs) {
+    let mut t = Runs::default();
+    let mut out = Vec::with_capacity(ops.len());
+    let mut k = 0;
+    while k < ops.len() {
+        match ops[k] {
+            Op::Mul3 { dst, a, b } if matches!(ops.get(k + 1), Some(Op::Mul { dst: d, src }) if *d == dst && *src != dst) =>
+            {
+                let start = t.factors.len() as u32;
+                t.factors.extend([a, b]);
+                k += 1;
+                while let Some(&Op::Mul { dst: d, src }) = ops.get(k) {
+                    if d != dst || src == dst {
+                        break;
+                    }
+                    t.factors.push(src);
+                    k += 1;
+                }
+                out.push(Op::Product {
+                    dst,
+                    start,
+                    len: t.factors.len() as u32 - start,
+                });
+            }
+            Op::MulK { dst, a, k: c } if matches!(ops.get(k + 1), Some(Op::Mul { dst: d, src }) if *d == dst && *src != dst) =>
+            {
+                let start = t.factors.len() as u32;
+                t.factors.push(a);
+                k += 1;
+                while let Some(&Op::Mul { dst: d, src }) = ops.get(k) {
+                    if d != dst || src == dst {
+                        break;
+                    }
+                    t.factors.push(src);
+                    k += 1;
+                }
+                out.push(Op::ScaledProduct {
+                    dst,
+                    start,
+                    len: t.factors.len() as u32 - start,
+                    k: c,
+                });
+            }
+            Op::AddMulK { dst, a, .. } | Op::SubMulK { dst, a, .. }
+                if a != dst
+                    && matches!(ops.get(k + 1), Some(Op::AddMulK { dst: d, a: b, .. } | Op::SubMulK { dst: d, a: b, .. }) if *d == dst && *b != dst) =>
+            {
+                let start = t.terms.len() as u32;
+                while let Some(&op) = ops.get(k) {
+                    match op {
+                        // A term reading the accumulator itself ends the run (the loop keeps
+                        // the running sum in a local).
+                        Op::AddMulK { dst: d, a, k: c } if d == dst && a != dst => t.terms.push((c, a)),
+                        Op::SubMulK { dst: d, a, k: c } if d == dst && a != dst => t.terms.push((-c, a)),
+                        _ => break,
+                    }
+                    k += 1;
+                }
+                out.push(Op::Axpy {
+                    dst,
+                    start,
+                    len: t.terms.len() as u32 - start,
+                });
+            }
+            op => {
+                out.push(op);
+                k += 1;
+            }
+        }
+    }
+    (out, t)
 }
 
 /// Fuses adjacent operations whose intermediate dies at once: `x = a; x *= b` → `x = a·b`,
@@ -118,28 +308,8 @@ fn fuse(ops: Vec<Op>, registers: usize, outputs: &[Out]) -> Vec<Op> {
             None => first.push(x),
         }
     }
-    // Backwards liveness: for op k, is its result read at or after op k + 2, before it is
-    // overwritten? (`live` holds the registers read from position p + 1 on.)
     let n = first.len();
-    let mut live = vec![false; registers];
-    for o in outputs {
-        if let Out::Reg(r) = o {
-            live[*r as usize] = true;
-        }
-    }
-    let mut read_after_next = vec![true; n];
-    for p in (0..n).rev() {
-        if p >= 1 {
-            read_after_next[p - 1] = live[first[p - 1].dst() as usize];
-        }
-        let op = first[p];
-        live[op.dst() as usize] = false;
-        for r in op.reads() {
-            if r != u32::MAX {
-                live[r as usize] = true;
-            }
-        }
-    }
+    let read_after_next = read_after_next(&first, &Runs::default(), registers, outputs);
     let mut out = Vec::with_capacity(n);
     let mut k = 0;
     while k < n {
@@ -177,6 +347,7 @@ enum Out {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tape {
     ops: Vec<Op>,
+    runs: Runs,
     outputs: Vec<Out>,
     dof: usize,
     orders: usize,
@@ -357,8 +528,11 @@ impl Tape {
             })
             .collect();
         let registers = b.high + 1;
+        let (ops, runs) = runs(fuse(b.ops, registers, &outputs));
+        let ops = rename(ops, &runs, registers, &outputs);
         Tape {
-            ops: fuse(b.ops, registers, &outputs),
+            ops,
+            runs,
             outputs,
             dof,
             orders,
@@ -424,6 +598,29 @@ impl Tape {
                 Op::SubMul { dst, a, b } => head[dst as usize] -= head[a as usize] * head[b as usize],
                 Op::AddMulK { dst, a, k } => head[dst as usize] += k * head[a as usize],
                 Op::SubMulK { dst, a, k } => head[dst as usize] -= k * head[a as usize],
+                Op::Product { dst, start, len } => {
+                    let f = &self.runs.factors[start as usize..(start + len) as usize];
+                    let mut acc = head[f[0] as usize];
+                    for &r in &f[1..] {
+                        acc *= head[r as usize];
+                    }
+                    head[dst as usize] = acc;
+                }
+                Op::ScaledProduct { dst, start, len, k } => {
+                    let f = &self.runs.factors[start as usize..(start + len) as usize];
+                    let mut acc = k * head[f[0] as usize];
+                    for &r in &f[1..] {
+                        acc *= head[r as usize];
+                    }
+                    head[dst as usize] = acc;
+                }
+                Op::Axpy { dst, start, len } => {
+                    let mut acc = head[dst as usize];
+                    for &(k, a) in &self.runs.terms[start as usize..(start + len) as usize] {
+                        acc += k * head[a as usize];
+                    }
+                    head[dst as usize] = acc;
+                }
             }
         }
         for (o, src) in out.iter_mut().zip(&self.outputs) {
