@@ -1,10 +1,11 @@
 //! `flexjoint tf` (closed-form transfer functions) and `flexjoint analyze` (interaction metrics).
 
+use flexjoint_cli::choices::DecouplerChoice;
 use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_cli::{CliError, numbers};
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
-use flexjoint_runtime::decouple::{Decoupler, Kind};
+use flexjoint_runtime::decouple::Decoupler;
 use flexjoint_runtime::linear::{C64, Output, Tf2};
 use flexjoint_runtime::metrics::{gershgorin, log_grid, rga, rga_number};
 use nalgebra::DMatrix;
@@ -91,10 +92,17 @@ pub fn tf_json(tf: &Tf2, omegas: &[f64]) -> Value {
 }
 
 /// Metrics of G·D (Uᵀ G V for SVD) over a log grid, as JSON or CSV.
-pub fn analyze(tf: &Tf2, decoupler: &str, min: f64, max: f64, points: usize, csv: bool) -> Result<String, String> {
-    let design = match decoupler {
-        "none" => Decoupler::None,
-        other => Decoupler::design(Kind::parse(other)?, tf).map_err(|e| format!("decoupler '{other}': {e}"))?,
+pub fn analyze(
+    tf: &Tf2,
+    decoupler: DecouplerChoice,
+    min: f64,
+    max: f64,
+    points: usize,
+    csv: bool,
+) -> Result<String, String> {
+    let design = match decoupler.kind() {
+        None => Decoupler::None,
+        Some(kind) => Decoupler::design(kind, tf).map_err(|e| format!("decoupler '{}': {e}", decoupler.name()))?,
     };
     let grid = log_grid(min, max, points)?;
     let mut rows = Vec::new();
@@ -128,6 +136,6 @@ pub fn analyze(tf: &Tf2, decoupler: &str, min: f64, max: f64, points: usize, csv
     if csv {
         Ok(text)
     } else {
-        Ok(json!({"decoupler": decoupler, "points": rows}).to_string())
+        Ok(json!({"decoupler": decoupler.name(), "points": rows}).to_string())
     }
 }

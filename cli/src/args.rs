@@ -1,6 +1,9 @@
 //! The command line's grammar (clap), separate from its execution so that it can be fuzzed.
 
 use crate::CliError;
+use crate::choices::{
+    ControllerChoice, DecouplerChoice, IntegratorChoice, LawChoice, OutputChoice, PlantChoice, ReferenceChoice,
+};
 pub use crate::robot::BackendChoice;
 use clap::{Args, Parser, Subcommand};
 use flexjoint_codegen::{RobotModel, resolve_robot};
@@ -127,9 +130,9 @@ pub enum Command {
     Fl {
         #[command(flatten)]
         robot: RobotArg,
-        /// elastic | direct-damped | relative-damped | ejm
-        #[arg(long)]
-        law: String,
+        /// The law.
+        #[arg(long, value_enum)]
+        law: LawChoice,
         #[arg(long, allow_hyphen_values = true)]
         q: String,
         #[arg(long, allow_hyphen_values = true)]
@@ -156,9 +159,9 @@ pub enum Command {
         /// Two joints, 1-based (default 1,2).
         #[arg(long)]
         pair: Option<String>,
-        /// q | qd | theta | thetad
-        #[arg(long, default_value = "q")]
-        output: String,
+        /// The output of G(s).
+        #[arg(long, value_enum, default_value_t = OutputChoice::Q)]
+        output: OutputChoice,
         /// Frequencies [rad/s] for G(jω).
         #[arg(long)]
         omega: Option<String>,
@@ -174,11 +177,12 @@ pub enum Command {
         q0: String,
         #[arg(long)]
         pair: Option<String>,
-        #[arg(long, default_value = "q")]
-        output: String,
-        /// none | static | svd | ideal | simplified | simplified2..4 | inverted
-        #[arg(long, default_value = "none")]
-        decoupler: String,
+        /// The output of G(s).
+        #[arg(long, value_enum, default_value_t = OutputChoice::Q)]
+        output: OutputChoice,
+        /// The decoupler D; metrics are of G·D (Uᵀ G V for SVD).
+        #[arg(long, value_enum, default_value_t = DecouplerChoice::None)]
+        decoupler: DecouplerChoice,
         #[arg(long, default_value_t = 1e-2)]
         omega_min: f64,
         #[arg(long, default_value_t = 1e4)]
@@ -237,18 +241,18 @@ pub enum Command {
     Simulate {
         #[command(flatten)]
         robot: RobotArg,
-        /// rigid | elastic | relative-damped | direct-damped | ejm
-        #[arg(long)]
-        plant: String,
-        /// fl | pd
-        #[arg(long, default_value = "fl")]
-        controller: String,
+        /// The plant model.
+        #[arg(long, value_enum)]
+        plant: PlantChoice,
+        /// The controller.
+        #[arg(long, value_enum, default_value_t = ControllerChoice::Fl)]
+        controller: ControllerChoice,
         /// The law for --controller fl (default: the plant's own).
-        #[arg(long)]
-        law: Option<String>,
-        /// step | poly | sine
-        #[arg(long, default_value = "poly")]
-        reference: String,
+        #[arg(long, value_enum)]
+        law: Option<LawChoice>,
+        /// The reference.
+        #[arg(long, value_enum, default_value_t = ReferenceChoice::Poly)]
+        reference: ReferenceChoice,
         /// Target (step, poly) or amplitude (sine) per joint, default 0.5.
         #[arg(long, allow_hyphen_values = true)]
         target: Option<String>,
@@ -268,9 +272,9 @@ pub enum Command {
         kp: Option<String>,
         #[arg(long, allow_hyphen_values = true)]
         kd: Option<String>,
-        /// rk4 | dopri45
-        #[arg(long, default_value = "rk4")]
-        integrator: String,
+        /// The integrator.
+        #[arg(long, value_enum, default_value_t = IntegratorChoice::Rk4)]
+        integrator: IntegratorChoice,
         #[arg(long)]
         out: PathBuf,
         /// Replace an existing --out file.

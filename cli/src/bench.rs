@@ -6,7 +6,7 @@ use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::control::Law;
-use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
+use flexjoint_runtime::decouple::{Decoupler, Realization};
 use flexjoint_runtime::linear::Tf2;
 use flexjoint_runtime::outer::chain_control;
 use flexjoint_runtime::plant::State;
@@ -217,8 +217,12 @@ fn run<R: ElasticDynamics<N>, const N: usize>(
             .map(|c| Tf2::from_coefficients(&c))
     {
         {
-            for kind in ["static", "svd", "ideal", "simplified", "inverted"] {
-                if let Ok(d) = Decoupler::design(Kind::parse(kind).unwrap_or(Kind::Ideal), &tf) {
+            use flexjoint_cli::choices::DecouplerChoice as D;
+            for choice in [D::Static, D::Svd, D::Ideal, D::Simplified, D::Inverted] {
+                let (Some(kind), kind_name) = (choice.kind(), choice.name()) else {
+                    continue;
+                };
+                if let Ok(d) = Decoupler::design(kind, &tf) {
                     let mut r = Realization::new(d);
                     let t = time(budget / 5.0, |k| {
                         let c = [s[k][0][0], s[k][0][1]];
@@ -226,7 +230,7 @@ fn run<R: ElasticDynamics<N>, const N: usize>(
                         r.advance(c, 1e-3);
                         sink(black_box(u));
                     });
-                    decouplers.insert(format!("{kind}_step"), entry(t));
+                    decouplers.insert(format!("{kind_name}_step"), entry(t));
                 }
             }
         }

@@ -1,5 +1,6 @@
 //! `flexjoint fl` (one law evaluation) and `flexjoint simulate` (a closed loop to CSV).
 
+use flexjoint_cli::choices::{ControllerChoice, IntegratorChoice, LawChoice, PlantChoice, ReferenceChoice};
 use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_cli::{CliError, numbers};
 use flexjoint_codegen::RobotModel;
@@ -12,7 +13,7 @@ use flexjoint_runtime::trajectory::{PointToPoint, Reference, Step, SumOfSines};
 use serde_json::json;
 
 pub struct FlArgs {
-    pub law: String,
+    pub law: LawChoice,
     pub q: String,
     pub qd: Option<String>,
     pub theta: Option<String>,
@@ -21,10 +22,10 @@ pub struct FlArgs {
 }
 
 pub struct SimArgs {
-    pub plant: String,
-    pub controller: String,
-    pub law: Option<String>,
-    pub reference: String,
+    pub plant: PlantChoice,
+    pub controller: ControllerChoice,
+    pub law: Option<LawChoice>,
+    pub reference: ReferenceChoice,
     pub target: Option<String>,
     pub duration: f64,
     pub t_end: f64,
@@ -32,7 +33,7 @@ pub struct SimArgs {
     pub poles: Option<String>,
     pub kp: Option<String>,
     pub kd: Option<String>,
-    pub integrator: String,
+    pub integrator: IntegratorChoice,
 }
 
 fn vector<const N: usize>(flag: &str, v: &Option<String>, default: [f64; N]) -> Result<[f64; N], String> {
@@ -43,7 +44,7 @@ fn vector<const N: usize>(flag: &str, v: &Option<String>, default: [f64; N]) -> 
 }
 
 fn fl_run<R: ElasticDynamics<N>, const N: usize>(robot: &R, a: &FlArgs) -> Result<serde_json::Value, CliError> {
-    let law = Law::parse(&a.law)?;
+    let law = Law::from(a.law);
     let q = vector::<N>("--q", &Some(a.q.clone()), [0.0; N])?;
     let x = State {
         q,
@@ -68,23 +69,22 @@ fn fl_run<R: ElasticDynamics<N>, const N: usize>(robot: &R, a: &FlArgs) -> Resul
 
 fn reference<const N: usize>(a: &SimArgs, start: [f64; N]) -> Result<Box<dyn Reference<N>>, String> {
     let target = vector::<N>("--target", &a.target, [0.5; N])?;
-    Ok(match a.reference.as_str() {
-        "step" => Box::new(Step {
+    Ok(match a.reference {
+        ReferenceChoice::Step => Box::new(Step {
             from: start,
             to: target,
             t0: 0.0,
         }),
-        "poly" => Box::new(PointToPoint {
+        ReferenceChoice::Poly => Box::new(PointToPoint {
             from: start,
             to: target,
             t0: 0.0,
             duration: a.duration,
         }),
-        "sine" => Box::new(SumOfSines {
+        ReferenceChoice::Sine => Box::new(SumOfSines {
             offset: start,
             terms: vec![(target, 2.0 * std::f64::consts::PI / a.duration, 0.0)],
         }),
-        other => return Err(format!("unknown reference '{other}' (step, poly, sine)")),
     })
 }
 
@@ -99,17 +99,16 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
     robot: &R,
     (a, out): (&SimArgs, &mut dyn std::io::Write),
 ) -> Result<usize, CliError> {
-    let model = Model::parse(&a.plant)?;
+    let model = Model::from(a.plant);
     let plant = Plant::new(Generated::new(robot), *robot.drive(), model);
     let x0 = State::<N>::zeros();
     let refr = Boxed(reference::<N>(a, x0.q)?);
     if !(a.rate > 0.0 && a.rate.is_finite()) {
         return Err(format!("--rate {} Hz: must be positive", a.rate).into());
     }
-    let integrator = match a.integrator.as_str() {
-        "rk4" => Integrator::Rk4 { substeps: 4 },
-        "dopri45" => Integrator::Dopri45(Default::default()),
-        other => return Err(format!("unknown integrator '{other}' (rk4, dopri45)").into()),
+    let integrator = match a.integrator {
+        IntegratorChoice::Rk4 => Integrator::Rk4 { substeps: 4 },
+        IntegratorChoice::Dopri45 => Integrator::Dopri45(Default::default()),
     };
     let cfg = SimConfig {
         t_end: a.t_end,
@@ -118,10 +117,10 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
         ..SimConfig::default()
     };
     let mut rec = CsvRecorder::new::<N>(out).map_err(|e| format!("writing the log: {e}"))?;
-    let run = match a.controller.as_str() {
-        "fl" => {
-            let law = match &a.law {
-                Some(l) => Law::parse(l)?,
+    let run = match a.controller {
+        ControllerChoice::Fl => {
+            let law = match a.law {
+                Some(l) => Law::from(l),
                 None => match model {
                     Model::Elastic => Law::Elastic,
                     Model::DirectDamped => Law::DirectDamped,
@@ -142,7 +141,7 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
             let mut c = FeedbackLinearization::<_, _, N>::new(robot, law, &poles, refr)?;
             simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
         }
-        "pd" => {
+        ControllerChoice::Pd => {
             let kp = vector::<N>("--kp", &a.kp, robot.drive().stiffness.map(|k| 0.05 * k))?;
             let kd = vector::<N>(
                 "--kd",
@@ -158,7 +157,6 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
             };
             simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
         }
-        other => return Err(format!("unknown controller '{other}' (fl, pd)").into()),
     };
     match run {
         Ok(()) => Ok(rec.rows),

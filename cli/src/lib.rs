@@ -1,6 +1,7 @@
 //! Library part of the `flexjoint` command (shared with its fuzz targets and tests).
 
 pub mod args;
+pub mod choices;
 pub mod console;
 pub mod numbers;
 pub mod output;

@@ -106,13 +106,7 @@ fn main() -> ExitCode {
             backend,
         } => (|| -> Result<(), CliError> {
             let model = robot.load()?;
-            let (tf, used) = analysis::transfer(
-                &model,
-                backend,
-                &q0,
-                pair.as_deref(),
-                flexjoint_runtime::linear::Output::parse(&output)?,
-            )?;
+            let (tf, used) = analysis::transfer(&model, backend, &q0, pair.as_deref(), output.into())?;
             let omegas = match &omega {
                 None => Vec::new(),
                 Some(t) => {
@@ -138,14 +132,8 @@ fn main() -> ExitCode {
             backend,
         } => (|| -> Result<(), CliError> {
             let model = robot.load()?;
-            let (tf, _) = analysis::transfer(
-                &model,
-                backend,
-                &q0,
-                pair.as_deref(),
-                flexjoint_runtime::linear::Output::parse(&output)?,
-            )?;
-            let mut text = analysis::analyze(&tf, &decoupler, omega_min, omega_max, points, csv)?;
+            let (tf, _) = analysis::transfer(&model, backend, &q0, pair.as_deref(), output.into())?;
+            let mut text = analysis::analyze(&tf, decoupler, omega_min, omega_max, points, csv)?;
             if !csv {
                 text.push('\n');
             }

@@ -146,7 +146,10 @@ fn fl_prints_tau_qdd_q3_and_simulate_writes_csv() {
     assert_eq!(numbers(&v["q3"]), vec![1.0, 2.0], "degree-3 law: q3 is the commanded v");
     assert_eq!(numbers(&v["tau"]).len(), 2);
     let (ok, _, err) = flexjoint(&["fl", "--robot", "scara2", "--law", "magic", "--q", "0,0", "--v", "0,0"]);
-    assert!(!ok && err.contains("unknown law 'magic'"), "{err}");
+    assert!(
+        !ok && err.contains("invalid value 'magic' for '--law <LAW>'") && err.contains("direct-damped"),
+        "{err}"
+    );
 
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("traj.csv");
@@ -242,7 +245,10 @@ fn tf_and_analyze_print_the_documented_shapes() {
         "{err}"
     );
     let (ok, _, err) = flexjoint(&["analyze", "--robot", "scara2", "--q0", "0,0", "--decoupler", "magic"]);
-    assert!(!ok && err.contains("unknown decoupler 'magic'"), "{err}");
+    assert!(
+        !ok && err.contains("invalid value 'magic' for '--decoupler <DECOUPLER>'") && err.contains("simplified4"),
+        "{err}"
+    );
 }
 
 #[test]

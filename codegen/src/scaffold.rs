@@ -117,8 +117,17 @@ pub fn standalone_crate(
     ctx.insert("source", &one_line(&source));
     ctx.insert("support_dependency", &support.toml_body());
     ctx.insert("module", &module);
-    let names: Vec<&str> = stats.functions.iter().map(|f| f.0.as_str()).collect();
-    ctx.insert("functions", &names);
+    // Each function with its argument list, from the one quantity table.
+    let signatures: Vec<String> = crate::dynamics::QuantityKind::ALL
+        .iter()
+        .filter(|k| stats.functions.iter().any(|f| f.0 == k.name()))
+        .map(|k| {
+            let args: Vec<&str> = crate::emit::ARG_NAMES[..k.orders() as usize].to_vec();
+            format!("`{}({})`: {}", k.name(), args.join(", "), k.doc().trim_end_matches('.'))
+        })
+        .collect();
+    ctx.insert("functions", &signatures);
+    ctx.insert("elastic", &model.transmissions.is_some());
     let render =
         |name: &str, t: &str| tera::Tera::one_off(t, &ctx, false).map_err(|e| format!("template {name}: {e:?}"));
     let cargo_toml = render("Cargo.toml", CARGO_TOML)?;

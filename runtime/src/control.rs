@@ -21,20 +21,6 @@ pub enum Law {
 }
 
 impl Law {
-    pub fn parse(s: &str) -> Result<Self, String> {
-        Ok(match s {
-            "elastic" => Law::Elastic,
-            "direct-damped" => Law::DirectDamped,
-            "relative-damped" => Law::RelativeDamped,
-            "ejm" => Law::Ejm,
-            other => {
-                return Err(format!(
-                    "unknown law '{other}' (elastic, direct-damped, relative-damped, ejm)"
-                ));
-            }
-        })
-    }
-
     /// Relative degree r: q⁽ʳ⁾ = v.
     pub fn relative_degree(self) -> usize {
         match self {

@@ -78,26 +78,6 @@ pub enum Kind {
     Inverted,
 }
 
-impl Kind {
-    pub fn parse(s: &str) -> Result<Self, String> {
-        Ok(match s {
-            "static" => Kind::Static { omega0: 1.0 },
-            "svd" => Kind::Svd { omega0: 10.0 },
-            "ideal" => Kind::Ideal,
-            "simplified" => Kind::Simplified(Variant::V1),
-            "simplified2" => Kind::Simplified(Variant::V2),
-            "simplified3" => Kind::Simplified(Variant::V3),
-            "simplified4" => Kind::Simplified(Variant::V4),
-            "inverted" => Kind::Inverted,
-            other => {
-                return Err(format!(
-                    "unknown decoupler '{other}' (none, static, svd, ideal, simplified[2-4], inverted)"
-                ));
-            }
-        })
-    }
-}
-
 /// Simplified-decoupler variants (SPEC-NOTES §5): every one makes G D diagonal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variant {

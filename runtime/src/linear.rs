@@ -239,18 +239,6 @@ pub enum Output {
     Thetad,
 }
 
-impl Output {
-    pub fn parse(s: &str) -> Result<Self, String> {
-        Ok(match s {
-            "q" => Output::Q,
-            "qd" => Output::Qd,
-            "theta" => Output::Theta,
-            "thetad" => Output::Thetad,
-            other => return Err(format!("unknown output '{other}' (q, qd, theta, thetad)")),
-        })
-    }
-}
-
 /// ẋ = A x + B τ_m, y = C x with x = [q, q̇, θ, θ̇] (deviations around q₀).
 #[derive(Debug, Clone)]
 pub struct StateSpace {

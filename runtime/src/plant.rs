@@ -86,23 +86,6 @@ pub enum Model {
     Industrial,
 }
 
-impl Model {
-    pub fn parse(s: &str) -> Result<Self, String> {
-        Ok(match s {
-            "rigid" => Model::Rigid,
-            "elastic" => Model::Elastic,
-            "relative-damped" => Model::RelativeDamped,
-            "direct-damped" => Model::DirectDamped,
-            "ejm" | "industrial" => Model::Industrial,
-            other => {
-                return Err(format!(
-                    "unknown plant '{other}' (rigid, elastic, relative-damped, direct-damped, ejm)"
-                ));
-            }
-        })
-    }
-}
-
 /// What the plant's input u is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Input {

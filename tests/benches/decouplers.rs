@@ -74,7 +74,14 @@ fn checked_redesign(b: divan::Bencher, kind: &str) {
 
 #[divan::bench(args = ["static", "svd", "ideal", "simplified", "inverted"])]
 fn realization_step_1khz(b: divan::Bencher, kind: &str) {
-    let d = Decoupler::design(Kind::parse(kind).unwrap(), &g(&[0.3, -0.6])).unwrap();
+    let kind = match kind {
+        "static" => Kind::Static { omega0: 1.0 },
+        "svd" => Kind::Svd { omega0: 10.0 },
+        "ideal" => Kind::Ideal,
+        "simplified" => Kind::Simplified(Variant::V1),
+        _ => Kind::Inverted,
+    };
+    let d = Decoupler::design(kind, &g(&[0.3, -0.6])).unwrap();
     let mut r = Realization::new(d);
     let mut k = 0.0f64;
     b.bench_local(|| {

@@ -106,7 +106,7 @@ fn a_new_robot_folder_becomes_a_no_std_crate_that_matches_the_reference() {
     std::fs::create_dir_all(krate.join("examples")).unwrap();
     std::fs::write(
         krate.join("examples/print.rs"),
-        "fn main() { let q = [0.4, -0.9]; let m = my_arm_dynamics::mass_matrix(&q); let g = my_arm_dynamics::gravity_torque(&q); println!(\"{:?} {:?} {:?} {:?} {:?}\", m[0][0], m[0][1], m[1][1], g[0], g[1]); }\n",
+        "use my_arm_dynamics::{ElasticDynamics, Robot};\nfn main() { let q = [0.4, -0.9]; let m = my_arm_dynamics::mass_matrix(&q); let g = my_arm_dynamics::gravity_torque(&q); let tau = Robot.elastic_law_state(&q, &[0.3, -0.2], &[0.41, -0.88], &[0.1, 0.0], |_, _| [2.0, -1.0]).unwrap().tau; println!(\"{:?} {:?} {:?} {:?} {:?} {:?} {:?}\", m[0][0], m[0][1], m[1][1], g[0], g[1], tau[0], tau[1]); }\n",
     )
     .unwrap();
     let target = tmp.path().join("target");
@@ -132,7 +132,15 @@ fn a_new_robot_folder_becomes_a_no_std_crate_that_matches_the_reference() {
     let q = [0.4, -0.9];
     let mm = flexjoint_runtime::crba::crba(&m, &mut cd, &q).clone();
     let g = flexjoint_runtime::rnea::rnea(&m, &mut rd, &q, &[0.0; 2], &[0.0; 2]).to_vec();
-    let want = [mm[(0, 0)], mm[(0, 1)], mm[(1, 1)], g[0], g[1]];
+    // The law through the crate's own re-exports, against the run-time backend of the model.
+    use flexjoint_generated::ElasticDynamics;
+    let rt = flexjoint_runtime::program::InterpretedElastic::<2>::new(&m).unwrap();
+    let tau = rt
+        .elastic_law_state(&q, &[0.3, -0.2], &[0.41, -0.88], &[0.1, 0.0], |_, _| [2.0, -1.0])
+        .unwrap()
+        .tau;
+    let want = [mm[(0, 0)], mm[(0, 1)], mm[(1, 1)], g[0], g[1], tau[0], tau[1]];
+    assert_eq!(printed.len(), want.len());
     for (a, b) in printed.iter().zip(want) {
         assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{printed:?} vs {want:?}");
     }
