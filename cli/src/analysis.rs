@@ -110,9 +110,21 @@ pub fn analyze(
     for w in grid {
         let m = design.decoupled(tf, C64::new(0.0, w));
         let g = DMatrix::from_fn(2, 2, |i, j| m[i][j]);
-        let l = rga(&g).map_err(|e| format!("ω = {w} rad/s: {e}"))?;
+        let l = rga(&g).map_err(|e| format!("ω = {w:e} rad/s: {e}"))?;
         let (radii, ratios) = gershgorin(&g);
         let num = rga_number(&l);
+        // A decoupled entry of exactly zero makes a Gershgorin ratio infinite; anything
+        // non-finite is refused, in the CSV as in the JSON, naming the frequency.
+        let finite = g.iter().all(|c| c.re.is_finite() && c.im.is_finite())
+            && l.iter().all(|c| c.re.is_finite() && c.im.is_finite())
+            && radii.iter().chain(&ratios).all(|x: &f64| x.is_finite())
+            && num.is_finite();
+        if !finite {
+            return Err(format!(
+                "ω = {w:e} rad/s: a metric of G·D is not finite (±∞ or NaN); G(jω) is {:?}",
+                g.iter().map(|c| [c.re, c.im]).collect::<Vec<_>>()
+            ));
+        }
         let _ = writeln!(
             text,
             "{w:e},{:e},{:e},{:e},{:e},{num:e},{:e},{:e},{:e},{:e}",

@@ -294,6 +294,35 @@ fn an_interrupted_run_removes_its_temporaries() {
 
 #[cfg(unix)]
 #[test]
+fn an_interrupted_study_leaves_no_folder_no_stage_and_no_lock() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_flexjoint"))
+        .current_dir(tmp.path())
+        .args(["study", "--robot", "scara2", "--out", "study"])
+        .stderr(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !tree(tmp.path()).iter().any(|p| p.contains("flexjoint-tmp")) {
+        assert!(started.elapsed().as_secs() < 60, "the study never started");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    assert!(!tmp.path().join("study").exists());
+    no_temporaries(tmp.path());
+}
+
+#[cfg(unix)]
+#[test]
 fn a_closed_stdout_ends_quietly_and_a_full_one_is_an_error() {
     // The reader goes away before the command writes its (large) output.
     let mut child = Command::new(env!("CARGO_BIN_EXE_flexjoint"))

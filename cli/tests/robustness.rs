@@ -66,6 +66,24 @@ fn overflowing_results_are_errors_naming_the_entry_and_the_inputs() {
         ],
         "is not finite",
     );
+    // At 1e-310 rad/s G ~ 1/s overflows: the metrics are refused in the CSV too.
+    refused(
+        &[
+            "analyze",
+            "--robot",
+            "scara2",
+            "--q0",
+            "0,0",
+            "--omega-min",
+            "1e-310",
+            "--omega-max",
+            "1e-300",
+            "--points",
+            "3",
+            "--csv",
+        ],
+        "ω = 1e-310 rad/s: a metric of G·D is not finite",
+    );
     // G(j0) is a pole (no stiffness to ground): an error, not `null`.
     refused(
         &["tf", "--robot", "scara2", "--q0", "0,0", "--omega", "0"],
