@@ -260,52 +260,20 @@ fn a_folder_another_run_is_writing_is_refused() {
     drop(lock);
 }
 
+/// Runs `flexjoint args` in `dir`, sends SIGINT once its first temporary exists, and
+/// returns its exit status.
 #[cfg(unix)]
-#[test]
-fn an_interrupted_run_removes_its_temporaries() {
-    let tmp = tempfile::tempdir().unwrap();
+fn interrupted(dir: &Path, args: &[&str]) -> std::process::ExitStatus {
     let mut child = Command::new(env!("CARGO_BIN_EXE_flexjoint"))
-        .current_dir(tmp.path())
-        .args([
-            "simulate", "--robot", "scara2", "--plant", "ejm", "--t-end", "50000", "--out", "long.csv",
-        ])
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Wait until the temporary exists (the run has started), then interrupt.
-    let started = std::time::Instant::now();
-    while !tree(tmp.path()).iter().any(|p| p.contains("flexjoint-tmp")) {
-        assert!(started.elapsed().as_secs() < 60, "the run never started");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    std::thread::sleep(std::time::Duration::from_millis(200));
-    assert!(
-        Command::new("kill")
-            .args(["-INT", &child.id().to_string()])
-            .status()
-            .unwrap()
-            .success()
-    );
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
-    assert!(!tmp.path().join("long.csv").exists());
-    no_temporaries(tmp.path());
-}
-
-#[cfg(unix)]
-#[test]
-fn an_interrupted_study_leaves_no_folder_no_stage_and_no_lock() {
-    let tmp = tempfile::tempdir().unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_flexjoint"))
-        .current_dir(tmp.path())
-        .args(["study", "--robot", "scara2", "--out", "study"])
-        .stderr(Stdio::piped())
+        .current_dir(dir)
+        .args(args)
         .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     let started = std::time::Instant::now();
-    while !tree(tmp.path()).iter().any(|p| p.contains("flexjoint-tmp")) {
-        assert!(started.elapsed().as_secs() < 60, "the study never started");
+    while !tree(dir).iter().any(|p| p.contains("flexjoint-tmp")) {
+        assert!(started.elapsed().as_secs() < 60, "{args:?} never started");
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
     assert!(
@@ -315,8 +283,27 @@ fn an_interrupted_study_leaves_no_folder_no_stage_and_no_lock() {
             .unwrap()
             .success()
     );
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
+    child.wait().unwrap()
+}
+
+#[cfg(unix)]
+#[test]
+fn an_interrupted_run_removes_its_temporaries() {
+    let tmp = tempfile::tempdir().unwrap();
+    let args = [
+        "simulate", "--robot", "scara2", "--plant", "ejm", "--t-end", "50000", "--out", "long.csv",
+    ];
+    assert_eq!(interrupted(tmp.path(), &args).code(), Some(130));
+    assert!(!tmp.path().join("long.csv").exists());
+    no_temporaries(tmp.path());
+}
+
+#[cfg(unix)]
+#[test]
+fn an_interrupted_study_leaves_no_folder_no_stage_and_no_lock() {
+    let tmp = tempfile::tempdir().unwrap();
+    let args = ["study", "--robot", "scara2", "--out", "study"];
+    assert_eq!(interrupted(tmp.path(), &args).code(), Some(130));
     assert!(!tmp.path().join("study").exists());
     no_temporaries(tmp.path());
 }

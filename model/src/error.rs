@@ -102,16 +102,27 @@ impl ModelError {
     }
 }
 
+/// `file:line: item: what`, the one format of every located message (errors and warnings).
+fn located(
+    f: &mut fmt::Formatter<'_>,
+    file: &Path,
+    line: Option<u32>,
+    item: &str,
+    what: &dyn fmt::Display,
+) -> fmt::Result {
+    write!(f, "{}", file.display())?;
+    if let Some(line) = line {
+        write!(f, ":{line}")?;
+    }
+    if !item.is_empty() {
+        write!(f, ": {item}")?;
+    }
+    write!(f, ": {what}")
+}
+
 impl fmt::Display for ModelError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file.display())?;
-        if let Some(line) = self.line {
-            write!(f, ":{line}")?;
-        }
-        if !self.item.is_empty() {
-            write!(f, ": {}", self.item)?;
-        }
-        write!(f, ": {}", self.kind)
+        located(f, &self.file, self.line, &self.item, &self.kind)
     }
 }
 
@@ -141,14 +152,7 @@ pub struct ModelWarning {
 
 impl fmt::Display for ModelWarning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file.display())?;
-        if let Some(line) = self.line {
-            write!(f, ":{line}")?;
-        }
-        if !self.item.is_empty() {
-            write!(f, ": {}", self.item)?;
-        }
-        write!(f, ": {}", self.kind)
+        located(f, &self.file, self.line, &self.item, &self.kind)
     }
 }
 

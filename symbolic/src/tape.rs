@@ -208,10 +208,15 @@ fn runs(ops: Vec<Op>) -> (Vec<Op>, Runs) {
     let mut k = 0;
     while k < ops.len() {
         match ops[k] {
-            Op::Mul3 { dst, a, b } if matches!(ops.get(k + 1), Some(Op::Mul { dst: d, src }) if *d == dst && *src != dst) =>
+            head @ (Op::Mul3 { dst, .. } | Op::MulK { dst, .. }) if matches!(ops.get(k + 1), Some(Op::Mul { dst: d, src }) if *d == dst && *src != dst) =>
             {
+                // `d = a·b` or `d = k·a`, then `d *= f` …: one (scaled) product.
                 let start = t.factors.len() as u32;
-                t.factors.extend([a, b]);
+                match head {
+                    Op::Mul3 { a, b, .. } => t.factors.extend([a, b]),
+                    Op::MulK { a, .. } => t.factors.push(a),
+                    _ => {}
+                }
                 k += 1;
                 while let Some(&Op::Mul { dst: d, src }) = ops.get(k) {
                     if d != dst || src == dst {
@@ -220,29 +225,10 @@ fn runs(ops: Vec<Op>) -> (Vec<Op>, Runs) {
                     t.factors.push(src);
                     k += 1;
                 }
-                out.push(Op::Product {
-                    dst,
-                    start,
-                    len: t.factors.len() as u32 - start,
-                });
-            }
-            Op::MulK { dst, a, k: c } if matches!(ops.get(k + 1), Some(Op::Mul { dst: d, src }) if *d == dst && *src != dst) =>
-            {
-                let start = t.factors.len() as u32;
-                t.factors.push(a);
-                k += 1;
-                while let Some(&Op::Mul { dst: d, src }) = ops.get(k) {
-                    if d != dst || src == dst {
-                        break;
-                    }
-                    t.factors.push(src);
-                    k += 1;
-                }
-                out.push(Op::ScaledProduct {
-                    dst,
-                    start,
-                    len: t.factors.len() as u32 - start,
-                    k: c,
+                let len = t.factors.len() as u32 - start;
+                out.push(match head {
+                    Op::MulK { k: c, .. } => Op::ScaledProduct { dst, start, len, k: c },
+                    _ => Op::Product { dst, start, len },
                 });
             }
             Op::AddMulK { dst, a, .. } | Op::SubMulK { dst, a, .. }
