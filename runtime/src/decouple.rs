@@ -442,15 +442,11 @@ impl Siso {
         let steps = ((h * rho / 1.5).ceil() as usize).clamp(1, 100_000);
         let hs = h / steps as f64;
         for _ in 0..steps {
-            let x0 = self.x;
-            let k1 = self.deriv(&x0, u);
-            let x1: [f64; POLY_CAP] = std::array::from_fn(|i| x0[i] + 0.5 * hs * k1[i]);
-            let k2 = self.deriv(&x1, u);
-            let x2: [f64; POLY_CAP] = std::array::from_fn(|i| x0[i] + 0.5 * hs * k2[i]);
-            let k3 = self.deriv(&x2, u);
-            let x3: [f64; POLY_CAP] = std::array::from_fn(|i| x0[i] + hs * k3[i]);
-            let k4 = self.deriv(&x3, u);
-            self.x = std::array::from_fn(|i| x0[i] + hs / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+            let mut f = |z: &[f64; POLY_CAP]| Ok::<_, std::convert::Infallible>(self.deriv(z, u));
+            match crate::integrate::rk4_step(&mut f, &self.x, hs) {
+                Ok(x) => self.x = x,
+                Err(never) => match never {},
+            }
         }
     }
 

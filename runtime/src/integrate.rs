@@ -17,17 +17,34 @@ impl std::fmt::Display for IntegrationError {
 
 impl std::error::Error for IntegrationError {}
 
-/// One classical Runge–Kutta step of size h.
-pub fn rk4_step<const N: usize, E>(
-    f: &mut impl FnMut(&State<N>) -> Result<State<N>, E>,
-    x: &State<N>,
-    h: f64,
-) -> Result<State<N>, E> {
+/// What RK4 steps: a state of a vector space over f64 (the plant state, a realization's).
+pub trait Vector: Copy {
+    /// self + h·d.
+    fn axpy(&self, h: f64, d: &Self) -> Self;
+}
+
+impl<const N: usize> Vector for State<N> {
+    fn axpy(&self, h: f64, d: &Self) -> Self {
+        State::axpy(self, h, d)
+    }
+}
+
+impl<const M: usize> Vector for [f64; M] {
+    fn axpy(&self, h: f64, d: &Self) -> Self {
+        std::array::from_fn(|i| self[i] + h * d[i])
+    }
+}
+
+/// One classical Runge–Kutta step of size h: the one RK4 of flexjoint.
+pub fn rk4_step<S: Vector, E>(f: &mut impl FnMut(&S) -> Result<S, E>, x: &S, h: f64) -> Result<S, E> {
     let k1 = f(x)?;
     let k2 = f(&x.axpy(h / 2.0, &k1))?;
     let k3 = f(&x.axpy(h / 2.0, &k2))?;
     let k4 = f(&x.axpy(h, &k3))?;
-    Ok(x.combine(&[(h / 6.0, &k1), (h / 3.0, &k2), (h / 3.0, &k3), (h / 6.0, &k4)]))
+    Ok(x.axpy(h / 6.0, &k1)
+        .axpy(h / 3.0, &k2)
+        .axpy(h / 3.0, &k3)
+        .axpy(h / 6.0, &k4))
 }
 
 /// Tolerances of the adaptive integrator: per entry, error ≤ atol + rtol·|x|.

@@ -2,7 +2,7 @@
 //! frequency response and poles, and the closed-form 2×2 transfer matrix.
 
 use crate::dynamics::Drive;
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{Complex, DMatrix};
 
 pub type C64 = Complex<f64>;
 
@@ -421,16 +421,6 @@ impl StateSpace {
 
     pub fn poles(&self) -> Vec<C64> {
         self.a.complex_eigenvalues().iter().copied().collect()
-    }
-
-    /// Simulates ẋ = A x + B u(t) with RK4 (for time-domain checks).
-    pub fn step_rk4(&self, x: &DVector<f64>, u: &DVector<f64>, h: f64) -> DVector<f64> {
-        let f = |x: &DVector<f64>| &self.a * x + &self.b * u;
-        let k1 = f(x);
-        let k2 = f(&(x + &k1 * (h / 2.0)));
-        let k3 = f(&(x + &k2 * (h / 2.0)));
-        let k4 = f(&(x + &k3 * h));
-        x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
     }
 }
 

@@ -47,11 +47,6 @@ impl<const N: usize> State<N> {
         }
     }
 
-    /// self + Σ hᵢ·dᵢ.
-    pub fn combine(&self, terms: &[(f64, &State<N>)]) -> State<N> {
-        terms.iter().fold(*self, |acc, (h, d)| acc.axpy(*h, d))
-    }
-
     /// The first non-finite entry, as ("q[2]", value).
     pub fn first_non_finite(&self) -> Option<(String, f64)> {
         for (name, v) in ["q", "qd", "theta", "thetad"].iter().zip(self.parts()) {
