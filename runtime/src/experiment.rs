@@ -122,14 +122,10 @@ pub struct Sampled {
 impl Joined {
     /// Exact ZOH discretization: exp([A B; 0 0] h) = [Φ Γ; 0 I].
     pub fn sample(&self, period: f64) -> Sampled {
-        let n = self.a.nrows();
-        let mut aug = DMatrix::<f64>::zeros(n + 2, n + 2);
-        aug.view_mut((0, 0), (n, n)).copy_from(&self.a);
-        aug.view_mut((0, n), (n, 2)).copy_from(&self.b);
-        let e = (aug * period).exp();
+        let (phi, gamma) = crate::linear::zoh(&self.a, &self.b, period);
         Sampled {
-            phi: e.view((0, 0), (n, n)).clone_owned(),
-            gamma: e.view((0, n), (n, 2)).clone_owned(),
+            phi,
+            gamma,
             c: self.c.clone(),
             cv: self.cv.clone(),
             period,

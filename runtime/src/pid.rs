@@ -146,12 +146,8 @@ pub fn closed_loop_step(g: &Rational, c: &Rational, min_t_end: f64) -> Option<(V
     // so stiff loops cost no more than slow ones.
     let (a, b, c, d) = Siso::new(&Rational::new(ln, den)).matrices();
     let n = a.nrows();
-    let mut aug = DMatrix::<f64>::zeros(n + 1, n + 1);
-    aug.view_mut((0, 0), (n, n)).copy_from(&a);
-    aug.view_mut((0, n), (n, 1)).copy_from(&b);
-    let e = (aug * dt).exp();
-    let phi = e.view((0, 0), (n, n)).clone_owned();
-    let gamma = e.view((0, n), (n, 1)).clone_owned();
+    let (phi, gamma) = crate::linear::zoh(&a, &DMatrix::from_column_slice(n, 1, b.as_slice()), dt);
+    let gamma = gamma.column(0).clone_owned();
     let steps = 1500;
     let (mut t, mut y) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
     let mut x = DVector::<f64>::zeros(n);
@@ -481,17 +477,9 @@ pub fn margins(l: &Rational) -> Margins {
     let w: Vec<f64> = (0..n)
         .map(|k| 1e-3 * 10f64.powf(9.0 * k as f64 / (n - 1) as f64))
         .collect();
-    let mut mag = Vec::with_capacity(n);
-    let mut phase: Vec<f64> = Vec::with_capacity(n);
-    for &wk in &w {
-        let v = l.eval(C64::new(0.0, wk));
-        mag.push(20.0 * v.norm().log10());
-        let mut p = v.arg().to_degrees();
-        if let Some(prev) = phase.last() {
-            p += 360.0 * ((prev - p) / 360.0).round();
-        }
-        phase.push(p);
-    }
+    let values: Vec<C64> = w.iter().map(|&wk| l.eval(C64::new(0.0, wk))).collect();
+    let mag: Vec<f64> = values.iter().map(|v| 20.0 * v.norm().log10()).collect();
+    let phase = crate::linear::unwrap_degrees(values.iter().map(|v| v.arg().to_degrees()));
     let mut out = Margins {
         phase_deg: f64::INFINITY,
         gain_db: f64::INFINITY,

@@ -12,20 +12,7 @@ fn db(c: C64) -> f64 {
 
 /// Phase in degrees, unwrapped along the frequency grid.
 fn phase(v: &[C64]) -> Vec<f64> {
-    let mut out: Vec<f64> = Vec::with_capacity(v.len());
-    for c in v {
-        let mut p = c.arg().to_degrees();
-        if let Some(prev) = out.last() {
-            while p - prev > 180.0 {
-                p -= 360.0;
-            }
-            while p - prev < -180.0 {
-                p += 360.0;
-            }
-        }
-        out.push(p);
-    }
-    out
+    flexjoint_runtime::linear::unwrap_degrees(v.iter().map(|c| c.arg().to_degrees()))
 }
 
 /// Magnitudes more than `span` dB under the figure's peak (all panels) are drawn at that
