@@ -133,16 +133,19 @@ pub enum Command {
         /// The law.
         #[arg(long, value_enum)]
         law: LawChoice,
+        /// Joint positions q, comma-separated, model order [rad or m].
         #[arg(long, allow_hyphen_values = true)]
         q: String,
+        /// Joint velocities q̇ [rad/s or m/s] (default zero).
         #[arg(long, allow_hyphen_values = true)]
         qd: Option<String>,
-        /// Motor angles, link side (default θ = q).
+        /// Motor angles θ, link side [rad] (default θ = q).
         #[arg(long, allow_hyphen_values = true)]
         theta: Option<String>,
+        /// Motor velocities θ̇, link side [rad/s] (default zero).
         #[arg(long, allow_hyphen_values = true)]
         thetad: Option<String>,
-        /// The new input v (q⁽⁴⁾ or q⁽³⁾ to achieve).
+        /// The new input v: q⁽⁴⁾ [rad/s⁴] for the elastic and direct-damped laws, q⁽³⁾ [rad/s³] for the others.
         #[arg(long, allow_hyphen_values = true)]
         v: String,
         /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
@@ -173,8 +176,10 @@ pub enum Command {
     Analyze {
         #[command(flatten)]
         robot: RobotArg,
+        /// The configuration, all joints [rad or m] (the pair's others are locked there).
         #[arg(long, allow_hyphen_values = true)]
         q0: String,
+        /// Two joints, 1-based (default 1,2).
         #[arg(long)]
         pair: Option<String>,
         /// The output of G(s).
@@ -183,8 +188,10 @@ pub enum Command {
         /// The decoupler D; metrics are of G·D (Uᵀ G V for SVD).
         #[arg(long, value_enum, default_value_t = DecouplerChoice::None)]
         decoupler: DecouplerChoice,
+        /// Lowest frequency of the grid [rad/s].
         #[arg(long, default_value_t = 1e-2)]
         omega_min: f64,
+        /// Highest frequency of the grid [rad/s].
         #[arg(long, default_value_t = 1e4)]
         omega_max: f64,
         /// Points of the log-spaced frequency grid, 2 to 100 000.
@@ -268,13 +275,16 @@ pub enum Command {
         /// Outer-loop poles, r negative reals (default −30 each).
         #[arg(long, allow_hyphen_values = true)]
         poles: Option<String>,
+        /// PD position gains per joint [N m/rad, link side] (default 0.05 K).
         #[arg(long, allow_hyphen_values = true)]
         kp: Option<String>,
+        /// PD velocity gains per joint [N m s/rad, link side] (default critically damped with B).
         #[arg(long, allow_hyphen_values = true)]
         kd: Option<String>,
         /// The integrator.
         #[arg(long, value_enum, default_value_t = IntegratorChoice::Rk4)]
         integrator: IntegratorChoice,
+        /// The CSV log [t, q, q̇, θ, θ̇, τ per joint, SI units]; `-` is not special.
         #[arg(long)]
         out: PathBuf,
         /// Replace an existing --out file.
