@@ -1,0 +1,213 @@
+//! Closed-form rigid-body dynamics of a [`RobotModel`], as expressions in a [`Pool`].
+//!
+//! Two independent derivations share one pool:
+//! - the emitted one: M(q) by the composite-rigid-body recursion and n(q, q̇) by the
+//!   recursive Newton–Euler recursion, run on symbolic scalars (constant-folded, O(n));
+//!   Christoffel symbols, C and the time derivatives follow from them;
+//! - the thesis's formulas, kept to cross-check: M by (2.10) with body-frame Jacobians
+//!   (`JᵀJ` and `J_Aᵀ I J_A` do not depend on the frame) and n = C q̇ + g.
+//!
+//! One file per step: `kinematics.rs` (relative motions, world poses, U), `crba.rs` (M),
+//! `rnea.rs` (n, g), `christoffel.rs` (c_ijk, C), `thesis.rs` (the cross-check forms),
+//! `quantities.rs` (the table of what is emitted), `algebra.rs` (3-vector helpers).
+
+use crate::sym::{Id, Pool, Symbol};
+use flexjoint_model::RobotModel;
+
+mod algebra;
+mod christoffel;
+mod crba;
+mod kinematics;
+mod quantities;
+mod rnea;
+mod thesis;
+
+pub use algebra::{M3, V3};
+pub use quantities::{Layout, Quantity, QuantityKind};
+
+/// Every rigid quantity of SPEC-NOTES section 2, symbolically.
+#[derive(Debug, Clone)]
+pub struct RigidDynamics {
+    pub pool: Pool,
+    pub dof: usize,
+    /// World pose of each body frame: rotation and origin (forward kinematics).
+    pub body_rotation: Vec<M3>,
+    pub body_origin: Vec<V3>,
+    /// World position of each body's centre of mass.
+    pub com_position: Vec<V3>,
+    /// U(q) = −Σ mᵢ g₀ᵀ x_{c,i}.
+    pub potential_energy: Id,
+    /// M(q) by the composite-rigid-body recursion, full (both halves share ids).
+    pub mass_matrix: Vec<Vec<Id>>,
+    /// M(q) by (2.10): Σ mᵢ J_Lᵢᵀ J_Lᵢ + J_Aᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_Aᵢ (cross-check of `mass_matrix`).
+    pub mass_matrix_jacobian: Vec<Vec<Id>>,
+    /// g(q) = ∂U/∂q, by the Newton–Euler recursion at q̇ = q̈ = 0.
+    pub gravity_torque: Vec<Id>,
+    /// g(q) = −Σ mᵢ J_Lᵢᵀ g₀ (cross-check of `gravity_torque`).
+    pub gravity_torque_jacobian: Vec<Id>,
+    /// c_ijk (2.22), indexed `[i][j][k]`; c_ijk = c_ikj share ids.
+    pub christoffel: Vec<Vec<Vec<Id>>>,
+    /// C(q, q̇), C_ij = Σ_k c_ijk q̇_k.
+    pub coriolis_matrix: Vec<Vec<Id>>,
+    /// n(q, q̇) by the recursive Newton–Euler recursion with q̈ = 0.
+    pub nonlinear_effects: Vec<Id>,
+    /// n = C q̇ + g from the Christoffel symbols (cross-check of `nonlinear_effects`).
+    pub nonlinear_effects_christoffel: Vec<Id>,
+    pub mass_matrix_dot: Vec<Vec<Id>>,
+    pub mass_matrix_ddot: Vec<Vec<Id>>,
+    pub nonlinear_effects_dot: Vec<Id>,
+    pub nonlinear_effects_ddot: Vec<Id>,
+}
+
+/// Expansion limits tried when lowering for execution, the cheaper kept (see
+/// [`crate::sym::Pool::expand_limit`]): the generator and the run-time backend both use them.
+pub const EXPAND_LIMITS: [usize; 2] = [1, 8];
+
+/// Most joints the symbolic derivation accepts (the numeric backend has no such limit).
+pub const MAX_SYMBOLIC_JOINTS: usize = 24;
+
+/// Default [`DeriveOptions::max_terms`]: about 3 GB of expression store, far above what a
+/// 7-axis arm needs, far below what exhausts this 24 GB machine.
+pub const MAX_TERMS: usize = 40_000_000;
+
+/// Why a derivation was refused; checked before memory runs out, never after.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DeriveError {
+    #[error(
+        "robot '{robot}' has {joints} joints; the symbolic derivation supports at most {MAX_SYMBOLIC_JOINTS} (the numeric backend has no limit: eval --backend numeric)"
+    )]
+    TooManyJoints { robot: String, joints: usize },
+    #[error(
+        "robot '{robot}': the symbolic expressions exceed {limit} terms (a memory guard); the numeric backend has no limit (eval --backend numeric)"
+    )]
+    ExpressionBudget { robot: String, limit: usize },
+    #[error(
+        "robot '{robot}': a constant of the derived dynamics overflows f64 (±∞ or NaN); the description's magnitudes are too large"
+    )]
+    NonFinite { robot: String },
+}
+
+/// Options of the derivation.
+#[derive(Debug, Clone, Copy)]
+pub struct DeriveOptions {
+    /// Derive Ṁ, M̈, ṅ, n̈ too.
+    pub time_derivatives: bool,
+    /// Largest product of sums that is expanded (see [`Pool::expand_limit`]).
+    pub expand_limit: usize,
+    /// Expression-store budget (see [`Pool::budget`]).
+    pub max_terms: usize,
+}
+
+impl Default for DeriveOptions {
+    fn default() -> Self {
+        DeriveOptions {
+            time_derivatives: true,
+            expand_limit: 8,
+            max_terms: MAX_TERMS,
+        }
+    }
+}
+
+impl RigidDynamics {
+    pub fn derive(model: &RobotModel) -> Result<Self, DeriveError> {
+        Self::derive_with(model, DeriveOptions::default())
+    }
+
+    pub fn derive_with(model: &RobotModel, opts: DeriveOptions) -> Result<Self, DeriveError> {
+        let n = model.dof();
+        if n > MAX_SYMBOLIC_JOINTS {
+            return Err(DeriveError::TooManyJoints {
+                robot: model.name.clone(),
+                joints: n,
+            });
+        }
+        let mut p = Pool::new();
+        p.expand_limit = opts.expand_limit;
+        p.budget = opts.max_terms;
+        let zero = p.zero();
+
+        let kin = kinematics::forward(&mut p, model);
+        let (mass_matrix_jacobian, gravity_torque_jacobian) = thesis::jacobian_forms(&mut p, model, &kin);
+        let mass_matrix = crba::crba(&mut p, model, &kin.r_rel, &kin.t_rel);
+        let qd: Vec<Id> = (0..n).map(|k| p.q(k, 1)).collect();
+        let qdd_zero = vec![zero; n];
+        let nonlinear_effects = rnea::rnea(&mut p, model, &kin.r_rel, &kin.t_rel, &qd, &qdd_zero, &kin.g0);
+        let gravity_torque = rnea::rnea(&mut p, model, &kin.r_rel, &kin.t_rel, &qdd_zero, &qdd_zero, &kin.g0);
+
+        let (christoffel, coriolis_matrix) = christoffel::christoffel(&mut p, &mass_matrix, &qd);
+        let nonlinear_effects_christoffel =
+            thesis::christoffel_form(&mut p, &coriolis_matrix, &qd, &gravity_torque_jacobian);
+        let mut out = RigidDynamics {
+            pool: p,
+            dof: n,
+            body_rotation: kin.body_rotation,
+            body_origin: kin.body_origin,
+            com_position: kin.com_position,
+            potential_energy: kin.potential_energy,
+            mass_matrix,
+            mass_matrix_jacobian,
+            gravity_torque,
+            gravity_torque_jacobian,
+            christoffel,
+            coriolis_matrix,
+            nonlinear_effects,
+            nonlinear_effects_christoffel,
+            mass_matrix_dot: Vec::new(),
+            mass_matrix_ddot: Vec::new(),
+            nonlinear_effects_dot: Vec::new(),
+            nonlinear_effects_ddot: Vec::new(),
+        };
+        if opts.time_derivatives {
+            out.mass_matrix_dot = out.symmetric_time_derivative(&out.mass_matrix.clone());
+            out.mass_matrix_ddot = out.symmetric_time_derivative(&out.mass_matrix_dot.clone());
+            out.nonlinear_effects_dot = out
+                .nonlinear_effects
+                .clone()
+                .iter()
+                .map(|&e| out.pool.time_derivative(e))
+                .collect();
+            out.nonlinear_effects_ddot = out
+                .nonlinear_effects_dot
+                .clone()
+                .iter()
+                .map(|&e| out.pool.time_derivative(e))
+                .collect();
+        }
+        if out.pool.exceeded() {
+            return Err(DeriveError::ExpressionBudget {
+                robot: model.name.clone(),
+                limit: opts.max_terms,
+            });
+        }
+        if out.pool.non_finite() {
+            return Err(DeriveError::NonFinite {
+                robot: model.name.clone(),
+            });
+        }
+        Ok(out)
+    }
+
+    fn symmetric_time_derivative(&mut self, m: &[Vec<Id>]) -> Vec<Vec<Id>> {
+        let n = self.dof;
+        let mut d = vec![vec![self.pool.zero(); n]; n];
+        for r in 0..n {
+            for s in r..n {
+                d[r][s] = self.pool.time_derivative(m[r][s]);
+                d[s][r] = d[r][s];
+            }
+        }
+        d
+    }
+}
+
+/// Values of the joint variables for the interpreter: `q`, `q̇`, `q̈`, `q⁽³⁾` (missing orders are zero).
+pub fn joint_env<'a>(orders: &'a [&'a [f64]]) -> impl Fn(Symbol) -> f64 + 'a {
+    move |s| match s {
+        Symbol::Joint { joint, order } => orders
+            .get(order as usize)
+            .and_then(|v| v.get(joint as usize))
+            .copied()
+            .unwrap_or(0.0),
+        Symbol::Param(_) => f64::NAN,
+    }
+}

@@ -1,0 +1,150 @@
+//! The list of derived quantities, one table for the generator and the run-time backend.
+
+use super::RigidDynamics;
+use crate::sym::Id;
+
+/// How a quantity's outputs are laid out (row-major; Christoffel symbols `[i][j][k]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    Scalar,
+    Vector,
+    Matrix,
+    Tensor3,
+}
+
+/// The rigid-dynamics quantities, as the generator emits them and the run-time backend runs
+/// them: one list for both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum QuantityKind {
+    MassMatrix,
+    Christoffel,
+    CoriolisMatrix,
+    GravityTorque,
+    PotentialEnergy,
+    NonlinearEffects,
+    MassMatrixDot,
+    MassMatrixDdot,
+    NonlinearEffectsDot,
+    NonlinearEffectsDdot,
+}
+
+impl QuantityKind {
+    pub const ALL: [QuantityKind; 10] = [
+        QuantityKind::MassMatrix,
+        QuantityKind::Christoffel,
+        QuantityKind::CoriolisMatrix,
+        QuantityKind::GravityTorque,
+        QuantityKind::PotentialEnergy,
+        QuantityKind::NonlinearEffects,
+        QuantityKind::MassMatrixDot,
+        QuantityKind::MassMatrixDdot,
+        QuantityKind::NonlinearEffectsDot,
+        QuantityKind::NonlinearEffectsDdot,
+    ];
+
+    /// The function name.
+    pub fn name(self) -> &'static str {
+        match self {
+            QuantityKind::MassMatrix => "mass_matrix",
+            QuantityKind::Christoffel => "christoffel",
+            QuantityKind::CoriolisMatrix => "coriolis_matrix",
+            QuantityKind::GravityTorque => "gravity_torque",
+            QuantityKind::PotentialEnergy => "potential_energy",
+            QuantityKind::NonlinearEffects => "nonlinear_effects",
+            QuantityKind::MassMatrixDot => "mass_matrix_dot",
+            QuantityKind::MassMatrixDdot => "mass_matrix_ddot",
+            QuantityKind::NonlinearEffectsDot => "nonlinear_effects_dot",
+            QuantityKind::NonlinearEffectsDdot => "nonlinear_effects_ddot",
+        }
+    }
+
+    /// The doc comment, with the thesis's equation.
+    pub fn doc(self) -> &'static str {
+        match self {
+            QuantityKind::MassMatrix => {
+                "M(q), the joint-space inertia of (2.10) (Σ mᵢ J_Lᵢᵀ J_Lᵢ + J_Aᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_Aᵢ), by the composite-rigid-body recursion; symmetric."
+            }
+            QuantityKind::Christoffel => {
+                "Christoffel symbols of the first kind (2.22), `[i][j][k]` = c_ijk = ½(∂m_ij/∂q_k + ∂m_ik/∂q_j − ∂m_jk/∂q_i); c_ijk = c_ikj."
+            }
+            QuantityKind::CoriolisMatrix => "C(q, q̇) (2.22): C_ij = Σ_k c_ijk q̇_k, so that Ṁ − 2C is skew-symmetric.",
+            QuantityKind::GravityTorque => "g(q) = ∂U/∂q (2.23), by the Newton–Euler recursion at rest.",
+            QuantityKind::PotentialEnergy => "U(q) = −Σ mᵢ g₀ᵀ x_cᵢ.",
+            QuantityKind::NonlinearEffects => "n(q, q̇) = C(q, q̇) q̇ + g(q), by the Newton–Euler recursion with q̈ = 0.",
+            QuantityKind::MassMatrixDot => "Ṁ(q, q̇) = dM/dt.",
+            QuantityKind::MassMatrixDdot => "M̈(q, q̇, q̈) = d²M/dt².",
+            QuantityKind::NonlinearEffectsDot => "ṅ(q, q̇, q̈) = dn/dt.",
+            QuantityKind::NonlinearEffectsDdot => "n̈(q, q̇, q̈, q⁽³⁾) = d²n/dt².",
+        }
+    }
+
+    /// How many joint-variable arguments (q, q̇, q̈, q⁽³⁾) it takes.
+    pub fn orders(self) -> u8 {
+        match self {
+            QuantityKind::MassMatrix
+            | QuantityKind::Christoffel
+            | QuantityKind::GravityTorque
+            | QuantityKind::PotentialEnergy => 1,
+            QuantityKind::CoriolisMatrix | QuantityKind::NonlinearEffects | QuantityKind::MassMatrixDot => 2,
+            QuantityKind::MassMatrixDdot | QuantityKind::NonlinearEffectsDot => 3,
+            QuantityKind::NonlinearEffectsDdot => 4,
+        }
+    }
+
+    pub fn layout(self) -> Layout {
+        match self {
+            QuantityKind::PotentialEnergy => Layout::Scalar,
+            QuantityKind::GravityTorque | QuantityKind::NonlinearEffects => Layout::Vector,
+            QuantityKind::NonlinearEffectsDot | QuantityKind::NonlinearEffectsDdot => Layout::Vector,
+            QuantityKind::Christoffel => Layout::Tensor3,
+            _ => Layout::Matrix,
+        }
+    }
+
+    /// Whether it needs the time derivatives ([`DeriveOptions::time_derivatives`]).
+    pub fn is_time_derivative(self) -> bool {
+        matches!(
+            self,
+            QuantityKind::MassMatrixDot
+                | QuantityKind::MassMatrixDdot
+                | QuantityKind::NonlinearEffectsDot
+                | QuantityKind::NonlinearEffectsDdot
+        )
+    }
+}
+
+/// A quantity and the expressions of its outputs, in [`Layout`] order.
+#[derive(Debug, Clone)]
+pub struct Quantity {
+    pub kind: QuantityKind,
+    pub roots: Vec<Id>,
+}
+
+fn flat(m: &[Vec<Id>]) -> Vec<Id> {
+    m.iter().flatten().copied().collect()
+}
+
+impl RigidDynamics {
+    /// Every quantity derived (the time derivatives only when they were).
+    pub fn quantities(&self) -> Vec<Quantity> {
+        QuantityKind::ALL
+            .iter()
+            .filter(|k| !k.is_time_derivative() || !self.mass_matrix_dot.is_empty())
+            .map(|&kind| Quantity {
+                kind,
+                roots: match kind {
+                    QuantityKind::MassMatrix => flat(&self.mass_matrix),
+                    QuantityKind::Christoffel => self.christoffel.iter().flat_map(|p| flat(p)).collect(),
+                    QuantityKind::CoriolisMatrix => flat(&self.coriolis_matrix),
+                    QuantityKind::GravityTorque => self.gravity_torque.clone(),
+                    QuantityKind::PotentialEnergy => vec![self.potential_energy],
+                    QuantityKind::NonlinearEffects => self.nonlinear_effects.clone(),
+                    QuantityKind::MassMatrixDot => flat(&self.mass_matrix_dot),
+                    QuantityKind::MassMatrixDdot => flat(&self.mass_matrix_ddot),
+                    QuantityKind::NonlinearEffectsDot => self.nonlinear_effects_dot.clone(),
+                    QuantityKind::NonlinearEffectsDdot => self.nonlinear_effects_ddot.clone(),
+                },
+            })
+            .collect()
+    }
+}
