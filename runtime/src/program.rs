@@ -5,7 +5,7 @@
 
 use flexjoint_generated::{Drive, ElasticDynamics, RigidDynamics, TRANSFER_CAPACITY, TransferCoefficients, solve_ldlt};
 use flexjoint_model::RobotModel;
-use flexjoint_symbolic::dynamics::{DeriveError, QuantityKind, RigidDynamics as Derivation};
+use flexjoint_symbolic::dynamics::{DeriveError, QuantityKind};
 use flexjoint_symbolic::lower::Program;
 use flexjoint_symbolic::tape::Tape;
 use flexjoint_symbolic::transfer::PairTransfer;
@@ -43,8 +43,7 @@ pub struct Interpreted<const N: usize> {
 }
 
 impl<const N: usize> Interpreted<N> {
-    /// Derives and lowers every quantity of `model` (the cheaper of the generator's two
-    /// expansion settings, as the generator chooses).
+    /// Derives and lowers every quantity of `model` exactly as the generator does.
     pub fn new(model: &RobotModel) -> Result<Self, BackendError> {
         if model.dof() != N {
             return Err(BackendError::JointCount {
@@ -53,28 +52,7 @@ impl<const N: usize> Interpreted<N> {
                 expected: N,
             });
         }
-        let mut best: Option<(usize, Vec<(QuantityKind, Program)>)> = None;
-        for expand_limit in flexjoint_symbolic::dynamics::EXPAND_LIMITS {
-            let d = Derivation::derive_with(
-                model,
-                flexjoint_symbolic::dynamics::DeriveOptions {
-                    expand_limit,
-                    ..Default::default()
-                },
-            )?;
-            let progs: Vec<(QuantityKind, Program)> = d
-                .quantities()
-                .into_iter()
-                .map(|q| (q.kind, Program::lower(&d.pool, &q.roots)))
-                .collect();
-            let flops = progs.iter().map(|(_, p)| p.flops()).sum();
-            if best.as_ref().is_none_or(|(f, _)| flops < *f) {
-                best = Some((flops, progs));
-            }
-        }
-        let tapes: Vec<(QuantityKind, Tape)> = best
-            .map(|(_, p)| p)
-            .unwrap_or_default()
+        let tapes: Vec<(QuantityKind, Tape)> = flexjoint_symbolic::dynamics::lowered_quantities(model)?
             .into_iter()
             .map(|(k, p)| (k, Tape::new(&p, N, k.orders() as usize, 0)))
             .collect();

@@ -211,3 +211,29 @@ pub fn joint_env<'a>(orders: &'a [&'a [f64]]) -> impl Fn(Symbol) -> f64 + 'a {
         Symbol::Param(_) => f64::NAN,
     }
 }
+
+/// Every quantity of `model`, derived and lowered under each of [`EXPAND_LIMITS`], the
+/// setting with fewer operations in all kept: what the generator emits and the run-time
+/// backend runs. (min_by_key keeps the first of equals, so the choice is deterministic.)
+pub fn lowered_quantities(model: &RobotModel) -> Result<Vec<(QuantityKind, crate::lower::Program)>, DeriveError> {
+    let mut best: Option<(usize, Vec<(QuantityKind, crate::lower::Program)>)> = None;
+    for expand_limit in EXPAND_LIMITS {
+        let d = RigidDynamics::derive_with(
+            model,
+            DeriveOptions {
+                expand_limit,
+                ..DeriveOptions::default()
+            },
+        )?;
+        let progs: Vec<(QuantityKind, crate::lower::Program)> = d
+            .quantities()
+            .into_iter()
+            .map(|q| (q.kind, crate::lower::Program::lower(&d.pool, &q.roots)))
+            .collect();
+        let flops = progs.iter().map(|(_, p)| p.flops()).sum();
+        if best.as_ref().is_none_or(|(f, _)| flops < *f) {
+            best = Some((flops, progs));
+        }
+    }
+    Ok(best.map(|(_, p)| p).unwrap_or_default())
+}

@@ -1,0 +1,67 @@
+//! The table constants and the `ElasticDynamics` impl of a robot with a transmission table.
+
+use crate::emit;
+use crate::model::RobotModel;
+use proc_macro2::TokenStream;
+use quote::quote;
+
+/// Table constants and the `ElasticDynamics` impl, for a robot with a transmission table.
+pub(super) fn elastic_impl(model: &RobotModel, support: &TokenStream) -> TokenStream {
+    let Some(ts) = &model.transmissions else {
+        return TokenStream::new();
+    };
+    let n = emit::int(model.dof());
+    let arr = |f: &dyn Fn(&crate::Transmission) -> f64| {
+        let v = ts.iter().map(|t| emit::float(f(t)));
+        quote!([#(#v),*])
+    };
+    let gear = arr(&|t| t.gear_ratio);
+    let b = arr(&|t| t.reflected_rotor_inertia());
+    let k = arr(&|t| t.stiffness);
+    let dml = arr(&|t| t.transmission_damping);
+    let dl = arr(&|t| t.link_damping);
+    let dm = arr(&|t| t.reflected_motor_damping());
+    let kt = arr(&|t| t.torque_constant);
+    let fmax = arr(&|t| t.friction_max);
+    let wf = arr(&|t| t.friction_speed);
+    quote! {
+        /// Gear ratios k_r.
+        pub const GEAR_RATIO: [f64; #n] = #gear;
+        /// B = diag(I_m k_r²) (2.29), link side.
+        pub const ROTOR_INERTIA: [f64; #n] = #b;
+        /// K, link side.
+        pub const STIFFNESS: [f64; #n] = #k;
+        /// D_ml, on θ̇ − q̇.
+        pub const TRANSMISSION_DAMPING: [f64; #n] = #dml;
+        /// D_l, on q̇.
+        pub const LINK_DAMPING: [f64; #n] = #dl;
+        /// D_m = d_m k_r², link side.
+        pub const MOTOR_DAMPING: [f64; #n] = #dm;
+        /// K_t [N m/A].
+        pub const TORQUE_CONSTANT: [f64; #n] = #kt;
+        /// f_max [N m] at the motor shaft (5.2).
+        pub const FRICTION_MAX: [f64; #n] = #fmax;
+        /// ω_f [rad/s] at the motor shaft (5.2).
+        pub const FRICTION_SPEED: [f64; #n] = #wf;
+        /// The table as the laws read it.
+        pub const DRIVE: #support::Drive<#n> = #support::Drive {
+            gear_ratio: GEAR_RATIO,
+            rotor_inertia: ROTOR_INERTIA,
+            stiffness: STIFFNESS,
+            transmission_damping: TRANSMISSION_DAMPING,
+            link_damping: LINK_DAMPING,
+            motor_damping: MOTOR_DAMPING,
+            torque_constant: TORQUE_CONSTANT,
+            friction_max: FRICTION_MAX,
+            friction_speed: FRICTION_SPEED,
+        };
+        impl #support::ElasticDynamics<#n> for Robot {
+            #[inline]
+            fn drive(&self) -> &#support::Drive<#n> { &DRIVE }
+            #[inline]
+            fn transfer_pair(&self, q: &[f64; #n], i: usize, j: usize, theta: bool) -> Option<#support::TransferCoefficients> {
+                transfer_pair(q, i, j, theta)
+            }
+        }
+    }
+}
