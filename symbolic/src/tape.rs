@@ -52,6 +52,10 @@ enum Op {
     /// dst += kᵢ · r[aᵢ] for each term of `terms[start..start + len]`, in order
     /// (a subtraction `dst −= k·a` is the term (−k, a): the same rounding).
     Axpy { dst: u32, start: u32, len: u32 },
+    /// dst += kᵢ · r[f_{i,0}] · r[f_{i,1}] · … for each term of `products[start..start + len]`,
+    /// a term being (k, first factor, factor count) into `factors` (left to right, as
+    /// `dst + k * a * b` is emitted; a unit or negated k is exact).
+    SumOfProducts { dst: u32, start: u32, len: u32 },
 }
 
 impl Op {
@@ -76,7 +80,8 @@ impl Op {
             | Op::SubMulK { dst, .. }
             | Op::Product { dst, .. }
             | Op::ScaledProduct { dst, .. }
-            | Op::Axpy { dst, .. } => dst,
+            | Op::Axpy { dst, .. }
+            | Op::SumOfProducts { dst, .. } => dst,
         }
     }
 
@@ -93,7 +98,7 @@ impl Op {
             Op::AddMulK { dst, a, .. } | Op::SubMulK { dst, a, .. } => [dst, a, X],
             // Runs read their tables too: see `Runs::reads`.
             Op::Product { .. } | Op::ScaledProduct { .. } => [X; 3],
-            Op::Axpy { dst, .. } => [dst, X, X],
+            Op::Axpy { dst, .. } | Op::SumOfProducts { dst, .. } => [dst, X, X],
         }
     }
 }
@@ -103,6 +108,7 @@ impl Op {
 struct Runs {
     factors: Vec<u32>,
     terms: Vec<(f64, u32)>,
+    products: Vec<(f64, u32, u32)>,
 }
 
 impl Runs {
@@ -121,6 +127,13 @@ impl Runs {
             Op::Axpy { start, len, .. } => self.terms[start as usize..(start + len) as usize]
                 .iter()
                 .for_each(|&(_, r)| f(r)),
+            Op::SumOfProducts { start, len, .. } => {
+                for &(_, first, count) in &self.products[start as usize..(start + len) as usize] {
+                    self.factors[first as usize..(first + count) as usize]
+                        .iter()
+                        .for_each(|&r| f(r));
+                }
+            }
             _ => {}
         }
     }
@@ -144,6 +157,82 @@ fn read_after_next(ops: &[Op], runs: &Runs, registers: usize, outputs: &[Out]) -
         runs.reads(&ops[p], |r| live[r as usize] = true);
     }
     after
+}
+
+/// Folds `s = k·a·b…; d ± s` (a product whose only reader is the accumulation) and the
+/// terms of an adjacent [`Op::Axpy`] into one [`Op::SumOfProducts`] on `d`.
+fn sums_of_products(ops: Vec<Op>, runs: &mut Runs, registers: usize, outputs: &[Out]) -> Vec<Op> {
+    let after = read_after_next(&ops, runs, registers, outputs);
+    // A product as a term: (k, first factor, count), or None.
+    let term = |op: &Op, runs: &mut Runs| -> Option<(u32, (f64, u32, u32))> {
+        match *op {
+            Op::Product { dst, start, len } => Some((dst, (1.0, start, len))),
+            Op::ScaledProduct { dst, start, len, k } => Some((dst, (k, start, len))),
+            Op::Mul3 { dst, a, b } => {
+                let first = runs.factors.len() as u32;
+                runs.factors.extend([a, b]);
+                Some((dst, (1.0, first, 2)))
+            }
+            _ => None,
+        }
+    };
+    let mut out: Vec<Op> = Vec::with_capacity(ops.len());
+    let mut k = 0;
+    while k < ops.len() {
+        // `s = product; d ± s` with s dead after the accumulation.
+        let pair = match (ops[k], ops.get(k + 1)) {
+            (x, Some(&Op::Add { dst, src })) | (x, Some(&Op::Sub { dst, src }))
+                if src == x.dst() && dst != src && !after[k] =>
+            {
+                let negate = matches!(ops[k + 1], Op::Sub { .. });
+                term(&x, runs)
+                    // The loop keeps the running sum in a local: a factor reading it stays out.
+                    .filter(|(_, (_, first, count))| {
+                        !runs.factors[*first as usize..(*first + *count) as usize].contains(&dst)
+                    })
+                    .map(|(_, (c, first, count))| (dst, (if negate { -c } else { c }, first, count)))
+            }
+            _ => None,
+        };
+        let Some((dst, t)) = pair else {
+            out.push(ops[k]);
+            k += 1;
+            continue;
+        };
+        // Join an Axpy or SumOfProducts just emitted into the same register.
+        let start = match out.last().copied() {
+            Some(Op::SumOfProducts { dst: d, start, len })
+                if d == dst && (start + len) as usize == runs.products.len() =>
+            {
+                out.pop();
+                start
+            }
+            Some(Op::Axpy {
+                dst: d,
+                start: ts,
+                len: tl,
+            }) if d == dst => {
+                out.pop();
+                let start = runs.products.len() as u32;
+                for i in ts..ts + tl {
+                    let (c, a) = runs.terms[i as usize];
+                    let first = runs.factors.len() as u32;
+                    runs.factors.push(a);
+                    runs.products.push((c, first, 1));
+                }
+                start
+            }
+            _ => runs.products.len() as u32,
+        };
+        runs.products.push(t);
+        out.push(Op::SumOfProducts {
+            dst,
+            start,
+            len: runs.products.len() as u32 - start,
+        });
+        k += 2;
+    }
+    out
 }
 
 /// Writes a result straight where it is copied or negated: `s = X; d = s` → `d = X` and
@@ -514,8 +603,9 @@ impl Tape {
             })
             .collect();
         let registers = b.high + 1;
-        let (ops, runs) = runs(fuse(b.ops, registers, &outputs));
+        let (ops, mut runs) = runs(fuse(b.ops, registers, &outputs));
         let ops = rename(ops, &runs, registers, &outputs);
+        let ops = sums_of_products(ops, &mut runs, registers, &outputs);
         Tape {
             ops,
             runs,
@@ -597,6 +687,18 @@ impl Tape {
                     let mut acc = k * head[f[0] as usize];
                     for &r in &f[1..] {
                         acc *= head[r as usize];
+                    }
+                    head[dst as usize] = acc;
+                }
+                Op::SumOfProducts { dst, start, len } => {
+                    let mut acc = head[dst as usize];
+                    for &(k, first, count) in &self.runs.products[start as usize..(start + len) as usize] {
+                        let f = &self.runs.factors[first as usize..(first + count) as usize];
+                        let mut t = k * head[f[0] as usize];
+                        for &r in &f[1..] {
+                            t *= head[r as usize];
+                        }
+                        acc += t;
                     }
                     head[dst as usize] = acc;
                 }
