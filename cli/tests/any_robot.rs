@@ -38,36 +38,25 @@ fn a_users_copy_of_a_built_in_gives_its_results_on_the_run_time_backend() {
     let state = [
         "--q", "0.4,-1.1", "--qd", "0.7,-0.2", "--qdd", "1.5,0.3", "--q3", "-2,4",
     ];
-    let cmds: Vec<Vec<&str>> = vec![
+    let mut cmds: Vec<Vec<&str>> = vec![
         [&["eval"][..], &state].concat(),
-        vec![
-            "fl",
-            "--law",
-            "ejm",
-            "--q",
-            "0.4,-1.1",
-            "--qd",
-            "0.7,-0.2",
-            "--theta",
-            "0.41,-1.09",
-            "--v",
-            "3,-1",
-        ],
-        vec![
-            "fl",
-            "--law",
-            "elastic",
-            "--q",
-            "0.4,-1.1",
-            "--qd",
-            "0.7,-0.2",
-            "--theta",
-            "0.41,-1.09",
-            "--v",
-            "3,-1",
-        ],
         vec!["tf", "--q0", "0.4,-1.1", "--output", "theta", "--omega", "0.1,1,10,100"],
     ];
+    for law in ["ejm", "elastic"] {
+        cmds.push(vec![
+            "fl",
+            "--law",
+            law,
+            "--q",
+            "0.4,-1.1",
+            "--qd",
+            "0.7,-0.2",
+            "--theta",
+            "0.41,-1.09",
+            "--v",
+            "3,-1",
+        ]);
+    }
     for cmd in cmds {
         let with = |robot: &str| -> Vec<String> {
             let mut v: Vec<String> = vec![cmd[0].into(), "--robot".into(), robot.into()];

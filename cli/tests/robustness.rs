@@ -115,6 +115,7 @@ fn magnitudes(v: &Value) -> Vec<f64> {
 fn extreme_frequencies_give_the_finite_values_of_the_power_law() {
     // Far below and above every pole and zero, |G| follows a power law in ω, so the middle
     // of three log-spaced points is the geometric mean of the outer two.
+    let mut checked = 0;
     for output in ["q", "qd", "theta", "thetad"] {
         for omegas in ["1e-100,1e-150,1e-200", "1e10,1e20,1e30"] {
             let v = tf(output, omegas);
@@ -124,8 +125,11 @@ fn extreme_frequencies_give_the_finite_values_of_the_power_law() {
             }
             let mean = (m[0].ln() + m[2].ln()) / 2.0;
             assert!((m[1].ln() - mean).abs() < 1e-9, "{output} {omegas}: {m:?}");
+            checked += 1;
         }
     }
+    // Values below f64's range are skipped above; most cases must have been checked.
+    assert!(checked >= 6, "only {checked} of 8 cases checked");
     // G_q ~ 1/s at low frequency: 1e200-ish at 1e-200 rad/s, finite, where the naive
     // quotient of the polynomials underflows to 0/0; s·G tends to a constant.
     let g = magnitudes(&tf("q", "1e-200"))[0];
