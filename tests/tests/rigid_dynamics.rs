@@ -28,7 +28,8 @@ fn random_state<const N: usize>(rng: &mut Rng) -> ([f64; N], [f64; N], [f64; N],
 /// formulas (2.10) and n = C q̇ + g agree with the recursions.
 fn three_way<R: RigidDynamics<N> + Default, const N: usize>(name: &str, seed: u64) {
     let m = model(name);
-    let sym = Symbolic::derive(&m).unwrap();
+    let mut sym = Symbolic::derive(&m).unwrap();
+    let thesis = sym.thesis_forms(&m);
     let mut rd = RneaData::new(&m);
     let mut cd = CrbaData::new(&m);
     let mut rng = Rng::new(seed);
@@ -44,11 +45,11 @@ fn three_way<R: RigidDynamics<N> + Default, const N: usize>(name: &str, seed: u6
         let p = &sym.pool;
         let ids = |v: &Vec<Vec<flexjoint_codegen::sym::Id>>| v.iter().flatten().copied().collect::<Vec<_>>();
         let sym_m = p.eval(&ids(&sym.mass_matrix), &env);
-        let sym_m_jac = p.eval(&ids(&sym.mass_matrix_jacobian), &env);
+        let sym_m_jac = p.eval(&ids(&thesis.mass_matrix), &env);
         let sym_g = p.eval(&sym.gravity_torque, &env);
-        let sym_g_jac = p.eval(&sym.gravity_torque_jacobian, &env);
+        let sym_g_jac = p.eval(&thesis.gravity_torque, &env);
         let sym_n = p.eval(&sym.nonlinear_effects, &env);
-        let sym_n_chr = p.eval(&sym.nonlinear_effects_christoffel, &env);
+        let sym_n_chr = p.eval(&thesis.nonlinear_effects, &env);
 
         let num_m: Vec<f64> = crba(&m, &mut cd, &q).transpose().iter().copied().collect();
         let num_g = rnea(&m, &mut rd, &q, &[0.0; N], &[0.0; N]).to_vec();
@@ -359,16 +360,13 @@ fn generated_code_equals_the_interpreter_entrywise() {
 fn independent_derivations_agree_on_time_derivatives_entrywise() {
     let m = model("ur5");
     let mut sym = Symbolic::derive(&m).unwrap();
+    let thesis = sym.thesis_forms(&m);
     let n = sym.dof;
     let p = &mut sym.pool;
-    let mj: Vec<_> = sym.mass_matrix_jacobian.iter().flatten().copied().collect();
+    let mj: Vec<_> = thesis.mass_matrix.iter().flatten().copied().collect();
     let mj_d: Vec<_> = mj.iter().map(|&e| p.time_derivative(e)).collect();
     let mj_dd: Vec<_> = mj_d.iter().map(|&e| p.time_derivative(e)).collect();
-    let nc_d: Vec<_> = sym
-        .nonlinear_effects_christoffel
-        .iter()
-        .map(|&e| p.time_derivative(e))
-        .collect();
+    let nc_d: Vec<_> = thesis.nonlinear_effects.iter().map(|&e| p.time_derivative(e)).collect();
     let nc_dd: Vec<_> = nc_d.iter().map(|&e| p.time_derivative(e)).collect();
     let md: Vec<_> = sym.mass_matrix_dot.iter().flatten().copied().collect();
     let mdd: Vec<_> = sym.mass_matrix_ddot.iter().flatten().copied().collect();

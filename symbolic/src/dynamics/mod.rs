@@ -1,10 +1,10 @@
 //! Closed-form rigid-body dynamics of a [`RobotModel`], as expressions in a [`Pool`].
 //!
-//! Two independent derivations share one pool:
+//! Two independent derivations, in one pool:
 //! - the emitted one: M(q) by the composite-rigid-body recursion and n(q, q̇) by the
 //!   recursive Newton–Euler recursion, run on symbolic scalars (constant-folded, O(n));
 //!   Christoffel symbols, C and the time derivatives follow from them;
-//! - the thesis's formulas, kept to cross-check: M by (2.10) with body-frame Jacobians
+//! - the thesis's formulas ([`RigidDynamics::thesis_forms`], called by tests only): M by (2.10) with body-frame Jacobians
 //!   (`JᵀJ` and `J_Aᵀ I J_A` do not depend on the frame) and n = C q̇ + g.
 //!
 //! One file per step: `kinematics.rs` (relative motions, world poses, U), `crba.rs` (M),
@@ -39,24 +39,29 @@ pub struct RigidDynamics {
     pub potential_energy: Id,
     /// M(q) by the composite-rigid-body recursion, full (both halves share ids).
     pub mass_matrix: Vec<Vec<Id>>,
-    /// M(q) by (2.10): Σ mᵢ J_Lᵢᵀ J_Lᵢ + J_Aᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_Aᵢ (cross-check of `mass_matrix`).
-    pub mass_matrix_jacobian: Vec<Vec<Id>>,
     /// g(q) = ∂U/∂q, by the Newton–Euler recursion at q̇ = q̈ = 0.
     pub gravity_torque: Vec<Id>,
-    /// g(q) = −Σ mᵢ J_Lᵢᵀ g₀ (cross-check of `gravity_torque`).
-    pub gravity_torque_jacobian: Vec<Id>,
     /// c_ijk (2.22), indexed `[i][j][k]`; c_ijk = c_ikj share ids.
     pub christoffel: Vec<Vec<Vec<Id>>>,
     /// C(q, q̇), C_ij = Σ_k c_ijk q̇_k.
     pub coriolis_matrix: Vec<Vec<Id>>,
     /// n(q, q̇) by the recursive Newton–Euler recursion with q̈ = 0.
     pub nonlinear_effects: Vec<Id>,
-    /// n = C q̇ + g from the Christoffel symbols (cross-check of `nonlinear_effects`).
-    pub nonlinear_effects_christoffel: Vec<Id>,
     pub mass_matrix_dot: Vec<Vec<Id>>,
     pub mass_matrix_ddot: Vec<Vec<Id>>,
     pub nonlinear_effects_dot: Vec<Id>,
     pub nonlinear_effects_ddot: Vec<Id>,
+}
+
+/// The thesis's formulas, derived by [`RigidDynamics::thesis_forms`] to cross-check the recursions.
+#[derive(Debug, Clone)]
+pub struct ThesisForms {
+    /// M(q) by (2.10): Σ mᵢ J_Lᵢᵀ J_Lᵢ + J_Aᵢᵀ Rᵢ Iᵢ Rᵢᵀ J_Aᵢ.
+    pub mass_matrix: Vec<Vec<Id>>,
+    /// g(q) = −Σ mᵢ J_Lᵢᵀ g₀.
+    pub gravity_torque: Vec<Id>,
+    /// n = C q̇ + g from the Christoffel symbols.
+    pub nonlinear_effects: Vec<Id>,
 }
 
 /// Expansion limits tried when lowering for execution, the cheaper kept (see
@@ -127,7 +132,6 @@ impl RigidDynamics {
         let zero = p.zero();
 
         let kin = kinematics::forward(&mut p, model);
-        let (mass_matrix_jacobian, gravity_torque_jacobian) = thesis::jacobian_forms(&mut p, model, &kin);
         let mass_matrix = crba::crba(&mut p, model, &kin.r_rel, &kin.t_rel);
         let qd: Vec<Id> = (0..n).map(|k| p.q(k, 1)).collect();
         let qdd_zero = vec![zero; n];
@@ -135,8 +139,6 @@ impl RigidDynamics {
         let gravity_torque = rnea::rnea(&mut p, model, &kin.r_rel, &kin.t_rel, &qdd_zero, &qdd_zero, &kin.g0);
 
         let (christoffel, coriolis_matrix) = christoffel::christoffel(&mut p, &mass_matrix, &qd);
-        let nonlinear_effects_christoffel =
-            thesis::christoffel_form(&mut p, &coriolis_matrix, &qd, &gravity_torque_jacobian);
         let mut out = RigidDynamics {
             pool: p,
             dof: n,
@@ -145,13 +147,10 @@ impl RigidDynamics {
             com_position: kin.com_position,
             potential_energy: kin.potential_energy,
             mass_matrix,
-            mass_matrix_jacobian,
             gravity_torque,
-            gravity_torque_jacobian,
             christoffel,
             coriolis_matrix,
             nonlinear_effects,
-            nonlinear_effects_christoffel,
             mass_matrix_dot: Vec::new(),
             mass_matrix_ddot: Vec::new(),
             nonlinear_effects_dot: Vec::new(),
@@ -185,6 +184,22 @@ impl RigidDynamics {
             });
         }
         Ok(out)
+    }
+
+    /// The thesis's own formulas in this pool, for cross-checks only (the generator never
+    /// calls it): M by (2.10), g = −Σ mᵢ J_Lᵢᵀ g₀ and n = C q̇ + g (2.22)–(2.23).
+    pub fn thesis_forms(&mut self, model: &RobotModel) -> ThesisForms {
+        let p = &mut self.pool;
+        // Interned: the same kinematics ids as the derivation's.
+        let kin = kinematics::forward(p, model);
+        let (mass_matrix, gravity_torque) = thesis::jacobian_forms(p, model, &kin);
+        let qd: Vec<Id> = (0..self.dof).map(|k| p.q(k, 1)).collect();
+        let nonlinear_effects = thesis::christoffel_form(p, &self.coriolis_matrix, &qd, &gravity_torque);
+        ThesisForms {
+            mass_matrix,
+            gravity_torque,
+            nonlinear_effects,
+        }
     }
 
     fn symmetric_time_derivative(&mut self, m: &[Vec<Id>]) -> Vec<Vec<Id>> {
