@@ -6,7 +6,7 @@ use flexjoint_cli::{CliError, numbers};
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::decouple::Decoupler;
-use flexjoint_runtime::linear::{C64, Output, Tf2};
+use flexjoint_runtime::lti::{C64, Output, Tf2};
 use flexjoint_runtime::metrics::{gershgorin, log_grid, rga, rga_number};
 use nalgebra::DMatrix;
 use serde_json::{Value, json};

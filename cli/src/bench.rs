@@ -7,7 +7,7 @@ use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::decouple::{Decoupler, Realization};
-use flexjoint_runtime::linear::Tf2;
+use flexjoint_runtime::lti::Tf2;
 use flexjoint_runtime::outer::chain_control;
 use flexjoint_runtime::plant::State;
 use flexjoint_runtime::program::InterpretedElastic;

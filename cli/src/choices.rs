@@ -4,7 +4,7 @@
 use clap::ValueEnum;
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::decouple::{Kind, Variant};
-use flexjoint_runtime::linear::Output;
+use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::plant::Model;
 
 /// A feedback-linearization law (SPEC-NOTES §3).

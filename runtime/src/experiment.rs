@@ -3,7 +3,7 @@
 //! closed by two decentralized PIDs — so the continuous-time cancellation of G·D is kept.
 
 use crate::decouple::{Decoupler, Realization};
-use crate::linear::{Output, StateSpace};
+use crate::lti::{Output, StateSpace, zoh};
 use crate::pid::{AxisController, AxisLoop};
 use nalgebra::{DMatrix, DVector, Matrix2};
 
@@ -122,7 +122,7 @@ pub struct Sampled {
 impl Joined {
     /// Exact ZOH discretization: exp([A B; 0 0] h) = [Φ Γ; 0 I].
     pub fn sample(&self, period: f64) -> Sampled {
-        let (phi, gamma) = crate::linear::zoh(&self.a, &self.b, period);
+        let (phi, gamma) = zoh(&self.a, &self.b, period);
         Sampled {
             phi,
             gamma,

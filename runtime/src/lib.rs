@@ -8,7 +8,7 @@ pub mod dynamics;
 pub mod experiment;
 pub mod integrate;
 pub mod kinematics;
-pub mod linear;
+pub mod lti;
 pub mod metrics;
 pub mod outer;
 pub mod pair;
@@ -20,5 +20,6 @@ pub mod sample;
 pub mod sim;
 pub mod study;
 pub mod trajectory;
+pub mod tune;
 
 pub use flexjoint_generated::{ElasticDynamics, RigidDynamics};

@@ -1,7 +1,7 @@
 //! Interaction metrics (5.25)–(5.37): RGA, RGA-number, Gershgorin radii and ratios, and
 //! step-response metrics.
 
-use crate::linear::C64;
+use crate::lti::C64;
 use nalgebra::DMatrix;
 
 /// Λ(G) = G ∘ (G⁻¹)ᵀ (5.30).

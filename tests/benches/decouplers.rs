@@ -2,7 +2,7 @@
 //! one step of each realized decoupler. `cargo bench -p flexjoint-tests --bench decouplers`
 
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization, Variant};
-use flexjoint_runtime::linear::Tf2;
+use flexjoint_runtime::lti::Tf2;
 use std::hint::black_box;
 
 fn main() {

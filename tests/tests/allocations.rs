@@ -6,7 +6,7 @@ use flexjoint_runtime::control::Law;
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
 use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::integrate::rk4_step;
-use flexjoint_runtime::linear::Tf2;
+use flexjoint_runtime::lti::Tf2;
 use flexjoint_runtime::outer::chain_control;
 use flexjoint_runtime::plant::{Model, Plant, State};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -98,7 +98,7 @@ fn control_and_plant_step<R: ElasticDynamics<N> + Default, const N: usize>(plant
 /// One decoupled cycle on a ur5 axis pair (joints 2 and 3, the others locked): LPV refresh
 /// from the closed form at the current q, decoupler output and state update, plant RK4 step.
 fn decoupled_cycle_ur5(plant: &Plant<Generated<flexjoint_generated::ur5::Robot>, 6>, real: &mut Realization) -> f64 {
-    use flexjoint_runtime::decouple::Rational;
+    use flexjoint_runtime::lti::Rational;
     let x = State {
         q: [0.1, -0.4, 0.8, 0.3, -1.2, 0.5],
         qd: [0.0; 6],
@@ -122,7 +122,7 @@ fn decoupled_cycle_ur5(plant: &Plant<Generated<flexjoint_generated::ur5::Robot>,
 /// One full decoupled control cycle on scara2: LPV refresh from the current q (closed-form
 /// coefficients and redesign of the ratios), decoupler output and state update, plant RK4 step.
 fn decoupled_cycle(plant: &Plant<Generated<flexjoint_generated::scara2::Robot>, 2>, real: &mut Realization) -> f64 {
-    use flexjoint_runtime::decouple::Rational;
+    use flexjoint_runtime::lti::Rational;
     let x = State {
         q: [0.3, -0.6],
         qd: [0.2, 0.1],

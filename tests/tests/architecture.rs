@@ -40,3 +40,58 @@ fn the_runtime_does_not_depend_on_the_generator() {
         );
     }
 }
+
+/// Every `.rs` file under the given workspace folders, with its text.
+fn sources(dirs: &[&str]) -> Vec<(std::path::PathBuf, String)> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut out = Vec::new();
+    let mut stack: Vec<std::path::PathBuf> = dirs.iter().map(|d| root.join(d)).collect();
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                out.push((path, text));
+            }
+        }
+    }
+    out
+}
+
+/// One implementation per algorithm: one RK4 step, one zero-order-hold discretization (the
+/// only matrix exponential), one phase unwrapping, across the runtime and the CLI.
+#[test]
+fn each_algorithm_is_implemented_once() {
+    let files = sources(&["runtime/src", "cli/src"]);
+    for (what, needle, home) in [
+        ("an RK4 stage", "let k4 = ", "integrate.rs"),
+        ("a matrix exponential", ".exp()", "discretize.rs"),
+        ("a phase unwrapping", "360.0 * ((", "frequency.rs"),
+    ] {
+        let hits: Vec<_> = files
+            .iter()
+            .filter(|(_, text)| text.contains(needle))
+            .map(|(p, _)| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(hits, [home], "{what} (`{needle}`) appears in {hits:?}");
+    }
+    // The linear-systems code lives in one module tree.
+    for (path, text) in &files {
+        let inside = path.components().any(|c| c.as_os_str() == "lti");
+        for item in [
+            "pub struct Poly",
+            "pub struct Rational",
+            "pub struct StateSpace",
+            "pub struct Tf2",
+            "pub fn margins",
+        ] {
+            assert!(
+                inside || !text.contains(item),
+                "{item} outside runtime/src/lti: {}",
+                path.display()
+            );
+        }
+    }
+}

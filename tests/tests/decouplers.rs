@@ -1,7 +1,7 @@
 //! The decouplers and interaction metrics (issue 5).
 
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization, Variant, align};
-use flexjoint_runtime::linear::{C64, Output, StateSpace, Tf2};
+use flexjoint_runtime::lti::{C64, Output, StateSpace, Tf2};
 use flexjoint_runtime::metrics::{gershgorin, log_grid, rga, rga_number};
 use flexjoint_tests::Rng;
 use nalgebra::{DMatrix, DVector};
@@ -197,7 +197,7 @@ fn lpv_with_frozen_q_reproduces_lti_exactly() {
 /// exact sampling are the experiments' own (`experiment::join`, `Joined::sample`).
 fn exact_step(ss: &StateSpace, real: &Realization, ch: usize, t_end: f64) -> (f64, f64) {
     let steps = 200;
-    let s = flexjoint_runtime::experiment::join(ss, real, flexjoint_runtime::linear::Output::Q)
+    let s = flexjoint_runtime::experiment::join(ss, real, flexjoint_runtime::lti::Output::Q)
         .unwrap()
         .sample(t_end / steps as f64);
     let mut c = DVector::<f64>::zeros(2);
@@ -242,7 +242,7 @@ fn time_domain_cross_channel_vanishes_with_the_dynamic_decouplers() {
 #[test]
 fn unrealizable_designs_are_clear_errors() {
     // A G whose G11 has a right-half-plane zero: the simplified decoupler would cancel it.
-    use flexjoint_runtime::linear::Poly;
+    use flexjoint_runtime::lti::Poly;
     let den = Poly::new(&[1.0, 3.0, 2.0, 0.0]);
     let g = Tf2 {
         den,

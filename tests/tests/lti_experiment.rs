@@ -1,11 +1,12 @@
 //! The LTI decoupling experiment's structural properties (issue 6 acceptance, LTI part):
 //! with ideal, simplified and inverted decoupling the stationary axis does not move.
 
-use flexjoint_runtime::decouple::{Decoupler, Kind, Rational, Realization, Variant};
+use flexjoint_runtime::decouple::{Decoupler, Kind, Realization, Variant};
 use flexjoint_runtime::experiment::{join, step_response};
-use flexjoint_runtime::linear::{Output, StateSpace, Tf2};
+use flexjoint_runtime::lti::{Output, Rational, StateSpace, Tf2};
 use flexjoint_runtime::metrics::step_metrics;
-use flexjoint_runtime::pid::{AxisLoop, PidGains, Spec, tune};
+use flexjoint_runtime::pid::{AxisLoop, PidGains};
+use flexjoint_runtime::tune::{Spec, tune};
 
 type R = flexjoint_generated::scara2::Robot;
 

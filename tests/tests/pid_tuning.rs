@@ -1,10 +1,10 @@
 //! Decentralized PID: tuning to the thesis's specifications, checked by running the discrete
 //! controller on the plant, and a clear error when a specification cannot be met.
 
-use flexjoint_runtime::decouple::{Rational, Siso};
-use flexjoint_runtime::linear::Tf2;
+use flexjoint_runtime::lti::{Rational, Siso, Tf2};
 use flexjoint_runtime::metrics::step_metrics;
-use flexjoint_runtime::pid::{Pid, PidGains, Spec, TuningError, tune};
+use flexjoint_runtime::pid::{Pid, PidGains};
+use flexjoint_runtime::tune::{Spec, TuningError, tune};
 
 fn diagonal(theta: bool, i: usize) -> Rational {
     let q0 = [0.0, 0.0];
@@ -130,8 +130,8 @@ fn saturation_and_anti_windup() {
 
 #[test]
 fn margins_match_the_textbook_loops() {
-    use flexjoint_runtime::linear::Poly;
-    use flexjoint_runtime::pid::margins;
+    use flexjoint_runtime::lti::Poly;
+    use flexjoint_runtime::lti::margins;
     // L = 1 / (s (s + 1)): |L| = 1 at ω² = (√5 − 1)/2, PM = 90° − atan ω; no phase crossover.
     let l = Rational::new(Poly::new(&[1.0]), Poly::new(&[1.0, 1.0, 0.0]));
     let m = margins(&l);

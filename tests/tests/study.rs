@@ -3,7 +3,7 @@
 //! that keep their specification once discrete, and each system's diagonal against G·D.
 
 use flexjoint_generated::ElasticDynamics;
-use flexjoint_runtime::linear::{C64, Output, Poly};
+use flexjoint_runtime::lti::{C64, Output, Poly};
 use flexjoint_runtime::study::loops::design_all;
 use flexjoint_runtime::study::systems::{System, Transfers, decoupler, diagonal};
 use flexjoint_runtime::study::{self, Experiment, OUTPUTS, StudyConfig, StudyResult};
@@ -254,7 +254,7 @@ fn the_lpv_plant_is_the_linearized_model_at_the_current_configuration() {
     // ẋ of the LPV plant (5.6) at any state equals A(q) x + B τ_m of the state space built
     // independently from M(q) and the drives.
     use flexjoint_runtime::dynamics::Generated;
-    use flexjoint_runtime::linear::StateSpace;
+    use flexjoint_runtime::lti::StateSpace;
     use flexjoint_runtime::plant::{Input, Model, Plant, State};
     use flexjoint_runtime::study::sampled::LpvModel;
     let mut plant = Plant::new(

@@ -1,7 +1,7 @@
 //! Closed-form transfer functions vs the numeric state-space model (issue 5).
 
 use flexjoint_generated::ElasticDynamics;
-use flexjoint_runtime::linear::{C64, Output, StateSpace, Tf2};
+use flexjoint_runtime::lti::{C64, Output, StateSpace, Tf2};
 use flexjoint_tests::Rng;
 
 fn grid() -> Vec<f64> {

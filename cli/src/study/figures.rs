@@ -1,7 +1,7 @@
 //! The study's figures built from its results.
 
 use super::plots::{Figure, Panel, Series};
-use flexjoint_runtime::linear::C64;
+use flexjoint_runtime::lti::C64;
 use flexjoint_runtime::study::frequency::Mat2;
 use flexjoint_runtime::study::sampled::{NONLINEAR, controller_title};
 use flexjoint_runtime::study::{Experiment, OUTPUTS, StudyResult, System, Trace, output_name};
@@ -12,7 +12,7 @@ fn db(c: C64) -> f64 {
 
 /// Phase in degrees, unwrapped along the frequency grid.
 fn phase(v: &[C64]) -> Vec<f64> {
-    flexjoint_runtime::linear::unwrap_degrees(v.iter().map(|c| c.arg().to_degrees()))
+    flexjoint_runtime::lti::unwrap_degrees(v.iter().map(|c| c.arg().to_degrees()))
 }
 
 /// Magnitudes more than `span` dB under the figure's peak (all panels) are drawn at that

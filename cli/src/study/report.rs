@@ -2,7 +2,7 @@
 
 use super::tables::{Table, esc, num};
 use flexjoint_codegen::RobotModel;
-use flexjoint_runtime::linear::Output;
+use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::study::{Experiment, StudyConfig, StudyResult, System};
 use std::fmt::Write;
 

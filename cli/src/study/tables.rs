@@ -1,6 +1,6 @@
 //! The study's tables (like the thesis's 5.1–5.10 and A.1–A.6) and the tidy metrics file.
 
-use flexjoint_runtime::linear::Output;
+use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::metrics::StepMetrics;
 use flexjoint_runtime::pid::AxisLoop;
 use flexjoint_runtime::study::sampled::{NONLINEAR, controller_title};

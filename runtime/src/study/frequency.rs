@@ -5,7 +5,7 @@
 use super::loops::Designs;
 use super::systems::{System, Transfers};
 use crate::decouple::{Decoupler, Kind};
-use crate::linear::{C64, Output};
+use crate::lti::{C64, Output};
 use crate::metrics::{gershgorin, log_grid, rga};
 use nalgebra::DMatrix;
 

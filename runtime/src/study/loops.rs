@@ -6,12 +6,10 @@
 
 use super::systems::{self, System, Transfers};
 use super::{OUTPUTS, StudyConfig, output_name};
-use crate::decouple::{Decoupler, Rational};
-use crate::linear::{Output, Poly, Tf2};
-use crate::pid::{
-    AxisLoop, Margins, SHAPES, Search, Spec, Tuned, TunedCascade, feedback, margins, open_loop, search, times_s,
-    tune_cascade,
-};
+use crate::decouple::Decoupler;
+use crate::lti::{Margins, Output, Poly, Rational, Tf2, feedback, margins, open_loop, times_s};
+use crate::pid::AxisLoop;
+use crate::tune::{SHAPES, Search, Spec, Tuned, TunedCascade, search, tune_cascade};
 
 /// The position output whose transfer matrix a velocity output's decoupler is designed on.
 pub fn base_output(out: Output) -> Output {

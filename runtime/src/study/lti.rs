@@ -7,7 +7,7 @@ use super::systems::{System, Transfers};
 use super::{Experiment, OUTPUTS, Progress, Row, StudyConfig, StudyResult, axis_metrics, output_name};
 use crate::decouple::{Decoupler, Realization};
 use crate::experiment::{join, step_response};
-use crate::linear::StateSpace;
+use crate::lti::StateSpace;
 
 pub fn run<R: crate::ElasticDynamics<2>>(
     robot: &R,

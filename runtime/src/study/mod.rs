@@ -8,9 +8,9 @@ pub mod lti;
 pub mod sampled;
 pub mod systems;
 
-use crate::linear::Output;
+use crate::lti::Output;
 use crate::metrics::{StepMetrics, step_metrics};
-use crate::pid::Spec;
+use crate::tune::Spec;
 pub use systems::{System, Transfers};
 
 /// The specifications each loop is tuned to (thesis section 5.4; the velocity loops' are ours).

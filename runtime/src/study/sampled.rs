@@ -9,7 +9,7 @@ use super::{Experiment, Progress, Row, StudyConfig, StudyResult, axis_metrics};
 use crate::control::{FeedbackLinearization, Law};
 use crate::decouple::{Decoupler, Kind, Realization};
 use crate::dynamics::{Dynamics, Generated};
-use crate::linear::Output;
+use crate::lti::Output;
 use crate::pid::{AxisController, AxisLoop};
 use crate::plant::{Input, Model, Plant, State};
 use crate::sim::{Controller, Integrator, Log, SimConfig, simulate};

@@ -1,8 +1,8 @@
 //! The systems the decoupling study compares and the diagonal each one's decentralized
 //! controller is tuned on (thesis section 5.4).
 
-use crate::decouple::{Decoupler, DesignError, Kind, Rational, Variant};
-use crate::linear::{C64, Output, Poly, Tf2};
+use crate::decouple::{Decoupler, DesignError, Kind, Variant};
+use crate::lti::{C64, Output, Poly, Rational, Tf2};
 
 /// One of the six closed-loop systems of tables 5.1–5.7.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

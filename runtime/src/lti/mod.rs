@@ -1,0 +1,27 @@
+//! Linear time-invariant systems: polynomials and rational functions in s, the closed-form
+//! 2×2 transfer matrix, the linearized state space (SPEC-NOTES §4) with its frequency
+//! response, time-domain realization, exact discretization and stability margins.
+//!
+//! One implementation each: [`zoh`] is the one discretization, [`unwrap_degrees`] the one
+//! phase unwrapping, [`crate::integrate::rk4_step`] the one integrator the realizations use.
+
+mod discretize;
+mod frequency;
+mod margins;
+mod poly;
+mod rational;
+mod realization;
+mod state_space;
+mod tf2;
+
+pub use discretize::zoh;
+pub use frequency::{smith_div, unwrap_degrees};
+pub use margins::{MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, Margins, margins, robust};
+pub use poly::{POLY_CAP, Poly};
+pub use rational::{Rational, feedback, open_loop, times_s};
+pub use realization::Siso;
+pub use state_space::{Output, StateSpace};
+pub use tf2::Tf2;
+
+/// A complex number of f64.
+pub type C64 = nalgebra::Complex<f64>;

@@ -1,0 +1,253 @@
+//! The linearized elastic-joint model around q₀ (SPEC-NOTES §4): state space, numeric
+//! frequency response and poles.
+
+use super::C64;
+use crate::dynamics::Drive;
+use nalgebra::DMatrix;
+
+/// Which output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Output {
+    Q,
+    Qd,
+    Theta,
+    Thetad,
+}
+
+/// ẋ = A x + B τ_m, y = C x with x = [q, q̇, θ, θ̇] (deviations around q₀).
+#[derive(Debug, Clone)]
+pub struct StateSpace {
+    pub n: usize,
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    physical: Option<Physical>,
+}
+
+/// The constants A was built from.
+#[derive(Debug, Clone)]
+struct Physical {
+    m: DMatrix<f64>,
+    b: Vec<f64>,
+    k: Vec<f64>,
+    dml: Vec<f64>,
+    dl: Vec<f64>,
+    dm: Vec<f64>,
+    kr: Vec<f64>,
+}
+
+impl StateSpace {
+    /// From M(q₀) (n×n, row-major) and the drives of the n joints.
+    pub fn new(
+        m: &DMatrix<f64>,
+        b: &[f64],
+        k: &[f64],
+        dml: &[f64],
+        dl: &[f64],
+        dm: &[f64],
+        kr: &[f64],
+    ) -> Result<Self, String> {
+        let n = m.nrows();
+        let minv = m.clone().cholesky().ok_or("M(q0) is not positive definite")?.inverse();
+        let mut a = DMatrix::zeros(4 * n, 4 * n);
+        let mut bin = DMatrix::zeros(4 * n, n);
+        for i in 0..n {
+            a[(i, n + i)] = 1.0;
+            a[(2 * n + i, 3 * n + i)] = 1.0;
+            for j in 0..n {
+                a[(n + i, j)] = -minv[(i, j)] * k[j];
+                a[(n + i, n + j)] = -minv[(i, j)] * (dl[j] + dml[j]);
+                a[(n + i, 2 * n + j)] = minv[(i, j)] * k[j];
+                a[(n + i, 3 * n + j)] = minv[(i, j)] * dml[j];
+            }
+            a[(3 * n + i, i)] = k[i] / b[i];
+            a[(3 * n + i, n + i)] = dml[i] / b[i];
+            a[(3 * n + i, 2 * n + i)] = -k[i] / b[i];
+            a[(3 * n + i, 3 * n + i)] = -(dm[i] + dml[i]) / b[i];
+            bin[(3 * n + i, i)] = kr[i] / b[i];
+        }
+        let physical = Physical {
+            m: m.clone(),
+            b: b.to_vec(),
+            k: k.to_vec(),
+            dml: dml.to_vec(),
+            dl: dl.to_vec(),
+            dm: dm.to_vec(),
+            kr: kr.to_vec(),
+        };
+        Ok(StateSpace {
+            n,
+            a,
+            b: bin,
+            physical: Some(physical),
+        })
+    }
+
+    /// The model of a generated robot's drive at M(q₀).
+    pub fn of_drive<const N: usize>(m: &[[f64; N]; N], d: &Drive<N>) -> Result<Self, String> {
+        let mm = DMatrix::from_fn(N, N, |i, j| m[i][j]);
+        Self::new(
+            &mm,
+            &d.rotor_inertia,
+            &d.stiffness,
+            &d.transmission_damping,
+            &d.link_damping,
+            &d.motor_damping,
+            &d.gear_ratio,
+        )
+    }
+
+    /// The pair (i, j) with the other joints locked: the 2×2 block of M and the two drives.
+    pub fn pair_of_drive<const N: usize>(m: &[[f64; N]; N], d: &Drive<N>, i: usize, j: usize) -> Result<Self, String> {
+        let idx = [i, j];
+        let mm = DMatrix::from_fn(2, 2, |r, c| m[idx[r]][idx[c]]);
+        let pick = |v: &[f64; N]| [v[i], v[j]];
+        Self::new(
+            &mm,
+            &pick(&d.rotor_inertia),
+            &pick(&d.stiffness),
+            &pick(&d.transmission_damping),
+            &pick(&d.link_damping),
+            &pick(&d.motor_damping),
+            &pick(&d.gear_ratio),
+        )
+    }
+
+    pub fn c(&self, out: Output) -> DMatrix<f64> {
+        let n = self.n;
+        let block = match out {
+            Output::Q => 0,
+            Output::Qd => 1,
+            Output::Theta => 2,
+            Output::Thetad => 3,
+        };
+        DMatrix::from_fn(n, 4 * n, |r, c| if c == block * n + r { 1.0 } else { 0.0 })
+    }
+
+    /// Diagonal balancing T (x = T x̃): velocities scaled by each joint's natural frequency.
+    fn balancing(&self) -> Vec<f64> {
+        let n = self.n;
+        let mut t = vec![1.0; 4 * n];
+        for i in 0..n {
+            t[n + i] = self.a[(n + i, i)].abs().sqrt().max(1.0);
+            t[3 * n + i] = self.a[(3 * n + i, 2 * n + i)].abs().sqrt().max(1.0);
+        }
+        t
+    }
+
+    /// G(jω) = C (jωI − A)⁻¹ B by a complex LU solve (of the balanced system, refined).
+    pub fn freq_response(&self, out: Output, omega: f64) -> Result<DMatrix<C64>, String> {
+        let n4 = 4 * self.n;
+        let s = C64::new(0.0, omega);
+        let t = self.balancing();
+        // T⁻¹(sI − A)T x̃ = T⁻¹B.
+        let lhs = DMatrix::from_fn(n4, n4, |r, c| {
+            let id = if r == c { s } else { C64::new(0.0, 0.0) };
+            id - C64::new(self.a[(r, c)] * t[c] / t[r], 0.0)
+        });
+        let rhs = DMatrix::from_fn(n4, self.n, |r, c| C64::new(self.b[(r, c)] / t[r], 0.0));
+        let lu = lhs.clone().lu();
+        let singular = || format!("sI − A is singular at ω = {omega} rad/s (a pole on the axis)");
+        let mut x = lu.solve(&rhs).ok_or_else(singular)?;
+        // Iterative refinement with the residual in double-double: near the pole at s = 0 the
+        // system's condition grows as 1/ω, and a working-precision residual cannot fix that.
+        for _ in 0..3 {
+            let r = residual_dd(&rhs, &lhs, &x);
+            x += lu.solve(&r).ok_or_else(singular)?;
+        }
+        let x = DMatrix::from_fn(n4, self.n, |r, c| x[(r, c)] * t[r]);
+        Ok(self.c(out).map(|x| C64::new(x, 0.0)) * x)
+    }
+
+    /// G(jω) from the second-order equations, [Z_l −E; −E Z_m] [Q; Θ] = [0; K_r] τ_m:
+    /// far better conditioned than sI − A near the pole at s = 0 (a second numeric path).
+    pub fn freq_response_impedance(&self, out: Output, omega: f64) -> Result<DMatrix<C64>, String> {
+        let n = self.n;
+        let s = C64::new(0.0, omega);
+        let p = self.physical.as_ref().ok_or("no physical constants")?;
+        let mut z = DMatrix::<C64>::zeros(2 * n, 2 * n);
+        for i in 0..n {
+            for j in 0..n {
+                let mut v = C64::new(p.m[(i, j)], 0.0) * s * s;
+                if i == j {
+                    v += s * (p.dl[i] + p.dml[i]) + p.k[i];
+                    z[(n + i, n + i)] = s * s * p.b[i] + s * (p.dm[i] + p.dml[i]) + p.k[i];
+                    z[(i, n + i)] = -(s * p.dml[i] + p.k[i]);
+                    z[(n + i, i)] = -(s * p.dml[i] + p.k[i]);
+                }
+                z[(i, j)] = v;
+            }
+        }
+        let mut rhs = DMatrix::<C64>::zeros(2 * n, n);
+        for i in 0..n {
+            rhs[(n + i, i)] = C64::new(p.kr[i], 0.0);
+        }
+        let x = z
+            .lu()
+            .solve(&rhs)
+            .ok_or_else(|| format!("the impedance matrix is singular at ω = {omega} rad/s"))?;
+        let (row0, scale) = match out {
+            Output::Q => (0, C64::new(1.0, 0.0)),
+            Output::Qd => (0, s),
+            Output::Theta => (n, C64::new(1.0, 0.0)),
+            Output::Thetad => (n, s),
+        };
+        Ok(x.rows(row0, n).map(|v| v * scale))
+    }
+
+    pub fn poles(&self) -> Vec<C64> {
+        self.a.complex_eigenvalues().iter().copied().collect()
+    }
+}
+
+/// Error-free product: a·b = p + e exactly.
+fn two_prod(a: f64, b: f64) -> (f64, f64) {
+    let p = a * b;
+    (p, a.mul_add(b, -p))
+}
+
+/// Error-free sum: a + b = s + e exactly.
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
+}
+
+/// A double-double accumulator.
+#[derive(Clone, Copy, Default)]
+struct Dd {
+    hi: f64,
+    lo: f64,
+}
+
+impl Dd {
+    fn add(&mut self, x: f64) {
+        let (s, e) = two_sum(self.hi, x);
+        self.hi = s;
+        self.lo += e;
+    }
+    fn add_prod(&mut self, a: f64, b: f64) {
+        let (p, e) = two_prod(a, b);
+        self.add(p);
+        self.lo += e;
+    }
+    fn value(self) -> f64 {
+        self.hi + self.lo
+    }
+}
+
+/// b − A x with every product exact and sums compensated.
+fn residual_dd(b: &DMatrix<C64>, a: &DMatrix<C64>, x: &DMatrix<C64>) -> DMatrix<C64> {
+    DMatrix::from_fn(b.nrows(), b.ncols(), |r, c| {
+        let (mut re, mut im) = (Dd::default(), Dd::default());
+        re.add(b[(r, c)].re);
+        im.add(b[(r, c)].im);
+        for k in 0..a.ncols() {
+            let (ar, ai, xr, xi) = (a[(r, k)].re, a[(r, k)].im, x[(k, c)].re, x[(k, c)].im);
+            re.add_prod(-ar, xr);
+            re.add_prod(ai, xi);
+            im.add_prod(-ar, xi);
+            im.add_prod(-ai, xr);
+        }
+        C64::new(re.value(), im.value())
+    })
+}

@@ -1,0 +1,333 @@
+//! Deterministic tuning of decentralized loops to step-response specifications: a PID
+//! per axis, or cascade position/velocity loops; designs keep the margins of [`margins`].
+
+use crate::lti::{C64, Poly, Rational, Siso, feedback, margins, open_loop, robust, times_s, zoh};
+use crate::metrics::step_metrics;
+use crate::pid::{AxisLoop, PidGains};
+use nalgebra::{DMatrix, DVector};
+
+/// Step-response specifications of one loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spec {
+    /// Largest overshoot, percent of the step.
+    pub overshoot_percent: f64,
+    /// Largest 2 % settling time [s].
+    pub settling_time: f64,
+}
+
+/// A tuned loop and what it achieves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tuned {
+    pub gains: PidGains,
+    pub overshoot_percent: f64,
+    pub settling_time: f64,
+    /// Crossover frequency of the design [rad/s].
+    pub crossover: f64,
+}
+
+/// Why no gains meet a specification.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TuningError {
+    /// No candidate met the specification; the best found (least violation) is reported.
+    Unmeetable {
+        spec: Spec,
+        best_overshoot_percent: f64,
+        best_settling_time: Option<f64>,
+    },
+    /// The plant has a zero or non-finite gain at every candidate crossover.
+    NoGain,
+}
+
+impl std::fmt::Display for TuningError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TuningError::Unmeetable {
+                spec,
+                best_overshoot_percent,
+                best_settling_time,
+            } => write!(
+                f,
+                "cannot meet overshoot ≤ {} % and settling ≤ {} s: the best stable design reaches {:.2} % and {}",
+                spec.overshoot_percent,
+                spec.settling_time,
+                best_overshoot_percent,
+                best_settling_time.map_or("never settles".to_string(), |t| format!("{t:.3} s"))
+            ),
+            TuningError::NoGain => write!(f, "the plant has no usable gain on the frequency grid"),
+        }
+    }
+}
+
+impl std::error::Error for TuningError {}
+
+/// Closed-loop unit-step response of C G / (1 + C G) over six time constants of the slowest
+/// closed-loop pole, at least `min_t_end` and at most ten times it (so that a slow tail
+/// cannot hide beyond the window), 1500 samples; `None` if the loop is unstable or blows up.
+pub fn closed_loop_step(g: &Rational, c: &Rational, min_t_end: f64) -> Option<(Vec<f64>, Vec<f64>)> {
+    let ln = c.num.mul(&g.num);
+    let ld = c.den.mul(&g.den);
+    let den = ln.add(&ld);
+    let roots = den.roots();
+    let scale = roots.iter().map(|r| r.norm()).fold(1.0, f64::max);
+    if roots.iter().any(|r| r.re >= -1e-9 * scale) {
+        return None;
+    }
+    let slowest = roots.iter().map(|r| -r.re).fold(f64::INFINITY, f64::min);
+    let t_end = min_t_end.max(6.0 / slowest).min(10.0 * min_t_end);
+    let dt = t_end / 1500.0;
+    // Exact discretization of the (frequency-scaled) realization: exp([A B; 0 0] dt) = [Φ Γ; 0 1],
+    // so stiff loops cost no more than slow ones.
+    let (a, b, c, d) = Siso::new(&Rational::new(ln, den)).matrices();
+    let n = a.nrows();
+    let (phi, gamma) = zoh(&a, &DMatrix::from_column_slice(n, 1, b.as_slice()), dt);
+    let gamma = gamma.column(0).clone_owned();
+    let steps = 1500;
+    let (mut t, mut y) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
+    let mut x = DVector::<f64>::zeros(n);
+    for k in 0..=steps {
+        t.push(k as f64 * dt);
+        let v = (&c * &x)[0] + d;
+        if !v.is_finite() || v.abs() > 1e6 {
+            return None;
+        }
+        y.push(v);
+        x = &phi * &x + &gamma;
+    }
+    Some((t, y))
+}
+
+/// Sign of the low-frequency gain of G with its poles at s = 0 removed: num(0) / (den / sᵏ)(0).
+fn dc_sign(g: &Rational) -> f64 {
+    let last_nonzero = |p: &Poly| p.coeffs().iter().rev().find(|c| **c != 0.0).copied().unwrap_or(0.0);
+    if last_nonzero(&g.num) * last_nonzero(&g.den) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
+/// (ω_c T_d, ω_c T_i) pairs of the search: derivative and integral action relative to the crossover.
+pub const SHAPES: [(f64, f64); 17] = [
+    (0.0, 1.0),
+    (0.0, 2.0),
+    (0.0, 4.0),
+    (0.0, 8.0),
+    (0.0, 16.0),
+    (0.25, 4.0),
+    (0.5, 4.0),
+    (1.0, 4.0),
+    (0.5, 8.0),
+    (1.0, 8.0),
+    (2.0, 8.0),
+    (1.0, 16.0),
+    (2.0, 16.0),
+    (4.0, 16.0),
+    (2.0, 32.0),
+    (4.0, 32.0),
+    (8.0, 64.0),
+];
+
+/// Tunes a PID on G(s) (input → output of one loop) to `spec`, deterministically: for a
+/// grid of crossovers ω_c and derivative/integral shapes, Kp sets |C(jω_c) G(jω_c)| = 1; of
+/// the stable designs meeting the spec, the one settling first wins.
+pub fn tune(g: &Rational, spec: Spec) -> Result<Tuned, TuningError> {
+    tune_below(g, spec, f64::INFINITY)
+}
+
+/// [`tune`] with the crossover kept at or below `max_crossover` [rad/s] (a discrete loop at
+/// period h should stay well under the sampling frequency 2π/h).
+pub fn tune_below(g: &Rational, spec: Spec, max_crossover: f64) -> Result<Tuned, TuningError> {
+    search(g, spec, max_crossover, &SHAPES).into_result(spec)
+}
+
+/// The outcome of a tuning search: the best design meeting the spec, else the one that
+/// violates it least (by the larger of overshoot/spec and settling/spec).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Search {
+    pub meeting: Option<Tuned>,
+    pub least_bad: Option<Tuned>,
+    any_gain: bool,
+}
+
+impl Search {
+    /// The design to run with and whether it meets the spec.
+    pub fn best_effort(&self) -> Option<(Tuned, bool)> {
+        self.meeting.map(|t| (t, true)).or(self.least_bad.map(|t| (t, false)))
+    }
+
+    fn into_result(self, spec: Spec) -> Result<Tuned, TuningError> {
+        match (self.meeting, self.least_bad) {
+            (Some(b), _) => Ok(b),
+            (None, Some(t)) => Err(TuningError::Unmeetable {
+                spec,
+                best_overshoot_percent: t.overshoot_percent,
+                best_settling_time: t.settling_time.is_finite().then_some(t.settling_time),
+            }),
+            (None, None) if !self.any_gain => Err(TuningError::NoGain),
+            (None, None) => Err(TuningError::Unmeetable {
+                spec,
+                best_overshoot_percent: f64::INFINITY,
+                best_settling_time: None,
+            }),
+        }
+    }
+}
+
+/// PID shapes of the search, or none (a proportional gain only).
+const PROPORTIONAL: [(f64, f64); 1] = [(0.0, f64::INFINITY)];
+
+/// The deterministic search behind [`tune`]; `shapes` are (ω_c T_d, ω_c T_i) pairs, T_i = ∞
+/// for no integral action. A design that never settles has settling time ∞.
+pub fn search(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)]) -> Search {
+    let (all, any_gain) = candidates(g, spec, max_crossover, shapes);
+    let mut out = Search {
+        meeting: None,
+        least_bad: None,
+        any_gain,
+    };
+    let mut least_violation = f64::INFINITY;
+    for (cand, meets) in all {
+        if meets {
+            if out.meeting.is_none_or(|b| cand.settling_time < b.settling_time - 1e-12) {
+                out.meeting = Some(cand);
+            }
+        } else {
+            let v = violation(&cand, spec);
+            if v < least_violation {
+                least_violation = v;
+                out.least_bad = Some(cand);
+            }
+        }
+    }
+    out
+}
+
+/// How far a design is from `spec`: the larger of overshoot/spec and settling/spec.
+fn violation(t: &Tuned, spec: Spec) -> f64 {
+    (t.overshoot_percent / spec.overshoot_percent.max(1e-9)).max(t.settling_time / spec.settling_time)
+}
+
+/// Every stable candidate of the grid with whether it meets `spec`; and whether any had gain.
+pub fn candidates(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)]) -> (Vec<(Tuned, bool)>, bool) {
+    let t_end = 2.0 * spec.settling_time;
+    let mut all = Vec::new();
+    let mut any_gain = false;
+    let sign = dc_sign(g);
+    let omegas = (0..56)
+        .map(|k| 0.02 * 10f64.powf(k as f64 * 5.0 / 55.0))
+        .filter(|w| *w <= max_crossover);
+    for wc in omegas {
+        for &(td_ratio, ti_ratio) in shapes {
+            let td = td_ratio / wc;
+            let ki_rel = 1.0 / (ti_ratio / wc);
+            let tau = if td > 0.0 { td / 10.0 } else { 0.0 };
+            let shape = PidGains {
+                kp: 1.0,
+                ki: ki_rel,
+                kd: td,
+                tau,
+            };
+            let s = C64::new(0.0, wc);
+            let mag = (shape.transfer().eval(s) * g.eval(s)).norm();
+            if !(mag.is_finite() && mag > 0.0) {
+                continue;
+            }
+            any_gain = true;
+            // A negative plant gain needs a negative controller gain.
+            let kp = sign / mag;
+            let gains = PidGains {
+                kp,
+                ki: kp * ki_rel,
+                kd: kp * td,
+                tau,
+            };
+            let Some((t, y)) = closed_loop_step(g, &gains.transfer(), t_end) else {
+                continue;
+            };
+            let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
+            let os = 100.0 * m.overshoot.max(0.0);
+            let st = m.settling_time.map_or(f64::INFINITY, |v| v.max(0.0));
+            let cand = Tuned {
+                gains,
+                overshoot_percent: os,
+                settling_time: st,
+                crossover: wc,
+            };
+            // A design meets the spec with usable robustness only (margins computed for those alone).
+            let meets = os <= spec.overshoot_percent
+                && st <= spec.settling_time
+                && robust(&margins(&open_loop(&gains.transfer(), g)));
+            all.push((cand, meets));
+        }
+    }
+    (all, any_gain)
+}
+/// A tuned cascade: the velocity loop and the position loop around it, each with what it achieves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TunedCascade {
+    pub design: AxisLoop,
+    pub velocity: Tuned,
+    pub velocity_meets: bool,
+    pub position: Tuned,
+    pub position_meets: bool,
+}
+
+/// Tunes cascade loops on the position plant `g`: velocity PIDs on s·G meeting `velocity_spec`
+/// (the fastest first), each with the position gain K_p on T_v(s)/s that meets `position_spec`
+/// soonest; the pair meeting both and settling first wins. When a spec cannot be met the
+/// least-violating design is kept and flagged.
+pub fn tune_cascade(
+    g: &Rational,
+    velocity_spec: Spec,
+    position_spec: Spec,
+    max_crossover: f64,
+) -> Result<TunedCascade, TuningError> {
+    let gv = times_s(g);
+    // The velocity designs to try: the fastest ones meeting their spec (else the least violating).
+    let (mut inner, any_gain) = candidates(&gv, velocity_spec, max_crossover, &SHAPES);
+    if !any_gain || inner.is_empty() {
+        return Err(TuningError::NoGain);
+    }
+    inner.sort_by(|a, b| {
+        b.1.cmp(&a.1).then(
+            violation(&a.0, velocity_spec)
+                .total_cmp(&violation(&b.0, velocity_spec))
+                .then(a.0.settling_time.total_cmp(&b.0.settling_time)),
+        )
+    });
+    let mut best: Option<(TunedCascade, f64)> = None;
+    for (velocity, velocity_meets) in inner.into_iter().take(CASCADE_INNER_TRIES) {
+        let closed = feedback(&velocity.gains.transfer(), &gv);
+        let outer = Rational::new(closed.num, closed.den.times_s());
+        let Some((position, position_meets)) =
+            search(&outer, position_spec, max_crossover, &PROPORTIONAL).best_effort()
+        else {
+            continue;
+        };
+        // Meeting both specs first, then the position loop's settling (or violation).
+        let score = match (position_meets, velocity_meets) {
+            (true, true) => position.settling_time / position_spec.settling_time,
+            (true, false) => 1e3 + violation(&velocity, velocity_spec),
+            (false, _) => 1e6 + violation(&position, position_spec),
+        };
+        if best.as_ref().is_none_or(|(_, s)| score < *s) {
+            best = Some((
+                TunedCascade {
+                    design: AxisLoop::Cascade {
+                        kp: position.gains.kp,
+                        velocity: velocity.gains,
+                    },
+                    velocity,
+                    velocity_meets,
+                    position,
+                    position_meets,
+                },
+                score,
+            ));
+        }
+    }
+    best.map(|b| b.0).ok_or(TuningError::NoGain)
+}
+
+/// How many velocity-loop designs the cascade search tries an outer loop on.
+const CASCADE_INNER_TRIES: usize = 24;
