@@ -24,21 +24,19 @@ impl RobotCommand for TransferCommand<'_> {
     fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, b: Backend) -> Result<Self::Output, CliError> {
         let q: [f64; N] = std::array::from_fn(|k| self.q[k]);
         let (i, j) = self.pair;
-        let c = robot.transfer_pair(&q, i, j, self.theta).ok_or_else(|| {
-            CliError::Message(format!(
-                "robot '{}' has no closed form for joints ({}, {})",
-                robot.name(),
-                i + 1,
-                j + 1
-            ))
-        })?;
+        let c = robot
+            .transfer_pair(&q, i, j, self.theta)
+            .ok_or_else(|| CliError::NoClosedForm {
+                robot: robot.name().into(),
+                joints: [i + 1, j + 1],
+            })?;
         Ok((c, b))
     }
     fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Self::Output, CliError> {
-        Err(CliError::Message(format!(
-            "robot '{}' has no transmission table; transfer functions need one",
-            robot.name()
-        )))
+        Err(CliError::NoTable {
+            robot: robot.name().into(),
+            needs: "transfer functions need one",
+        })
     }
 }
 
@@ -52,7 +50,10 @@ pub fn transfer(
 ) -> Result<(Tf2, Backend), CliError> {
     let n = model.dof();
     if n < 2 {
-        return Err(format!("robot '{}' has {n} joint: transfer matrices need two", model.name).into());
+        return Err(CliError::Usage(format!(
+            "robot '{}' has {n} joint: transfer matrices need two",
+            model.name
+        )));
     }
     let q = numbers::list("--q0", q0, n)?;
     let pair = match pair {
@@ -99,10 +100,13 @@ pub fn analyze(
     max: f64,
     points: usize,
     csv: bool,
-) -> Result<String, String> {
+) -> Result<String, CliError> {
     let design = match decoupler.kind() {
         None => Decoupler::None,
-        Some(kind) => Decoupler::design(kind, tf).map_err(|e| format!("decoupler '{}': {e}", decoupler.name()))?,
+        Some(kind) => Decoupler::design(kind, tf).map_err(|source| CliError::Decoupler {
+            name: decoupler.name(),
+            source,
+        })?,
     };
     let grid = log_grid(min, max, points)?;
     let mut rows = Vec::new();
@@ -110,7 +114,7 @@ pub fn analyze(
     for w in grid {
         let m = design.decoupled(tf, C64::new(0.0, w));
         let g = DMatrix::from_fn(2, 2, |i, j| m[i][j]);
-        let l = rga(&g).map_err(|e| format!("ω = {w:e} rad/s: {e}"))?;
+        let l = rga(&g).map_err(|source| CliError::Rga { omega: w, source })?;
         let (radii, ratios) = gershgorin(&g);
         let num = rga_number(&l);
         // A decoupled entry of exactly zero makes a Gershgorin ratio infinite; anything
@@ -120,10 +124,10 @@ pub fn analyze(
             && radii.iter().chain(&ratios).all(|x: &f64| x.is_finite())
             && num.is_finite();
         if !finite {
-            return Err(format!(
-                "ω = {w:e} rad/s: a metric of G·D is not finite (±∞ or NaN); G(jω) is {:?}",
-                g.iter().map(|c| [c.re, c.im]).collect::<Vec<_>>()
-            ));
+            return Err(CliError::NonFiniteMetric {
+                omega: w,
+                g: g.iter().map(|c| [c.re, c.im]).collect(),
+            });
         }
         let _ = writeln!(
             text,

@@ -5,8 +5,9 @@ use crate::choices::{
     ControllerChoice, DecouplerChoice, IntegratorChoice, LawChoice, OutputChoice, PlantChoice, ReferenceChoice,
 };
 pub use crate::robot::BackendChoice;
+use crate::robot::resolve_robot;
 use clap::{Args, Parser, Subcommand};
-use flexjoint_codegen::{RobotModel, resolve_robot};
+use flexjoint_codegen::RobotModel;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -67,7 +68,7 @@ impl RobotArg {
             (Some(r), _, _) => load_robot(r),
             (None, Some(u), _) => Ok(warn(RobotModel::load(u, self.table.as_deref())?)),
             (None, None, Some(d)) => load_robot(d),
-            (None, None, None) => Err(CliError::Message(
+            (None, None, None) => Err(CliError::Usage(
                 "give --robot DIR|NAME or --urdf FILE [--table FILE]".into(),
             )),
         }

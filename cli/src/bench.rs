@@ -269,9 +269,7 @@ impl RobotCommand for BenchCommand<'_> {
     fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, backend: Backend) -> Result<Value, CliError> {
         // A built-in robot is timed side by side with its run-time backend.
         let rt = match backend {
-            Backend::Compiled => {
-                Some(InterpretedElastic::<N>::new(self.model).map_err(|e| CliError::Message(e.to_string()))?)
-            }
+            Backend::Compiled => Some(InterpretedElastic::<N>::new(self.model)?),
             Backend::Runtime => None,
         };
         let mut v = run(robot, rt.as_ref(), self.model, self.seconds);
@@ -286,16 +284,18 @@ impl RobotCommand for BenchCommand<'_> {
         Ok(v)
     }
     fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Value, CliError> {
-        Err(CliError::Message(format!(
-            "robot '{}' has no transmission table; bench times the laws too and needs one",
-            robot.name()
-        )))
+        Err(CliError::NoTable {
+            robot: robot.name().into(),
+            needs: "bench times the laws too",
+        })
     }
 }
 
 pub fn bench(model: &RobotModel, backend: BackendChoice, seconds: f64) -> Result<Value, CliError> {
     if !(seconds > 0.0 && seconds <= 3600.0) {
-        return Err(format!("--seconds {seconds}: a time budget in (0, 3600] s").into());
+        return Err(CliError::Usage(format!(
+            "--seconds {seconds}: a time budget in (0, 3600] s"
+        )));
     }
     dispatch(model, backend, BenchCommand { model, seconds })
 }

@@ -1,6 +1,7 @@
 //! `flexjoint fl` (one law evaluation) and `flexjoint simulate` (a closed loop to CSV).
 
 use flexjoint_cli::choices::{ControllerChoice, IntegratorChoice, LawChoice, PlantChoice, ReferenceChoice};
+use flexjoint_cli::numbers::FlagError;
 use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_cli::{CliError, numbers};
 use flexjoint_codegen::RobotModel;
@@ -36,7 +37,7 @@ pub struct SimArgs {
     pub integrator: IntegratorChoice,
 }
 
-fn vector<const N: usize>(flag: &str, v: &Option<String>, default: [f64; N]) -> Result<[f64; N], String> {
+fn vector<const N: usize>(flag: &str, v: &Option<String>, default: [f64; N]) -> Result<[f64; N], FlagError> {
     match v {
         None => Ok(default),
         Some(t) => numbers::list(flag, t, N).map(|v| std::array::from_fn(|i| v[i])),
@@ -53,7 +54,7 @@ fn fl_run<R: ElasticDynamics<N>, const N: usize>(robot: &R, a: &FlArgs) -> Resul
         thetad: vector("--thetad", &a.thetad, [0.0; N])?,
     };
     let v = vector::<N>("--v", &Some(a.v.clone()), [0.0; N])?;
-    let out = law.torque(robot, &x, |_, _| v, false).map_err(|e| e.to_string())?;
+    let out = law.torque(robot, &x, |_, _| v, false)?;
     let v = json!({"tau": out.tau.to_vec(), "qdd": out.qdd.to_vec(), "q3": out.q3.to_vec()});
     let inputs = format!(
         "--q {} --qd {} --theta {} --thetad {} --v {}",
@@ -67,7 +68,7 @@ fn fl_run<R: ElasticDynamics<N>, const N: usize>(robot: &R, a: &FlArgs) -> Resul
     Ok(v)
 }
 
-fn reference<const N: usize>(a: &SimArgs, start: [f64; N]) -> Result<Box<dyn Reference<N>>, String> {
+fn reference<const N: usize>(a: &SimArgs, start: [f64; N]) -> Result<Box<dyn Reference<N>>, FlagError> {
     let target = vector::<N>("--target", &a.target, [0.5; N])?;
     Ok(match a.reference {
         ReferenceChoice::Step => Box::new(Step {
@@ -104,7 +105,7 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
     let x0 = State::<N>::zeros();
     let refr = Boxed(reference::<N>(a, x0.q)?);
     if !(a.rate > 0.0 && a.rate.is_finite()) {
-        return Err(format!("--rate {} Hz: must be positive", a.rate).into());
+        return Err(CliError::Usage(format!("--rate {} Hz: must be positive", a.rate)));
     }
     let integrator = match a.integrator {
         IntegratorChoice::Rk4 => Integrator::Rk4 { substeps: 4 },
@@ -116,7 +117,7 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
         integrator,
         ..SimConfig::default()
     };
-    let mut rec = CsvRecorder::new::<N>(out).map_err(|e| format!("writing the log: {e}"))?;
+    let mut rec = CsvRecorder::new::<N>(out).map_err(CliError::Log)?;
     let run = match a.controller {
         ControllerChoice::Fl => {
             let law = match a.law {
@@ -127,7 +128,7 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
                     Model::RelativeDamped => Law::RelativeDamped,
                     Model::Industrial => Law::Ejm,
                     Model::Rigid => {
-                        return Err(CliError::Message(
+                        return Err(CliError::Usage(
                             "feedback linearization needs an elastic plant; use --controller pd".into(),
                         ));
                     }
@@ -160,8 +161,8 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
     };
     match run {
         Ok(()) => Ok(rec.rows),
-        Err(RunError::Sim(e)) => Err(e.to_string().into()),
-        Err(RunError::Record(e)) => Err(format!("writing the log: {e}").into()),
+        Err(RunError::Sim(e)) => Err(e.into()),
+        Err(RunError::Record(e)) => Err(CliError::Log(e)),
     }
 }
 
@@ -198,9 +199,10 @@ impl RobotCommand for SimCommand<'_> {
 }
 
 fn no_table(robot: &str) -> CliError {
-    CliError::Message(format!(
-        "robot '{robot}' has no transmission table (transmissions.toml, or --table with --urdf); this command needs one"
-    ))
+    CliError::NoTable {
+        robot: robot.into(),
+        needs: "this command needs one",
+    }
 }
 
 pub fn fl(model: &RobotModel, backend: BackendChoice, a: &FlArgs) -> Result<serde_json::Value, CliError> {

@@ -23,19 +23,78 @@ pub enum CliError {
     BrokenPipe,
     #[error("{at} is not finite (±∞ or NaN): the result overflows f64 arithmetic at {inputs}")]
     NonFinite { at: String, inputs: String },
+    /// A decoupled entry of exactly zero makes a Gershgorin ratio infinite.
+    #[error("ω = {omega:e} rad/s: a metric of G·D is not finite (±∞ or NaN); G(jω) is {g:?}")]
+    NonFiniteMetric { omega: f64, g: Vec<[f64; 2]> },
+    #[error(transparent)]
+    Flag(#[from] numbers::FlagError),
+    #[error(transparent)]
+    Backend(#[from] flexjoint_runtime::program::BackendError),
+    #[error(transparent)]
+    Study(#[from] flexjoint_runtime::study::StudyError),
+    #[error(transparent)]
+    Pair(#[from] flexjoint_runtime::pair::PairError),
+    #[error(transparent)]
+    Poles(#[from] flexjoint_runtime::outer::PoleError),
+    #[error(transparent)]
+    Law(#[from] flexjoint_generated::LawError),
+    #[error(transparent)]
+    Lti(#[from] flexjoint_runtime::lti::LtiError),
+    #[error(transparent)]
+    Grid(#[from] flexjoint_runtime::metrics::GridError),
+    #[error("ω = {omega:e} rad/s: {source}")]
+    Rga {
+        omega: f64,
+        source: flexjoint_runtime::metrics::SingularGain,
+    },
+    #[error("decoupler '{name}': {source}")]
+    Decoupler {
+        name: String,
+        source: flexjoint_runtime::decouple::DesignError,
+    },
+    #[error(
+        "robot '{name}' is neither a folder nor a built-in robot (built-in: {})",
+        known.join(", ")
+    )]
+    UnknownRobot { name: String, known: Vec<String> },
+    #[error("robot '{robot}' has no transmission table (transmissions.toml, or --table with --urdf): {needs}")]
+    NoTable { robot: String, needs: &'static str },
+    #[error("robot '{robot}' has no closed-form transfer matrix for joints ({}, {})", joints[0], joints[1])]
+    NoClosedForm { robot: String, joints: [usize; 2] },
+    #[error(
+        "robot '{robot}' has {joints} joints; the run-time backend handles up to {max} (study a joint pair with --pair, or use eval --backend numeric)"
+    )]
+    TooManyJoints { robot: String, joints: usize, max: usize },
+    #[error("robot '{0}' has no compiled code (it is not a built-in robot); use --backend runtime or auto")]
+    NotBuiltIn(String),
+    #[error(
+        "the built-in generated code of '{0}' was made from another version of this description; rebuild, or use --backend runtime"
+    )]
+    StaleCompiledCode(String),
+    #[error("{}: {source}", path.display())]
+    Write {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Simulation(#[from] flexjoint_runtime::sim::SimError),
+    #[error("writing the log: {0}")]
+    Log(std::io::Error),
+    #[error("JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    /// The generator's own refusal (a support-dependency text, a package name, emission).
     #[error("{0}")]
-    Message(String),
+    Generate(String),
+    #[error("figure {figure}: {message}")]
+    Figure { figure: String, message: String },
+    /// Flags that do not fit together or do not fit the robot, said in words.
+    #[error("{0}")]
+    Usage(String),
 }
 
 impl From<flexjoint_codegen::ModelError> for CliError {
     fn from(e: flexjoint_codegen::ModelError) -> Self {
         CliError::Model(Box::new(e))
-    }
-}
-
-impl From<String> for CliError {
-    fn from(s: String) -> Self {
-        CliError::Message(s)
     }
 }
 

@@ -67,10 +67,7 @@ fn main() -> ExitCode {
             .collect::<Vec<_>>()
             .join(" ");
             flexjoint_cli::reject_non_finite(&v, &inputs)?;
-            console::print(&format!(
-                "{}\n",
-                serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-            ))
+            console::print(&format!("{}\n", serde_json::to_string_pretty(&v)?))
         })(),
         Command::Fl {
             robot,
@@ -217,7 +214,10 @@ fn main() -> ExitCode {
             let samples = {
                 let mut w = std::io::BufWriter::new(&mut file);
                 let n = fl::sim(&model, backend, &args, &mut w)?;
-                std::io::Write::flush(&mut w).map_err(|e| CliError::Message(format!("{}: {e}", out.display())))?;
+                std::io::Write::flush(&mut w).map_err(|source| CliError::Write {
+                    path: out.clone(),
+                    source,
+                })?;
                 n
             };
             file.commit()?;
@@ -244,7 +244,7 @@ fn generate(
 ) -> Result<(), CliError> {
     use flexjoint_codegen::scaffold::Support;
     let support = match support {
-        Some(text) => Support::parse(text)?,
+        Some(text) => Support::parse(text).map_err(CliError::Generate)?,
         None => {
             let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated");
             Support::Path(p.canonicalize().unwrap_or(p))
@@ -256,7 +256,7 @@ fn generate(
         .collect();
     let mut dir = OutputDir::create(out, force, &protect)?;
     let t = std::time::Instant::now();
-    let files = flexjoint_codegen::scaffold::standalone_crate(model, &support, name)?;
+    let files = flexjoint_codegen::scaffold::standalone_crate(model, &support, name).map_err(CliError::Generate)?;
     let seconds = t.elapsed().as_secs_f64();
     for (rel, text) in &files {
         dir.write(&rel.to_string_lossy(), text.as_bytes())?;

@@ -4,8 +4,10 @@
 
 use crate::CliError;
 use flexjoint_codegen::RobotModel;
+use flexjoint_codegen::model::URDF_FILE;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::program::{Interpreted, InterpretedElastic};
+use std::path::{Path, PathBuf};
 
 /// Which backend a command may use (`--backend`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -62,23 +64,20 @@ pub fn dispatch<C: RobotCommand>(model: &RobotModel, choice: BackendChoice, cmd:
             ($robot:ident, $n:expr) => {
                 if model.name == stringify!($robot) {
                     if fingerprint == flexjoint_generated::$robot::MODEL_FINGERPRINT {
-                        crate::console::note(&format!("backend: compiled code of the built-in robot '{}'", model.name));
+                        crate::console::note(&format!(
+                            "backend: compiled code of the built-in robot '{}'",
+                            model.name
+                        ));
                         return cmd.elastic(&flexjoint_generated::$robot::Robot, Backend::Compiled);
                     } else if choice == BackendChoice::Compiled {
-                        return Err(CliError::Message(format!(
-                            "the built-in generated code of '{}' was made from another version of this description; rebuild, or use --backend runtime",
-                            model.name
-                        )));
+                        return Err(CliError::StaleCompiledCode(model.name.clone()));
                     }
                 }
             };
         }
         flexjoint_generated::for_each_builtin_robot!(one);
         if choice == BackendChoice::Compiled {
-            return Err(CliError::Message(format!(
-                "robot '{}' has no compiled code (it is not a built-in robot); use --backend runtime or auto",
-                model.name
-            )));
+            return Err(CliError::NotBuiltIn(model.name.clone()));
         }
     }
     let started = std::time::Instant::now();
@@ -87,20 +86,21 @@ pub fn dispatch<C: RobotCommand>(model: &RobotModel, choice: BackendChoice, cmd:
             match model.dof() {
                 $($n => {
                     let out = if model.transmissions.is_some() {
-                        let robot = InterpretedElastic::<$n>::new(model).map_err(|e| CliError::Message(e.to_string()))?;
+                        let robot = InterpretedElastic::<$n>::new(model)?;
                         announce(model, started);
                         cmd.elastic(&robot, Backend::Runtime)
                     } else {
-                        let robot = Interpreted::<$n>::new(model).map_err(|e| CliError::Message(e.to_string()))?;
+                        let robot = Interpreted::<$n>::new(model)?;
                         announce(model, started);
                         cmd.rigid(&robot, Backend::Runtime)
                     };
                     return out;
                 })*
-                n => Err(CliError::Message(format!(
-                    "robot '{}' has {n} joints; the run-time backend handles up to {MAX_RUNTIME_JOINTS} (study a joint pair with --pair, or use eval --backend numeric)",
-                    model.name
-                ))),
+                joints => Err(CliError::TooManyJoints {
+                    robot: model.name.clone(),
+                    joints,
+                    max: MAX_RUNTIME_JOINTS,
+                }),
             }
         };
     }
@@ -113,4 +113,44 @@ fn announce(model: &RobotModel, started: std::time::Instant) {
         model.urdf_path.display(),
         started.elapsed().as_secs_f64()
     ));
+}
+
+/// The built-in descriptions folder of this source tree (`robot-descriptions/`),
+/// or `$FLEXJOINT_DESCRIPTIONS` when set.
+pub fn builtin_descriptions_dir() -> PathBuf {
+    match std::env::var_os("FLEXJOINT_DESCRIPTIONS") {
+        Some(p) => PathBuf::from(p),
+        None => {
+            let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
+                .join("robot-descriptions");
+            p.canonicalize().unwrap_or(p)
+        }
+    }
+}
+
+/// Resolves `--robot`: an existing folder, else a built-in robot's name.
+pub fn resolve_robot(arg: &str) -> Result<PathBuf, CliError> {
+    let p = Path::new(arg);
+    if p.is_dir() {
+        return Ok(p.to_path_buf());
+    }
+    let dir = builtin_descriptions_dir();
+    let candidate = dir.join(arg);
+    if !arg.contains(['/', '\\']) && candidate.join(URDF_FILE).is_file() {
+        return Ok(candidate);
+    }
+    let mut known: Vec<String> = std::fs::read_dir(&dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .filter(|e| e.path().join(URDF_FILE).is_file())
+                .filter_map(|e| e.file_name().into_string().ok())
+                .collect()
+        })
+        .unwrap_or_default();
+    known.sort();
+    Err(CliError::UnknownRobot {
+        name: arg.into(),
+        known,
+    })
 }

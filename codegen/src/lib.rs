@@ -12,6 +12,6 @@ pub mod solve;
 pub use flexjoint_symbolic::{dynamics, lower, sym, transfer};
 
 pub use flexjoint_model::{
-    Body, ErrorKind, Joint, JointKind, ModelError, ModelWarning, Pose, RobotModel, Transmission,
-    builtin_descriptions_dir, error, model, resolve_robot, table, urdf,
+    Body, ErrorKind, Joint, JointKind, ModelError, ModelWarning, Pose, RobotModel, Transmission, error, model, table,
+    urdf,
 };

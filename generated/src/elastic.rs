@@ -42,6 +42,8 @@ impl core::fmt::Display for LawError {
     }
 }
 
+impl core::error::Error for LawError {}
+
 // Allocation-free helpers on fixed arrays (iterators, no indexing).
 
 pub(crate) fn mat_vec<const N: usize>(m: &[[f64; N]; N], v: &[f64; N]) -> [f64; N] {

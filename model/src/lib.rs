@@ -11,5 +11,5 @@ pub mod table;
 pub mod urdf;
 
 pub use error::{ErrorKind, ModelError, ModelWarning};
-pub use model::{Body, Joint, JointKind, Pose, RobotModel, builtin_descriptions_dir, resolve_robot};
+pub use model::{Body, Joint, JointKind, Pose, RobotModel};
 pub use table::Transmission;

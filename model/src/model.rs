@@ -338,16 +338,6 @@ impl RobotModel {
     pub fn joint_names(&self) -> Vec<&str> {
         self.joints.iter().map(|j| j.name.as_str()).collect()
     }
-
-    /// Transmissions, or an error naming the robot when it has no table.
-    pub fn require_transmissions(&self) -> Result<&[Transmission], String> {
-        self.transmissions.as_deref().ok_or_else(|| {
-            format!(
-                "robot '{}' has no transmission table ({TABLE_FILE}); elastic quantities need one",
-                self.name
-            )
-        })
-    }
 }
 
 fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
@@ -497,44 +487,4 @@ fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
         return Err(ModelError::new(file, None, "", ErrorKind::NoMovableJoint));
     }
     Ok(model)
-}
-
-/// The built-in descriptions folder of this source tree (`robot-descriptions/`),
-/// or `$FLEXJOINT_DESCRIPTIONS` when set.
-pub fn builtin_descriptions_dir() -> PathBuf {
-    match std::env::var_os("FLEXJOINT_DESCRIPTIONS") {
-        Some(p) => PathBuf::from(p),
-        None => {
-            let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("..")
-                .join("robot-descriptions");
-            p.canonicalize().unwrap_or(p)
-        }
-    }
-}
-
-/// Resolves `--robot`: an existing folder, else a built-in robot's name.
-pub fn resolve_robot(arg: &str) -> Result<PathBuf, String> {
-    let p = Path::new(arg);
-    if p.is_dir() {
-        return Ok(p.to_path_buf());
-    }
-    let dir = builtin_descriptions_dir();
-    let candidate = dir.join(arg);
-    if !arg.contains(['/', '\\']) && candidate.join(URDF_FILE).is_file() {
-        return Ok(candidate);
-    }
-    let mut known: Vec<String> = std::fs::read_dir(&dir)
-        .map(|rd| {
-            rd.filter_map(|e| e.ok())
-                .filter(|e| e.path().join(URDF_FILE).is_file())
-                .filter_map(|e| e.file_name().into_string().ok())
-                .collect()
-        })
-        .unwrap_or_default();
-    known.sort();
-    Err(format!(
-        "robot '{arg}' is neither a folder nor a built-in robot (built-in: {})",
-        known.join(", ")
-    ))
 }

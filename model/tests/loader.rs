@@ -2,11 +2,16 @@
 //! every validation error with its message.
 
 use approx::assert_relative_eq;
-use flexjoint_model::{ErrorKind, JointKind, ModelError, RobotModel, builtin_descriptions_dir};
+use flexjoint_model::{ErrorKind, JointKind, ModelError, RobotModel};
 use std::path::Path;
 
+/// The built-in descriptions of this source tree.
+fn descriptions() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../robot-descriptions")
+}
+
 fn load(name: &str) -> RobotModel {
-    RobotModel::load_dir(&builtin_descriptions_dir().join(name)).unwrap_or_else(|e| panic!("{e}"))
+    RobotModel::load_dir(&descriptions().join(name)).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn urdf_err(urdf: &str) -> ModelError {

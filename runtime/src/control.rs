@@ -1,9 +1,9 @@
 //! Controllers for the simulation loop: feedback linearization with a pole-placed outer
 //! loop, and a joint PD on the motor side.
 
-use crate::outer::{chain_control, chain_gains};
+use crate::outer::{PoleError, chain_control, chain_gains};
 use crate::plant::State;
-use crate::sim::Controller;
+use crate::sim::{ControlError, Controller};
 use crate::trajectory::Reference;
 use flexjoint_generated::ElasticDynamics;
 
@@ -58,13 +58,13 @@ pub struct FeedbackLinearization<R, Ref, const N: usize> {
 
 impl<R: ElasticDynamics<N>, Ref: Reference<N>, const N: usize> FeedbackLinearization<R, Ref, N> {
     /// `poles`: r negative reals for the error dynamics (r = the law's relative degree).
-    pub fn new(robot: R, law: Law, poles: &[f64], reference: Ref) -> Result<Self, String> {
+    pub fn new(robot: R, law: Law, poles: &[f64], reference: Ref) -> Result<Self, PoleError> {
         if poles.len() != law.relative_degree() {
-            return Err(format!(
-                "the {law:?} law needs {} poles, got {}",
-                law.relative_degree(),
-                poles.len()
-            ));
+            return Err(PoleError::Count {
+                law,
+                needed: law.relative_degree(),
+                got: poles.len(),
+            });
         }
         Ok(FeedbackLinearization {
             law,
@@ -77,18 +77,15 @@ impl<R: ElasticDynamics<N>, Ref: Reference<N>, const N: usize> FeedbackLineariza
 }
 
 impl<R: ElasticDynamics<N>, Ref: Reference<N>, const N: usize> Controller<N> for FeedbackLinearization<R, Ref, N> {
-    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], String> {
+    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], ControlError> {
         let yd = self.reference.eval(t);
         let gains = &self.gains;
-        let out = self
-            .law
-            .torque(
-                &self.robot,
-                x,
-                |qdd, q3| chain_control(gains, &yd, &[x.q, x.qd, *qdd, *q3]),
-                self.friction_feedforward,
-            )
-            .map_err(|e| e.to_string())?;
+        let out = self.law.torque(
+            &self.robot,
+            x,
+            |qdd, q3| chain_control(gains, &yd, &[x.q, x.qd, *qdd, *q3]),
+            self.friction_feedforward,
+        )?;
         Ok(out.tau)
     }
 }
@@ -101,7 +98,7 @@ pub struct MotorPd<Ref, const N: usize> {
 }
 
 impl<Ref: Reference<N>, const N: usize> Controller<N> for MotorPd<Ref, N> {
-    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], String> {
+    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], ControlError> {
         let yd = self.reference.eval(t);
         Ok(std::array::from_fn(|i| {
             self.kp[i] * (yd[0][i] - x.theta[i]) + self.kd[i] * (yd[1][i] - x.thetad[i])

@@ -95,10 +95,15 @@ impl<const N: usize> Dynamics<N> for Numeric {
 pub use flexjoint_generated::Drive;
 
 /// The drive constants of a model's table; an error when it has none or its size is not N.
-pub fn drive_of_model<const N: usize>(model: &RobotModel) -> Result<Drive<N>, String> {
-    let ts = model.require_transmissions()?;
+pub fn drive_of_model<const N: usize>(model: &RobotModel) -> Result<Drive<N>, crate::program::BackendError> {
+    use crate::program::BackendError;
+    let ts = (model.transmissions.as_deref()).ok_or_else(|| BackendError::NoTable(model.name.clone()))?;
     if ts.len() != N {
-        return Err(format!("robot '{}' has {} joints, expected {N}", model.name, ts.len()));
+        return Err(BackendError::JointCount {
+            robot: model.name.clone(),
+            joints: ts.len(),
+            expected: N,
+        });
     }
     let f = |g: &dyn Fn(&flexjoint_model::Transmission) -> f64| std::array::from_fn(|i| g(&ts[i]));
     Ok(Drive {

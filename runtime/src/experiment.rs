@@ -3,7 +3,7 @@
 //! closed by two decentralized PIDs — so the continuous-time cancellation of G·D is kept.
 
 use crate::decouple::{Decoupler, Realization};
-use crate::lti::{Output, StateSpace, zoh};
+use crate::lti::{LtiError, Output, StateSpace, zoh};
 use crate::pid::{AxisController, AxisLoop};
 use nalgebra::{DMatrix, DVector, Matrix2};
 
@@ -18,9 +18,9 @@ pub struct Joined {
 }
 
 /// Joins a 2-joint plant and a realized decoupler; `out` selects the measured output.
-pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, String> {
+pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, LtiError> {
     if ss.n != 2 {
-        return Err(format!("decoupling experiments need a 2-joint model, got {}", ss.n));
+        return Err(LtiError::NotAPair { joints: ss.n });
     }
     let np = 8;
     let blocks = real.blocks();
@@ -60,7 +60,7 @@ pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, 
             let (d12, d21) = (mats[0].3, mats[1].3);
             let linv = Matrix2::new(1.0, d12, d21, 1.0)
                 .try_inverse()
-                .ok_or("ill-posed inverted loop")?;
+                .ok_or(LtiError::IllPosedInvertedLoop)?;
             let l = DMatrix::from_fn(2, 2, |i, j| linv[(i, j)]);
             let mut cx = DMatrix::<f64>::zeros(2, n);
             for (e, m) in mats.iter().enumerate() {

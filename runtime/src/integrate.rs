@@ -1,21 +1,7 @@
 //! Integrators: fixed-step RK4 for control loops, adaptive Dormand–Prince 5(4) for accuracy.
 
 use crate::plant::State;
-
-/// An integration failure, located in time.
-#[derive(Debug, Clone, PartialEq)]
-pub struct IntegrationError {
-    pub time: f64,
-    pub message: String,
-}
-
-impl std::fmt::Display for IntegrationError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "t = {:.6} s: {}", self.time, self.message)
-    }
-}
-
-impl std::error::Error for IntegrationError {}
+use crate::sim::{Failure, SimError};
 
 /// What RK4 steps: a state of a vector space over f64 (the plant state, a realization's).
 pub trait Vector: Copy {
@@ -128,14 +114,14 @@ const B4: [f64; 7] = [
 /// Integrates ẋ = f(t, x) from t0 to t1 with error control; `h` is the step to try first
 /// and on return the step to try next.
 pub fn dopri45<const N: usize>(
-    f: &mut impl FnMut(f64, &State<N>) -> Result<State<N>, String>,
+    f: &mut impl FnMut(f64, &State<N>) -> Result<State<N>, Failure>,
     x0: &State<N>,
     t0: f64,
     t1: f64,
     h: &mut f64,
     tol: &Tolerance,
-) -> Result<(State<N>, Stats), IntegrationError> {
-    let err_at = |t: f64, m: String| IntegrationError { time: t, message: m };
+) -> Result<(State<N>, Stats), SimError> {
+    let err_at = |time: f64, failure: Failure| SimError { time, failure };
     let mut x = *x0;
     let mut t = t0;
     let mut stats = Stats::default();
@@ -148,10 +134,9 @@ pub fn dopri45<const N: usize>(
         if stats.accepted + stats.rejected >= tol.max_steps {
             return Err(err_at(
                 t,
-                format!(
-                    "more than {} steps: the system is too stiff or diverging",
-                    tol.max_steps
-                ),
+                Failure::TooManySteps {
+                    max_steps: tol.max_steps,
+                },
             ));
         }
         let step = h.min(t1 - t);
@@ -168,7 +153,7 @@ pub fn dopri45<const N: usize>(
         let norm = error_norm(&x, &x5, &e, tol);
         if !norm.is_finite() {
             if step < 1e-14 * t.abs().max(1.0) {
-                return Err(err_at(t, "the state became non-finite".into()));
+                return Err(err_at(t, Failure::NonFiniteStep));
             }
             *h = step / 10.0;
             stats.rejected += 1;
@@ -180,7 +165,7 @@ pub fn dopri45<const N: usize>(
             k[0] = k[6];
             stats.accepted += 1;
             if let Some((name, v)) = x.first_non_finite() {
-                return Err(err_at(t, format!("{name} is not finite ({v})")));
+                return Err(err_at(t, Failure::NonFiniteState { name, value: v }));
             }
         } else {
             stats.rejected += 1;
@@ -192,7 +177,7 @@ pub fn dopri45<const N: usize>(
         };
         *h = step * factor;
         if *h < 1e-14 * t.abs().max(1.0) {
-            return Err(err_at(t, format!("step size underflow ({:e} s)", *h)));
+            return Err(err_at(t, Failure::StepUnderflow { step: *h }));
         }
     }
     Ok((x, stats))

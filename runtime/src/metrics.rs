@@ -4,9 +4,14 @@
 use crate::lti::C64;
 use nalgebra::DMatrix;
 
+/// A singular transfer matrix, where the RGA is not defined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("G is singular: the RGA is not defined")]
+pub struct SingularGain;
+
 /// Λ(G) = G ∘ (G⁻¹)ᵀ (5.30).
-pub fn rga(g: &DMatrix<C64>) -> Result<DMatrix<C64>, String> {
-    let inv = g.clone().try_inverse().ok_or("G is singular: the RGA is not defined")?;
+pub fn rga(g: &DMatrix<C64>) -> Result<DMatrix<C64>, SingularGain> {
+    let inv = g.clone().try_inverse().ok_or(SingularGain)?;
     Ok(g.component_mul(&inv.transpose()))
 }
 
@@ -37,11 +42,18 @@ pub fn gershgorin(g: &DMatrix<C64>) -> (Vec<f64>, Vec<f64>) {
 pub const MAX_GRID_POINTS: usize = 100_000;
 
 /// `points` log-spaced frequencies from `min` to `max` (rad/s).
-pub fn log_grid(min: f64, max: f64, points: usize) -> Result<Vec<f64>, String> {
+/// A frequency grid that cannot be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("frequency grid needs finite 0 < min < max and 2 to {MAX_GRID_POINTS} points (got {min}, {max}, {points})")]
+pub struct GridError {
+    pub min: f64,
+    pub max: f64,
+    pub points: usize,
+}
+
+pub fn log_grid(min: f64, max: f64, points: usize) -> Result<Vec<f64>, GridError> {
     if !(min > 0.0 && max > min && max.is_finite() && (2..=MAX_GRID_POINTS).contains(&points)) {
-        return Err(format!(
-            "frequency grid needs finite 0 < min < max and 2 to {MAX_GRID_POINTS} points (got {min}, {max}, {points})"
-        ));
+        return Err(GridError { min, max, points });
     }
     Ok((0..points)
         .map(|k| min * (max / min).powf(k as f64 / (points - 1) as f64))

@@ -1,12 +1,23 @@
 //! Outer loops for the feedback-linearized chains of integrators q⁽ʳ⁾ = v.
 
+/// Why poles cannot be placed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PoleError {
+    #[error("pole {pole} is not a finite negative number: the loop would not be stable")]
+    Unstable { pole: f64 },
+    #[error("the {law:?} law needs {needed} poles, got {got}")]
+    Count {
+        law: crate::control::Law,
+        needed: usize,
+        got: usize,
+    },
+}
+
 /// Gains α₀…α_{r−1} placing the poles of e⁽ʳ⁾ + α_{r−1} e⁽ʳ⁻¹⁾ + … + α₀ e = 0 at `poles`
 /// (real, negative for stability): the coefficients of Π (s − pₖ).
-pub fn chain_gains(poles: &[f64]) -> Result<Vec<f64>, String> {
-    if let Some(p) = poles.iter().find(|p| !(p.is_finite() && **p < 0.0)) {
-        return Err(format!(
-            "pole {p} is not a finite negative number: the loop would not be stable"
-        ));
+pub fn chain_gains(poles: &[f64]) -> Result<Vec<f64>, PoleError> {
+    if let Some(&pole) = poles.iter().find(|p| !(p.is_finite() && **p < 0.0)) {
+        return Err(PoleError::Unstable { pole });
     }
     // Polynomial coefficients, lowest power first, monic.
     let mut c = vec![1.0];
@@ -42,6 +53,9 @@ mod tests {
     fn gains_are_polynomial_coefficients() {
         // (s+1)(s+2)(s+3) = s³ + 6s² + 11s + 6
         assert_eq!(chain_gains(&[-1.0, -2.0, -3.0]).unwrap(), vec![6.0, 11.0, 6.0]);
-        assert!(chain_gains(&[-1.0, 0.5]).unwrap_err().contains("not a finite negative"));
+        assert_eq!(
+            chain_gains(&[-1.0, 0.5]).unwrap_err(),
+            super::PoleError::Unstable { pole: 0.5 }
+        );
     }
 }

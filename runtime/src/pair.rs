@@ -9,6 +9,15 @@
 
 use flexjoint_generated::{Drive, ElasticDynamics, RigidDynamics, TransferCoefficients, solve_ldlt};
 
+/// A joint pair that does not exist on the robot.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("joints {} and {}: two different joints from 1 to {dof}", joints[0], joints[1])]
+pub struct PairError {
+    /// The joints asked for, 1-based.
+    pub joints: [usize; 2],
+    pub dof: usize,
+}
+
 /// Joints `i < j` of `robot`, the others locked at `q0`.
 #[derive(Debug, Clone)]
 pub struct PairRobot<'a, R, const N: usize> {
@@ -21,13 +30,12 @@ pub struct PairRobot<'a, R, const N: usize> {
 
 impl<'a, R: ElasticDynamics<N>, const N: usize> PairRobot<'a, R, N> {
     /// Joints `i` and `j` (0-based, different, below N) of `robot` at `q0`.
-    pub fn new(robot: &'a R, i: usize, j: usize, q0: [f64; N]) -> Result<Self, String> {
+    pub fn new(robot: &'a R, i: usize, j: usize, q0: [f64; N]) -> Result<Self, PairError> {
         if i == j || i >= N || j >= N {
-            return Err(format!(
-                "joints {} and {}: two different joints from 1 to {N}",
-                i + 1,
-                j + 1
-            ));
+            return Err(PairError {
+                joints: [i + 1, j + 1],
+                dof: N,
+            });
         }
         let (i, j) = (i.min(j), i.max(j));
         let d = robot.drive();

@@ -106,8 +106,9 @@ pub struct Plant<D, const N: usize> {
 }
 
 /// Why a right-hand side could not be evaluated.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlantError {
+    #[error("M(q) is not positive definite")]
     MassMatrixNotPositiveDefinite,
 }
 

@@ -173,8 +173,7 @@ impl<const N: usize> InterpretedElastic<N> {
             .as_deref()
             .ok_or_else(|| BackendError::NoTable(model.name.clone()))?;
         // The table as the generated code has it (constants printed as shortest decimals).
-        let mut drive =
-            crate::dynamics::drive_of_model::<N>(model).map_err(|_| BackendError::NoTable(model.name.clone()))?;
+        let mut drive = crate::dynamics::drive_of_model::<N>(model)?;
         for field in [
             &mut drive.gear_ratio,
             &mut drive.rotor_inertia,

@@ -1,20 +1,80 @@
 //! Closed-loop simulation: a discrete controller sampled at a fixed rate (zero-order
 //! hold) on a continuous plant; logs and CSV export.
 
+use crate::decouple::DesignError;
 use crate::dynamics::Dynamics;
-use crate::integrate::{IntegrationError, Tolerance, dopri45, rk4_step};
+use crate::integrate::{Tolerance, dopri45, rk4_step};
 use crate::plant::{Plant, PlantError, State};
+use flexjoint_generated::LawError;
 use std::io;
 
 /// A discrete-time controller: the plant input u (the plant's `Input`) at sample time t.
 pub trait Controller<const N: usize> {
-    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], String>;
+    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], ControlError>;
 }
 
-impl<const N: usize, F: FnMut(f64, &State<N>) -> Result<[f64; N], String>> Controller<N> for F {
-    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], String> {
+impl<const N: usize, F: FnMut(f64, &State<N>) -> Result<[f64; N], ControlError>> Controller<N> for F {
+    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], ControlError> {
         self(t, x)
     }
+}
+
+/// Why a controller could not give its output at a sample.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    #[error(transparent)]
+    Law(#[from] LawError),
+    /// An LPV decoupler's per-cycle redesign failed at this configuration.
+    #[error("LPV redesign at q = {q:?}: {source}")]
+    Redesign { q: Vec<f64>, source: DesignError },
+}
+
+/// What stopped a run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Failure {
+    #[error("invalid timing: period {period} s, t_end {t_end} s")]
+    InvalidTiming { period: f64, t_end: f64 },
+    #[error("t_end {t_end} s at a period of {period} s is {steps:e} control periods; at most {MAX_STEPS:e} per run")]
+    TooManyPeriods { t_end: f64, period: f64, steps: f64 },
+    #[error("{name} is not finite ({value})")]
+    NonFiniteState { name: String, value: f64 },
+    #[error("the state left the bound {bound} (diverging)")]
+    Diverging { bound: f64 },
+    #[error("the controller's output u[{}] is not finite ({value})", index + 1)]
+    NonFiniteControl { index: usize, value: f64 },
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    #[error("{source} (inside the period from this sample: q = {q:?}, largest state entry {max_abs:.3e})")]
+    Plant {
+        source: PlantError,
+        q: Vec<f64>,
+        max_abs: f64,
+    },
+    #[error("more than {max_steps} steps: the system is too stiff or diverging")]
+    TooManySteps { max_steps: usize },
+    #[error("the state became non-finite")]
+    NonFiniteStep,
+    #[error("step size underflow ({step:e} s)")]
+    StepUnderflow { step: f64 },
+}
+
+impl Failure {
+    /// The plant's right-hand side failed inside the period starting at sample state `x`.
+    pub fn plant<const N: usize>(source: PlantError, x: &State<N>) -> Self {
+        Failure::Plant {
+            source,
+            q: x.q.to_vec(),
+            max_abs: x.max_abs(),
+        }
+    }
+}
+
+/// A failed run, located in time.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("t = {time:.6} s: {failure}")]
+pub struct SimError {
+    pub time: f64,
+    pub failure: Failure,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -136,15 +196,6 @@ pub enum RunError<E> {
     Record(E),
 }
 
-/// A failed run, located in time.
-pub type SimError = IntegrationError;
-
-fn plant_msg(e: PlantError) -> String {
-    match e {
-        PlantError::MassMatrixNotPositiveDefinite => "M(q) is not positive definite".to_string(),
-    }
-}
-
 /// Runs the closed loop from x0 over [0, t_end], keeping the log in memory.
 pub fn simulate<D: Dynamics<N>, const N: usize>(
     plant: &Plant<D, N>,
@@ -168,22 +219,14 @@ pub fn simulate_into<D: Dynamics<N>, R: Recorder<N>, const N: usize>(
     cfg: &SimConfig,
     rec: &mut R,
 ) -> Result<(), RunError<R::Error>> {
-    let err = |t: f64, message: String| RunError::Sim(SimError { time: t, message });
-    if !(cfg.period > 0.0 && cfg.period.is_finite() && cfg.t_end >= 0.0 && cfg.t_end.is_finite()) {
-        return Err(err(
-            0.0,
-            format!("invalid timing: period {} s, t_end {} s", cfg.period, cfg.t_end),
-        ));
+    let err = |time: f64, failure: Failure| RunError::Sim(SimError { time, failure });
+    let (period, t_end) = (cfg.period, cfg.t_end);
+    if !(period > 0.0 && period.is_finite() && t_end >= 0.0 && t_end.is_finite()) {
+        return Err(err(0.0, Failure::InvalidTiming { period, t_end }));
     }
-    let steps = (cfg.t_end / cfg.period).round();
+    let steps = (t_end / period).round();
     if steps > MAX_STEPS {
-        return Err(err(
-            0.0,
-            format!(
-                "t_end {} s at a period of {} s is {steps:e} control periods; at most {MAX_STEPS:e} per run",
-                cfg.t_end, cfg.period
-            ),
-        ));
+        return Err(err(0.0, Failure::TooManyPeriods { t_end, period, steps }));
     }
     let steps = steps as usize;
     let mut x = x0;
@@ -191,17 +234,14 @@ pub fn simulate_into<D: Dynamics<N>, R: Recorder<N>, const N: usize>(
     for k in 0..=steps {
         let t = k as f64 * cfg.period;
         if let Some((name, v)) = x.first_non_finite() {
-            return Err(err(t, format!("{name} is not finite ({v})")));
+            return Err(err(t, Failure::NonFiniteState { name, value: v }));
         }
         if x.max_abs() > cfg.bound {
-            return Err(err(t, format!("the state left the bound {} (diverging)", cfg.bound)));
+            return Err(err(t, Failure::Diverging { bound: cfg.bound }));
         }
-        let u = controller.control(t, &x).map_err(|m| err(t, m))?;
-        if let Some(i) = u.iter().position(|v| !v.is_finite()) {
-            return Err(err(
-                t,
-                format!("the controller's output u[{}] is not finite ({})", i + 1, u[i]),
-            ));
+        let u = controller.control(t, &x).map_err(|e| err(t, e.into()))?;
+        if let Some(index) = u.iter().position(|v| !v.is_finite()) {
+            return Err(err(t, Failure::NonFiniteControl { index, value: u[index] }));
         }
         if k % cfg.log_every.max(1) == 0 {
             rec.record(t, &x, &plant.link_torque(&u)).map_err(RunError::Record)?;
@@ -216,22 +256,12 @@ pub fn simulate_into<D: Dynamics<N>, R: Recorder<N>, const N: usize>(
                 let mut f = |s: &State<N>| plant.derivative(s, &u);
                 let mut y = x;
                 for _ in 0..n {
-                    y = rk4_step(&mut f, &y, hs).map_err(|e| {
-                        err(
-                            t,
-                            format!(
-                                "{} (inside the period from this sample: q = {:?}, largest state entry {:.3e})",
-                                plant_msg(e),
-                                x.q,
-                                x.max_abs()
-                            ),
-                        )
-                    })?;
+                    y = rk4_step(&mut f, &y, hs).map_err(|e| err(t, Failure::plant(e, &x)))?;
                 }
                 y
             }
             Integrator::Dopri45(tol) => {
-                let mut f = |_t: f64, s: &State<N>| plant.derivative(s, &u).map_err(plant_msg);
+                let mut f = |_t: f64, s: &State<N>| plant.derivative(s, &u).map_err(|e| Failure::plant(e, &x));
                 dopri45(&mut f, &x, t, t + cfg.period, &mut h, &tol)
                     .map_err(RunError::Sim)?
                     .0

@@ -1,10 +1,15 @@
 //! Hand-checkable closed forms (issue 3) through the symbolic interpreter.
 
-use flexjoint_model::{RobotModel, builtin_descriptions_dir};
+use flexjoint_model::RobotModel;
 use flexjoint_symbolic::dynamics::{RigidDynamics, joint_env};
 
+/// The built-in descriptions of this source tree.
+fn descriptions() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../robot-descriptions")
+}
+
 fn derive(name: &str) -> RigidDynamics {
-    let m = RobotModel::load_dir(&builtin_descriptions_dir().join(name)).unwrap();
+    let m = RobotModel::load_dir(&descriptions().join(name)).unwrap();
     RigidDynamics::derive(&m).unwrap()
 }
 

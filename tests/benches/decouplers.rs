@@ -38,8 +38,8 @@ fn lpv_simplified_update(b: divan::Bencher) {
 /// One cycle of each controller of the study's nonlinear experiment (decentralized PIDs,
 /// LPV simplified and inverted with the per-cycle refresh, feedback linearization) on a
 /// moving state; compare each with `decentralized` of the same run.
-#[divan::bench(args = ["decentralized", "lpv_simplified", "lpv_inverted", "fl"])]
-fn study_controller_cycle(b: divan::Bencher, name: &str) {
+#[divan::bench(args = flexjoint_runtime::study::Scheme::ALL)]
+fn study_controller_cycle(b: divan::Bencher, scheme: flexjoint_runtime::study::Scheme) {
     use flexjoint_runtime::plant::State;
     use flexjoint_runtime::sim::Controller;
     use flexjoint_runtime::study::sampled::NonlinearController;
@@ -47,7 +47,7 @@ fn study_controller_cycle(b: divan::Bencher, name: &str) {
     let tr = flexjoint_runtime::study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap();
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
-    let mut c = NonlinearController::new(flexjoint_generated::scara2::Robot, name, 1.0, &designs, &tr, &cfg).unwrap();
+    let mut c = NonlinearController::new(flexjoint_generated::scara2::Robot, scheme, 1.0, &designs, &tr, &cfg).unwrap();
     let mut k = 0.0f64;
     b.bench_local(|| {
         k += 0.001;

@@ -1,7 +1,8 @@
 //! Generated rigid dynamics vs the numeric reference (RNEA, CRBA) in the same run.
 //! `cargo bench -p flexjoint-tests --bench rigid`
 
-use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
+use flexjoint_cli::robot::builtin_descriptions_dir;
+use flexjoint_codegen::RobotModel;
 use flexjoint_generated::RigidDynamics;
 use flexjoint_runtime::{crba, rnea};
 use std::hint::black_box;

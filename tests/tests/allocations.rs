@@ -147,15 +147,15 @@ fn study_controllers() -> (
     Vec<flexjoint_runtime::study::sampled::NonlinearController<'static, flexjoint_generated::scara2::Robot>>,
     Vec<State<2>>,
 ) {
-    use flexjoint_runtime::study::sampled::{NONLINEAR, NonlinearController};
-    use flexjoint_runtime::study::{StudyConfig, loops};
+    use flexjoint_runtime::study::sampled::NonlinearController;
+    use flexjoint_runtime::study::{Scheme, StudyConfig, loops};
     let tr = flexjoint_runtime::study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap();
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
-    let v = NONLINEAR
+    let v = Scheme::ALL
         .iter()
-        .map(|name| {
-            NonlinearController::new(flexjoint_generated::scara2::Robot, name, 1.0, &designs, &tr, &cfg).unwrap()
+        .map(|&scheme| {
+            NonlinearController::new(flexjoint_generated::scara2::Robot, scheme, 1.0, &designs, &tr, &cfg).unwrap()
         })
         .collect();
     let states = (0..5)
@@ -196,7 +196,7 @@ fn hot_paths_do_not_allocate() {
     let mut real6 = Realization::new(Decoupler::design(Kind::Inverted, &g6).unwrap());
     // The run-time backend (derived outside the count) runs from its preallocated registers.
     let load = |name: &str| {
-        flexjoint_codegen::RobotModel::load_dir(&flexjoint_codegen::builtin_descriptions_dir().join(name)).unwrap()
+        flexjoint_codegen::RobotModel::load_dir(&flexjoint_cli::robot::builtin_descriptions_dir().join(name)).unwrap()
     };
     let runtime2 = flexjoint_runtime::program::InterpretedElastic::<2>::new(&load("scara2")).unwrap();
     let runtime6 = flexjoint_runtime::program::InterpretedElastic::<6>::new(&load("ur5")).unwrap();

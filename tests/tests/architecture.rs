@@ -95,3 +95,15 @@ fn each_algorithm_is_implemented_once() {
         }
     }
 }
+
+/// Errors cross the runtime's and the CLI's boundaries as typed enums (thiserror), never as
+/// strings: no function there returns `Result<_, String>`.
+#[test]
+fn runtime_and_cli_errors_are_typed() {
+    for (path, text) in sources(&["runtime/src", "cli/src", "model/src"]) {
+        for (k, line) in text.lines().enumerate() {
+            let string_error = line.contains("Result<") && line.contains(", String>") && !line.contains("Map<");
+            assert!(!string_error, "{}:{}: {}", path.display(), k + 1, line.trim());
+        }
+    }
+}

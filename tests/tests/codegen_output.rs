@@ -1,8 +1,9 @@
 //! The generated source: snapshots, determinism, panic-freedom, and a standalone crate
 //! for a robot folder that did not exist at build time, built no_std and run.
 
+use flexjoint_cli::robot::builtin_descriptions_dir;
 use flexjoint_codegen::emit::EmitOptions;
-use flexjoint_codegen::{RobotModel, builtin_descriptions_dir, generate, scaffold};
+use flexjoint_codegen::{RobotModel, generate, scaffold};
 use std::path::Path;
 use std::process::Command;
 

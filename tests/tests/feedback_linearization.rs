@@ -2,13 +2,15 @@
 //! the thesis's misprints do not linearize, designed tracking, internal dynamics,
 //! robustness to model errors, energy conservation.
 
-use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
+use flexjoint_cli::robot::builtin_descriptions_dir;
+use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, LawOutput};
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::dynamics::{Generated, Numeric};
 use flexjoint_runtime::integrate::{Tolerance, dopri45};
 use flexjoint_runtime::outer::{chain_control, chain_gains};
 use flexjoint_runtime::plant::{Model, Plant, State};
+use flexjoint_runtime::sim::Failure;
 use flexjoint_runtime::trajectory::{Reference, SumOfSines};
 use flexjoint_tests::Rng;
 
@@ -84,7 +86,7 @@ fn exactness_abs<R: ElasticDynamics<N> + Default, const N: usize>(
         let out0 = tau(&x0, &v);
         let mut f = |_t: f64, x: &State<N>| {
             let u = tau(x, &v).tau;
-            plant.derivative(x, &u).map_err(|e| format!("{e:?}"))
+            plant.derivative(x, &u).map_err(|e| Failure::plant(e, x))
         };
         let mut h = 1e-5;
         let (x, _) = dopri45(&mut f, &x0, 0.0, t_end, &mut h, &TIGHT).expect("integrates");
@@ -257,7 +259,11 @@ fn tracking<R: ElasticDynamics<N> + Default, const N: usize>(
         out0.qdd[0] - r0[2][0],
         out0.q3[0] - r0[3][0],
     ];
-    let mut f = |t: f64, x: &State<N>| plant.derivative(x, &control(t, x).tau).map_err(|e| format!("{e:?}"));
+    let mut f = |t: f64, x: &State<N>| {
+        plant
+            .derivative(x, &control(t, x).tau)
+            .map_err(|e| Failure::plant(e, x))
+    };
     let mut x = x0;
     let mut h = 1e-4;
     let mut worst = 0.0f64;
@@ -323,8 +329,8 @@ fn relative_damped_internal_dynamics_stay_bounded() {
                 |qdd, _| chain_control(&gains, &r, &[x.q, x.qd, *qdd, [0.0; N]]),
                 false,
             )
-            .map_err(|e| e.to_string())?;
-        plant.derivative(x, &out.tau).map_err(|e| format!("{e:?}"))
+            .map_err(|e| Failure::Control(e.into()))?;
+        plant.derivative(x, &out.tau).map_err(|e| Failure::plant(e, x))
     };
     let mut x = x0;
     let mut h = 1e-4;
@@ -384,8 +390,8 @@ fn ten_percent_model_errors_keep_the_loop_stable() {
                 |qdd, q3| chain_control(&gains, &r, &[x.q, x.qd, *qdd, *q3]),
                 false,
             )
-            .map_err(|e| e.to_string())?;
-        plant.derivative(x, &out.tau).map_err(|e| format!("{e:?}"))
+            .map_err(|e| Failure::Control(e.into()))?;
+        plant.derivative(x, &out.tau).map_err(|e| Failure::plant(e, x))
     };
     let mut x = x0;
     let mut h = 1e-4;
@@ -422,7 +428,7 @@ fn undamped_elastic_plant_conserves_energy() {
             thetad: rng.array(-1.0, 1.0),
         };
         let e0 = plant.energy(&x0);
-        let mut f = |_t: f64, x: &State<N>| plant.derivative(x, &[0.0; N]).map_err(|e| format!("{e:?}"));
+        let mut f = |_t: f64, x: &State<N>| plant.derivative(x, &[0.0; N]).map_err(|e| Failure::plant(e, x));
         let mut h = 1e-4;
         let (x, _) = dopri45(&mut f, &x0, 0.0, 0.5, &mut h, &TIGHT).unwrap();
         let drift = (plant.energy(&x) - e0).abs() / e0.abs().max(1.0);

@@ -49,7 +49,7 @@ fn loader_inputs() {
 #[test]
 fn table_inputs() {
     let urdf =
-        std::fs::read_to_string(flexjoint_codegen::builtin_descriptions_dir().join("scara2/robot.urdf")).unwrap();
+        std::fs::read_to_string(flexjoint_cli::robot::builtin_descriptions_dir().join("scara2/robot.urdf")).unwrap();
     for p in inputs("table") {
         let text = String::from_utf8_lossy(&std::fs::read(&p).unwrap()).into_owned();
         let r = flexjoint_codegen::RobotModel::from_sources(

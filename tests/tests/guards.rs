@@ -1,10 +1,13 @@
 //! Numerical guards (issue 8): each failure mode gives a clear error, never a panic or garbage.
 
-use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
+use flexjoint_cli::robot::builtin_descriptions_dir;
+use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, LawError, RigidDynamics};
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::dynamics::{Drive, Generated, Numeric};
+use flexjoint_runtime::outer::PoleError;
 use flexjoint_runtime::plant::{Model, Plant, PlantError, State};
+use flexjoint_runtime::sim::Failure;
 use flexjoint_runtime::sim::{SimConfig, simulate};
 
 /// scara2 with one table change, to reach guards the built-in robots never trigger.
@@ -161,7 +164,8 @@ fn non_finite_or_diverging_simulations_stop_with_the_time_and_variable() {
         ..SimConfig::default()
     };
     let e = simulate(&plant, x0(), &mut huge, &cfg).unwrap_err();
-    assert!(e.message.contains("left the bound 1000 (diverging)"), "{e}");
+    assert_eq!(e.failure, Failure::Diverging { bound: 1e3 }, "{e}");
+    assert!(e.to_string().contains("left the bound 1000 (diverging)"), "{e}");
     assert!(e.time > 0.0 && e.time < 1.0, "{e}");
 
     let mut ok = |_t: f64, _x: &State<2>| Ok([0.0; 2]);
@@ -175,13 +179,22 @@ fn non_finite_or_diverging_simulations_stop_with_the_time_and_variable() {
         ..SimConfig::default()
     };
     let e = simulate(&plant, x0(), &mut ok, &cfg).unwrap_err();
-    assert!(e.message.contains("invalid timing"), "{e}");
+    assert_eq!(
+        e.failure,
+        Failure::InvalidTiming {
+            period: 0.0,
+            t_end: 1.0
+        },
+        "{e}"
+    );
+    assert!(e.to_string().contains("invalid timing"), "{e}");
 }
 
 #[test]
 fn outer_loop_poles_must_be_stable() {
     let e = flexjoint_runtime::outer::chain_gains(&[-10.0, 3.0, -5.0]).unwrap_err();
-    assert!(e.contains("pole 3 is not a finite negative number"), "{e}");
+    assert_eq!(e, PoleError::Unstable { pole: 3.0 });
+    assert!(e.to_string().contains("pole 3 is not a finite negative number"), "{e}");
     let e = flexjoint_runtime::control::FeedbackLinearization::<_, flexjoint_runtime::trajectory::Step<2>, 2>::new(
         S2,
         Law::Elastic,
@@ -194,5 +207,6 @@ fn outer_loop_poles_must_be_stable() {
     )
     .err()
     .unwrap();
-    assert!(e.contains("needs 4 poles, got 3"), "{e}");
+    assert!(matches!(e, PoleError::Count { needed: 4, got: 3, .. }), "{e}");
+    assert!(e.to_string().contains("needs 4 poles, got 3"), "{e}");
 }

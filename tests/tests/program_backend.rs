@@ -3,7 +3,8 @@
 //! coefficients of every joint pair, and the loop LDLᵀ against the unrolled one. The tape
 //! performs the emitted arithmetic with the emitted constants, so they must be equal.
 
-use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
+use flexjoint_cli::robot::builtin_descriptions_dir;
+use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics, solve_ldlt};
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::plant::State;

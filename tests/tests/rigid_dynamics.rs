@@ -1,8 +1,9 @@
 //! Generated code vs the symbolic interpreter vs the numeric reference (RNEA, CRBA),
 //! physical identities, and time derivatives vs finite differences (issue 3).
 
+use flexjoint_cli::robot::builtin_descriptions_dir;
+use flexjoint_codegen::RobotModel;
 use flexjoint_codegen::dynamics::{RigidDynamics as Symbolic, joint_env};
-use flexjoint_codegen::{RobotModel, builtin_descriptions_dir};
 use flexjoint_generated::RigidDynamics;
 use flexjoint_runtime::crba::{CrbaData, crba};
 use flexjoint_runtime::rnea::{RneaData, rnea};

@@ -6,7 +6,7 @@ use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::lti::{C64, Output, Poly};
 use flexjoint_runtime::study::loops::design_all;
 use flexjoint_runtime::study::systems::{System, Transfers, decoupler, diagonal};
-use flexjoint_runtime::study::{self, Experiment, OUTPUTS, StudyConfig, StudyResult};
+use flexjoint_runtime::study::{self, Experiment, OUTPUTS, RunCause, Scheme, StudyConfig, StudyResult, Subject};
 
 type R = flexjoint_generated::scara2::Robot;
 
@@ -65,11 +65,7 @@ fn lti_decoupled_systems_hold_the_stationary_axis_for_every_output() {
     for out in OUTPUTS {
         for moved in 1..=2 {
             let other = 3 - moved;
-            let get = |s: System, axis| {
-                r.find(Experiment::Lti, out, s.name(), moved, 1.0, axis)
-                    .unwrap()
-                    .metrics
-            };
+            let get = |s: System, axis| r.find(Experiment::Lti, out, s, moved, 1.0, axis).unwrap().metrics;
             for s in [System::Ideal, System::Simplified, System::Inverted] {
                 let (m, c) = (get(s, moved), get(s, other));
                 assert!(
@@ -88,7 +84,7 @@ fn lti_decoupled_systems_hold_the_stationary_axis_for_every_output() {
                     .find(|t| {
                         t.experiment == Experiment::Lti
                             && t.output == out
-                            && t.system == s.name()
+                            && t.system == Subject::System(s)
                             && t.moved_axis == moved
                     })
                     .unwrap()
@@ -121,15 +117,15 @@ fn lti_decoupled_systems_hold_the_stationary_axis_for_every_output() {
 #[test]
 fn nonlinear_lpv_decouplers_cut_the_stationary_axis_coupling() {
     let r = quick();
-    let get = |c: &str| r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 2).unwrap().metrics;
-    let base = get("decentralized");
-    for c in ["lpv_simplified", "lpv_inverted"] {
+    let get = |c: Scheme| r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 2).unwrap().metrics;
+    let base = get(Scheme::Decentralized);
+    for c in [Scheme::LpvSimplified, Scheme::LpvInverted] {
         let m = get(c);
         let (kr, ko) = (base.rmse / m.rmse, base.overshoot / m.overshoot);
         assert!(kr >= 5.0 && ko >= 10.0, "{c}: RMSE {kr:.1}×, overshoot {ko:.1}× lower");
     }
     // The moved axis still reaches its target under every controller.
-    for c in ["decentralized", "lpv_simplified", "lpv_inverted", "fl"] {
+    for c in Scheme::ALL {
         let m = r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 1).unwrap().metrics;
         assert!(m.settling_time.is_some_and(|t| t < 4.0), "{c}: {m:?}");
     }
@@ -154,7 +150,7 @@ fn tuned_position_loops_keep_their_specification_in_the_discrete_loop() {
             continue; // the original, static and SVD systems stay coupled, which disturbs the moved axis too
         }
         let m = r
-            .find(Experiment::Lti, Output::Q, t.system.name(), t.axis, 1.0, t.axis)
+            .find(Experiment::Lti, Output::Q, t.system, t.axis, 1.0, t.axis)
             .unwrap()
             .metrics;
         let slack = 1.05;
@@ -209,16 +205,11 @@ fn lti_structure_holds_on_another_robot() {
     let cfg = StudyConfig::quick();
     let designs = design_all(&tr, &cfg).unwrap();
     let mut r = StudyResult::default();
-    study::lti::run(&V::default(), &tr, &cfg, &designs, &mut r, &mut |_, _, _| {}).unwrap();
+    study::lti::run(&V::default(), &cfg, &designs, &mut r, &mut |_, _, _| {}).unwrap();
     for out in OUTPUTS {
         for moved in 1..=2 {
             for s in [System::Ideal, System::Simplified, System::Inverted] {
-                let get = |axis| {
-                    r.find(Experiment::Lti, out, s.name(), moved, 1.0, axis)
-                        .unwrap()
-                        .metrics
-                        .rmse
-                };
+                let get = |axis| r.find(Experiment::Lti, out, s, moved, 1.0, axis).unwrap().metrics.rmse;
                 assert!(get(3 - moved) <= 1e-6 * get(moved), "{out:?} {s:?} step on {moved}");
             }
         }
@@ -239,12 +230,24 @@ fn a_diverging_run_is_reported_and_the_others_go_on() {
     assert!(
         r.failures
             .iter()
-            .any(|f| f.contains("Feedback linearization") && f.contains("t = ")),
+            .any(|f| f.subject == Subject::Scheme(Scheme::FeedbackLinearization)
+                && matches!(&f.cause, RunCause::Simulation(e) if e.time > 0.0)
+                && f.to_string().contains("Feedback linearization")),
         "{:?}",
         r.failures
     );
-    assert!(r.find(Experiment::Nonlinear, Output::Q, "fl", 1, 1.0, 1).is_none());
-    for c in ["decentralized", "lpv_simplified", "lpv_inverted"] {
+    assert!(
+        r.find(
+            Experiment::Nonlinear,
+            Output::Q,
+            Scheme::FeedbackLinearization,
+            1,
+            1.0,
+            1
+        )
+        .is_none()
+    );
+    for c in [Scheme::Decentralized, Scheme::LpvSimplified, Scheme::LpvInverted] {
         assert!(r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 2).is_some(), "{c}");
     }
 }

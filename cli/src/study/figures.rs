@@ -3,8 +3,7 @@
 use super::plots::{Figure, Panel, Series};
 use flexjoint_runtime::lti::C64;
 use flexjoint_runtime::study::frequency::Mat2;
-use flexjoint_runtime::study::sampled::{NONLINEAR, controller_title};
-use flexjoint_runtime::study::{Experiment, OUTPUTS, StudyResult, System, Trace, output_name};
+use flexjoint_runtime::study::{Experiment, OUTPUTS, Scheme, StudyResult, Subject, System, Trace, output_name};
 
 fn db(c: C64) -> f64 {
     20.0 * c.norm().max(1e-300).log10()
@@ -113,18 +112,18 @@ fn step_figure<'a>(
     name: String,
     title: String,
     y_label: &str,
-    systems: &[(&str, &str)],
-    pick: impl Fn(&str) -> Option<&'a Trace>,
+    subjects: &[Subject],
+    pick: impl Fn(Subject) -> Option<&'a Trace>,
 ) -> Figure {
     let panels = (0..2)
         .map(|axis| {
-            let curves = systems
+            let curves = subjects
                 .iter()
                 .enumerate()
-                .filter_map(|(k, (sys, label))| {
-                    pick(sys).map(|t| {
+                .filter_map(|(k, s)| {
+                    pick(*s).map(|t| {
                         (
-                            label.to_string(),
+                            s.title().to_string(),
                             t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
                             k,
                         )
@@ -146,10 +145,10 @@ fn step_figure<'a>(
 /// Every figure of the study, in report order: (section, figure).
 pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
     let mut v = Vec::new();
-    let systems: Vec<(&str, &str)> = System::ALL.iter().map(|s| (s.name(), s.title())).collect();
+    let systems: Vec<Subject> = System::ALL.map(Subject::from).to_vec();
     for out in OUTPUTS {
         for moved in 1..=2 {
-            let pick = |sys: &str| {
+            let pick = |sys: Subject| {
                 r.traces.iter().find(|t| {
                     t.experiment == Experiment::Lti && t.output == out && t.system == sys && t.moved_axis == moved
                 })
@@ -289,7 +288,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             ));
         }
     }
-    let pick = |e: Experiment| move |sys: &str| r.traces.iter().find(|t| t.experiment == e && t.system == sys);
+    let pick = |e: Experiment| move |sys: Subject| r.traces.iter().find(|t| t.experiment == e && t.system == sys);
     v.push((
         "lpv",
         step_figure(
@@ -300,7 +299,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             pick(Experiment::Lpv),
         ),
     ));
-    let controllers: Vec<(&str, &str)> = NONLINEAR.iter().map(|c| (*c, controller_title(c))).collect();
+    let controllers: Vec<Subject> = Scheme::ALL.map(Subject::from).to_vec();
     v.push((
         "nonlinear",
         step_figure(

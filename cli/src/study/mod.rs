@@ -39,10 +39,10 @@ impl RobotCommand for StudyCommand<'_> {
         Ok(study::run(&pair, self.cfg, self.progress)?)
     }
     fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<StudyResult, CliError> {
-        Err(CliError::Message(format!(
-            "robot '{}' has no transmission table (transmissions.toml): the study needs the elastic model",
-            robot.name()
-        )))
+        Err(CliError::NoTable {
+            robot: robot.name().into(),
+            needs: "the study needs the elastic model",
+        })
     }
 }
 
@@ -50,17 +50,19 @@ impl RobotCommand for StudyCommand<'_> {
 pub fn selection(model: &RobotModel, pair: Option<&str>, q0: Option<&str>) -> Result<Selection, CliError> {
     let n = model.dof();
     if n < 2 {
-        return Err(format!("robot '{}' has {n} joint: the decoupling study needs two", model.name).into());
+        return Err(CliError::Usage(format!(
+            "robot '{}' has {n} joint: the decoupling study needs two",
+            model.name
+        )));
     }
     let pair = match pair {
         Some(p) => flexjoint_cli::numbers::pair(p, n)?,
         None if n == 2 => (0, 1),
         None => {
-            return Err(format!(
+            return Err(CliError::Usage(format!(
                 "robot '{}' has {n} joints: choose the two to study with --pair I,J (1-based; the others are locked at --q0, default zeros)",
                 model.name
-            )
-            .into());
+            )));
         }
     };
     let q0 = match q0 {
@@ -92,7 +94,7 @@ pub fn study(model: &RobotModel, a: &StudyArgs<'_>) -> Result<(), CliError> {
     };
     if let Some(p) = period {
         if !(p.is_finite() && p > 0.0 && p <= 0.1) {
-            return Err(format!("--period {p}: a control period in (0, 0.1] s").into());
+            return Err(CliError::Usage(format!("--period {p}: a control period in (0, 0.1] s")));
         }
         cfg.period = p;
     }
@@ -105,7 +107,7 @@ pub fn study(model: &RobotModel, a: &StudyArgs<'_>) -> Result<(), CliError> {
     let bar = ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr());
     bar.set_style(
         ProgressStyle::with_template("{spinner} {msg:24} [{bar:30}] {pos}/{len} {elapsed}")
-            .map_err(|e| e.to_string())?
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
     let mut progress = |stage: &str, done: usize, total: usize| {

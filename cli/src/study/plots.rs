@@ -1,6 +1,7 @@
 //! Figures: a small model (panels of named series) rendered by plotters to SVG and PNG.
 //! The PNG text uses the DejaVu Sans font shipped in `cli/assets` (a fresh machine may have none).
 
+use flexjoint_cli::CliError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -48,13 +49,17 @@ const PALETTE: [RGBColor; 8] = [
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// Registers the shipped font for the PNG backend (once).
-pub fn register_font() -> Result<(), String> {
-    static DONE: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
-    DONE.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-            .map_err(|_| "the shipped font cli/assets/DejaVuSans.ttf could not be loaded".to_string())
-    })
-    .clone()
+pub fn register_font() -> Result<(), CliError> {
+    static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let loaded = DONE.get_or_init(|| plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok());
+    if *loaded {
+        Ok(())
+    } else {
+        Err(CliError::Figure {
+            figure: "every figure".into(),
+            message: "the shipped font cli/assets/DejaVuSans.ttf could not be loaded".into(),
+        })
+    }
 }
 
 fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
@@ -162,17 +167,21 @@ pub fn size(f: &Figure) -> (u32, u32) {
 }
 
 /// The figure as an SVG document.
-pub fn svg(f: &Figure) -> Result<String, String> {
+pub fn svg(f: &Figure) -> Result<String, CliError> {
     register_font()?;
     let mut s = String::new();
-    draw(SVGBackend::with_string(&mut s, size(f)).into_drawing_area(), f)
-        .map_err(|e| format!("figure {}: {e}", f.name))?;
+    draw(SVGBackend::with_string(&mut s, size(f)).into_drawing_area(), f).map_err(|e| CliError::Figure {
+        figure: f.name.clone(),
+        message: e.to_string(),
+    })?;
     Ok(s)
 }
 
 /// The figure written as PNG at `path`.
-pub fn png(f: &Figure, path: &Path) -> Result<(), String> {
+pub fn png(f: &Figure, path: &Path) -> Result<(), CliError> {
     register_font()?;
-    draw(BitMapBackend::new(path, size(f)).into_drawing_area(), f)
-        .map_err(|e| format!("figure {} ({}): {e}", f.name, path.display()))
+    draw(BitMapBackend::new(path, size(f)).into_drawing_area(), f).map_err(|e| CliError::Figure {
+        figure: format!("{} ({})", f.name, path.display()),
+        message: e.to_string(),
+    })
 }

@@ -3,10 +3,16 @@
 use super::tables::{Table, esc, num};
 use flexjoint_codegen::RobotModel;
 use flexjoint_runtime::lti::Output;
-use flexjoint_runtime::study::{Experiment, StudyConfig, StudyResult, System};
+use flexjoint_runtime::study::{Experiment, Scheme, StudyConfig, StudyResult, Subject, System};
 use std::fmt::Write;
 
-fn stationary(r: &StudyResult, e: Experiment, out: Output, system: &str, target: f64) -> Option<(f64, f64)> {
+fn stationary(
+    r: &StudyResult,
+    e: Experiment,
+    out: Output,
+    system: impl Into<Subject>,
+    target: f64,
+) -> Option<(f64, f64)> {
     // Step on axis 1, axis 2 stationary.
     r.find(e, out, system, 1, target, 2)
         .map(|x| (x.metrics.rmse, x.metrics.overshoot))
@@ -29,8 +35,8 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             for moved in 1..=2 {
                 let other = 3 - moved;
                 if let (Some(m), Some(c)) = (
-                    r.find(Experiment::Lti, out, s.name(), moved, t1, moved),
-                    r.find(Experiment::Lti, out, s.name(), moved, t1, other),
+                    r.find(Experiment::Lti, out, s, moved, t1, moved),
+                    r.find(Experiment::Lti, out, s, moved, t1, other),
                 ) {
                     worst = worst.max(c.metrics.rmse / m.metrics.rmse);
                 }
@@ -47,11 +53,11 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
     for t in r
         .traces
         .iter()
-        .filter(|t| t.experiment == Experiment::Lti && t.system == System::Ideal.name())
+        .filter(|t| t.experiment == Experiment::Lti && t.system == Subject::System(System::Ideal))
     {
         let twin = r.traces.iter().find(|u| {
             u.experiment == Experiment::Lti
-                && u.system == System::Inverted.name()
+                && u.system == Subject::System(System::Inverted)
                 && u.output == t.output
                 && u.moved_axis == t.moved_axis
         });
@@ -73,8 +79,8 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
         for moved in 1..=2 {
             let other = 3 - moved;
             if let (Some(o), Some(d)) = (
-                r.find(Experiment::Lti, Output::Q, System::Original.name(), moved, t1, other),
-                r.find(Experiment::Lti, Output::Q, s.name(), moved, t1, other),
+                r.find(Experiment::Lti, Output::Q, System::Original, moved, t1, other),
+                r.find(Experiment::Lti, Output::Q, s, moved, t1, other),
             ) {
                 let ratio = d.metrics.rmse / o.metrics.rmse;
                 parts.push(format!(
@@ -138,23 +144,27 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
         ));
     }
     // Nonlinear acceptance.
-    if let Some((rd, od)) = stationary(r, Experiment::Nonlinear, Output::Q, "decentralized", t1) {
-        for c in ["lpv_simplified", "lpv_inverted", "fl"] {
+    if let Some((rd, od)) = stationary(r, Experiment::Nonlinear, Output::Q, Scheme::Decentralized, t1) {
+        for c in [
+            Scheme::LpvSimplified,
+            Scheme::LpvInverted,
+            Scheme::FeedbackLinearization,
+        ] {
             if let Some((rc, oc)) = stationary(r, Experiment::Nonlinear, Output::Q, c, t1) {
                 let (kr, ko) = (rd / rc, od / oc);
                 let gravity = r.gravity_coupling[1];
-                let verdict = if c == "fl" {
+                let verdict = if c == Scheme::FeedbackLinearization {
                     String::new()
                 } else if kr >= 5.0 && ko >= 10.0 {
                     " (target ≥ 5× and ≥ 10×: met)".into()
                 } else if gravity > 1e-9 {
-                    let free = |name: &str| {
+                    let free = |scheme: Scheme| {
                         r.without_gravity
                             .iter()
-                            .find(|x| x.system == name && x.axis == 2 && x.target == t1)
+                            .find(|x| x.system == Subject::Scheme(scheme) && x.axis == 2 && x.target == t1)
                             .map(|x| (x.metrics.rmse, x.metrics.overshoot))
                     };
-                    let evidence = match (free("decentralized"), free(c)) {
+                    let evidence = match (free(Scheme::Decentralized), free(c)) {
                         (Some((a, b)), Some((x, y))) => format!(
                             "; on the same robot without gravity the cut is {:.1}× in RMSE and {:.1}× in overshoot",
                             a / x,
@@ -174,7 +184,7 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
                 };
                 v.push(format!(
                     "Nonlinear, unit step on axis 1, {}: stationary-axis RMSE {} → {} ({kr:.1}× lower), overshoot {} → {} ({ko:.1}× lower){verdict}; the thesis reports about 9× and 40×.",
-                    flexjoint_runtime::study::sampled::controller_title(c),
+                    c.title(),
                     num(rd),
                     num(rc),
                     num(od),

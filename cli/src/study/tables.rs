@@ -3,8 +3,7 @@
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::metrics::StepMetrics;
 use flexjoint_runtime::pid::AxisLoop;
-use flexjoint_runtime::study::sampled::{NONLINEAR, controller_title};
-use flexjoint_runtime::study::{Experiment, OUTPUTS, StudyResult, System, output_name};
+use flexjoint_runtime::study::{Experiment, OUTPUTS, Scheme, StudyResult, System, output_name};
 use std::fmt::Write;
 
 /// A table: cells as shown (markdown, HTML) and as written (CSV, full precision).
@@ -208,14 +207,7 @@ fn tuning(r: &StudyResult) -> Table {
         .map_or(1.0, |x| x.target);
     for row in &r.tuning {
         // The same axis in the discrete LTI experiment, for its own first step.
-        let discrete = r.find(
-            Experiment::Lti,
-            row.output,
-            row.system.name(),
-            row.axis,
-            first,
-            row.axis,
-        );
+        let discrete = r.find(Experiment::Lti, row.output, row.system, row.axis, first, row.axis);
         let (structure, g, pos) = match row.design {
             AxisLoop::Pid(g) => ("PID", g, None),
             AxisLoop::Cascade { kp, velocity } => ("cascade P + PID(velocity)", velocity, Some(kp)),
@@ -280,7 +272,7 @@ fn lti(r: &StudyResult, targets: &[f64], out: Output, m: Metric) -> Table {
                 let reference = if axis == moved { target } else { 0.0 };
                 let mut cells = vec![(axis.to_string(), axis.to_string()), cell(reference)];
                 for s in System::ALL {
-                    cells.push(match r.find(Experiment::Lti, out, s.name(), moved, target, axis) {
+                    cells.push(match r.find(Experiment::Lti, out, s, moved, target, axis) {
                         Some(row) => m.of(&row.metrics),
                         None => ("n/a".into(), String::new()),
                     });
@@ -313,7 +305,7 @@ fn lpv(r: &StudyResult) -> Table {
                 cell(target),
             ];
             for s in System::ALL {
-                cells.push(match r.find(Experiment::Lpv, Output::Q, s.name(), axis, target, axis) {
+                cells.push(match r.find(Experiment::Lpv, Output::Q, s, axis, target, axis) {
                     Some(row) => m.of(&row.metrics),
                     None => ("n/a".into(), String::new()),
                 });
@@ -326,7 +318,7 @@ fn lpv(r: &StudyResult) -> Table {
 
 fn nonlinear(r: &StudyResult, targets: &[f64], m: Metric) -> Table {
     let mut header = vec!["n", "Target"];
-    header.extend(NONLINEAR.iter().map(|c| controller_title(c)));
+    header.extend(Scheme::ALL.iter().map(|c| c.title()));
     let mut t = Table::new(
         &format!("nonlinear_{}", m.name()),
         &format!(
@@ -339,7 +331,7 @@ fn nonlinear(r: &StudyResult, targets: &[f64], m: Metric) -> Table {
         for axis in 1..=2 {
             let reference = if axis == 1 { target } else { 0.0 };
             let mut cells = vec![(axis.to_string(), axis.to_string()), cell(reference)];
-            for c in NONLINEAR {
+            for c in Scheme::ALL {
                 cells.push(match r.find(Experiment::Nonlinear, Output::Q, c, 1, target, axis) {
                     Some(row) => m.of(&row.metrics),
                     None => ("n/a".into(), String::new()),
@@ -353,7 +345,7 @@ fn nonlinear(r: &StudyResult, targets: &[f64], m: Metric) -> Table {
         ("cost".to_string(), "cost".to_string()),
         ("ns/cycle".into(), "ns/cycle".into()),
     ];
-    for c in NONLINEAR {
+    for c in Scheme::ALL {
         cells.push(match r.costs.iter().find(|(n, _)| *n == c) {
             Some((_, ns)) => (format!("{ns:.0}"), format!("{ns}")),
             None => ("n/a".into(), String::new()),
@@ -369,9 +361,9 @@ fn costs(r: &StudyResult) -> Table {
         "Controller cost per control cycle (measured: each controller replayed on its own nonlinear run, best of 3)",
         &["controller", "ns per cycle"],
     );
-    for (name, ns) in &r.costs {
+    for (scheme, ns) in &r.costs {
         t.push(vec![
-            (controller_title(name).into(), name.to_string()),
+            (scheme.title().into(), scheme.name().into()),
             (format!("{ns:.0}"), format!("{ns}")),
         ]);
     }
@@ -388,7 +380,7 @@ pub fn metrics_csv(r: &StudyResult) -> String {
             "{},{},{},{},{},{},{},{},{},{}",
             row.experiment.name(),
             output_name(row.output),
-            row.system,
+            row.system.name(),
             row.moved_axis,
             row.target,
             row.axis,

@@ -25,3 +25,18 @@ pub use tf2::Tf2;
 
 /// A complex number of f64.
 pub type C64 = nalgebra::Complex<f64>;
+
+/// Why a linear model or its response could not be formed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LtiError {
+    #[error("M(q0) is not positive definite: no linearized model at this configuration")]
+    MassMatrixNotPositiveDefinite,
+    #[error("{matrix} is singular at ω = {omega} rad/s (a pole on the imaginary axis)")]
+    Singular { matrix: &'static str, omega: f64 },
+    #[error("the frequency response by impedance needs the physical constants the state space was built from")]
+    NoPhysicalConstants,
+    #[error("decoupling experiments need a 2-joint model, got {joints} joints")]
+    NotAPair { joints: usize },
+    #[error("the inverted decoupler's algebraic loop is ill-posed: 1 − d12(∞) d21(∞) = 0")]
+    IllPosedInvertedLoop,
+}

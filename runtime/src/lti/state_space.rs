@@ -1,7 +1,7 @@
 //! The linearized elastic-joint model around q₀ (SPEC-NOTES §4): state space, numeric
 //! frequency response and poles.
 
-use super::C64;
+use super::{C64, LtiError};
 use crate::dynamics::Drive;
 use nalgebra::DMatrix;
 
@@ -45,9 +45,13 @@ impl StateSpace {
         dl: &[f64],
         dm: &[f64],
         kr: &[f64],
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LtiError> {
         let n = m.nrows();
-        let minv = m.clone().cholesky().ok_or("M(q0) is not positive definite")?.inverse();
+        let minv = m
+            .clone()
+            .cholesky()
+            .ok_or(LtiError::MassMatrixNotPositiveDefinite)?
+            .inverse();
         let mut a = DMatrix::zeros(4 * n, 4 * n);
         let mut bin = DMatrix::zeros(4 * n, n);
         for i in 0..n {
@@ -83,7 +87,7 @@ impl StateSpace {
     }
 
     /// The model of a generated robot's drive at M(q₀).
-    pub fn of_drive<const N: usize>(m: &[[f64; N]; N], d: &Drive<N>) -> Result<Self, String> {
+    pub fn of_drive<const N: usize>(m: &[[f64; N]; N], d: &Drive<N>) -> Result<Self, LtiError> {
         let mm = DMatrix::from_fn(N, N, |i, j| m[i][j]);
         Self::new(
             &mm,
@@ -97,7 +101,12 @@ impl StateSpace {
     }
 
     /// The pair (i, j) with the other joints locked: the 2×2 block of M and the two drives.
-    pub fn pair_of_drive<const N: usize>(m: &[[f64; N]; N], d: &Drive<N>, i: usize, j: usize) -> Result<Self, String> {
+    pub fn pair_of_drive<const N: usize>(
+        m: &[[f64; N]; N],
+        d: &Drive<N>,
+        i: usize,
+        j: usize,
+    ) -> Result<Self, LtiError> {
         let idx = [i, j];
         let mm = DMatrix::from_fn(2, 2, |r, c| m[idx[r]][idx[c]]);
         let pick = |v: &[f64; N]| [v[i], v[j]];
@@ -135,7 +144,7 @@ impl StateSpace {
     }
 
     /// G(jω) = C (jωI − A)⁻¹ B by a complex LU solve (of the balanced system, refined).
-    pub fn freq_response(&self, out: Output, omega: f64) -> Result<DMatrix<C64>, String> {
+    pub fn freq_response(&self, out: Output, omega: f64) -> Result<DMatrix<C64>, LtiError> {
         let n4 = 4 * self.n;
         let s = C64::new(0.0, omega);
         let t = self.balancing();
@@ -146,7 +155,10 @@ impl StateSpace {
         });
         let rhs = DMatrix::from_fn(n4, self.n, |r, c| C64::new(self.b[(r, c)] / t[r], 0.0));
         let lu = lhs.clone().lu();
-        let singular = || format!("sI − A is singular at ω = {omega} rad/s (a pole on the axis)");
+        let singular = || LtiError::Singular {
+            matrix: "sI − A",
+            omega,
+        };
         let mut x = lu.solve(&rhs).ok_or_else(singular)?;
         // Iterative refinement with the residual in double-double: near the pole at s = 0 the
         // system's condition grows as 1/ω, and a working-precision residual cannot fix that.
@@ -160,10 +172,10 @@ impl StateSpace {
 
     /// G(jω) from the second-order equations, [Z_l −E; −E Z_m] [Q; Θ] = [0; K_r] τ_m:
     /// far better conditioned than sI − A near the pole at s = 0 (a second numeric path).
-    pub fn freq_response_impedance(&self, out: Output, omega: f64) -> Result<DMatrix<C64>, String> {
+    pub fn freq_response_impedance(&self, out: Output, omega: f64) -> Result<DMatrix<C64>, LtiError> {
         let n = self.n;
         let s = C64::new(0.0, omega);
-        let p = self.physical.as_ref().ok_or("no physical constants")?;
+        let p = self.physical.as_ref().ok_or(LtiError::NoPhysicalConstants)?;
         let mut z = DMatrix::<C64>::zeros(2 * n, 2 * n);
         for i in 0..n {
             for j in 0..n {
@@ -181,10 +193,10 @@ impl StateSpace {
         for i in 0..n {
             rhs[(n + i, i)] = C64::new(p.kr[i], 0.0);
         }
-        let x = z
-            .lu()
-            .solve(&rhs)
-            .ok_or_else(|| format!("the impedance matrix is singular at ω = {omega} rad/s"))?;
+        let x = z.lu().solve(&rhs).ok_or(LtiError::Singular {
+            matrix: "the impedance matrix",
+            omega,
+        })?;
         let (row0, scale) = match out {
             Output::Q => (0, C64::new(1.0, 0.0)),
             Output::Qd => (0, s),

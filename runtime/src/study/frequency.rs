@@ -2,6 +2,7 @@
 //! q₀ (figures 5.9–5.23), RGA and Gershgorin ratios vs frequency, and G along the LPV
 //! trajectory (figures 5.28–5.32).
 
+use super::StudyError;
 use super::loops::Designs;
 use super::systems::{System, Transfers};
 use crate::decouple::{Decoupler, Kind};
@@ -27,14 +28,14 @@ fn dm(g: &Mat2) -> DMatrix<C64> {
     DMatrix::from_fn(2, 2, |i, j| g[i][j])
 }
 
-pub fn at_rest(transfers: &Transfers, designs: &Designs) -> Result<FrequencyData, String> {
+pub fn at_rest(transfers: &Transfers, designs: &Designs) -> Result<FrequencyData, StudyError> {
     let omegas = log_grid(1e-1, 1e4, 241)?;
     let g = transfers.of(Output::Q, &[0.0, 0.0]);
     let mut systems = Vec::new();
     let mut rgas = Vec::new();
     let mut gers = Vec::new();
     for system in System::ALL {
-        let d = designs.get(Output::Q, system).ok_or("no q design")?;
+        let d = designs.get(Output::Q, system);
         let h: Vec<Mat2> = omegas
             .iter()
             .map(|&w| d.decoupler.decoupled(&g, C64::new(0.0, w)))
@@ -69,14 +70,14 @@ pub struct LpvFrequency {
     pub simplified: Vec<Vec<Mat2>>,
 }
 
-pub fn along(transfers: &Transfers, configurations: &[[f64; 2]]) -> Result<LpvFrequency, String> {
+pub fn along(transfers: &Transfers, configurations: &[[f64; 2]]) -> Result<LpvFrequency, StudyError> {
     let omegas = log_grid(1e-1, 1e4, 161)?;
     let mut g = Vec::new();
     let mut simplified = Vec::new();
     for q in configurations {
         let tf = transfers.of(Output::Q, q);
-        let d = Decoupler::design(Kind::Simplified(crate::decouple::Variant::V1), &tf)
-            .map_err(|e| format!("simplified decoupler at q = {q:?}: {e}"))?;
+        let kind = Kind::Simplified(crate::decouple::Variant::V1);
+        let d = Decoupler::design(kind, &tf).map_err(|source| StudyError::LpvDecoupler { kind, q: *q, source })?;
         g.push(omegas.iter().map(|&w| tf.eval(C64::new(0.0, w))).collect());
         simplified.push(omegas.iter().map(|&w| d.decoupled(&tf, C64::new(0.0, w))).collect());
     }

@@ -5,7 +5,7 @@
 //! (G_q̇ = s G_q: the ratios are the same), so their diagonals are s times the position ones.
 
 use super::systems::{self, System, Transfers};
-use super::{OUTPUTS, StudyConfig, output_name};
+use super::{OUTPUTS, StudyConfig, StudyError};
 use crate::decouple::Decoupler;
 use crate::lti::{Margins, Output, Poly, Rational, Tf2, feedback, margins, open_loop, times_s};
 use crate::pid::AxisLoop;
@@ -53,15 +53,22 @@ pub struct Design {
     pub rows: [TuningRow; 2],
 }
 
-/// All designs of the study.
+/// All designs of the study: every output × system, made together by [`design_all`].
 #[derive(Debug, Clone)]
 pub struct Designs {
-    pub all: Vec<Design>,
+    /// In the order of [`OUTPUTS`] × [`System::ALL`].
+    all: Vec<Design>,
 }
 
 impl Designs {
-    pub fn get(&self, output: Output, system: System) -> Option<&Design> {
-        self.all.iter().find(|d| d.output == output && d.system == system)
+    pub fn get(&self, output: Output, system: System) -> &Design {
+        let k = OUTPUTS.iter().position(|o| *o == output).unwrap_or(0) * System::ALL.len()
+            + System::ALL.iter().position(|s| *s == system).unwrap_or(0);
+        &self.all[k]
+    }
+
+    pub fn all(&self) -> &[Design] {
+        &self.all
     }
 
     pub fn tuning_rows(&self) -> Vec<TuningRow> {
@@ -97,7 +104,7 @@ pub fn with_sampling_delay(g: &Rational, period: f64) -> Rational {
 }
 
 /// Designs every output × system at q₀ = 0.
-pub fn design_all(transfers: &Transfers, cfg: &StudyConfig) -> Result<Designs, String> {
+pub fn design_all(transfers: &Transfers, cfg: &StudyConfig) -> Result<Designs, StudyError> {
     let mut all = Vec::new();
     let mut cache = Cache::default();
     for out in OUTPUTS {
@@ -110,22 +117,34 @@ pub fn design_all(transfers: &Transfers, cfg: &StudyConfig) -> Result<Designs, S
     Ok(Designs { all })
 }
 
-fn design_one(out: Output, system: System, g: &Tf2, cfg: &StudyConfig, cache: &mut Cache) -> Result<Design, String> {
-    let name = output_name(out);
-    let decoupler = systems::decoupler(system, g, cfg.static_omega, cfg.svd_omega)
-        .map_err(|e| format!("{} decoupler on G_{name} at q = 0: {e}", system.title()))?;
+fn design_one(
+    out: Output,
+    system: System,
+    g: &Tf2,
+    cfg: &StudyConfig,
+    cache: &mut Cache,
+) -> Result<Design, StudyError> {
+    let decoupler =
+        systems::decoupler(system, g, cfg.static_omega, cfg.svd_omega).map_err(|source| StudyError::Decoupler {
+            system,
+            output: out,
+            source,
+        })?;
     let velocity = out != base_output(out);
     let diagonal = systems::diagonal(system, &decoupler, g).map(|r| if velocity { times_s(&r) } else { r });
     let specs = &cfg.specs;
     let cap = cfg.max_crossover();
-    let mut tune_axis = |i: usize| -> Result<TuningRow, String> {
-        let fail = |e: String| format!("tuning axis {} of the {} system on {name}: {e}", i + 1, system.title());
+    let mut tune_axis = |i: usize| -> Result<TuningRow, StudyError> {
         let d = &with_sampling_delay(&diagonal[i], cfg.period);
-        let mut pid = |spec: Spec| -> Result<TuningRow, String> {
+        let mut pid = |spec: Spec| -> Result<TuningRow, StudyError> {
             let (achieved, meets) = cache
                 .search(d, spec, cap)
                 .best_effort()
-                .ok_or_else(|| fail("no stable design on the frequency grid".into()))?;
+                .ok_or(StudyError::NoStableDesign {
+                    system,
+                    output: out,
+                    axis: i + 1,
+                })?;
             Ok(TuningRow {
                 output: out,
                 system,
@@ -147,8 +166,14 @@ fn design_one(out: Output, system: System, g: &Tf2, cfg: &StudyConfig, cache: &m
                 let c = match cache.cascade.iter().find(|(r, _)| r == d) {
                     Some((_, c)) => *c,
                     None => {
-                        let c =
-                            tune_cascade(d, specs.motor_velocity, specs.motor, cap).map_err(|e| fail(e.to_string()))?;
+                        let c = tune_cascade(d, specs.motor_velocity, specs.motor, cap).map_err(|source| {
+                            StudyError::Tuning {
+                                system,
+                                output: out,
+                                axis: i + 1,
+                                source,
+                            }
+                        })?;
                         cache.cascade.push((*d, c));
                         c
                     }

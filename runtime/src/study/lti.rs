@@ -3,20 +3,21 @@
 //! own tuned loops; plant and decoupler integrated jointly and discretized exactly.
 
 use super::loops::Designs;
-use super::systems::{System, Transfers};
-use super::{Experiment, OUTPUTS, Progress, Row, StudyConfig, StudyResult, axis_metrics, output_name};
+use super::systems::System;
+use super::{
+    Experiment, OUTPUTS, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, axis_metrics,
+};
 use crate::decouple::{Decoupler, Realization};
 use crate::experiment::{join, step_response};
 use crate::lti::StateSpace;
 
 pub fn run<R: crate::ElasticDynamics<2>>(
     robot: &R,
-    _transfers: &Transfers,
     cfg: &StudyConfig,
     designs: &Designs,
     out: &mut StudyResult,
     progress: Progress<'_>,
-) -> Result<(), String> {
+) -> Result<(), StudyError> {
     let q0 = [0.0, 0.0];
     let ss = StateSpace::of_drive(&robot.mass_matrix(&q0), robot.drive())?;
     let total = OUTPUTS.len() * System::ALL.len();
@@ -25,9 +26,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
         for system in System::ALL {
             progress("LTI experiments", done, total);
             done += 1;
-            let d = designs
-                .get(output, system)
-                .ok_or_else(|| format!("no design for {} on {}", system.title(), output_name(output)))?;
+            let d = designs.get(output, system);
             let real = Realization::new(d.decoupler);
             let sampled = join(&ss, &real, output)?.sample(cfg.period);
             let post = match d.decoupler {
@@ -43,14 +42,14 @@ pub fn run<R: crate::ElasticDynamics<2>>(
                         .enumerate()
                         .find(|(_, v)| !(v[0].abs() <= 1e6 && v[1].abs() <= 1e6))
                     {
-                        out.failures.push(format!(
-                            "LTI {} with the {} system, step {target} on axis {}: diverged at t = {:.3} s ({:?})",
-                            output_name(output),
-                            system.title(),
-                            moved + 1,
-                            t[i],
-                            v
-                        ));
+                        out.failures.push(RunFailure {
+                            experiment: Experiment::Lti,
+                            output,
+                            subject: system.into(),
+                            moved_axis: moved + 1,
+                            target,
+                            cause: RunCause::Diverged { time: t[i], y: *v },
+                        });
                         continue;
                     }
                     for axis in 0..2 {
@@ -58,7 +57,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
                         out.rows.push(Row {
                             experiment: Experiment::Lti,
                             output,
-                            system: system.name(),
+                            system: system.into(),
                             moved_axis: moved + 1,
                             target,
                             axis: axis + 1,
@@ -70,7 +69,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
                         out.push_trace(
                             Experiment::Lti,
                             output,
-                            system.name(),
+                            system.into(),
                             moved + 1,
                             target,
                             &t,

@@ -2,6 +2,7 @@
 //! loops tuned on each system's own diagonal, the LTI, LPV and nonlinear experiments, and the
 //! tidy records every table and figure is made from.
 
+pub mod error;
 pub mod frequency;
 pub mod loops;
 pub mod lti;
@@ -11,7 +12,8 @@ pub mod systems;
 use crate::lti::Output;
 use crate::metrics::{StepMetrics, step_metrics};
 use crate::tune::Spec;
-pub use systems::{System, Transfers};
+pub use error::{RunCause, RunFailure, StudyError};
+pub use systems::{Scheme, Subject, System, Transfers};
 
 /// The specifications each loop is tuned to (thesis section 5.4; the velocity loops' are ours).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -150,6 +152,15 @@ impl Experiment {
             Experiment::Nonlinear => "nonlinear",
         }
     }
+
+    /// The name in prose.
+    pub fn title(self) -> &'static str {
+        match self {
+            Experiment::Lti => "LTI",
+            Experiment::Lpv => "LPV",
+            Experiment::Nonlinear => "nonlinear",
+        }
+    }
 }
 
 /// One row of `metrics.csv`: one axis of one run.
@@ -158,7 +169,7 @@ pub struct Row {
     pub experiment: Experiment,
     pub output: Output,
     /// System (LTI, LPV) or controller (nonlinear) name.
-    pub system: &'static str,
+    pub system: Subject,
     /// 1-based axis whose reference steps (LPV: the axis this row's window belongs to).
     pub moved_axis: usize,
     pub target: f64,
@@ -174,7 +185,7 @@ pub struct Row {
 pub struct Trace {
     pub experiment: Experiment,
     pub output: Output,
-    pub system: &'static str,
+    pub system: Subject,
     pub moved_axis: usize,
     pub target: f64,
     pub t: Vec<f64>,
@@ -231,7 +242,7 @@ pub struct StudyResult {
     pub traces: Vec<Trace>,
     pub tuning: Vec<loops::TuningRow>,
     /// (controller, ns per control cycle, measured by replaying its nonlinear run).
-    pub costs: Vec<(&'static str, f64)>,
+    pub costs: Vec<(Scheme, f64)>,
     pub frequency: Option<frequency::FrequencyData>,
     pub lpv_frequency: Option<frequency::LpvFrequency>,
     /// |g_i(q) − g_i(0)| [N m] when the other axis alone moves to `GRAVITY_PROBE` rad: the
@@ -241,7 +252,7 @@ pub struct StudyResult {
     /// (only when gravity couples the axes).
     pub without_gravity: Vec<Row>,
     /// Runs that diverged or failed (a result, not an abort): what, when and why.
-    pub failures: Vec<String>,
+    pub failures: Vec<RunFailure>,
 }
 
 /// The displacement [rad] at which `gravity_coupling` is measured.
@@ -254,7 +265,7 @@ impl StudyResult {
         &mut self,
         experiment: Experiment,
         output: Output,
-        system: &'static str,
+        system: Subject,
         moved_axis: usize,
         target: f64,
         t: &[f64],
@@ -278,11 +289,12 @@ impl StudyResult {
         &self,
         experiment: Experiment,
         output: Output,
-        system: &str,
+        system: impl Into<Subject>,
         moved_axis: usize,
         target: f64,
         axis: usize,
     ) -> Option<&Row> {
+        let system = system.into();
         self.rows.iter().find(|r| {
             r.experiment == experiment
                 && r.output == output
@@ -303,7 +315,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
     robot: &R,
     cfg: &StudyConfig,
     progress: Progress<'_>,
-) -> Result<StudyResult, String> {
+) -> Result<StudyResult, StudyError> {
     let transfers = Transfers::new(robot)?;
     let mut out = StudyResult::default();
     let g0 = robot.gravity_torque(&[0.0, 0.0]);
@@ -314,7 +326,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
     });
     let designs = loops::design_all(&transfers, cfg)?;
     out.tuning = designs.tuning_rows();
-    lti::run(robot, &transfers, cfg, &designs, &mut out, progress)?;
+    lti::run(robot, cfg, &designs, &mut out, progress)?;
     out.frequency = Some(frequency::at_rest(&transfers, &designs)?);
     sampled::run_lpv(robot, &transfers, cfg, &designs, &mut out, progress)?;
     // Configurations along the original system's LPV run, for the LPV Bode figures: six
@@ -322,7 +334,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
     if let Some(tr) = out
         .traces
         .iter()
-        .find(|t| t.experiment == Experiment::Lpv && t.system == System::Original.name())
+        .find(|t| t.experiment == Experiment::Lpv && t.system == Subject::System(System::Original))
     {
         let picks = along_path(&tr.y, 6);
         out.lpv_frequency = Some(frequency::along(&transfers, &picks)?);

@@ -4,15 +4,15 @@
 //! re-designed from G(s, q) at every cycle; and feedback linearization (section 6.2).
 
 use super::loops::Designs;
-use super::systems::{System, Transfers};
-use super::{Experiment, Progress, Row, StudyConfig, StudyResult, axis_metrics};
+use super::systems::{Scheme, System, Transfers};
+use super::{Experiment, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, axis_metrics};
 use crate::control::{FeedbackLinearization, Law};
 use crate::decouple::{Decoupler, Kind, Realization};
 use crate::dynamics::{Dynamics, Generated};
 use crate::lti::Output;
 use crate::pid::{AxisController, AxisLoop};
 use crate::plant::{Input, Model, Plant, State};
-use crate::sim::{Controller, Integrator, Log, SimConfig, simulate};
+use crate::sim::{ControlError, Controller, Integrator, Log, SimConfig, simulate};
 use crate::trajectory::Step;
 use std::time::Instant;
 
@@ -83,10 +83,13 @@ impl<'a> DecoupledController<'a> {
 }
 
 impl Controller<2> for DecoupledController<'_> {
-    fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], String> {
+    fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], ControlError> {
         if let Some(kind) = self.lpv {
             let g = self.transfers.of(Output::Q, &x.q);
-            let d = Decoupler::formulas(kind, &g).map_err(|e| format!("LPV redesign at q = {:?}: {e}", x.q))?;
+            let d = Decoupler::formulas(kind, &g).map_err(|source| ControlError::Redesign {
+                q: x.q.to_vec(),
+                source,
+            })?;
             self.realization.refresh(d);
         }
         let real = &self.realization;
@@ -107,7 +110,7 @@ impl Controller<2> for DecoupledController<'_> {
 
 /// Checks the LPV decoupler of `kind` is realizable (proper, stable, well posed) on a grid of
 /// configurations, since the per-cycle refresh does not check. Errors name the configuration.
-pub fn check_lpv_grid(kind: Kind, transfers: &Transfers, points: usize) -> Result<(), String> {
+pub fn check_lpv_grid(kind: Kind, transfers: &Transfers, points: usize) -> Result<(), StudyError> {
     let pi = std::f64::consts::PI;
     for a in 0..points {
         for b in 0..points {
@@ -115,8 +118,11 @@ pub fn check_lpv_grid(kind: Kind, transfers: &Transfers, points: usize) -> Resul
                 -pi + 2.0 * pi * a as f64 / (points - 1) as f64,
                 -pi + 2.0 * pi * b as f64 / (points - 1) as f64,
             ];
-            Decoupler::design(kind, &transfers.of(Output::Q, &q))
-                .map_err(|e| format!("the LPV {kind:?} decoupler is not realizable at q = {q:?}: {e}"))?;
+            Decoupler::design(kind, &transfers.of(Output::Q, &q)).map_err(|source| StudyError::LpvDecoupler {
+                kind,
+                q,
+                source,
+            })?;
         }
     }
     Ok(())
@@ -154,7 +160,7 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
     designs: &Designs,
     out: &mut StudyResult,
     progress: Progress<'_>,
-) -> Result<(), String> {
+) -> Result<(), StudyError> {
     let mut plant = Plant::new(LpvModel(Generated::new(robot)), *robot.drive(), Model::Industrial);
     plant.motor_friction = false;
     plant.input = Input::MotorTorque;
@@ -164,7 +170,7 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
     };
     for (k, system) in System::ALL.into_iter().enumerate() {
         progress("LPV experiment", k, System::ALL.len());
-        let d = designs.get(Output::Q, system).ok_or("no q design")?;
+        let d = designs.get(Output::Q, system);
         let lpv = system
             .is_dynamic()
             .then(|| system.kind(cfg.static_omega, cfg.svd_omega))
@@ -176,8 +182,14 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
         let log = match simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.lpv_duration)) {
             Ok(log) => log,
             Err(e) => {
-                out.failures
-                    .push(format!("LPV experiment, {} system: {e}", system.title()));
+                out.failures.push(RunFailure {
+                    experiment: Experiment::Lpv,
+                    output: Output::Q,
+                    subject: system.into(),
+                    moved_axis: 0,
+                    target: 0.0,
+                    cause: e.into(),
+                });
                 continue;
             }
         };
@@ -187,7 +199,7 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
             out.rows.push(Row {
                 experiment: Experiment::Lpv,
                 output: Output::Q,
-                system: system.name(),
+                system: system.into(),
                 moved_axis: axis + 1,
                 target,
                 axis: axis + 1,
@@ -198,7 +210,7 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
         out.push_trace(
             Experiment::Lpv,
             Output::Q,
-            system.name(),
+            system.into(),
             0,
             0.0,
             &t,
@@ -210,20 +222,6 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
     Ok(())
 }
 
-/// The nonlinear controllers of tables 5.8–5.10, plus feedback linearization.
-pub const NONLINEAR: [&str; 4] = ["decentralized", "lpv_simplified", "lpv_inverted", "fl"];
-
-/// The column title of a nonlinear controller.
-pub fn controller_title(name: &str) -> &'static str {
-    match name {
-        "decentralized" => "Decentralized",
-        "lpv_simplified" => "LPV Simplified",
-        "lpv_inverted" => "LPV Inverted",
-        "fl" => "Feedback linearization",
-        _ => "?",
-    }
-}
-
 /// The nonlinear experiment's reference: axis 1 steps to `target` at the step time.
 pub fn nonlinear_reference(cfg: &StudyConfig, target: f64) -> Steps {
     Steps {
@@ -232,7 +230,7 @@ pub fn nonlinear_reference(cfg: &StudyConfig, target: f64) -> Steps {
     }
 }
 
-/// One controller of the nonlinear experiment, by its name in [`NONLINEAR`].
+/// One controller of the nonlinear experiment, running.
 // Inline: one value per run, and nothing allocated.
 #[allow(clippy::large_enum_variant)]
 pub enum NonlinearController<'a, R> {
@@ -243,16 +241,16 @@ pub enum NonlinearController<'a, R> {
 }
 
 impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
-    /// The controller `name` for a step of axis 1 to `target`, with the study's designs.
+    /// The controller of `scheme` for a step of axis 1 to `target`, with the study's designs.
     pub fn new(
         robot: R,
-        name: &str,
+        scheme: Scheme,
         target: f64,
         designs: &Designs,
         transfers: &Transfers<'a>,
         cfg: &StudyConfig,
-    ) -> Result<Self, String> {
-        if name == "fl" {
+    ) -> Result<Self, StudyError> {
+        let Some((system, lpv)) = scheme.decoupled() else {
             let step = Step {
                 from: [0.0; 2],
                 to: [target, 0.0],
@@ -261,9 +259,8 @@ impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
             let mut fl = FeedbackLinearization::new(robot, Law::Ejm, &cfg.fl_poles, step)?;
             fl.friction_feedforward = true;
             return Ok(NonlinearController::Fl(fl));
-        }
-        let (system, lpv) = decoupled_controller(name);
-        let d = designs.get(Output::Q, system).ok_or("no q design")?;
+        };
+        let d = designs.get(Output::Q, system);
         Ok(NonlinearController::Decoupled(DecoupledController::new(
             d.loops,
             d.decoupler,
@@ -284,7 +281,7 @@ impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
 }
 
 impl<R: crate::ElasticDynamics<2>> Controller<2> for NonlinearController<'_, R> {
-    fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], String> {
+    fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], ControlError> {
         match self {
             NonlinearController::Decoupled(c) => c.control(t, x),
             NonlinearController::Fl(c) => c.control(t, x),
@@ -292,17 +289,8 @@ impl<R: crate::ElasticDynamics<2>> Controller<2> for NonlinearController<'_, R> 
     }
 }
 
-/// The system whose tuned q loops a decoupled nonlinear controller runs, and its LPV kind.
-pub fn decoupled_controller(name: &str) -> (System, Option<Kind>) {
-    match name {
-        "lpv_simplified" => (System::Simplified, Some(Kind::Simplified(crate::decouple::Variant::V1))),
-        "lpv_inverted" => (System::Inverted, Some(Kind::Inverted)),
-        _ => (System::Original, None),
-    }
-}
-
 /// Nanoseconds per control cycle: the controller replayed on its run's states (best of 3).
-fn cycle_cost<C: Controller<2>>(make: impl Fn() -> Result<C, String>, log: &Log<2>) -> Result<f64, String> {
+fn cycle_cost<C: Controller<2>>(make: impl Fn() -> Result<C, StudyError>, log: &Log<2>) -> Result<f64, StudyError> {
     let mut best = f64::INFINITY;
     for _ in 0..3 {
         let mut c = make()?;
@@ -345,11 +333,11 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
     designs: &Designs,
     out: &mut StudyResult,
     progress: Progress<'_>,
-) -> Result<(), String> {
+) -> Result<(), StudyError> {
     run_nonlinear_on(
         robot,
         Generated::new(robot),
-        &NONLINEAR,
+        &Scheme::ALL,
         transfers,
         cfg,
         designs,
@@ -362,7 +350,7 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
             targets: cfg.targets.iter().take(1).copied().collect(),
             ..cfg.clone()
         };
-        let linear = ["decentralized", "lpv_simplified", "lpv_inverted"];
+        let linear = [Scheme::Decentralized, Scheme::LpvSimplified, Scheme::LpvInverted];
         run_nonlinear_on(
             robot,
             WithoutGravity(Generated::new(robot)),
@@ -382,46 +370,48 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
 fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
     robot: &R,
     dynamics: D,
-    controllers: &[&'static str],
+    controllers: &[Scheme],
     transfers: &Transfers,
     cfg: &StudyConfig,
     designs: &Designs,
     out: &mut StudyResult,
     progress: Progress<'_>,
-) -> Result<(), String> {
+) -> Result<(), StudyError> {
     let mut plant = Plant::new(dynamics, *robot.drive(), Model::Industrial);
     plant.motor_friction = true;
-    for &name in controllers.iter().filter(|n| **n != "fl") {
-        if let (_, Some(kind)) = decoupled_controller(name) {
+    for scheme in controllers {
+        if let Some((_, Some(kind))) = scheme.decoupled() {
             check_lpv_grid(kind, transfers, 9)?;
         }
     }
     let total = controllers.len() * cfg.targets.len();
     let mut done = 0;
-    for &name in controllers {
+    for &scheme in controllers {
         for (k, &target) in cfg.targets.iter().enumerate() {
             progress("nonlinear experiment", done, total);
             done += 1;
             let reference = nonlinear_reference(cfg, target);
             let sc = sim_config(cfg, cfg.nonlinear_duration);
-            let fail = |e: String| format!("nonlinear experiment, {}, target {target}: {e}", controller_title(name));
-            let make = || NonlinearController::new(robot, name, target, designs, transfers, cfg);
-            let mut c = make().map_err(fail)?;
+            let make = || NonlinearController::new(robot, scheme, target, designs, transfers, cfg);
+            let mut c = make()?;
             plant.input = c.input();
             let log = match simulate(&plant, State::zeros(), &mut c, &sc) {
                 Ok(log) => log,
                 Err(e) => {
-                    out.failures.push(fail(e.to_string()));
+                    out.failures.push(RunFailure {
+                        experiment: Experiment::Nonlinear,
+                        output: Output::Q,
+                        subject: scheme.into(),
+                        moved_axis: 1,
+                        target,
+                        cause: RunCause::Simulation(e),
+                    });
                     continue;
                 }
             };
-            let cost = if k == 0 {
-                Some(cycle_cost(make, &log).map_err(fail)?)
-            } else {
-                None
-            };
+            let cost = if k == 0 { Some(cycle_cost(make, &log)?) } else { None };
             if let Some(ns) = cost {
-                out.costs.push((name, ns));
+                out.costs.push((scheme, ns));
             }
             let (t, y) = split(&log, Output::Q);
             for axis in 0..2 {
@@ -429,7 +419,7 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
                 out.rows.push(Row {
                     experiment: Experiment::Nonlinear,
                     output: Output::Q,
-                    system: name,
+                    system: scheme.into(),
                     moved_axis: 1,
                     target,
                     axis: axis + 1,
@@ -441,7 +431,7 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
                 out.push_trace(
                     Experiment::Nonlinear,
                     Output::Q,
-                    name,
+                    scheme.into(),
                     1,
                     target,
                     &t,

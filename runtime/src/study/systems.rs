@@ -1,6 +1,7 @@
 //! The systems the decoupling study compares and the diagonal each one's decentralized
 //! controller is tuned on (thesis section 5.4).
 
+use super::StudyError;
 use crate::decouple::{Decoupler, DesignError, Kind, Variant};
 use crate::lti::{C64, Output, Poly, Rational, Tf2};
 
@@ -69,6 +70,104 @@ impl System {
     }
 }
 
+/// A controller of the nonlinear experiment (tables 5.8–5.10, plus feedback linearization).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Scheme {
+    /// The original system's decentralized PIDs.
+    Decentralized,
+    /// The simplified system's PIDs behind the simplified decoupler re-designed every cycle.
+    LpvSimplified,
+    /// The inverted system's PIDs behind the inverted decoupler re-designed every cycle.
+    LpvInverted,
+    /// The EJM feedback-linearization law with friction feedforward.
+    FeedbackLinearization,
+}
+
+impl Scheme {
+    pub const ALL: [Scheme; 4] = [
+        Scheme::Decentralized,
+        Scheme::LpvSimplified,
+        Scheme::LpvInverted,
+        Scheme::FeedbackLinearization,
+    ];
+
+    /// The name in `metrics.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Decentralized => "decentralized",
+            Scheme::LpvSimplified => "lpv_simplified",
+            Scheme::LpvInverted => "lpv_inverted",
+            Scheme::FeedbackLinearization => "fl",
+        }
+    }
+
+    /// The column title of the tables.
+    pub fn title(self) -> &'static str {
+        match self {
+            Scheme::Decentralized => "Decentralized",
+            Scheme::LpvSimplified => "LPV Simplified",
+            Scheme::LpvInverted => "LPV Inverted",
+            Scheme::FeedbackLinearization => "Feedback linearization",
+        }
+    }
+
+    /// The system whose tuned q loops a decoupled scheme runs and the LPV decoupler's kind;
+    /// `None` for feedback linearization.
+    pub fn decoupled(self) -> Option<(System, Option<Kind>)> {
+        match self {
+            Scheme::Decentralized => Some((System::Original, None)),
+            Scheme::LpvSimplified => Some((System::Simplified, Some(Kind::Simplified(Variant::V1)))),
+            Scheme::LpvInverted => Some((System::Inverted, Some(Kind::Inverted))),
+            Scheme::FeedbackLinearization => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Scheme {
+    /// The name in `metrics.csv`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// What a row, trace or failed run of the study is about: a closed-loop system of the LTI
+/// and LPV experiments, or a controller of the nonlinear experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Subject {
+    System(System),
+    Scheme(Scheme),
+}
+
+impl Subject {
+    /// The name in `metrics.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Subject::System(s) => s.name(),
+            Subject::Scheme(c) => c.name(),
+        }
+    }
+
+    /// The column title of the tables.
+    pub fn title(self) -> &'static str {
+        match self {
+            Subject::System(s) => s.title(),
+            Subject::Scheme(c) => c.title(),
+        }
+    }
+}
+
+impl From<System> for Subject {
+    fn from(s: System) -> Self {
+        Subject::System(s)
+    }
+}
+
+impl From<Scheme> for Subject {
+    fn from(c: Scheme) -> Self {
+        Subject::Scheme(c)
+    }
+}
+
 /// The plant's closed-form transfer matrices at a configuration (generated code).
 #[derive(Clone, Copy)]
 pub struct Transfers<'a> {
@@ -90,10 +189,10 @@ impl<R: crate::ElasticDynamics<2>> TransferSource for R {
 
 impl<'a> Transfers<'a> {
     /// The closed forms of `robot`; an error when it has none for its pair.
-    pub fn new(robot: &'a dyn TransferSource) -> Result<Self, String> {
+    pub fn new(robot: &'a dyn TransferSource) -> Result<Self, StudyError> {
         for theta in [false, true] {
             if robot.closed_form(&[0.0; 2], theta).is_none() {
-                return Err("the robot has no closed-form transfer matrix for its pair of joints".into());
+                return Err(StudyError::NoTransferMatrix);
             }
         }
         Ok(Transfers { source: robot })

@@ -1,0 +1,78 @@
+//! Why the study stopped, and the runs that failed inside it (results, not errors).
+
+use super::systems::{Subject, System};
+use super::{Experiment, output_name};
+use crate::decouple::{DesignError, Kind};
+use crate::lti::{LtiError, Output};
+use crate::metrics::GridError;
+use crate::outer::PoleError;
+use crate::sim::SimError;
+use crate::tune::TuningError;
+
+/// What stops the study: a design it cannot make at all.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StudyError {
+    #[error("the robot has no closed-form transfer matrix for its pair of joints")]
+    NoTransferMatrix,
+    #[error("the model linearized at q = 0: {0}")]
+    Linearization(#[from] LtiError),
+    #[error("{} decoupler on G_{} at q = 0: {source}", system.title(), output_name(*output))]
+    Decoupler {
+        system: System,
+        output: Output,
+        source: DesignError,
+    },
+    #[error("tuning axis {axis} of the {} system on {}: {source}", system.title(), output_name(*output))]
+    Tuning {
+        system: System,
+        output: Output,
+        axis: usize,
+        source: TuningError,
+    },
+    #[error("tuning axis {axis} of the {} system on {}: no stable design on the frequency grid", system.title(), output_name(*output))]
+    NoStableDesign {
+        system: System,
+        output: Output,
+        axis: usize,
+    },
+    #[error("the LPV {kind:?} decoupler is not realizable at q = {q:?}: {source}")]
+    LpvDecoupler {
+        kind: Kind,
+        q: [f64; 2],
+        source: DesignError,
+    },
+    #[error("the feedback-linearization controller: {0}")]
+    Poles(#[from] PoleError),
+    #[error(transparent)]
+    Grid(#[from] GridError),
+}
+
+/// A run of the study that failed: listed under the findings, its cells `n/a`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{} {}, {} {}, {}: {cause}", experiment.title(), output_name(*output), subject.title(), match subject { Subject::System(_) => "system", Subject::Scheme(_) => "controller" }, step(*moved_axis, *target))]
+pub struct RunFailure {
+    pub experiment: Experiment,
+    pub output: Output,
+    pub subject: Subject,
+    /// The stepped axis (1-based), 0 when both are (the LPV experiment).
+    pub moved_axis: usize,
+    pub target: f64,
+    pub cause: RunCause,
+}
+
+fn step(moved_axis: usize, target: f64) -> String {
+    match moved_axis {
+        0 => "the two-step reference".to_string(),
+        a => format!("step {target} on axis {a}"),
+    }
+}
+
+/// Why a run failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunCause {
+    #[error(transparent)]
+    Simulation(#[from] SimError),
+    /// An output of the exactly discretized LTI loop left ±1e6.
+    #[error("diverged at t = {time:.3} s (y = {y:?})")]
+    Diverged { time: f64, y: [f64; 2] },
+}
