@@ -2,7 +2,8 @@
 
 use crate::CliError;
 use crate::choices::{
-    ControllerChoice, DecouplerChoice, IntegratorChoice, LawChoice, OutputChoice, PlantChoice, ReferenceChoice,
+    ControllerChoice, DecouplerChoice, DistributionChoice, IntegratorChoice, LawChoice, OutputChoice, ParameterChoice,
+    PlantChoice, ReferenceChoice,
 };
 pub use crate::robot::BackendChoice;
 use crate::robot::resolve_robot;
@@ -44,6 +45,91 @@ pub enum EvalBackend {
     Runtime,
     Symbolic,
     Numeric,
+}
+
+/// The robustness study's flags (`study` and `robustness`).
+#[derive(Args, Debug, Clone)]
+pub struct RobustnessFlags {
+    /// Perturbed plant samples, on top of the nominal one (default 200, with --quick 4; 0 skips
+    /// the robustness study).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Seed of the random draws (the same seed gives the same samples on any thread count).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The parameter groups varied, comma-separated (default all).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub vary: Vec<ParameterChoice>,
+    /// Relative half-ranges overriding the defaults, e.g. `stiffness=0.5,mass=0.05` (a
+    /// factor 1 ± range; payload: 0…(1+range)× --payload).
+    #[arg(long, value_delimiter = ',', value_parser = parse_range)]
+    pub range: Vec<(ParameterChoice, f64)>,
+    /// How deviations are drawn.
+    #[arg(long, value_enum, default_value_t = DistributionChoice::Uniform)]
+    pub distribution: DistributionChoice,
+    /// Nominal payload [kg] at the last link's centre of mass (default 0: none).
+    #[arg(long, default_value_t = 0.0)]
+    pub payload: f64,
+    /// Link-side torque step [N m] on the stationary axis, halfway through the nonlinear runs' window after the step (default 0: none).
+    #[arg(long, default_value_t = 0.0)]
+    pub disturbance: f64,
+    /// Standard deviation [rad, or m for a prismatic joint] of white noise on every position measurement (q and θ) (default 0: none).
+    #[arg(long, default_value_t = 0.0)]
+    pub noise: f64,
+    /// Points of each one-at-a-time sensitivity sweep over −range…+range (default 5, with --quick 0; 0: none).
+    #[arg(long)]
+    pub sweep_points: Option<usize>,
+}
+
+fn parse_range(text: &str) -> Result<(ParameterChoice, f64), crate::numbers::FlagError> {
+    use clap::ValueEnum;
+    let fail = |reason: String| crate::numbers::FlagError::Range {
+        text: text.into(),
+        reason,
+    };
+    let (name, value) = text
+        .split_once('=')
+        .ok_or_else(|| fail("expected PARAMETER=RANGE, e.g. stiffness=0.5".into()))?;
+    let p = ParameterChoice::from_str(name.trim(), true).map_err(|e| fail(format!("`{name}`: {e}")))?;
+    let r: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| fail(format!("`{value}` is not a number")))?;
+    Ok((p, r))
+}
+
+impl RobustnessFlags {
+    /// The runtime's configuration: `quick` shortens the defaults.
+    pub fn config(&self, quick: bool) -> flexjoint_runtime::study::robustness::RobustnessConfig {
+        use flexjoint_runtime::study::robustness::{Parameter, RobustnessConfig};
+        let varied: Vec<Parameter> = if self.vary.is_empty() {
+            Parameter::ALL.to_vec()
+        } else {
+            self.vary.iter().map(|p| Parameter::from(*p)).collect()
+        };
+        let ranges = varied
+            .into_iter()
+            .map(|p| {
+                let r = self
+                    .range
+                    .iter()
+                    .rev()
+                    .find(|(q, _)| Parameter::from(*q) == p)
+                    .map_or(p.default_range(), |(_, r)| *r);
+                (p, r)
+            })
+            .collect();
+        RobustnessConfig {
+            samples: self.samples.unwrap_or(if quick { 4 } else { 200 }),
+            seed: self.seed,
+            ranges,
+            distribution: self.distribution.into(),
+            payload: self.payload,
+            disturbance: self.disturbance,
+            noise: self.noise,
+            sweep_points: self.sweep_points.unwrap_or(if quick { 0 } else { 5 }),
+        }
+    }
 }
 
 /// Which robot: a description folder, a built-in name, or a URDF file (with a table).
@@ -230,6 +316,37 @@ pub enum Command {
         /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
         #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
         backend: BackendChoice,
+        #[command(flatten)]
+        robustness: RobustnessFlags,
+    },
+    /// The robustness study alone: the nominal design, then plants with perturbed parameters
+    /// (Monte Carlo and one-at-a-time sweeps); CSV tables, figures and findings.
+    Robustness {
+        #[command(flatten)]
+        robot: RobotArg,
+        /// Output folder (refused when not empty, unless --force).
+        #[arg(long, default_value = "robustness-out")]
+        out: PathBuf,
+        /// Write into a non-empty output folder (files of the same name are replaced).
+        #[arg(long)]
+        force: bool,
+        /// The study's shortened runs and fewer samples.
+        #[arg(long)]
+        quick: bool,
+        /// Control period [s] (default 0.001: 1 kHz).
+        #[arg(long)]
+        period: Option<f64>,
+        /// The two joints studied, 1-based (default 1,2); the others are locked at --q0.
+        #[arg(long)]
+        pair: Option<String>,
+        /// Where the other joints are locked, all joints [rad or m] (default zeros).
+        #[arg(long, allow_hyphen_values = true)]
+        q0: Option<String>,
+        /// Which backend: auto, compiled, runtime (the run-time backend runs the samples on one thread).
+        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+        backend: BackendChoice,
+        #[command(flatten)]
+        robustness: RobustnessFlags,
     },
     /// Time every generated function, the laws, the decouplers and the numeric reference (build with --release).
     Bench {

@@ -155,3 +155,60 @@ impl DecouplerChoice {
             .map_or_else(String::new, |v| v.get_name().to_string())
     }
 }
+
+/// A parameter group of the robustness study (`--vary`, `--range`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ParameterChoice {
+    /// Each link's mass (default ±10 %).
+    Mass,
+    /// Each link's centre of mass, the vector scaled (±10 %).
+    Com,
+    /// Each link's inertia tensor about its centre of mass, scaled (±10 %).
+    Inertia,
+    /// Joint stiffness K (±20 %).
+    Stiffness,
+    /// Dampings D_ml, D_l, d_m, each drawn (±30 %).
+    Damping,
+    /// Rotor inertia I_m (±10 %).
+    RotorInertia,
+    /// Motor friction f_max and ω_f, each drawn (±50 %).
+    Friction,
+    /// The payload at the last link's centre of mass (0…2× --payload).
+    Payload,
+}
+
+impl From<ParameterChoice> for flexjoint_runtime::study::robustness::Parameter {
+    fn from(p: ParameterChoice) -> Self {
+        use flexjoint_runtime::study::robustness::Parameter as P;
+        match p {
+            ParameterChoice::Mass => P::Mass,
+            ParameterChoice::Com => P::Com,
+            ParameterChoice::Inertia => P::Inertia,
+            ParameterChoice::Stiffness => P::Stiffness,
+            ParameterChoice::Damping => P::Damping,
+            ParameterChoice::RotorInertia => P::RotorInertia,
+            ParameterChoice::Friction => P::Friction,
+            ParameterChoice::Payload => P::Payload,
+        }
+    }
+}
+
+/// How the robustness study draws a deviation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
+pub enum DistributionChoice {
+    /// Uniform over ± the range.
+    #[default]
+    Uniform,
+    /// Normal with the uniform's standard deviation (range/√3), truncated at twice the range.
+    Normal,
+}
+
+impl From<DistributionChoice> for flexjoint_runtime::study::robustness::Distribution {
+    fn from(d: DistributionChoice) -> Self {
+        use flexjoint_runtime::study::robustness::Distribution as D;
+        match d {
+            DistributionChoice::Uniform => D::Uniform,
+            DistributionChoice::Normal => D::Normal,
+        }
+    }
+}

@@ -33,6 +33,8 @@ pub enum CliError {
     #[error(transparent)]
     Study(#[from] flexjoint_runtime::study::StudyError),
     #[error(transparent)]
+    Robustness(#[from] flexjoint_runtime::study::robustness::RobustnessError),
+    #[error(transparent)]
     Pair(#[from] flexjoint_runtime::pair::PairError),
     #[error(transparent)]
     Poles(#[from] flexjoint_runtime::outer::PoleError),

@@ -145,6 +145,7 @@ fn main() -> ExitCode {
             pair,
             q0,
             backend,
+            robustness,
         } => robot.load_or(Some("scara2")).and_then(|m| {
             study::study(
                 &m,
@@ -156,6 +157,34 @@ fn main() -> ExitCode {
                     pair: pair.as_deref(),
                     q0: q0.as_deref(),
                     backend,
+                    robustness: robustness.config(quick),
+                    experiments: true,
+                },
+            )
+        }),
+        Command::Robustness {
+            robot,
+            out,
+            force,
+            quick,
+            period,
+            pair,
+            q0,
+            backend,
+            robustness,
+        } => robot.load_or(Some("scara2")).and_then(|m| {
+            study::study(
+                &m,
+                &study::StudyArgs {
+                    out: &out,
+                    force,
+                    quick,
+                    period,
+                    pair: pair.as_deref(),
+                    q0: q0.as_deref(),
+                    backend,
+                    robustness: robustness.config(quick),
+                    experiments: false,
                 },
             )
         }),

@@ -11,6 +11,8 @@ pub enum FlagError {
     Count { flag: String, got: usize, joints: usize },
     #[error("--pair {text}: two different joint numbers from 1 to {joints}")]
     Pair { text: String, joints: usize },
+    #[error("--range {text}: {reason}")]
+    Range { text: String, reason: String },
 }
 
 /// A comma-separated list of exactly `n` finite numbers.

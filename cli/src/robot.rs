@@ -52,6 +52,18 @@ pub trait RobotCommand {
         robot: &R,
         backend: Backend,
     ) -> Result<Self::Output, CliError>;
+    /// With a table, on a robot that threads may share (the compiled code): commands that
+    /// run in parallel override this; by default it is [`RobotCommand::elastic`].
+    fn elastic_shared<R: ElasticDynamics<N> + Sync, const N: usize>(
+        self,
+        robot: &R,
+        backend: Backend,
+    ) -> Result<Self::Output, CliError>
+    where
+        Self: Sized,
+    {
+        self.elastic(robot, backend)
+    }
     /// Without one (a bare URDF); commands that need the table refuse here.
     fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, backend: Backend) -> Result<Self::Output, CliError>;
 }
@@ -68,7 +80,7 @@ pub fn dispatch<C: RobotCommand>(model: &RobotModel, choice: BackendChoice, cmd:
                             "backend: compiled code of the built-in robot '{}'",
                             model.name
                         ));
-                        return cmd.elastic(&flexjoint_generated::$robot::Robot, Backend::Compiled);
+                        return cmd.elastic_shared(&flexjoint_generated::$robot::Robot, Backend::Compiled);
                     } else if choice == BackendChoice::Compiled {
                         return Err(CliError::StaleCompiledCode(model.name.clone()));
                     }

@@ -73,6 +73,20 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
             "{name}.svg has its labels"
         );
     }
+    // The robustness study rides along: 4 perturbed plants and the nominal one on --quick.
+    let runs = std::fs::read_to_string(out.join("robustness.csv")).unwrap();
+    let mut lines = runs.lines();
+    assert_eq!(
+        lines.next(),
+        Some("sample,experiment,system,moved_axis,axis,rmse,overshoot,settling_time,stable")
+    );
+    // Per sample: LTI 6 systems × 2 moved axes × 2 axes, nonlinear 4 schemes × 2 axes.
+    assert_eq!(lines.count(), 5 * (24 + 8));
+    assert!(report.contains("Robustness under parameter error"));
+    assert!(stdout.contains("The thesis's claim (§5.5"), "{stdout}");
+    for name in ["robustness_coupling", "robustness_overshoot", "robustness_unstable"] {
+        assert!(out.join("figures").join(format!("{name}.svg")).is_file(), "{name}");
+    }
     let table = std::fs::read_to_string(out.join("tables").join("nonlinear_rmse.csv")).unwrap();
     assert!(table.starts_with("n,Target,Decentralized,LPV Simplified,LPV Inverted,Feedback linearization\n"));
 
@@ -103,4 +117,55 @@ fn study_refuses_robots_it_cannot_study_and_bad_periods() {
     let (ok, _, stderr) = flexjoint(&["study", "--quick", "--out", file.to_str().unwrap()]);
     assert!(!ok && stderr.contains("not a folder"), "{stderr}");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+}
+
+#[test]
+fn robustness_alone_writes_its_tables_within_the_ranges_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("robust");
+    let o = out.to_str().unwrap();
+    let (ok, stdout, stderr) = flexjoint(&[
+        "robustness",
+        "--quick",
+        "--samples",
+        "2",
+        "--sweep-points",
+        "2",
+        "--vary",
+        "mass,stiffness",
+        "--range",
+        "stiffness=0.3",
+        "--out",
+        o,
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("mass ±10 %, stiffness ±30 %"), "{stdout}");
+    let samples = std::fs::read_to_string(out.join("robustness_samples.csv")).unwrap();
+    let mut lines = samples.lines();
+    assert_eq!(lines.next(), Some("sample,parameter,nominal,value"));
+    let mut seen = [false; 2];
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let (nominal, value): (f64, f64) = (f[2].parse().unwrap(), f[3].parse().unwrap());
+        let range = if f[1].starts_with("stiffness:") {
+            seen[1] = true;
+            0.3
+        } else {
+            assert!(f[1].starts_with("mass:"), "only mass and stiffness vary: {l}");
+            seen[0] = true;
+            0.1
+        };
+        assert!((value / nominal - 1.0).abs() <= range + 1e-12, "{l}");
+    }
+    assert_eq!(seen, [true, true]);
+    let sweeps = std::fs::read_to_string(out.join("robustness_sensitivity.csv")).unwrap();
+    assert!(sweeps.starts_with("parameter,deviation,experiment,system,stationary_rmse,stable\n"));
+    // Two groups × two points × (6 systems + 4 schemes).
+    assert_eq!(sweeps.lines().count(), 1 + 2 * 2 * 10);
+    assert!(!out.join("report.html").exists() && !out.join("metrics.csv").exists());
+
+    let (ok, _, stderr) = flexjoint(&["robustness", "--range", "stiffnes=0.3", "--out", o]);
+    assert!(!ok && stderr.contains("--range stiffnes=0.3"), "{stderr}");
+    let (ok, _, stderr) = flexjoint(&["robustness", "--range", "stiffness=1.5", "--out", o, "--force"]);
+    assert!(!ok && stderr.contains("the range of stiffness"), "{stderr}");
 }

@@ -118,3 +118,59 @@ pub fn drive_of_model<const N: usize>(model: &RobotModel) -> Result<Drive<N>, cr
         friction_speed: f(&|t| t.friction_speed),
     })
 }
+
+/// Joints `pair` of an N-joint dynamics with the others locked at `q0` (and at rest): the
+/// 2×2 block of M, the pair's entries of n and the whole U (the plant side of a joint-pair
+/// study; [`crate::pair::PairRobot`] is the controller side).
+#[derive(Debug, Clone)]
+pub struct LockedPair<D, const N: usize> {
+    pub inner: D,
+    pub pair: [usize; 2],
+    pub q0: [f64; N],
+}
+
+impl<D: Dynamics<N>, const N: usize> LockedPair<D, N> {
+    fn full(&self, q: &[f64; 2], base: &[f64; N]) -> [f64; N] {
+        let mut f = *base;
+        f[self.pair[0]] = q[0];
+        f[self.pair[1]] = q[1];
+        f
+    }
+}
+
+impl<D: Dynamics<N>, const N: usize> Dynamics<2> for LockedPair<D, N> {
+    fn mass_matrix(&self, q: &[f64; 2]) -> [[f64; 2]; 2] {
+        let m = self.inner.mass_matrix(&self.full(q, &self.q0));
+        let [i, j] = self.pair;
+        [[m[i][i], m[i][j]], [m[j][i], m[j][j]]]
+    }
+    fn nonlinear_effects(&self, q: &[f64; 2], qd: &[f64; 2]) -> [f64; 2] {
+        let n = self
+            .inner
+            .nonlinear_effects(&self.full(q, &self.q0), &self.full(qd, &[0.0; N]));
+        [n[self.pair[0]], n[self.pair[1]]]
+    }
+    fn potential_energy(&self, q: &[f64; 2]) -> f64 {
+        self.inner.potential_energy(&self.full(q, &self.q0))
+    }
+    fn solve(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
+        let mm = nalgebra::Matrix2::new(m[0][0], m[0][1], m[1][0], m[1][1]);
+        let x = mm.cholesky()?.solve(&nalgebra::Vector2::new(b[0], b[1]));
+        Some([x[0], x[1]])
+    }
+}
+
+impl<D: Dynamics<N>, const N: usize> Dynamics<N> for &D {
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
+        (**self).mass_matrix(q)
+    }
+    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+        (**self).nonlinear_effects(q, qd)
+    }
+    fn potential_energy(&self, q: &[f64; N]) -> f64 {
+        (**self).potential_energy(q)
+    }
+    fn solve(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
+        (**self).solve(m, b)
+    }
+}

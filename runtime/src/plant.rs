@@ -103,6 +103,16 @@ pub struct Plant<D, const N: usize> {
     pub motor_friction: bool,
     /// Optional saturated link friction: (f_max, ω_f) per joint, link side.
     pub link_friction: Option<([f64; N], [f64; N])>,
+    /// Optional external torque step on the links (see [`Disturbance`]).
+    pub disturbance: Option<Disturbance<N>>,
+}
+
+/// An external torque on the link side, τ_ext (it enters as M q̈ + n + … = K(θ−q) + … + τ_ext),
+/// from time `at` on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disturbance<const N: usize> {
+    pub at: f64,
+    pub torque: [f64; N],
 }
 
 /// Why a right-hand side could not be evaluated.
@@ -121,6 +131,7 @@ impl<D: Dynamics<N>, const N: usize> Plant<D, N> {
             input: Input::LinkTorque,
             motor_friction: true,
             link_friction: None,
+            disturbance: None,
         }
     }
 
@@ -134,8 +145,20 @@ impl<D: Dynamics<N>, const N: usize> Plant<D, N> {
         })
     }
 
-    /// ẋ = f(x, u).
+    /// ẋ = f(x, u), without the disturbance.
     pub fn derivative(&self, x: &State<N>, u: &[f64; N]) -> Result<State<N>, PlantError> {
+        self.derivative_with(x, u, &[0.0; N])
+    }
+
+    /// ẋ = f(x, u) at time t: with the disturbance once it has started.
+    pub fn derivative_at(&self, t: f64, x: &State<N>, u: &[f64; N]) -> Result<State<N>, PlantError> {
+        match &self.disturbance {
+            Some(d) if t >= d.at => self.derivative_with(x, u, &d.torque),
+            _ => self.derivative(x, u),
+        }
+    }
+
+    fn derivative_with(&self, x: &State<N>, u: &[f64; N], external: &[f64; N]) -> Result<State<N>, PlantError> {
         let d = &self.drive;
         let tau = self.link_torque(u);
         let m = self.dynamics.mass_matrix(&x.q);
@@ -148,7 +171,7 @@ impl<D: Dynamics<N>, const N: usize> Plant<D, N> {
             Model::Industrial => (d.transmission_damping, d.link_damping, d.motor_damping),
         };
         if self.model == Model::Rigid {
-            let rhs: [f64; N] = std::array::from_fn(|i| tau[i] - n[i]);
+            let rhs: [f64; N] = std::array::from_fn(|i| tau[i] - n[i] + external[i]);
             let qdd = self
                 .dynamics
                 .solve(&m, &rhs)
@@ -167,7 +190,7 @@ impl<D: Dynamics<N>, const N: usize> Plant<D, N> {
             Some((fm, wf)) => std::array::from_fn(|i| motor_friction(fm[i], wf[i], x.qd[i])),
             None => zero,
         };
-        let rhs: [f64; N] = std::array::from_fn(|i| coupling[i] - n[i] - dl[i] * x.qd[i] - link_fr[i]);
+        let rhs: [f64; N] = std::array::from_fn(|i| coupling[i] - n[i] - dl[i] * x.qd[i] - link_fr[i] + external[i]);
         let qdd = self
             .dynamics
             .solve(&m, &rhs)

@@ -253,7 +253,8 @@ pub fn simulate_into<D: Dynamics<N>, R: Recorder<N>, const N: usize>(
             Integrator::Rk4 { substeps } => {
                 let n = substeps.max(1);
                 let hs = cfg.period / n as f64;
-                let mut f = |s: &State<N>| plant.derivative(s, &u);
+                // A disturbance steps at a sample time: held over the period, like u.
+                let mut f = |s: &State<N>| plant.derivative_at(t, s, &u);
                 let mut y = x;
                 for _ in 0..n {
                     y = rk4_step(&mut f, &y, hs).map_err(|e| err(t, Failure::plant(e, &x)))?;
@@ -261,7 +262,7 @@ pub fn simulate_into<D: Dynamics<N>, R: Recorder<N>, const N: usize>(
                 y
             }
             Integrator::Dopri45(tol) => {
-                let mut f = |_t: f64, s: &State<N>| plant.derivative(s, &u).map_err(|e| Failure::plant(e, &x));
+                let mut f = |tt: f64, s: &State<N>| plant.derivative_at(tt, s, &u).map_err(|e| Failure::plant(e, &x));
                 dopri45(&mut f, &x, t, t + cfg.period, &mut h, &tol)
                     .map_err(RunError::Sim)?
                     .0

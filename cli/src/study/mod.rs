@@ -3,6 +3,7 @@
 mod figures;
 mod plots;
 mod report;
+mod robust;
 mod tables;
 
 use flexjoint_cli::CliError;
@@ -12,7 +13,9 @@ use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::pair::PairRobot;
-use flexjoint_runtime::study::{self, StudyConfig, StudyResult};
+use flexjoint_runtime::study::loops::{Designs, design_all};
+use flexjoint_runtime::study::robustness::{self, PairPlant, RobustnessConfig, RobustnessError, RobustnessResult};
+use flexjoint_runtime::study::{self, StudyConfig, StudyResult, Transfers};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::Path;
 use std::time::Instant;
@@ -25,20 +28,80 @@ pub struct Selection {
 }
 
 struct StudyCommand<'a> {
+    model: &'a RobotModel,
     selection: &'a Selection,
     cfg: &'a StudyConfig,
     progress: study::Progress<'a>,
+    /// The study's experiments (false: the designs only, for `flexjoint robustness`).
+    experiments: bool,
+    /// The robustness study, when asked for (samples > 0).
+    robustness: Option<&'a RobustnessConfig>,
 }
 
-impl RobotCommand for StudyCommand<'_> {
-    type Output = StudyResult;
-    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<StudyResult, CliError> {
+/// What a study command computed.
+struct Results {
+    study: Option<StudyResult>,
+    robustness: Option<RobustnessResult>,
+}
+
+/// The robustness study's runner: on this thread or on rayon's.
+type Robust<'r, P, const N: usize> = &'r dyn Fn(
+    &P,
+    &RobotModel,
+    &PairPlant<N>,
+    &Designs,
+    &StudyConfig,
+    &RobustnessConfig,
+) -> Result<RobustnessResult, RobustnessError>;
+
+impl StudyCommand<'_> {
+    fn run<'r, R: ElasticDynamics<N>, const N: usize>(
+        self,
+        robot: &'r R,
+        robust: Robust<'_, PairRobot<'r, R, N>, N>,
+    ) -> Result<Results, CliError> {
         let q0: [f64; N] = std::array::from_fn(|k| self.selection.q0.get(k).copied().unwrap_or(0.0));
         let (i, j) = self.selection.pair;
         let pair = PairRobot::new(robot, i, j, q0)?;
-        Ok(study::run(&pair, self.cfg, self.progress)?)
+        let (result, designs) = if self.experiments {
+            let mut r = study::run(&pair, self.cfg, self.progress)?;
+            let d = r.designs.take();
+            (Some(r), d)
+        } else {
+            (self.progress)("designs", 0, 1);
+            let d = design_all(&Transfers::new(&pair).map_err(CliError::Study)?, self.cfg)?;
+            (None, Some(d))
+        };
+        let robustness = match (self.robustness, designs) {
+            (Some(rc), Some(d)) if rc.samples > 0 => {
+                (self.progress)("robustness", 0, 1);
+                let plant = PairPlant { pair: [i, j], q0 };
+                Some(robust(&pair, self.model, &plant, &d, self.cfg, rc).map_err(CliError::Robustness)?)
+            }
+            _ => None,
+        };
+        Ok(Results {
+            study: result,
+            robustness,
+        })
     }
-    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<StudyResult, CliError> {
+}
+
+impl RobotCommand for StudyCommand<'_> {
+    type Output = Results;
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Results, CliError> {
+        self.run(robot, &|p, m, plant, d, c, rc| robustness::run(p, m, plant, d, c, rc))
+    }
+    fn elastic_shared<R: ElasticDynamics<N> + Sync, const N: usize>(
+        self,
+        robot: &R,
+        _: Backend,
+    ) -> Result<Results, CliError> {
+        self.run(robot, &|p, m, plant, d, c, rc| {
+            robustness::run_parallel(p, m, plant, d, c, rc)
+        })
+    }
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Results, CliError> {
         Err(CliError::NoTable {
             robot: robot.name().into(),
             needs: "the study needs the elastic model",
@@ -82,6 +145,9 @@ pub struct StudyArgs<'a> {
     pub pair: Option<&'a str>,
     pub q0: Option<&'a str>,
     pub backend: BackendChoice,
+    pub robustness: RobustnessConfig,
+    /// The study's experiments too (false: `flexjoint robustness`, the designs only).
+    pub experiments: bool,
 }
 
 pub fn study(model: &RobotModel, a: &StudyArgs<'_>) -> Result<(), CliError> {
@@ -115,37 +181,72 @@ pub fn study(model: &RobotModel, a: &StudyArgs<'_>) -> Result<(), CliError> {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
-    let result = dispatch(
+    let results = dispatch(
         model,
         a.backend,
         StudyCommand {
+            model,
             selection: &selection,
             cfg: &cfg,
             progress: &mut progress,
+            experiments: a.experiments,
+            robustness: Some(&a.robustness),
         },
     )?;
     let compute = start.elapsed().as_secs_f64();
+    let robust_figures = results.robustness.as_ref().map(robust::figures).unwrap_or_default();
+    let robust_findings = results.robustness.as_ref().map(robust::findings).unwrap_or_default();
+    if let Some(r) = &results.robustness {
+        dir.write("robustness.csv", robust::runs_csv(r).as_bytes())?;
+        dir.write("robustness_samples.csv", robust::samples_csv(r).as_bytes())?;
+        dir.write("robustness_sensitivity.csv", robust::sensitivity_csv(r).as_bytes())?;
+    }
+    let Some(result) = results.study else {
+        // `flexjoint robustness`: its figures and findings only.
+        write_figures(&mut dir, &bar, robust_figures.iter().map(|f| ("robustness", f)))?;
+        bar.finish_and_clear();
+        dir.commit()?;
+        let mut text = String::from("**Robustness**\n\n");
+        for f in &robust_findings {
+            text += &format!("- {f}\n");
+        }
+        text += &format!(
+            "\nwrote {} (robustness.csv, robustness_samples.csv, robustness_sensitivity.csv, {} figures) in {:.1} s\n",
+            out.display(),
+            robust_figures.len(),
+            start.elapsed().as_secs_f64()
+        );
+        return console::print(&text);
+    };
     let tables = tables::all(&result, &cfg.targets);
     let figures = figures::all(&result);
-    bar.set_message("figures");
-    bar.set_length(figures.len() as u64);
-    let mut svgs = Vec::with_capacity(figures.len());
-    for (k, (section, f)) in figures.iter().enumerate() {
-        bar.set_position(k as u64);
-        let svg = plots::svg(f)?;
-        dir.write(&format!("figures/{}.svg", f.name), svg.as_bytes())?;
-        // The PNG encoder writes by path: into the staging folder, like every other file.
-        plots::png(f, &dir.stage_path(&format!("figures/{}.png", f.name))?)?;
-        svgs.push((*section, f.name.clone(), f.title.clone(), svg));
-    }
+    let svgs = write_figures(
+        &mut dir,
+        &bar,
+        figures
+            .iter()
+            .map(|(s, f)| (*s, f))
+            .chain(robust_figures.iter().map(|f| ("robustness", f))),
+    )?;
     bar.finish_and_clear();
     for t in &tables {
         dir.write(&format!("tables/{}.csv", t.name), t.csv().as_bytes())?;
     }
     dir.write("metrics.csv", tables::metrics_csv(&result).as_bytes())?;
-    let findings = report::findings(&result, &cfg);
+    let mut findings = report::findings(&result, &cfg);
+    findings.extend(robust_findings.iter().cloned());
     let total = start.elapsed().as_secs_f64();
-    let html = report::html(model, &cfg, &result, &tables, &svgs, &findings, compute, total);
+    let html = report::html(
+        model,
+        &cfg,
+        &result,
+        &tables,
+        &svgs,
+        &findings,
+        &robust_findings,
+        compute,
+        total,
+    );
     dir.write("report.html", html.as_bytes())?;
     dir.commit()?;
     let mut text = String::new();
@@ -163,4 +264,25 @@ pub fn study(model: &RobotModel, a: &StudyArgs<'_>) -> Result<(), CliError> {
         svgs.len()
     );
     console::print(&text)
+}
+
+/// Writes each figure as SVG and PNG; the SVGs with their section, name and title, for the report.
+fn write_figures<'f>(
+    dir: &mut OutputDir,
+    bar: &ProgressBar,
+    figures: impl Iterator<Item = (&'static str, &'f plots::Figure)>,
+) -> Result<Vec<(&'static str, String, String, String)>, CliError> {
+    let figures: Vec<_> = figures.collect();
+    bar.set_message("figures");
+    bar.set_length(figures.len() as u64);
+    let mut svgs = Vec::with_capacity(figures.len());
+    for (k, (section, f)) in figures.into_iter().enumerate() {
+        bar.set_position(k as u64);
+        let svg = plots::svg(f)?;
+        dir.write(&format!("figures/{}.svg", f.name), svg.as_bytes())?;
+        // The PNG encoder writes by path: into the staging folder, like every other file.
+        plots::png(f, &dir.stage_path(&format!("figures/{}.png", f.name))?)?;
+        svgs.push((section, f.name.clone(), f.title.clone(), svg));
+    }
+    Ok(svgs)
 }

@@ -115,10 +115,13 @@ where
                 .draw()?;
             for s in &p.series {
                 let style = PALETTE[s.color % PALETTE.len()].stroke_width(if s.dashed { 1 } else { 2 });
-                chart
-                    .draw_series(LineSeries::new(lines(s), style))?
-                    .label(s.name.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+                let drawn = chart.draw_series(LineSeries::new(lines(s), style))?;
+                // A series without a name (a box plot's whiskers, say) stays out of the legend.
+                if !s.name.is_empty() {
+                    drawn
+                        .label(s.name.clone())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+                }
             }
             legend(&mut chart)?;
         }};

@@ -261,6 +261,7 @@ pub fn html(
     tables: &[Table],
     svgs: &[(&str, String, String, String)],
     findings: &[String],
+    robustness: &[String],
     compute: f64,
     total: f64,
 ) -> String {
@@ -340,6 +341,21 @@ pub fn html(
     table(&mut s, "nonlinear_");
     table(&mut s, "controller_cost");
     figs(&mut s, "nonlinear");
+    if !robustness.is_empty() {
+        s.push_str(
+            "<h2>Robustness under parameter error</h2><p>The controllers and decouplers designed on the nominal model \
+             run on plants whose link masses, centres of mass, inertias, stiffnesses, dampings, rotor inertias, \
+             frictions and payload are drawn around the nominal ones (thesis §5.5 and §6.2): the LTI experiment (unit \
+             step of q on each axis) and the nonlinear one (unit step on axis 1) per plant, and one-at-a-time sweeps of \
+             each parameter group. Every run is in <code>robustness.csv</code>, every drawn value in \
+             <code>robustness_samples.csv</code>, the sweeps in <code>robustness_sensitivity.csv</code>.</p><ul>",
+        );
+        for f in robustness {
+            let _ = write!(s, "<li>{}</li>", esc(f));
+        }
+        s.push_str("</ul>");
+        figs(&mut s, "robustness");
+    }
     let _ = write!(
         s,
         "<h2>Data</h2><p>Every number above is in <code>metrics.csv</code> ({} rows) and <code>tables/*.csv</code>; \

@@ -2,14 +2,51 @@
 //! linearized at q₀ = 0, a step on one axis with the other held at 0, each system under its
 //! own tuned loops; plant and decoupler integrated jointly and discretized exactly.
 
-use super::loops::Designs;
+use super::loops::{Design, Designs};
 use super::systems::System;
 use super::{
     Experiment, OUTPUTS, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, axis_metrics,
 };
 use crate::decouple::{Decoupler, Realization};
-use crate::experiment::{join, step_response};
-use crate::lti::StateSpace;
+use crate::experiment::{Sampled, join, step_response};
+use crate::lti::{LtiError, Output, StateSpace};
+
+/// The SVD decoupler's map Uᵀ of references and outputs into its loops' coordinates.
+pub type OutputMap = Option<[[f64; 2]; 2]>;
+
+/// One system's loop on the linearized plant `ss` for `output`, sampled exactly at `period`,
+/// with the SVD output map (Uᵀ) when there is one.
+pub fn sampled_loop(
+    ss: &StateSpace,
+    d: &Design,
+    output: Output,
+    period: f64,
+) -> Result<(Sampled, OutputMap), LtiError> {
+    let real = Realization::new(d.decoupler);
+    let sampled = join(ss, &real, output)?.sample(period);
+    let post = match d.decoupler {
+        Decoupler::Svd { post, .. } => Some(post),
+        _ => None,
+    };
+    Ok((sampled, post))
+}
+
+/// A step of `target` on axis `moved` (0-based) over [0, t_end]: (t, y), or where it
+/// diverged (an output beyond ±1e6).
+pub fn step_run(
+    sampled: &Sampled,
+    d: &Design,
+    post: OutputMap,
+    moved: usize,
+    target: f64,
+    t_end: f64,
+) -> Result<(Vec<f64>, Vec<[f64; 2]>), RunCause> {
+    let (t, y) = step_response(sampled, d.loops, post, moved, target, 0.0, t_end);
+    match y.iter().position(|v| !(v[0].abs() <= 1e6 && v[1].abs() <= 1e6)) {
+        Some(i) => Err(RunCause::Diverged { time: t[i], y: y[i] }),
+        None => Ok((t, y)),
+    }
+}
 
 pub fn run<R: crate::ElasticDynamics<2>>(
     robot: &R,
@@ -27,31 +64,24 @@ pub fn run<R: crate::ElasticDynamics<2>>(
             progress("LTI experiments", done, total);
             done += 1;
             let d = designs.get(output, system);
-            let real = Realization::new(d.decoupler);
-            let sampled = join(&ss, &real, output)?.sample(cfg.period);
-            let post = match d.decoupler {
-                Decoupler::Svd { post, .. } => Some(post),
-                _ => None,
-            };
+            let (sampled, post) = sampled_loop(&ss, d, output, cfg.period)?;
             let t_end = cfg.lti_duration_of(output);
             for moved in 0..2 {
                 for (k, &target) in cfg.targets.iter().enumerate() {
-                    let (t, y) = step_response(&sampled, d.loops, post, moved, target, 0.0, t_end);
-                    if let Some((i, v)) = y
-                        .iter()
-                        .enumerate()
-                        .find(|(_, v)| !(v[0].abs() <= 1e6 && v[1].abs() <= 1e6))
-                    {
-                        out.failures.push(RunFailure {
-                            experiment: Experiment::Lti,
-                            output,
-                            subject: system.into(),
-                            moved_axis: moved + 1,
-                            target,
-                            cause: RunCause::Diverged { time: t[i], y: *v },
-                        });
-                        continue;
-                    }
+                    let (t, y) = match step_run(&sampled, d, post, moved, target, t_end) {
+                        Ok(run) => run,
+                        Err(cause) => {
+                            out.failures.push(RunFailure {
+                                experiment: Experiment::Lti,
+                                output,
+                                subject: system.into(),
+                                moved_axis: moved + 1,
+                                target,
+                                cause,
+                            });
+                            continue;
+                        }
+                    };
                     for axis in 0..2 {
                         let reference = if axis == moved { target } else { 0.0 };
                         out.rows.push(Row {

@@ -6,6 +6,7 @@ pub mod error;
 pub mod frequency;
 pub mod loops;
 pub mod lti;
+pub mod robustness;
 pub mod sampled;
 pub mod systems;
 
@@ -253,6 +254,8 @@ pub struct StudyResult {
     pub without_gravity: Vec<Row>,
     /// Runs that diverged or failed (a result, not an abort): what, when and why.
     pub failures: Vec<RunFailure>,
+    /// The designs every experiment ran (for the robustness study's nominal controllers).
+    pub designs: Option<loops::Designs>,
 }
 
 /// The displacement [rad] at which `gravity_coupling` is measured.
@@ -340,5 +343,6 @@ pub fn run<R: crate::ElasticDynamics<2>>(
         out.lpv_frequency = Some(frequency::along(&transfers, &picks)?);
     }
     sampled::run_nonlinear(robot, &transfers, cfg, &designs, &mut out, progress)?;
+    out.designs = Some(designs);
     Ok(out)
 }

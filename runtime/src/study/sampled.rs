@@ -128,7 +128,7 @@ pub fn check_lpv_grid(kind: Kind, transfers: &Transfers, points: usize) -> Resul
     Ok(())
 }
 
-fn sim_config(cfg: &StudyConfig, t_end: f64) -> SimConfig {
+pub(super) fn sim_config(cfg: &StudyConfig, t_end: f64) -> SimConfig {
     SimConfig {
         t_end,
         period: cfg.period,
@@ -138,7 +138,7 @@ fn sim_config(cfg: &StudyConfig, t_end: f64) -> SimConfig {
     }
 }
 
-fn split(log: &Log<2>, out: Output) -> (Vec<f64>, Vec<[f64; 2]>) {
+pub(super) fn split(log: &Log<2>, out: Output) -> (Vec<f64>, Vec<[f64; 2]>) {
     let y = log
         .x
         .iter()
