@@ -234,7 +234,8 @@ pub fn study(model: &RobotModel, a: &StudyArgs<'_>) -> Result<(), CliError> {
     }
     dir.write("metrics.csv", tables::metrics_csv(&result).as_bytes())?;
     let mut findings = report::findings(&result, &cfg);
-    findings.extend(robust_findings.iter().cloned());
+    // The robustness verdict among the headline findings; its details in its own section.
+    findings.extend(robust_findings.last().cloned());
     let total = start.elapsed().as_secs_f64();
     let html = report::html(
         model,
@@ -256,6 +257,12 @@ pub fn study(model: &RobotModel, a: &StudyArgs<'_>) -> Result<(), CliError> {
     text += "**Findings**\n\n";
     for f in &findings {
         text += &format!("- {f}\n");
+    }
+    if !robust_findings.is_empty() {
+        text += "\n**Robustness**\n\n";
+        for f in &robust_findings {
+            text += &format!("- {f}\n");
+        }
     }
     text += &format!(
         "\nwrote {} ({} tables, {} figures as SVG and PNG, metrics.csv, report.html) in {total:.1} s\n",
