@@ -52,6 +52,9 @@ enum Op {
     /// dst += kᵢ · r[aᵢ] for each term of `terms[start..start + len]`, in order
     /// (a subtraction `dst −= k·a` is the term (−k, a): the same rounding).
     Axpy { dst: u32, start: u32, len: u32 },
+    /// dst = k₀ · r[a₀] + k₁ · r[a₁] + … (left to right) over `terms[start..start + len]`:
+    /// `d = k·a` followed by `d ± k·b …` (the same roundings as the ops it replaces).
+    Combination { dst: u32, start: u32, len: u32 },
     /// dst += kᵢ · r[f_{i,0}] · r[f_{i,1}] · … for each term of `products[start..start + len]`,
     /// a term being (k, first factor, factor count) into `factors` (left to right, as
     /// `dst + k * a * b` is emitted; a unit or negated k is exact).
@@ -81,6 +84,7 @@ impl Op {
             | Op::Product { dst, .. }
             | Op::ScaledProduct { dst, .. }
             | Op::Axpy { dst, .. }
+            | Op::Combination { dst, .. }
             | Op::SumOfProducts { dst, .. } => dst,
         }
     }
@@ -99,6 +103,7 @@ impl Op {
             // Runs read their tables too: see `Runs::reads`.
             Op::Product { .. } | Op::ScaledProduct { .. } => [X; 3],
             Op::Axpy { dst, .. } | Op::SumOfProducts { dst, .. } => [dst, X, X],
+            Op::Combination { .. } => [X; 3],
         }
     }
 }
@@ -124,7 +129,8 @@ impl Runs {
                 [start as usize..(start + len) as usize]
                 .iter()
                 .for_each(|&r| f(r)),
-            Op::Axpy { start, len, .. } => self.terms[start as usize..(start + len) as usize]
+            Op::Axpy { start, len, .. } | Op::Combination { start, len, .. } => self.terms
+                [start as usize..(start + len) as usize]
                 .iter()
                 .for_each(|&(_, r)| f(r)),
             Op::SumOfProducts { start, len, .. } => {
@@ -194,7 +200,32 @@ fn sums_of_products(ops: Vec<Op>, runs: &mut Runs, registers: usize, outputs: &[
             }
             _ => None,
         };
-        let Some((dst, t)) = pair else {
+        // `d ± a·b` joins a sum on d just emitted, or starts one when the next op is another.
+        let accumulate = |op: Option<&Op>| match op {
+            Some(&Op::AddMul { dst, a, b }) if a != dst && b != dst => Some((dst, a, b, 1.0)),
+            Some(&Op::SubMul { dst, a, b }) if a != dst && b != dst => Some((dst, a, b, -1.0)),
+            _ => None,
+        };
+        let single = match (pair, accumulate(ops.get(k))) {
+            (None, Some((dst, a, b, c))) => {
+                let joins = match out.last() {
+                    Some(&Op::SumOfProducts { dst: d, start, len }) => {
+                        d == dst && (start + len) as usize == runs.products.len()
+                    }
+                    Some(&Op::Axpy { dst: d, .. }) => d == dst,
+                    _ => false,
+                };
+                let next = accumulate(ops.get(k + 1)).is_some_and(|(d, ..)| d == dst);
+                (joins || next).then(|| {
+                    let first = runs.factors.len() as u32;
+                    runs.factors.extend([a, b]);
+                    (dst, (c, first, 2))
+                })
+            }
+            _ => None,
+        };
+        let consumed = if single.is_some() { 1 } else { 2 };
+        let Some((dst, t)) = pair.or(single) else {
             out.push(ops[k]);
             k += 1;
             continue;
@@ -230,7 +261,7 @@ fn sums_of_products(ops: Vec<Op>, runs: &mut Runs, registers: usize, outputs: &[
             start,
             len: runs.products.len() as u32 - start,
         });
-        k += 2;
+        k += consumed;
     }
     out
 }
@@ -354,6 +385,49 @@ fn runs(ops: Vec<Op>) -> (Vec<Op>, Runs) {
         }
     }
     (out, t)
+}
+
+/// Joins `d = k·a` with the accumulations into d that follow (`d ± k·b`, an [`Op::Axpy`]
+/// on d) into one [`Op::Combination`]; the terms never read d (the loop keeps the running
+/// sum in a local), the first may.
+fn combinations(ops: Vec<Op>, t: &mut Runs) -> Vec<Op> {
+    let mut out = Vec::with_capacity(ops.len());
+    let mut k = 0;
+    while k < ops.len() {
+        let Op::MulK { dst, a, k: c } = ops[k] else {
+            out.push(ops[k]);
+            k += 1;
+            continue;
+        };
+        let start = t.terms.len();
+        t.terms.push((c, a));
+        k += 1;
+        while let Some(&op) = ops.get(k) {
+            match op {
+                Op::AddMulK { dst: d, a, k: c } if d == dst && a != dst => t.terms.push((c, a)),
+                Op::SubMulK { dst: d, a, k: c } if d == dst && a != dst => t.terms.push((-c, a)),
+                Op::Axpy { dst: d, start: s, len } if d == dst => {
+                    for i in s..s + len {
+                        t.terms.push(t.terms[i as usize]);
+                    }
+                }
+                _ => break,
+            }
+            k += 1;
+        }
+        let len = t.terms.len() - start;
+        if len == 1 {
+            t.terms.pop();
+            out.push(Op::MulK { dst, a, k: c });
+        } else {
+            out.push(Op::Combination {
+                dst,
+                start: start as u32,
+                len: len as u32,
+            });
+        }
+    }
+    out
 }
 
 /// Fuses adjacent operations whose intermediate dies at once: `x = a; x *= b` → `x = a·b`,
@@ -518,20 +592,26 @@ impl Builder {
     /// division by the product of the negative ones; `1.0` when there is no positive factor.
     fn product(&mut self, factors: &[(Expr, i32)], scale: Option<f64>, dst: u32, scratch: usize) {
         self.high = self.high.max(scratch + 1);
-        let mut started = false;
-        if let Some(m) = scale {
-            self.ops.push(Op::Const { dst, value: m });
-            started = true;
-        }
-        let mut den: Vec<u32> = Vec::new();
+        // The factors' registers first (nested sums into scratch), then the chain: the same
+        // multiplications in the same order, with the chain's ops adjacent so that they fuse.
         let mut next = scratch;
-        for (f, p) in factors {
+        let mut srcs = Vec::with_capacity(factors.len());
+        for (f, _) in factors {
             // A power other than 1 always has a leaf base; other factors appear once.
             let src = self.operand(f, next);
             if src == next as u32 {
                 next += 1;
                 self.high = self.high.max(next);
             }
+            srcs.push(src);
+        }
+        let mut started = false;
+        if let Some(m) = scale {
+            self.ops.push(Op::Const { dst, value: m });
+            started = true;
+        }
+        let mut den: Vec<u32> = Vec::new();
+        for ((_, p), &src) in factors.iter().zip(&srcs) {
             for _ in 0..p.unsigned_abs() {
                 if *p > 0 {
                     self.ops.push(if started {
@@ -587,6 +667,7 @@ impl Tape {
         let registers = b.high + 1;
         let (ops, mut runs) = runs(fuse(b.ops, registers, &outputs));
         let ops = rename(ops, &runs, registers, &outputs);
+        let ops = combinations(ops, &mut runs);
         let ops = sums_of_products(ops, &mut runs, registers, &outputs);
         Tape {
             ops,
@@ -689,6 +770,14 @@ impl Tape {
                 Op::Axpy { dst, start, len } => {
                     let mut acc = head[dst as usize];
                     for &(k, a) in &self.runs.terms[start as usize..(start + len) as usize] {
+                        acc += k * head[a as usize];
+                    }
+                    head[dst as usize] = acc;
+                }
+                Op::Combination { dst, start, len } => {
+                    let terms = &self.runs.terms[start as usize..(start + len) as usize];
+                    let mut acc = terms[0].0 * head[terms[0].1 as usize];
+                    for &(k, a) in &terms[1..] {
                         acc += k * head[a as usize];
                     }
                     head[dst as usize] = acc;
