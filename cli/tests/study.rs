@@ -22,9 +22,10 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
         lines.next(),
         Some("experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time")
     );
-    // Quick study: LTI 4 outputs × 6 systems × 2 moved axes × 1 target × 2 axes; LPV 6 × 2; nonlinear 4 × 2.
+    // Quick study: LTI 4 outputs × 6 systems × 2 moved axes × 1 target × 2 axes; LPV 6 × 2;
+    // nonlinear 6 controllers × (a step on axis 1, a step on axis 2) × 2 axes.
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(rows.len(), 96 + 12 + 8);
+    assert_eq!(rows.len(), 96 + 12 + 24);
     assert!(rows.iter().all(|r| r.len() == 10));
     for (experiment, systems) in [
         (
@@ -88,7 +89,13 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
         assert!(out.join("figures").join(format!("{name}.svg")).is_file(), "{name}");
     }
     let table = std::fs::read_to_string(out.join("tables").join("nonlinear_rmse.csv")).unwrap();
-    assert!(table.starts_with("n,Target,Decentralized,LPV Simplified,LPV Inverted,Feedback linearization\n"));
+    let header =
+        "n,Target,Decentralized,LPV Simplified,LPV Inverted,Feedback linearization,Frozen Simplified,Frozen Inverted\n";
+    assert!(table.starts_with(header), "{table}");
+    let axis2 = std::fs::read_to_string(out.join("tables").join("nonlinear_axis2_rmse.csv")).unwrap();
+    assert!(axis2.starts_with(header) && axis2.lines().count() == 3, "{axis2}");
+    assert!(out.join("figures").join("step_nonlinear_axis2.svg").is_file());
+    assert!(stdout.contains("Nonlinear, step of axis 2 to 1.5 rad"), "{stdout}");
 
     // A second run refuses the non-empty folder and leaves it as it was.
     let (ok, _, stderr) = flexjoint(&["study", "--quick", "--out", o]);

@@ -207,9 +207,28 @@ fn violation(t: &Tuned, spec: Spec) -> f64 {
     (t.overshoot_percent / spec.overshoot_percent.max(1e-9)).max(t.settling_time / spec.settling_time)
 }
 
+/// What `gains` achieve on `g` (its exact closed-loop unit step) and whether that meets
+/// `spec` with the margins of [`robust`]; `None` when the loop is unstable. `crossover` is
+/// recorded as the design's.
+pub fn evaluate(g: &Rational, gains: PidGains, spec: Spec, crossover: f64) -> Option<(Tuned, bool)> {
+    let (t, y) = closed_loop_step(g, &gains.transfer(), 2.0 * spec.settling_time)?;
+    let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
+    let os = 100.0 * m.overshoot.max(0.0);
+    let st = m.settling_time.map_or(f64::INFINITY, |v| v.max(0.0));
+    let cand = Tuned {
+        gains,
+        overshoot_percent: os,
+        settling_time: st,
+        crossover,
+    };
+    // A design meets the spec with usable robustness only (margins computed for those alone).
+    let meets =
+        os <= spec.overshoot_percent && st <= spec.settling_time && robust(&margins(&open_loop(&gains.transfer(), g)));
+    Some((cand, meets))
+}
+
 /// Every stable candidate of the grid with whether it meets `spec`; and whether any had gain.
 pub fn candidates(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)]) -> (Vec<(Tuned, bool)>, bool) {
-    let t_end = 2.0 * spec.settling_time;
     let mut all = Vec::new();
     let mut any_gain = false;
     let sign = dc_sign(g);
@@ -241,23 +260,9 @@ pub fn candidates(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, 
                 kd: kp * td,
                 tau,
             };
-            let Some((t, y)) = closed_loop_step(g, &gains.transfer(), t_end) else {
-                continue;
-            };
-            let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
-            let os = 100.0 * m.overshoot.max(0.0);
-            let st = m.settling_time.map_or(f64::INFINITY, |v| v.max(0.0));
-            let cand = Tuned {
-                gains,
-                overshoot_percent: os,
-                settling_time: st,
-                crossover: wc,
-            };
-            // A design meets the spec with usable robustness only (margins computed for those alone).
-            let meets = os <= spec.overshoot_percent
-                && st <= spec.settling_time
-                && robust(&margins(&open_loop(&gains.transfer(), g)));
-            all.push((cand, meets));
+            if let Some(judged) = evaluate(g, gains, spec, wc) {
+                all.push(judged);
+            }
         }
     }
     (all, any_gain)

@@ -47,7 +47,8 @@ fn study_controller_cycle(b: divan::Bencher, scheme: flexjoint_runtime::study::S
     let tr = flexjoint_runtime::study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap();
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
-    let mut c = NonlinearController::new(flexjoint_generated::scara2::Robot, scheme, 1.0, &designs, &tr, &cfg).unwrap();
+    let mut c =
+        NonlinearController::new(flexjoint_generated::scara2::Robot, scheme, 1, 1.0, &designs, &tr, &cfg).unwrap();
     let mut k = 0.0f64;
     b.bench_local(|| {
         k += 0.001;

@@ -155,7 +155,7 @@ fn study_controllers() -> (
     let v = Scheme::ALL
         .iter()
         .map(|&scheme| {
-            NonlinearController::new(flexjoint_generated::scara2::Robot, scheme, 1.0, &designs, &tr, &cfg).unwrap()
+            NonlinearController::new(flexjoint_generated::scara2::Robot, scheme, 1, 1.0, &designs, &tr, &cfg).unwrap()
         })
         .collect();
     let states = (0..5)

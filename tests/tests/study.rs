@@ -129,7 +129,7 @@ fn nonlinear_lpv_decouplers_cut_the_stationary_axis_coupling() {
         let m = r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 1).unwrap().metrics;
         assert!(m.settling_time.is_some_and(|t| t < 4.0), "{c}: {m:?}");
     }
-    assert_eq!(r.costs.len(), 4);
+    assert_eq!(r.costs.len(), Scheme::ALL.len());
     assert!(r.costs.iter().all(|(_, ns)| ns.is_finite() && *ns > 0.0));
 }
 
@@ -145,6 +145,9 @@ fn tuned_position_loops_keep_their_specification_in_the_discrete_loop() {
         .iter()
         .filter(|t| matches!(t.output, Output::Q | Output::Theta))
     {
+        if t.system == System::Svd && t.output == Output::Q {
+            continue; // equal-bandwidth channels: see the next test
+        }
         assert!(t.meets, "{t:?}");
         if !matches!(t.system, System::Ideal | System::Inverted | System::Simplified) {
             continue; // the original, static and SVD systems stay coupled, which disturbs the moved axis too
@@ -296,5 +299,56 @@ fn the_lpv_plant_is_the_linearized_model_at_the_current_configuration() {
         for (k, (a, b)) in got.iter().zip(lin.iter()).enumerate() {
             assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "entry {k}: {a} vs {b}");
         }
+    }
+}
+
+#[test]
+fn scheduling_the_decoupler_wins_on_a_step_of_axis_2_once_the_model_is_the_plant() {
+    // A step of axis 2 moves M(q): the decouplers re-designed along q (LPV) against the same
+    // decouplers frozen at q = 0, on the full industrial model and on M(q) alone.
+    let r = quick();
+    let s = r.scheduling();
+    assert_eq!(s.len(), 2);
+    for x in &s {
+        assert_eq!(x.target, 1.5);
+        // On M(q) alone (what the decouplers are designed from) scheduling wins clearly.
+        let only = x.gain_mass_matrix_only().unwrap();
+        assert!(only >= 2.0, "{:?}: frozen / LPV on M(q) alone {only}", x.system);
+        // Both decouplers ran on both models: the comparison is measured, whatever it shows.
+        assert!(x.lpv.is_finite() && x.frozen.is_finite() && x.gain() > 0.0, "{x:?}");
+    }
+    // Every controller ran the axis-2 step, and its moved axis ends within 5 % of the target.
+    for c in Scheme::ALL {
+        let t = r
+            .traces
+            .iter()
+            .find(|t| t.experiment == Experiment::Nonlinear && t.system == Subject::Scheme(c) && t.moved_axis == 2)
+            .unwrap();
+        let end = t.y.last().unwrap()[1];
+        assert!((end - 1.5).abs() <= 0.05 * 1.5, "{c}: axis 2 ends at {end}");
+    }
+}
+
+#[test]
+fn svd_channels_at_equal_bandwidth_reduce_the_coupling_as_the_thesis_finds() {
+    // SVD's loops act on rotated channels; tuned to the same crossover, a joint step no longer
+    // leaves the coupling of a slow channel: the stationary axis improves on the original's.
+    let cfg = StudyConfig::quick();
+    let designs = design_all(&transfers(), &cfg).unwrap();
+    let svd = designs.get(Output::Q, System::Svd);
+    assert_eq!(svd.rows[0].achieved.crossover, svd.rows[1].achieved.crossover);
+    let r = quick();
+    for moved in 1..=2 {
+        let stationary = |s: System| {
+            r.find(Experiment::Lti, Output::Q, s, moved, 1.0, 3 - moved)
+                .unwrap()
+                .metrics
+                .rmse
+        };
+        let gain = stationary(System::Original) / stationary(System::Svd);
+        assert!(
+            gain >= 2.0,
+            "step on {moved}: SVD cuts the stationary RMSE only {gain:.2}×"
+        );
     }
 }

@@ -288,7 +288,13 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             ));
         }
     }
-    let pick = |e: Experiment| move |sys: Subject| r.traces.iter().find(|t| t.experiment == e && t.system == sys);
+    let pick = |e: Experiment, moved: usize| {
+        move |sys: Subject| {
+            r.traces
+                .iter()
+                .find(|t| t.experiment == e && t.system == sys && t.moved_axis == moved)
+        }
+    };
     v.push((
         "lpv",
         step_figure(
@@ -296,7 +302,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             "LPV model: axis 1 and then axis 2 step".into(),
             "q [rad]",
             &systems,
-            pick(Experiment::Lpv),
+            pick(Experiment::Lpv, 0),
         ),
     ));
     let controllers: Vec<Subject> = Scheme::ALL.map(Subject::from).to_vec();
@@ -307,8 +313,27 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             "Nonlinear industrial model with friction: unit step on axis 1".into(),
             "q [rad]",
             &controllers,
-            pick(Experiment::Nonlinear),
+            pick(Experiment::Nonlinear, 1),
         ),
     ));
+    if let Some(t) = r
+        .traces
+        .iter()
+        .find(|t| t.experiment == Experiment::Nonlinear && t.moved_axis == 2)
+    {
+        v.push((
+            "nonlinear",
+            step_figure(
+                "step_nonlinear_axis2".into(),
+                format!(
+                    "Nonlinear industrial model with friction: step of axis 2 to {} rad (M(q) changes along the run)",
+                    t.target
+                ),
+                "q [rad]",
+                &controllers,
+                pick(Experiment::Nonlinear, 2),
+            ),
+        ));
+    }
     v
 }

@@ -218,7 +218,7 @@ pub fn study(model: &RobotModel, a: &StudyArgs<'_>) -> Result<(), CliError> {
         );
         return console::print(&text);
     };
-    let tables = tables::all(&result, &cfg.targets);
+    let tables = tables::all(&result, &cfg.targets, &cfg.axis2_targets);
     let figures = figures::all(&result);
     let svgs = write_figures(
         &mut dir,

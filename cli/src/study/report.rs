@@ -131,8 +131,10 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             cfg.svd_omega
         };
         let svd_note = if s == System::Svd {
-            " Uᵀ G V is nearly diagonal there, but SVD's loops act on the singular directions Uᵀ y: a step of one joint \
-             drives both loops, and loops of unequal speed leave joint-space coupling where the rotation does not cancel."
+            " SVD's loops act on the singular directions Uᵀ y, so a step of one joint drives both loops, and loops of \
+             unequal speed would leave joint-space coupling where the rotation does not cancel: the two channels are \
+             therefore tuned to equal bandwidth (the faster channel's PID, scaled by the channels' gain ratio at its \
+             crossover, runs the slower one; the tuning table shows what each achieves in its own coordinates)."
         } else {
             ""
         };
@@ -192,6 +194,38 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
                 ));
             }
         }
+    }
+    for s in r.scheduling() {
+        let only = match s.gain_mass_matrix_only() {
+            Some(g) => format!(
+                "; on M(q) alone (no Coriolis, centrifugal or gravity torques) frozen / LPV is {}",
+                num(g)
+            ),
+            None => String::new(),
+        };
+        v.push(format!(
+            "Nonlinear, step of axis 2 to {} rad (M(q) changes along the run), {}: stationary-axis RMSE {} with the \
+             decoupler re-designed every cycle, {} frozen at q = 0 (frozen / LPV = {}: scheduling {}){only}{why}.",
+            s.target,
+            s.system.title(),
+            num(s.lpv),
+            num(s.frozen),
+            num(s.gain()),
+            if s.gain() >= 2.0 {
+                "wins clearly"
+            } else if s.gain() > 1.0 {
+                "helps a little"
+            } else {
+                "does not help here"
+            },
+            why = match s.gain_mass_matrix_only() {
+                Some(g) if g >= 2.0 && s.gain() < 2.0 => {
+                    ": the runs differ only by those torques, so what the scheduled decoupler cannot handle is the \
+                     velocity (and gravity) coupling, which the linearized model it is designed from does not have"
+                }
+                _ => "",
+            }
+        ));
     }
     let mut unmet = Vec::new();
     for t in &r.tuning {
@@ -337,7 +371,14 @@ pub fn html(
          friction; PIDs tuned at q = 0; LPV decouplers re-designed every cycle; and, beyond the thesis (its section 6.2), \
          the feedback-linearization law for this model with friction feedforward and error poles ",
     );
-    let _ = write!(s, "{:?}.</p>", cfg.fl_poles);
+    let _ = write!(
+        s,
+        "{:?}. A step of axis 1 (tables 5.8–5.10) barely moves M(q) on a robot whose M depends on q₂ only; \
+         the step of axis 2 (targets {:?} rad) does, and there the simplified and inverted decouplers also run \
+         frozen at q = 0 to measure what scheduling buys (repeated on M(q) alone, without Coriolis, centrifugal \
+         and gravity torques).</p>",
+        cfg.fl_poles, cfg.axis2_targets
+    );
     table(&mut s, "nonlinear_");
     table(&mut s, "controller_cost");
     figs(&mut s, "nonlinear");

@@ -10,7 +10,7 @@ use std::fmt::Write;
 
 fn subjects(e: Experiment) -> Vec<Subject> {
     match e {
-        Experiment::Nonlinear => Scheme::ALL.map(Subject::from).to_vec(),
+        Experiment::Nonlinear => Scheme::THESIS.map(Subject::from).to_vec(),
         _ => System::ALL.map(Subject::from).to_vec(),
     }
 }

@@ -159,7 +159,7 @@ fn output_title(out: Output) -> &'static str {
 }
 
 /// Every table of the study, in report order.
-pub fn all(r: &StudyResult, targets: &[f64]) -> Vec<Table> {
+pub fn all(r: &StudyResult, targets: &[f64], axis2_targets: &[f64]) -> Vec<Table> {
     let mut v = vec![tuning(r)];
     for out in OUTPUTS {
         for m in Metric::ALL {
@@ -168,7 +168,10 @@ pub fn all(r: &StudyResult, targets: &[f64]) -> Vec<Table> {
     }
     v.push(lpv(r));
     for m in Metric::ALL {
-        v.push(nonlinear(r, targets, m));
+        v.push(nonlinear(r, 1, targets, m));
+    }
+    for m in Metric::ALL {
+        v.push(nonlinear(r, 2, axis2_targets, m));
     }
     v.push(costs(r));
     v
@@ -316,29 +319,38 @@ fn lpv(r: &StudyResult) -> Table {
     t
 }
 
-fn nonlinear(r: &StudyResult, targets: &[f64], m: Metric) -> Table {
+/// The nonlinear experiment for a step of axis `moved`: tables 5.8–5.10 for axis 1 (with the
+/// cost row), and the same for axis 2 (`nonlinear_axis2_*`), where M(q) changes along the run.
+fn nonlinear(r: &StudyResult, moved: usize, targets: &[f64], m: Metric) -> Table {
     let mut header = vec!["n", "Target"];
     header.extend(Scheme::ALL.iter().map(|c| c.title()));
     let mut t = Table::new(
-        &format!("nonlinear_{}", m.name()),
+        &if moved == 1 {
+            format!("nonlinear_{}", m.name())
+        } else {
+            format!("nonlinear_axis{moved}_{}", m.name())
+        },
         &format!(
-            "Nonlinear industrial model (5.1) with friction, step on axis 1: joint position q {}",
+            "Nonlinear industrial model (5.1) with friction, step on axis {moved}: joint position q {}",
             m.title()
         ),
         &header,
     );
     for &target in targets {
         for axis in 1..=2 {
-            let reference = if axis == 1 { target } else { 0.0 };
+            let reference = if axis == moved { target } else { 0.0 };
             let mut cells = vec![(axis.to_string(), axis.to_string()), cell(reference)];
             for c in Scheme::ALL {
-                cells.push(match r.find(Experiment::Nonlinear, Output::Q, c, 1, target, axis) {
+                cells.push(match r.find(Experiment::Nonlinear, Output::Q, c, moved, target, axis) {
                     Some(row) => m.of(&row.metrics),
                     None => ("n/a".into(), String::new()),
                 });
             }
             t.push(cells);
         }
+    }
+    if moved != 1 {
+        return t;
     }
     // Each controller's cost per control cycle, as the last row (the same figures as `controller_cost`).
     let mut cells = vec![

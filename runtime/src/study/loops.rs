@@ -196,7 +196,10 @@ fn design_one(
             }
         }
     };
-    let rows = [tune_axis(0)?, tune_axis(1)?];
+    let mut rows = [tune_axis(0)?, tune_axis(1)?];
+    if system == System::Svd && out != Output::Theta {
+        equal_bandwidth(&mut rows, &diagonal, cfg.period);
+    }
     Ok(Design {
         output: out,
         system,
@@ -206,4 +209,59 @@ fn design_one(
         loops: [rows[0].design, rows[1].design],
         rows,
     })
+}
+
+/// SVD's two loops act on rotated channels whose gains differ by σ₁/σ₂; tuned one by one they
+/// settle at different speeds, and a joint step, which drives both channels, is shaped by the
+/// slower. Equal bandwidth: the faster channel's design is kept and the slower channel is
+/// re-tuned at the same crossover ω_c (the PID shape of the grid that meets its spec and
+/// settles first), else runs the faster one's PID scaled by |d_fast(jω_c)| / |d_slow(jω_c)|
+/// (≈ σ_fast/σ_slow). PID outputs only; the θ cascade keeps its per-channel design.
+fn equal_bandwidth(rows: &mut [TuningRow; 2], diagonal: &[Rational; 2], period: f64) {
+    let (AxisLoop::Pid(_), AxisLoop::Pid(_)) = (rows[0].design, rows[1].design) else {
+        return;
+    };
+    let fast = if rows[0].achieved.settling_time <= rows[1].achieved.settling_time {
+        0
+    } else {
+        1
+    };
+    let slow = 1 - fast;
+    let reference = rows[fast].achieved;
+    let s = crate::lti::C64::new(0.0, reference.crossover);
+    let (df, ds) = (
+        with_sampling_delay(&diagonal[fast], period),
+        with_sampling_delay(&diagonal[slow], period),
+    );
+    let spec = rows[slow].spec;
+    // First choice: the slower channel's own PID at the faster one's crossover, meeting its spec.
+    let (all, _) = crate::tune::candidates(&ds, spec, reference.crossover, &SHAPES);
+    let same_crossover = all
+        .into_iter()
+        .filter(|(t, meets)| *meets && t.crossover == reference.crossover)
+        .min_by(|a, b| a.0.settling_time.total_cmp(&b.0.settling_time));
+    let k = df.eval(s).norm() / ds.eval(s).norm();
+    let scaled = || {
+        let g = reference.gains;
+        let gains = crate::pid::PidGains {
+            kp: k * g.kp,
+            ki: k * g.ki,
+            kd: k * g.kd,
+            tau: g.tau,
+        };
+        crate::tune::evaluate(&ds, gains, spec, reference.crossover)
+    };
+    let chosen = match same_crossover {
+        Some(c) => Some(c),
+        None if k.is_finite() && k > 0.0 => scaled(),
+        None => None,
+    };
+    if let Some((achieved, meets)) = chosen {
+        let gains = achieved.gains;
+        let row = &mut rows[slow];
+        row.design = AxisLoop::Pid(gains);
+        row.achieved = achieved;
+        row.meets = meets;
+        row.margins = margins(&open_loop(&gains.transfer(), &ds));
+    }
 }

@@ -64,6 +64,9 @@ pub struct StudyConfig {
     /// Nonlinear experiment: step time on axis 1 and run length.
     pub nonlinear_step: f64,
     pub nonlinear_duration: f64,
+    /// Targets [rad] of the nonlinear experiment's step on axis 2 (axis 1 at rest), where
+    /// M(q) changes along the run and scheduling the decoupler matters.
+    pub axis2_targets: Vec<f64>,
     /// Poles of the feedback-linearization error dynamics (three: the EJM law has relative degree 3).
     pub fl_poles: [f64; 3],
     /// RK4 substeps per control period for the sampled (LPV, nonlinear) runs.
@@ -86,6 +89,7 @@ impl StudyConfig {
             lpv_duration: 18.0,
             nonlinear_step: 5.0,
             nonlinear_duration: 20.0,
+            axis2_targets: vec![0.5, 1.0, 1.5, 2.0, 2.5],
             fl_poles: [-10.0, -10.0, -10.0],
             substeps: 4,
             trace_points: 1500,
@@ -101,6 +105,7 @@ impl StudyConfig {
             lpv_duration: 9.0,
             nonlinear_step: 1.0,
             nonlinear_duration: 6.0,
+            axis2_targets: vec![1.5],
             trace_points: 600,
             ..Self::thesis()
         }
@@ -252,6 +257,8 @@ pub struct StudyResult {
     /// Nonlinear unit-step rows of the linear controllers on the robot without gravity
     /// (only when gravity couples the axes).
     pub without_gravity: Vec<Row>,
+    /// The nonlinear axis-2 step repeated on M(q) alone (no velocity or gravity torques).
+    pub mass_matrix_only: Vec<Row>,
     /// Runs that diverged or failed (a result, not an abort): what, when and why.
     pub failures: Vec<RunFailure>,
     /// The designs every experiment ran (for the robustness study's nominal controllers).
@@ -261,7 +268,72 @@ pub struct StudyResult {
 /// The displacement [rad] at which `gravity_coupling` is measured.
 pub const GRAVITY_PROBE: f64 = 0.5;
 
+/// What scheduling a decoupler buys on the nonlinear step of axis 2 (its largest target),
+/// where M(q) changes along the run: the stationary axis 1's RMSE with the decoupler re-designed every cycle
+/// (LPV) and frozen at q₀ = 0, on the full model and on M(q) alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scheduling {
+    pub system: System,
+    pub target: f64,
+    pub lpv: f64,
+    pub frozen: f64,
+    /// The same on M(q) alone (no Coriolis, centrifugal or gravity torques).
+    pub lpv_mass_matrix_only: Option<f64>,
+    pub frozen_mass_matrix_only: Option<f64>,
+}
+
+impl Scheduling {
+    /// frozen / LPV: above 1 when scheduling helps.
+    pub fn gain(&self) -> f64 {
+        self.frozen / self.lpv
+    }
+
+    pub fn gain_mass_matrix_only(&self) -> Option<f64> {
+        Some(self.frozen_mass_matrix_only? / self.lpv_mass_matrix_only?)
+    }
+}
+
 impl StudyResult {
+    /// [`Scheduling`] for simplified and inverted at the largest axis-2 target that ran.
+    pub fn scheduling(&self) -> Vec<Scheduling> {
+        let Some(target) = self
+            .rows
+            .iter()
+            .filter(|r| r.experiment == Experiment::Nonlinear && r.moved_axis == 2)
+            .map(|r| r.target)
+            .max_by(f64::total_cmp)
+        else {
+            return Vec::new();
+        };
+        let rmse = |rows: &[Row], s: Scheme| {
+            rows.iter()
+                .find(|r| {
+                    r.experiment == Experiment::Nonlinear
+                        && r.system == Subject::Scheme(s)
+                        && r.moved_axis == 2
+                        && r.target == target
+                        && r.axis == 1
+                })
+                .map(|r| r.metrics.rmse)
+        };
+        [
+            (System::Simplified, Scheme::LpvSimplified, Scheme::FrozenSimplified),
+            (System::Inverted, Scheme::LpvInverted, Scheme::FrozenInverted),
+        ]
+        .into_iter()
+        .filter_map(|(system, lpv, frozen)| {
+            Some(Scheduling {
+                system,
+                target,
+                lpv: rmse(&self.rows, lpv)?,
+                frozen: rmse(&self.rows, frozen)?,
+                lpv_mass_matrix_only: rmse(&self.mass_matrix_only, lpv),
+                frozen_mass_matrix_only: rmse(&self.mass_matrix_only, frozen),
+            })
+        })
+        .collect()
+    }
+
     /// Keeps a response for the figures, decimated to about `points` samples.
     #[allow(clippy::too_many_arguments)]
     pub fn push_trace(

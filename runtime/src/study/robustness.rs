@@ -470,7 +470,7 @@ fn nonlinear_runs<D: Dynamics<2>, R: crate::ElasticDynamics<2>>(
         });
     }
     for &scheme in schemes {
-        let inner = NonlinearController::new(cx.nominal, scheme, 1.0, cx.designs, &transfers, cfg)?;
+        let inner = NonlinearController::new(cx.nominal, scheme, 1, 1.0, cx.designs, &transfers, cfg)?;
         plant.input = inner.input();
         let mut rng = ChaCha8Rng::seed_from_u64(cx.rcfg.seed ^ 0x6e6f_6973_6500_0000);
         rng.set_stream(sample as u64);
@@ -514,7 +514,7 @@ fn one_sample<R: crate::ElasticDynamics<2>, const N: usize>(
     let (dynamics, drive) = plant.build(m)?;
     let mut rows = Vec::new();
     lti_runs(cx, &dynamics, &drive, sample, &System::ALL, &[0, 1], &mut rows);
-    nonlinear_runs(cx, &dynamics, &drive, sample, &Scheme::ALL, &mut rows)?;
+    nonlinear_runs(cx, &dynamics, &drive, sample, &Scheme::THESIS, &mut rows)?;
     Ok((rows, record))
 }
 
@@ -540,7 +540,7 @@ fn sweep_point<R: crate::ElasticDynamics<2>, const N: usize>(
     let (dynamics, drive) = plant.build(m)?;
     let mut rows = Vec::new();
     lti_runs(cx, &dynamics, &drive, 0, &System::ALL, &[0], &mut rows);
-    nonlinear_runs(cx, &dynamics, &drive, 0, &Scheme::ALL, &mut rows)?;
+    nonlinear_runs(cx, &dynamics, &drive, 0, &Scheme::THESIS, &mut rows)?;
     Ok(rows
         .into_iter()
         .filter(|r| r.axis == 2)
@@ -676,7 +676,7 @@ fn summarize(rows: &[RobustRow]) -> Vec<SubjectSummary> {
     let subjects: Vec<(Experiment, Subject, Subject)> = System::ALL
         .iter()
         .map(|s| (Experiment::Lti, Subject::from(*s), Subject::from(System::Original)))
-        .chain(Scheme::ALL.iter().map(|c| {
+        .chain(Scheme::THESIS.iter().map(|c| {
             (
                 Experiment::Nonlinear,
                 Subject::from(*c),

@@ -222,12 +222,17 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
     Ok(())
 }
 
-/// The nonlinear experiment's reference: axis 1 steps to `target` at the step time.
-pub fn nonlinear_reference(cfg: &StudyConfig, target: f64) -> Steps {
-    Steps {
-        at: [cfg.nonlinear_step, f64::INFINITY],
-        to: [target, 0.0],
-    }
+/// The nonlinear experiment's reference: axis `moved` (1 or 2) steps to `target` at the
+/// step time, the other stays at 0.
+pub fn nonlinear_reference(cfg: &StudyConfig, moved: usize, target: f64) -> Steps {
+    let mut s = Steps {
+        at: [f64::INFINITY; 2],
+        to: [0.0; 2],
+    };
+    let i = moved.clamp(1, 2) - 1;
+    s.at[i] = cfg.nonlinear_step;
+    s.to[i] = target;
+    s
 }
 
 /// One controller of the nonlinear experiment, running.
@@ -241,19 +246,22 @@ pub enum NonlinearController<'a, R> {
 }
 
 impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
-    /// The controller of `scheme` for a step of axis 1 to `target`, with the study's designs.
+    /// The controller of `scheme` for a step of axis `moved` (1 or 2) to `target`, with the
+    /// study's designs.
     pub fn new(
         robot: R,
         scheme: Scheme,
+        moved: usize,
         target: f64,
         designs: &Designs,
         transfers: &Transfers<'a>,
         cfg: &StudyConfig,
     ) -> Result<Self, StudyError> {
+        let reference = nonlinear_reference(cfg, moved, target);
         let Some((system, lpv)) = scheme.decoupled() else {
             let step = Step {
                 from: [0.0; 2],
-                to: [target, 0.0],
+                to: reference.to,
                 t0: cfg.nonlinear_step,
             };
             let mut fl = FeedbackLinearization::new(robot, Law::Ejm, &cfg.fl_poles, step)?;
@@ -266,7 +274,7 @@ impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
             d.decoupler,
             lpv,
             transfers,
-            nonlinear_reference(cfg, target),
+            reference,
             cfg.period,
         )))
     }
@@ -338,6 +346,7 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
         robot,
         Generated::new(robot),
         &Scheme::ALL,
+        &[(1, &cfg.targets[..]), (2, &cfg.axis2_targets[..])],
         transfers,
         cfg,
         designs,
@@ -355,6 +364,7 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
             robot,
             WithoutGravity(Generated::new(robot)),
             &linear,
+            &[(1, &one.targets[..])],
             transfers,
             &one,
             designs,
@@ -362,6 +372,30 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
             &mut |_, _, _| {},
         )?;
         out.without_gravity = scratch.rows;
+    }
+    // The axis-2 step again on M(q) alone (no Coriolis, centrifugal or gravity torques): what
+    // scheduling the decoupler buys when the model it schedules on is the whole plant.
+    if let Some(&target) = cfg.axis2_targets.last() {
+        let mut scratch = StudyResult::default();
+        let schemes = [
+            Scheme::Decentralized,
+            Scheme::LpvSimplified,
+            Scheme::LpvInverted,
+            Scheme::FrozenSimplified,
+            Scheme::FrozenInverted,
+        ];
+        run_nonlinear_on(
+            robot,
+            LpvModel(Generated::new(robot)),
+            &schemes,
+            &[(2, &[target][..])],
+            transfers,
+            cfg,
+            designs,
+            &mut scratch,
+            &mut |_, _, _| {},
+        )?;
+        out.mass_matrix_only = scratch.rows;
     }
     Ok(())
 }
@@ -371,6 +405,7 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
     robot: &R,
     dynamics: D,
     controllers: &[Scheme],
+    steps: &[(usize, &[f64])],
     transfers: &Transfers,
     cfg: &StudyConfig,
     designs: &Designs,
@@ -384,63 +419,95 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
             check_lpv_grid(kind, transfers, 9)?;
         }
     }
-    let total = controllers.len() * cfg.targets.len();
+    let total = controllers.len() * steps.iter().map(|(_, t)| t.len()).sum::<usize>();
     let mut done = 0;
     for &scheme in controllers {
-        for (k, &target) in cfg.targets.iter().enumerate() {
-            progress("nonlinear experiment", done, total);
-            done += 1;
-            let reference = nonlinear_reference(cfg, target);
-            let sc = sim_config(cfg, cfg.nonlinear_duration);
-            let make = || NonlinearController::new(robot, scheme, target, designs, transfers, cfg);
-            let mut c = make()?;
-            plant.input = c.input();
-            let log = match simulate(&plant, State::zeros(), &mut c, &sc) {
-                Ok(log) => log,
-                Err(e) => {
-                    out.failures.push(RunFailure {
-                        experiment: Experiment::Nonlinear,
-                        output: Output::Q,
-                        subject: scheme.into(),
-                        moved_axis: 1,
-                        target,
-                        cause: RunCause::Simulation(e),
-                    });
-                    continue;
-                }
-            };
-            let cost = if k == 0 { Some(cycle_cost(make, &log)?) } else { None };
-            if let Some(ns) = cost {
-                out.costs.push((scheme, ns));
-            }
-            let (t, y) = split(&log, Output::Q);
-            for axis in 0..2 {
-                let r = reference.to[axis];
-                out.rows.push(Row {
-                    experiment: Experiment::Nonlinear,
-                    output: Output::Q,
-                    system: scheme.into(),
-                    moved_axis: 1,
+        for &(moved, targets) in steps {
+            for (k, &target) in targets.iter().enumerate() {
+                progress("nonlinear experiment", done, total);
+                done += 1;
+                nonlinear_run(
+                    robot,
+                    &mut plant,
+                    scheme,
+                    moved,
                     target,
-                    axis: axis + 1,
-                    reference: r,
-                    metrics: axis_metrics(&t, &y, axis, r, target, cfg.nonlinear_step),
-                });
-            }
-            if k == 0 {
-                out.push_trace(
-                    Experiment::Nonlinear,
-                    Output::Q,
-                    scheme.into(),
-                    1,
-                    target,
-                    &t,
-                    &y,
-                    cfg.trace_points,
-                );
+                    k == 0,
+                    transfers,
+                    cfg,
+                    designs,
+                    out,
+                )?;
             }
         }
     }
     progress("nonlinear experiment", total, total);
+    Ok(())
+}
+
+/// One nonlinear run: `scheme` for a step of axis `moved` to `target`; its rows, its trace
+/// when `first` (the first target of its axis), its cost per cycle when first on axis 1, or
+/// its failure.
+#[allow(clippy::too_many_arguments)]
+fn nonlinear_run<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
+    robot: &R,
+    plant: &mut Plant<D, 2>,
+    scheme: Scheme,
+    moved: usize,
+    target: f64,
+    first: bool,
+    transfers: &Transfers,
+    cfg: &StudyConfig,
+    designs: &Designs,
+    out: &mut StudyResult,
+) -> Result<(), StudyError> {
+    let reference = nonlinear_reference(cfg, moved, target);
+    let sc = sim_config(cfg, cfg.nonlinear_duration);
+    let make = || NonlinearController::new(robot, scheme, moved, target, designs, transfers, cfg);
+    let mut c = make()?;
+    plant.input = c.input();
+    let log = match simulate(plant, State::zeros(), &mut c, &sc) {
+        Ok(log) => log,
+        Err(e) => {
+            out.failures.push(RunFailure {
+                experiment: Experiment::Nonlinear,
+                output: Output::Q,
+                subject: scheme.into(),
+                moved_axis: moved,
+                target,
+                cause: RunCause::Simulation(e),
+            });
+            return Ok(());
+        }
+    };
+    if first && moved == 1 {
+        out.costs.push((scheme, cycle_cost(make, &log)?));
+    }
+    let (t, y) = split(&log, Output::Q);
+    for axis in 0..2 {
+        let r = reference.to[axis];
+        out.rows.push(Row {
+            experiment: Experiment::Nonlinear,
+            output: Output::Q,
+            system: scheme.into(),
+            moved_axis: moved,
+            target,
+            axis: axis + 1,
+            reference: r,
+            metrics: axis_metrics(&t, &y, axis, r, target, cfg.nonlinear_step),
+        });
+    }
+    if first {
+        out.push_trace(
+            Experiment::Nonlinear,
+            Output::Q,
+            scheme.into(),
+            moved,
+            target,
+            &t,
+            &y,
+            cfg.trace_points,
+        );
+    }
     Ok(())
 }

@@ -81,10 +81,25 @@ pub enum Scheme {
     LpvInverted,
     /// The EJM feedback-linearization law with friction feedforward.
     FeedbackLinearization,
+    /// The simplified decoupler designed at q₀ = 0 and never re-designed (what scheduling is
+    /// compared with).
+    FrozenSimplified,
+    /// The inverted decoupler designed at q₀ = 0 and never re-designed.
+    FrozenInverted,
 }
 
 impl Scheme {
-    pub const ALL: [Scheme; 4] = [
+    pub const ALL: [Scheme; 6] = [
+        Scheme::Decentralized,
+        Scheme::LpvSimplified,
+        Scheme::LpvInverted,
+        Scheme::FeedbackLinearization,
+        Scheme::FrozenSimplified,
+        Scheme::FrozenInverted,
+    ];
+
+    /// The thesis's controllers (tables 5.8–5.10) and feedback linearization.
+    pub const THESIS: [Scheme; 4] = [
         Scheme::Decentralized,
         Scheme::LpvSimplified,
         Scheme::LpvInverted,
@@ -98,6 +113,8 @@ impl Scheme {
             Scheme::LpvSimplified => "lpv_simplified",
             Scheme::LpvInverted => "lpv_inverted",
             Scheme::FeedbackLinearization => "fl",
+            Scheme::FrozenSimplified => "frozen_simplified",
+            Scheme::FrozenInverted => "frozen_inverted",
         }
     }
 
@@ -108,6 +125,8 @@ impl Scheme {
             Scheme::LpvSimplified => "LPV Simplified",
             Scheme::LpvInverted => "LPV Inverted",
             Scheme::FeedbackLinearization => "Feedback linearization",
+            Scheme::FrozenSimplified => "Frozen Simplified",
+            Scheme::FrozenInverted => "Frozen Inverted",
         }
     }
 
@@ -119,6 +138,8 @@ impl Scheme {
             Scheme::LpvSimplified => Some((System::Simplified, Some(Kind::Simplified(Variant::V1)))),
             Scheme::LpvInverted => Some((System::Inverted, Some(Kind::Inverted))),
             Scheme::FeedbackLinearization => None,
+            Scheme::FrozenSimplified => Some((System::Simplified, None)),
+            Scheme::FrozenInverted => Some((System::Inverted, None)),
         }
     }
 }
