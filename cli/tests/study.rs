@@ -88,6 +88,25 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     for name in ["robustness_coupling", "robustness_overshoot", "robustness_unstable"] {
         assert!(out.join("figures").join(format!("{name}.svg")).is_file(), "{name}");
     }
+    let tuning = std::fs::read_to_string(out.join("tables").join("tuning.csv")).unwrap();
+    let mut lines = tuning.lines();
+    assert_eq!(
+        lines.next(),
+        Some(
+            "output,system,axis,structure,kp,ki,kd,tau,b,position_kp,spec_overshoot_pct,spec_settling_s,design_overshoot_pct,design_settling_s,discrete_overshoot_pct,discrete_settling_s,phase_margin_deg,gain_margin_db,meets"
+        )
+    );
+    // 48 loops and the 12 cascades' inner velocity loops; numbers only but the names and `meets`.
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 60);
+    for r in &rows {
+        assert_eq!(r.len(), 19, "{r:?}");
+        assert!(r[18] == "true" || r[18] == "false");
+        for v in &r[4..18] {
+            assert!(v.is_empty() || v.parse::<f64>().is_ok(), "{v} in {r:?}");
+        }
+    }
+    assert_eq!(rows.iter().filter(|r| r[3] == "inner velocity").count(), 12);
     let table = std::fs::read_to_string(out.join("tables").join("nonlinear_rmse.csv")).unwrap();
     let header =
         "n,Target,Decentralized,LPV Simplified,LPV Inverted,Feedback linearization,Frozen Simplified,Frozen Inverted\n";

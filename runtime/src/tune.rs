@@ -96,6 +96,43 @@ pub fn closed_loop_step(g: &Rational, c: &Rational, min_t_end: f64) -> Option<(V
     Some((t, y))
 }
 
+/// The loop as it runs: the plant `g` (no delay factor: the hold is the delay) sampled
+/// exactly with a zero-order hold at `period`, closed by the discrete [`crate::pid::AxisController`] of
+/// `design`, a unit step at t = 0 over [0, t_end]. What it achieves (overshoot %, 2 %
+/// settling time, ∞ when it does not settle), `None` when it diverges.
+pub fn discrete_step(g: &Rational, design: AxisLoop, period: f64, t_end: f64) -> Option<(f64, f64)> {
+    if !g.is_proper() || g.num.degree() >= g.den.degree() {
+        return None;
+    }
+    let (a, b, c, d) = Siso::new(g).matrices();
+    let n = a.nrows();
+    let bm = DMatrix::from_column_slice(n, 1, b.as_slice());
+    let (phi, gamma) = zoh(&a, &bm, period);
+    let gamma = gamma.column(0).clone_owned();
+    let mut ctrl = crate::pid::AxisController::new(design, period, f64::INFINITY);
+    let steps = (t_end / period).round() as usize;
+    let (mut t, mut y) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
+    let mut x = DVector::<f64>::zeros(n);
+    let mut u = 0.0;
+    for k in 0..=steps {
+        let yk = (&c * &x)[0] + d * u;
+        // The measured velocity ẏ = C(Ax + Bu) (a strictly proper plant: no u term in y).
+        let yd = (&c * (&a * &x + &b * u))[0];
+        if !(yk.is_finite() && yk.abs() <= 1e6) {
+            return None;
+        }
+        t.push(k as f64 * period);
+        y.push(yk);
+        u = ctrl.step(1.0, yk, yd);
+        x = &phi * &x + &gamma * u;
+    }
+    let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
+    Some((
+        100.0 * m.overshoot.max(0.0),
+        m.settling_time.map_or(f64::INFINITY, |v| v.max(0.0)),
+    ))
+}
+
 /// Sign of the low-frequency gain of G with its poles at s = 0 removed: num(0) / (den / sᵏ)(0).
 fn dc_sign(g: &Rational) -> f64 {
     let last_nonzero = |p: &Poly| p.coeffs().iter().rev().find(|c| **c != 0.0).copied().unwrap_or(0.0);
@@ -202,6 +239,25 @@ pub fn search(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)
     out
 }
 
+/// The fastest candidate meeting `spec` and `accept`, among the `tries` fastest meeting
+/// `spec`; else the candidate that violates `spec` least, flagged `false`.
+pub fn best_of(
+    all: &[(Tuned, bool)],
+    spec: Spec,
+    tries: usize,
+    mut accept: impl FnMut(&Tuned) -> bool,
+) -> Option<(Tuned, bool)> {
+    let mut meeting: Vec<&Tuned> = all.iter().filter(|c| c.1).map(|c| &c.0).collect();
+    meeting.sort_by(|a, b| a.settling_time.total_cmp(&b.settling_time));
+    if let Some(t) = meeting.into_iter().take(tries).find(|t| accept(t)) {
+        return Some((*t, true));
+    }
+    all.iter()
+        .map(|c| c.0)
+        .min_by(|a, b| violation(a, spec).total_cmp(&violation(b, spec)))
+        .map(|t| (t, false))
+}
+
 /// How far a design is from `spec`: the larger of overshoot/spec and settling/spec.
 fn violation(t: &Tuned, spec: Spec) -> f64 {
     (t.overshoot_percent / spec.overshoot_percent.max(1e-9)).max(t.settling_time / spec.settling_time)
@@ -279,13 +335,15 @@ pub struct TunedCascade {
 
 /// Tunes cascade loops on the position plant `g`: velocity PIDs on s·G meeting `velocity_spec`
 /// (the fastest first), each with the position gain K_p on T_v(s)/s that meets `position_spec`
-/// soonest; the pair meeting both and settling first wins. When a spec cannot be met the
-/// least-violating design is kept and flagged.
+/// soonest; the pair meeting both (and `accept`ed: the caller's check of the loop as it runs)
+/// and settling first wins. When a spec cannot be met the least-violating design is kept and
+/// flagged.
 pub fn tune_cascade(
     g: &Rational,
     velocity_spec: Spec,
     position_spec: Spec,
     max_crossover: f64,
+    mut accept: impl FnMut(AxisLoop) -> bool,
 ) -> Result<TunedCascade, TuningError> {
     let gv = times_s(g);
     // The velocity designs to try: the fastest ones meeting their spec (else the least violating).
@@ -309,19 +367,21 @@ pub fn tune_cascade(
         else {
             continue;
         };
-        // Meeting both specs first, then the position loop's settling (or violation).
+        let design = AxisLoop::Cascade {
+            kp: position.gains.kp,
+            velocity: velocity.gains,
+        };
+        // Meeting both specs (and `accept`) first, then the position loop's settling (or violation).
         let score = match (position_meets, velocity_meets) {
-            (true, true) => position.settling_time / position_spec.settling_time,
+            (true, true) if accept(design) => position.settling_time / position_spec.settling_time,
+            (true, true) => 1e2 + position.settling_time / position_spec.settling_time,
             (true, false) => 1e3 + violation(&velocity, velocity_spec),
             (false, _) => 1e6 + violation(&position, position_spec),
         };
         if best.as_ref().is_none_or(|(_, s)| score < *s) {
             best = Some((
                 TunedCascade {
-                    design: AxisLoop::Cascade {
-                        kp: position.gains.kp,
-                        velocity: velocity.gains,
-                    },
+                    design,
                     velocity,
                     velocity_meets,
                     position,

@@ -352,3 +352,57 @@ fn svd_channels_at_equal_bandwidth_reduce_the_coupling_as_the_thesis_finds() {
         );
     }
 }
+
+#[test]
+fn a_loop_meets_its_spec_only_when_the_discrete_loop_that_runs_does() {
+    use flexjoint_runtime::pid::AxisLoop;
+    use flexjoint_runtime::study::loops::discrete_meets;
+    let cfg = StudyConfig::quick();
+    let designs = design_all(&transfers(), &cfg).unwrap();
+    let rows = designs.tuning_rows();
+    assert_eq!(rows.len(), 48);
+    let mut met = 0;
+    for t in &rows {
+        if t.meets {
+            met += 1;
+            assert!(discrete_meets(t.discrete, t.spec), "{t:?}");
+            assert!(t.margins.phase_deg >= 45.0 && t.margins.gain_db >= 6.0, "{t:?}");
+        }
+        // The discrete figures are the loop's own diagonal's: simulated again they agree.
+        if let (AxisLoop::Pid(g), Some((os, st))) = (t.design, t.discrete) {
+            // The design's diagonal (velocity outputs: already s times the position one).
+            let raw = designs.get(t.output, t.system).diagonal[t.axis - 1];
+            let again =
+                flexjoint_runtime::tune::discrete_step(&raw, AxisLoop::Pid(g), cfg.period, 3.0 * t.spec.settling_time)
+                    .unwrap();
+            assert_eq!(again, (os, st));
+        }
+    }
+    // Nearly every loop meets its spec in the discrete loop (the few that do not are listed).
+    assert!(met >= 46, "{met} of 48 loops meet their spec");
+    // Independently: behind the ideal decoupler each loop sees exactly its diagonal, so the
+    // single-loop figures are those of the coupled LTI experiment (a different realization).
+    let r = quick();
+    for t in rows
+        .iter()
+        .filter(|t| t.system == System::Ideal && t.output == Output::Q)
+    {
+        let (os, st) = t.discrete.unwrap();
+        let m = r
+            .find(Experiment::Lti, Output::Q, System::Ideal, t.axis, 1.0, t.axis)
+            .unwrap()
+            .metrics;
+        assert!(
+            (os - 100.0 * m.overshoot).abs() <= 1e-6,
+            "axis {}: {os} vs {}",
+            t.axis,
+            100.0 * m.overshoot
+        );
+        assert!(
+            (st - m.settling_time.unwrap()).abs() <= 1.01 * cfg.period,
+            "axis {}: {st} vs {:?}",
+            t.axis,
+            m.settling_time
+        );
+    }
+}

@@ -235,16 +235,28 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             t.system.name(),
             t.axis
         );
+        let discrete = |d: Option<(f64, f64)>| match d {
+            Some((os, st)) => format!("{os:.2} % / {st:.3} s"),
+            None => "diverges".into(),
+        };
         if !t.meets {
             unmet.push(format!(
-                "{name}: {:.2} % / {:.3} s against ≤ {} % / ≤ {} s",
-                t.achieved.overshoot_percent, t.achieved.settling_time, t.spec.overshoot_percent, t.spec.settling_time
+                "{name}: design {:.2} % / {:.3} s, discrete loop {} against ≤ {} % / ≤ {} s",
+                t.achieved.overshoot_percent,
+                t.achieved.settling_time,
+                discrete(t.discrete),
+                t.spec.overshoot_percent,
+                t.spec.settling_time
             ));
         }
         if let Some((spec, a, false)) = t.velocity {
             unmet.push(format!(
-                "{name}, inner velocity loop (the position loop is met): {:.2} % / {:.3} s against ≤ {} % / ≤ {} s",
-                a.overshoot_percent, a.settling_time, spec.overshoot_percent, spec.settling_time
+                "{name}, inner velocity loop: design {:.2} % / {:.3} s, discrete loop {} against ≤ {} % / ≤ {} s",
+                a.overshoot_percent,
+                a.settling_time,
+                discrete(t.velocity_discrete),
+                spec.overshoot_percent,
+                spec.settling_time
             ));
         }
     }

@@ -180,78 +180,110 @@ pub fn all(r: &StudyResult, targets: &[f64], axis2_targets: &[f64]) -> Vec<Table
 fn tuning(r: &StudyResult) -> Table {
     let mut t = Table::new(
         "tuning",
-        "Decentralized loops tuned at q = 0 on each system's diagonal: the design's figures (continuous loop with the sampling delay), then the same axis in the discrete LTI experiment at the control rate (the coupled systems' figures include the coupling)",
+        "Decentralized loops tuned at q = 0 on each system's diagonal: the design (continuous loop with the sampling delay) and the loop as it runs (the diagonal sampled with a zero-order hold at the control rate, the discrete controller); `meets` requires both figures within the spec and phase margin ≥ 45°, gain margin ≥ 6 dB. A cascade's velocity loop has its own row (inner velocity). b is the proportional setpoint weight (1: the PID acts on the error).",
         &[
             "output",
             "system",
             "axis",
             "structure",
-            "Kp",
-            "Ki",
-            "Kd",
-            "tau [s]",
-            "position Kp",
-            "spec",
-            "overshoot [%]",
-            "settling [s]",
+            "kp",
+            "ki",
+            "kd",
+            "tau",
+            "b",
+            "position_kp",
+            "spec_overshoot_pct",
+            "spec_settling_s",
+            "design_overshoot_pct",
+            "design_settling_s",
+            "discrete_overshoot_pct",
+            "discrete_settling_s",
+            "phase_margin_deg",
+            "gain_margin_db",
             "meets",
-            "velocity loop",
-            "discrete loop: overshoot [%]",
-            "discrete loop: settling [s]",
-            "phase margin [deg]",
-            "gain margin [dB]",
-            "velocity loop margins [deg, dB]",
         ],
     );
-    let first = r
-        .rows
-        .iter()
-        .find(|x| x.experiment == Experiment::Lti)
-        .map_or(1.0, |x| x.target);
-    for row in &r.tuning {
-        // The same axis in the discrete LTI experiment, for its own first step.
-        let discrete = r.find(Experiment::Lti, row.output, row.system, row.axis, first, row.axis);
-        let (structure, g, pos) = match row.design {
-            AxisLoop::Pid(g) => ("PID", g, None),
-            AxisLoop::Cascade { kp, velocity } => ("cascade P + PID(velocity)", velocity, Some(kp)),
-        };
-        let spec = format!("≤ {} %, ≤ {} s", row.spec.overshoot_percent, row.spec.settling_time);
-        let vel = row.velocity.map_or(String::new(), |(s, a, meets)| {
-            format!(
-                "{:.2} % / {:.3} s vs ≤ {} % / ≤ {} s: {}",
-                a.overshoot_percent,
-                a.settling_time,
-                s.overshoot_percent,
-                s.settling_time,
-                if meets { "met" } else { "NOT met" }
-            )
-        });
-        let txt = |s: String| (s.clone(), s);
+    let empty = || (String::new(), String::new());
+    let txt = |s: &str| (s.to_string(), s.to_string());
+    let flag = |b: bool| txt(if b { "true" } else { "false" });
+    #[allow(clippy::too_many_arguments)]
+    let mut push = |row: &flexjoint_runtime::study::loops::TuningRow,
+                    structure: &str,
+                    g: flexjoint_runtime::pid::PidGains,
+                    position_kp: Option<f64>,
+                    spec: flexjoint_runtime::tune::Spec,
+                    design: flexjoint_runtime::tune::Tuned,
+                    discrete: Option<(f64, f64)>,
+                    margins: Option<flexjoint_runtime::lti::Margins>,
+                    meets: bool| {
         t.push(vec![
-            txt(output_name(row.output).into()),
-            txt(row.system.name().into()),
-            txt(row.axis.to_string()),
-            txt(structure.into()),
+            txt(output_name(row.output)),
+            txt(row.system.name()),
+            txt(&row.axis.to_string()),
+            txt(structure),
             cell(g.kp),
             cell(g.ki),
             cell(g.kd),
             cell(g.tau),
-            pos.map_or((String::new(), String::new()), cell),
-            txt(spec),
-            cell(row.achieved.overshoot_percent),
-            cell(row.achieved.settling_time),
-            txt(if row.meets { "yes".into() } else { "NO".into() }),
-            txt(vel),
-            discrete.map_or((String::new(), String::new()), |x| {
-                cell(100.0 * x.metrics.overshoot / x.target)
-            }),
-            discrete.map_or((String::new(), String::new()), |x| settling(&x.metrics)),
-            cell(row.margins.phase_deg),
-            cell(row.margins.gain_db),
-            row.velocity_margins.map_or((String::new(), String::new()), |m| {
-                txt(format!("{}, {}", num(m.phase_deg), num(m.gain_db)))
-            }),
+            cell(1.0),
+            position_kp.map_or_else(empty, cell),
+            cell(spec.overshoot_percent),
+            cell(spec.settling_time),
+            cell(design.overshoot_percent),
+            cell(design.settling_time),
+            discrete.map_or_else(empty, |d| cell(d.0)),
+            discrete.map_or_else(empty, |d| cell(d.1)),
+            margins.map_or_else(empty, |m| cell(m.phase_deg)),
+            margins.map_or_else(empty, |m| cell(m.gain_db)),
+            flag(meets),
         ]);
+    };
+    for row in &r.tuning {
+        match row.design {
+            AxisLoop::Pid(g) => push(
+                row,
+                "PID",
+                g,
+                None,
+                row.spec,
+                row.achieved,
+                row.discrete,
+                Some(row.margins),
+                row.meets,
+            ),
+            AxisLoop::Cascade { kp, velocity } => {
+                let zero = flexjoint_runtime::pid::PidGains {
+                    kp,
+                    ki: 0.0,
+                    kd: 0.0,
+                    tau: 0.0,
+                };
+                push(
+                    row,
+                    "cascade position P",
+                    zero,
+                    Some(kp),
+                    row.spec,
+                    row.achieved,
+                    row.discrete,
+                    Some(row.margins),
+                    row.meets,
+                );
+                if let Some((spec, achieved, meets)) = row.velocity {
+                    push(
+                        row,
+                        "inner velocity",
+                        velocity,
+                        None,
+                        spec,
+                        achieved,
+                        row.velocity_discrete,
+                        row.velocity_margins,
+                        meets,
+                    );
+                }
+            }
+        }
     }
     t
 }

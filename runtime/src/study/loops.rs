@@ -9,7 +9,7 @@ use super::{OUTPUTS, StudyConfig, StudyError};
 use crate::decouple::Decoupler;
 use crate::lti::{Margins, Output, Poly, Rational, Tf2, feedback, margins, open_loop, times_s};
 use crate::pid::AxisLoop;
-use crate::tune::{SHAPES, Search, Spec, Tuned, TunedCascade, search, tune_cascade};
+use crate::tune::{SHAPES, Spec, Tuned, TunedCascade, best_of, candidates, discrete_step, tune_cascade};
 
 /// The position output whose transfer matrix a velocity output's decoupler is designed on.
 pub fn base_output(out: Output) -> Output {
@@ -38,7 +38,21 @@ pub struct TuningRow {
     pub margins: Margins,
     /// Margins of a cascade's inner velocity loop.
     pub velocity_margins: Option<Margins>,
+    /// The loop as it runs (see [`crate::tune::discrete_step`]): overshoot % and settling
+    /// time, `None` when it diverges; `meets` requires it to meet `spec` too.
+    pub discrete: Option<(f64, f64)>,
+    /// The same for a cascade's inner velocity loop.
+    pub velocity_discrete: Option<(f64, f64)>,
 }
+
+/// Whether a discrete loop's figures meet `spec`.
+pub fn discrete_meets(d: Option<(f64, f64)>, spec: Spec) -> bool {
+    d.is_some_and(|(os, st)| os <= spec.overshoot_percent && st <= spec.settling_time)
+}
+
+/// How many of the fastest designs meeting the spec in the continuous loop are tried in the
+/// discrete one.
+const DISCRETE_TRIES: usize = 40;
 
 /// One system's design for one output.
 #[derive(Debug, Clone)]
@@ -76,22 +90,28 @@ impl Designs {
     }
 }
 
+/// The candidates of one search: each design with whether it meets the spec.
+type Candidates = Vec<(Tuned, bool)>;
+
 /// Searches already made: systems share diagonals (original, ideal and inverted all see G_ii;
 /// the motor-velocity loops are the cascade's inner loops).
 #[derive(Default)]
 struct Cache {
-    pid: Vec<(Rational, Spec, Search)>,
+    pid: Vec<(Rational, Spec, Candidates)>,
     cascade: Vec<(Rational, TunedCascade)>,
 }
 
 impl Cache {
-    fn search(&mut self, g: &Rational, spec: Spec, cap: f64) -> Search {
-        if let Some((_, _, s)) = self.pid.iter().find(|(r, sp, _)| r == g && *sp == spec) {
-            return *s;
-        }
-        let s = search(g, spec, cap, &SHAPES);
-        self.pid.push((*g, spec, s));
-        s
+    fn candidates(&mut self, g: &Rational, spec: Spec, cap: f64) -> &[(Tuned, bool)] {
+        let k = match self.pid.iter().position(|(r, sp, _)| r == g && *sp == spec) {
+            Some(k) => k,
+            None => {
+                let (all, _) = candidates(g, spec, cap, &SHAPES);
+                self.pid.push((*g, spec, all));
+                self.pid.len() - 1
+            }
+        };
+        &self.pid[k].2
     }
 }
 
@@ -134,17 +154,24 @@ fn design_one(
     let diagonal = systems::diagonal(system, &decoupler, g).map(|r| if velocity { times_s(&r) } else { r });
     let specs = &cfg.specs;
     let cap = cfg.max_crossover();
+    let period = cfg.period;
     let mut tune_axis = |i: usize| -> Result<TuningRow, StudyError> {
-        let d = &with_sampling_delay(&diagonal[i], cfg.period);
+        let d = &with_sampling_delay(&diagonal[i], period);
+        let raw = &diagonal[i];
         let mut pid = |spec: Spec| -> Result<TuningRow, StudyError> {
-            let (achieved, meets) = cache
-                .search(d, spec, cap)
-                .best_effort()
-                .ok_or(StudyError::NoStableDesign {
+            // Designed on the continuous loop with the sampling delay, accepted only when the
+            // discrete loop that runs meets the spec too.
+            let window = 3.0 * spec.settling_time;
+            let run = |t: &Tuned| discrete_step(raw, AxisLoop::Pid(t.gains), period, window);
+            let all = cache.candidates(d, spec, cap);
+            let (achieved, meets) = best_of(all, spec, DISCRETE_TRIES, |t| discrete_meets(run(t), spec)).ok_or(
+                StudyError::NoStableDesign {
                     system,
                     output: out,
                     axis: i + 1,
-                })?;
+                },
+            )?;
+            let discrete = run(&achieved);
             Ok(TuningRow {
                 output: out,
                 system,
@@ -156,6 +183,8 @@ fn design_one(
                 velocity: None,
                 margins: margins(&open_loop(&achieved.gains.transfer(), d)),
                 velocity_margins: None,
+                discrete,
+                velocity_discrete: None,
             })
         };
         match out {
@@ -166,7 +195,24 @@ fn design_one(
                 let c = match cache.cascade.iter().find(|(r, _)| r == d) {
                     Some((_, c)) => *c,
                     None => {
-                        let c = tune_cascade(d, specs.motor_velocity, specs.motor, cap).map_err(|source| {
+                        // Accepted only when the discrete loops (position and velocity) meet their specs.
+                        let runs = |design: AxisLoop| {
+                            let AxisLoop::Cascade { velocity, .. } = design else {
+                                return false;
+                            };
+                            let window = |s: Spec| 3.0 * s.settling_time;
+                            discrete_meets(discrete_step(raw, design, period, window(specs.motor)), specs.motor)
+                                && discrete_meets(
+                                    discrete_step(
+                                        &times_s(raw),
+                                        AxisLoop::Pid(velocity),
+                                        period,
+                                        window(specs.motor_velocity),
+                                    ),
+                                    specs.motor_velocity,
+                                )
+                        };
+                        let c = tune_cascade(d, specs.motor_velocity, specs.motor, cap, runs).map_err(|source| {
                             StudyError::Tuning {
                                 system,
                                 output: out,
@@ -181,6 +227,13 @@ fn design_one(
                 let gv = times_s(d);
                 let inner = feedback(&c.velocity.gains.transfer(), &gv);
                 let outer = Rational::new(inner.num, inner.den.times_s());
+                let discrete = discrete_step(raw, c.design, period, 3.0 * specs.motor.settling_time);
+                let velocity_discrete = discrete_step(
+                    &times_s(raw),
+                    AxisLoop::Pid(c.velocity.gains),
+                    period,
+                    3.0 * specs.motor_velocity.settling_time,
+                );
                 Ok(TuningRow {
                     output: out,
                     system,
@@ -188,8 +241,14 @@ fn design_one(
                     design: c.design,
                     spec: specs.motor,
                     achieved: c.position,
-                    meets: c.position_meets,
-                    velocity: Some((specs.motor_velocity, c.velocity, c.velocity_meets)),
+                    meets: c.position_meets && discrete_meets(discrete, specs.motor),
+                    velocity: Some((
+                        specs.motor_velocity,
+                        c.velocity,
+                        c.velocity_meets && discrete_meets(velocity_discrete, specs.motor_velocity),
+                    )),
+                    discrete,
+                    velocity_discrete,
                     margins: margins(&open_loop(&Rational::constant(c.position.gains.kp), &outer)),
                     velocity_margins: Some(margins(&open_loop(&c.velocity.gains.transfer(), &gv))),
                 })
@@ -261,7 +320,8 @@ fn equal_bandwidth(rows: &mut [TuningRow; 2], diagonal: &[Rational; 2], period: 
         let row = &mut rows[slow];
         row.design = AxisLoop::Pid(gains);
         row.achieved = achieved;
-        row.meets = meets;
+        row.discrete = discrete_step(&diagonal[slow], row.design, period, 3.0 * spec.settling_time);
+        row.meets = meets && discrete_meets(row.discrete, spec);
         row.margins = margins(&open_loop(&gains.transfer(), &ds));
     }
 }
