@@ -47,6 +47,38 @@ pub enum EvalBackend {
     Numeric,
 }
 
+/// The flags of `study` and `robustness`.
+#[derive(Args, Debug, Clone)]
+pub struct StudyArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Output folder (refused when not empty, unless --force; default study-out, or
+    /// robustness-out for `robustness`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write into a non-empty output folder (files of the same name are replaced).
+    #[arg(long)]
+    pub force: bool,
+    /// A shortened study: unit steps, shorter runs and fewer robustness samples (seconds, for a quick look).
+    #[arg(long)]
+    pub quick: bool,
+    /// Control period [s] (default 0.001: 1 kHz).
+    #[arg(long)]
+    pub period: Option<f64>,
+    /// The two joints studied, 1-based (default 1,2); the others are locked at --q0.
+    #[arg(long)]
+    pub pair: Option<String>,
+    /// Where the other joints are locked, all joints [rad or m] (default zeros).
+    #[arg(long, allow_hyphen_values = true)]
+    pub q0: Option<String>,
+    /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime
+    /// (the run-time backend runs the robustness samples on one thread).
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    #[command(flatten)]
+    pub robustness: RobustnessFlags,
+}
+
 /// The robustness study's flags (`study` and `robustness`).
 #[derive(Args, Debug, Clone)]
 pub struct RobustnessFlags {
@@ -291,63 +323,13 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
         backend: BackendChoice,
     },
-    /// The decoupling study of the thesis's chapter 5: tables, figures and report.html.
-    Study {
-        #[command(flatten)]
-        robot: RobotArg,
-        /// Output folder (refused when not empty, unless --force).
-        #[arg(long, default_value = "study-out")]
-        out: PathBuf,
-        /// Write into a non-empty output folder (files of the same name are replaced).
-        #[arg(long)]
-        force: bool,
-        /// A shortened study: unit steps and shorter runs (seconds, for a quick look).
-        #[arg(long)]
-        quick: bool,
-        /// Control period [s] (default 0.001: 1 kHz).
-        #[arg(long)]
-        period: Option<f64>,
-        /// The two joints studied, 1-based (default 1,2); the others are locked at --q0.
-        #[arg(long)]
-        pair: Option<String>,
-        /// Where the other joints are locked, all joints [rad or m] (default zeros).
-        #[arg(long, allow_hyphen_values = true)]
-        q0: Option<String>,
-        /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
-        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-        backend: BackendChoice,
-        #[command(flatten)]
-        robustness: RobustnessFlags,
-    },
+    /// The decoupling study of the thesis's chapter 5: tables, figures and report.html (and
+    /// the robustness study, `--samples`).
+    Study(StudyArgs),
     /// The robustness study alone: the nominal design, then plants with perturbed parameters
-    /// (Monte Carlo and one-at-a-time sweeps); CSV tables, figures and findings.
-    Robustness {
-        #[command(flatten)]
-        robot: RobotArg,
-        /// Output folder (refused when not empty, unless --force).
-        #[arg(long, default_value = "robustness-out")]
-        out: PathBuf,
-        /// Write into a non-empty output folder (files of the same name are replaced).
-        #[arg(long)]
-        force: bool,
-        /// The study's shortened runs and fewer samples.
-        #[arg(long)]
-        quick: bool,
-        /// Control period [s] (default 0.001: 1 kHz).
-        #[arg(long)]
-        period: Option<f64>,
-        /// The two joints studied, 1-based (default 1,2); the others are locked at --q0.
-        #[arg(long)]
-        pair: Option<String>,
-        /// Where the other joints are locked, all joints [rad or m] (default zeros).
-        #[arg(long, allow_hyphen_values = true)]
-        q0: Option<String>,
-        /// Which backend: auto, compiled, runtime (the run-time backend runs the samples on one thread).
-        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-        backend: BackendChoice,
-        #[command(flatten)]
-        robustness: RobustnessFlags,
-    },
+    /// (Monte Carlo and one-at-a-time sweeps); CSV tables, figures and findings
+    /// (default --out robustness-out).
+    Robustness(StudyArgs),
     /// Time every generated function, the laws, the decouplers and the numeric reference (build with --release).
     Bench {
         #[command(flatten)]

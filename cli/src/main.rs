@@ -136,58 +136,8 @@ fn main() -> ExitCode {
             }
             console::print(&text)
         })(),
-        Command::Study {
-            robot,
-            out,
-            force,
-            quick,
-            period,
-            pair,
-            q0,
-            backend,
-            robustness,
-        } => robot.load_or(Some("scara2")).and_then(|m| {
-            study::study(
-                &m,
-                &study::StudyArgs {
-                    out: &out,
-                    force,
-                    quick,
-                    period,
-                    pair: pair.as_deref(),
-                    q0: q0.as_deref(),
-                    backend,
-                    robustness: robustness.config(quick),
-                    experiments: true,
-                },
-            )
-        }),
-        Command::Robustness {
-            robot,
-            out,
-            force,
-            quick,
-            period,
-            pair,
-            q0,
-            backend,
-            robustness,
-        } => robot.load_or(Some("scara2")).and_then(|m| {
-            study::study(
-                &m,
-                &study::StudyArgs {
-                    out: &out,
-                    force,
-                    quick,
-                    period,
-                    pair: pair.as_deref(),
-                    q0: q0.as_deref(),
-                    backend,
-                    robustness: robustness.config(quick),
-                    experiments: false,
-                },
-            )
-        }),
+        Command::Study(a) => study_command(&a, true),
+        Command::Robustness(a) => study_command(&a, false),
         Command::Bench {
             robot,
             json,
@@ -301,4 +251,25 @@ fn generate(
         out.display()
     ));
     Ok(())
+}
+
+/// `study` (the experiments and the robustness study) or `robustness` (the latter alone).
+fn study_command(a: &flexjoint_cli::args::StudyArgs, experiments: bool) -> Result<(), CliError> {
+    let m = a.robot.load_or(Some("scara2"))?;
+    let default = if experiments { "study-out" } else { "robustness-out" };
+    let out = a.out.clone().unwrap_or_else(|| std::path::PathBuf::from(default));
+    study::study(
+        &m,
+        &study::StudyRun {
+            out: &out,
+            force: a.force,
+            quick: a.quick,
+            period: a.period,
+            pair: a.pair.as_deref(),
+            q0: a.q0.as_deref(),
+            backend: a.backend,
+            robustness: a.robustness.config(a.quick),
+            experiments,
+        },
+    )
 }

@@ -9,6 +9,22 @@
 
 use flexjoint_generated::{Drive, ElasticDynamics, RigidDynamics, TransferCoefficients, solve_ldlt};
 
+/// The drive constants of joints `pair` of an N-joint drive.
+pub fn pair_drive<const N: usize>(d: &Drive<N>, pair: [usize; 2]) -> Drive<2> {
+    let pick = |a: &[f64; N]| pair.map(|k| a[k]);
+    Drive {
+        gear_ratio: pick(&d.gear_ratio),
+        rotor_inertia: pick(&d.rotor_inertia),
+        stiffness: pick(&d.stiffness),
+        transmission_damping: pick(&d.transmission_damping),
+        link_damping: pick(&d.link_damping),
+        motor_damping: pick(&d.motor_damping),
+        torque_constant: pick(&d.torque_constant),
+        friction_max: pick(&d.friction_max),
+        friction_speed: pick(&d.friction_speed),
+    }
+}
+
 /// A joint pair that does not exist on the robot.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("joints {} and {}: two different joints from 1 to {dof}", joints[0], joints[1])]
@@ -38,19 +54,7 @@ impl<'a, R: ElasticDynamics<N>, const N: usize> PairRobot<'a, R, N> {
             });
         }
         let (i, j) = (i.min(j), i.max(j));
-        let d = robot.drive();
-        let pick = |a: &[f64; N]| [a[i], a[j]];
-        let drive = Drive {
-            gear_ratio: pick(&d.gear_ratio),
-            rotor_inertia: pick(&d.rotor_inertia),
-            stiffness: pick(&d.stiffness),
-            transmission_damping: pick(&d.transmission_damping),
-            link_damping: pick(&d.link_damping),
-            motor_damping: pick(&d.motor_damping),
-            torque_constant: pick(&d.torque_constant),
-            friction_max: pick(&d.friction_max),
-            friction_speed: pick(&d.friction_speed),
-        };
+        let drive = pair_drive(robot.drive(), [i, j]);
         let name = if N == 2 {
             robot.name().to_string()
         } else {

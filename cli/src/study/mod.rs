@@ -137,7 +137,7 @@ pub fn selection(model: &RobotModel, pair: Option<&str>, q0: Option<&str>) -> Re
 
 /// Runs the study and writes it to `out` (see [`OutputDir`]: staged beside it, moved into
 /// place at the end, locked against a concurrent study).
-pub struct StudyArgs<'a> {
+pub struct StudyRun<'a> {
     pub out: &'a Path,
     pub force: bool,
     pub quick: bool,
@@ -150,7 +150,7 @@ pub struct StudyArgs<'a> {
     pub experiments: bool,
 }
 
-pub fn study(model: &RobotModel, a: &StudyArgs<'_>) -> Result<(), CliError> {
+pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     let (out, force, quick, period) = (a.out, a.force, a.quick, a.period);
     let selection = selection(model, a.pair, a.q0)?;
     let mut cfg = if quick {

@@ -228,20 +228,7 @@ pub struct PairPlant<const N: usize> {
 
 impl<const N: usize> PairPlant<N> {
     fn build(&self, model: RobotModel) -> Result<(LockedPair<Numeric, N>, Drive<2>), BackendError> {
-        let d = drive_of_model::<N>(&model)?;
-        let [i, j] = self.pair;
-        let pick = |a: &[f64; N]| [a[i], a[j]];
-        let drive = Drive {
-            gear_ratio: pick(&d.gear_ratio),
-            rotor_inertia: pick(&d.rotor_inertia),
-            stiffness: pick(&d.stiffness),
-            transmission_damping: pick(&d.transmission_damping),
-            link_damping: pick(&d.link_damping),
-            motor_damping: pick(&d.motor_damping),
-            torque_constant: pick(&d.torque_constant),
-            friction_max: pick(&d.friction_max),
-            friction_speed: pick(&d.friction_speed),
-        };
+        let drive = crate::pair::pair_drive(&drive_of_model::<N>(&model)?, self.pair);
         let dynamics = LockedPair {
             inner: Numeric::new(model),
             pair: self.pair,
