@@ -30,7 +30,7 @@ mod builtin {
             support: quote_crate(),
             ..EmitOptions::default()
         };
-        let src = generate::robots_file(&models, &opts).unwrap_or_else(|e| fail(&e));
+        let src = generate::robots_file(&models, &opts).unwrap_or_else(|e| fail(&e.to_string()));
         let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR")).join("robots.rs");
         // Write only on change, so dependants are not rebuilt for nothing.
         if std::fs::read_to_string(&out).ok().as_deref() != Some(src.as_str()) {

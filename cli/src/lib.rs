@@ -84,9 +84,8 @@ pub enum CliError {
     Log(std::io::Error),
     #[error("JSON: {0}")]
     Json(#[from] serde_json::Error),
-    /// The generator's own refusal (a support-dependency text, a package name, emission).
-    #[error("{0}")]
-    Generate(String),
+    #[error(transparent)]
+    Generate(#[from] flexjoint_codegen::GenerateError),
     #[error("figure {figure}: {message}")]
     Figure { figure: String, message: String },
     /// Flags that do not fit together or do not fit the robot, said in words.

@@ -223,7 +223,7 @@ fn generate(
 ) -> Result<(), CliError> {
     use flexjoint_codegen::scaffold::Support;
     let support = match support {
-        Some(text) => Support::parse(text).map_err(CliError::Generate)?,
+        Some(text) => Support::parse(text)?,
         None => {
             let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated");
             Support::Path(p.canonicalize().unwrap_or(p))
@@ -235,7 +235,7 @@ fn generate(
         .collect();
     let mut dir = OutputDir::create(out, force, &protect)?;
     let t = std::time::Instant::now();
-    let files = flexjoint_codegen::scaffold::standalone_crate(model, &support, name).map_err(CliError::Generate)?;
+    let files = flexjoint_codegen::scaffold::standalone_crate(model, &support, name)?;
     let seconds = t.elapsed().as_secs_f64();
     for (rel, text) in &files {
         dir.write(&rel.to_string_lossy(), text.as_bytes())?;

@@ -509,8 +509,11 @@ pub fn one_line(s: &str) -> String {
 }
 
 /// Formats an emitted file.
-pub fn format_file(tokens: TokenStream) -> Result<String, String> {
+pub fn format_file(tokens: TokenStream) -> Result<String, crate::GenerateError> {
     syn::parse2::<syn::File>(tokens)
         .map(|file| prettyplease::unparse(&file))
-        .map_err(|e| format!("internal error: the emitted code does not parse ({e})"))
+        .map_err(|e| crate::GenerateError::Internal {
+            what: "the emitted code does not parse",
+            message: e.to_string(),
+        })
 }

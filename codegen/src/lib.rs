@@ -5,6 +5,8 @@
 #![allow(clippy::result_large_err)]
 
 pub mod emit;
+mod generate_error;
+pub use generate_error::GenerateError;
 pub mod generate;
 pub mod scaffold;
 pub mod solve;

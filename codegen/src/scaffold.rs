@@ -1,5 +1,6 @@
 //! A standalone generated crate (Cargo.toml, src/lib.rs, README.md) from tera templates.
 
+use crate::GenerateError;
 use crate::emit::{self, EmitOptions, one_line};
 use crate::generate;
 use crate::model::RobotModel;
@@ -22,26 +23,22 @@ pub enum Support {
 
 impl Support {
     /// Reads `--support-dependency`: a version requirement or an inline-table body.
-    pub fn parse(text: &str) -> Result<Self, String> {
+    pub fn parse(text: &str) -> Result<Self, GenerateError> {
         let t = text.trim();
         let version_like = !t.is_empty()
             && t.chars()
                 .all(|c| c.is_ascii_alphanumeric() || ".^~=<>*, -+".contains(c));
         if t.contains('=') && !t.starts_with(['=', '<', '>', '^', '~']) {
             let probe = format!("dep = {{ {t} }}");
-            toml::from_str::<toml::Table>(&probe).map_err(|e| {
-                format!(
-                    "--support-dependency `{t}` is not the body of a TOML inline table: {}",
-                    e.message()
-                )
+            toml::from_str::<toml::Table>(&probe).map_err(|e| GenerateError::SupportTable {
+                text: t.to_string(),
+                message: e.message().to_string(),
             })?;
             Ok(Support::Inline(t.to_string()))
         } else if version_like {
             Ok(Support::Version(t.to_string()))
         } else {
-            Err(format!(
-                "--support-dependency `{t}`: give a version (0.1) or an inline table body (path = \"…\")"
-            ))
+            Err(GenerateError::SupportDependency(t.to_string()))
         }
     }
 
@@ -62,7 +59,7 @@ fn toml_string(s: &str) -> String {
 /// The package name: `--name`, else `<robot>-dynamics` (underscores as dashes). Cargo's rules
 /// plus a Rust library name: an ASCII letter first, then letters, digits, `-` or `_`, at most
 /// 64 characters, and the `_` form not a Rust keyword.
-pub fn package_name(model: &RobotModel, name: Option<&str>) -> Result<String, String> {
+pub fn package_name(model: &RobotModel, name: Option<&str>) -> Result<String, GenerateError> {
     let derived;
     let name = match name {
         Some(n) => n,
@@ -78,10 +75,7 @@ pub fn package_name(model: &RobotModel, name: Option<&str>) -> Result<String, St
     if ok {
         Ok(name.to_string())
     } else {
-        Err(format!(
-            "package name `{}` is not valid (an ASCII letter, then letters, digits, - or _, at most 64, not a Rust keyword); choose one with --name",
-            one_line(name)
-        ))
+        Err(GenerateError::PackageName(one_line(name)))
     }
 }
 
@@ -91,7 +85,7 @@ pub fn standalone_crate(
     model: &RobotModel,
     support: &Support,
     package: Option<&str>,
-) -> Result<Vec<(PathBuf, String)>, String> {
+) -> Result<Vec<(PathBuf, String)>, GenerateError> {
     let crate_name = package_name(model, package)?;
     let opts = EmitOptions {
         support: quote::quote!(::flexjoint_generated),
@@ -128,14 +122,16 @@ pub fn standalone_crate(
         .collect();
     ctx.insert("functions", &signatures);
     ctx.insert("elastic", &model.transmissions.is_some());
-    let render =
-        |name: &str, t: &str| tera::Tera::one_off(t, &ctx, false).map_err(|e| format!("template {name}: {e:?}"));
+    let render = |name: &'static str, t: &str| {
+        tera::Tera::one_off(t, &ctx, false).map_err(|e| GenerateError::Internal {
+            what: name,
+            message: format!("{e:?}"),
+        })
+    };
     let cargo_toml = render("Cargo.toml", CARGO_TOML)?;
-    toml::from_str::<toml::Table>(&cargo_toml).map_err(|e| {
-        format!(
-            "internal error: the generated Cargo.toml does not parse: {}",
-            e.message()
-        )
+    toml::from_str::<toml::Table>(&cargo_toml).map_err(|e| GenerateError::Internal {
+        what: "the generated Cargo.toml does not parse",
+        message: e.message().to_string(),
     })?;
     Ok(vec![
         (PathBuf::from("Cargo.toml"), cargo_toml),

@@ -34,7 +34,7 @@ fn expand(rel: &str) -> Result<proc_macro2::TokenStream, String> {
         support: quote!(::flexjoint_generated),
         ..EmitOptions::default()
     };
-    let (module, _) = generate::robot_module(&model, &opts)?;
+    let (module, _) = generate::robot_module(&model, &opts).map_err(|e| e.to_string())?;
     // Stable proc-macros cannot declare tracked files; include_bytes! makes cargo rebuild on change.
     let mut tracked: Vec<String> = vec![model.urdf_path.display().to_string()];
     if let Some(t) = &model.table_path {

@@ -24,12 +24,19 @@ pub enum BackendError {
     },
     #[error("robot '{0}' has no transmission table (transmissions.toml); elastic quantities need one")]
     NoTable(String),
-    #[error("robot '{robot}', joints {i} and {j}: {reason}")]
+    #[error("robot '{robot}', joints {i} and {j}: {source}")]
     Transfer {
         robot: String,
         i: usize,
         j: usize,
-        reason: String,
+        source: flexjoint_symbolic::transfer::TransferError,
+    },
+    #[error("robot '{robot}', joints {i} and {j}: transfer degree {degree} above the capacity {TRANSFER_CAPACITY}")]
+    TransferDegree {
+        robot: String,
+        i: usize,
+        j: usize,
+        degree: usize,
     },
 }
 
@@ -194,11 +201,11 @@ impl<const N: usize> InterpretedElastic<N> {
         let mut longest = 0;
         for i in 0..N {
             for j in (i + 1)..N {
-                let pt = PairTransfer::derive([&ts[i], &ts[j]]).map_err(|reason| BackendError::Transfer {
+                let pt = PairTransfer::derive([&ts[i], &ts[j]]).map_err(|source| BackendError::Transfer {
                     robot: model.name.clone(),
                     i,
                     j,
-                    reason,
+                    source,
                 })?;
                 let form = |f: &flexjoint_symbolic::transfer::TransferForm| {
                     let (roots, d, k) = f.flat();
@@ -208,11 +215,11 @@ impl<const N: usize> InterpretedElastic<N> {
                 let forms = [form(&pt.q), form(&pt.theta)];
                 for (t, d, k) in &forms {
                     if *d > TRANSFER_CAPACITY || *k > TRANSFER_CAPACITY {
-                        return Err(BackendError::Transfer {
+                        return Err(BackendError::TransferDegree {
                             robot: model.name.clone(),
                             i,
                             j,
-                            reason: format!("degree above the capacity {TRANSFER_CAPACITY}"),
+                            degree: (*d).max(*k),
                         });
                     }
                     registers = registers.max(t.registers());

@@ -130,9 +130,22 @@ fn pad(p: &Pool, mut a: Poly, len: usize) -> Poly {
     a
 }
 
+/// Why a pair's closed form could not be derived.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TransferError {
+    #[error("G_theta[{}][{}]: the division by z_m left a remainder {remainder:?} (relative {relative:e})", entry.0, entry.1)]
+    InexactDivision {
+        entry: (usize, usize),
+        remainder: Vec<f64>,
+        relative: f64,
+    },
+    #[error("a coefficient of the closed form overflows f64 (±∞ or NaN)")]
+    NonFinite,
+}
+
 impl PairTransfer {
     /// Derives the closed form for two joints with transmissions `t`.
-    pub fn derive(t: [&Transmission; 2]) -> Result<Self, String> {
+    pub fn derive(t: [&Transmission; 2]) -> Result<Self, TransferError> {
         let mut p = Pool::new();
         p.expand_limit = 1 << 16; // polynomials in three symbols: expand to normal form
         let m11 = p.param("m11");
@@ -207,14 +220,20 @@ impl PairTransfer {
                     parts.push(kd);
                 }
                 let (quot, rem) = pdiv_numeric(&mut p, &v, &zm[i]);
-                check_zero(&p, &rem, &parts, params).map_err(|e| format!("G_theta[{i}][{j}]: {e}"))?;
+                check_zero(&p, &rem, &parts, params).map_err(|(remainder, relative)| {
+                    TransferError::InexactDivision {
+                        entry: (i, j),
+                        remainder,
+                        relative,
+                    }
+                })?;
                 nth[i][j] = zero_roundoff(&mut p, quot, params);
             }
         }
         let q = finish(&mut p, det.clone(), nq);
         let theta = finish(&mut p, det, nth);
         if p.non_finite() {
-            return Err("a coefficient of the closed form overflows f64 (±∞ or NaN)".into());
+            return Err(TransferError::NonFinite);
         }
         Ok(PairTransfer {
             pool: p,
@@ -227,8 +246,8 @@ impl PairTransfer {
 
 /// The remainder of an exact division must vanish, to the round-off of the summands of
 /// the dividend (K_r det P and E N_q, whose coefficients cancel heavily): checked at
-/// sample values of the m's.
-fn check_zero(p: &Pool, rem: &Poly, parts: &[Poly], params: [u32; 3]) -> Result<(), String> {
+/// sample values of the m's. A failure gives the remainder and its relative size.
+fn check_zero(p: &Pool, rem: &Poly, parts: &[Poly], params: [u32; 3]) -> Result<(), (Vec<f64>, f64)> {
     for sample in [[2.3, 0.4, 0.38], [0.9, -0.2, 0.7], [5.0, 1.5, 1.1]] {
         let env = |s: crate::sym::Symbol| match s {
             crate::sym::Symbol::Param(k) => params.iter().position(|&x| x == k).map_or(f64::NAN, |i| sample[i]),
@@ -242,9 +261,7 @@ fn check_zero(p: &Pool, rem: &Poly, parts: &[Poly], params: [u32; 3]) -> Result<
         let worst = vals.iter().fold(0.0f64, |m, v| m.max(v.abs())) / scale;
         // Measured on the built-in robots: at most 5e-10 (scara4's ball screw, K = 2e6 N/m).
         if worst > 1e-7 {
-            return Err(format!(
-                "the division by z_m left a remainder {vals:?} (relative {worst:e})"
-            ));
+            return Err((vals, worst));
         }
     }
     Ok(())

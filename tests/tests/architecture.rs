@@ -96,11 +96,12 @@ fn each_algorithm_is_implemented_once() {
     }
 }
 
-/// Errors cross the runtime's and the CLI's boundaries as typed enums (thiserror), never as
-/// strings: no function there returns `Result<_, String>`.
+/// Errors cross the crates' boundaries as typed enums (thiserror), never as strings: no
+/// function of the model, symbolic core, generator, runtime or CLI returns `Result<_, String>`
+/// (the proc-macro's diagnostic text is the one string error, and it stays inside the macro).
 #[test]
-fn runtime_and_cli_errors_are_typed() {
-    for (path, text) in sources(&["runtime/src", "cli/src", "model/src"]) {
+fn errors_are_typed() {
+    for (path, text) in sources(&["runtime/src", "cli/src", "model/src", "symbolic/src", "codegen/src"]) {
         for (k, line) in text.lines().enumerate() {
             let string_error = line.contains("Result<") && line.contains(", String>") && !line.contains("Map<");
             assert!(!string_error, "{}:{}: {}", path.display(), k + 1, line.trim());

@@ -4,6 +4,7 @@
 
 use crate::dynamics::{Layout, QuantityKind};
 
+use crate::GenerateError;
 pub use crate::dynamics::EXPAND_LIMITS;
 use crate::emit::{self, Arg, EmitOptions, FnSpec, Shape};
 use crate::model::RobotModel;
@@ -31,19 +32,19 @@ pub struct ModuleStats {
 }
 
 /// Checks that a robot name can be a Rust module name.
-pub fn module_ident(name: &str) -> Result<proc_macro2::Ident, String> {
+pub fn module_ident(name: &str) -> Result<proc_macro2::Ident, GenerateError> {
     syn::parse_str::<proc_macro2::Ident>(name)
         .ok()
         .filter(|_| !name.starts_with("r#"))
-        .ok_or_else(|| format!("robot name '{name}' is not a valid Rust module name (use letters, digits and _)"))
+        .ok_or_else(|| GenerateError::ModuleName(name.to_string()))
 }
 
 /// The `pub mod <robot> { … }` item for a model.
-pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStream, ModuleStats), String> {
+pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStream, ModuleStats), GenerateError> {
     let module = module_ident(&model.name)?;
     // Expanding products of sums reaches sin/cos normal forms (short for small robots)
     // but repeats shared factors (long for large ones): the cheaper of the two is kept.
-    let lowered = crate::dynamics::lowered_quantities(model).map_err(|e| e.to_string())?;
+    let lowered = crate::dynamics::lowered_quantities(model)?;
     let n = emit::int(model.dof());
     let support = &opts.support;
     let mut fns = Vec::new();
@@ -122,7 +123,7 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
 
 /// A generated file holding the modules of several robots, formatted, and the macro
 /// `for_each_builtin_robot!(m)` that invokes `m!(module, DOF)` for each of them.
-pub fn robots_file(models: &[RobotModel], opts: &EmitOptions) -> Result<String, String> {
+pub fn robots_file(models: &[RobotModel], opts: &EmitOptions) -> Result<String, GenerateError> {
     let mut items = Vec::new();
     let mut entries = Vec::new();
     for m in models {

@@ -8,7 +8,7 @@ use quote::{format_ident, quote};
 
 /// Closed-form 2×2 transfer functions (SPEC-NOTES §4) for every pair of joints of a robot
 /// with a table, as functions of q (the other joints locked) and of (m_ii, m_ij, m_jj).
-pub(super) fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<TokenStream, String> {
+pub(super) fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<TokenStream, crate::GenerateError> {
     let Some(ts) = &model.transmissions else {
         return Ok(TokenStream::new());
     };
@@ -25,8 +25,14 @@ pub(super) fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<T
             );
             let (iu, ju) = (emit::int(i), emit::int(j));
             arms.push(quote!((#iu, #ju, false) => Some(#fq(q).into()), (#iu, #ju, true) => Some(#ft(q).into()),));
-            let pt = crate::transfer::PairTransfer::derive([&ts[i], &ts[j]])
-                .map_err(|e| format!("robot '{}', joints {i}, {j}: {e}", model.name))?;
+            let pt = crate::transfer::PairTransfer::derive([&ts[i], &ts[j]]).map_err(|source| {
+                crate::GenerateError::Transfer {
+                    robot: model.name.clone(),
+                    i,
+                    j,
+                    source,
+                }
+            })?;
             for (label, form) in [("q", &pt.q), ("theta", &pt.theta)] {
                 let (roots, d, k) = form.flat();
                 let program = Program::lower(&pt.pool, &roots);
