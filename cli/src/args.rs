@@ -65,6 +65,10 @@ pub struct StudyArgs {
     /// Control period [s] (default 0.001: 1 kHz).
     #[arg(long)]
     pub period: Option<f64>,
+    /// Ideal actuators (the thesis's setting): no motor torque limits. By default every
+    /// motor torque is clamped to the URDF's effort / k_r, or the table's torque_max [N m].
+    #[arg(long)]
+    pub no_limits: bool,
     /// The two joints studied, 1-based (default 1,2); the others are locked at --q0.
     #[arg(long)]
     pub pair: Option<String>,

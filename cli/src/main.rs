@@ -265,6 +265,11 @@ fn study_command(a: &flexjoint_cli::args::StudyArgs, experiments: bool) -> Resul
             force: a.force,
             quick: a.quick,
             period: a.period,
+            actuators: if a.no_limits {
+                flexjoint_runtime::study::Actuators::Ideal
+            } else {
+                flexjoint_runtime::study::Actuators::Limited
+            },
             pair: a.pair.as_deref(),
             q0: a.q0.as_deref(),
             backend: a.backend,

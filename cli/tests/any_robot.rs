@@ -127,6 +127,9 @@ fn a_users_folder_is_studied_like_the_built_in() {
                 assert_eq!(x.to_bits(), y.to_bits(), "{ka}");
                 continue;
             }
+            if x == y {
+                continue;
+            }
             let floor = 1e-9 * scale(kb, col);
             if y.abs() < floor {
                 // A cancellation residual (the decoupled systems' stationary axis): its digits
@@ -153,11 +156,13 @@ fn a_six_axis_robot_is_studied_by_joint_pair() {
         "--pair",
         "2,3",
         "--quick",
+        "--no-limits",
         "--out",
         out.to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
-    // The LTI structural relation holds on the pair: ideal, simplified and inverted keep the
+    // With ideal actuators (the limits would saturate, which breaks any linear relation),
+    // the LTI structural relation holds on the pair: ideal, simplified and inverted keep the
     // stationary axis still (≤ 1e-6 of the moved axis's RMSE), on every output.
     let m = metrics(&out);
     let mut checked = 0;

@@ -20,13 +20,26 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     let mut lines = metrics.lines();
     assert_eq!(
         lines.next(),
-        Some("experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time")
+        Some(
+            "experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction"
+        )
     );
     // Quick study: LTI 4 outputs × 6 systems × 2 moved axes × 1 target × 2 axes; LPV 6 × 2;
     // nonlinear 6 controllers × (a step on axis 1, a step on axis 2) × 2 axes.
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 96 + 12 + 24);
-    assert!(rows.iter().all(|r| r.len() == 10));
+    assert!(rows.iter().all(|r| r.len() == 13));
+    // Every motor torque stays within its limit (the URDF's effort / k_r: 3 and 1.875 N m).
+    for r in &rows {
+        let (peak, limit, fraction): (f64, f64, f64) =
+            (r[10].parse().unwrap(), r[11].parse().unwrap(), r[12].parse().unwrap());
+        assert!([3.0, 1.875].contains(&limit), "{r:?}");
+        assert!(
+            peak <= limit * (1.0 + 1e-12) && (0.0..=1.0).contains(&fraction),
+            "{r:?}"
+        );
+    }
+    assert!(rows.iter().any(|r| r[12] != "0"), "some run saturates");
     for (experiment, systems) in [
         (
             "lti",

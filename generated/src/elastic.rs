@@ -132,6 +132,8 @@ pub struct Drive<const N: usize> {
     pub friction_max: [f64; N],
     /// ω_f [rad/s] at the motor shaft (5.2).
     pub friction_speed: [f64; N],
+    /// The largest motor torque [N m] at the motor shaft (∞: none).
+    pub motor_torque_limit: [f64; N],
 }
 
 /// Elastic-joint robot: its drive constants, its closed-form transfer functions, and the laws.

@@ -177,6 +177,8 @@ pub struct Joint {
     /// Unit axis in the joint frame.
     pub axis: Vector3<f64>,
     pub limits: Option<(f64, f64)>,
+    /// The URDF's `<limit effort>`: the largest joint torque (force) [N m or N], link side.
+    pub effort: Option<f64>,
     /// The moved body in the joint frame: the child link with all links fixed to it.
     pub body: Body,
     /// Links that form the body: the child link first, then the merged ones.
@@ -338,6 +340,23 @@ impl RobotModel {
     pub fn joint_names(&self) -> Vec<&str> {
         self.joints.iter().map(|j| j.name.as_str()).collect()
     }
+
+    /// The largest motor torque of each joint [N m] at the motor shaft: the table's
+    /// `torque_max`, else the URDF's effort / k_r, else ∞ (no limit); `None` without a table.
+    pub fn motor_torque_limits(&self) -> Option<Vec<f64>> {
+        let ts = self.transmissions.as_ref()?;
+        Some(
+            self.joints
+                .iter()
+                .zip(ts)
+                .map(|(j, t)| {
+                    t.torque_max
+                        .or(j.effort.map(|e| e / t.gear_ratio))
+                        .unwrap_or(f64::INFINITY)
+                })
+                .collect(),
+        )
+    }
 }
 
 fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
@@ -443,6 +462,7 @@ fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
                 origin: pose,
                 axis: j.axis.normalize(),
                 limits: if kind == JointKind::Continuous { None } else { j.limit },
+                effort: j.effort,
                 body: Body::massless(),
                 links: Vec::new(),
             });

@@ -29,6 +29,9 @@ pub struct Transmission {
     pub friction_max: f64,
     /// ω_f [rad/s] at the motor shaft (5.2).
     pub friction_speed: f64,
+    /// The largest motor torque [N m] at the motor shaft, when the table gives it (it
+    /// overrides the URDF's effort / k_r; see [`crate::RobotModel::motor_torque_limits`]).
+    pub torque_max: Option<f64>,
 }
 
 impl Transmission {
@@ -62,6 +65,7 @@ struct RawEntry {
     torque_constant: Spanned<f64>,
     friction_max: Spanned<f64>,
     friction_speed: Spanned<f64>,
+    torque_max: Option<Spanned<f64>>,
 }
 
 /// A parsed, value-checked table; joint names are matched against the URDF in [`crate::model`].
@@ -158,6 +162,10 @@ pub fn parse(file: &Path, text: &str) -> Result<Table, ModelError> {
             torque_constant: check("torque_constant", &e.torque_constant, Positive)?,
             friction_max: check("friction_max", &e.friction_max, NonNegative)?,
             friction_speed: check("friction_speed", &e.friction_speed, Positive)?,
+            torque_max: match &e.torque_max {
+                None => None,
+                Some(v) => Some(check("torque_max", v, Positive)?),
+            },
         };
         let line = line_of(name.span().start);
         entries.push((name.into_inner(), line, t));

@@ -55,6 +55,9 @@ pub struct RawJoint {
     pub origin: RawOrigin,
     pub axis: Vector3<f64>,
     pub limit: Option<(f64, f64)>,
+    /// `<limit effort>` [N m or N]: the largest joint (link-side) effort; `None` when absent or 0
+    /// (exporters write 0 for "unknown").
+    pub effort: Option<f64>,
     pub mimic: Option<String>,
 }
 
@@ -262,7 +265,26 @@ impl<'a> Reader<'a> {
             None => Vector3::new(1.0, 0.0, 0.0), // the URDF default
             Some(a) => self.vec3_attr(a, "xyz", &item, [1.0, 0.0, 0.0])?,
         };
-        let limit = match self.child(node, "limit", &item)? {
+        let limit_node = self.child(node, "limit", &item)?;
+        let effort = match limit_node {
+            None => None,
+            Some(l) => match self.optional_number_attr(l, "effort", &item, 0.0)? {
+                e if e < 0.0 => {
+                    return Err(self.err(
+                        l,
+                        &item,
+                        ErrorKind::BadParameter {
+                            field: "effort".into(),
+                            value: e,
+                            reason: "must not be negative".into(),
+                        },
+                    ));
+                }
+                0.0 => None,
+                e => Some(e),
+            },
+        };
+        let limit = match limit_node {
             None => None,
             Some(l) if l.attribute("lower").is_none() && l.attribute("upper").is_none() => None,
             Some(l) => {
@@ -286,6 +308,7 @@ impl<'a> Reader<'a> {
             origin,
             axis,
             limit,
+            effort,
             mimic,
         })
     }

@@ -345,3 +345,45 @@ fn missing_files_are_reported() {
         "{e}"
     );
 }
+
+#[test]
+fn motor_torque_limits_come_from_the_urdf_effort_or_the_table() {
+    // j1 has effort 250 N m (gear 100: 2.5 N m at the motor); j2 has none.
+    let urdf = TWO_LINKS.replace(
+        r#"<limit lower="-1" upper="1"/>"#,
+        r#"<limit lower="-1" upper="1" effort="250"/>"#,
+    );
+    let t = table(&[("j1", ENTRY), ("j2", ENTRY)]);
+    let m = RobotModel::from_sources(Path::new("r.urdf"), &urdf, Some((Path::new("t.toml"), &t))).unwrap();
+    assert_eq!(m.joints[0].effort, Some(250.0));
+    assert_eq!(m.motor_torque_limits(), Some(vec![2.5, f64::INFINITY]));
+    // The table's torque_max overrides the effort.
+    let over = format!("{ENTRY}torque_max = 1.25\n");
+    let t = table(&[("j1", &over), ("j2", &over)]);
+    let m = RobotModel::from_sources(Path::new("r.urdf"), &urdf, Some((Path::new("t.toml"), &t))).unwrap();
+    assert_eq!(m.motor_torque_limits(), Some(vec![1.25, 1.25]));
+    // Exporters write effort="0" for "unknown": no limit.
+    let zero = TWO_LINKS.replace(
+        r#"<limit lower="-1" upper="1"/>"#,
+        r#"<limit lower="-1" upper="1" effort="0"/>"#,
+    );
+    let m = RobotModel::from_sources(Path::new("r.urdf"), &zero, None).unwrap();
+    assert_eq!(m.joints[0].effort, None);
+    assert_eq!(m.motor_torque_limits(), None, "no table: no drive");
+    // A negative effort or torque_max is an error naming the file, the item and the value.
+    let neg = TWO_LINKS.replace(
+        r#"<limit lower="-1" upper="1"/>"#,
+        r#"<limit lower="-1" upper="1" effort="-5"/>"#,
+    );
+    let e = msg(&urdf_err(&neg));
+    assert!(
+        e.starts_with("bad.urdf:3: joint 'j1'") && e.contains("`effort` = -5: must not be negative"),
+        "{e}"
+    );
+    let bad = format!("{ENTRY}torque_max = -1\n");
+    let e = msg(&table_err(TWO_LINKS, &table(&[("j1", &bad), ("j2", ENTRY)])));
+    assert!(
+        e.contains("t.toml:") && e.contains("table entry 'j1'") && e.contains("`torque_max` = -1: must be positive"),
+        "{e}"
+    );
+}

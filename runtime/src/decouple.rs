@@ -342,6 +342,12 @@ impl Realization {
     /// Advances the states by h with c held (the entries' own inputs held too).
     pub fn advance(&mut self, c: [f64; 2], h: f64) {
         let u = self.output(c);
+        self.advance_applied(c, u, h);
+    }
+
+    /// [`Realization::advance`] when the torques applied are `u` (saturated): the inverted
+    /// structure's loop filters see what the actuators deliver.
+    pub fn advance_applied(&mut self, c: [f64; 2], u: [f64; 2], h: f64) {
         if let Some(e) = &mut self.entries {
             for row in e.iter_mut() {
                 row[0].advance(c[0], h);

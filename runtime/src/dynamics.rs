@@ -116,6 +116,10 @@ pub fn drive_of_model<const N: usize>(model: &RobotModel) -> Result<Drive<N>, cr
         torque_constant: f(&|t| t.torque_constant),
         friction_max: f(&|t| t.friction_max),
         friction_speed: f(&|t| t.friction_speed),
+        motor_torque_limit: model
+            .motor_torque_limits()
+            .and_then(|v| v.try_into().ok())
+            .unwrap_or([f64::INFINITY; N]),
     })
 }
 

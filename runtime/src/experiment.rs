@@ -7,12 +7,17 @@ use crate::lti::{LtiError, Output, StateSpace, zoh};
 use crate::pid::{AxisController, AxisLoop};
 use nalgebra::{DMatrix, DVector, Matrix2};
 
-/// ẋ = A x + B c, y = C x: plant (first 4n states) and decoupler blocks joined; `cv` gives
-/// the velocity of a position output (the cascade loops' inner measurement; zero otherwise).
+/// ẋ = A x + B c + B_w w, y = C x: plant (first 4n states) and decoupler blocks joined; `cv`
+/// gives the velocity of a position output (the cascade loops' inner measurement; zero
+/// otherwise). The motor torque is u = U_x x + U_c c + w, w the actuator's saturation
+/// (sat(u) − u, zero while the limits are inactive).
 #[derive(Debug, Clone)]
 pub struct Joined {
     pub a: DMatrix<f64>,
     pub b: DMatrix<f64>,
+    pub bw: DMatrix<f64>,
+    pub ux: DMatrix<f64>,
+    pub uc: DMatrix<f64>,
     pub c: DMatrix<f64>,
     pub cv: DMatrix<f64>,
 }
@@ -37,6 +42,8 @@ pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, 
     let mats: Vec<_> = blocks.iter().map(|s| s.matrices()).collect();
     let mut a = DMatrix::<f64>::zeros(n, n);
     let mut b = DMatrix::<f64>::zeros(n, 2);
+    let mut bw = DMatrix::<f64>::zeros(n, 2);
+    bw.view_mut((0, 0), (np, 2)).copy_from(&ss.b);
     a.view_mut((0, 0), (np, np)).copy_from(&ss.a);
     // The plant input u = Ux x + Uc c.
     let mut ux = DMatrix::<f64>::zeros(2, n);
@@ -81,6 +88,8 @@ pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, 
                     for col in 0..2 {
                         b[(o + r, col)] += m.1[r] * uc[(drive, col)];
                     }
+                    // The loop filters see the torque applied, saturated or not.
+                    bw[(o + r, drive)] += m.1[r];
                 }
             }
         }
@@ -104,28 +113,38 @@ pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, 
     Ok(Joined {
         a,
         b,
+        bw,
+        ux,
+        uc,
         c: widen(ss.c(out)),
         cv,
     })
 }
 
-/// The joined system sampled with a zero-order hold on c: x⁺ = Φ x + Γ c, exactly.
+/// The joined system sampled with a zero-order hold on c and w: x⁺ = Φ x + Γ c + Γ_w w,
+/// exactly while w = 0.
 #[derive(Debug, Clone)]
 pub struct Sampled {
     pub phi: DMatrix<f64>,
     pub gamma: DMatrix<f64>,
+    pub gamma_w: DMatrix<f64>,
+    pub ux: DMatrix<f64>,
+    pub uc: DMatrix<f64>,
     pub c: DMatrix<f64>,
     pub cv: DMatrix<f64>,
     pub period: f64,
 }
 
 impl Joined {
-    /// Exact ZOH discretization: exp([A B; 0 0] h) = [Φ Γ; 0 I].
+    /// Exact ZOH discretization: exp([A B; 0 0] h) = [Φ Γ; 0 I], and Γ_w likewise.
     pub fn sample(&self, period: f64) -> Sampled {
         let (phi, gamma) = zoh(&self.a, &self.b, period);
         Sampled {
             phi,
             gamma,
+            gamma_w: zoh(&self.a, &self.bw, period).1,
+            ux: self.ux.clone(),
+            uc: self.uc.clone(),
             c: self.c.clone(),
             cv: self.cv.clone(),
             period,
@@ -133,9 +152,20 @@ impl Joined {
     }
 }
 
+/// A sampled closed-loop run: the outputs y and the motor torques u applied, per sample.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Response {
+    pub t: Vec<f64>,
+    pub y: Vec<[f64; 2]>,
+    pub u: Vec<[f64; 2]>,
+}
+
 /// Closed-loop step: two decentralized loops at the sampling period on the joined system;
 /// the reference of `moved` steps to `target` at `t_step`. `post` maps references and
-/// measurements into the controller's coordinates (Uᵀ for SVD). Returns (t, y), y the outputs.
+/// measurements into the controller's coordinates (Uᵀ for SVD). The motor torques are
+/// clamped to ±`limit` at each sample and held (for a dynamic decoupler u drifts within the
+/// period; the clamp acts at the samples), and while one is clamped the loops' integrals hold.
+#[allow(clippy::too_many_arguments)]
 pub fn step_response(
     s: &Sampled,
     loops: [AxisLoop; 2],
@@ -144,7 +174,8 @@ pub fn step_response(
     target: f64,
     t_step: f64,
     t_end: f64,
-) -> (Vec<f64>, Vec<[f64; 2]>) {
+    limit: [f64; 2],
+) -> Response {
     let period = s.period;
     let n = s.phi.nrows();
     let mut ctrl = loops.map(|l| AxisController::new(l, period, f64::INFINITY));
@@ -154,18 +185,31 @@ pub fn step_response(
     };
     let mut x = DVector::<f64>::zeros(n);
     let steps = (t_end / period).round() as usize;
-    let (mut ts, mut ys) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
+    let mut out = Response {
+        t: Vec::with_capacity(steps + 1),
+        y: Vec::with_capacity(steps + 1),
+        u: Vec::with_capacity(steps + 1),
+    };
+    let mut saturated = false;
     for k in 0..=steps {
         let t = k as f64 * period;
         let y = &s.c * &x;
         let yv = &s.cv * &x;
         let yk = [y[0], y[1]];
-        ts.push(t);
-        ys.push(yk);
         let r: [f64; 2] = std::array::from_fn(|i| if i == moved && t >= t_step { target } else { 0.0 });
         let (rm, ym, yvm) = (map(r), map(yk), map([yv[0], yv[1]]));
-        let c = DVector::from_fn(2, |i, _| ctrl[i].step(rm[i], ym[i], yvm[i]));
+        let c = DVector::from_fn(2, |i, _| ctrl[i].step(rm[i], ym[i], yvm[i], saturated));
+        let u = &s.ux * &x + &s.uc * &c;
+        let applied: [f64; 2] = std::array::from_fn(|i| u[i].clamp(-limit[i], limit[i]));
+        let w = DVector::from_fn(2, |i, _| applied[i] - u[i]);
+        saturated = applied[0] != u[0] || applied[1] != u[1];
+        out.t.push(t);
+        out.y.push(yk);
+        out.u.push(applied);
         x = &s.phi * &x + &s.gamma * &c;
+        if saturated {
+            x += &s.gamma_w * &w;
+        }
     }
-    (ts, ys)
+    out
 }

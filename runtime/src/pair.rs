@@ -22,6 +22,7 @@ pub fn pair_drive<const N: usize>(d: &Drive<N>, pair: [usize; 2]) -> Drive<2> {
         torque_constant: pick(&d.torque_constant),
         friction_max: pick(&d.friction_max),
         friction_speed: pick(&d.friction_speed),
+        motor_torque_limit: pick(&d.motor_torque_limit),
     }
 }
 

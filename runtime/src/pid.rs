@@ -1,9 +1,14 @@
-//! Decentralized control: a discrete PID per axis (filtered derivative, output saturation,
-//! anti-windup) and the axis loops built from it; their tuning is in [`crate::tune`].
+//! Decentralized control: a discrete two-degree-of-freedom PID per axis (derivative on the
+//! measurement, setpoint weight, output saturation, anti-windup) and the axis loops built from
+//! it; their tuning is in [`crate::tune`].
 
 use crate::lti::{Poly, Rational, feedback, times_s};
 
-/// Gains of u = Kp e + Ki ∫e + Kd ė_f, with ė_f the derivative filtered by 1/(1 + s Td/N).
+/// Gains of the two-degree-of-freedom PID u = Kp (b r − y) + Ki ∫(r − y) − Kd ẏ_f: the
+/// derivative acts on the measurement (filtered by 1/(1 + τs)), so a reference step gives no
+/// derivative kick, and the proportional term sees the reference weighted by b. b = 1 keeps
+/// the full proportional response of the thesis's PID; b < 1 softens it further. The loop
+/// gain (stability, margins) is C(s) whatever b: only the zeros of y/r change.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PidGains {
     pub kp: f64,
@@ -11,19 +16,45 @@ pub struct PidGains {
     pub kd: f64,
     /// Derivative filter time constant τ = Td / N [s].
     pub tau: f64,
+    /// Setpoint weight of the proportional term.
+    pub b: f64,
 }
 
 impl PidGains {
-    /// C(s) = [Kd s² + Kp s (1 + τs) + Ki (1 + τs)] / [s (1 + τs)].
+    /// The feedback path C(s) = [Kd s² + Kp s (1 + τs) + Ki (1 + τs)] / [s (1 + τs)].
     pub fn transfer(&self) -> Rational {
         let (kp, ki, kd, t) = (self.kp, self.ki, self.kd, self.tau);
         let num = Poly::new(&[kd + kp * t, kp + ki * t, ki]);
         let den = Poly::new(&[t, 1.0, 0.0]);
         Rational::new(num, den)
     }
+
+    /// The reference path F(s) = b Kp + Ki / s, over C's denominator s (1 + τs).
+    pub fn reference_transfer(&self) -> Rational {
+        let (bkp, ki, t) = (self.b * self.kp, self.ki, self.tau);
+        let num = Poly::new(&[bkp * t, bkp + ki * t, ki]);
+        let den = Poly::new(&[t, 1.0, 0.0]);
+        Rational::new(num, den)
+    }
+
+    /// The closed loop y/r = F G / (1 + C G) on the plant `g`.
+    pub fn closed_loop(&self, g: &Rational) -> Rational {
+        let (kp, ki, t) = (self.b * self.kp, self.ki, self.tau);
+        self.closed_loop_with(g, &Poly::new(&[kp * t, kp + ki * t, ki]))
+    }
+
+    /// F G / (1 + C G) for a reference path F = `f_num` / [s (1 + τs)] (C's denominator,
+    /// uncancelled: F and C must share it).
+    pub fn closed_loop_with(&self, g: &Rational, f_num: &Poly) -> Rational {
+        let (kp, ki, kd, t) = (self.kp, self.ki, self.kd, self.tau);
+        let c_num = Poly::new(&[kd + kp * t, kp + ki * t, ki]);
+        let den = Poly::new(&[t, 1.0, 0.0]);
+        Rational::new(f_num.mul(&g.num), c_num.mul(&g.num).add(&den.mul(&g.den)))
+    }
 }
 
-/// A discrete PID (backward-Euler filtered derivative, clamping anti-windup).
+/// A discrete two-degree-of-freedom PID (backward-Euler filtered derivative of the
+/// measurement, clamping anti-windup).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pid {
     pub gains: PidGains,
@@ -32,12 +63,11 @@ pub struct Pid {
     pub period: f64,
     integral: f64,
     d_state: f64,
-    last_error: Option<f64>,
+    last_measurement: Option<f64>,
 }
 
 impl Pid {
-    /// A controller at rest: the error before the first sample is taken as zero, so a step
-    /// at the first sample passes the (filtered) derivative kick, as in the continuous design.
+    /// A controller at rest: the measurement's derivative is zero at the first sample.
     pub fn new(gains: PidGains, period: f64, limit: f64) -> Self {
         Pid {
             gains,
@@ -45,25 +75,32 @@ impl Pid {
             period,
             integral: 0.0,
             d_state: 0.0,
-            last_error: Some(0.0),
+            last_measurement: None,
         }
     }
 
-    /// u for the error e = reference − measurement at this sample.
-    pub fn step(&mut self, e: f64) -> f64 {
+    /// u for the reference r and the measurement y at this sample.
+    pub fn step(&mut self, r: f64, y: f64) -> f64 {
+        self.step_held(r, y, false)
+    }
+
+    /// [`Pid::step`]; with `hold` the integral keeps its value (the actuator behind a decoupler
+    /// saturated at the last sample: conditional-integration anti-windup).
+    pub fn step_held(&mut self, r: f64, y: f64, hold: bool) -> f64 {
         let g = &self.gains;
         let h = self.period;
-        let de = match self.last_error {
-            Some(prev) => (e - prev) / h,
+        let dy = match self.last_measurement {
+            Some(prev) => (y - prev) / h,
             None => 0.0,
         };
-        self.last_error = Some(e);
-        // Filtered derivative: τ ḋ + d = ė, backward Euler.
-        self.d_state = (g.tau * self.d_state + h * de) / (g.tau + h);
-        let unsat = g.kp * e + g.ki * (self.integral + e * h) + g.kd * self.d_state;
+        self.last_measurement = Some(y);
+        // Filtered derivative of −y: τ ḋ + d = −ẏ, backward Euler.
+        self.d_state = (g.tau * self.d_state - h * dy) / (g.tau + h);
+        let e = r - y;
+        let unsat = g.kp * (g.b * r - y) + g.ki * (self.integral + e * h) + g.kd * self.d_state;
         let u = unsat.clamp(-self.limit, self.limit);
         // Integrate only while not pushing further into saturation.
-        if u == unsat || (unsat > u) != (e > 0.0) {
+        if !hold && (u == unsat || (unsat > u) != (e > 0.0)) {
             self.integral += e * h;
         }
         u
@@ -82,9 +119,9 @@ impl AxisLoop {
     /// The closed loop y/r on the position plant `g` (continuous design).
     pub fn closed_loop(&self, g: &Rational) -> Rational {
         match self {
-            AxisLoop::Pid(p) => feedback(&p.transfer(), g),
+            AxisLoop::Pid(p) => p.closed_loop(g),
             AxisLoop::Cascade { kp, velocity } => {
-                let inner = feedback(&velocity.transfer(), &times_s(g));
+                let inner = velocity.closed_loop(&times_s(g));
                 feedback(&Rational::constant(*kp), &Rational::new(inner.num, inner.den.times_s()))
             }
         }
@@ -108,11 +145,12 @@ impl AxisController {
         }
     }
 
-    /// The command for reference r, measurement y and its velocity yd (unused by a PID).
-    pub fn step(&mut self, r: f64, y: f64, yd: f64) -> f64 {
+    /// The command for reference r, measurement y and its velocity yd (unused by a PID);
+    /// `hold` keeps the integral (see [`Pid::step_held`]).
+    pub fn step(&mut self, r: f64, y: f64, yd: f64, hold: bool) -> f64 {
         match self.design {
-            AxisLoop::Pid(_) => self.pid.step(r - y),
-            AxisLoop::Cascade { kp, .. } => self.pid.step(kp * (r - y) - yd),
+            AxisLoop::Pid(_) => self.pid.step_held(r, y, hold),
+            AxisLoop::Cascade { kp, .. } => self.pid.step_held(kp * (r - y), yd, hold),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Deterministic tuning of decentralized loops to step-response specifications: a PID
 //! per axis, or cascade position/velocity loops; designs keep the margins of [`margins`].
 
-use crate::lti::{C64, Poly, Rational, Siso, feedback, margins, open_loop, robust, times_s, zoh};
+use crate::lti::{C64, Poly, Rational, Siso, margins, open_loop, robust, times_s, zoh};
 use crate::metrics::step_metrics;
 use crate::pid::{AxisLoop, PidGains};
 use nalgebra::{DMatrix, DVector};
@@ -60,13 +60,18 @@ impl std::fmt::Display for TuningError {
 
 impl std::error::Error for TuningError {}
 
-/// Closed-loop unit-step response of C G / (1 + C G) over six time constants of the slowest
-/// closed-loop pole, at least `min_t_end` and at most ten times it (so that a slow tail
-/// cannot hide beyond the window), 1500 samples; `None` if the loop is unstable or blows up.
-pub fn closed_loop_step(g: &Rational, c: &Rational, min_t_end: f64) -> Option<(Vec<f64>, Vec<f64>)> {
-    let ln = c.num.mul(&g.num);
-    let ld = c.den.mul(&g.den);
-    let den = ln.add(&ld);
+/// The setpoint weights b the search tries with every (ω_c, shape) (see [`PidGains`]): b
+/// leaves the loop gain, stability and margins as they are and shapes only the response to
+/// the reference. With the derivative on the measurement, b = 1 overshoots the thesis's 5 %
+/// on every scara2 q loop; a smaller b trades rise time for overshoot.
+pub const SETPOINT_WEIGHTS: [f64; 4] = [1.0, 0.8, 0.6, 0.4];
+
+/// Unit-step response of the closed loop `closed` (y/r) over six time constants of the
+/// slowest closed-loop pole, at least `min_t_end` and at most ten times it (so that a slow
+/// tail cannot hide beyond the window), 1500 samples; `None` if the loop is unstable or
+/// blows up.
+pub fn closed_loop_step(closed: &Rational, min_t_end: f64) -> Option<(Vec<f64>, Vec<f64>)> {
+    let (ln, den) = (closed.num, closed.den);
     let roots = den.roots();
     let scale = roots.iter().map(|r| r.norm()).fold(1.0, f64::max);
     if roots.iter().any(|r| r.re >= -1e-9 * scale) {
@@ -123,7 +128,7 @@ pub fn discrete_step(g: &Rational, design: AxisLoop, period: f64, t_end: f64) ->
         }
         t.push(k as f64 * period);
         y.push(yk);
-        u = ctrl.step(1.0, yk, yd);
+        u = ctrl.step(1.0, yk, yd, false);
         x = &phi * &x + &gamma * u;
     }
     let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
@@ -174,7 +179,7 @@ pub fn tune(g: &Rational, spec: Spec) -> Result<Tuned, TuningError> {
 /// [`tune`] with the crossover kept at or below `max_crossover` [rad/s] (a discrete loop at
 /// period h should stay well under the sampling frequency 2π/h).
 pub fn tune_below(g: &Rational, spec: Spec, max_crossover: f64) -> Result<Tuned, TuningError> {
-    search(g, spec, max_crossover, &SHAPES).into_result(spec)
+    search(g, spec, max_crossover, &SHAPES, &SETPOINT_WEIGHTS).into_result(spec)
 }
 
 /// The outcome of a tuning search: the best design meeting the spec, else the one that
@@ -210,13 +215,15 @@ impl Search {
     }
 }
 
-/// PID shapes of the search, or none (a proportional gain only).
+/// PID shapes of the search, or none (a proportional gain only: the cascade's position
+/// loop, whose reference is not weighted).
 const PROPORTIONAL: [(f64, f64); 1] = [(0.0, f64::INFINITY)];
 
 /// The deterministic search behind [`tune`]; `shapes` are (ω_c T_d, ω_c T_i) pairs, T_i = ∞
-/// for no integral action. A design that never settles has settling time ∞.
-pub fn search(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)]) -> Search {
-    let (all, any_gain) = candidates(g, spec, max_crossover, shapes);
+/// for no integral action, each tried with the setpoint weights `weights`. A design that
+/// never settles has settling time ∞.
+pub fn search(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)], weights: &[f64]) -> Search {
+    let (all, any_gain) = candidates(g, spec, max_crossover, shapes, weights);
     let mut out = Search {
         meeting: None,
         least_bad: None,
@@ -230,7 +237,8 @@ pub fn search(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)
             }
         } else {
             let v = violation(&cand, spec);
-            if v < least_violation {
+            // ≤ with a first candidate too: a design that never settles is still reported.
+            if v < least_violation || out.least_bad.is_none() {
                 least_violation = v;
                 out.least_bad = Some(cand);
             }
@@ -267,24 +275,69 @@ fn violation(t: &Tuned, spec: Spec) -> f64 {
 /// `spec` with the margins of [`robust`]; `None` when the loop is unstable. `crossover` is
 /// recorded as the design's.
 pub fn evaluate(g: &Rational, gains: PidGains, spec: Spec, crossover: f64) -> Option<(Tuned, bool)> {
-    let (t, y) = closed_loop_step(g, &gains.transfer(), 2.0 * spec.settling_time)?;
-    let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
-    let os = 100.0 * m.overshoot.max(0.0);
-    let st = m.settling_time.map_or(f64::INFINITY, |v| v.max(0.0));
-    let cand = Tuned {
-        gains,
-        overshoot_percent: os,
-        settling_time: st,
-        crossover,
-    };
-    // A design meets the spec with usable robustness only (margins computed for those alone).
-    let meets =
-        os <= spec.overshoot_percent && st <= spec.settling_time && robust(&margins(&open_loop(&gains.transfer(), g)));
-    Some((cand, meets))
+    evaluate_weighted(g, gains, &[gains.b], spec, crossover).pop()
 }
 
-/// Every stable candidate of the grid with whether it meets `spec`; and whether any had gain.
-pub fn candidates(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)]) -> (Vec<(Tuned, bool)>, bool) {
+/// [`evaluate`] for each setpoint weight of `weights` (`gains.b` ignored). The response is
+/// linear in b, y_b = b y_P + y_I with y_P, y_I the steps of Kp G/(1 + C G) and
+/// (Ki/s) G/(1 + C G), so two responses serve every weight. Empty when the loop is unstable.
+pub fn evaluate_weighted(
+    g: &Rational,
+    gains: PidGains,
+    weights: &[f64],
+    spec: Spec,
+    crossover: f64,
+) -> Vec<(Tuned, bool)> {
+    let (kp, ki, tau) = (gains.kp, gains.ki, gains.tau);
+    let min_t_end = 2.0 * spec.settling_time;
+    let proportional = gains.closed_loop_with(g, &Poly::new(&[kp * tau, kp, 0.0]));
+    let Some((t, yp)) = closed_loop_step(&proportional, min_t_end) else {
+        return Vec::new();
+    };
+    let yi = if ki == 0.0 {
+        vec![0.0; t.len()]
+    } else {
+        match closed_loop_step(&gains.closed_loop_with(g, &Poly::new(&[ki * tau, ki])), min_t_end) {
+            Some((_, yi)) if yi.len() == t.len() => yi,
+            _ => return Vec::new(),
+        }
+    };
+    let c = gains.transfer();
+    let mut robust_loop = None;
+    let mut out = Vec::with_capacity(weights.len());
+    for &b in weights {
+        let y: Vec<f64> = yp.iter().zip(&yi).map(|(p, i)| b * p + i).collect();
+        if y.iter().any(|v| !v.is_finite() || v.abs() > 1e6) {
+            continue;
+        }
+        let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
+        let os = 100.0 * m.overshoot.max(0.0);
+        let st = m.settling_time.map_or(f64::INFINITY, |v| v.max(0.0));
+        let cand = Tuned {
+            gains: PidGains { b, ..gains },
+            overshoot_percent: os,
+            settling_time: st,
+            crossover,
+        };
+        // A design meets the spec with usable robustness only (margins computed for those
+        // alone, once: b does not change the loop).
+        let meets = os <= spec.overshoot_percent
+            && st <= spec.settling_time
+            && *robust_loop.get_or_insert_with(|| robust(&margins(&open_loop(&c, g))));
+        out.push((cand, meets));
+    }
+    out
+}
+
+/// Every stable candidate of the grid (crossovers × `shapes` × setpoint `weights`) with
+/// whether it meets `spec`; and whether any had gain.
+pub fn candidates(
+    g: &Rational,
+    spec: Spec,
+    max_crossover: f64,
+    shapes: &[(f64, f64)],
+    weights: &[f64],
+) -> (Vec<(Tuned, bool)>, bool) {
     let mut all = Vec::new();
     let mut any_gain = false;
     let sign = dc_sign(g);
@@ -301,6 +354,7 @@ pub fn candidates(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, 
                 ki: ki_rel,
                 kd: td,
                 tau,
+                b: 1.0,
             };
             let s = C64::new(0.0, wc);
             let mag = (shape.transfer().eval(s) * g.eval(s)).norm();
@@ -315,10 +369,9 @@ pub fn candidates(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, 
                 ki: kp * ki_rel,
                 kd: kp * td,
                 tau,
+                b: 1.0,
             };
-            if let Some(judged) = evaluate(g, gains, spec, wc) {
-                all.push(judged);
-            }
+            all.extend(evaluate_weighted(g, gains, weights, spec, wc));
         }
     }
     (all, any_gain)
@@ -347,7 +400,7 @@ pub fn tune_cascade(
 ) -> Result<TunedCascade, TuningError> {
     let gv = times_s(g);
     // The velocity designs to try: the fastest ones meeting their spec (else the least violating).
-    let (mut inner, any_gain) = candidates(&gv, velocity_spec, max_crossover, &SHAPES);
+    let (mut inner, any_gain) = candidates(&gv, velocity_spec, max_crossover, &SHAPES, &SETPOINT_WEIGHTS);
     if !any_gain || inner.is_empty() {
         return Err(TuningError::NoGain);
     }
@@ -360,10 +413,10 @@ pub fn tune_cascade(
     });
     let mut best: Option<(TunedCascade, f64)> = None;
     for (velocity, velocity_meets) in inner.into_iter().take(CASCADE_INNER_TRIES) {
-        let closed = feedback(&velocity.gains.transfer(), &gv);
+        let closed = velocity.gains.closed_loop(&gv);
         let outer = Rational::new(closed.num, closed.den.times_s());
         let Some((position, position_meets)) =
-            search(&outer, position_spec, max_crossover, &PROPORTIONAL).best_effort()
+            search(&outer, position_spec, max_crossover, &PROPORTIONAL, &[1.0]).best_effort()
         else {
             continue;
         };

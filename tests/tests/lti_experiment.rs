@@ -39,7 +39,17 @@ fn decoupled_systems_keep_the_stationary_axis_still() {
 
     let run = |d: Decoupler, gains: [PidGains; 2]| {
         let j = join(&ss, &Realization::new(d), Output::Q).unwrap();
-        step_response(&j.sample(1e-3), gains.map(AxisLoop::Pid), None, 0, 1.0, 0.0, 6.0).1
+        step_response(
+            &j.sample(1e-3),
+            gains.map(AxisLoop::Pid),
+            None,
+            0,
+            1.0,
+            0.0,
+            6.0,
+            [f64::INFINITY; 2],
+        )
+        .y
     };
     let none = run(Decoupler::None, original);
     let (moved0, cross0) = (rmse(&none, 0, 1.0), rmse(&none, 1, 0.0));

@@ -29,7 +29,7 @@ fn discrete_run(g: &Rational, gains: PidGains, t_end: f64) -> (f64, Option<f64>)
         let yk = plant.output(0.0);
         t.push(k as f64 * h);
         y.push(yk);
-        let u = pid.step(1.0 - yk);
+        let u = pid.step(1.0, yk);
         plant.advance(u, h);
     }
     let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
@@ -118,13 +118,14 @@ fn saturation_and_anti_windup() {
         ki: 50.0,
         kd: 0.0,
         tau: 0.001,
+        b: 1.0,
     };
     let mut pid = Pid::new(gains, 1e-3, 1.0);
     for _ in 0..2000 {
-        assert!(pid.step(1.0).abs() <= 1.0);
+        assert!(pid.step(1.0, 0.0).abs() <= 1.0);
     }
     // After two saturated seconds the integral has not wound up: a reversed error unsaturates at once.
-    let u = pid.step(-0.2);
+    let u = pid.step(0.0, 0.2);
     assert!(u < 0.0, "the output follows the reversed error immediately: {u}");
 }
 
@@ -149,4 +150,63 @@ fn margins_match_the_textbook_loops() {
     let w = (2f64.powf(2.0 / 3.0) - 1.0).sqrt();
     let pm = 180.0 - 3.0 * w.atan().to_degrees();
     assert!((m.phase_deg - pm).abs() < 0.05, "{m:?} vs {pm}");
+}
+
+#[test]
+fn the_derivative_acts_on_the_measurement_and_b_weights_the_reference() {
+    let gains = PidGains {
+        kp: 2.0,
+        ki: 3.0,
+        kd: 50.0,
+        tau: 0.01,
+        b: 0.25,
+    };
+    let h = 1e-3;
+    let mut pid = Pid::new(gains, h, f64::INFINITY);
+    // A reference step with the measurement at rest: no derivative kick, b Kp r + Ki r h.
+    let u = pid.step(1.0, 0.0);
+    assert!((u - (0.25 * 2.0 + 3.0 * h)).abs() < 1e-15, "{u}");
+    // A measurement step with the reference at rest: the filtered derivative of −y,
+    // −Kd (y/h) h/(τ + h), beside −Kp y and the integral.
+    let mut pid = Pid::new(gains, h, f64::INFINITY);
+    pid.step(0.0, 0.0);
+    let u = pid.step(0.0, 1.0);
+    let expected = -2.0 - 3.0 * h - 50.0 * (1.0 / h) * h / (0.01 + h);
+    assert!((u - expected).abs() < 1e-12, "{u} vs {expected}");
+}
+
+#[test]
+fn the_discrete_two_degree_of_freedom_loop_follows_its_continuous_closed_loop() {
+    // G = 1/(s (s + 1)) under a PID with b = 0.5: the sampled loop at 1 kHz against the exact
+    // step of F G / (1 + C G), sampled on the same grid (a ZOH costs half a period of delay).
+    use flexjoint_runtime::lti::Poly;
+    use flexjoint_runtime::tune::closed_loop_step;
+    let g = Rational::new(Poly::new(&[1.0]), Poly::new(&[1.0, 1.0, 0.0]));
+    let gains = PidGains {
+        kp: 4.0,
+        ki: 2.0,
+        kd: 1.5,
+        tau: 0.02,
+        b: 0.5,
+    };
+    let (tc, yc) = closed_loop_step(&gains.closed_loop(&g), 6.0).expect("stable");
+    let h = 1e-3;
+    let mut plant = Siso::new(&g);
+    let mut pid = Pid::new(gains, h, f64::INFINITY);
+    let mut worst: f64 = 0.0;
+    let mut k = 0;
+    for (t, y) in tc.iter().zip(&yc) {
+        while (k as f64) * h < *t - 1e-12 {
+            let u = pid.step(1.0, plant.output(0.0));
+            plant.advance(u, h);
+            k += 1;
+        }
+        worst = worst.max((plant.output(0.0) - y).abs());
+    }
+    assert!(worst < 5e-3, "discrete vs continuous: {worst}");
+    // The weight matters: b = 1 gives a different response.
+    let full = PidGains { b: 1.0, ..gains };
+    let (_, y1) = closed_loop_step(&full.closed_loop(&g), 6.0).expect("stable");
+    let peak = |y: &[f64]| y.iter().copied().fold(0.0, f64::max);
+    assert!(peak(&y1) > peak(&yc) + 0.05, "{} vs {}", peak(&y1), peak(&yc));
 }

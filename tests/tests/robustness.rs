@@ -6,7 +6,7 @@ use flexjoint_cli::robot::builtin_descriptions_dir;
 use flexjoint_codegen::RobotModel;
 use flexjoint_runtime::study::loops::{Designs, design_all};
 use flexjoint_runtime::study::robustness::{self, PairPlant, Parameter, RobustRow, RobustnessConfig, RobustnessResult};
-use flexjoint_runtime::study::{self, Experiment, Scheme, StudyConfig, Subject, System, Transfers};
+use flexjoint_runtime::study::{self, Actuators, Experiment, Scheme, StudyConfig, Subject, System, Transfers};
 use std::sync::OnceLock;
 
 type R = flexjoint_generated::scara2::Robot;
@@ -132,7 +132,11 @@ fn the_nominal_sample_is_the_studys_own_run() {
 
 #[test]
 fn a_large_stiffness_error_grows_the_ideal_decouplers_cross_channel() {
-    let cfg = StudyConfig::quick();
+    // A linear claim: with ideal actuators (saturation would couple the channels by itself).
+    let cfg = StudyConfig {
+        actuators: Actuators::Ideal,
+        ..StudyConfig::quick()
+    };
     let coupling = |range: f64| {
         let r = run(
             &cfg,
@@ -183,6 +187,7 @@ fn diverging_runs_are_reported_and_the_others_go_on() {
     // other runs of every sample complete.
     let cfg = StudyConfig {
         period: 2e-3,
+        actuators: Actuators::Ideal,
         ..StudyConfig::quick()
     };
     let r = run(&cfg, &small(2));

@@ -15,7 +15,7 @@ use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::pair::PairRobot;
 use flexjoint_runtime::study::loops::{Designs, design_all};
 use flexjoint_runtime::study::robustness::{self, PairPlant, RobustnessConfig, RobustnessError, RobustnessResult};
-use flexjoint_runtime::study::{self, StudyConfig, StudyResult, Transfers};
+use flexjoint_runtime::study::{self, Actuators, StudyConfig, StudyResult, Transfers};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::Path;
 use std::time::Instant;
@@ -142,6 +142,7 @@ pub struct StudyRun<'a> {
     pub force: bool,
     pub quick: bool,
     pub period: Option<f64>,
+    pub actuators: Actuators,
     pub pair: Option<&'a str>,
     pub q0: Option<&'a str>,
     pub backend: BackendChoice,
@@ -158,6 +159,7 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     } else {
         StudyConfig::thesis()
     };
+    cfg.actuators = a.actuators;
     if let Some(p) = period {
         if !(p.is_finite() && p > 0.0 && p <= 0.1) {
             return Err(CliError::Usage(format!("--period {p}: a control period in (0, 0.1] s")));

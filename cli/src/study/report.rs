@@ -3,19 +3,138 @@
 use super::tables::{Table, esc, num};
 use flexjoint_codegen::RobotModel;
 use flexjoint_runtime::lti::Output;
-use flexjoint_runtime::study::{Experiment, Scheme, StudyConfig, StudyResult, Subject, System};
+use flexjoint_runtime::study::{Actuators, Experiment, Row, Scheme, StudyConfig, StudyResult, Subject, System};
 use std::fmt::Write;
 
-fn stationary(
-    r: &StudyResult,
+/// The row of one run's axis among `rows`.
+fn find(
+    rows: &[Row],
     e: Experiment,
     out: Output,
     system: impl Into<Subject>,
+    moved: usize,
     target: f64,
-) -> Option<(f64, f64)> {
+    axis: usize,
+) -> Option<&Row> {
+    let system = system.into();
+    rows.iter().find(|r| {
+        r.experiment == e
+            && r.output == out
+            && r.system == system
+            && r.moved_axis == moved
+            && r.target == target
+            && r.axis == axis
+    })
+}
+
+fn stationary(rows: &[Row], e: Experiment, out: Output, system: impl Into<Subject>, target: f64) -> Option<(f64, f64)> {
     // Step on axis 1, axis 2 stationary.
-    r.find(e, out, system, 1, target, 2)
-        .map(|x| (x.metrics.rmse, x.metrics.overshoot))
+    find(rows, e, out, system, 1, target, 2).map(|x| (x.metrics.rmse, x.metrics.overshoot))
+}
+
+fn setting_name(a: Actuators) -> &'static str {
+    match a {
+        Actuators::Limited => "with the motor torque limits",
+        Actuators::Ideal => "with ideal actuators (no limits)",
+    }
+}
+
+/// Where the actuators saturated, and what the ideal ones would have asked.
+fn actuator_finding(r: &StudyResult, cfg: &StudyConfig) -> String {
+    let limited = r.rows_with(cfg, Actuators::Limited);
+    let ideal = r.rows_with(cfg, Actuators::Ideal);
+    let limits: Vec<f64> = [1, 2]
+        .iter()
+        .filter_map(|a| {
+            r.rows
+                .iter()
+                .find(|x| x.axis == *a)
+                .map(|x| x.actuation.motor_torque_limit)
+        })
+        .collect();
+    let limit_text = if limits.iter().all(|l| l.is_finite()) && !limits.is_empty() {
+        format!(
+            "motor torque limits {} N m (axes 1, 2: the URDF's effort / k_r, or the table's torque_max)",
+            limits.iter().map(|l| num(*l)).collect::<Vec<_>>().join(" and ")
+        )
+    } else {
+        "no motor torque limit on at least one axis (the URDF gives no effort and the table no torque_max)".into()
+    };
+    let mut runs: Vec<(Experiment, Output, Subject, usize, u64)> = Vec::new();
+    let mut per_experiment = std::collections::BTreeMap::<Experiment, (usize, usize)>::new();
+    for x in limited {
+        let key = (x.experiment, x.output, x.system, x.moved_axis, x.target.to_bits());
+        if runs.contains(&key) {
+            continue;
+        }
+        runs.push(key);
+        let sat = limited
+            .iter()
+            .filter(|y| (y.experiment, y.output, y.system, y.moved_axis, y.target.to_bits()) == key)
+            .any(|y| y.actuation.saturated_fraction > 0.0);
+        let e = per_experiment.entry(x.experiment).or_default();
+        e.0 += usize::from(sat);
+        e.1 += 1;
+    }
+    let counts: Vec<String> = per_experiment
+        .iter()
+        .map(|(e, (k, n))| format!("{} {k} of {n}", e.title()))
+        .collect();
+    let worst = limited.iter().max_by(|a, b| {
+        a.actuation
+            .saturated_fraction
+            .total_cmp(&b.actuation.saturated_fraction)
+    });
+    let worst_text = match worst {
+        Some(w) if w.actuation.saturated_fraction > 0.0 => format!(
+            "; the longest: {} {} {}, step of axis {} to {}, motor {} at its limit {} % of the window",
+            w.experiment.title(),
+            flexjoint_runtime::study::output_name(w.output),
+            w.system.title(),
+            w.moved_axis,
+            num(w.target),
+            w.axis,
+            num(100.0 * w.actuation.saturated_fraction)
+        ),
+        _ => String::new(),
+    };
+    let demand = ideal
+        .iter()
+        .max_by(|a, b| a.actuation.peak_motor_torque.total_cmp(&b.actuation.peak_motor_torque))
+        .map(|w| {
+            format!(
+                ". Unlimited, the unit steps would ask up to {} N m of motor {} ({} {} {}, step of axis {})",
+                num(w.actuation.peak_motor_torque),
+                w.axis,
+                w.experiment.title(),
+                flexjoint_runtime::study::output_name(w.output),
+                w.system.title(),
+                w.moved_axis
+            )
+        })
+        .unwrap_or_default();
+    let setting = match cfg.actuators {
+        Actuators::Limited => "applied in every run, with anti-windup",
+        Actuators::Ideal => "not applied (--no-limits); the unit steps are repeated with them",
+    };
+    format!(
+        "Actuators: {limit_text}, {setting}. Runs that saturated (a motor at its limit at least one sample): {}{worst_text}{demand}. The PIDs act with the derivative on the measurement (no derivative kick on a reference step) and the reference weighted by b in the proportional term, b chosen with the gains from {:?} (tables/tuning.csv).",
+        if counts.is_empty() {
+            "none".to_string()
+        } else {
+            counts.join(", ")
+        },
+        flexjoint_runtime::tune::SETPOINT_WEIGHTS
+    )
+}
+
+/// "k× lower" for a cut, "k× higher" for an increase.
+fn ratio_text(k: f64) -> String {
+    if k >= 1.0 {
+        format!("{k:.1}× lower")
+    } else {
+        format!("{:.1}× higher", 1.0 / k)
+    }
 }
 
 /// Plain statements computed from the results: the acceptance relations and the comparisons
@@ -27,35 +146,48 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
         .map(|f| format!("FAILED RUN (its table cells read n/a): {f}."))
         .collect();
     let t1 = cfg.targets.first().copied().unwrap_or(1.0);
-    // LTI structural relations on every output, both directions.
+    v.push(actuator_finding(r, cfg));
+    // LTI structural relations on every output, both directions: exact with the limits
+    // inactive; what saturation leaves of them.
+    let ideal = r.rows_with(cfg, Actuators::Ideal);
+    let limited = r.rows_with(cfg, Actuators::Limited);
     for out in flexjoint_runtime::study::OUTPUTS {
         let name = flexjoint_runtime::study::output_name(out);
-        let mut worst = 0.0f64;
-        for s in [System::Ideal, System::Simplified, System::Inverted] {
-            for moved in 1..=2 {
-                let other = 3 - moved;
-                if let (Some(m), Some(c)) = (
-                    r.find(Experiment::Lti, out, s, moved, t1, moved),
-                    r.find(Experiment::Lti, out, s, moved, t1, other),
-                ) {
-                    worst = worst.max(c.metrics.rmse / m.metrics.rmse);
+        let worst_of = |rows: &[Row]| {
+            let mut worst = 0.0f64;
+            for s in [System::Ideal, System::Simplified, System::Inverted] {
+                for moved in 1..=2 {
+                    let other = 3 - moved;
+                    if let (Some(m), Some(c)) = (
+                        find(rows, Experiment::Lti, out, s, moved, t1, moved),
+                        find(rows, Experiment::Lti, out, s, moved, t1, other),
+                    ) {
+                        worst = worst.max(c.metrics.rmse / m.metrics.rmse);
+                    }
                 }
             }
-        }
+            worst
+        };
+        let worst = worst_of(ideal);
+        let saturated = if limited.is_empty() {
+            String::new()
+        } else {
+            format!("; with the limits (saturating) the ratio is {}", num(worst_of(limited)))
+        };
         v.push(format!(
-            "LTI {name}: ideal, simplified and inverted keep the stationary axis at ≤ {} of the moved axis's RMSE (required ≤ 1e-6): {}.",
+            "LTI {name}: ideal, simplified and inverted keep the stationary axis at ≤ {} of the moved axis's RMSE with the limits inactive (required ≤ 1e-6): {}{saturated}.",
             num(worst),
             if worst <= 1e-6 { "holds" } else { "FAILS" }
         ));
     }
     // Inverted ≡ ideal on the moved axis (both run with the original's tuning).
     let mut dev = 0.0f64;
-    for t in r
-        .traces
+    let traces = r.traces_with(cfg, Actuators::Ideal);
+    for t in traces
         .iter()
         .filter(|t| t.experiment == Experiment::Lti && t.system == Subject::System(System::Ideal))
     {
-        let twin = r.traces.iter().find(|u| {
+        let twin = traces.iter().find(|u| {
             u.experiment == Experiment::Lti
                 && u.system == Subject::System(System::Inverted)
                 && u.output == t.output
@@ -70,7 +202,7 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
         }
     }
     v.push(format!(
-        "LTI, every output: inverted decoupling reproduces ideal decoupling's moved-axis response to {} of its peak, with the original system's tuning.",
+        "LTI, every output: inverted decoupling reproduces ideal decoupling's moved-axis response to {} of its peak, with the original system's tuning (limits inactive).",
         num(dev)
     ));
     // Static and SVD vs the original, stationary axis, q.
@@ -145,20 +277,39 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             why.join("; ")
         ));
     }
-    // Nonlinear acceptance.
-    if let Some((rd, od)) = stationary(r, Experiment::Nonlinear, Output::Q, Scheme::Decentralized, t1) {
+    // Nonlinear acceptance, in both actuator settings.
+    for setting in [cfg.actuators, cfg.actuators.other()] {
+        let rows = r.rows_with(cfg, setting);
+        let Some((rd, od)) = stationary(rows, Experiment::Nonlinear, Output::Q, Scheme::Decentralized, t1) else {
+            continue;
+        };
         for c in [
             Scheme::LpvSimplified,
             Scheme::LpvInverted,
             Scheme::FeedbackLinearization,
         ] {
-            if let Some((rc, oc)) = stationary(r, Experiment::Nonlinear, Output::Q, c, t1) {
+            if let Some((rc, oc)) = stationary(rows, Experiment::Nonlinear, Output::Q, c, t1) {
                 let (kr, ko) = (rd / rc, od / oc);
                 let gravity = r.gravity_coupling[1];
+                let saturated = [1, 2]
+                    .iter()
+                    .filter_map(|a| find(rows, Experiment::Nonlinear, Output::Q, c, 1, t1, *a))
+                    .map(|x| x.actuation.saturated_fraction)
+                    .fold(0.0, f64::max);
+                let saturation = if saturated > 0.0 {
+                    format!(
+                        ". A motor is at its limit {} % of the window, and clamped torques no longer cancel the coupling",
+                        num(100.0 * saturated)
+                    )
+                } else {
+                    String::new()
+                };
                 let verdict = if c == Scheme::FeedbackLinearization {
                     String::new()
                 } else if kr >= 5.0 && ko >= 10.0 {
                     " (target ≥ 5× and ≥ 10×: met)".into()
+                } else if saturated > 0.0 {
+                    " (target ≥ 5× and ≥ 10×: MISSED)".into()
                 } else if gravity > 1e-9 {
                     let free = |scheme: Scheme| {
                         r.without_gravity
@@ -185,12 +336,15 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
                     " (target ≥ 5× and ≥ 10×: MISSED)".into()
                 };
                 v.push(format!(
-                    "Nonlinear, unit step on axis 1, {}: stationary-axis RMSE {} → {} ({kr:.1}× lower), overshoot {} → {} ({ko:.1}× lower){verdict}; the thesis reports about 9× and 40×.",
+                    "Nonlinear, unit step on axis 1, {}, {}: stationary-axis RMSE {} → {} ({}), overshoot {} → {} ({}){verdict}{saturation}; the thesis reports about 9× and 40×.",
                     c.title(),
+                    setting_name(setting),
                     num(rd),
                     num(rc),
+                    ratio_text(kr),
                     num(od),
                     num(oc),
+                    ratio_text(ko),
                 ));
             }
         }

@@ -257,6 +257,7 @@ fn tuning(r: &StudyResult) -> Table {
                     ki: 0.0,
                     kd: 0.0,
                     tau: 0.0,
+                    b: 1.0,
                 };
                 push(
                     row,
@@ -416,12 +417,14 @@ fn costs(r: &StudyResult) -> Table {
 
 /// The tidy file: one row per axis of every run.
 pub fn metrics_csv(r: &StudyResult) -> String {
-    let mut s =
-        String::from("experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time\n");
+    let mut s = String::from(
+        "experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction\n",
+    );
     for row in &r.rows {
+        let a = &row.actuation;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
             row.experiment.name(),
             output_name(row.output),
             row.system.name(),
@@ -431,7 +434,15 @@ pub fn metrics_csv(r: &StudyResult) -> String {
             row.reference,
             row.metrics.rmse,
             row.metrics.overshoot,
-            row.metrics.settling_time.map_or(String::new(), |t| t.to_string())
+            row.metrics.settling_time.map_or(String::new(), |t| t.to_string()),
+            a.peak_motor_torque,
+            // An empty cell: no limit.
+            if a.motor_torque_limit.is_finite() {
+                a.motor_torque_limit.to_string()
+            } else {
+                String::new()
+            },
+            a.saturated_fraction,
         );
     }
     s

@@ -24,6 +24,14 @@ pub(super) fn elastic_impl(model: &RobotModel, support: &TokenStream) -> TokenSt
     let kt = arr(&|t| t.torque_constant);
     let fmax = arr(&|t| t.friction_max);
     let wf = arr(&|t| t.friction_speed);
+    let limit = {
+        let v = model
+            .motor_torque_limits()
+            .unwrap_or_default()
+            .into_iter()
+            .map(emit::float);
+        quote!([#(#v),*])
+    };
     quote! {
         /// Gear ratios k_r.
         pub const GEAR_RATIO: [f64; #n] = #gear;
@@ -43,6 +51,9 @@ pub(super) fn elastic_impl(model: &RobotModel, support: &TokenStream) -> TokenSt
         pub const FRICTION_MAX: [f64; #n] = #fmax;
         /// ω_f [rad/s] at the motor shaft (5.2).
         pub const FRICTION_SPEED: [f64; #n] = #wf;
+        /// The largest motor torque [N m] at the motor shaft: the table's `torque_max`, else
+        /// the URDF's effort / k_r; ∞ for none.
+        pub const MOTOR_TORQUE_LIMIT: [f64; #n] = #limit;
         /// The table as the laws read it.
         pub const DRIVE: #support::Drive<#n> = #support::Drive {
             gear_ratio: GEAR_RATIO,
@@ -54,6 +65,7 @@ pub(super) fn elastic_impl(model: &RobotModel, support: &TokenStream) -> TokenSt
             torque_constant: TORQUE_CONSTANT,
             friction_max: FRICTION_MAX,
             friction_speed: FRICTION_SPEED,
+            motor_torque_limit: MOTOR_TORQUE_LIMIT,
         };
         impl #support::ElasticDynamics<#n> for Robot {
             #[inline]

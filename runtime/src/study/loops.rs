@@ -7,9 +7,11 @@
 use super::systems::{self, System, Transfers};
 use super::{OUTPUTS, StudyConfig, StudyError};
 use crate::decouple::Decoupler;
-use crate::lti::{Margins, Output, Poly, Rational, Tf2, feedback, margins, open_loop, times_s};
+use crate::lti::{Margins, Output, Poly, Rational, Tf2, margins, open_loop, times_s};
 use crate::pid::AxisLoop;
-use crate::tune::{SHAPES, Spec, Tuned, TunedCascade, best_of, candidates, discrete_step, tune_cascade};
+use crate::tune::{
+    SETPOINT_WEIGHTS, SHAPES, Spec, Tuned, TunedCascade, best_of, candidates, discrete_step, tune_cascade,
+};
 
 /// The position output whose transfer matrix a velocity output's decoupler is designed on.
 pub fn base_output(out: Output) -> Output {
@@ -106,7 +108,7 @@ impl Cache {
         let k = match self.pid.iter().position(|(r, sp, _)| r == g && *sp == spec) {
             Some(k) => k,
             None => {
-                let (all, _) = candidates(g, spec, cap, &SHAPES);
+                let (all, _) = candidates(g, spec, cap, &SHAPES, &SETPOINT_WEIGHTS);
                 self.pid.push((*g, spec, all));
                 self.pid.len() - 1
             }
@@ -225,7 +227,7 @@ fn design_one(
                     }
                 };
                 let gv = times_s(d);
-                let inner = feedback(&c.velocity.gains.transfer(), &gv);
+                let inner = c.velocity.gains.closed_loop(&gv);
                 let outer = Rational::new(inner.num, inner.den.times_s());
                 let discrete = discrete_step(raw, c.design, period, 3.0 * specs.motor.settling_time);
                 let velocity_discrete = discrete_step(
@@ -272,10 +274,11 @@ fn design_one(
 
 /// SVD's two loops act on rotated channels whose gains differ by σ₁/σ₂; tuned one by one they
 /// settle at different speeds, and a joint step, which drives both channels, is shaped by the
-/// slower. Equal bandwidth: the faster channel's design is kept and the slower channel is
-/// re-tuned at the same crossover ω_c (the PID shape of the grid that meets its spec and
-/// settles first), else runs the faster one's PID scaled by |d_fast(jω_c)| / |d_slow(jω_c)|
-/// (≈ σ_fast/σ_slow). PID outputs only; the θ cascade keeps its per-channel design.
+/// slower. Equal bandwidth: the faster channel's design is kept and the slower channel runs
+/// the faster one's PID scaled by |d_fast(jω_c)| / |d_slow(jω_c)| (≈ σ_fast/σ_slow) when
+/// that meets its spec, else is re-tuned at the same crossover ω_c (the PID shape of the
+/// grid that meets its spec and settles first). PID outputs only; the θ cascade keeps its
+/// per-channel design.
 fn equal_bandwidth(rows: &mut [TuningRow; 2], diagonal: &[Rational; 2], period: f64) {
     let (AxisLoop::Pid(_), AxisLoop::Pid(_)) = (rows[0].design, rows[1].design) else {
         return;
@@ -294,7 +297,7 @@ fn equal_bandwidth(rows: &mut [TuningRow; 2], diagonal: &[Rational; 2], period: 
     );
     let spec = rows[slow].spec;
     // First choice: the slower channel's own PID at the faster one's crossover, meeting its spec.
-    let (all, _) = crate::tune::candidates(&ds, spec, reference.crossover, &SHAPES);
+    let (all, _) = crate::tune::candidates(&ds, spec, reference.crossover, &SHAPES, &SETPOINT_WEIGHTS);
     let same_crossover = all
         .into_iter()
         .filter(|(t, meets)| *meets && t.crossover == reference.crossover)
@@ -307,13 +310,17 @@ fn equal_bandwidth(rows: &mut [TuningRow; 2], diagonal: &[Rational; 2], period: 
             ki: k * g.ki,
             kd: k * g.kd,
             tau: g.tau,
+            b: g.b,
         };
         crate::tune::evaluate(&ds, gains, spec, reference.crossover)
     };
-    let chosen = match same_crossover {
-        Some(c) => Some(c),
-        None if k.is_finite() && k > 0.0 => scaled(),
-        None => None,
+    // The scaled PID first: the same shape and weight as the faster channel's, so the two
+    // channels' closed loops nearly coincide; else the slower channel's own PID at ω_c.
+    let scaled = (k.is_finite() && k > 0.0).then(scaled).flatten();
+    let chosen = match (scaled, same_crossover) {
+        (Some(s), _) if s.1 => Some(s),
+        (_, Some(c)) => Some(c),
+        (s, None) => s,
     };
     if let Some((achieved, meets)) = chosen {
         let gains = achieved.gains;

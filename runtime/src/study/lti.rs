@@ -1,14 +1,16 @@
 //! The LTI experiments (thesis sections 5.3–5.4, tables 5.1–5.6 and A.1–A.6): the model
 //! linearized at q₀ = 0, a step on one axis with the other held at 0, each system under its
-//! own tuned loops; plant and decoupler integrated jointly and discretized exactly.
+//! own tuned loops; plant and decoupler integrated jointly and discretized exactly, the motor
+//! torques clamped to their limits.
 
 use super::loops::{Design, Designs};
 use super::systems::System;
 use super::{
-    Experiment, OUTPUTS, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, axis_metrics,
+    Experiment, OUTPUTS, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, actuation,
+    axis_metrics,
 };
 use crate::decouple::{Decoupler, Realization};
-use crate::experiment::{Sampled, join, step_response};
+use crate::experiment::{Response, Sampled, join, step_response};
 use crate::lti::{LtiError, Output, StateSpace};
 
 /// The SVD decoupler's map Uᵀ of references and outputs into its loops' coordinates.
@@ -31,8 +33,8 @@ pub fn sampled_loop(
     Ok((sampled, post))
 }
 
-/// A step of `target` on axis `moved` (0-based) over [0, t_end]: (t, y), or where it
-/// diverged (an output beyond ±1e6).
+/// A step of `target` on axis `moved` (0-based) over [0, t_end], the motor torques clamped
+/// to ±`limit`: the response, or where it diverged (an output beyond ±1e6).
 pub fn step_run(
     sampled: &Sampled,
     d: &Design,
@@ -40,11 +42,15 @@ pub fn step_run(
     moved: usize,
     target: f64,
     t_end: f64,
-) -> Result<(Vec<f64>, Vec<[f64; 2]>), RunCause> {
-    let (t, y) = step_response(sampled, d.loops, post, moved, target, 0.0, t_end);
-    match y.iter().position(|v| !(v[0].abs() <= 1e6 && v[1].abs() <= 1e6)) {
-        Some(i) => Err(RunCause::Diverged { time: t[i], y: y[i] }),
-        None => Ok((t, y)),
+    limit: [f64; 2],
+) -> Result<Response, RunCause> {
+    let run = step_response(sampled, d.loops, post, moved, target, 0.0, t_end, limit);
+    match run.y.iter().position(|v| !(v[0].abs() <= 1e6 && v[1].abs() <= 1e6)) {
+        Some(i) => Err(RunCause::Diverged {
+            time: run.t[i],
+            y: run.y[i],
+        }),
+        None => Ok(run),
     }
 }
 
@@ -57,6 +63,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
 ) -> Result<(), StudyError> {
     let q0 = [0.0, 0.0];
     let ss = StateSpace::of_drive(&robot.mass_matrix(&q0), robot.drive())?;
+    let limit = cfg.motor_limits(robot.drive());
     let total = OUTPUTS.len() * System::ALL.len();
     let mut done = 0;
     for output in OUTPUTS {
@@ -68,7 +75,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
             let t_end = cfg.lti_duration_of(output);
             for moved in 0..2 {
                 for (k, &target) in cfg.targets.iter().enumerate() {
-                    let (t, y) = match step_run(&sampled, d, post, moved, target, t_end) {
+                    let run = match step_run(&sampled, d, post, moved, target, t_end, limit) {
                         Ok(run) => run,
                         Err(cause) => {
                             out.failures.push(RunFailure {
@@ -82,7 +89,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
                             continue;
                         }
                     };
-                    for axis in 0..2 {
+                    for (axis, &lim) in limit.iter().enumerate() {
                         let reference = if axis == moved { target } else { 0.0 };
                         out.rows.push(Row {
                             experiment: Experiment::Lti,
@@ -92,7 +99,8 @@ pub fn run<R: crate::ElasticDynamics<2>>(
                             target,
                             axis: axis + 1,
                             reference,
-                            metrics: axis_metrics(&t, &y, axis, reference, target, 0.0),
+                            metrics: axis_metrics(&run.t, &run.y, axis, reference, target, 0.0),
+                            actuation: actuation(&run.t, &run.u, axis, lim, 0.0),
                         });
                     }
                     if k == 0 {
@@ -102,8 +110,8 @@ pub fn run<R: crate::ElasticDynamics<2>>(
                             system.into(),
                             moved + 1,
                             target,
-                            &t,
-                            &y,
+                            &run.t,
+                            &run.y,
                             cfg.trace_points,
                         );
                     }

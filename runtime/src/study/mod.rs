@@ -45,9 +45,31 @@ impl Specs {
     }
 }
 
+/// Whether the actuators saturate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Actuators {
+    /// Every motor torque is clamped to the drive's limit (the URDF's effort / k_r, or the
+    /// table's `torque_max`), with anti-windup.
+    Limited,
+    /// No limit: the thesis's idealized setting.
+    Ideal,
+}
+
+impl Actuators {
+    /// The other setting (the study repeats its headline runs in it).
+    pub fn other(self) -> Self {
+        match self {
+            Actuators::Limited => Actuators::Ideal,
+            Actuators::Ideal => Actuators::Limited,
+        }
+    }
+}
+
 /// Settings of the whole study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudyConfig {
+    /// Motor torque limits on (every experiment) or off.
+    pub actuators: Actuators,
     /// Control period [s] (1 ms: 1 kHz).
     pub period: f64,
     /// Step sizes (the thesis: 1…5 rad or rad/s).
@@ -79,6 +101,7 @@ impl StudyConfig {
     /// The thesis's settings (chapter 5).
     pub fn thesis() -> Self {
         StudyConfig {
+            actuators: Actuators::Limited,
             period: 1e-3,
             targets: vec![1.0, 2.0, 3.0, 4.0, 5.0],
             static_omega: 1.0,
@@ -114,6 +137,14 @@ impl StudyConfig {
     /// The crossover ceiling of every tuned loop: a tenth of the sampling frequency.
     pub fn max_crossover(&self) -> f64 {
         0.1 * 2.0 * std::f64::consts::PI / self.period
+    }
+
+    /// The motor torque limits [N m] the runs apply: the drive's, or ∞ for ideal actuators.
+    pub fn motor_limits(&self, drive: &crate::dynamics::Drive<2>) -> [f64; 2] {
+        match self.actuators {
+            Actuators::Limited => drive.motor_torque_limit,
+            Actuators::Ideal => [f64::INFINITY; 2],
+        }
     }
 
     pub fn lti_duration_of(&self, out: Output) -> f64 {
@@ -184,6 +215,34 @@ pub struct Row {
     /// Its reference after the step.
     pub reference: f64,
     pub metrics: StepMetrics,
+    /// This axis's motor torque over the same window.
+    pub actuation: Actuation,
+}
+
+/// What one axis's actuator delivered over a run's window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Actuation {
+    /// max |τ_m| [N m] at the motor shaft.
+    pub peak_motor_torque: f64,
+    /// The limit applied [N m] (∞: none).
+    pub motor_torque_limit: f64,
+    /// Fraction of the samples at the limit.
+    pub saturated_fraction: f64,
+}
+
+/// [`Actuation`] of `axis` from `t0` on, `u` the motor torques per sample.
+pub fn actuation(t: &[f64], u: &[[f64; 2]], axis: usize, limit: f64, t0: f64) -> Actuation {
+    let window = || t.iter().zip(u).filter(|(ti, _)| **ti >= t0).map(|(_, v)| v[axis].abs());
+    let samples = window().count().max(1);
+    // Motor torques come back from link-side logs as τ / k_r: an ulp below the clamp counts.
+    let at_limit = window()
+        .filter(|v| limit.is_finite() && *v >= limit * (1.0 - 1e-12))
+        .count();
+    Actuation {
+        peak_motor_torque: window().fold(0.0, f64::max),
+        motor_torque_limit: limit,
+        saturated_fraction: at_limit as f64 / samples as f64,
+    }
 }
 
 /// A response for the figures (decimated).
@@ -263,6 +322,17 @@ pub struct StudyResult {
     pub failures: Vec<RunFailure>,
     /// The designs every experiment ran (for the robustness study's nominal controllers).
     pub designs: Option<loops::Designs>,
+    /// The unit steps again in the other actuator setting ([`Actuators::other`]): every LTI
+    /// output, and the nonlinear step on axis 1 of the thesis's schemes.
+    pub other_actuators: Option<OtherActuators>,
+}
+
+/// The unit steps in the other actuator setting.
+#[derive(Debug, Clone)]
+pub struct OtherActuators {
+    pub actuators: Actuators,
+    pub rows: Vec<Row>,
+    pub traces: Vec<Trace>,
 }
 
 /// The displacement [rad] at which `gravity_coupling` is measured.
@@ -294,6 +364,25 @@ impl Scheduling {
 }
 
 impl StudyResult {
+    /// The rows of the runs in `setting` (all of them for the study's own setting, the unit
+    /// steps of [`StudyResult::other_actuators`] for the other).
+    pub fn rows_with(&self, cfg: &StudyConfig, setting: Actuators) -> &[Row] {
+        match &self.other_actuators {
+            _ if cfg.actuators == setting => &self.rows,
+            Some(o) if o.actuators == setting => &o.rows,
+            _ => &[],
+        }
+    }
+
+    /// The traces of the runs in `setting`, likewise.
+    pub fn traces_with(&self, cfg: &StudyConfig, setting: Actuators) -> &[Trace] {
+        match &self.other_actuators {
+            _ if cfg.actuators == setting => &self.traces,
+            Some(o) if o.actuators == setting => &o.traces,
+            _ => &[],
+        }
+    }
+
     /// [`Scheduling`] for simplified and inverted at the largest axis-2 target that ran.
     pub fn scheduling(&self) -> Vec<Scheduling> {
         let Some(target) = self
@@ -415,6 +504,21 @@ pub fn run<R: crate::ElasticDynamics<2>>(
         out.lpv_frequency = Some(frequency::along(&transfers, &picks)?);
     }
     sampled::run_nonlinear(robot, &transfers, cfg, &designs, &mut out, progress)?;
+    // The unit steps in the other actuator setting, so that the report can show both.
+    let other = StudyConfig {
+        actuators: cfg.actuators.other(),
+        targets: cfg.targets.iter().take(1).copied().collect(),
+        ..cfg.clone()
+    };
+    let mut scratch = StudyResult::default();
+    let quiet: Progress<'_> = &mut |_, _, _| {};
+    lti::run(robot, &other, &designs, &mut scratch, quiet)?;
+    sampled::run_nonlinear_steps(robot, &Scheme::THESIS, 1, &transfers, &other, &designs, &mut scratch)?;
+    out.other_actuators = Some(OtherActuators {
+        actuators: other.actuators,
+        rows: scratch.rows,
+        traces: scratch.traces,
+    });
     out.designs = Some(designs);
     Ok(out)
 }

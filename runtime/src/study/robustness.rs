@@ -417,9 +417,10 @@ fn lti_runs<D: Dynamics<2>>(
             .ok()
             .and_then(|ss| lti::sampled_loop(ss, d, Output::Q, cx.cfg.period).ok());
         for &moved in moved_axes {
-            let run = looped
-                .as_ref()
-                .and_then(|(s, post)| lti::step_run(s, d, *post, moved, 1.0, cx.cfg.lti_duration_of(Output::Q)).ok());
+            let run = looped.as_ref().and_then(|(s, post)| {
+                let t_end = cx.cfg.lti_duration_of(Output::Q);
+                lti::step_run(s, d, *post, moved, 1.0, t_end, cx.cfg.motor_limits(cx.nominal.drive())).ok()
+            });
             for axis in 0..2 {
                 let reference = if axis == moved { 1.0 } else { 0.0 };
                 out.push(RobustRow {
@@ -428,7 +429,9 @@ fn lti_runs<D: Dynamics<2>>(
                     subject: system.into(),
                     moved_axis: moved + 1,
                     axis: axis + 1,
-                    metrics: run.as_ref().map(|(t, y)| axis_metrics(t, y, axis, reference, 1.0, 0.0)),
+                    metrics: run
+                        .as_ref()
+                        .map(|r| axis_metrics(&r.t, &r.y, axis, reference, 1.0, 0.0)),
                 });
             }
         }

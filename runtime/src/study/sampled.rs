@@ -5,10 +5,12 @@
 
 use super::loops::Designs;
 use super::systems::{Scheme, System, Transfers};
-use super::{Experiment, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, axis_metrics};
+use super::{
+    Experiment, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, actuation, axis_metrics,
+};
 use crate::control::{FeedbackLinearization, Law};
 use crate::decouple::{Decoupler, Kind, Realization};
-use crate::dynamics::{Dynamics, Generated};
+use crate::dynamics::{Drive, Dynamics, Generated};
 use crate::lti::Output;
 use crate::pid::{AxisController, AxisLoop};
 use crate::plant::{Input, Model, Plant, State};
@@ -60,6 +62,10 @@ pub struct DecoupledController<'a> {
     pub transfers: Transfers<'a>,
     pub reference: Steps,
     pub period: f64,
+    /// The motor torque limits [N m]: the output is clamped to them.
+    pub limit: [f64; 2],
+    /// A torque was clamped at the last sample (the loops' integrals hold).
+    saturated: bool,
 }
 
 impl<'a> DecoupledController<'a> {
@@ -70,6 +76,7 @@ impl<'a> DecoupledController<'a> {
         transfers: &Transfers<'a>,
         reference: Steps,
         period: f64,
+        limit: [f64; 2],
     ) -> Self {
         DecoupledController {
             loops: loops.map(|l| AxisController::new(l, period, f64::INFINITY)),
@@ -78,6 +85,8 @@ impl<'a> DecoupledController<'a> {
             transfers: *transfers,
             reference,
             period,
+            limit,
+            saturated: false,
         }
     }
 }
@@ -98,13 +107,16 @@ impl Controller<2> for DecoupledController<'_> {
             real.map_output(x.q),
             real.map_output(x.qd),
         );
+        let hold = self.saturated;
         let c = [
-            self.loops[0].step(r[0], y[0], yd[0]),
-            self.loops[1].step(r[1], y[1], yd[1]),
+            self.loops[0].step(r[0], y[0], yd[0], hold),
+            self.loops[1].step(r[1], y[1], yd[1], hold),
         ];
         let u = self.realization.output(c);
-        self.realization.advance(c, self.period);
-        Ok(u)
+        let applied: [f64; 2] = std::array::from_fn(|i| u[i].clamp(-self.limit[i], self.limit[i]));
+        self.saturated = applied != u;
+        self.realization.advance_applied(c, applied, self.period);
+        Ok(applied)
     }
 }
 
@@ -136,6 +148,14 @@ pub(super) fn sim_config(cfg: &StudyConfig, t_end: f64) -> SimConfig {
         bound: 1e6,
         log_every: 1,
     }
+}
+
+/// The motor torques τ_m = τ / k_r of a run's log.
+pub(super) fn motor_torques(log: &Log<2>, drive: &Drive<2>) -> Vec<[f64; 2]> {
+    log.tau
+        .iter()
+        .map(|tau| std::array::from_fn(|i| tau[i] / drive.gear_ratio[i]))
+        .collect()
 }
 
 pub(super) fn split(log: &Log<2>, out: Output) -> (Vec<f64>, Vec<[f64; 2]>) {
@@ -178,7 +198,8 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
         if let Some(kind) = lpv {
             check_lpv_grid(kind, transfers, 9)?;
         }
-        let mut c = DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period);
+        let limit = cfg.motor_limits(robot.drive());
+        let mut c = DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period, limit);
         let log = match simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.lpv_duration)) {
             Ok(log) => log,
             Err(e) => {
@@ -194,7 +215,8 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
             }
         };
         let (t, y) = split(&log, Output::Q);
-        for axis in 0..2 {
+        let u = motor_torques(&log, robot.drive());
+        for (axis, &lim) in limit.iter().enumerate() {
             let target = reference.to[axis];
             out.rows.push(Row {
                 experiment: Experiment::Lpv,
@@ -205,6 +227,7 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
                 axis: axis + 1,
                 reference: target,
                 metrics: axis_metrics(&t, &y, axis, target, target, reference.at[axis]),
+                actuation: actuation(&t, &u, axis, lim, reference.at[axis]),
             });
         }
         out.push_trace(
@@ -241,8 +264,9 @@ pub fn nonlinear_reference(cfg: &StudyConfig, moved: usize, target: f64) -> Step
 pub enum NonlinearController<'a, R> {
     /// Decentralized PIDs, alone or behind an LPV decoupler; outputs τ_m.
     Decoupled(DecoupledController<'a>),
-    /// The EJM feedback-linearization law with friction feedforward; outputs τ (link side).
-    Fl(FeedbackLinearization<R, Step<2>, 2>),
+    /// The EJM feedback-linearization law with friction feedforward; outputs τ (link side),
+    /// clamped to k_r times the motor torque limits.
+    Fl(FeedbackLinearization<R, Step<2>, 2>, [f64; 2]),
 }
 
 impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
@@ -258,6 +282,8 @@ impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
         cfg: &StudyConfig,
     ) -> Result<Self, StudyError> {
         let reference = nonlinear_reference(cfg, moved, target);
+        let drive = *robot.drive();
+        let limit = cfg.motor_limits(&drive);
         let Some((system, lpv)) = scheme.decoupled() else {
             let step = Step {
                 from: [0.0; 2],
@@ -266,7 +292,8 @@ impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
             };
             let mut fl = FeedbackLinearization::new(robot, Law::Ejm, &cfg.fl_poles, step)?;
             fl.friction_feedforward = true;
-            return Ok(NonlinearController::Fl(fl));
+            let link_limit = std::array::from_fn(|i| drive.gear_ratio[i] * limit[i]);
+            return Ok(NonlinearController::Fl(fl, link_limit));
         };
         let d = designs.get(Output::Q, system);
         Ok(NonlinearController::Decoupled(DecoupledController::new(
@@ -276,6 +303,7 @@ impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
             transfers,
             reference,
             cfg.period,
+            limit,
         )))
     }
 
@@ -283,7 +311,7 @@ impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
     pub fn input(&self) -> Input {
         match self {
             NonlinearController::Decoupled(_) => Input::MotorTorque,
-            NonlinearController::Fl(_) => Input::LinkTorque,
+            NonlinearController::Fl(..) => Input::LinkTorque,
         }
     }
 }
@@ -292,7 +320,10 @@ impl<R: crate::ElasticDynamics<2>> Controller<2> for NonlinearController<'_, R> 
     fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], ControlError> {
         match self {
             NonlinearController::Decoupled(c) => c.control(t, x),
-            NonlinearController::Fl(c) => c.control(t, x),
+            NonlinearController::Fl(c, limit) => {
+                let tau = c.control(t, x)?;
+                Ok(std::array::from_fn(|i| tau[i].clamp(-limit[i], limit[i])))
+            }
         }
     }
 }
@@ -400,6 +431,31 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
     Ok(())
 }
 
+/// The nonlinear steps of `schemes` on axis `moved` to the first of `cfg.targets`, on the
+/// robot's own dynamics, quietly.
+pub(super) fn run_nonlinear_steps<R: crate::ElasticDynamics<2>>(
+    robot: &R,
+    schemes: &[Scheme],
+    moved: usize,
+    transfers: &Transfers,
+    cfg: &StudyConfig,
+    designs: &Designs,
+    out: &mut StudyResult,
+) -> Result<(), StudyError> {
+    let first = &cfg.targets[..cfg.targets.len().min(1)];
+    run_nonlinear_on(
+        robot,
+        Generated::new(robot),
+        schemes,
+        &[(moved, first)],
+        transfers,
+        cfg,
+        designs,
+        out,
+        &mut |_, _, _| {},
+    )
+}
+
 #[allow(clippy::too_many_arguments)]
 fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
     robot: &R,
@@ -484,7 +540,9 @@ fn nonlinear_run<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
         out.costs.push((scheme, cycle_cost(make, &log)?));
     }
     let (t, y) = split(&log, Output::Q);
-    for axis in 0..2 {
+    let u = motor_torques(&log, robot.drive());
+    let limit = cfg.motor_limits(robot.drive());
+    for (axis, &lim) in limit.iter().enumerate() {
         let r = reference.to[axis];
         out.rows.push(Row {
             experiment: Experiment::Nonlinear,
@@ -495,6 +553,7 @@ fn nonlinear_run<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
             axis: axis + 1,
             reference: r,
             metrics: axis_metrics(&t, &y, axis, r, target, cfg.nonlinear_step),
+            actuation: actuation(&t, &u, axis, lim, cfg.nonlinear_step),
         });
     }
     if first {
