@@ -5,6 +5,7 @@
 use crate::decouple::{Decoupler, Realization};
 use crate::lti::{LtiError, Output, StateSpace, zoh};
 use crate::pid::{AxisController, AxisLoop};
+use crate::trajectory::Profiled;
 use nalgebra::{DMatrix, DVector, Matrix2};
 
 /// ẋ = A x + B c + B_w w, y = C x: plant (first 4n states) and decoupler blocks joined; `cv`
@@ -160,19 +161,16 @@ pub struct Response {
     pub u: Vec<[f64; 2]>,
 }
 
-/// Closed-loop step: two decentralized loops at the sampling period on the joined system;
-/// the reference of `moved` steps to `target` at `t_step`. `post` maps references and
+/// Closed-loop run: two decentralized loops at the sampling period on the joined system,
+/// tracking `reference` (a step, ramp or sine per joint). `post` maps references and
 /// measurements into the controller's coordinates (Uᵀ for SVD). The motor torques are
 /// clamped to ±`limit` at each sample and held (for a dynamic decoupler u drifts within the
 /// period; the clamp acts at the samples), and while one is clamped the loops' integrals hold.
-#[allow(clippy::too_many_arguments)]
 pub fn step_response(
     s: &Sampled,
     loops: [AxisLoop; 2],
     post: Option<[[f64; 2]; 2]>,
-    moved: usize,
-    target: f64,
-    t_step: f64,
+    reference: &Profiled<2>,
     t_end: f64,
     limit: [f64; 2],
 ) -> Response {
@@ -196,7 +194,7 @@ pub fn step_response(
         let y = &s.c * &x;
         let yv = &s.cv * &x;
         let yk = [y[0], y[1]];
-        let r: [f64; 2] = std::array::from_fn(|i| if i == moved && t >= t_step { target } else { 0.0 });
+        let r = reference.value(t);
         let (rm, ym, yvm) = (map(r), map(yk), map([yv[0], yv[1]]));
         let c = DVector::from_fn(2, |i, _| ctrl[i].step(rm[i], ym[i], yvm[i], saturated));
         let u = &s.ux * &x + &s.uc * &c;

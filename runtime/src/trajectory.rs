@@ -88,3 +88,68 @@ impl<const N: usize> Reference<N> for Step<N> {
         out
     }
 }
+
+/// The shape of a [`Profiled`] reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Profile {
+    /// r = a from t₀ on.
+    Step,
+    /// r = a (t − t₀) / duration, then a: a ramp to the target.
+    Ramp { duration: f64 },
+    /// r = a sin(2π (t − t₀) / period) from t₀ on.
+    Sine { period: f64 },
+}
+
+/// Per joint a step, ramp or sine of amplitude `to[i]` from `at[i]` on (never for ∞); 0
+/// before. Not smooth at t₀: for the PID and decoupler studies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Profiled<const N: usize> {
+    pub at: [f64; N],
+    pub to: [f64; N],
+    pub profile: Profile,
+}
+
+impl<const N: usize> Profiled<N> {
+    /// Steps of `to` at `at`.
+    pub fn steps(at: [f64; N], to: [f64; N]) -> Self {
+        Profiled {
+            at,
+            to,
+            profile: Profile::Step,
+        }
+    }
+
+    /// The references at t.
+    pub fn value(&self, t: f64) -> [f64; N] {
+        self.eval(t)[0]
+    }
+}
+
+impl<const N: usize> Reference<N> for Profiled<N> {
+    fn eval(&self, t: f64) -> [[f64; N]; 5] {
+        let mut out = [[0.0; N]; 5];
+        for (i, (&a, &at)) in self.to.iter().zip(&self.at).enumerate() {
+            let dt = t - at;
+            if dt < 0.0 || dt.is_nan() {
+                continue;
+            }
+            match self.profile {
+                Profile::Step => out[0][i] = a,
+                Profile::Ramp { duration } if dt < duration => {
+                    out[0][i] = a * dt / duration;
+                    out[1][i] = a / duration;
+                }
+                Profile::Ramp { .. } => out[0][i] = a,
+                Profile::Sine { period } => {
+                    let w = 2.0 * std::f64::consts::PI / period;
+                    let (s, c) = (w * dt).sin_cos();
+                    let d = [s, w * c, -w * w * s, -w.powi(3) * c, w.powi(4) * s];
+                    for (k, dk) in d.iter().enumerate() {
+                        out[k][i] = a * dk;
+                    }
+                }
+            }
+        }
+        out
+    }
+}

@@ -6,6 +6,7 @@ use flexjoint_runtime::experiment::{join, step_response};
 use flexjoint_runtime::lti::{Output, Rational, StateSpace, Tf2};
 use flexjoint_runtime::metrics::step_metrics;
 use flexjoint_runtime::pid::{AxisLoop, PidGains};
+use flexjoint_runtime::trajectory::Profiled;
 use flexjoint_runtime::tune::{Spec, tune};
 
 type R = flexjoint_generated::scara2::Robot;
@@ -43,9 +44,7 @@ fn decoupled_systems_keep_the_stationary_axis_still() {
             &j.sample(1e-3),
             gains.map(AxisLoop::Pid),
             None,
-            0,
-            1.0,
-            0.0,
+            &Profiled::steps([0.0, f64::INFINITY], [1.0, 0.0]),
             6.0,
             [f64::INFINITY; 2],
         )

@@ -526,3 +526,95 @@ fn a_loop_meets_its_spec_only_when_the_discrete_loop_that_runs_does() {
         );
     }
 }
+
+#[test]
+fn lpv_static_and_svd_are_re_designed_along_q() {
+    use flexjoint_runtime::decouple::Decoupler;
+    use flexjoint_runtime::plant::State;
+    use flexjoint_runtime::sim::Controller;
+    use flexjoint_runtime::study::sampled::DecoupledController;
+    use flexjoint_runtime::trajectory::Profiled;
+    let (tr, cfg) = (transfers(), StudyConfig::quick());
+    let designs = design_all(&tr, &cfg).unwrap();
+    let q = [0.3, 1.7];
+    for system in [System::Static, System::Svd] {
+        let kind = system.kind(cfg.static_omega, cfg.svd_omega).unwrap();
+        let d = designs.get(Output::Q, system);
+        let reference = Profiled::steps([0.0; 2], [1.0, 0.0]);
+        let mut c = DecoupledController::new(
+            d.loops,
+            d.decoupler,
+            Some(kind),
+            &tr,
+            reference,
+            cfg.period,
+            [f64::INFINITY; 2],
+        );
+        c.control(0.0, &State::at_rest(q)).unwrap();
+        let expected = Decoupler::formulas(kind, &tr.of(Output::Q, &q)).unwrap();
+        assert_eq!(c.realization.design, expected, "{system:?}");
+        assert_ne!(expected, d.decoupler, "{system:?}: D(q) differs from D(0)");
+    }
+    // The LPV Bode data has every decoupled system along the trajectory, and the dynamic
+    // decouplers keep G D diagonal at each configuration.
+    let l = quick().lpv_frequency.as_ref().unwrap();
+    assert_eq!(l.systems.len(), 5);
+    for (s, along) in &l.systems {
+        assert_eq!(along.len(), l.configurations.len(), "{s:?}");
+        if matches!(s, System::Ideal | System::Simplified | System::Inverted) {
+            for m in along.iter().flatten() {
+                assert!(
+                    m[0][1].norm() <= 1e-9 * m[0][0].norm() && m[1][0].norm() <= 1e-9 * m[1][1].norm(),
+                    "{s:?}"
+                );
+            }
+        }
+    }
+    // Figure 5.33: every system also ran on the LTI model.
+    let gaps = quick().lpv_vs_lti();
+    assert_eq!(gaps.len(), 6);
+    assert!(gaps.iter().all(|(_, g)| g.is_finite() && *g > 0.0), "{gaps:?}");
+}
+
+#[test]
+fn ramp_and_sine_references_are_tracked() {
+    use flexjoint_runtime::trajectory::{Profile, Profiled, Reference};
+    // The references' derivatives are their finite differences.
+    for profile in [Profile::Ramp { duration: 2.0 }, Profile::Sine { period: 4.0 }] {
+        let r = Profiled {
+            at: [1.0, f64::INFINITY],
+            to: [0.7, 0.0],
+            profile,
+        };
+        for t in [1.3, 2.2, 4.1] {
+            let h = 1e-6;
+            let d = r.eval(t);
+            let fd = (r.value(t + h)[0] - r.value(t - h)[0]) / (2.0 * h);
+            assert!((d[1][0] - fd).abs() < 1e-6, "{profile:?} t={t}: {} vs {fd}", d[1][0]);
+            assert_eq!(d[0][1], 0.0);
+        }
+    }
+    let r = quick();
+    let get = |e: Experiment, s: Subject, p: fn(&Profile) -> bool, axis: usize| {
+        r.tracking
+            .iter()
+            .find(|x| x.experiment == e && x.system == s && p(&x.profile) && x.axis == axis)
+            .unwrap_or_else(|| panic!("{e:?} {s:?} {axis}"))
+    };
+    let ramp = |p: &Profile| matches!(p, Profile::Ramp { .. });
+    let sine = |p: &Profile| matches!(p, Profile::Sine { .. });
+    // LTI, a gentle ramp: the exact decouplers keep axis 2 at round-off.
+    for s in [System::Ideal, System::Simplified, System::Inverted] {
+        let x = get(Experiment::Lti, s.into(), ramp, 2);
+        assert!(x.rmse <= 1e-9, "{s:?}: {x:?}");
+    }
+    assert!(get(Experiment::Lti, System::Original.into(), ramp, 2).rmse > 1e-6);
+    // Nonlinear sine: feedback linearization, which feeds the reference's derivatives
+    // forward, tracks far better than the decentralized PIDs.
+    let (fl, pid) = (
+        get(Experiment::Nonlinear, Scheme::FeedbackLinearization.into(), sine, 1),
+        get(Experiment::Nonlinear, Scheme::Decentralized.into(), sine, 1),
+    );
+    assert!(fl.rmse * 3.0 < pid.rmse, "{fl:?} vs {pid:?}");
+    assert!(r.tracking.iter().all(|x| x.rmse.is_finite() && x.max_error >= x.rmse));
+}

@@ -4,6 +4,7 @@ use super::plots::{Figure, Panel, Series};
 use flexjoint_runtime::lti::C64;
 use flexjoint_runtime::study::frequency::Mat2;
 use flexjoint_runtime::study::{Experiment, OUTPUTS, Scheme, StudyResult, Subject, System, Trace, output_name};
+use flexjoint_runtime::trajectory::Profile;
 
 fn db(c: C64) -> f64 {
     20.0 * c.norm().max(1e-300).log10()
@@ -90,20 +91,25 @@ fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usi
 type Curve = (String, Vec<(f64, f64)>, usize);
 
 fn step_panel(title: &str, y_label: &str, curves: Vec<Curve>) -> Panel {
+    let series = curves
+        .into_iter()
+        .map(|(name, points, color)| Series {
+            name,
+            points,
+            color,
+            dashed: false,
+        })
+        .collect();
+    step_panel_series(title, y_label, series)
+}
+
+fn step_panel_series(title: &str, y_label: &str, series: Vec<Series>) -> Panel {
     Panel {
         title: title.into(),
         x_label: "t [s]".into(),
         y_label: y_label.into(),
         log_x: false,
-        series: curves
-            .into_iter()
-            .map(|(name, points, color)| Series {
-                name,
-                points,
-                color,
-                dashed: false,
-            })
-            .collect(),
+        series,
     }
 }
 
@@ -256,6 +262,55 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
         ));
         v.push((
             "frequency",
+            Figure {
+                name: "rga_number".into(),
+                title: "RGA-number (5.29) at q = 0".into(),
+                rows: 1,
+                cols: 1,
+                panels: vec![Panel {
+                    title: "log10 RGA-number (half of Skogestad's ‖Λ − I‖_sum for 2×2)".into(),
+                    x_label: "ω [rad/s]".into(),
+                    y_label: "log10".into(),
+                    log_x: true,
+                    series: f
+                        .rga_number
+                        .iter()
+                        .enumerate()
+                        .map(|(k, (s, vals))| Series {
+                            name: s.title().into(),
+                            points: f
+                                .omegas
+                                .iter()
+                                .zip(vals)
+                                .map(|(w, x)| (*w, x.max(1e-16).log10()))
+                                .collect(),
+                            color: k,
+                            dashed: matches!(s, System::Inverted),
+                        })
+                        .collect(),
+                }],
+            },
+        ));
+        let variants: Vec<(String, &[Mat2], usize, bool)> = f
+            .variants
+            .iter()
+            .enumerate()
+            .filter_map(|(k, (v, m))| m.as_ref().ok().map(|m| (format!("{v:?}"), m.as_slice(), k, k > 0)))
+            .collect();
+        if !variants.is_empty() {
+            v.push((
+                "frequency",
+                bode(
+                    "bode_simplified_variants",
+                    "Simplified decoupler variants (4.43)–(4.45) at q = 0: G D",
+                    &f.omegas,
+                    &variants,
+                    true,
+                ),
+            ));
+        }
+        v.push((
+            "frequency",
             metric_fig(
                 "gershgorin",
                 "Gershgorin ratios ζ_i = Σ_{j≠i}|G_ij| / |G_ii| at q = 0",
@@ -266,10 +321,15 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
         ));
     }
     if let Some(l) = &r.lpv_frequency {
-        for (name, data, what) in [
-            ("lpv_bode_g", &l.g, "G_q(jω, q)"),
-            ("lpv_bode_simplified", &l.simplified, "G_q D_simplified(q)"),
-        ] {
+        let mut sets: Vec<(String, &Vec<Vec<Mat2>>, String)> = vec![("lpv_bode_g".into(), &l.g, "G_q(jω, q)".into())];
+        for (system, data) in &l.systems {
+            sets.push((
+                format!("lpv_bode_{}", system.name()),
+                data,
+                format!("{} LPV decoupled G_q D(q)", system.title()),
+            ));
+        }
+        for (name, data, what) in &sets {
             let curves: Vec<(String, &[Mat2], usize, bool)> = data
                 .iter()
                 .zip(&l.configurations)
@@ -280,7 +340,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                 "lpv",
                 bode(
                     name,
-                    &format!("{what} magnitude along the LPV trajectory"),
+                    &format!("{what}: magnitude along the LPV trajectory"),
                     &l.omegas,
                     &curves,
                     true,
@@ -305,6 +365,98 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             pick(Experiment::Lpv, 0),
         ),
     ));
+    if !r.lpv_lti_traces.is_empty() {
+        let mut panels = Vec::new();
+        for system in System::ALL {
+            let lpv = pick(Experiment::Lpv, 0)(system.into());
+            let lti = r.lpv_lti_traces.iter().find(|t| t.system == Subject::System(system));
+            let (Some(lpv), Some(lti)) = (lpv, lti) else { continue };
+            for axis in 0..2 {
+                let curve = |t: &Trace, name: &str, color: usize, dashed: bool| Series {
+                    name: name.into(),
+                    points: t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
+                    color,
+                    dashed,
+                };
+                panels.push(Panel {
+                    title: format!("{}, axis {}", system.title(), axis + 1),
+                    x_label: "t [s]".into(),
+                    y_label: "q [rad]".into(),
+                    log_x: false,
+                    series: vec![curve(lpv, "LPV", 0, false), curve(lti, "LTI at q = 0", 1, true)],
+                });
+            }
+        }
+        v.push((
+            "lpv",
+            Figure {
+                name: "step_lpv_vs_lti".into(),
+                title: "LPV model vs the LTI model at q = 0, the same steps and controllers (fig. 5.33)".into(),
+                rows: panels.len() / 2,
+                cols: 2,
+                panels,
+            },
+        ));
+    }
+    let profiles = r
+        .tracking_traces
+        .iter()
+        .map(|x| x.profile)
+        .fold(Vec::new(), |mut v, p| {
+            if !v.contains(&p) {
+                v.push(p);
+            }
+            v
+        });
+    for profile in profiles {
+        let runs: Vec<_> = r.tracking_traces.iter().filter(|x| x.profile == profile).collect();
+        let panels = (0..2)
+            .map(|axis| {
+                let mut series: Vec<Series> = runs
+                    .iter()
+                    .enumerate()
+                    .map(|(c, x)| Series {
+                        name: x.trace.system.title().into(),
+                        points: x
+                            .trace
+                            .t
+                            .iter()
+                            .copied()
+                            .zip(x.trace.y.iter().map(|y| y[axis]))
+                            .collect(),
+                        color: c,
+                        dashed: false,
+                    })
+                    .collect();
+                if let Some(x) = runs.first() {
+                    series.push(Series {
+                        name: "reference".into(),
+                        points: x.trace.t.iter().map(|t| (*t, x.reference.value(*t)[axis])).collect(),
+                        color: 7,
+                        dashed: true,
+                    });
+                }
+                step_panel_series(&format!("axis {}", axis + 1), "q [rad]", series)
+            })
+            .collect();
+        v.push((
+            "nonlinear",
+            Figure {
+                name: format!(
+                    "tracking_nonlinear_{}",
+                    match profile {
+                        Profile::Step => "step",
+                        Profile::Ramp { .. } => "ramp",
+                        Profile::Sine { .. } => "sine",
+                    }
+                ),
+                title: format!("Nonlinear model: {} on axis 1", super::tables::profile_name(profile)),
+                rows: 1,
+                cols: 2,
+                panels,
+            },
+        ));
+    }
     let controllers: Vec<Subject> = Scheme::ALL.map(Subject::from).to_vec();
     v.push((
         "nonlinear",

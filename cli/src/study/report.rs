@@ -381,6 +381,61 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             }
         ));
     }
+    let lti_gap = r.lpv_vs_lti();
+    if !lti_gap.is_empty() {
+        v.push(format!(
+            "LPV vs LTI (figure 5.33): the LPV experiment's steps on the LTI model at q = 0, decouplers frozen there, differ from the LPV runs by at most {} rad ({}); the thesis finds the difference negligible near q₀.",
+            num(lti_gap.iter().map(|x| x.1).fold(0.0, f64::max)),
+            lti_gap
+                .iter()
+                .map(|(s, d)| format!("{} {}", s.title(), num(*d)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    for experiment in [Experiment::Lti, Experiment::Nonlinear] {
+        let profiles = r.tracking.iter().map(|x| x.profile).fold(Vec::new(), |mut v, p| {
+            if !v.contains(&p) {
+                v.push(p);
+            }
+            v
+        });
+        for profile in profiles {
+            let of = |axis: usize| -> Vec<String> {
+                r.tracking
+                    .iter()
+                    .filter(|x| x.experiment == experiment && x.profile == profile && x.axis == axis)
+                    .map(|x| format!("{} {}", x.system.title(), num(x.rmse)))
+                    .collect()
+            };
+            let (moved, still) = (of(1), of(2));
+            if moved.is_empty() {
+                continue;
+            }
+            v.push(format!(
+                "{} tracking, {} of {} rad on axis 1: tracking-error RMSE {}; axis 2 (held at 0) {}.",
+                experiment.title(),
+                super::tables::profile_name(profile),
+                num(cfg.tracking_amplitude),
+                moved.join(", "),
+                still.join(", ")
+            ));
+        }
+    }
+    if let Some(f) = &r.frequency {
+        let parts: Vec<String> = f
+            .variants
+            .iter()
+            .map(|(variant, m)| match m {
+                Ok(_) => format!("{variant:?} realizable"),
+                Err(e) => format!("{variant:?} not realizable ({e})"),
+            })
+            .collect();
+        v.push(format!(
+            "Simplified decoupler variants (4.43)–(4.45) at q = 0: {}; every realizable one makes G D diagonal, with different diagonals (figure bode_simplified_variants); the study runs V1 (4.41).",
+            parts.join("; ")
+        ));
+    }
     let mut unmet = Vec::new();
     for t in &r.tuning {
         let name = format!(

@@ -4,6 +4,7 @@ use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::metrics::StepMetrics;
 use flexjoint_runtime::pid::AxisLoop;
 use flexjoint_runtime::study::{Experiment, OUTPUTS, Scheme, StudyResult, System, output_name};
+use flexjoint_runtime::trajectory::Profile;
 use std::fmt::Write;
 
 /// A table: cells as shown (markdown, HTML) and as written (CSV, full precision).
@@ -174,13 +175,53 @@ pub fn all(r: &StudyResult, targets: &[f64], axis2_targets: &[f64]) -> Vec<Table
         v.push(nonlinear(r, 2, axis2_targets, m));
     }
     v.push(costs(r));
+    if !r.tracking.is_empty() {
+        v.push(tracking(r));
+    }
     v
+}
+
+/// The name of a reference profile in the tables.
+pub fn profile_name(p: Profile) -> String {
+    match p {
+        Profile::Step => "step".into(),
+        Profile::Ramp { duration } => format!("ramp over {} s", num(duration)),
+        Profile::Sine { period } => format!("sine of period {} s", num(period)),
+    }
+}
+
+fn tracking(r: &StudyResult) -> Table {
+    let mut t = Table::new(
+        "tracking",
+        "Ramp and sine references on axis 1 (axis 2 held at 0): the tracking error r − q of each axis from the start of the reference, and the largest motor torque",
+        &[
+            "experiment",
+            "system",
+            "reference",
+            "axis",
+            "rmse [rad]",
+            "max |error| [rad]",
+            "peak motor torque [N m]",
+        ],
+    );
+    for x in &r.tracking {
+        t.push(vec![
+            (x.experiment.title().into(), x.experiment.name().into()),
+            (x.system.title().into(), x.system.name().into()),
+            (profile_name(x.profile), profile_name(x.profile)),
+            (x.axis.to_string(), x.axis.to_string()),
+            (num(x.rmse), x.rmse.to_string()),
+            (num(x.max_error), x.max_error.to_string()),
+            (num(x.peak_motor_torque), x.peak_motor_torque.to_string()),
+        ]);
+    }
+    t
 }
 
 fn tuning(r: &StudyResult) -> Table {
     let mut t = Table::new(
         "tuning",
-        "Decentralized loops tuned at q = 0 on each system's diagonal: the design (continuous loop with the sampling delay) and the loop as it runs (the diagonal sampled with a zero-order hold at the control rate, the discrete controller); `meets` requires both figures within the spec and phase margin ≥ 45°, gain margin ≥ 6 dB. A cascade's velocity loop has its own row (inner velocity). b is the proportional setpoint weight (1: the PID acts on the error).",
+        "Decentralized loops tuned at q = 0 on each system's diagonal: the design (continuous loop with the sampling delay) and the loop as it runs (the diagonal sampled with a zero-order hold at the control rate, the discrete controller); `meets` requires both figures within the spec and phase margin ≥ 45°, gain margin ≥ 6 dB. A cascade's velocity loop has its own row (inner velocity). b is the proportional setpoint weight: u = kp (b r − y) + ki ∫(r − y) − kd ẏ (the derivative acts on the measurement).",
         &[
             "output",
             "system",

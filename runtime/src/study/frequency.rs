@@ -5,9 +5,9 @@
 use super::StudyError;
 use super::loops::Designs;
 use super::systems::{System, Transfers};
-use crate::decouple::{Decoupler, Kind};
+use crate::decouple::{Decoupler, DesignError, Kind, Variant};
 use crate::lti::{C64, Output};
-use crate::metrics::{gershgorin, log_grid, rga};
+use crate::metrics::{gershgorin, log_grid, rga, rga_number};
 use nalgebra::DMatrix;
 
 pub type Mat2 = [[C64; 2]; 2];
@@ -22,6 +22,11 @@ pub struct FrequencyData {
     pub rga: Vec<(System, Vec<[f64; 2]>)>,
     /// Gershgorin ratios ζ₁, ζ₂ of each system's matrix.
     pub gershgorin: Vec<(System, Vec<[f64; 2]>)>,
+    /// The RGA-number Σ_{i≠j} |λ_ij| (5.29) of each system's matrix.
+    pub rga_number: Vec<(System, Vec<f64>)>,
+    /// G D of the four simplified variants (SPEC-NOTES §5; V1 is the study's), or why a
+    /// variant cannot be realized on this robot.
+    pub variants: Vec<(Variant, Result<Vec<Mat2>, DesignError>)>,
 }
 
 fn dm(g: &Mat2) -> DMatrix<C64> {
@@ -34,6 +39,7 @@ pub fn at_rest(transfers: &Transfers, designs: &Designs) -> Result<FrequencyData
     let mut systems = Vec::new();
     let mut rgas = Vec::new();
     let mut gers = Vec::new();
+    let mut numbers = Vec::new();
     for system in System::ALL {
         let d = designs.get(Output::Q, system);
         let h: Vec<Mat2> = omegas
@@ -42,49 +48,78 @@ pub fn at_rest(transfers: &Transfers, designs: &Designs) -> Result<FrequencyData
             .collect();
         let mut r = Vec::with_capacity(h.len());
         let mut z = Vec::with_capacity(h.len());
+        let mut k = Vec::with_capacity(h.len());
         for m in &h {
             let l = rga(&dm(m)).unwrap_or_else(|_| DMatrix::from_element(2, 2, C64::new(f64::NAN, 0.0)));
             r.push([l[(0, 0)].norm(), l[(0, 1)].norm()]);
+            k.push(rga_number(&l));
             let (_, ratio) = gershgorin(&dm(m));
             z.push([ratio[0], ratio[1]]);
         }
         systems.push((system, h));
         rgas.push((system, r));
         gers.push((system, z));
+        numbers.push((system, k));
     }
+    let variants = [Variant::V1, Variant::V2, Variant::V3, Variant::V4]
+        .into_iter()
+        .map(|v| {
+            let d = Decoupler::design(Kind::Simplified(v), &g);
+            (
+                v,
+                d.map(|d| omegas.iter().map(|&w| d.decoupled(&g, C64::new(0.0, w))).collect()),
+            )
+        })
+        .collect();
     Ok(FrequencyData {
         omegas,
         systems,
         rga: rgas,
         gershgorin: gers,
+        rga_number: numbers,
+        variants,
     })
 }
 
-/// G_q and G_q D_LPV(q) at configurations along a trajectory.
+/// G_q and G_q D_LPV(q) at configurations along a trajectory (figures 5.28–5.32).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LpvFrequency {
     pub omegas: Vec<f64>,
     pub configurations: Vec<[f64; 2]>,
     pub g: Vec<Vec<Mat2>>,
-    /// With the simplified decoupler re-designed at each configuration.
-    pub simplified: Vec<Vec<Mat2>>,
+    /// For each decoupled system, the matrix its loops see with the decoupler re-designed at
+    /// each configuration (U(q)ᵀ G V(q) for SVD).
+    pub systems: Vec<(System, Vec<Vec<Mat2>>)>,
 }
 
-pub fn along(transfers: &Transfers, configurations: &[[f64; 2]]) -> Result<LpvFrequency, StudyError> {
+pub fn along(
+    transfers: &Transfers,
+    configurations: &[[f64; 2]],
+    static_omega: f64,
+    svd_omega: f64,
+) -> Result<LpvFrequency, StudyError> {
     let omegas = log_grid(1e-1, 1e4, 161)?;
     let mut g = Vec::new();
-    let mut simplified = Vec::new();
+    let mut systems: Vec<(System, Vec<Vec<Mat2>>)> = System::ALL
+        .into_iter()
+        .filter(|s| *s != System::Original)
+        .map(|s| (s, Vec::new()))
+        .collect();
     for q in configurations {
         let tf = transfers.of(Output::Q, q);
-        let kind = Kind::Simplified(crate::decouple::Variant::V1);
-        let d = Decoupler::design(kind, &tf).map_err(|source| StudyError::LpvDecoupler { kind, q: *q, source })?;
         g.push(omegas.iter().map(|&w| tf.eval(C64::new(0.0, w))).collect());
-        simplified.push(omegas.iter().map(|&w| d.decoupled(&tf, C64::new(0.0, w))).collect());
+        for (system, along) in systems.iter_mut() {
+            let Some(kind) = system.kind(static_omega, svd_omega) else {
+                continue;
+            };
+            let d = Decoupler::design(kind, &tf).map_err(|source| StudyError::LpvDecoupler { kind, q: *q, source })?;
+            along.push(omegas.iter().map(|&w| d.decoupled(&tf, C64::new(0.0, w))).collect());
+        }
     }
     Ok(LpvFrequency {
         omegas,
         configurations: configurations.to_vec(),
         g,
-        simplified,
+        systems,
     })
 }

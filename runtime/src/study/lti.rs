@@ -12,6 +12,7 @@ use super::{
 use crate::decouple::{Decoupler, Realization};
 use crate::experiment::{Response, Sampled, join, step_response};
 use crate::lti::{LtiError, Output, StateSpace};
+use crate::trajectory::Profiled;
 
 /// The SVD decoupler's map Uᵀ of references and outputs into its loops' coordinates.
 pub type OutputMap = Option<[[f64; 2]; 2]>;
@@ -44,7 +45,22 @@ pub fn step_run(
     t_end: f64,
     limit: [f64; 2],
 ) -> Result<Response, RunCause> {
-    let run = step_response(sampled, d.loops, post, moved, target, 0.0, t_end, limit);
+    let mut reference = Profiled::steps([f64::INFINITY; 2], [0.0; 2]);
+    reference.at[moved] = 0.0;
+    reference.to[moved] = target;
+    tracking_run(sampled, d, post, &reference, t_end, limit)
+}
+
+/// [`step_run`] for any reference.
+pub fn tracking_run(
+    sampled: &Sampled,
+    d: &Design,
+    post: OutputMap,
+    reference: &Profiled<2>,
+    t_end: f64,
+    limit: [f64; 2],
+) -> Result<Response, RunCause> {
+    let run = step_response(sampled, d.loops, post, reference, t_end, limit);
     match run.y.iter().position(|v| !(v[0].abs() <= 1e6 && v[1].abs() <= 1e6)) {
         Some(i) => Err(RunCause::Diverged {
             time: run.t[i],

@@ -9,6 +9,7 @@ pub mod lti;
 pub mod robustness;
 pub mod sampled;
 pub mod systems;
+pub mod tracking;
 
 use crate::lti::Output;
 use crate::metrics::{StepMetrics, step_metrics};
@@ -91,6 +92,10 @@ pub struct StudyConfig {
     pub axis2_targets: Vec<f64>,
     /// Poles of the feedback-linearization error dynamics (three: the EJM law has relative degree 3).
     pub fl_poles: [f64; 3],
+    /// Ramp and sine references run on the LTI and nonlinear models (axis 1 tracks).
+    pub tracking: Vec<crate::trajectory::Profile>,
+    /// Their amplitude [rad].
+    pub tracking_amplitude: f64,
     /// RK4 substeps per control period for the sampled (LPV, nonlinear) runs.
     pub substeps: usize,
     /// Points kept per trace for the figures.
@@ -114,6 +119,11 @@ impl StudyConfig {
             nonlinear_duration: 20.0,
             axis2_targets: vec![0.5, 1.0, 1.5, 2.0, 2.5],
             fl_poles: [-10.0, -10.0, -10.0],
+            tracking: vec![
+                crate::trajectory::Profile::Ramp { duration: 2.0 },
+                crate::trajectory::Profile::Sine { period: 4.0 },
+            ],
+            tracking_amplitude: 1.0,
             substeps: 4,
             trace_points: 1500,
         }
@@ -325,6 +335,11 @@ pub struct StudyResult {
     /// The unit steps again in the other actuator setting ([`Actuators::other`]): every LTI
     /// output, and the nonlinear step on axis 1 of the thesis's schemes.
     pub other_actuators: Option<OtherActuators>,
+    /// The LPV experiment's runs on the LTI model at q₀, decouplers frozen there (fig. 5.33).
+    pub lpv_lti_traces: Vec<Trace>,
+    /// Ramp and sine tracking runs, and the nonlinear ones' responses.
+    pub tracking: Vec<tracking::TrackingRow>,
+    pub tracking_traces: Vec<tracking::TrackingTrace>,
 }
 
 /// The unit steps in the other actuator setting.
@@ -381,6 +396,30 @@ impl StudyResult {
             Some(o) if o.actuators == setting => &o.traces,
             _ => &[],
         }
+    }
+
+    /// Per system, the largest |q_LPV(t) − q_LTI(t)| [rad] between the LPV experiment and its
+    /// run on the LTI model at q₀ (figure 5.33), over both axes.
+    pub fn lpv_vs_lti(&self) -> Vec<(System, f64)> {
+        self.lpv_lti_traces
+            .iter()
+            .filter_map(|lti| {
+                let Subject::System(system) = lti.system else {
+                    return None;
+                };
+                let lpv = self
+                    .traces
+                    .iter()
+                    .find(|t| t.experiment == Experiment::Lpv && t.system == lti.system)?;
+                let dev = lpv
+                    .y
+                    .iter()
+                    .zip(&lti.y)
+                    .flat_map(|(a, b)| [(a[0] - b[0]).abs(), (a[1] - b[1]).abs()])
+                    .fold(0.0, f64::max);
+                Some((system, dev))
+            })
+            .collect()
     }
 
     /// [`Scheduling`] for simplified and inverted at the largest axis-2 target that ran.
@@ -501,9 +540,10 @@ pub fn run<R: crate::ElasticDynamics<2>>(
         .find(|t| t.experiment == Experiment::Lpv && t.system == Subject::System(System::Original))
     {
         let picks = along_path(&tr.y, 6);
-        out.lpv_frequency = Some(frequency::along(&transfers, &picks)?);
+        out.lpv_frequency = Some(frequency::along(&transfers, &picks, cfg.static_omega, cfg.svd_omega)?);
     }
     sampled::run_nonlinear(robot, &transfers, cfg, &designs, &mut out, progress)?;
+    tracking::run(robot, &transfers, cfg, &designs, &mut out)?;
     // The unit steps in the other actuator setting, so that the report can show both.
     let other = StudyConfig {
         actuators: cfg.actuators.other(),

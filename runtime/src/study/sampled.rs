@@ -15,7 +15,7 @@ use crate::lti::Output;
 use crate::pid::{AxisController, AxisLoop};
 use crate::plant::{Input, Model, Plant, State};
 use crate::sim::{ControlError, Controller, Integrator, Log, SimConfig, simulate};
-use crate::trajectory::Step;
+use crate::trajectory::Profiled;
 use std::time::Instant;
 
 /// The LPV model (5.6): the linearized elastic-joint equations with M evaluated at the
@@ -38,16 +38,26 @@ impl<D: Dynamics<2>> Dynamics<2> for LpvModel<D> {
     }
 }
 
-/// Steps of the joint references: axis i to `to[i]` at `at[i]` (never for ∞).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Steps {
-    pub at: [f64; 2],
-    pub to: [f64; 2],
+/// The LTI model the LPV one is compared with (figure 5.33): the same equations with M
+/// frozen at `q0`.
+#[derive(Debug, Clone, Copy)]
+pub struct LtiModel<D> {
+    pub dynamics: D,
+    pub q0: [f64; 2],
 }
 
-impl Steps {
-    pub fn eval(&self, t: f64) -> [f64; 2] {
-        std::array::from_fn(|i| if t >= self.at[i] { self.to[i] } else { 0.0 })
+impl<D: Dynamics<2>> Dynamics<2> for LtiModel<D> {
+    fn mass_matrix(&self, _q: &[f64; 2]) -> [[f64; 2]; 2] {
+        self.dynamics.mass_matrix(&self.q0)
+    }
+    fn nonlinear_effects(&self, _q: &[f64; 2], _qd: &[f64; 2]) -> [f64; 2] {
+        [0.0; 2]
+    }
+    fn potential_energy(&self, _q: &[f64; 2]) -> f64 {
+        0.0
+    }
+    fn solve(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
+        self.dynamics.solve(m, b)
     }
 }
 
@@ -60,7 +70,7 @@ pub struct DecoupledController<'a> {
     pub realization: Realization,
     pub lpv: Option<Kind>,
     pub transfers: Transfers<'a>,
-    pub reference: Steps,
+    pub reference: Profiled<2>,
     pub period: f64,
     /// The motor torque limits [N m]: the output is clamped to them.
     pub limit: [f64; 2],
@@ -74,7 +84,7 @@ impl<'a> DecoupledController<'a> {
         decoupler: Decoupler,
         lpv: Option<Kind>,
         transfers: &Transfers<'a>,
-        reference: Steps,
+        reference: Profiled<2>,
         period: f64,
         limit: [f64; 2],
     ) -> Self {
@@ -103,7 +113,7 @@ impl Controller<2> for DecoupledController<'_> {
         }
         let real = &self.realization;
         let (r, y, yd) = (
-            real.map_reference(self.reference.eval(t)),
+            real.map_reference(self.reference.value(t)),
             real.map_output(x.q),
             real.map_output(x.qd),
         );
@@ -172,7 +182,10 @@ pub(super) fn split(log: &Log<2>, out: Output) -> (Vec<f64>, Vec<[f64; 2]>) {
     (log.t.clone(), y)
 }
 
-/// Table 5.7: axis 1 to 1 rad at 6 s, axis 2 to 2 rad at 12 s, on the LPV model.
+/// Table 5.7: axis 1 to 1 rad at 6 s, axis 2 to 2 rad at 12 s, on the LPV model, every
+/// decoupler re-designed from G(s, q) every cycle (static and SVD too: D(ρ), (4.15),
+/// (4.21)–(4.23)). Each system also runs on the LTI model at q₀ with its decoupler frozen
+/// there (figure 5.33), kept in `lpv_lti_traces`.
 pub fn run_lpv<R: crate::ElasticDynamics<2>>(
     robot: &R,
     transfers: &Transfers,
@@ -184,21 +197,47 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
     let mut plant = Plant::new(LpvModel(Generated::new(robot)), *robot.drive(), Model::Industrial);
     plant.motor_friction = false;
     plant.input = Input::MotorTorque;
-    let reference = Steps {
-        at: [cfg.lpv_steps[0].0, cfg.lpv_steps[1].0],
-        to: [cfg.lpv_steps[0].1, cfg.lpv_steps[1].1],
-    };
+    let mut lti_plant = Plant::new(
+        LtiModel {
+            dynamics: Generated::new(robot),
+            q0: [0.0; 2],
+        },
+        *robot.drive(),
+        Model::Industrial,
+    );
+    lti_plant.motor_friction = false;
+    lti_plant.input = Input::MotorTorque;
+    let reference = Profiled::steps(
+        [cfg.lpv_steps[0].0, cfg.lpv_steps[1].0],
+        [cfg.lpv_steps[0].1, cfg.lpv_steps[1].1],
+    );
     for (k, system) in System::ALL.into_iter().enumerate() {
         progress("LPV experiment", k, System::ALL.len());
         let d = designs.get(Output::Q, system);
-        let lpv = system
-            .is_dynamic()
-            .then(|| system.kind(cfg.static_omega, cfg.svd_omega))
-            .flatten();
+        let lpv = system.kind(cfg.static_omega, cfg.svd_omega);
         if let Some(kind) = lpv {
             check_lpv_grid(kind, transfers, 9)?;
         }
         let limit = cfg.motor_limits(robot.drive());
+        let mut frozen = DecoupledController::new(d.loops, d.decoupler, None, transfers, reference, cfg.period, limit);
+        if let Ok(log) = simulate(
+            &lti_plant,
+            State::zeros(),
+            &mut frozen,
+            &sim_config(cfg, cfg.lpv_duration),
+        ) {
+            let (t, y) = split(&log, Output::Q);
+            let (t, y) = super::decimate(&t, &y, cfg.trace_points);
+            out.lpv_lti_traces.push(super::Trace {
+                experiment: Experiment::Lpv,
+                output: Output::Q,
+                system: system.into(),
+                moved_axis: 0,
+                target: 0.0,
+                t,
+                y,
+            });
+        }
         let mut c = DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period, limit);
         let log = match simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.lpv_duration)) {
             Ok(log) => log,
@@ -247,11 +286,8 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
 
 /// The nonlinear experiment's reference: axis `moved` (1 or 2) steps to `target` at the
 /// step time, the other stays at 0.
-pub fn nonlinear_reference(cfg: &StudyConfig, moved: usize, target: f64) -> Steps {
-    let mut s = Steps {
-        at: [f64::INFINITY; 2],
-        to: [0.0; 2],
-    };
+pub fn nonlinear_reference(cfg: &StudyConfig, moved: usize, target: f64) -> Profiled<2> {
+    let mut s = Profiled::steps([f64::INFINITY; 2], [0.0; 2]);
     let i = moved.clamp(1, 2) - 1;
     s.at[i] = cfg.nonlinear_step;
     s.to[i] = target;
@@ -266,7 +302,7 @@ pub enum NonlinearController<'a, R> {
     Decoupled(DecoupledController<'a>),
     /// The EJM feedback-linearization law with friction feedforward; outputs τ (link side),
     /// clamped to k_r times the motor torque limits.
-    Fl(FeedbackLinearization<R, Step<2>, 2>, [f64; 2]),
+    Fl(FeedbackLinearization<R, Profiled<2>, 2>, [f64; 2]),
 }
 
 impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
@@ -282,15 +318,22 @@ impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
         cfg: &StudyConfig,
     ) -> Result<Self, StudyError> {
         let reference = nonlinear_reference(cfg, moved, target);
+        Self::tracking(robot, scheme, reference, designs, transfers, cfg)
+    }
+
+    /// The controller of `scheme` tracking `reference`.
+    pub fn tracking(
+        robot: R,
+        scheme: Scheme,
+        reference: Profiled<2>,
+        designs: &Designs,
+        transfers: &Transfers<'a>,
+        cfg: &StudyConfig,
+    ) -> Result<Self, StudyError> {
         let drive = *robot.drive();
         let limit = cfg.motor_limits(&drive);
         let Some((system, lpv)) = scheme.decoupled() else {
-            let step = Step {
-                from: [0.0; 2],
-                to: reference.to,
-                t0: cfg.nonlinear_step,
-            };
-            let mut fl = FeedbackLinearization::new(robot, Law::Ejm, &cfg.fl_poles, step)?;
+            let mut fl = FeedbackLinearization::new(robot, Law::Ejm, &cfg.fl_poles, reference)?;
             fl.friction_feedforward = true;
             let link_limit = std::array::from_fn(|i| drive.gear_ratio[i] * limit[i]);
             return Ok(NonlinearController::Fl(fl, link_limit));

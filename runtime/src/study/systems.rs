@@ -62,12 +62,6 @@ impl System {
             System::Inverted => Some(Kind::Inverted),
         }
     }
-
-    /// Whether the decoupler is re-designed along q in the LPV experiments (ideal,
-    /// simplified and inverted are functions of G(s, q); static and SVD are constant matrices).
-    pub fn is_dynamic(self) -> bool {
-        matches!(self, System::Ideal | System::Simplified | System::Inverted)
-    }
 }
 
 /// A controller of the nonlinear experiment (tables 5.8–5.10, plus feedback linearization).
