@@ -210,3 +210,26 @@ fn the_discrete_two_degree_of_freedom_loop_follows_its_continuous_closed_loop() 
     let peak = |y: &[f64]| y.iter().copied().fold(0.0, f64::max);
     assert!(peak(&y1) > peak(&yc) + 0.05, "{} vs {}", peak(&y1), peak(&yc));
 }
+
+#[test]
+fn a_held_integral_does_not_wind_up() {
+    // While an actuator behind a decoupler saturates, the loops hold their integrals.
+    let gains = PidGains {
+        kp: 2.0,
+        ki: 50.0,
+        kd: 0.0,
+        tau: 0.001,
+        b: 1.0,
+    };
+    let (mut held, mut free) = (
+        Pid::new(gains, 1e-3, f64::INFINITY),
+        Pid::new(gains, 1e-3, f64::INFINITY),
+    );
+    for _ in 0..1000 {
+        held.step_held(1.0, 0.0, true);
+        free.step_held(1.0, 0.0, false);
+    }
+    assert_eq!(held.step(0.0, 0.0), 0.0);
+    let wound = free.step(0.0, 0.0);
+    assert!((wound - 50.0).abs() < 1e-9, "{wound}");
+}
