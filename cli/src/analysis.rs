@@ -55,7 +55,8 @@ pub fn transfer(
             model.name
         )));
     }
-    let q = numbers::list("--q0", q0, n)?;
+    let q = numbers::list("--q", q0, n)?;
+    flexjoint_cli::warn_outside_limits(model, "--q", &q);
     let pair = match pair {
         None => (0, 1),
         Some(p) => numbers::pair(p, n)?,
@@ -73,8 +74,9 @@ pub fn transfer(
     ))
 }
 
+/// A complex number in JSON: `{"re": …, "im": …}`.
 fn cplx(c: C64) -> Value {
-    json!([c.re, c.im])
+    json!({"re": c.re, "im": c.im})
 }
 
 pub fn tf_json(tf: &Tf2, omegas: &[f64]) -> Value {
@@ -110,7 +112,8 @@ pub fn analyze(
     };
     let grid = log_grid(min, max, points)?;
     let mut rows = Vec::new();
-    let mut text = String::from("omega,rga11,rga12,rga21,rga22,rga_number,radius1,radius2,ratio1,ratio2\n");
+    let mut text =
+        String::from("omega,rga11_abs,rga12_abs,rga21_abs,rga22_abs,rga_number,radius1,radius2,ratio1,ratio2\n");
     for w in grid {
         let m = design.decoupled(tf, C64::new(0.0, w));
         let g = DMatrix::from_fn(2, 2, |i, j| m[i][j]);

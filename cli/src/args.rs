@@ -20,6 +20,9 @@ use std::path::PathBuf;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Pretty-print JSON output (default: compact, one line).
+    #[arg(long, global = true)]
+    pub pretty: bool,
 }
 
 /// Loads `--robot`: a description folder or a built-in robot's name. The model's warnings
@@ -72,8 +75,9 @@ pub struct StudyArgs {
     /// The two joints studied, 1-based (default 1,2); the others are locked at --q0.
     #[arg(long)]
     pub pair: Option<String>,
-    /// Where the other joints are locked, all joints [rad or m] (default zeros).
-    #[arg(long, allow_hyphen_values = true)]
+    /// The configuration q where the other joints are locked, all joints, comma-separated
+    /// [rad or m] (default zeros).
+    #[arg(long = "q", visible_alias = "q0", allow_hyphen_values = true)]
     pub q0: Option<String>,
     /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime
     /// (the run-time backend runs the robustness samples on one thread).
@@ -228,6 +232,7 @@ pub enum Command {
         name: Option<String>,
     },
     /// Evaluate M, g, C, Christoffel symbols, n and their time derivatives at one state (JSON).
+    #[command(allow_negative_numbers = true)]
     Eval {
         #[command(flatten)]
         robot: RobotArg,
@@ -250,6 +255,7 @@ pub enum Command {
         backend: EvalBackend,
     },
     /// Evaluate a feedback-linearization law at a measured state (JSON: tau, qdd, q3).
+    #[command(allow_negative_numbers = true)]
     Fl {
         #[command(flatten)]
         robot: RobotArg,
@@ -276,11 +282,13 @@ pub enum Command {
         backend: BackendChoice,
     },
     /// Closed-form 2×2 transfer functions at q0 (JSON: den, num, freq).
+    #[command(allow_negative_numbers = true)]
     Tf {
         #[command(flatten)]
         robot: RobotArg,
-        /// The configuration, all joints (the pair's others are locked there).
-        #[arg(long, allow_hyphen_values = true)]
+        /// The configuration q, all joints, comma-separated, model order [rad or m] (the pair's
+        /// others are locked there).
+        #[arg(long = "q", visible_alias = "q0", allow_hyphen_values = true)]
         q0: String,
         /// Two joints, 1-based (default 1,2).
         #[arg(long)]
@@ -296,11 +304,13 @@ pub enum Command {
         backend: BackendChoice,
     },
     /// Interaction metrics (RGA, RGA-number, Gershgorin) of G·D over a frequency grid.
+    #[command(allow_negative_numbers = true)]
     Analyze {
         #[command(flatten)]
         robot: RobotArg,
-        /// The configuration, all joints [rad or m] (the pair's others are locked there).
-        #[arg(long, allow_hyphen_values = true)]
+        /// The configuration q, all joints, comma-separated, model order [rad or m] (the pair's
+        /// others are locked there).
+        #[arg(long = "q", visible_alias = "q0", allow_hyphen_values = true)]
         q0: String,
         /// Two joints, 1-based (default 1,2).
         #[arg(long)]
@@ -320,7 +330,7 @@ pub enum Command {
         /// Points of the log-spaced frequency grid, 2 to 100 000.
         #[arg(long, default_value_t = 61)]
         points: usize,
-        /// CSV instead of JSON.
+        /// CSV instead of JSON (the RGA entries as magnitudes |λ_ij|, the JSON has them complex).
         #[arg(long)]
         csv: bool,
         /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
@@ -329,12 +339,15 @@ pub enum Command {
     },
     /// The decoupling study of the thesis's chapter 5: tables, figures and report.html (and
     /// the robustness study, `--samples`).
+    #[command(allow_negative_numbers = true)]
     Study(StudyArgs),
     /// The robustness study alone: the nominal design, then plants with perturbed parameters
     /// (Monte Carlo and one-at-a-time sweeps); CSV tables, figures and findings
     /// (default --out robustness-out).
+    #[command(allow_negative_numbers = true)]
     Robustness(StudyArgs),
     /// Time every generated function, the laws, the decouplers and the numeric reference (build with --release).
+    #[command(allow_negative_numbers = true)]
     Bench {
         #[command(flatten)]
         robot: RobotArg,
@@ -349,6 +362,7 @@ pub enum Command {
         backend: BackendChoice,
     },
     /// Simulate a closed loop from rest at q = 0 and write the log as CSV.
+    #[command(allow_negative_numbers = true)]
     Simulate {
         #[command(flatten)]
         robot: RobotArg,
@@ -373,9 +387,12 @@ pub enum Command {
         /// End time [s]; at most 1e8 control periods per run (the log is streamed to --out).
         #[arg(long, default_value_t = 2.0)]
         t_end: f64,
-        /// Control rate [Hz] (zero-order hold).
-        #[arg(long, default_value_t = 1000.0)]
-        rate: f64,
+        /// Control period [s] (zero-order hold; default 0.001: 1 kHz), as in `study`.
+        #[arg(long, conflicts_with = "rate")]
+        period: Option<f64>,
+        /// Control rate [Hz], the other way to give --period.
+        #[arg(long)]
+        rate: Option<f64>,
         /// Outer-loop poles, r negative reals (default −30 each).
         #[arg(long, allow_hyphen_values = true)]
         poles: Option<String>,
@@ -388,7 +405,7 @@ pub enum Command {
         /// The integrator.
         #[arg(long, value_enum, default_value_t = IntegratorChoice::Rk4)]
         integrator: IntegratorChoice,
-        /// The CSV log [t, q, q̇, θ, θ̇, τ per joint, SI units]; `-` is not special.
+        /// The CSV log [t, q, q̇, θ, θ̇, τ per joint, SI units]; `-` writes it to stdout.
         #[arg(long)]
         out: PathBuf,
         /// Replace an existing --out file.

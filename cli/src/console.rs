@@ -15,3 +15,13 @@ pub fn print(text: &str) -> Result<(), crate::CliError> {
 pub fn note(text: &str) {
     let _ = writeln!(io::stderr().lock(), "{text}");
 }
+
+/// A JSON value on stdout: compact on one line, or indented with `pretty`.
+pub fn json(v: &serde_json::Value, pretty: bool) -> Result<(), crate::CliError> {
+    let text = if pretty {
+        serde_json::to_string_pretty(v)?
+    } else {
+        serde_json::to_string(v)?
+    };
+    print(&format!("{text}\n"))
+}

@@ -88,6 +88,8 @@ pub enum CliError {
     Generate(#[from] flexjoint_codegen::GenerateError),
     #[error("figure {figure}: {message}")]
     Figure { figure: String, message: String },
+    #[error("report.html: {0}")]
+    Report(String),
     /// Flags that do not fit together or do not fit the robot, said in words.
     #[error("{0}")]
     Usage(String),
@@ -142,5 +144,20 @@ pub fn reject_non_finite(v: &serde_json::Value, inputs: &str) -> Result<(), CliE
             at,
             inputs: inputs.to_string(),
         }),
+    }
+}
+
+/// Warns on stderr for each entry of `q` (the flag `flag`) outside its joint's URDF limits:
+/// the dynamics hold there, but the robot cannot go.
+pub fn warn_outside_limits(model: &flexjoint_codegen::RobotModel, flag: &str, q: &[f64]) {
+    for (j, v) in model.joints.iter().zip(q) {
+        if let Some((lo, hi)) = j.limits
+            && !(lo..=hi).contains(v)
+        {
+            console::note(&format!(
+                "warning: {flag}: joint '{}' = {v} is outside its URDF limits [{lo}, {hi}]",
+                j.name
+            ));
+        }
     }
 }

@@ -24,6 +24,7 @@ fn main() -> ExitCode {
         }
     };
     output::install_interrupt_cleanup();
+    let pretty = cli.pretty;
     let result: Result<(), CliError> = match cli.command {
         Command::Check { robot } => robot.load().and_then(|m| console::print(&check::summary(&m))),
         Command::Generate {
@@ -49,8 +50,10 @@ fn main() -> ExitCode {
                 None => Ok(vec![0.0; n]),
                 Some(text) => numbers::list(name, text, n),
             };
+            let q_values = numbers::list("--q", &q, n)?;
+            flexjoint_cli::warn_outside_limits(&model, "--q", &q_values);
             let state = eval::State {
-                q: numbers::list("--q", &q, n)?,
+                q: q_values,
                 qd: vec("--qd", &qd)?,
                 qdd: vec("--qdd", &qdd)?,
                 q3: vec("--q3", &q3)?,
@@ -67,7 +70,15 @@ fn main() -> ExitCode {
             .collect::<Vec<_>>()
             .join(" ");
             flexjoint_cli::reject_non_finite(&v, &inputs)?;
-            console::print(&format!("{}\n", serde_json::to_string_pretty(&v)?))
+            let mut v = v;
+            v["inputs"] = serde_json::json!({
+                "robot": model.name, "q": state.q, "qd": state.qd, "qdd": state.qdd, "q3": state.q3,
+            });
+            v["units"] = serde_json::json!({
+                "q": "rad or m", "qd": "rad/s or m/s", "M": "kg m² (kg for prismatic)", "g": "N m or N",
+                "n": "N m or N", "christoffel": "kg m²", "time derivatives": "per second of each order",
+            });
+            console::json(&v, pretty)
         })(),
         Command::Fl {
             robot,
@@ -80,19 +91,28 @@ fn main() -> ExitCode {
             backend,
         } => (|| -> Result<(), CliError> {
             let model = robot.load()?;
-            let out = fl::fl(
+            if let Ok(values) = numbers::list("--q", &q, model.dof()) {
+                flexjoint_cli::warn_outside_limits(&model, "--q", &values);
+            }
+            let mut out = fl::fl(
                 &model,
                 backend,
                 &fl::FlArgs {
                     law,
-                    q,
-                    qd,
-                    theta,
-                    thetad,
-                    v,
+                    q: q.clone(),
+                    qd: qd.clone(),
+                    theta: theta.clone(),
+                    thetad: thetad.clone(),
+                    v: v.clone(),
                 },
             )?;
-            console::print(&format!("{out}\n"))
+            out["inputs"] = serde_json::json!({
+                "robot": model.name, "law": format!("{law:?}"), "q": q, "qd": qd, "theta": theta, "thetad": thetad, "v": v,
+            });
+            out["units"] = serde_json::json!({
+                "tau": "N m or N, link side", "qdd": "rad/s² or m/s²", "q3": "rad/s³ or m/s³",
+            });
+            console::json(&out, pretty)
         })(),
         Command::Tf {
             robot,
@@ -113,8 +133,15 @@ fn main() -> ExitCode {
             };
             let mut v = analysis::tf_json(&tf, &omegas);
             v["backend"] = used.as_str().into();
-            flexjoint_cli::reject_non_finite(&v, &format!("--q0 {q0} --omega {}", omega.as_deref().unwrap_or("")))?;
-            console::print(&format!("{v}\n"))
+            flexjoint_cli::reject_non_finite(&v, &format!("--q {q0} --omega {}", omega.as_deref().unwrap_or("")))?;
+            v["inputs"] = serde_json::json!({
+                "robot": model.name, "q": q0, "pair": pair, "output": format!("{output:?}"), "omega": omegas,
+            });
+            v["units"] = serde_json::json!({
+                "den": "coefficients, highest power of s first", "num": "coefficients, highest power first",
+                "omega": "rad/s", "G": "complex {re, im}: output unit (rad, rad/s) per N m of motor torque",
+            });
+            console::json(&v, pretty)
         })(),
         Command::Analyze {
             robot,
@@ -130,11 +157,20 @@ fn main() -> ExitCode {
         } => (|| -> Result<(), CliError> {
             let model = robot.load()?;
             let (tf, _) = analysis::transfer(&model, backend, &q0, pair.as_deref(), output.into())?;
-            let mut text = analysis::analyze(&tf, decoupler, omega_min, omega_max, points, csv)?;
-            if !csv {
-                text.push('\n');
+            let text = analysis::analyze(&tf, decoupler, omega_min, omega_max, points, csv)?;
+            if csv {
+                return console::print(&text);
             }
-            console::print(&text)
+            let mut v: serde_json::Value = serde_json::from_str(&text)?;
+            v["inputs"] = serde_json::json!({
+                "robot": model.name, "q": q0, "pair": pair, "output": format!("{output:?}"),
+                "decoupler": decoupler.name(), "omega_min": omega_min, "omega_max": omega_max, "points": points,
+            });
+            v["units"] = serde_json::json!({
+                "omega": "rad/s", "rga": "complex {re, im}, dimensionless",
+                "rga_number": "‖Λ − I‖_sum (Skogestad), dimensionless", "radii": "output unit per N m", "ratios": "dimensionless",
+            });
+            console::json(&v, pretty)
         })(),
         Command::Study(a) => study_command(&a, true),
         Command::Robustness(a) => study_command(&a, false),
@@ -150,7 +186,7 @@ fn main() -> ExitCode {
             }
             let v = bench::bench(&model, backend, seconds)?;
             if json {
-                console::print(&format!("{v}\n"))
+                console::json(&v, pretty)
             } else {
                 console::print(&bench::table(&v))
             }
@@ -164,6 +200,7 @@ fn main() -> ExitCode {
             target,
             duration,
             t_end,
+            period,
             rate,
             poles,
             kp,
@@ -174,8 +211,11 @@ fn main() -> ExitCode {
             backend,
         } => (|| -> Result<(), CliError> {
             let model = robot.load()?;
-            // Checked (and the temporary created) before the run, so a refusal costs nothing.
-            let mut file = AtomicFile::create(&out, force)?;
+            let rate = match (period, rate) {
+                (Some(p), _) => 1.0 / p,
+                (None, Some(r)) => r,
+                (None, None) => 1000.0,
+            };
             let args = fl::SimArgs {
                 plant,
                 controller,
@@ -190,6 +230,16 @@ fn main() -> ExitCode {
                 kd,
                 integrator,
             };
+            if out.as_os_str() == "-" {
+                let stdout = std::io::stdout();
+                let mut w = std::io::BufWriter::new(stdout.lock());
+                let n = fl::sim(&model, backend, &args, &mut w)?;
+                std::io::Write::flush(&mut w).map_err(CliError::from_stdout)?;
+                note(&format!("wrote {n} samples to stdout"));
+                return Ok(());
+            }
+            // Checked (and the temporary created) before the run, so a refusal costs nothing.
+            let mut file = AtomicFile::create(&out, force)?;
             let samples = {
                 let mut w = std::io::BufWriter::new(&mut file);
                 let n = fl::sim(&model, backend, &args, &mut w)?;

@@ -24,6 +24,8 @@ fn eval(backend: &str) -> Value {
 fn numbers(v: &Value) -> Vec<f64> {
     match v {
         Value::Array(a) => a.iter().flat_map(numbers).collect(),
+        // A complex number, {re, im}.
+        Value::Object(o) => o.values().flat_map(numbers).collect(),
         Value::Number(n) => vec![n.as_f64().unwrap()],
         other => panic!("not numeric: {other}"),
     }
@@ -234,7 +236,7 @@ fn tf_and_analyze_print_the_documented_shapes() {
     ]);
     assert!(ok, "{err}");
     assert!(
-        out.starts_with("omega,rga11,rga12,rga21,rga22,rga_number,radius1,radius2,ratio1,ratio2\n"),
+        out.starts_with("omega,rga11_abs,rga12_abs,rga21_abs,rga22_abs,rga_number,radius1,radius2,ratio1,ratio2\n"),
         "{out}"
     );
     assert_eq!(out.lines().count(), 4);

@@ -106,7 +106,7 @@ fn magnitudes(v: &Value) -> Vec<f64> {
         .iter()
         .map(|f| {
             let c = &f["G"][0][0];
-            c[0].as_f64().unwrap().hypot(c[1].as_f64().unwrap())
+            c["re"].as_f64().unwrap().hypot(c["im"].as_f64().unwrap())
         })
         .collect()
 }

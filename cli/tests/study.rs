@@ -21,14 +21,21 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     assert_eq!(
         lines.next(),
         Some(
-            "experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction"
+            "experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction,overshoot_pct,rise_time,peak_time,t_window,robot"
         )
     );
     // Quick study: LTI 4 outputs × 6 systems × 2 moved axes × 1 target × 2 axes; LPV 6 × 2;
     // nonlinear 6 controllers × (a step on axis 1, a step on axis 2) × 2 axes.
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 96 + 12 + 24);
-    assert!(rows.iter().all(|r| r.len() == 13));
+    assert!(rows.iter().all(|r| r.len() == 18 && r[17] == "scara2"));
+    // The stepinfo overshoot is ≥ 0 where there is a step, empty on a stationary axis.
+    for r in &rows {
+        match r[6] {
+            "0" => assert!(r[13].is_empty(), "{r:?}"),
+            _ => assert!(r[13].parse::<f64>().unwrap() >= 0.0, "{r:?}"),
+        }
+    }
     // Every motor torque stays within its limit (the URDF's effort / k_r: 3 and 1.875 N m).
     for r in &rows {
         let (peak, limit, fraction): (f64, f64, f64) =
@@ -67,6 +74,22 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
             .any(|r| r[0] == "lti" && r[2] == "ideal" && r[6] == "0" && r[9].is_empty())
     );
 
+    // Tables are numbers only (the cost per cycle lives in controller_cost.csv alone).
+    for name in [
+        "nonlinear_rmse",
+        "nonlinear_overshoot",
+        "nonlinear_settling",
+        "tracking",
+    ] {
+        let text = std::fs::read_to_string(out.join(format!("tables/{name}.csv"))).unwrap();
+        for line in text.lines().skip(1) {
+            let cells: Vec<&str> = line.split(',').collect();
+            let numeric = if name == "tracking" { &cells[3..] } else { &cells[..] };
+            for c in numeric {
+                assert!(c.is_empty() || c.parse::<f64>().is_ok(), "{name}: {line}");
+            }
+        }
+    }
     let report = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(report.contains("<svg") && report.contains("<table>") && report.contains("Findings"));
     assert!(!report.contains("src=\"http"), "the report is self-contained");

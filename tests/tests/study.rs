@@ -306,6 +306,42 @@ fn step_metrics_match_a_hand_computation() {
     // Samples before the step time are ignored.
     let m = step_metrics(&t, &[5.0, 5.0, 1.0, 1.0, 1.0], 1.0, 2.0, 0.02);
     assert_eq!((m.rmse, m.overshoot, m.settling_time), (0.0, 0.0, None));
+    // The stepinfo figures by hand: peak 1.1 over the final 1.0 at t = 1 s.
+    let m = step_metrics(&t, &[0.0, 1.1, 0.95, 1.01, 1.0], 1.0, 0.0, 0.02);
+    assert!((m.overshoot_pct.unwrap() - 10.0).abs() < 1e-9, "{m:?}");
+    assert_eq!((m.peak_time, m.rise_time, m.window), (Some(1.0), Some(0.0), 4.0));
+    // A stationary axis has no step: no stepinfo figures.
+    let m = step_metrics(&t, &[0.0, 0.01, -0.015, 0.0, 0.0], 0.0, 0.0, 0.02);
+    assert_eq!((m.overshoot_pct, m.rise_time, m.peak_time), (None, None, None));
+}
+
+#[test]
+fn stepinfo_figures_match_the_second_and_first_order_formulas() {
+    use flexjoint_runtime::metrics::step_metrics;
+    // y = 1 − e^{−ζωt}(cos ω_d t + ζ/√(1−ζ²) sin ω_d t): overshoot 100 e^{−ζπ/√(1−ζ²)} %, at
+    // t = π/ω_d; sampled finely over a long window (the final sample is the final value).
+    let (zeta, w) = (0.3f64, 2.0f64);
+    let wd = w * (1.0 - zeta * zeta).sqrt();
+    let h = 1e-4;
+    let t: Vec<f64> = (0..=400_000).map(|k| k as f64 * h).collect();
+    let y: Vec<f64> = t
+        .iter()
+        .map(|&t| 1.0 - (-zeta * w * t).exp() * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin()))
+        .collect();
+    let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
+    let os = 100.0 * (-zeta * std::f64::consts::PI / (1.0 - zeta * zeta).sqrt()).exp();
+    assert!((m.overshoot_pct.unwrap() - os).abs() < 1e-4, "{m:?} vs {os}");
+    assert!((m.peak_time.unwrap() - std::f64::consts::PI / wd).abs() <= h, "{m:?}");
+    // A negative step of the same shape gives the same percentage.
+    let neg: Vec<f64> = y.iter().map(|v| -2.0 * v).collect();
+    let n = step_metrics(&t, &neg, -2.0, 0.0, 0.02);
+    assert!((n.overshoot_pct.unwrap() - os).abs() < 1e-4, "{n:?}");
+    // First order, y = 1 − e^{−t/τ}: 10–90 % rise time τ ln 9, no overshoot.
+    let tau = 0.5;
+    let y: Vec<f64> = t.iter().map(|&t| 1.0 - (-t / tau).exp()).collect();
+    let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);
+    assert!((m.rise_time.unwrap() - tau * 9f64.ln()).abs() <= 2.0 * h, "{m:?}");
+    assert!(m.overshoot_pct.unwrap() < 1e-6);
 }
 
 #[test]

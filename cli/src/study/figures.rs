@@ -268,7 +268,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                 rows: 1,
                 cols: 1,
                 panels: vec![Panel {
-                    title: "log10 RGA-number (half of Skogestad's ‖Λ − I‖_sum for 2×2)".into(),
+                    title: "log10 ‖Λ − I‖_sum (Skogestad; twice the thesis's (5.29))".into(),
                     x_label: "ω [rad/s]".into(),
                     y_label: "log10".into(),
                     log_x: true,

@@ -129,9 +129,10 @@ pub fn selection(model: &RobotModel, pair: Option<&str>, q0: Option<&str>) -> Re
         }
     };
     let q0 = match q0 {
-        Some(t) => flexjoint_cli::numbers::list("--q0", t, n)?,
+        Some(t) => flexjoint_cli::numbers::list("--q", t, n)?,
         None => vec![0.0; n],
     };
+    flexjoint_cli::warn_outside_limits(model, "--q", &q0);
     Ok(Selection { pair, q0 })
 }
 
@@ -178,11 +179,19 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
+    // On a terminal a bar; elsewhere (a CI log, a pipe) one plain line per stage.
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut stage_shown = String::new();
     let mut progress = |stage: &str, done: usize, total: usize| {
+        if !terminal && stage != stage_shown {
+            flexjoint_cli::console::note(&format!("{stage} ({:.1} s)", start.elapsed().as_secs_f64()));
+            stage_shown = stage.to_string();
+        }
         bar.set_message(stage.to_string());
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
+    progress("loading", 0, 1);
     let results = dispatch(
         model,
         a.backend,
@@ -234,11 +243,22 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     for t in &tables {
         dir.write(&format!("tables/{}.csv", t.name), t.csv().as_bytes())?;
     }
-    dir.write("metrics.csv", tables::metrics_csv(&result).as_bytes())?;
+    let robot = if model.dof() > 2 {
+        format!(
+            "{} joints {}-{}",
+            model.name,
+            selection.pair.0 + 1,
+            selection.pair.1 + 1
+        )
+    } else {
+        model.name.clone()
+    };
+    dir.write("metrics.csv", tables::metrics_csv(&result, &robot).as_bytes())?;
     let mut findings = report::findings(&result, &cfg);
     // The robustness verdict among the headline findings; its details in its own section.
-    findings.extend(robust_findings.last().cloned());
+    findings.items.extend(robust_findings.last().cloned());
     let total = start.elapsed().as_secs_f64();
+    let robust_key = results.robustness.as_ref().and_then(robust::key_number);
     let html = report::html(
         model,
         &cfg,
@@ -247,9 +267,11 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
         &svgs,
         &findings,
         &robust_findings,
+        robust_key,
         compute,
         total,
-    );
+    )
+    .map_err(|e| CliError::Report(e.to_string()))?;
     dir.write("report.html", html.as_bytes())?;
     dir.commit()?;
     let mut text = String::new();
@@ -257,7 +279,8 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
         text += &format!("{}\n", t.markdown());
     }
     text += "**Findings**\n\n";
-    for f in &findings {
+    text += &format!("- Structural checks: {}\n", findings.checks);
+    for f in &findings.items {
         text += &format!("- {f}\n");
     }
     if !robust_findings.is_empty() {

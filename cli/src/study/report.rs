@@ -4,7 +4,7 @@ use super::tables::{Table, esc, num};
 use flexjoint_codegen::RobotModel;
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::study::{Actuators, Experiment, Row, Scheme, StudyConfig, StudyResult, Subject, System};
-use std::fmt::Write;
+use serde_json::json;
 
 /// The row of one run's axis among `rows`.
 fn find(
@@ -139,7 +139,18 @@ fn ratio_text(k: f64) -> String {
 
 /// Plain statements computed from the results: the acceptance relations and the comparisons
 /// with the thesis's findings.
-pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
+/// The findings of a study: the structural checks folded into one line (with their details),
+/// then the statements.
+#[derive(Debug, Clone, Default)]
+pub struct Findings {
+    pub checks: String,
+    pub check_details: Vec<String>,
+    pub items: Vec<String>,
+}
+
+pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Findings {
+    let mut details = Vec::new();
+    let mut worst_all = 0.0f64;
     let mut v: Vec<String> = r
         .failures
         .iter()
@@ -169,12 +180,13 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             worst
         };
         let worst = worst_of(ideal);
+        worst_all = worst_all.max(worst);
         let saturated = if limited.is_empty() {
             String::new()
         } else {
             format!("; with the limits (saturating) the ratio is {}", num(worst_of(limited)))
         };
-        v.push(format!(
+        details.push(format!(
             "LTI {name}: ideal, simplified and inverted keep the stationary axis at ≤ {} of the moved axis's RMSE with the limits inactive (required ≤ 1e-6): {}{saturated}.",
             num(worst),
             if worst <= 1e-6 { "holds" } else { "FAILS" }
@@ -201,10 +213,16 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             }
         }
     }
-    v.push(format!(
+    details.push(format!(
         "LTI, every output: inverted decoupling reproduces ideal decoupling's moved-axis response to {} of its peak, with the original system's tuning (limits inactive).",
         num(dev)
     ));
+    let checks = format!(
+        "with the limits inactive, ideal, simplified and inverted keep the stationary axis at ≤ {} of the moved axis's RMSE on every LTI output (required ≤ 1e-6): {}; inverted reproduces ideal's moved axis to {} of its peak.",
+        num(worst_all),
+        if worst_all <= 1e-6 { "holds" } else { "FAILS" },
+        num(dev)
+    );
     // Static and SVD vs the original, stationary axis, q.
     for s in [System::Static, System::Svd] {
         let mut parts = Vec::new();
@@ -500,14 +518,33 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Vec<String> {
             unmet.join("; ")
         ));
     }
-    v
+    Findings {
+        checks,
+        check_details: details,
+        items: v,
+    }
 }
 
-const STYLE: &str = "body{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em;color:#222}\
-table{border-collapse:collapse;margin:1em 0;font-size:13px}caption{font-weight:bold;text-align:left;padding:4px 0}\
-td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}th{background:#f0f0f0}\
-figure{margin:1em 0}figure svg{max-width:100%;height:auto}figcaption{font-size:13px;color:#555}";
+/// The report's template (tera): sections, key numbers, table of contents.
+const TEMPLATE: &str = include_str!("report.html.tera");
 
+/// The HTML of each of a section's figures: its SVG inline and a caption that adds the file.
+fn figure_html(section_figures: &[&(&str, String, String, String)]) -> Vec<String> {
+    section_figures
+        .iter()
+        .map(|(_, name, title, svg)| {
+            let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
+            format!(
+                "<figure id=\"{n}\">{body}<figcaption>{t} (<a href=\"figures/{n}.svg\">SVG</a>, <a href=\"figures/{n}.png\">PNG</a>)</figcaption></figure>",
+                n = esc(name),
+                t = esc(title)
+            )
+        })
+        .collect()
+}
+
+/// The report, rendered from [`TEMPLATE`]: every value is escaped by tera except the tables'
+/// and figures' HTML, which is built escaped.
 #[allow(clippy::too_many_arguments)]
 pub fn html(
     model: &RobotModel,
@@ -515,114 +552,98 @@ pub fn html(
     r: &StudyResult,
     tables: &[Table],
     svgs: &[(&str, String, String, String)],
-    findings: &[String],
+    findings: &Findings,
     robustness: &[String],
+    robust_key: Option<(usize, String, String)>,
     compute: f64,
     total: f64,
-) -> String {
-    let mut s = format!(
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>flexjoint study: {}</title><style>{STYLE}</style></head><body>",
-        esc(&model.name)
-    );
-    let _ = write!(
-        s,
-        "<h1>Decoupling study: {}</h1><p>The thesis's chapter 5 on robot <b>{}</b>: control period {} ms, steps {:?}, \
-         static decoupler at ω₀ = {} rad/s, SVD at {} rad/s. Computed in {compute:.1} s ({total:.1} s with figures).</p>",
-        esc(&model.name),
-        esc(&model.name),
-        cfg.period * 1e3,
-        cfg.targets,
-        cfg.static_omega,
-        cfg.svd_omega
-    );
-    s.push_str("<h2>Findings</h2><ul>");
-    for f in findings {
-        let _ = write!(s, "<li>{}</li>", esc(f));
-    }
-    s.push_str("</ul>");
-    let table = |s: &mut String, prefix: &str| {
-        for t in tables.iter().filter(|t| t.name.starts_with(prefix)) {
-            s.push_str(&t.html());
-        }
+) -> Result<String, tera::Error> {
+    let html_of = |prefix: &str| -> Vec<String> {
+        tables
+            .iter()
+            .filter(|t| t.name.starts_with(prefix))
+            .map(|t| t.html())
+            .collect()
     };
-    let figs = |s: &mut String, section: &str| {
-        for (sec, name, title, svg) in svgs {
-            if *sec == section {
-                let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
-                let _ = write!(
-                    s,
-                    "<figure id=\"{}\">{body}<figcaption>{}</figcaption></figure>",
-                    esc(name),
-                    esc(title)
-                );
-            }
-        }
-    };
-    s.push_str(
-        "<h2>Decentralized loops</h2><p>Each system's loops are tuned at q = 0 on the diagonal of its own open loop: \
-         G_ii for the original, ideal and inverted systems, the decoupled diagonal for static, SVD and simplified. Joint \
-         position: PID; motor position: cascade position (P) and velocity (PID) loops; velocities: PID. Designs include the \
-         sampling delay, crossover ≤ a tenth of the sampling frequency. A design that cannot meet its specification is \
-         reported as such and the least-violating one is used.</p>",
-    );
-    table(&mut s, "tuning");
-    s.push_str(
-        "<h2>LTI experiments</h2><p>The model linearized at q = 0 (thesis 5.3–5.4). A step on one axis, the other held at 0. \
-         Plant and decoupler are integrated together and discretized exactly, so the decouplers' cancellation is kept: \
-         ideal, simplified and inverted leave the stationary axis at round-off. Velocity outputs use the position output's \
-         decoupler. Overshoot is absolute (max|y| − |y_ref|); the stationary axis's settling band is 2 % of the other \
-         axis's step, '-' when it never leaves it.</p>",
-    );
-    table(&mut s, "lti_");
-    figs(&mut s, "lti");
-    s.push_str(
-        "<h2>Frequency analysis</h2><p>Bode diagrams of G_q and of each decoupled system at q = 0, RGA entries and Gershgorin \
-         ratios of every system's matrix versus frequency.</p>",
-    );
-    figs(&mut s, "frequency");
-    s.push_str(
-        "<h2>LPV model</h2><p>The linear elastic model with M(q) re-evaluated at the current q; ideal, simplified and inverted \
-         decouplers re-designed from the closed form G(s, q) every control cycle (checked realizable on a 9 × 9 grid of \
-         configurations first). Each axis is measured from its own step; axis 1's window includes axis 2's step.</p>",
-    );
-    table(&mut s, "lpv");
-    figs(&mut s, "lpv");
-    s.push_str(
-        "<h2>Nonlinear industrial model</h2><p>The full model (5.1) with Coriolis, centrifugal, gravity and saturated motor \
-         friction; PIDs tuned at q = 0; LPV decouplers re-designed every cycle; and, beyond the thesis (its section 6.2), \
-         the feedback-linearization law for this model with friction feedforward and error poles ",
-    );
-    let _ = write!(
-        s,
-        "{:?}. A step of axis 1 (tables 5.8–5.10) barely moves M(q) on a robot whose M depends on q₂ only; \
-         the step of axis 2 (targets {:?} rad) does, and there the simplified and inverted decouplers also run \
-         frozen at q = 0 to measure what scheduling buys (repeated on M(q) alone, without Coriolis, centrifugal \
-         and gravity torques).</p>",
-        cfg.fl_poles, cfg.axis2_targets
-    );
-    table(&mut s, "nonlinear_");
-    table(&mut s, "controller_cost");
-    figs(&mut s, "nonlinear");
-    if !robustness.is_empty() {
-        s.push_str(
-            "<h2>Robustness under parameter error</h2><p>The controllers and decouplers designed on the nominal model \
-             run on plants whose link masses, centres of mass, inertias, stiffnesses, dampings, rotor inertias, \
-             frictions and payload are drawn around the nominal ones (thesis §5.5 and §6.2): the LTI experiment (unit \
-             step of q on each axis) and the nonlinear one (unit step on axis 1) per plant, and one-at-a-time sweeps of \
-             each parameter group. Every run is in <code>robustness.csv</code>, every drawn value in \
-             <code>robustness_samples.csv</code>, the sweeps in <code>robustness_sensitivity.csv</code>.</p><ul>",
-        );
-        for f in robustness {
-            let _ = write!(s, "<li>{}</li>", esc(f));
-        }
-        s.push_str("</ul>");
-        figs(&mut s, "robustness");
+    let unit: Vec<String> = tables
+        .iter()
+        .filter(|t| t.name.starts_with("lti_"))
+        .map(|t| t.html_filtered(|row| row.get(1).is_some_and(|c| c == "1" || c == "0")))
+        .collect();
+    let mut figures = serde_json::Map::new();
+    for section in ["lti", "frequency", "lpv", "nonlinear", "robustness"] {
+        let of: Vec<_> = svgs.iter().filter(|f| f.0 == section).collect();
+        figures.insert(section.into(), json!(figure_html(&of)));
     }
-    let _ = write!(
-        s,
-        "<h2>Data</h2><p>Every number above is in <code>metrics.csv</code> ({} rows) and <code>tables/*.csv</code>; \
-         figures are in <code>figures/</code> as SVG and PNG.</p></body></html>",
-        r.rows.len()
+    let key: Vec<_> = r
+        .key_numbers(cfg)
+        .iter()
+        .map(|k| {
+            json!({
+                "experiment": k.experiment.title(),
+                "baseline": k.baseline.title(),
+                "baseline_rmse": num(k.baseline_rmse),
+                "best_rmse": num(k.best_rmse),
+                "best": k.best.title(),
+                "cut": num(k.cut),
+                "cost": k.cost_ns.map_or(String::new(), |ns| format!("{} ns", num(ns))),
+            })
+        })
+        .collect();
+    let scheduling: Vec<_> = r
+        .scheduling()
+        .iter()
+        .map(|s| {
+            json!({"target": num(s.target), "system": s.system.title(), "frozen": num(s.frozen), "lpv": num(s.lpv), "gain": num(s.gain())})
+        })
+        .collect();
+    let tuning = super::tables::tuning_compact(r).html();
+    let mut ctx = tera::Context::new();
+    ctx.insert("robot", &model.name);
+    ctx.insert("period_ms", &num(cfg.period * 1e3));
+    ctx.insert(
+        "targets",
+        &cfg.targets.iter().map(|t| num(*t)).collect::<Vec<_>>().join(", "),
     );
-    s
+    ctx.insert("static_omega", &num(cfg.static_omega));
+    ctx.insert("svd_omega", &num(cfg.svd_omega));
+    ctx.insert(
+        "actuators",
+        match cfg.actuators {
+            Actuators::Limited => "motor torques limited (URDF effort / gear ratio, or the table's torque_max)",
+            Actuators::Ideal => "ideal actuators (--no-limits)",
+        },
+    );
+    ctx.insert("compute", &format!("{compute:.1}"));
+    ctx.insert("total", &format!("{total:.1}"));
+    ctx.insert("key", &key);
+    ctx.insert("scheduling", &scheduling);
+    ctx.insert(
+        "robust",
+        &robust_key.map(|(samples, best, text)| json!({"samples": samples, "best": best, "text": text})),
+    );
+    ctx.insert("checks", &findings.checks);
+    ctx.insert("check_details", &findings.check_details);
+    ctx.insert("findings", &findings.items);
+    ctx.insert("tuning", &tuning);
+    ctx.insert("lti_unit", &unit);
+    ctx.insert("lti_full", &html_of("lti_"));
+    ctx.insert("lpv", &html_of("lpv"));
+    let mut nonlinear = html_of("nonlinear_");
+    nonlinear.extend(html_of("controller_cost"));
+    ctx.insert("nonlinear", &nonlinear);
+    ctx.insert("tracking", &html_of("tracking").concat());
+    ctx.insert("robustness", robustness);
+    ctx.insert("figures", &figures);
+    ctx.insert("fl_poles", &format!("{:?}", cfg.fl_poles));
+    ctx.insert(
+        "axis2_targets",
+        &cfg.axis2_targets.iter().map(|t| num(*t)).collect::<Vec<_>>().join(", "),
+    );
+    ctx.insert("rows", &r.rows.len());
+    ctx.insert("csv_files", &tables.iter().map(|t| t.name.clone()).collect::<Vec<_>>());
+    let mut t = tera::Tera::default();
+    t.autoescape_on(vec!["report.html"]);
+    t.add_raw_template("report.html", TEMPLATE)?;
+    t.render("report.html", &ctx)
 }

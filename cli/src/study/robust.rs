@@ -2,7 +2,7 @@
 //! verdicts are the runtime's, see `flexjoint_runtime::study::robustness`).
 
 use super::plots::{Figure, Panel, Series};
-use super::tables::num;
+use super::tables::{csv_num, num};
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::study::robustness::{Parameter, RobustnessResult, ThesisClaim, quantile};
 use flexjoint_runtime::study::{Experiment, Scheme, Subject, System, output_name};
@@ -21,9 +21,9 @@ pub fn runs_csv(r: &RobustnessResult) -> String {
     for row in &r.rows {
         let (rmse, overshoot, settling) = match row.metrics {
             Some(m) => (
-                m.rmse.to_string(),
-                m.overshoot.to_string(),
-                m.settling_time.map_or(String::new(), |t| t.to_string()),
+                csv_num(m.rmse),
+                csv_num(m.overshoot),
+                m.settling_time.map_or(String::new(), csv_num),
             ),
             None => Default::default(),
         };
@@ -45,7 +45,7 @@ pub fn runs_csv(r: &RobustnessResult) -> String {
 pub fn samples_csv(r: &RobustnessResult) -> String {
     let mut s = String::from("sample,parameter,nominal,value\n");
     for p in &r.perturbed {
-        let _ = writeln!(s, "{},{},{},{}", p.sample, p.item, p.nominal, p.value);
+        let _ = writeln!(s, "{},{},{},{}", p.sample, p.item, csv_num(p.nominal), csv_num(p.value));
     }
     s
 }
@@ -58,10 +58,10 @@ pub fn sensitivity_csv(r: &RobustnessResult) -> String {
             s,
             "{},{},{},{},{},{}",
             p.parameter.name(),
-            p.deviation,
+            csv_num(p.deviation),
             p.experiment.name(),
             p.subject.name(),
-            p.rmse.map_or(String::new(), |x| x.to_string()),
+            p.rmse.map_or(String::new(), csv_num),
             p.rmse.is_some()
         );
     }
@@ -229,6 +229,26 @@ pub fn figures(r: &RobustnessResult) -> Vec<Figure> {
 }
 
 /// The findings, in words, from the runtime's summary and verdicts.
+/// The robustness line of the key numbers: (plants, least degraded decoupler, its coupling).
+pub fn key_number(r: &RobustnessResult) -> Option<(usize, String, String)> {
+    let best = r.least_degraded?;
+    let x = r
+        .summary
+        .iter()
+        .find(|x| x.experiment == Experiment::Lti && x.subject == Subject::System(best))?;
+    Some((
+        r.config.samples,
+        best.title().to_string(),
+        format!(
+            "LTI stationary-axis RMSE relative to the original loops: median {}, 90th percentile {}; unstable {} of {}",
+            num(x.coupling_median),
+            num(x.coupling_p90),
+            x.unstable,
+            x.runs
+        ),
+    ))
+}
+
 pub fn findings(r: &RobustnessResult) -> Vec<String> {
     let c = &r.config;
     let varied: Vec<String> = c

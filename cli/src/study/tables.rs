@@ -57,12 +57,17 @@ impl Table {
     }
 
     pub fn html(&self) -> String {
+        self.html_filtered(|_| true)
+    }
+
+    /// The HTML table with only the shown rows `keep` accepts.
+    pub fn html_filtered(&self, keep: impl Fn(&[String]) -> bool) -> String {
         let mut s = format!("<table><caption>{}</caption><thead><tr>", esc(&self.title));
         for h in &self.header {
             let _ = write!(s, "<th>{}</th>", esc(h));
         }
         s.push_str("</tr></thead><tbody>");
-        for r in &self.shown {
+        for r in self.shown.iter().filter(|r| keep(r)) {
             s.push_str("<tr>");
             for c in r {
                 let _ = write!(s, "<td>{}</td>", esc(c));
@@ -86,7 +91,8 @@ pub fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-/// A number as shown: four significant figures, scientific below 1e-3.
+/// A number as shown: four significant figures without trailing zeros (3, 1.875, 0.0019,
+/// 1252), scientific with two below 1e-3 and from 1e5 on.
 pub fn num(v: f64) -> String {
     if !v.is_finite() {
         format!("{v}")
@@ -95,18 +101,43 @@ pub fn num(v: f64) -> String {
     } else if v.abs() < 1e-3 || v.abs() >= 1e5 {
         format!("{v:.1e}")
     } else {
-        format!("{v:.4}")
+        let decimals = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+        let text = format!("{v:.decimals$}");
+        let text = if text.contains('.') {
+            text.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            text
+        };
+        if text == "-0" { "0".into() } else { text }
     }
 }
 
 fn cell(v: f64) -> (String, String) {
-    (num(v), format!("{v}"))
+    (num(v), csv_num(v))
+}
+
+/// A number for the CSV files: 12 significant digits (0.7999999999999998 is 0.8), exponent
+/// notation below 1e-4 and from 1e15 on; `inf`, `-inf`, `NaN` as such.
+pub fn csv_num(v: f64) -> String {
+    if !v.is_finite() {
+        return v.to_string();
+    }
+    let r: f64 = format!("{v:.11e}").parse().unwrap_or(v);
+    if r != 0.0 && (r.abs() < 1e-4 || r.abs() >= 1e15) {
+        format!("{r:e}")
+    } else {
+        r.to_string()
+    }
+}
+
+fn csv_opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), csv_num)
 }
 
 fn settling(m: &StepMetrics) -> (String, String) {
     match m.settling_time {
         Some(t) if t.is_infinite() => ("not settled".into(), "inf".into()),
-        Some(t) => (format!("{t:.4}"), format!("{t}")),
+        Some(t) => (format!("{t:.4}"), csv_num(t)),
         None => ("-".into(), String::new()),
     }
 }
@@ -210,10 +241,70 @@ fn tracking(r: &StudyResult) -> Table {
             (x.system.title().into(), x.system.name().into()),
             (profile_name(x.profile), profile_name(x.profile)),
             (x.axis.to_string(), x.axis.to_string()),
-            (num(x.rmse), x.rmse.to_string()),
-            (num(x.max_error), x.max_error.to_string()),
-            (num(x.peak_motor_torque), x.peak_motor_torque.to_string()),
+            (num(x.rmse), csv_num(x.rmse)),
+            (num(x.max_error), csv_num(x.max_error)),
+            (num(x.peak_motor_torque), csv_num(x.peak_motor_torque)),
         ]);
+    }
+    t
+}
+
+/// The tuning table as the report shows it: what each loop achieves against its spec.
+pub fn tuning_compact(r: &StudyResult) -> Table {
+    let mut t = Table::new(
+        "tuning",
+        "Tuned loops: the spec, the continuous design and the discrete loop that runs (overshoot % / 2 % settling s), margins",
+        &[
+            "loop",
+            "structure",
+            "b",
+            "spec",
+            "design",
+            "discrete",
+            "PM [°]",
+            "GM [dB]",
+            "meets",
+        ],
+    );
+    let pair = |os: f64, st: f64| format!("{} % / {} s", num(os), num(st));
+    for row in &r.tuning {
+        let name = format!("{} {} axis {}", output_name(row.output), row.system.name(), row.axis);
+        let (structure, b) = match row.design {
+            AxisLoop::Pid(g) => ("PID", num(g.b)),
+            AxisLoop::Cascade { velocity, .. } => ("cascade", num(velocity.b)),
+        };
+        let discrete = row.discrete.map_or("diverges".to_string(), |(os, st)| pair(os, st));
+        let txt = |s: String| (s.clone(), s);
+        t.push(vec![
+            txt(name.clone()),
+            txt(structure.into()),
+            txt(b),
+            txt(pair(row.spec.overshoot_percent, row.spec.settling_time)),
+            txt(pair(row.achieved.overshoot_percent, row.achieved.settling_time)),
+            txt(discrete),
+            txt(num(row.margins.phase_deg)),
+            txt(num(row.margins.gain_db)),
+            txt(if row.meets { "yes" } else { "NO" }.into()),
+        ]);
+        if let (Some((spec, achieved, meets)), Some(m)) = (row.velocity, row.velocity_margins) {
+            let discrete = row
+                .velocity_discrete
+                .map_or("diverges".to_string(), |(os, st)| pair(os, st));
+            t.push(vec![
+                txt(format!("{name}, inner velocity")),
+                txt("PID".into()),
+                txt(match row.design {
+                    AxisLoop::Cascade { velocity, .. } => num(velocity.b),
+                    AxisLoop::Pid(_) => String::new(),
+                }),
+                txt(pair(spec.overshoot_percent, spec.settling_time)),
+                txt(pair(achieved.overshoot_percent, achieved.settling_time)),
+                txt(discrete),
+                txt(num(m.phase_deg)),
+                txt(num(m.gain_db)),
+                txt(if meets { "yes" } else { "NO" }.into()),
+            ]);
+        }
     }
     t
 }
@@ -423,21 +514,6 @@ fn nonlinear(r: &StudyResult, moved: usize, targets: &[f64], m: Metric) -> Table
             t.push(cells);
         }
     }
-    if moved != 1 {
-        return t;
-    }
-    // Each controller's cost per control cycle, as the last row (the same figures as `controller_cost`).
-    let mut cells = vec![
-        ("cost".to_string(), "cost".to_string()),
-        ("ns/cycle".into(), "ns/cycle".into()),
-    ];
-    for c in Scheme::ALL {
-        cells.push(match r.costs.iter().find(|(n, _)| *n == c) {
-            Some((_, ns)) => (format!("{ns:.0}"), format!("{ns}")),
-            None => ("n/a".into(), String::new()),
-        });
-    }
-    t.push(cells);
     t
 }
 
@@ -450,40 +526,40 @@ fn costs(r: &StudyResult) -> Table {
     for (scheme, ns) in &r.costs {
         t.push(vec![
             (scheme.title().into(), scheme.name().into()),
-            (format!("{ns:.0}"), format!("{ns}")),
+            (format!("{ns:.0}"), csv_num(*ns)),
         ]);
     }
     t
 }
 
-/// The tidy file: one row per axis of every run.
-pub fn metrics_csv(r: &StudyResult) -> String {
+/// The tidy file: one row per axis of every run of the robot `robot`.
+pub fn metrics_csv(r: &StudyResult, robot: &str) -> String {
     let mut s = String::from(
-        "experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction\n",
+        "experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction,overshoot_pct,rise_time,peak_time,t_window,robot\n",
     );
     for row in &r.rows {
-        let a = &row.actuation;
+        let (a, m) = (&row.actuation, &row.metrics);
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{robot}",
             row.experiment.name(),
             output_name(row.output),
             row.system.name(),
             row.moved_axis,
-            row.target,
+            csv_num(row.target),
             row.axis,
-            row.reference,
-            row.metrics.rmse,
-            row.metrics.overshoot,
-            row.metrics.settling_time.map_or(String::new(), |t| t.to_string()),
-            a.peak_motor_torque,
+            csv_num(row.reference),
+            csv_num(m.rmse),
+            csv_num(m.overshoot),
+            csv_opt(m.settling_time),
+            csv_num(a.peak_motor_torque),
             // An empty cell: no limit.
-            if a.motor_torque_limit.is_finite() {
-                a.motor_torque_limit.to_string()
-            } else {
-                String::new()
-            },
-            a.saturated_fraction,
+            csv_opt(Some(a.motor_torque_limit).filter(|l| l.is_finite())),
+            csv_num(a.saturated_fraction),
+            csv_opt(m.overshoot_pct),
+            csv_opt(m.rise_time),
+            csv_opt(m.peak_time),
+            csv_num(m.window),
         );
     }
     s

@@ -22,7 +22,7 @@ pub struct FrequencyData {
     pub rga: Vec<(System, Vec<[f64; 2]>)>,
     /// Gershgorin ratios ζ₁, ζ₂ of each system's matrix.
     pub gershgorin: Vec<(System, Vec<[f64; 2]>)>,
-    /// The RGA-number Σ_{i≠j} |λ_ij| (5.29) of each system's matrix.
+    /// The RGA-number ‖Λ − I‖_sum of each system's matrix (twice the thesis's (5.29)).
     pub rga_number: Vec<(System, Vec<f64>)>,
     /// G D of the four simplified variants (SPEC-NOTES §5; V1 is the study's), or why a
     /// variant cannot be realized on this robot.

@@ -350,6 +350,22 @@ pub struct OtherActuators {
     pub traces: Vec<Trace>,
 }
 
+/// One headline of an experiment: how much the best decoupled system (or controller) cuts the
+/// stationary axis's RMSE against the uncompensated loops, for the unit step of axis 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KeyNumber {
+    pub experiment: Experiment,
+    /// The uncompensated loops (the original system, or the decentralized controller).
+    pub baseline: Subject,
+    pub best: Subject,
+    /// baseline RMSE / best RMSE: above 1 when the best helps.
+    pub cut: f64,
+    pub baseline_rmse: f64,
+    pub best_rmse: f64,
+    /// The best's cost per control cycle [ns] (measured on the nonlinear run).
+    pub cost_ns: Option<f64>,
+}
+
 /// The displacement [rad] at which `gravity_coupling` is measured.
 pub const GRAVITY_PROBE: f64 = 0.5;
 
@@ -420,6 +436,46 @@ impl StudyResult {
                 Some((system, dev))
             })
             .collect()
+    }
+
+    /// The key numbers of the LTI (output q) and nonlinear experiments, in the study's own
+    /// actuator setting.
+    pub fn key_numbers(&self, cfg: &StudyConfig) -> Vec<KeyNumber> {
+        let t1 = cfg.targets.first().copied().unwrap_or(1.0);
+        let mut out = Vec::new();
+        let systems = System::ALL.map(Subject::from);
+        let schemes = Scheme::THESIS.map(Subject::from);
+        let cases: [(Experiment, &[Subject], f64, usize); 2] = [
+            (Experiment::Lti, &systems, t1, 2),
+            (Experiment::Nonlinear, &schemes, t1, 2),
+        ];
+        for (experiment, subjects, target, axis) in cases {
+            let rmse = |s: Subject| {
+                self.find(experiment, Output::Q, s, 1, target, axis)
+                    .map(|r| r.metrics.rmse)
+            };
+            let Some(base) = rmse(subjects[0]) else { continue };
+            let best = subjects[1..]
+                .iter()
+                .filter_map(|s| Some((*s, rmse(*s)?)))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((best, best_rmse)) = best {
+                let cost_ns = match best {
+                    Subject::Scheme(c) => self.costs.iter().find(|(x, _)| *x == c).map(|(_, ns)| *ns),
+                    Subject::System(_) => None,
+                };
+                out.push(KeyNumber {
+                    experiment,
+                    baseline: subjects[0],
+                    best,
+                    cut: base / best_rmse,
+                    baseline_rmse: base,
+                    best_rmse,
+                    cost_ns,
+                });
+            }
+        }
+        out
     }
 
     /// [`Scheduling`] for simplified and inverted at the largest axis-2 target that ran.
@@ -527,7 +583,9 @@ pub fn run<R: crate::ElasticDynamics<2>>(
         q[1 - i] = GRAVITY_PROBE;
         (robot.gravity_torque(&q)[i] - g0[i]).abs()
     });
+    progress("tuning the loops", 0, 1);
     let designs = loops::design_all(&transfers, cfg)?;
+    progress("tuning the loops", 1, 1);
     out.tuning = designs.tuning_rows();
     lti::run(robot, cfg, &designs, &mut out, progress)?;
     out.frequency = Some(frequency::at_rest(&transfers, &designs)?);
@@ -543,6 +601,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
         out.lpv_frequency = Some(frequency::along(&transfers, &picks, cfg.static_omega, cfg.svd_omega)?);
     }
     sampled::run_nonlinear(robot, &transfers, cfg, &designs, &mut out, progress)?;
+    progress("ramps, sines, limits", 0, 1);
     tracking::run(robot, &transfers, cfg, &designs, &mut out)?;
     // The unit steps in the other actuator setting, so that the report can show both.
     let other = StudyConfig {
@@ -554,6 +613,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
     let quiet: Progress<'_> = &mut |_, _, _| {};
     lti::run(robot, &other, &designs, &mut scratch, quiet)?;
     sampled::run_nonlinear_steps(robot, &Scheme::THESIS, 1, &transfers, &other, &designs, &mut scratch)?;
+    progress("ramps, sines, limits", 1, 1);
     out.other_actuators = Some(OtherActuators {
         actuators: other.actuators,
         rows: scratch.rows,
