@@ -482,8 +482,8 @@ impl OutputDir {
         self.stage.as_ref().map_or(Path::new("."), |s| s.path())
     }
 
-    /// Where a renderer that writes by path puts `rel` (registered as one of the outputs).
-    pub fn stage_path(&mut self, rel: &str) -> Result<PathBuf, OutputError> {
+    /// Where `rel` is staged (registered as one of the outputs).
+    fn stage_path(&mut self, rel: &str) -> Result<PathBuf, OutputError> {
         let rel = PathBuf::from(rel);
         if !is_plain_relative(&rel) || rel == Path::new(MANIFEST) {
             return Err(OutputError::Protected {

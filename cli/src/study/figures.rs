@@ -24,13 +24,27 @@ fn clamp_floor(panels: &mut [Panel], span: f64) {
         .filter(|v| v.is_finite())
         .fold(f64::NEG_INFINITY, f64::max);
     for p in panels.iter_mut() {
-        let mut all_under = true;
+        let (mut all_under, mut any_under) = (true, false);
         for q in p.series.iter_mut().flat_map(|s| s.points.iter_mut()) {
             all_under &= q.1 < peak - span;
+            any_under |= q.1 < peak - span;
             q.1 = q.1.max(peak - span);
         }
         if all_under {
-            p.title = format!("{}: cancelled (all under the peak − {span} dB)", p.title);
+            p.title = format!("{}: cancelled (under the floor)", p.title);
+        }
+        if any_under {
+            // The floor as a grey dashed line of its own, so it is not read as data.
+            let xs: Vec<f64> = p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)).collect();
+            let (lo, hi) = xs
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+            p.series.push(Series {
+                name: format!("floor: peak − {span} dB"),
+                points: vec![(lo, peak - span), (hi, peak - span)],
+                color: 7,
+                dashed: true,
+            });
         }
     }
 }
@@ -47,13 +61,27 @@ fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usi
                 .iter()
                 .map(|(label, m, color, dashed)| {
                     let e = entry(m, i, j);
+                    // An entry cancelled to round-off (under 1e-9 of the matrix's largest) has
+                    // no meaningful phase: it is drawn as absent and named so.
+                    let largest = m
+                        .iter()
+                        .flat_map(|g| g.iter().flatten())
+                        .map(|c| c.norm())
+                        .fold(0.0, f64::max);
+                    let cancelled = e.iter().all(|c| c.norm() <= 1e-9 * largest);
                     let ys: Vec<f64> = if magnitude {
                         e.iter().map(|c| db(*c)).collect()
+                    } else if cancelled {
+                        Vec::new()
                     } else {
                         phase(&e)
                     };
                     Series {
-                        name: label.clone(),
+                        name: if cancelled && !magnitude {
+                            format!("{label}: cancelled")
+                        } else {
+                            label.clone()
+                        },
                         points: omegas.iter().copied().zip(ys).collect(),
                         color: *color,
                         dashed: *dashed,
@@ -88,21 +116,6 @@ fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usi
 }
 
 /// (label, points, palette index).
-type Curve = (String, Vec<(f64, f64)>, usize);
-
-fn step_panel(title: &str, y_label: &str, curves: Vec<Curve>) -> Panel {
-    let series = curves
-        .into_iter()
-        .map(|(name, points, color)| Series {
-            name,
-            points,
-            color,
-            dashed: false,
-        })
-        .collect();
-    step_panel_series(title, y_label, series)
-}
-
 fn step_panel_series(title: &str, y_label: &str, series: Vec<Series>) -> Panel {
     Panel {
         title: title.into(),
@@ -127,16 +140,20 @@ fn step_figure<'a>(
                 .iter()
                 .enumerate()
                 .filter_map(|(k, s)| {
-                    pick(*s).map(|t| {
-                        (
-                            s.title().to_string(),
-                            t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
-                            k,
-                        )
+                    pick(*s).map(|t| Series {
+                        name: s.title().to_string(),
+                        points: t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
+                        color: k,
+                        // Inverted reproduces ideal, a frozen decoupler its LPV twin: dashed on top.
+                        dashed: matches!(
+                            s,
+                            Subject::System(System::Inverted)
+                                | Subject::Scheme(Scheme::FrozenSimplified | Scheme::FrozenInverted)
+                        ),
                     })
                 })
                 .collect();
-            step_panel(&format!("axis {}", axis + 1), y_label, curves)
+            step_panel_series(&format!("axis {}", axis + 1), y_label, curves)
         })
         .collect();
     Figure {
@@ -230,7 +247,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                     .map(|e| Panel {
                         title: labels[e].into(),
                         x_label: "ω [rad/s]".into(),
-                        y_label: if log_y { "log10".into() } else { "".into() },
+                        y_label: if log_y { "log10 ζ".into() } else { "|λ|".into() },
                         log_x: true,
                         series: data
                             .iter()
@@ -241,7 +258,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                                     .omegas
                                     .iter()
                                     .zip(vals)
-                                    .map(|(w, x)| (*w, if log_y { x[e].max(1e-16).log10() } else { x[e] }))
+                                    .map(|(w, x)| (*w, if log_y { x[e].max(1e-6).log10() } else { x[e] }))
                                     .collect(),
                                 color: k,
                                 dashed: false,
@@ -268,9 +285,9 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                 rows: 1,
                 cols: 1,
                 panels: vec![Panel {
-                    title: "log10 ‖Λ − I‖_sum (Skogestad; twice the thesis's (5.29))".into(),
+                    title: "‖Λ − I‖_sum (Skogestad; twice (5.29)), clipped at 1e-6".into(),
                     x_label: "ω [rad/s]".into(),
-                    y_label: "log10".into(),
+                    y_label: "log10 ‖Λ − I‖_sum".into(),
                     log_x: true,
                     series: f
                         .rga_number
@@ -315,7 +332,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                 "gershgorin",
                 "Gershgorin ratios ζ_i = Σ_{j≠i}|G_ij| / |G_ii| at q = 0",
                 &f.gershgorin,
-                ["log10 ζ1", "log10 ζ2"],
+                ["log10 ζ1 (clipped at 1e-6)", "log10 ζ2 (clipped at 1e-6)"],
                 true,
             ),
         ));

@@ -312,8 +312,7 @@ fn write_figures<'f>(
         bar.set_position(k as u64);
         let svg = plots::svg(f)?;
         dir.write(&format!("figures/{}.svg", f.name), svg.as_bytes())?;
-        // The PNG encoder writes by path: into the staging folder, like every other file.
-        plots::png(f, &dir.stage_path(&format!("figures/{}.png", f.name))?)?;
+        dir.write(&format!("figures/{}.png", f.name), &plots::png(f, &svg)?)?;
         svgs.push((section, f.name.clone(), f.title.clone(), svg));
     }
     Ok(svgs)
