@@ -2,8 +2,11 @@
 
 use super::plots::{Figure, Panel, Series};
 use flexjoint_runtime::lti::C64;
+use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::study::frequency::Mat2;
-use flexjoint_runtime::study::{Experiment, OUTPUTS, Scheme, StudyResult, Subject, System, Trace, output_name};
+use flexjoint_runtime::study::{
+    Experiment, OUTPUTS, Scheme, StudyConfig, StudyResult, Subject, System, Trace, output_name,
+};
 use flexjoint_runtime::trajectory::Profile;
 
 fn db(c: C64) -> f64 {
@@ -133,8 +136,9 @@ fn step_figure<'a>(
     y_label: &str,
     subjects: &[Subject],
     pick: impl Fn(Subject) -> Option<&'a Trace>,
+    zoom: Option<f64>,
 ) -> Figure {
-    let panels = (0..2)
+    let mut panels: Vec<Panel> = (0..2)
         .map(|axis| {
             let curves = subjects
                 .iter()
@@ -156,17 +160,56 @@ fn step_figure<'a>(
             step_panel_series(&format!("axis {}", axis + 1), y_label, curves)
         })
         .collect();
+    // A second row: the transient after the step at `zoom`, the first quarter of the rest.
+    if let Some(t0) = zoom {
+        let end = panels
+            .iter()
+            .flat_map(|p| p.series.iter().flat_map(|s| s.points.last().map(|q| q.0)))
+            .fold(t0, f64::max);
+        let (lo, hi) = (t0 - 0.02 * (end - t0), t0 + 0.25 * (end - t0));
+        let zoomed: Vec<Panel> = panels
+            .iter()
+            .map(|p| Panel {
+                title: format!(
+                    "{}, transient ({} to {} s)",
+                    p.title,
+                    super::tables::num(lo.max(0.0)),
+                    super::tables::num(hi)
+                ),
+                series: p
+                    .series
+                    .iter()
+                    .map(|s| Series {
+                        points: s.points.iter().copied().filter(|q| q.0 >= lo && q.0 <= hi).collect(),
+                        ..s.clone()
+                    })
+                    .collect(),
+                ..p.clone()
+            })
+            .collect();
+        panels.extend(zoomed);
+    }
     Figure {
         name,
         title,
-        rows: 1,
+        rows: panels.len() / 2,
         cols: 2,
         panels,
     }
 }
 
+/// An output's axis label, with its unit.
+fn output_label(out: Output) -> &'static str {
+    match out {
+        Output::Q => "q [rad]",
+        Output::Theta => "θ, link side [rad]",
+        Output::Qd => "q̇ [rad/s]",
+        Output::Thetad => "θ̇, link side [rad/s]",
+    }
+}
+
 /// Every figure of the study, in report order: (section, figure).
-pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
+pub fn all(r: &StudyResult, cfg: &StudyConfig) -> Vec<(&'static str, Figure)> {
     let mut v = Vec::new();
     let systems: Vec<Subject> = System::ALL.map(Subject::from).to_vec();
     for out in OUTPUTS {
@@ -184,9 +227,10 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                         "LTI: unit step of axis {moved}'s {} reference, the other held at 0",
                         output_name(out)
                     ),
-                    output_name(out),
+                    output_label(out),
                     &systems,
                     pick,
+                    Some(0.0),
                 ),
             ));
         }
@@ -330,7 +374,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             "frequency",
             metric_fig(
                 "gershgorin",
-                "Gershgorin ratios ζ_i = Σ_{j≠i}|G_ij| / |G_ii| at q = 0",
+                "Gershgorin ratios ζ_i (row i's off-diagonal magnitude over its diagonal) at q = 0",
                 &f.gershgorin,
                 ["log10 ζ1 (clipped at 1e-6)", "log10 ζ2 (clipped at 1e-6)"],
                 true,
@@ -380,6 +424,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             "q [rad]",
             &systems,
             pick(Experiment::Lpv, 0),
+            None,
         ),
     ));
     if !r.lpv_lti_traces.is_empty() {
@@ -483,6 +528,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             "q [rad]",
             &controllers,
             pick(Experiment::Nonlinear, 1),
+            Some(cfg.nonlinear_step),
         ),
     ));
     if let Some(t) = r
@@ -501,6 +547,7 @@ pub fn all(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                 "q [rad]",
                 &controllers,
                 pick(Experiment::Nonlinear, 2),
+                Some(cfg.nonlinear_step),
             ),
         ));
     }

@@ -230,7 +230,7 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
         return console::print(&text);
     };
     let tables = tables::all(&result, &cfg.targets, &cfg.axis2_targets);
-    let figures = figures::all(&result);
+    let figures = figures::all(&result, &cfg);
     let svgs = write_figures(
         &mut dir,
         &bar,
