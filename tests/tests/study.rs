@@ -61,7 +61,7 @@ fn polynomial_division_recovers_quotient_and_remainder() {
     assert!(close(&r2, &r), "{r2:?}");
 }
 
-/// The row of one run's axis among `rows`.
+/// The row of one run's axis among `rows`, which must be there.
 fn find(
     rows: &[Row],
     e: Experiment,
@@ -72,15 +72,7 @@ fn find(
     axis: usize,
 ) -> &Row {
     let s = s.into();
-    rows.iter()
-        .find(|r| {
-            r.experiment == e
-                && r.output == out
-                && r.system == s
-                && r.moved_axis == moved
-                && r.target == target
-                && r.axis == axis
-        })
+    study::find_row(rows, e, out, s, moved, target, axis)
         .unwrap_or_else(|| panic!("no row {e:?} {out:?} {s:?} {moved} {target} {axis}"))
 }
 

@@ -343,7 +343,7 @@ pub fn all(r: &StudyResult, cfg: &StudyConfig) -> Vec<(&'static str, Figure)> {
                                 .omegas
                                 .iter()
                                 .zip(vals)
-                                .map(|(w, x)| (*w, x.max(1e-16).log10()))
+                                .map(|(w, x)| (*w, x.max(1e-6).log10()))
                                 .collect(),
                             color: k,
                             dashed: matches!(s, System::Inverted),

@@ -3,29 +3,10 @@
 use super::tables::{Table, esc, num};
 use flexjoint_codegen::RobotModel;
 use flexjoint_runtime::lti::Output;
-use flexjoint_runtime::study::{Actuators, Experiment, Row, Scheme, StudyConfig, StudyResult, Subject, System};
+use flexjoint_runtime::study::{
+    Actuators, Experiment, Row, Scheme, StudyConfig, StudyResult, Subject, System, find_row as find,
+};
 use serde_json::json;
-
-/// The row of one run's axis among `rows`.
-fn find(
-    rows: &[Row],
-    e: Experiment,
-    out: Output,
-    system: impl Into<Subject>,
-    moved: usize,
-    target: f64,
-    axis: usize,
-) -> Option<&Row> {
-    let system = system.into();
-    rows.iter().find(|r| {
-        r.experiment == e
-            && r.output == out
-            && r.system == system
-            && r.moved_axis == moved
-            && r.target == target
-            && r.axis == axis
-    })
-}
 
 fn stationary(rows: &[Row], e: Experiment, out: Output, system: impl Into<Subject>, target: f64) -> Option<(f64, f64)> {
     // Step on axis 1, axis 2 stationary.
@@ -535,9 +516,9 @@ fn figure_html(section_figures: &[&(&str, String, String, String)]) -> Vec<Strin
         .map(|(_, name, title, svg)| {
             let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
             format!(
-                "<figure id=\"{n}\">{body}<figcaption>{t} (<a href=\"figures/{n}.svg\">SVG</a>, <a href=\"figures/{n}.png\">PNG</a>)</figcaption></figure>",
+                "<figure id=\"{n}\" title=\"{t}\">{body}<figcaption>Figure <code>{n}</code>: <a href=\"figures/{n}.svg\">SVG</a>, <a href=\"figures/{n}.png\">PNG</a></figcaption></figure>",
                 n = esc(name),
-                t = esc(title)
+                t = esc(title).replace('"', "&quot;")
             )
         })
         .collect()

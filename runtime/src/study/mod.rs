@@ -553,16 +553,29 @@ impl StudyResult {
         target: f64,
         axis: usize,
     ) -> Option<&Row> {
-        let system = system.into();
-        self.rows.iter().find(|r| {
-            r.experiment == experiment
-                && r.output == output
-                && r.system == system
-                && r.moved_axis == moved_axis
-                && r.target == target
-                && r.axis == axis
-        })
+        find_row(&self.rows, experiment, output, system, moved_axis, target, axis)
     }
+}
+
+/// The row of one experiment, output, system, moved axis, target and axis among `rows`.
+pub fn find_row(
+    rows: &[Row],
+    experiment: Experiment,
+    output: Output,
+    system: impl Into<Subject>,
+    moved_axis: usize,
+    target: f64,
+    axis: usize,
+) -> Option<&Row> {
+    let system = system.into();
+    rows.iter().find(|r| {
+        r.experiment == experiment
+            && r.output == output
+            && r.system == system
+            && r.moved_axis == moved_axis
+            && r.target == target
+            && r.axis == axis
+    })
 }
 
 /// Progress of a long study: (stage, done, total).
