@@ -46,10 +46,20 @@ impl PidGains {
     /// F G / (1 + C G) for a reference path F = `f_num` / [s (1 + τs)] (C's denominator,
     /// uncancelled: F and C must share it).
     pub fn closed_loop_with(&self, g: &Rational, f_num: &Poly) -> Rational {
+        let (den, _) = self.reference_paths(g);
+        Rational::new(f_num.mul(&g.num), den)
+    }
+
+    /// The closed-loop denominator C.num G.num + s(1 + τs) G.den, uncancelled, and the
+    /// numerators of the reference's proportional path Kp G and integral path (Ki/s) G over
+    /// it: y_b = b y_P + y_I.
+    pub fn reference_paths(&self, g: &Rational) -> (Poly, [Poly; 2]) {
         let (kp, ki, kd, t) = (self.kp, self.ki, self.kd, self.tau);
         let c_num = Poly::new(&[kd + kp * t, kp + ki * t, ki]);
-        let den = Poly::new(&[t, 1.0, 0.0]);
-        Rational::new(f_num.mul(&g.num), c_num.mul(&g.num).add(&den.mul(&g.den)))
+        let den = c_num.mul(&g.num).add(&Poly::new(&[t, 1.0, 0.0]).mul(&g.den));
+        let proportional = Poly::new(&[kp * t, kp, 0.0]).mul(&g.num);
+        let integral = Poly::new(&[ki * t, ki]).mul(&g.num);
+        (den, [proportional, integral])
     }
 }
 

@@ -71,7 +71,19 @@ pub const SETPOINT_WEIGHTS: [f64; 4] = [1.0, 0.8, 0.6, 0.4];
 /// tail cannot hide beyond the window), 1500 samples; `None` if the loop is unstable or
 /// blows up.
 pub fn closed_loop_step(closed: &Rational, min_t_end: f64) -> Option<(Vec<f64>, Vec<f64>)> {
-    let (ln, den) = (closed.num, closed.den);
+    closed_loop_steps(&closed.den, &[closed.num], min_t_end).map(|(t, mut ys)| (t, ys.remove(0)))
+}
+
+/// [`closed_loop_step`] of several numerators over one denominator: the realizations share
+/// A and B (they depend on the denominator only), so one discretization and one state
+/// trajectory serve every output. `None` if the loop is unstable or an output blows up.
+pub fn closed_loop_steps(den: &Poly, nums: &[Poly], min_t_end: f64) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+    // A factor sᵏ common to the denominator and every numerator cancels (as in Rational::new),
+    // for all of them at once so that they keep one denominator.
+    let zeros = |p: &Poly| p.coeffs().iter().rev().take_while(|c| **c == 0.0).count();
+    let k = nums.iter().map(zeros).fold(zeros(den), usize::min).min(den.degree());
+    let cut = |p: &Poly| Poly::new(&p.coeffs()[..p.coeffs().len().saturating_sub(k)]);
+    let den = cut(den);
     let roots = den.roots();
     let scale = roots.iter().map(|r| r.norm()).fold(1.0, f64::max);
     if roots.iter().any(|r| r.re >= -1e-9 * scale) {
@@ -82,23 +94,33 @@ pub fn closed_loop_step(closed: &Rational, min_t_end: f64) -> Option<(Vec<f64>, 
     let dt = t_end / 1500.0;
     // Exact discretization of the (frequency-scaled) realization: exp([A B; 0 0] dt) = [Φ Γ; 0 1],
     // so stiff loops cost no more than slow ones.
-    let (a, b, c, d) = Siso::new(&Rational::new(ln, den)).matrices();
+    let outputs: Vec<_> = nums
+        .iter()
+        .map(|num| Siso::with_denominator(&cut(num), &den).matrices())
+        .collect();
+    let (a, b, _, _) = outputs.first()?;
+    if outputs.iter().any(|o| o.0 != *a || o.1 != *b) {
+        return None;
+    }
     let n = a.nrows();
-    let (phi, gamma) = zoh(&a, &DMatrix::from_column_slice(n, 1, b.as_slice()), dt);
+    let (phi, gamma) = zoh(a, &DMatrix::from_column_slice(n, 1, b.as_slice()), dt);
     let gamma = gamma.column(0).clone_owned();
     let steps = 1500;
-    let (mut t, mut y) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
+    let mut t = Vec::with_capacity(steps + 1);
+    let mut ys = vec![Vec::with_capacity(steps + 1); nums.len()];
     let mut x = DVector::<f64>::zeros(n);
     for k in 0..=steps {
         t.push(k as f64 * dt);
-        let v = (&c * &x)[0] + d;
-        if !v.is_finite() || v.abs() > 1e6 {
-            return None;
+        for ((_, _, c, d), y) in outputs.iter().zip(ys.iter_mut()) {
+            let v = (c * &x)[0] + d;
+            if !v.is_finite() || v.abs() > 1e6 {
+                return None;
+            }
+            y.push(v);
         }
-        y.push(v);
         x = &phi * &x + &gamma;
     }
-    Some((t, y))
+    Some((t, ys))
 }
 
 /// The loop as it runs: the plant `g` (no delay factor: the hold is the delay) sampled
@@ -288,25 +310,17 @@ pub fn evaluate_weighted(
     spec: Spec,
     crossover: f64,
 ) -> Vec<(Tuned, bool)> {
-    let (kp, ki, tau) = (gains.kp, gains.ki, gains.tau);
     let min_t_end = 2.0 * spec.settling_time;
-    let proportional = gains.closed_loop_with(g, &Poly::new(&[kp * tau, kp, 0.0]));
-    let Some((t, yp)) = closed_loop_step(&proportional, min_t_end) else {
+    let (den, nums) = gains.reference_paths(g);
+    let Some((t, ys)) = closed_loop_steps(&den, &nums, min_t_end) else {
         return Vec::new();
     };
-    let yi = if ki == 0.0 {
-        vec![0.0; t.len()]
-    } else {
-        match closed_loop_step(&gains.closed_loop_with(g, &Poly::new(&[ki * tau, ki])), min_t_end) {
-            Some((_, yi)) if yi.len() == t.len() => yi,
-            _ => return Vec::new(),
-        }
-    };
+    let (yp, yi) = (&ys[0], &ys[1]);
     let c = gains.transfer();
     let mut robust_loop = None;
     let mut out = Vec::with_capacity(weights.len());
     for &b in weights {
-        let y: Vec<f64> = yp.iter().zip(&yi).map(|(p, i)| b * p + i).collect();
+        let y: Vec<f64> = yp.iter().zip(yi).map(|(p, i)| b * p + i).collect();
         if y.iter().any(|v| !v.is_finite() || v.abs() > 1e6) {
             continue;
         }

@@ -64,23 +64,23 @@ fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usi
                 .iter()
                 .map(|(label, m, color, dashed)| {
                     let e = entry(m, i, j);
-                    // An entry cancelled to round-off (under 1e-9 of the matrix's largest) has
-                    // no meaningful phase: it is drawn as absent and named so.
+                    // An entry cancelled to round-off (under 1e-9 of the matrix's largest) is
+                    // neither a magnitude nor a phase worth drawing: absent, and named so.
                     let largest = m
                         .iter()
                         .flat_map(|g| g.iter().flatten())
                         .map(|c| c.norm())
                         .fold(0.0, f64::max);
                     let cancelled = e.iter().all(|c| c.norm() <= 1e-9 * largest);
-                    let ys: Vec<f64> = if magnitude {
-                        e.iter().map(|c| db(*c)).collect()
-                    } else if cancelled {
+                    let ys: Vec<f64> = if cancelled {
                         Vec::new()
+                    } else if magnitude {
+                        e.iter().map(|c| db(*c)).collect()
                     } else {
                         phase(&e)
                     };
                     Series {
-                        name: if cancelled && !magnitude {
+                        name: if cancelled {
                             format!("{label}: cancelled")
                         } else {
                             label.clone()

@@ -36,12 +36,29 @@ impl Siso {
         s
     }
 
+    /// The realization of `num / den` as given, without cancelling common factors (so that
+    /// realizations over the same denominator share A and B).
+    pub fn with_denominator(num: &super::Poly, den: &super::Poly) -> Self {
+        let mut s = Siso {
+            order: 0,
+            a: [0.0; POLY_CAP],
+            c: [0.0; POLY_CAP],
+            d: 0.0,
+            w: 1.0,
+            x: [0.0; POLY_CAP],
+        };
+        s.set_parts(num.coeffs(), den.coeffs());
+        s
+    }
+
     /// New coefficients, same state (the order and the scale stay as first set).
     pub fn set(&mut self, r: &Rational) {
-        let den = r.den.coeffs();
+        self.set_parts(r.num.coeffs(), r.den.coeffs());
+    }
+
+    fn set_parts(&mut self, num: &[f64], den: &[f64]) {
         let lead = den[0];
         let n = den.len() - 1;
-        let num = r.num.coeffs();
         let mut b = [0.0; POLY_CAP];
         b[n + 1 - num.len()..n + 1].copy_from_slice(num);
         let d = b[0] / lead;
