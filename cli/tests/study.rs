@@ -92,6 +92,15 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     }
     let report = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(report.contains("<svg") && report.contains("<table>") && report.contains("Findings"));
+    // Key numbers first, then the table of contents; the structural checks in one line.
+    let (key, toc, findings) = (
+        report.find("id=\"key\"").unwrap(),
+        report.find("<nav>").unwrap(),
+        report.find("id=\"findings\"").unwrap(),
+    );
+    assert!(key < toc && toc < findings);
+    assert!(report.contains("Structural checks: with the limits inactive") && report.contains(": holds;"));
+    assert!(report.contains("href=\"metrics.csv\"") && report.contains("href=\"tables/tuning.csv\""));
     assert!(!report.contains("src=\"http"), "the report is self-contained");
     for name in [
         "step_lti_q_axis1",

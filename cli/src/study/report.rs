@@ -546,11 +546,8 @@ pub fn html(
             .map(|t| t.html())
             .collect()
     };
-    let unit: Vec<String> = tables
-        .iter()
-        .filter(|t| t.name.starts_with("lti_"))
-        .map(|t| t.html_filtered(|row| row.get(1).is_some_and(|c| c == "1" || c == "0")))
-        .collect();
+    let t1 = cfg.targets.first().copied().unwrap_or(1.0);
+    let unit: Vec<String> = super::tables::lti_unit_step(r, t1).iter().map(|t| t.html()).collect();
     let mut figures = serde_json::Map::new();
     for section in ["lti", "frequency", "lpv", "nonlinear", "robustness"] {
         let of: Vec<_> = svgs.iter().filter(|f| f.0 == section).collect();

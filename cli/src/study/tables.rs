@@ -57,17 +57,12 @@ impl Table {
     }
 
     pub fn html(&self) -> String {
-        self.html_filtered(|_| true)
-    }
-
-    /// The HTML table with only the shown rows `keep` accepts.
-    pub fn html_filtered(&self, keep: impl Fn(&[String]) -> bool) -> String {
         let mut s = format!("<table><caption>{}</caption><thead><tr>", esc(&self.title));
         for h in &self.header {
             let _ = write!(s, "<th>{}</th>", esc(h));
         }
         s.push_str("</tr></thead><tbody>");
-        for r in self.shown.iter().filter(|r| keep(r)) {
+        for r in &self.shown {
             s.push_str("<tr>");
             for c in r {
                 let _ = write!(s, "<td>{}</td>", esc(c));
@@ -419,6 +414,15 @@ fn tuning(r: &StudyResult) -> Table {
         }
     }
     t
+}
+
+/// The LTI tables of the unit step `t1` alone (what the report shows; the other step sizes
+/// differ only through saturation).
+pub fn lti_unit_step(r: &StudyResult, t1: f64) -> Vec<Table> {
+    OUTPUTS
+        .iter()
+        .flat_map(|&out| Metric::ALL.into_iter().map(move |m| lti(r, &[t1], out, m)))
+        .collect()
 }
 
 fn lti(r: &StudyResult, targets: &[f64], out: Output, m: Metric) -> Table {
