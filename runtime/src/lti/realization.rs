@@ -24,16 +24,7 @@ pub struct Siso {
 
 impl Siso {
     pub fn new(r: &Rational) -> Self {
-        let mut s = Siso {
-            order: 0,
-            a: [0.0; POLY_CAP],
-            c: [0.0; POLY_CAP],
-            d: 0.0,
-            w: 1.0,
-            x: [0.0; POLY_CAP],
-        };
-        s.set(r);
-        s
+        Self::with_denominator(&r.num, &r.den)
     }
 
     /// The realization of `num / den` as given, without cancelling common factors (so that
