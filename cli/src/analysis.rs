@@ -94,15 +94,14 @@ pub fn tf_json(tf: &Tf2, omegas: &[f64]) -> Value {
     })
 }
 
-/// Metrics of G·D (Uᵀ G V for SVD) over a log grid, as JSON or CSV.
+/// Metrics of G·D (Uᵀ G V for SVD) over a log grid: the JSON value and the CSV text.
 pub fn analyze(
     tf: &Tf2,
     decoupler: DecouplerChoice,
     min: f64,
     max: f64,
     points: usize,
-    csv: bool,
-) -> Result<String, CliError> {
+) -> Result<(Value, String), CliError> {
     let design = match decoupler.kind() {
         None => Decoupler::None,
         Some(kind) => Decoupler::design(kind, tf).map_err(|source| CliError::Decoupler {
@@ -152,9 +151,5 @@ pub fn analyze(
             "gershgorin_ratio": ratios,
         }));
     }
-    if csv {
-        Ok(text)
-    } else {
-        Ok(json!({"decoupler": decoupler.name(), "points": rows}).to_string())
-    }
+    Ok((json!({"decoupler": decoupler.name(), "points": rows}), text))
 }

@@ -157,11 +157,10 @@ fn main() -> ExitCode {
         } => (|| -> Result<(), CliError> {
             let model = robot.load()?;
             let (tf, _) = analysis::transfer(&model, backend, &q0, pair.as_deref(), output.into())?;
-            let text = analysis::analyze(&tf, decoupler, omega_min, omega_max, points, csv)?;
+            let (mut v, text) = analysis::analyze(&tf, decoupler, omega_min, omega_max, points)?;
             if csv {
                 return console::print(&text);
             }
-            let mut v: serde_json::Value = serde_json::from_str(&text)?;
             v["inputs"] = serde_json::json!({
                 "robot": model.name, "q": q0, "pair": pair, "output": format!("{output:?}"),
                 "decoupler": decoupler.name(), "omega_min": omega_min, "omega_max": omega_max, "points": points,

@@ -29,25 +29,12 @@ impl PidGains {
         Rational::new(num, den)
     }
 
-    /// The reference path F(s) = b Kp + Ki / s, over C's denominator s (1 + τs).
-    pub fn reference_transfer(&self) -> Rational {
-        let (bkp, ki, t) = (self.b * self.kp, self.ki, self.tau);
-        let num = Poly::new(&[bkp * t, bkp + ki * t, ki]);
-        let den = Poly::new(&[t, 1.0, 0.0]);
-        Rational::new(num, den)
-    }
-
-    /// The closed loop y/r = F G / (1 + C G) on the plant `g`.
+    /// The closed loop y/r = F G / (1 + C G) on the plant `g`, F = b Kp + Ki/s over C's
+    /// denominator s (1 + τs).
     pub fn closed_loop(&self, g: &Rational) -> Rational {
-        let (kp, ki, t) = (self.b * self.kp, self.ki, self.tau);
-        self.closed_loop_with(g, &Poly::new(&[kp * t, kp + ki * t, ki]))
-    }
-
-    /// F G / (1 + C G) for a reference path F = `f_num` / [s (1 + τs)] (C's denominator,
-    /// uncancelled: F and C must share it).
-    pub fn closed_loop_with(&self, g: &Rational, f_num: &Poly) -> Rational {
+        let (bkp, ki, t) = (self.b * self.kp, self.ki, self.tau);
         let (den, _) = self.reference_paths(g);
-        Rational::new(f_num.mul(&g.num), den)
+        Rational::new(Poly::new(&[bkp * t, bkp + ki * t, ki]).mul(&g.num), den)
     }
 
     /// The closed-loop denominator C.num G.num + s(1 + τs) G.den, uncancelled, and the

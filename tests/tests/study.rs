@@ -210,6 +210,7 @@ fn every_run_keeps_its_motor_torques_within_the_limits() {
     );
     // Runs whose torques stay below the limits are the ideal ones, to round-off: the clamp
     // changes nothing until it acts.
+    let mut compared = 0;
     for x in ideal.iter().filter(|x| x.experiment == Experiment::Lti) {
         let twin = find(
             limited,
@@ -229,8 +230,10 @@ fn every_run_keeps_its_motor_torques_within_the_limits() {
             .all(|y| y.actuation.saturated_fraction == 0.0);
         if quiet {
             assert_eq!(twin.metrics, x.metrics, "{x:?}");
+            compared += 1;
         }
     }
+    assert!(compared > 0, "no LTI run stayed below the limits: nothing compared");
 }
 
 #[test]
