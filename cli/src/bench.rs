@@ -129,6 +129,29 @@ fn functions<'a, R: ElasticDynamics<N>, const N: usize>(
                 )))
             }),
         ),
+        (
+            "id_dot",
+            Box::new(|k| {
+                sink(black_box(robot.inverse_dynamics_dot(
+                    black_box(&s[k][0]),
+                    &s[k][1],
+                    &s[k][2],
+                    &s[k][3],
+                )))
+            }),
+        ),
+        (
+            "id_ddot",
+            Box::new(|k| {
+                sink(black_box(robot.inverse_dynamics_ddot(
+                    black_box(&s[k][0]),
+                    &s[k][1],
+                    &s[k][2],
+                    &s[k][3],
+                    &s[k][1],
+                )))
+            }),
+        ),
     ];
     for (name, law) in [
         ("fl_elastic", Law::Elastic),
@@ -184,7 +207,7 @@ fn run<R: ElasticDynamics<N>, const N: usize>(
     let xs = law_states(&s);
     let mut main = functions(robot, &s, &xs);
     let mut alt = runtime.map(|rt| functions(rt, &s, &xs));
-    let slots = main.len() * if alt.is_some() { 2 } else { 1 } + 6;
+    let slots = main.len() * if alt.is_some() { 2 } else { 1 } + 9;
     let budget = seconds / slots as f64;
     let mut out = Map::new();
     let mut rt_out = Map::new();
@@ -231,6 +254,24 @@ fn run<R: ElasticDynamics<N>, const N: usize>(
                         sink(black_box(u));
                     });
                     decouplers.insert(format!("{kind_name}_step"), entry(t));
+                    // The LPV cycle: G(s, q) from the closed form, D re-designed along q, the
+                    // realization refreshed and stepped; and the re-design alone.
+                    let redesign = |k: usize| {
+                        let g = robot.transfer_pair(black_box(&s[k][0]), 0, 1, false)?;
+                        Decoupler::formulas(kind, &Tf2::from_coefficients(&g)).ok()
+                    };
+                    let t = time(budget / 5.0, |k| sink(black_box(redesign(k))));
+                    decouplers.insert(format!("lpv_{kind_name}_redesign"), entry(t));
+                    let t = time(budget / 5.0, |k| {
+                        if let Some(d) = redesign(k) {
+                            r.refresh(d);
+                        }
+                        let c = [s[k][1][0], s[k][1][1]];
+                        let u = r.output(black_box(c));
+                        r.advance(c, 1e-3);
+                        sink(black_box(u));
+                    });
+                    decouplers.insert(format!("lpv_{kind_name}_cycle"), entry(t));
                 }
             }
         }

@@ -215,7 +215,7 @@ impl Ctx<'_> {
                 let mut num = Vec::new();
                 let mut den = Vec::new();
                 for (x, p) in f {
-                    let t = self.operand(x);
+                    let t = self.factor(x);
                     let side = if *p > 0 { &mut num } else { &mut den };
                     for _ in 0..p.unsigned_abs() {
                         side.push(t.clone());
@@ -244,6 +244,52 @@ impl Ctx<'_> {
             Expr::Sum { .. } => quote!((#t)),
             _ => t,
         }
+    }
+
+    /// A factor of a product: parenthesised when it is a sum or itself a product, so that
+    /// `a * (b * c)` keeps the association the run-time backend computes.
+    fn factor(&self, e: &Expr) -> TokenStream {
+        let t = self.expr(e);
+        match e {
+            Expr::Sum { .. } | Expr::Prod(_) => quote!((#t)),
+            _ => t,
+        }
+    }
+
+    /// The `let`s of statements `range`; `store(k)` names the scratch slot statement k is
+    /// also written to. sin and cos of one argument, adjacent, become one `sin_cos` call.
+    fn statements(
+        &self,
+        names: &[Ident],
+        range: std::ops::Range<usize>,
+        store: impl Fn(usize) -> Option<usize>,
+    ) -> Vec<TokenStream> {
+        let stmts = &self.spec.program.stmts;
+        let support = self.support;
+        let stored = |k: usize| {
+            store(k).map(|s| {
+                let (id, s) = (&names[k], int(s));
+                quote!(w[#s] = #id;)
+            })
+        };
+        let mut out = Vec::new();
+        let mut k = range.start;
+        while k < range.end {
+            if let (Expr::Sin(a), Some(Expr::Cos(b))) = (&stmts[k].expr, stmts.get(k + 1).map(|s| &s.expr))
+                && a == b
+                && k + 1 < range.end
+            {
+                let (s, c, x) = (&names[k], &names[k + 1], self.leaf(a));
+                let (ws, wc) = (stored(k), stored(k + 1));
+                out.push(quote!(let (#s, #c) = #support::math::sin_cos(#x); #ws #wc));
+                k += 2;
+                continue;
+            }
+            let (id, e, w) = (&names[k], self.expr(&stmts[k].expr), stored(k));
+            out.push(quote!(let #id = #e; #w));
+            k += 1;
+        }
+        out
     }
 
     fn collect_leaves(e: &Expr, out: &mut Vec<Leaf>) {
@@ -354,10 +400,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
             .for_each(|s| Ctx::collect_leaves(&s.expr, &mut leaves));
         leaves.extend(prog.outputs.iter().copied());
         let (params, prelude) = ctx.signature_and_prelude(&leaves, false);
-        let stmts = prog.stmts.iter().zip(&names).map(|(s, n)| {
-            let e = ctx.expr(&s.expr);
-            quote!(let #n = #e;)
-        });
+        let stmts = ctx.statements(&names, 0..prog.stmts.len(), |_| None);
         let outs: Vec<TokenStream> = prog.outputs.iter().map(|l| ctx.leaf(l)).collect();
         let body = spec.shape.literal(&outs);
         return quote! {
@@ -441,16 +484,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
             .iter()
             .for_each(|s| Ctx::collect_leaves(&s.expr, &mut leaves));
         let (params, prelude) = ctx.signature_and_prelude(&leaves, false);
-        let stmts = range.clone().map(|k| {
-            let e = ctx.expr(&prog.stmts[k].expr);
-            let id = &names[k];
-            if last_use[k] > c {
-                let s = int(slot[k]);
-                quote!(let #id = #e; w[#s] = #id;)
-            } else {
-                quote!(let #id = #e;)
-            }
-        });
+        let stmts = ctx.statements(&names, range.clone(), |k| (last_use[k] > c).then(|| slot[k]));
         let part = format_ident!("{}_part{}", spec.name, c);
         let part_doc = format!("Part {} of {} of [`{}`].", c + 1, n_chunks, spec.name);
         parts.push(quote! {

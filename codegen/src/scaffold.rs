@@ -114,7 +114,7 @@ pub fn standalone_crate(
     // Each function with its argument list, from the one quantity table.
     let signatures: Vec<String> = crate::dynamics::QuantityKind::ALL
         .iter()
-        .filter(|k| stats.functions.iter().any(|f| f.0 == k.name()))
+        .filter(|k| stats.functions.iter().any(|f| f.name == k.name()))
         .map(|k| {
             let args: Vec<&str> = crate::emit::ARG_NAMES[..k.orders() as usize].to_vec();
             format!("`{}({})`: {}", k.name(), args.join(", "), k.doc().trim_end_matches('.'))

@@ -91,14 +91,6 @@ fn div<const N: usize>(a: &[f64; N], b: &[f64; N]) -> [f64; N] {
     out
 }
 
-fn scale<const N: usize>(a: &[f64; N], k: f64) -> [f64; N] {
-    let mut out = *a;
-    for o in out.iter_mut() {
-        *o *= k;
-    }
-    out
-}
-
 fn nonzero<const N: usize>(d: &[f64; N]) -> Result<(), LawError> {
     match d.iter().position(|x| *x == 0.0) {
         Some(j) => Err(LawError::ZeroDamping(j)),
@@ -160,9 +152,8 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
     /// gives q⁽⁴⁾ = v. From the linearizing coordinates (q, q̇, q̈, q⁽³⁾).
     fn elastic_law(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], q3: &[f64; N], v: &[f64; N]) -> [f64; N] {
         let m = self.mass_matrix(q);
-        let md = self.mass_matrix_dot(q, qd);
         let n = self.nonlinear_effects(q, qd);
-        elastic_core::<Self, N>(self, &m, &md, &n, q, qd, qdd, q3, v, None)
+        elastic_core::<Self, N>(self, &m, &n, q, qd, qdd, q3, v, None)
     }
 
     /// (3.8) from the measured state: q̈ = M⁻¹[K(θ−q) − n] (3.11),
@@ -183,13 +174,11 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
     /// gives q⁽⁴⁾ = v. From (q, q̇, q̈, q⁽³⁾), with θ̇ = q̇ + K⁻¹(Ṁ q̈ + M q⁽³⁾ + ṅ + D_l q̈).
     fn direct_damped_law(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], q3: &[f64; N], v: &[f64; N]) -> [f64; N] {
         let m = self.mass_matrix(q);
-        let md = self.mass_matrix_dot(q, qd);
         let n = self.nonlinear_effects(q, qd);
-        let nd = self.nonlinear_effects_dot(q, qd, qdd);
         let dl = self.drive().link_damping;
-        let s = add([&mat_vec(&md, qdd), &mat_vec(&m, q3), &nd, &lin([(&dl, qdd)])]);
+        let s = add([&self.inverse_dynamics_dot(q, qd, qdd, q3), &lin([(&dl, qdd)])]);
         let thetad = add([qd, &div(&s, &self.drive().stiffness)]);
-        elastic_core::<Self, N>(self, &m, &md, &n, q, qd, qdd, q3, v, Some(&thetad))
+        elastic_core::<Self, N>(self, &m, &n, q, qd, qdd, q3, v, Some(&thetad))
     }
 
     /// (3.24) corrected, from the measured state: q̈ = M⁻¹[K(θ−q) − n − D_l q̇],
@@ -300,17 +289,14 @@ fn degree4_state<R: ElasticDynamics<N> + ?Sized, const N: usize>(
     let qdd = r
         .solve_mass_matrix(&m, &rhs)
         .ok_or(LawError::MassMatrixNotPositiveDefinite)?;
-    let md = r.mass_matrix_dot(q, qd);
-    let nd = r.nonlinear_effects_dot(q, qd, &qdd);
-    let rhs = sub(
-        &sub(&sub(&lin([(&k, &sub(thetad, qd))]), &mat_vec(&md, &qdd)), &nd),
-        &lin([(dl, &qdd)]),
-    );
+    // Ṁ q̈ + ṅ = d/dt [M q̈ + n] at q⁽³⁾ = 0.
+    let md_qdd_nd = r.inverse_dynamics_dot(q, qd, &qdd, &[0.0; N]);
+    let rhs = sub(&sub(&lin([(&k, &sub(thetad, qd))]), &md_qdd_nd), &lin([(dl, &qdd)]));
     let q3 = r
         .solve_mass_matrix(&m, &rhs)
         .ok_or(LawError::MassMatrixNotPositiveDefinite)?;
     let v = outer(&qdd, &q3);
-    let tau = elastic_core::<R, N>(r, &m, &md, &n, q, qd, &qdd, &q3, &v, damped.then_some(thetad));
+    let tau = elastic_core::<R, N>(r, &m, &n, q, qd, &qdd, &q3, &v, damped.then_some(thetad));
     Ok(LawOutput { tau, qdd, q3 })
 }
 
@@ -320,7 +306,6 @@ fn degree4_state<R: ElasticDynamics<N> + ?Sized, const N: usize>(
 fn elastic_core<R: ElasticDynamics<N> + ?Sized, const N: usize>(
     r: &R,
     m: &[[f64; N]; N],
-    md: &[[f64; N]; N],
     n: &[f64; N],
     q: &[f64; N],
     qd: &[f64; N],
@@ -329,9 +314,8 @@ fn elastic_core<R: ElasticDynamics<N> + ?Sized, const N: usize>(
     v: &[f64; N],
     damped_thetad: Option<&[f64; N]>,
 ) -> [f64; N] {
-    let mdd = r.mass_matrix_ddot(q, qd, qdd);
-    let ndd = r.nonlinear_effects_ddot(q, qd, qdd, q3);
-    let mut a = add([&mat_vec(m, v), &mat_vec(&mdd, qdd), &scale(&mat_vec(md, q3), 2.0), &ndd]);
+    // M v + M̈ q̈ + 2 Ṁ q⁽³⁾ + n̈ = d²/dt² [M q̈ + n] with q⁽⁴⁾ = v.
+    let mut a = r.inverse_dynamics_ddot(q, qd, qdd, q3, v);
     if damped_thetad.is_some() {
         a = add([&a, &lin([(&r.drive().link_damping, q3)])]);
     }

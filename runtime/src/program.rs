@@ -61,7 +61,7 @@ impl<const N: usize> Interpreted<N> {
         }
         let tapes: Vec<(QuantityKind, Tape)> = flexjoint_symbolic::dynamics::lowered_quantities(model)?
             .into_iter()
-            .map(|(k, p)| (k, Tape::new(&p, N, k.orders() as usize, 0)))
+            .map(|l| (l.kind, Tape::new(&l.program, N, l.kind.orders() as usize, 0)))
             .collect();
         let registers = tapes.iter().map(|(_, t)| t.registers()).max().unwrap_or(0);
         Ok(Interpreted {
@@ -150,6 +150,23 @@ impl<const N: usize> RigidDynamics<N> for Interpreted<N> {
     }
     fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
         solve_ldlt(m, b)
+    }
+    fn inverse_dynamics_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
+        let mut t = [0.0; N];
+        self.run(QuantityKind::InverseDynamicsDot, &[q, qd, qdd, qddd], &mut t);
+        t
+    }
+    fn inverse_dynamics_ddot(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        qdd: &[f64; N],
+        qddd: &[f64; N],
+        qdddd: &[f64; N],
+    ) -> [f64; N] {
+        let mut t = [0.0; N];
+        self.run(QuantityKind::InverseDynamicsDdot, &[q, qd, qdd, qddd, qdddd], &mut t);
+        t
     }
 }
 
@@ -284,6 +301,19 @@ impl<const N: usize> RigidDynamics<N> for InterpretedElastic<N> {
     }
     fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
         solve_ldlt(m, b)
+    }
+    fn inverse_dynamics_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
+        self.rigid.inverse_dynamics_dot(q, qd, qdd, qddd)
+    }
+    fn inverse_dynamics_ddot(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        qdd: &[f64; N],
+        qddd: &[f64; N],
+        qdddd: &[f64; N],
+    ) -> [f64; N] {
+        self.rigid.inverse_dynamics_ddot(q, qd, qdd, qddd, qdddd)
     }
 }
 

@@ -70,6 +70,10 @@ pub struct Pool {
     dt_memo: HashMap<Id, Id>,
     /// Largest term count a product of sums is expanded into.
     pub expand_limit: usize,
+    /// Largest inner sum merged into an outer one. Above it the inner sum stays one term:
+    /// the recursions' intermediate sums then stay shared (a DAG of the recursion) instead
+    /// of being re-expanded into every user.
+    pub flatten_limit: usize,
     /// Most entries (nodes plus their terms and factors) the pool may hold: a memory guard.
     /// Past it [`Pool::intern`] stores nothing more, returns zero and sets [`Pool::exceeded`];
     /// results are then garbage and must be refused by the caller.
@@ -95,6 +99,7 @@ impl Pool {
             diff_memo: HashMap::new(),
             dt_memo: HashMap::new(),
             expand_limit: 64,
+            flatten_limit: usize::MAX,
             budget: usize::MAX,
             entries: 0,
             exceeded: false,
@@ -252,7 +257,7 @@ impl Pool {
                 Node::Sum {
                     terms: inner,
                     constant: ic,
-                } => {
+                } if inner.len() <= self.flatten_limit => {
                     let ic = val(*ic);
                     c += k * ic;
                     c_mag = c_mag.max((k * ic).abs());
@@ -339,7 +344,9 @@ impl Pool {
             }
             match self.node(f) {
                 Node::Const(b) => coef *= val(*b).powi(p),
-                Node::Prod(inner) => work.extend(inner.iter().map(|&(i, ip)| (i, ip * p))),
+                Node::Prod(inner) if inner.len() <= self.flatten_limit => {
+                    work.extend(inner.iter().map(|&(i, ip)| (i, ip * p)))
+                }
                 Node::Sum { terms, constant } if terms.len() == 1 && *constant == 0 => {
                     coef *= val(terms[0].1).powi(p);
                     work.push((terms[0].0, p));

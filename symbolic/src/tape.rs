@@ -722,8 +722,9 @@ impl Tape {
             match *op {
                 Op::Const { dst, value } => head[dst as usize] = value,
                 Op::Copy { dst, src } => head[dst as usize] = head[src as usize],
-                Op::Sin { dst, src } => head[dst as usize] = head[src as usize].sin(),
-                Op::Cos { dst, src } => head[dst as usize] = head[src as usize].cos(),
+                // libm's, as the generated code's `math` (the same bits).
+                Op::Sin { dst, src } => head[dst as usize] = libm::sincos(head[src as usize]).0,
+                Op::Cos { dst, src } => head[dst as usize] = libm::sincos(head[src as usize]).1,
                 Op::Neg { dst, src } => head[dst as usize] = -head[src as usize],
                 Op::Add { dst, src } => head[dst as usize] += head[src as usize],
                 Op::Sub { dst, src } => head[dst as usize] -= head[src as usize],

@@ -95,6 +95,19 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
             &compiled.nonlinear_effects_ddot(&q, &qd, &qdd, &q3),
             0.0,
         );
+        let q4: [f64; N] = rng.array(-20.0, 20.0);
+        check(
+            "inverse_dynamics_dot",
+            &run.inverse_dynamics_dot(&q, &qd, &qdd, &q3),
+            &compiled.inverse_dynamics_dot(&q, &qd, &qdd, &q3),
+            0.0,
+        );
+        check(
+            "inverse_dynamics_ddot",
+            &run.inverse_dynamics_ddot(&q, &qd, &qdd, &q3, &q4),
+            &compiled.inverse_dynamics_ddot(&q, &qd, &qdd, &q3, &q4),
+            0.0,
+        );
         // The loop LDLᵀ performs the unrolled one's operations in its order: identical.
         let m = compiled.mass_matrix(&q);
         assert_eq!(solve_ldlt(&m, &qdd), compiled.solve_mass_matrix(&m, &qdd), "{name}");

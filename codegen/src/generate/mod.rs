@@ -5,7 +5,7 @@
 use crate::dynamics::{Layout, QuantityKind};
 
 use crate::GenerateError;
-pub use crate::dynamics::EXPAND_LIMITS;
+pub use crate::dynamics::Form;
 use crate::emit::{self, Arg, EmitOptions, FnSpec, Shape};
 use crate::model::RobotModel;
 use proc_macro2::TokenStream;
@@ -24,11 +24,23 @@ fn shape(kind: QuantityKind, n: usize) -> Shape {
     }
 }
 
+/// Statistics of one generated function.
+#[derive(Debug, Clone)]
+pub struct FunctionStats {
+    pub name: &'static str,
+    pub statements: usize,
+    /// Operations of the emitted body ([`crate::lower::Program::flops`]).
+    pub flops: usize,
+    /// The form emitted, the one with the fewest operations.
+    pub form: Form,
+    /// Operations of every form tried.
+    pub flops_by_form: Vec<(Form, usize)>,
+}
+
 /// Statistics of a generated module.
 #[derive(Debug, Clone, Default)]
 pub struct ModuleStats {
-    /// (function, statements, flops)
-    pub functions: Vec<(String, usize, usize)>,
+    pub functions: Vec<FunctionStats>,
 }
 
 /// Checks that a robot name can be a Rust module name.
@@ -42,18 +54,23 @@ pub fn module_ident(name: &str) -> Result<proc_macro2::Ident, GenerateError> {
 /// The `pub mod <robot> { … }` item for a model.
 pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStream, ModuleStats), GenerateError> {
     let module = module_ident(&model.name)?;
-    // Expanding products of sums reaches sin/cos normal forms (short for small robots)
-    // but repeats shared factors (long for large ones): the cheaper of the two is kept.
+    // Each quantity in the form with the fewest operations: expanded normal forms are short
+    // for small robots, the recursions' DAG for large ones.
     let lowered = crate::dynamics::lowered_quantities(model)?;
     let n = emit::int(model.dof());
     let support = &opts.support;
     let mut fns = Vec::new();
     let mut stats = ModuleStats::default();
     let mut trait_fns = Vec::new();
-    for (kind, program) in lowered {
-        stats
-            .functions
-            .push((kind.name().to_string(), program.stmts.len(), program.flops()));
+    for lq in lowered {
+        let (kind, program) = (lq.kind, lq.program);
+        stats.functions.push(FunctionStats {
+            name: kind.name(),
+            statements: program.stmts.len(),
+            flops: program.flops(),
+            form: lq.form,
+            flops_by_form: lq.flops_by_form,
+        });
         let args: Vec<Arg> = (0..kind.orders())
             .map(|order| Arg::Joints {
                 order,

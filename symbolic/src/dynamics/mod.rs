@@ -51,6 +51,9 @@ pub struct RigidDynamics {
     pub mass_matrix_ddot: Vec<Vec<Id>>,
     pub nonlinear_effects_dot: Vec<Id>,
     pub nonlinear_effects_ddot: Vec<Id>,
+    /// d/dt and d²/dt² of τ = M q̈ + n, the Newton–Euler recursion with q̈ symbolic.
+    pub inverse_dynamics_dot: Vec<Id>,
+    pub inverse_dynamics_ddot: Vec<Id>,
 }
 
 /// The thesis's formulas, derived by [`RigidDynamics::thesis_forms`] to cross-check the recursions.
@@ -64,9 +67,47 @@ pub struct ThesisForms {
     pub nonlinear_effects: Vec<Id>,
 }
 
-/// Expansion limits tried when lowering for execution, the cheaper kept (see
-/// [`crate::sym::Pool::expand_limit`]): the generator and the run-time backend both use them.
-pub const EXPAND_LIMITS: [usize; 2] = [1, 8];
+/// The forms a quantity can be derived in; [`lowered_quantities`] keeps, per quantity, the
+/// one whose lowered program has the fewest operations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Form {
+    /// Products of small sums expanded, every sum flattened: sin/cos normal forms, short
+    /// for small robots whose terms cancel.
+    Expanded,
+    /// No product expanded, sums flattened.
+    Factored,
+    /// The recursions' DAG as they compute it: no product expanded, no sum or product of
+    /// several terms merged into its user, so every intermediate (velocities, forces,
+    /// composite inertias) is computed once; constants still fold.
+    Recursive,
+}
+
+impl Form {
+    /// In the order ties are broken (the first of equals is kept).
+    pub const ALL: [Form; 3] = [Form::Expanded, Form::Factored, Form::Recursive];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Form::Expanded => "expanded",
+            Form::Factored => "factored",
+            Form::Recursive => "recursive",
+        }
+    }
+
+    /// The derivation settings of this form.
+    pub fn options(self) -> DeriveOptions {
+        let (expand_limit, flatten_limit) = match self {
+            Form::Expanded => (8, usize::MAX),
+            Form::Factored => (1, usize::MAX),
+            Form::Recursive => (1, 1),
+        };
+        DeriveOptions {
+            expand_limit,
+            flatten_limit,
+            ..DeriveOptions::default()
+        }
+    }
+}
 
 /// Most joints the symbolic derivation accepts (the numeric backend has no such limit).
 pub const MAX_SYMBOLIC_JOINTS: usize = 24;
@@ -99,6 +140,8 @@ pub struct DeriveOptions {
     pub time_derivatives: bool,
     /// Largest product of sums that is expanded (see [`Pool::expand_limit`]).
     pub expand_limit: usize,
+    /// Largest inner sum merged into an outer one (see [`Pool::flatten_limit`]).
+    pub flatten_limit: usize,
     /// Expression-store budget (see [`Pool::budget`]).
     pub max_terms: usize,
 }
@@ -108,6 +151,7 @@ impl Default for DeriveOptions {
         DeriveOptions {
             time_derivatives: true,
             expand_limit: 8,
+            flatten_limit: usize::MAX,
             max_terms: MAX_TERMS,
         }
     }
@@ -128,6 +172,7 @@ impl RigidDynamics {
         }
         let mut p = Pool::new();
         p.expand_limit = opts.expand_limit;
+        p.flatten_limit = opts.flatten_limit;
         p.budget = opts.max_terms;
         let zero = p.zero();
 
@@ -155,6 +200,8 @@ impl RigidDynamics {
             mass_matrix_ddot: Vec::new(),
             nonlinear_effects_dot: Vec::new(),
             nonlinear_effects_ddot: Vec::new(),
+            inverse_dynamics_dot: Vec::new(),
+            inverse_dynamics_ddot: Vec::new(),
         };
         if opts.time_derivatives {
             out.mass_matrix_dot = out.symmetric_time_derivative(&out.mass_matrix.clone());
@@ -167,6 +214,15 @@ impl RigidDynamics {
                 .collect();
             out.nonlinear_effects_ddot = out
                 .nonlinear_effects_dot
+                .clone()
+                .iter()
+                .map(|&e| out.pool.time_derivative(e))
+                .collect();
+            let qdd: Vec<Id> = (0..n).map(|k| out.pool.q(k, 2)).collect();
+            let tau = rnea::rnea(&mut out.pool, model, &kin.r_rel, &kin.t_rel, &qd, &qdd, &kin.g0);
+            out.inverse_dynamics_dot = tau.iter().map(|&e| out.pool.time_derivative(e)).collect();
+            out.inverse_dynamics_ddot = out
+                .inverse_dynamics_dot
                 .clone()
                 .iter()
                 .map(|&e| out.pool.time_derivative(e))
@@ -227,28 +283,43 @@ pub fn joint_env<'a>(orders: &'a [&'a [f64]]) -> impl Fn(Symbol) -> f64 + 'a {
     }
 }
 
-/// Every quantity of `model`, derived and lowered under each of [`EXPAND_LIMITS`], the
-/// setting with fewer operations in all kept: what the generator emits and the run-time
-/// backend runs. (min_by_key keeps the first of equals, so the choice is deterministic.)
-pub fn lowered_quantities(model: &RobotModel) -> Result<Vec<(QuantityKind, crate::lower::Program)>, DeriveError> {
-    let mut best: Option<(usize, Vec<(QuantityKind, crate::lower::Program)>)> = None;
-    for expand_limit in EXPAND_LIMITS {
-        let d = RigidDynamics::derive_with(
-            model,
-            DeriveOptions {
-                expand_limit,
-                ..DeriveOptions::default()
-            },
-        )?;
-        let progs: Vec<(QuantityKind, crate::lower::Program)> = d
-            .quantities()
-            .into_iter()
-            .map(|q| (q.kind, crate::lower::Program::lower(&d.pool, &q.roots)))
-            .collect();
-        let flops = progs.iter().map(|(_, p)| p.flops()).sum();
-        if best.as_ref().is_none_or(|(f, _)| flops < *f) {
-            best = Some((flops, progs));
+/// A quantity lowered for execution, in the form with the fewest operations.
+#[derive(Debug, Clone)]
+pub struct LoweredQuantity {
+    pub kind: QuantityKind,
+    pub form: Form,
+    pub program: crate::lower::Program,
+    /// Operations ([`crate::lower::Program::flops`]) of every form, in [`Form::ALL`] order.
+    pub flops_by_form: Vec<(Form, usize)>,
+}
+
+/// Every quantity of `model`, derived in each [`Form`] and lowered; per quantity the form
+/// with the fewest operations is kept (the first of equals, so the choice is deterministic).
+/// What the generator emits and the run-time backend runs.
+pub fn lowered_quantities(model: &RobotModel) -> Result<Vec<LoweredQuantity>, DeriveError> {
+    let mut out: Vec<LoweredQuantity> = Vec::new();
+    for form in Form::ALL {
+        let d = RigidDynamics::derive_with(model, form.options())?;
+        for (k, q) in d.quantities().into_iter().enumerate() {
+            let program = crate::lower::Program::lower(&d.pool, &q.roots);
+            let flops = program.flops();
+            match out.get_mut(k) {
+                None => out.push(LoweredQuantity {
+                    kind: q.kind,
+                    form,
+                    program,
+                    flops_by_form: vec![(form, flops)],
+                }),
+                Some(best) => {
+                    debug_assert_eq!(best.kind, q.kind);
+                    best.flops_by_form.push((form, flops));
+                    if flops < best.program.flops() {
+                        best.form = form;
+                        best.program = program;
+                    }
+                }
+            }
         }
     }
-    Ok(best.map(|(_, p)| p).unwrap_or_default())
+    Ok(out)
 }

@@ -26,10 +26,12 @@ pub enum QuantityKind {
     MassMatrixDdot,
     NonlinearEffectsDot,
     NonlinearEffectsDdot,
+    InverseDynamicsDot,
+    InverseDynamicsDdot,
 }
 
 impl QuantityKind {
-    pub const ALL: [QuantityKind; 10] = [
+    pub const ALL: [QuantityKind; 12] = [
         QuantityKind::MassMatrix,
         QuantityKind::Christoffel,
         QuantityKind::CoriolisMatrix,
@@ -40,6 +42,8 @@ impl QuantityKind {
         QuantityKind::MassMatrixDdot,
         QuantityKind::NonlinearEffectsDot,
         QuantityKind::NonlinearEffectsDdot,
+        QuantityKind::InverseDynamicsDot,
+        QuantityKind::InverseDynamicsDdot,
     ];
 
     /// The function name.
@@ -55,6 +59,8 @@ impl QuantityKind {
             QuantityKind::MassMatrixDdot => "mass_matrix_ddot",
             QuantityKind::NonlinearEffectsDot => "nonlinear_effects_dot",
             QuantityKind::NonlinearEffectsDdot => "nonlinear_effects_ddot",
+            QuantityKind::InverseDynamicsDot => "inverse_dynamics_dot",
+            QuantityKind::InverseDynamicsDdot => "inverse_dynamics_ddot",
         }
     }
 
@@ -75,6 +81,12 @@ impl QuantityKind {
             QuantityKind::MassMatrixDdot => "M̈(q, q̇, q̈) = d²M/dt².",
             QuantityKind::NonlinearEffectsDot => "ṅ(q, q̇, q̈) = dn/dt.",
             QuantityKind::NonlinearEffectsDdot => "n̈(q, q̇, q̈, q⁽³⁾) = d²n/dt².",
+            QuantityKind::InverseDynamicsDot => {
+                "d/dt [M q̈ + n] = Ṁ q̈ + M q⁽³⁾ + ṅ, by the Newton–Euler recursion differentiated in time: what q⁽³⁾ of the laws needs (3.12)."
+            }
+            QuantityKind::InverseDynamicsDdot => {
+                "d²/dt² [M q̈ + n] = M̈ q̈ + 2 Ṁ q⁽³⁾ + M q⁽⁴⁾ + n̈, by the Newton–Euler recursion differentiated twice: the bracket of law (3.8) with q⁽⁴⁾ = v."
+            }
         }
     }
 
@@ -87,7 +99,8 @@ impl QuantityKind {
             | QuantityKind::PotentialEnergy => 1,
             QuantityKind::CoriolisMatrix | QuantityKind::NonlinearEffects | QuantityKind::MassMatrixDot => 2,
             QuantityKind::MassMatrixDdot | QuantityKind::NonlinearEffectsDot => 3,
-            QuantityKind::NonlinearEffectsDdot => 4,
+            QuantityKind::NonlinearEffectsDdot | QuantityKind::InverseDynamicsDot => 4,
+            QuantityKind::InverseDynamicsDdot => 5,
         }
     }
 
@@ -96,6 +109,7 @@ impl QuantityKind {
             QuantityKind::PotentialEnergy => Layout::Scalar,
             QuantityKind::GravityTorque | QuantityKind::NonlinearEffects => Layout::Vector,
             QuantityKind::NonlinearEffectsDot | QuantityKind::NonlinearEffectsDdot => Layout::Vector,
+            QuantityKind::InverseDynamicsDot | QuantityKind::InverseDynamicsDdot => Layout::Vector,
             QuantityKind::Christoffel => Layout::Tensor3,
             _ => Layout::Matrix,
         }
@@ -109,6 +123,8 @@ impl QuantityKind {
                 | QuantityKind::MassMatrixDdot
                 | QuantityKind::NonlinearEffectsDot
                 | QuantityKind::NonlinearEffectsDdot
+                | QuantityKind::InverseDynamicsDot
+                | QuantityKind::InverseDynamicsDdot
         )
     }
 }
@@ -143,6 +159,8 @@ impl RigidDynamics {
                     QuantityKind::MassMatrixDdot => flat(&self.mass_matrix_ddot),
                     QuantityKind::NonlinearEffectsDot => self.nonlinear_effects_dot.clone(),
                     QuantityKind::NonlinearEffectsDdot => self.nonlinear_effects_ddot.clone(),
+                    QuantityKind::InverseDynamicsDot => self.inverse_dynamics_dot.clone(),
+                    QuantityKind::InverseDynamicsDdot => self.inverse_dynamics_ddot.clone(),
                 },
             })
             .collect()

@@ -1,0 +1,124 @@
+//! The time derivatives of the inverse dynamics, d/dt and d²/dt² of τ = M q̈ + n, that the
+//! laws use: derived in one recursion by the generator, checked against (1) the numeric
+//! Newton–Euler algorithm differentiated by finite differences along a polynomial
+//! trajectory (an independent algorithm) and (2) their composition from the separately
+//! derived M, Ṁ, M̈, ṅ, n̈ (the trait's default).
+
+use flexjoint_cli::robot::builtin_descriptions_dir;
+use flexjoint_codegen::RobotModel;
+use flexjoint_generated::RigidDynamics;
+use flexjoint_runtime::rnea::{RneaData, rnea};
+use flexjoint_tests::{Rng, rel_err};
+
+/// The trait's default composition, on any robot (it does not override the defaults).
+struct Composed<'a, R>(&'a R);
+
+impl<R: RigidDynamics<N>, const N: usize> RigidDynamics<N> for Composed<'_, R> {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn joint_names(&self) -> [&str; N] {
+        self.0.joint_names()
+    }
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
+        self.0.mass_matrix(q)
+    }
+    fn christoffel(&self, q: &[f64; N]) -> [[[f64; N]; N]; N] {
+        self.0.christoffel(q)
+    }
+    fn coriolis_matrix(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
+        self.0.coriolis_matrix(q, qd)
+    }
+    fn gravity_torque(&self, q: &[f64; N]) -> [f64; N] {
+        self.0.gravity_torque(q)
+    }
+    fn potential_energy(&self, q: &[f64; N]) -> f64 {
+        self.0.potential_energy(q)
+    }
+    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+        self.0.nonlinear_effects(q, qd)
+    }
+    fn mass_matrix_dot(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
+        self.0.mass_matrix_dot(q, qd)
+    }
+    fn mass_matrix_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [[f64; N]; N] {
+        self.0.mass_matrix_ddot(q, qd, qdd)
+    }
+    fn nonlinear_effects_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
+        self.0.nonlinear_effects_dot(q, qd, qdd)
+    }
+    fn nonlinear_effects_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
+        self.0.nonlinear_effects_ddot(q, qd, qdd, qddd)
+    }
+    fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
+        self.0.solve_mass_matrix(m, b)
+    }
+}
+
+fn check<R: RigidDynamics<N>, const N: usize>(robot: &R, name: &str) {
+    let model = RobotModel::load_dir(&builtin_descriptions_dir().join(name)).unwrap();
+    let mut data = RneaData::new(&model);
+    let mut rng = Rng::new(17);
+    for _ in 0..10 {
+        // q(t) = a + b t + c t²/2 + d t³/6 + e t⁴/24: its derivatives at t are exact.
+        let k: [[f64; N]; 5] = std::array::from_fn(|o| rng.array(-1.5, 1.5).map(|x: f64| x * (1 + o) as f64));
+        let at = |t: f64, order: usize| -> [f64; N] {
+            std::array::from_fn(|j| {
+                let mut v = 0.0;
+                let mut f = 1.0;
+                for (p, c) in k.iter().enumerate().skip(order) {
+                    v += c[j] * t.powi((p - order) as i32) / f;
+                    f *= (p - order + 1) as f64;
+                }
+                v
+            })
+        };
+        let mut tau = |t: f64| -> Vec<f64> { rnea(&model, &mut data, &at(t, 0), &at(t, 1), &at(t, 2)).to_vec() };
+        let h = 1e-3;
+        let (p2, p1, m1, m2) = (tau(2.0 * h), tau(h), tau(-h), tau(-2.0 * h));
+        let t0 = tau(0.0);
+        // Fourth-order central differences.
+        let fd1: Vec<f64> = (0..N)
+            .map(|i| (-p2[i] + 8.0 * p1[i] - 8.0 * m1[i] + m2[i]) / (12.0 * h))
+            .collect();
+        let fd2: Vec<f64> = (0..N)
+            .map(|i| (-p2[i] + 16.0 * p1[i] - 30.0 * t0[i] + 16.0 * m1[i] - m2[i]) / (12.0 * h * h))
+            .collect();
+        let (q, qd, qdd, q3, q4) = (at(0.0, 0), at(0.0, 1), at(0.0, 2), at(0.0, 3), at(0.0, 4));
+        let d1 = robot.inverse_dynamics_dot(&q, &qd, &qdd, &q3);
+        let d2 = robot.inverse_dynamics_ddot(&q, &qd, &qdd, &q3, &q4);
+        let (e1, e2) = (rel_err(&d1, &fd1), rel_err(&d2, &fd2));
+        assert!(
+            e1 < 1e-7,
+            "{name}: d/dt τ vs finite differences of the numeric RNEA: {e1:e}\n{d1:?}\n{fd1:?}"
+        );
+        assert!(
+            e2 < 1e-5,
+            "{name}: d²/dt² τ vs finite differences of the numeric RNEA: {e2:e}\n{d2:?}\n{fd2:?}"
+        );
+        let c = Composed(robot);
+        let (c1, c2) = (
+            c.inverse_dynamics_dot(&q, &qd, &qdd, &q3),
+            c.inverse_dynamics_ddot(&q, &qd, &qdd, &q3, &q4),
+        );
+        assert!(
+            rel_err(&d1, &c1) < 1e-12,
+            "{name}: d/dt τ vs Ṁ q̈ + M q⁽³⁾ + ṅ: {:e}",
+            rel_err(&d1, &c1)
+        );
+        assert!(
+            rel_err(&d2, &c2) < 1e-12,
+            "{name}: d²/dt² τ vs M̈ q̈ + 2Ṁ q⁽³⁾ + M q⁽⁴⁾ + n̈: {:e}",
+            rel_err(&d2, &c2)
+        );
+    }
+}
+
+#[test]
+fn inverse_dynamics_derivatives_match_the_numeric_recursion_and_their_composition() {
+    check(&flexjoint_generated::scara2::Robot, "scara2");
+    check(&flexjoint_generated::rr_vertical::Robot, "rr_vertical");
+    check(&flexjoint_generated::scara4::Robot, "scara4");
+    check(&flexjoint_generated::ur5::Robot, "ur5");
+    check(&flexjoint_generated::panda::Robot, "panda");
+}
