@@ -176,6 +176,16 @@ fn functions<'a, R: ElasticDynamics<N>, const N: usize>(
             }),
         ));
     }
+    // The floor every q-dependent function pays: sin and cos of every joint (libm's sincos,
+    // as the generated code calls it).
+    fns.push((
+        "sin_cos_all",
+        Box::new(move |k| {
+            sink(black_box(
+                black_box(&s[k][0]).map(flexjoint_generated::math::sin_cos),
+            ))
+        }),
+    ));
     fns.push((
         "transfer_coefficients",
         Box::new(move |k| sink(black_box(robot.transfer_pair(black_box(&s[k][0]), 0, 1, false)))),

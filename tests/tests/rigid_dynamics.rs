@@ -392,3 +392,55 @@ fn independent_derivations_agree_on_time_derivatives_entrywise() {
     assert_eq!(n, 6);
     assert!(worst < 1e-9, "worst entrywise relative difference {worst:e}");
 }
+
+/// The three forms a quantity is derived in (expanded, factored, recursive) compute the
+/// same values entry by entry on every built-in robot, and the emitted program is the one
+/// with the fewest operations.
+#[test]
+fn every_form_computes_the_same_quantities_and_the_cheapest_is_emitted() {
+    use flexjoint_codegen::dynamics::{Form, lowered_quantities};
+    use flexjoint_codegen::lower::Program;
+    for name in ["scara2", "rr_vertical", "scara4", "ur5", "panda"] {
+        let m = model(name);
+        let n = m.dof();
+        let forms: Vec<Symbolic> = Form::ALL
+            .iter()
+            .map(|f| Symbolic::derive_with(&m, f.options()).unwrap())
+            .collect();
+        let mut rng = Rng::new(71);
+        for _ in 0..5 {
+            let v: Vec<Vec<f64>> = (0..5).map(|o| (0..n).map(|_| rng.uniform(-2.0, 2.0) * (1 + o) as f64).collect()).collect();
+            let orders: Vec<&[f64]> = v.iter().map(|x| x.as_slice()).collect();
+            let env = joint_env(&orders);
+            let values: Vec<Vec<Vec<f64>>> = forms
+                .iter()
+                .map(|d| d.quantities().iter().map(|q| d.pool.eval(&q.roots, &env)).collect())
+                .collect();
+            let kinds = forms[0].quantities();
+            for (k, q) in kinds.iter().enumerate() {
+                let reference = &values[0][k];
+                let scale = reference.iter().fold(1e-9f64, |m, x| m.max(x.abs()));
+                for (f, form) in Form::ALL.iter().enumerate().skip(1) {
+                    for (e, (a, b)) in values[f][k].iter().zip(reference).enumerate() {
+                        assert!(
+                            (a - b).abs() <= 1e-11 * scale,
+                            "{name}: {} [{e}]: {} form {a} vs expanded {b}",
+                            q.kind.name(),
+                            form.name()
+                        );
+                    }
+                }
+            }
+        }
+        for l in lowered_quantities(&m).unwrap() {
+            let k = forms[0].quantities().iter().position(|q| q.kind == l.kind).unwrap();
+            let least = forms
+                .iter()
+                .map(|d| Program::lower(&d.pool, &d.quantities()[k].roots).flops())
+                .min()
+                .unwrap();
+            assert_eq!(l.program.flops(), least, "{name}: {}", l.kind.name());
+            assert_eq!(l.flops_by_form.len(), Form::ALL.len());
+        }
+    }
+}
