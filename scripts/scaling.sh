@@ -5,6 +5,7 @@
 # compile time and peak memory of the generated crate, and the operations of each function
 # in each form tried. Usage: scripts/scaling.sh [seconds-per-robot] [largest-arm]
 set -euo pipefail
+[ -n "${TRACE:-}" ] && set -x
 cd "$(dirname "$0")/.."
 secs=${1:-8}
 largest=${2:-14}
@@ -38,7 +39,7 @@ RS
   cat "$work/time"
 }
 builtin=()
-for robot in scara2 rr_vertical scara4 ur5 panda; do
+for robot in ${ROBOTS:-scara2 rr_vertical scara4 ur5 panda}; do
   dof=$($bin check --robot "$robot" | sed -n 's/.*(\([0-9]*\) joints).*/\1/p' | head -1)
   gen=$($bin generate --robot "$robot" --out "$work/$robot" 2>&1 | sed -n 's/.*generated in \([0-9.]*\) s, src\/lib.rs \([0-9]*\) lines.*/\1 \2/p')
   comp=$(compile "$work/$robot" "$dof")
@@ -47,11 +48,12 @@ for robot in scara2 rr_vertical scara4 ur5 panda; do
 done
 arms=()
 for n in $(seq 6 2 "$largest"); do
-  python3 scripts/synthetic_arm.py "$n" "$work/arm$n-desc"
-  /usr/bin/time -f "%e %M" -o "$work/gtime" $bin generate --robot "$work/arm$n-desc" --out "$work/arm$n" > "$work/gen.log" 2>&1
+  # The folder names the robot (and its module): desc/armN; the crate goes to armN.
+  python3 scripts/synthetic_arm.py "$n" "$work/desc/arm$n"
+  /usr/bin/time -f "%e %M" -o "$work/gtime" $bin generate --robot "$work/desc/arm$n" --out "$work/arm$n" > "$work/gen.log" 2>&1
   lines=$(sed -n 's/.*src\/lib.rs \([0-9]*\) lines.*/\1/p' "$work/gen.log")
   comp=$(compile "$work/arm$n" "$n")
-  ops=$($sizes "$work/arm$n-desc" | tr '\n' ';')
+  ops=$($sizes "$work/desc/arm$n" | tr '\n' ';')
   arms+=("arm$n|$n|$(cat "$work/gtime")|$lines|$comp|$ops")
 done
 ops_builtin=$($sizes scara2 ur5 panda | tr '\n' ';')

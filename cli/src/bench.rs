@@ -180,11 +180,7 @@ fn functions<'a, R: ElasticDynamics<N>, const N: usize>(
     // as the generated code calls it).
     fns.push((
         "sin_cos_all",
-        Box::new(move |k| {
-            sink(black_box(
-                black_box(&s[k][0]).map(flexjoint_generated::math::sin_cos),
-            ))
-        }),
+        Box::new(move |k| sink(black_box(black_box(&s[k][0]).map(flexjoint_generated::math::sin_cos)))),
     ));
     fns.push((
         "transfer_coefficients",

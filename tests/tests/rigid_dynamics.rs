@@ -409,7 +409,9 @@ fn every_form_computes_the_same_quantities_and_the_cheapest_is_emitted() {
             .collect();
         let mut rng = Rng::new(71);
         for _ in 0..5 {
-            let v: Vec<Vec<f64>> = (0..5).map(|o| (0..n).map(|_| rng.uniform(-2.0, 2.0) * (1 + o) as f64).collect()).collect();
+            let v: Vec<Vec<f64>> = (0..5)
+                .map(|o| (0..n).map(|_| rng.uniform(-2.0, 2.0) * (1 + o) as f64).collect())
+                .collect();
             let orders: Vec<&[f64]> = v.iter().map(|x| x.as_slice()).collect();
             let env = joint_env(&orders);
             let values: Vec<Vec<Vec<f64>>> = forms
