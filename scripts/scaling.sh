@@ -53,10 +53,10 @@ for n in $(seq 6 2 "$largest"); do
   /usr/bin/time -f "%e %M" -o "$work/gtime" $bin generate --robot "$work/desc/arm$n" --out "$work/arm$n" > "$work/gen.log" 2>&1
   lines=$(sed -n 's/.*src\/lib.rs \([0-9]*\) lines.*/\1/p' "$work/gen.log")
   comp=$(compile "$work/arm$n" "$n")
-  ops=$($sizes "$work/desc/arm$n" | tr '\n' ';')
+  ops=$($sizes "$work/desc/arm$n" | tr '\n' '@')
   arms+=("arm$n|$n|$(cat "$work/gtime")|$lines|$comp|$ops")
 done
-ops_builtin=$($sizes scara2 ur5 panda | tr '\n' ';')
+ops_builtin=$($sizes scara2 ur5 panda | tr '\n' '@')
 python3 - "$ops_builtin" "${builtin[@]}" -- "${arms[@]}" > docs/scaling.md <<'PY'
 import json, sys, platform, subprocess
 args = sys.argv[1:]
@@ -70,7 +70,9 @@ print("Every generated function is emitted in the form with the fewest operation
 print("derivations of the same model (`symbolic::dynamics::Form`): *expanded* (products of small")
 print("sums expanded, sums flattened: sin/cos normal forms), *factored* (nothing expanded) and")
 print("*recursive* (the recursions' DAG kept: every velocity, force and composite inertia computed")
-print("once, constants folded). Operations are those of the lowered program (`Program::flops`,")
+print("once, constants folded); C and C·v are also derived from the Newton–Euler recursion")
+print("(C = ½ ∂n/∂q̇, C·v = ½ the derivative of n along q̇ → v) next to the Christoffel symbols,")
+print("and the cheaper kept. Operations are those of the lowered program (`Program::flops`,")
 print("sin/cos one each; `cargo run --release -p flexjoint-codegen --example sizes -- ROBOT`).")
 print("Bodies longer than 400 statements are split into `#[inline(never)]` parts passing values")
 print("through a scratch array, so no function or expression is giant; the generated crate uses")
@@ -80,11 +82,11 @@ print("`scripts/synthetic_arm.py N`: alternating axes, random small rpy offsets 
 print("inertia tensors, a complete elasticity/friction table. Generation: `flexjoint generate`")
 print("(wall time and peak memory of the process). Compile: release build of the generated crate")
 print("and an example calling every function (its dependencies built before).\n")
-print("| robot | joints | generate [s] | generate peak [MB] | lines | release compile [s] | compile peak [MB] | ops M | ops C | ops n | ops n̈ | ops d²τ/dt² |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+print("| robot | joints | generate [s] | generate peak [MB] | lines | release compile [s] | compile peak [MB] | ops M | ops C | ops C·v | ops n | ops n̈ | ops d²τ/dt² |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 def parse_ops(text):
     out = {}
-    for line in text.split(";"):
+    for line in text.split("@"):
         parts = line.split()
         if len(parts) > 3 and parts[2] == "stmts":
             out[parts[0]] = (int(parts[3]), line.split("(", 1)[1].rstrip(")"))
@@ -94,10 +96,10 @@ for row in arms:
     gs, gkb = gt.split(); cs, ckb = ct.split()
     o = parse_ops(ops)
     g = lambda k: o[k][0] if k in o else ""
-    print(f"| {name} | {n} | {float(gs):.2f} | {int(gkb) / 1024:.0f} | {lines} | {float(cs):.1f} | {int(ckb) / 1024:.0f} | {g('mass_matrix')} | {g('coriolis_matrix')} | {g('nonlinear_effects')} | {g('nonlinear_effects_ddot')} | {g('inverse_dynamics_ddot')} |")
+    print(f"| {name} | {n} | {float(gs):.2f} | {int(gkb) / 1024:.0f} | {lines} | {float(cs):.1f} | {int(ckb) / 1024:.0f} | {g('mass_matrix')} | {g('coriolis_matrix')} | {g('coriolis_product')} | {g('nonlinear_effects')} | {g('nonlinear_effects_ddot')} | {g('inverse_dynamics_ddot')} |")
 print("\nOperations per form (the emitted one first), largest arm:\n")
 last = parse_ops(arms[-1].split("|", 5)[5]) if arms else {}
-print("| function | ops emitted | form: ops of each form |")
+print("| function | ops emitted | emitted form; ops of each form |")
 print("|---|---|---|")
 for k, (f, forms) in last.items():
     print(f"| {k} | {f} | {forms} |")
@@ -114,7 +116,7 @@ for row in builtin:
     print(f"| {robot} | {dof} | {float(g):.3f} | {lines} | {float(comp.split()[0]):.1f} | {ns(f,'M'):.0f} | {ns(f,'n'):.0f} | {ns(f,'C'):.0f} | {ns(f,'g'):.0f} | {ns(f,'n_ddot'):.0f} | {ns(f,'id_ddot'):.0f} | {ns(f,'fl_elastic'):.0f} | {ns(f,'fl_ejm'):.0f} | {ns(nm,'crba'):.0f} | {ns(nm,'rnea_nle'):.0f} | {ns(f,'M')/ns(nm,'crba'):.2f} | {ns(f,'n')/ns(nm,'rnea_nle'):.2f} |")
 print("\nOperations per function and form:\n")
 print("```")
-print(ops_builtin.replace(";", "\n").rstrip())
+print(ops_builtin.replace("@", "\n").rstrip())
 print("```")
 PY
 cat docs/scaling.md

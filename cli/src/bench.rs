@@ -130,6 +130,16 @@ fn functions<'a, R: ElasticDynamics<N>, const N: usize>(
             }),
         ),
         (
+            "C_v",
+            Box::new(|k| {
+                sink(black_box(robot.coriolis_product(
+                    black_box(&s[k][0]),
+                    &s[k][1],
+                    &s[k][2],
+                )))
+            }),
+        ),
+        (
             "id_dot",
             Box::new(|k| {
                 sink(black_box(robot.inverse_dynamics_dot(

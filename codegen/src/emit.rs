@@ -94,8 +94,9 @@ impl Shape {
 /// A function argument: a joint-variable array of some order, or a named scalar.
 #[derive(Debug, Clone)]
 pub enum Arg {
-    /// `&[f64; dof]` holding `q⁽ᵒʳᵈᵉʳ⁾`.
-    Joints { order: u8, dof: usize },
+    /// `&[f64; dof]` named `name` (`q`, `qd`, … or another vector such as `v`), read as the
+    /// inputs of derivative order `order`.
+    Joints { order: u8, dof: usize, name: &'static str },
     /// `&[f64; len]` named `name`, whose element `k` is parameter `params[k]` of the pool.
     Params { name: String, params: Vec<u32> },
 }
@@ -145,10 +146,6 @@ pub fn float(x: f64) -> TokenStream {
     }
 }
 
-fn input_ident(joint: usize, order: u8) -> Ident {
-    format_ident!("{}{}", ARG_NAMES[order as usize], joint)
-}
-
 struct Ctx<'a> {
     spec: &'a FnSpec,
     support: &'a TokenStream,
@@ -158,11 +155,25 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    /// `q3`, `qd0`, `v1`: the destructured element `joint` of the argument of `order`.
+    fn input_ident(&self, joint: usize, order: u8) -> Ident {
+        let name = self
+            .spec
+            .args
+            .iter()
+            .find_map(|a| match a {
+                Arg::Joints { order: o, name, .. } if *o == order => Some(*name),
+                _ => None,
+            })
+            .unwrap_or(ARG_NAMES[usize::from(order).min(ARG_NAMES.len() - 1)]);
+        format_ident!("{}{}", name, joint)
+    }
+
     fn leaf(&self, l: &Leaf) -> TokenStream {
         match *l {
             Leaf::Const(x) => float(x),
             Leaf::Input { joint, order } => {
-                let id = input_ident(joint, order);
+                let id = self.input_ident(joint, order);
                 quote!(#id)
             }
             Leaf::Param(k) => {
@@ -307,7 +318,7 @@ impl Ctx<'_> {
         let mut prelude = Vec::new();
         for arg in &self.spec.args {
             match arg {
-                Arg::Joints { order, dof } => {
+                Arg::Joints { order, dof, name } => {
                     let used: Vec<bool> = (0..*dof)
                         .map(|j| {
                             leaves.iter().any(|l| {
@@ -318,7 +329,6 @@ impl Ctx<'_> {
                             })
                         })
                         .collect();
-                    let name = ARG_NAMES[*order as usize];
                     let any = used.iter().any(|u| *u);
                     let pname = if any || all_named {
                         format_ident!("{}", name)
@@ -330,7 +340,7 @@ impl Ctx<'_> {
                     if any {
                         let pats = used.iter().enumerate().map(|(j, u)| {
                             if *u {
-                                let id = input_ident(j, *order);
+                                let id = self.input_ident(j, *order);
                                 quote!(#id)
                             } else {
                                 quote!(_)
@@ -496,7 +506,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
             }
         });
         let arg_names = spec.args.iter().map(|a| match a {
-            Arg::Joints { order, .. } => format_ident!("{}", ARG_NAMES[*order as usize]),
+            Arg::Joints { name, .. } => format_ident!("{}", name),
             Arg::Params { name, .. } => format_ident!("{}", name),
         });
         calls.push(quote!(#part(#(#arg_names,)* &mut w);));

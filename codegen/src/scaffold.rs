@@ -116,7 +116,7 @@ pub fn standalone_crate(
         .iter()
         .filter(|k| stats.functions.iter().any(|f| f.name == k.name()))
         .map(|k| {
-            let args: Vec<&str> = crate::emit::ARG_NAMES[..k.orders() as usize].to_vec();
+            let args: Vec<&str> = k.arg_names().to_vec();
             format!("`{}({})`: {}", k.name(), args.join(", "), k.doc().trim_end_matches('.'))
         })
         .collect();

@@ -104,6 +104,11 @@ pub trait RigidDynamics<const N: usize> {
     fn nonlinear_effects_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N];
     /// Solves M(q) x = b (LDLᵀ); `None` when M is not positive definite.
     fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]>;
+    /// C(q, q̇) v. Generated robots compute it without the C table (½ the derivative of n
+    /// along q̇ → v, or from the Christoffel symbols, whichever is cheaper); by default C v.
+    fn coriolis_product(&self, q: &[f64; N], qd: &[f64; N], v: &[f64; N]) -> [f64; N] {
+        elastic::mat_vec(&self.coriolis_matrix(q, qd), v)
+    }
     /// d/dt [M q̈ + n] = Ṁ q̈ + M q⁽³⁾ + ṅ. Generated robots compute it in one recursion;
     /// by default it is composed from Ṁ, M and ṅ.
     fn inverse_dynamics_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
@@ -187,6 +192,9 @@ impl<T: RigidDynamics<N> + ?Sized, const N: usize> RigidDynamics<N> for &T {
     }
     fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
         (**self).solve_mass_matrix(m, b)
+    }
+    fn coriolis_product(&self, q: &[f64; N], qd: &[f64; N], v: &[f64; N]) -> [f64; N] {
+        (**self).coriolis_product(q, qd, v)
     }
     fn inverse_dynamics_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
         (**self).inverse_dynamics_dot(q, qd, qdd, qddd)

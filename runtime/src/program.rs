@@ -151,6 +151,11 @@ impl<const N: usize> RigidDynamics<N> for Interpreted<N> {
     fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
         solve_ldlt(m, b)
     }
+    fn coriolis_product(&self, q: &[f64; N], qd: &[f64; N], v: &[f64; N]) -> [f64; N] {
+        let mut t = [0.0; N];
+        self.run(QuantityKind::CoriolisProduct, &[q, qd, v], &mut t);
+        t
+    }
     fn inverse_dynamics_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
         let mut t = [0.0; N];
         self.run(QuantityKind::InverseDynamicsDot, &[q, qd, qdd, qddd], &mut t);
@@ -301,6 +306,9 @@ impl<const N: usize> RigidDynamics<N> for InterpretedElastic<N> {
     }
     fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
         solve_ldlt(m, b)
+    }
+    fn coriolis_product(&self, q: &[f64; N], qd: &[f64; N], v: &[f64; N]) -> [f64; N] {
+        self.rigid.coriolis_product(q, qd, v)
     }
     fn inverse_dynamics_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
         self.rigid.inverse_dynamics_dot(q, qd, qdd, qddd)

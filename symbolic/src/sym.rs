@@ -484,6 +484,52 @@ impl Pool {
         d
     }
 
+    /// The derivative of `e` along a direction: Σ_s ∂e/∂s · seed(s) over the symbols
+    /// `seed` maps (to the symbol of their direction; the others held). `memo` caches it for
+    /// one seed across calls.
+    pub fn derivative_along(
+        &mut self,
+        e: Id,
+        seed: &dyn Fn(Symbol) -> Option<Symbol>,
+        memo: &mut HashMap<Id, Id>,
+    ) -> Id {
+        if let Some(&d) = memo.get(&e) {
+            return d;
+        }
+        let d = match self.node(e).clone() {
+            Node::Const(_) => self.zero(),
+            Node::Var(s) => match seed(s) {
+                Some(t) => self.var(t),
+                None => self.zero(),
+            },
+            Node::Sin(s) => match seed(s) {
+                Some(t) => {
+                    let (c, rate) = (self.cos(s), self.var(t));
+                    self.mul(c, rate)
+                }
+                None => self.zero(),
+            },
+            Node::Cos(s) => match seed(s) {
+                Some(t) => {
+                    let (sn, rate) = (self.sin(s), self.var(t));
+                    let m = self.mul(sn, rate);
+                    self.neg(m)
+                }
+                None => self.zero(),
+            },
+            Node::Sum { terms, .. } => {
+                let parts: Vec<(Id, f64)> = terms
+                    .iter()
+                    .map(|&(t, k)| (self.derivative_along(t, seed, memo), val(k)))
+                    .collect();
+                self.sum_of(parts, 0.0)
+            }
+            Node::Prod(f) => self.product_rule(&f, |p, x| p.derivative_along(x, seed, memo)),
+        };
+        memo.insert(e, d);
+        d
+    }
+
     fn rate_of(&mut self, v: Symbol) -> Id {
         let x = self.var(v);
         self.time_derivative(x)

@@ -2,7 +2,8 @@
 //! laws use: derived in one recursion by the generator, checked against (1) the numeric
 //! Newton–Euler algorithm differentiated by finite differences along a polynomial
 //! trajectory (an independent algorithm) and (2) their composition from the separately
-//! derived M, Ṁ, M̈, ṅ, n̈ (the trait's default).
+//! derived M, Ṁ, M̈, ṅ, n̈ (the trait's default). And C(q, q̇) v without the C table, against
+//! the numeric recursion's polarization (n(q̇ + v) − n(q̇ − v)) / 4 and C v.
 
 use flexjoint_cli::robot::builtin_descriptions_dir;
 use flexjoint_codegen::RobotModel;
@@ -112,6 +113,44 @@ fn check<R: RigidDynamics<N>, const N: usize>(robot: &R, name: &str) {
             rel_err(&d2, &c2)
         );
     }
+}
+
+fn coriolis_product<R: RigidDynamics<N>, const N: usize>(robot: &R, name: &str) {
+    let model = RobotModel::load_dir(&builtin_descriptions_dir().join(name)).unwrap();
+    let mut data = RneaData::new(&model);
+    let mut rng = Rng::new(23);
+    let zero = [0.0; N];
+    for _ in 0..10 {
+        let (q, qd, v): ([f64; N], [f64; N], [f64; N]) =
+            (rng.array(-3.0, 3.0), rng.array(-2.0, 2.0), rng.array(-2.0, 2.0));
+        let plus: [f64; N] = std::array::from_fn(|j| qd[j] + v[j]);
+        let minus: [f64; N] = std::array::from_fn(|j| qd[j] - v[j]);
+        let a = rnea(&model, &mut data, &q, &plus, &zero).to_vec();
+        let b = rnea(&model, &mut data, &q, &minus, &zero).to_vec();
+        let polarized: Vec<f64> = a.iter().zip(&b).map(|(x, y)| (x - y) / 4.0).collect();
+        let cv = robot.coriolis_product(&q, &qd, &v);
+        let e = rel_err(&cv, &polarized);
+        assert!(e < 1e-10, "{name}: C(q, q̇) v vs the numeric RNEA's polarization: {e:e}");
+        let c = robot.coriolis_matrix(&q, &qd);
+        let by_c: Vec<f64> = c
+            .iter()
+            .map(|row| row.iter().zip(&v).map(|(x, y)| x * y).sum())
+            .collect();
+        assert!(
+            rel_err(&cv, &by_c) < 1e-12,
+            "{name}: C(q, q̇) v vs C v: {:e}",
+            rel_err(&cv, &by_c)
+        );
+    }
+}
+
+#[test]
+fn coriolis_product_matches_the_numeric_recursion_and_the_c_table() {
+    coriolis_product(&flexjoint_generated::scara2::Robot, "scara2");
+    coriolis_product(&flexjoint_generated::rr_vertical::Robot, "rr_vertical");
+    coriolis_product(&flexjoint_generated::scara4::Robot, "scara4");
+    coriolis_product(&flexjoint_generated::ur5::Robot, "ur5");
+    coriolis_product(&flexjoint_generated::panda::Robot, "panda");
 }
 
 #[test]

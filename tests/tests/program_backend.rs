@@ -97,6 +97,12 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
         );
         let q4: [f64; N] = rng.array(-20.0, 20.0);
         check(
+            "coriolis_product",
+            &run.coriolis_product(&q, &qd, &q4),
+            &compiled.coriolis_product(&q, &qd, &q4),
+            0.0,
+        );
+        check(
             "inverse_dynamics_dot",
             &run.inverse_dynamics_dot(&q, &qd, &qdd, &q3),
             &compiled.inverse_dynamics_dot(&q, &qd, &qdd, &q3),

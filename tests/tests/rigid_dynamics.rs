@@ -393,9 +393,10 @@ fn independent_derivations_agree_on_time_derivatives_entrywise() {
     assert!(worst < 1e-9, "worst entrywise relative difference {worst:e}");
 }
 
-/// The three forms a quantity is derived in (expanded, factored, recursive) compute the
-/// same values entry by entry on every built-in robot, and the emitted program is the one
-/// with the fewest operations.
+/// The three forms a quantity is derived in (expanded, factored, recursive), and its other
+/// derivations (C·v and C from the Newton–Euler recursion), compute the same values entry by
+/// entry on every built-in robot, and the emitted program is the one with the fewest
+/// operations.
 #[test]
 fn every_form_computes_the_same_quantities_and_the_cheapest_is_emitted() {
     use flexjoint_codegen::dynamics::{Form, lowered_quantities};
@@ -418,6 +419,21 @@ fn every_form_computes_the_same_quantities_and_the_cheapest_is_emitted() {
                 .iter()
                 .map(|d| d.quantities().iter().map(|q| d.pool.eval(&q.roots, &env)).collect())
                 .collect();
+            for d in &forms {
+                for (k, q) in d.quantities().iter().enumerate() {
+                    let reference = &values[0][k];
+                    let scale = reference.iter().fold(1e-9f64, |m, x| m.max(x.abs()));
+                    for alt in &q.alternatives {
+                        for (e, (a, b)) in d.pool.eval(alt, &env).iter().zip(reference).enumerate() {
+                            assert!(
+                                (a - b).abs() <= 1e-11 * scale,
+                                "{name}: {} [{e}]: other derivation {a} vs {b}",
+                                q.kind.name()
+                            );
+                        }
+                    }
+                }
+            }
             let kinds = forms[0].quantities();
             for (k, q) in kinds.iter().enumerate() {
                 let reference = &values[0][k];
@@ -438,7 +454,13 @@ fn every_form_computes_the_same_quantities_and_the_cheapest_is_emitted() {
             let k = forms[0].quantities().iter().position(|q| q.kind == l.kind).unwrap();
             let least = forms
                 .iter()
-                .map(|d| Program::lower(&d.pool, &d.quantities()[k].roots).flops())
+                .flat_map(|d| {
+                    let q = &d.quantities()[k];
+                    std::iter::once(q.roots.clone())
+                        .chain(q.alternatives.clone())
+                        .map(|r| Program::lower(&d.pool, &r).flops())
+                        .collect::<Vec<_>>()
+                })
                 .min()
                 .unwrap();
             assert_eq!(l.program.flops(), least, "{name}: {}", l.kind.name());

@@ -75,6 +75,7 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
             .map(|order| Arg::Joints {
                 order,
                 dof: model.dof(),
+                name: kind.arg_names()[order as usize],
             })
             .collect();
         let spec = FnSpec {
@@ -87,7 +88,7 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
         fns.push(emit::function(&spec, opts));
         let name = format_ident!("{}", kind.name());
         let params: Vec<_> = (0..kind.orders())
-            .map(|o| format_ident!("{}", emit::ARG_NAMES[o as usize]))
+            .map(|o| format_ident!("{}", kind.arg_names()[o as usize]))
             .collect();
         let ret = shape(kind, model.dof()).ty();
         trait_fns.push(quote! {

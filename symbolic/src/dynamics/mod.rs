@@ -47,6 +47,14 @@ pub struct RigidDynamics {
     pub coriolis_matrix: Vec<Vec<Id>>,
     /// n(q, q̇) by the recursive Newton–Euler recursion with q̈ = 0.
     pub nonlinear_effects: Vec<Id>,
+    /// C(q, q̇) v with v the order-2 joint symbols: ½ the derivative of n along q̇ → v, and
+    /// Σ_j C_ij v_j from the Christoffel symbols (the same values, other operations).
+    pub coriolis_product: Vec<Id>,
+    pub coriolis_product_from_christoffel: Vec<Id>,
+    /// C_ij = ½ ∂n_i/∂q̇_j: C from the Newton–Euler recursion (n is quadratic in q̇ with
+    /// c_ijk = c_ikj), the alternative to Σ_k c_ijk q̇_k. (c_ijk = ∂C_ij/∂q̇_k likewise was
+    /// never cheaper than from ∂M/∂q on the robots measured, so it is not derived.)
+    pub coriolis_matrix_from_rnea: Vec<Vec<Id>>,
     pub mass_matrix_dot: Vec<Vec<Id>>,
     pub mass_matrix_ddot: Vec<Vec<Id>>,
     pub nonlinear_effects_dot: Vec<Id>,
@@ -184,6 +192,32 @@ impl RigidDynamics {
         let gravity_torque = rnea::rnea(&mut p, model, &kin.r_rel, &kin.t_rel, &qdd_zero, &qdd_zero, &kin.g0);
 
         let (christoffel, coriolis_matrix) = christoffel::christoffel(&mut p, &mass_matrix, &qd);
+        let v: Vec<Id> = (0..n).map(|k| p.q(k, 2)).collect();
+        let mut memo = std::collections::HashMap::new();
+        let seed = |s: Symbol| match s {
+            Symbol::Joint { joint, order: 1 } => Some(Symbol::q(joint as usize, 2)),
+            _ => None,
+        };
+        let coriolis_product: Vec<Id> = nonlinear_effects
+            .iter()
+            .map(|&e| {
+                let d = p.derivative_along(e, &seed, &mut memo);
+                p.scale(d, 0.5)
+            })
+            .collect();
+        let coriolis_product_from_christoffel: Vec<Id> = coriolis_matrix.iter().map(|row| p.dot(row, &v)).collect();
+        let coriolis_matrix_from_rnea: Vec<Vec<Id>> = nonlinear_effects
+            .iter()
+            .map(|&e| {
+                (0..n)
+                    .map(|j| {
+                        let d = p.diff(e, Symbol::q(j, 1));
+                        p.scale(d, 0.5)
+                    })
+                    .collect()
+            })
+            .collect();
+
         let mut out = RigidDynamics {
             pool: p,
             dof: n,
@@ -196,6 +230,9 @@ impl RigidDynamics {
             christoffel,
             coriolis_matrix,
             nonlinear_effects,
+            coriolis_product,
+            coriolis_product_from_christoffel,
+            coriolis_matrix_from_rnea,
             mass_matrix_dot: Vec::new(),
             mass_matrix_ddot: Vec::new(),
             nonlinear_effects_dot: Vec::new(),
@@ -301,7 +338,11 @@ pub fn lowered_quantities(model: &RobotModel) -> Result<Vec<LoweredQuantity>, De
     for form in Form::ALL {
         let d = RigidDynamics::derive_with(model, form.options())?;
         for (k, q) in d.quantities().into_iter().enumerate() {
-            let program = crate::lower::Program::lower(&d.pool, &q.roots);
+            let program = std::iter::once(&q.roots)
+                .chain(&q.alternatives)
+                .map(|roots| crate::lower::Program::lower(&d.pool, roots))
+                .min_by_key(|p| p.flops())
+                .unwrap_or_else(|| crate::lower::Program::lower(&d.pool, &q.roots));
             let flops = program.flops();
             match out.get_mut(k) {
                 None => out.push(LoweredQuantity {

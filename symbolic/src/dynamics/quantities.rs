@@ -28,10 +28,11 @@ pub enum QuantityKind {
     NonlinearEffectsDdot,
     InverseDynamicsDot,
     InverseDynamicsDdot,
+    CoriolisProduct,
 }
 
 impl QuantityKind {
-    pub const ALL: [QuantityKind; 12] = [
+    pub const ALL: [QuantityKind; 13] = [
         QuantityKind::MassMatrix,
         QuantityKind::Christoffel,
         QuantityKind::CoriolisMatrix,
@@ -44,6 +45,7 @@ impl QuantityKind {
         QuantityKind::NonlinearEffectsDdot,
         QuantityKind::InverseDynamicsDot,
         QuantityKind::InverseDynamicsDdot,
+        QuantityKind::CoriolisProduct,
     ];
 
     /// The function name.
@@ -61,6 +63,7 @@ impl QuantityKind {
             QuantityKind::NonlinearEffectsDdot => "nonlinear_effects_ddot",
             QuantityKind::InverseDynamicsDot => "inverse_dynamics_dot",
             QuantityKind::InverseDynamicsDdot => "inverse_dynamics_ddot",
+            QuantityKind::CoriolisProduct => "coriolis_product",
         }
     }
 
@@ -87,6 +90,9 @@ impl QuantityKind {
             QuantityKind::InverseDynamicsDdot => {
                 "d²/dt² [M q̈ + n] = M̈ q̈ + 2 Ṁ q⁽³⁾ + M q⁽⁴⁾ + n̈, by the Newton–Euler recursion differentiated twice: the bracket of law (3.8) with q⁽⁴⁾ = v."
             }
+            QuantityKind::CoriolisProduct => {
+                "C(q, q̇) v (2.22) without the N² table: ½ the derivative of n along q̇ → v (c_ijk = c_ikj), or Σ c_ijk q̇_k v_j, whichever has fewer operations."
+            }
         }
     }
 
@@ -98,9 +104,19 @@ impl QuantityKind {
             | QuantityKind::GravityTorque
             | QuantityKind::PotentialEnergy => 1,
             QuantityKind::CoriolisMatrix | QuantityKind::NonlinearEffects | QuantityKind::MassMatrixDot => 2,
+            QuantityKind::CoriolisProduct => 3,
             QuantityKind::MassMatrixDdot | QuantityKind::NonlinearEffectsDot => 3,
             QuantityKind::NonlinearEffectsDdot | QuantityKind::InverseDynamicsDot => 4,
             QuantityKind::InverseDynamicsDdot => 5,
+        }
+    }
+
+    /// The joint-vector arguments' names (the third of `coriolis_product` is v, not q̈).
+    pub fn arg_names(self) -> &'static [&'static str] {
+        const DERIVATIVES: [&str; 5] = ["q", "qd", "qdd", "qddd", "qdddd"];
+        match self {
+            QuantityKind::CoriolisProduct => &["q", "qd", "v"],
+            k => &DERIVATIVES[..k.orders() as usize],
         }
     }
 
@@ -110,6 +126,7 @@ impl QuantityKind {
             QuantityKind::GravityTorque | QuantityKind::NonlinearEffects => Layout::Vector,
             QuantityKind::NonlinearEffectsDot | QuantityKind::NonlinearEffectsDdot => Layout::Vector,
             QuantityKind::InverseDynamicsDot | QuantityKind::InverseDynamicsDdot => Layout::Vector,
+            QuantityKind::CoriolisProduct => Layout::Vector,
             QuantityKind::Christoffel => Layout::Tensor3,
             _ => Layout::Matrix,
         }
@@ -134,6 +151,8 @@ impl QuantityKind {
 pub struct Quantity {
     pub kind: QuantityKind,
     pub roots: Vec<Id>,
+    /// Other derivations of the same outputs (the lowering keeps the cheapest).
+    pub alternatives: Vec<Vec<Id>>,
 }
 
 fn flat(m: &[Vec<Id>]) -> Vec<Id> {
@@ -161,6 +180,12 @@ impl RigidDynamics {
                     QuantityKind::NonlinearEffectsDdot => self.nonlinear_effects_ddot.clone(),
                     QuantityKind::InverseDynamicsDot => self.inverse_dynamics_dot.clone(),
                     QuantityKind::InverseDynamicsDdot => self.inverse_dynamics_ddot.clone(),
+                    QuantityKind::CoriolisProduct => self.coriolis_product.clone(),
+                },
+                alternatives: match kind {
+                    QuantityKind::CoriolisProduct => vec![self.coriolis_product_from_christoffel.clone()],
+                    QuantityKind::CoriolisMatrix => vec![flat(&self.coriolis_matrix_from_rnea)],
+                    _ => Vec::new(),
                 },
             })
             .collect()
