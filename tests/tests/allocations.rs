@@ -3,7 +3,7 @@
 
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::Law;
-use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
+use flexjoint_runtime::decouple::{Decoupler, Kind, Realization, Variant};
 use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::integrate::rk4_step;
 use flexjoint_runtime::lti::Tf2;
@@ -46,6 +46,8 @@ fn every_function<R: ElasticDynamics<N>, const N: usize>(robot: &R) -> f64 {
     acc += robot.gravity_torque(&q)[0] + robot.potential_energy(&q) + robot.nonlinear_effects(&q, &q)[0];
     acc += robot.mass_matrix_dot(&q, &q)[0][0] + robot.mass_matrix_ddot(&q, &q, &q)[0][0];
     acc += robot.nonlinear_effects_dot(&q, &q, &q)[0] + robot.nonlinear_effects_ddot(&q, &q, &q, &q)[0];
+    acc += robot.coriolis_product(&q, &q, &q)[0] + robot.inverse_dynamics_dot(&q, &q, &q, &q)[0];
+    acc += robot.inverse_dynamics_ddot(&q, &q, &q, &q, &q)[0];
     acc += robot
         .solve_mass_matrix(&robot.mass_matrix(&q), &q)
         .map_or(0.0, |v| v[0]);
@@ -194,6 +196,8 @@ fn hot_paths_do_not_allocate() {
         Tf2::from_arrays(&t.den, &t.num)
     };
     let mut real6 = Realization::new(Decoupler::design(Kind::Inverted, &g6).unwrap());
+    // A fixed design: its step map is built once the coefficients settle, then reused.
+    let mut fixed = Realization::new(Decoupler::design(Kind::Simplified(Variant::V1), &g0).unwrap());
     // The run-time backend (derived outside the count) runs from its preallocated registers.
     let load = |name: &str| {
         flexjoint_codegen::RobotModel::load_dir(&flexjoint_cli::robot::builtin_descriptions_dir().join(name)).unwrap()
@@ -211,6 +215,11 @@ fn hot_paths_do_not_allocate() {
             }
         }
         sink += decoupled_cycle(&p2, &mut real);
+        for k in 0..4 {
+            let c = [0.1 * k as f64, -0.2];
+            sink += fixed.output(c)[0];
+            fixed.advance(c, 1e-3);
+        }
         sink += decoupled_cycle_ur5(&p6, &mut real6);
         sink += every_function(&flexjoint_generated::scara2::Robot);
         sink += every_function(&flexjoint_generated::ur5::Robot);
