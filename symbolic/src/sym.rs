@@ -3,11 +3,12 @@
 //! Every node is stored once ([`Pool::intern`]), so equal subexpressions share one id
 //! and children always have smaller ids than their parents (ids are a topological order).
 //! Canonical forms:
-//! - `Sum`: `constant + Σ coef·term`, terms sorted by id, no constant or `Sum` terms;
+//! - `Sum`: `constant + Σ coef·term`, terms sorted by id, no constant terms and no `Sum`
+//!   terms of up to [`Pool::flatten_limit`] terms (by default none at all);
 //!   like terms combined, coefficients that cancel to round-off (≤ 1e-14 of the parts) dropped;
 //!   `sin²(q) = 1 − cos²(q)` applied, so no term holds sin to a power above one.
-//! - `Prod`: `Π factorᵖ`, factors sorted by id, no constant or `Prod` factors, coefficient 1
-//!   (a scaled product is a one-term `Sum`).
+//! - `Prod`: `Π factorᵖ`, factors sorted by id, no constant factors and no `Prod` factors of
+//!   up to [`Pool::flatten_limit`] factors, coefficient 1 (a scaled product is a one-term `Sum`).
 //! - Products of small sums are expanded (at most [`Pool::expand_limit`] terms), so small
 //!   robots get polynomial normal forms in sin/cos; large ones keep shared factors.
 
@@ -70,9 +71,9 @@ pub struct Pool {
     dt_memo: HashMap<Id, Id>,
     /// Largest term count a product of sums is expanded into.
     pub expand_limit: usize,
-    /// Largest inner sum merged into an outer one. Above it the inner sum stays one term:
-    /// the recursions' intermediate sums then stay shared (a DAG of the recursion) instead
-    /// of being re-expanded into every user.
+    /// Largest inner sum (or product) merged into an outer sum (or product). Above it the
+    /// inner one stays one term (factor): the recursions' intermediates then stay shared (a
+    /// DAG of the recursion) instead of being re-expanded into every user.
     pub flatten_limit: usize,
     /// Most entries (nodes plus their terms and factors) the pool may hold: a memory guard.
     /// Past it [`Pool::intern`] stores nothing more, returns zero and sets [`Pool::exceeded`];

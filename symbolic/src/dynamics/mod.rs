@@ -148,7 +148,7 @@ pub struct DeriveOptions {
     pub time_derivatives: bool,
     /// Largest product of sums that is expanded (see [`Pool::expand_limit`]).
     pub expand_limit: usize,
-    /// Largest inner sum merged into an outer one (see [`Pool::flatten_limit`]).
+    /// Largest inner sum or product merged into its user (see [`Pool::flatten_limit`]).
     pub flatten_limit: usize,
     /// Expression-store budget (see [`Pool::budget`]).
     pub max_terms: usize,
