@@ -32,8 +32,9 @@ pub struct Siso {
     zoh_h: f64,
     phi: [[f64; ZOH_CAP]; ZOH_CAP],
     gamma: [f64; ZOH_CAP],
-    /// No coefficient changed since the last step.
+    /// No coefficient changed since the last step, which was of `last_h`.
     settled: bool,
+    last_h: f64,
 }
 
 /// Largest order whose step map is cached (larger realizations always run RK4 substeps).
@@ -79,6 +80,7 @@ impl Siso {
             phi: [[0.0; ZOH_CAP]; ZOH_CAP],
             gamma: [0.0; ZOH_CAP],
             settled: false,
+            last_h: f64::NAN,
         };
         s.set_parts(num.coeffs(), den.coeffs());
         s
@@ -171,15 +173,16 @@ impl Siso {
     }
 
     /// Advances the state by h with u held, by RK4 substeps short enough for its poles.
-    /// Once the coefficients have stayed the same for a step, the substeps' linear map
-    /// x ↦ Φ x + Γ u is built (the zero-order-hold update of this discretization) and each
-    /// later step with the same h is one matrix-vector product.
+    /// Once the coefficients have stayed the same for a step of the same h, the substeps'
+    /// linear map x ↦ Φ x + Γ u is built (the zero-order-hold update of this discretization)
+    /// and each later step with that h is one matrix-vector product (a caller varying h, or
+    /// the coefficients every step, keeps the substeps and never pays for a map).
     pub fn advance(&mut self, u: f64, h: f64) {
         let n = self.order;
         if n == 0 {
             return;
         }
-        if n <= ZOH_CAP && self.zoh_h != h && self.settled {
+        if n <= ZOH_CAP && self.zoh_h != h && self.settled && self.last_h == h {
             self.build_zoh(h);
         }
         if n <= ZOH_CAP && self.zoh_h == h {
@@ -191,6 +194,7 @@ impl Siso {
         }
         self.x = self.substeps(self.x, u, h);
         self.settled = true;
+        self.last_h = h;
     }
 
     /// The RK4 substeps over h from state `x` with u held.
@@ -288,5 +292,11 @@ mod tests {
         let before = cached.x;
         cached.advance(1.0, h);
         assert_eq!(cached.x, cached.substeps(before, 1.0, h));
+        // A caller alternating the step never pays for a map.
+        let mut varying = Siso::new(&r);
+        for k in 0..10 {
+            varying.advance(1.0, if k % 2 == 0 { h } else { 2.0 * h });
+            assert!(varying.zoh_h.is_nan());
+        }
     }
 }
