@@ -28,7 +28,7 @@ pub struct Siso {
     c_z: [f64; POLY_CAP],
     rho: f64,
     /// The step map x ↦ Φ x + Γ u of `advance(·, zoh_h)`, built once the coefficients have
-    /// stayed the same for one step (NaN: none); orders up to [`ZOH_CAP`].
+    /// stayed the same over a step of that h (NaN: none); orders up to [`ZOH_CAP`].
     zoh_h: f64,
     phi: [[f64; ZOH_CAP]; ZOH_CAP],
     gamma: [f64; ZOH_CAP],
