@@ -4,8 +4,9 @@
 # (scripts/synthetic_arm.py), generation time and peak memory, emitted lines, release
 # compile time and peak memory of the generated crate, and the operations of each function
 # in each form tried. Usage: scripts/scaling.sh [seconds-per-robot] [largest-arm]
+# (ROBOTS="scara2 ur5" limits the built-in robots; TRACE=1 traces the commands.)
 set -euo pipefail
-[ -n "${TRACE:-}" ] && set -x
+if [ -n "${TRACE:-}" ]; then set -x; fi
 cd "$(dirname "$0")/.."
 secs=${1:-8}
 largest=${2:-14}
