@@ -10,8 +10,7 @@ use proc_macro2::{Ident, Span, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::HashMap;
 
-/// Names of the joint-variable arguments, by derivative order.
-pub const ARG_NAMES: [&str; 5] = ["q", "qd", "qdd", "qddd", "qdddd"];
+pub use crate::dynamics::ARG_NAMES;
 
 /// Where emitted code finds its support items.
 #[derive(Debug, Clone)]

@@ -138,13 +138,8 @@ pub trait RigidDynamics<const N: usize> {
         );
         let mut out = self.nonlinear_effects_ddot(q, qd, qdd, qddd);
         for (((o, a_row), b_row), c_row) in out.iter_mut().zip(&mdd).zip(&md).zip(&m) {
-            for k in 0..N {
-                let (Some(a), Some(b), Some(c)) = (a_row.get(k), b_row.get(k), c_row.get(k)) else {
-                    continue;
-                };
-                let (Some(x), Some(y), Some(z)) = (qdd.get(k), qddd.get(k), qdddd.get(k)) else {
-                    continue;
-                };
+            let rows = a_row.iter().zip(b_row).zip(c_row);
+            for (((a, b), c), ((x, y), z)) in rows.zip(qdd.iter().zip(qddd).zip(qdddd)) {
                 *o += a * x + 2.0 * b * y + c * z;
             }
         }

@@ -455,33 +455,17 @@ impl Pool {
 
     /// d/dt e = Σ_k ∂e/∂x_k · ẋ_k, with ẋ of `q⁽ʳ⁾` = `q⁽ʳ⁺¹⁾` and parameters constant.
     pub fn time_derivative(&mut self, e: Id) -> Id {
-        if let Some(&d) = self.dt_memo.get(&e) {
-            return d;
-        }
-        let d = match self.node(e).clone() {
-            Node::Const(_) | Node::Var(Symbol::Param(_)) => self.zero(),
-            Node::Var(Symbol::Joint { joint, order }) => self.var(Symbol::Joint {
+        // The derivative along q⁽ʳ⁾ → q⁽ʳ⁺¹⁾, memoized across calls.
+        let seed = |s: Symbol| match s {
+            Symbol::Joint { joint, order } => Some(Symbol::Joint {
                 joint,
                 order: order + 1,
             }),
-            Node::Sin(v) => {
-                let c = self.cos(v);
-                let rate = self.rate_of(v);
-                self.mul(c, rate)
-            }
-            Node::Cos(v) => {
-                let sn = self.sin(v);
-                let rate = self.rate_of(v);
-                let m = self.mul(sn, rate);
-                self.neg(m)
-            }
-            Node::Sum { terms, .. } => {
-                let parts: Vec<(Id, f64)> = terms.iter().map(|&(t, k)| (self.time_derivative(t), val(k))).collect();
-                self.sum_of(parts, 0.0)
-            }
-            Node::Prod(f) => self.product_rule(&f, |p, x| p.time_derivative(x)),
+            Symbol::Param(_) => None,
         };
-        self.dt_memo.insert(e, d);
+        let mut memo = std::mem::take(&mut self.dt_memo);
+        let d = self.derivative_along(e, &seed, &mut memo);
+        self.dt_memo = memo;
         d
     }
 
@@ -529,11 +513,6 @@ impl Pool {
         };
         memo.insert(e, d);
         d
-    }
-
-    fn rate_of(&mut self, v: Symbol) -> Id {
-        let x = self.var(v);
-        self.time_derivative(x)
     }
 
     /// Σᵢ pᵢ fᵢ^(pᵢ−1) fᵢ' Π_{j≠i} f_jᵖʲ.

@@ -40,6 +40,14 @@ pub struct Siso {
 /// Largest order whose step map is cached (larger realizations always run RK4 substeps).
 pub const ZOH_CAP: usize = 8;
 
+/// max_k |a_k|^{1/k} of the monic denominator's a₁…a_n: the realization's frequency scale,
+/// and half the Fujiwara bound on its pole magnitudes.
+fn pole_bound(a: &[f64]) -> f64 {
+    a.iter()
+        .enumerate()
+        .fold(0.0f64, |m, (k, v)| m.max(v.abs().powf(1.0 / (k + 1) as f64)))
+}
+
 /// A realization's state, of its own order: RK4 works on the first `n` entries only.
 #[derive(Debug, Clone, Copy)]
 struct Chain {
@@ -106,10 +114,7 @@ impl Siso {
         if n != self.order {
             self.x = [0.0; POLY_CAP];
             self.order = n;
-            let w = self.a[..n]
-                .iter()
-                .enumerate()
-                .fold(0.0f64, |m, (k, v)| m.max(v.abs().powf(1.0 / (k + 1) as f64)));
+            let w = pole_bound(&self.a[..n]);
             self.w = if w.is_finite() && w > 0.0 { w } else { 1.0 };
         } else if (old_a, old_c, old_d) == (self.a, self.c, self.d) {
             return;
@@ -120,11 +125,7 @@ impl Siso {
             self.c_z[k] = self.c[n - 1 - k] * w.powi(k as i32);
         }
         self.w_last = w.powi(n as i32 - 1);
-        self.rho = 2.0
-            * self.a[..n]
-                .iter()
-                .enumerate()
-                .fold(0.0f64, |m, (k, v)| m.max(v.abs().powf(1.0 / (k + 1) as f64)));
+        self.rho = 2.0 * pole_bound(&self.a[..n]);
         self.zoh_h = f64::NAN;
         self.settled = false;
     }

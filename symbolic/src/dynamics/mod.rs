@@ -23,7 +23,7 @@ mod rnea;
 mod thesis;
 
 pub use algebra::{M3, V3};
-pub use quantities::{Layout, Quantity, QuantityKind};
+pub use quantities::{ARG_NAMES, Layout, Quantity, QuantityKind};
 
 /// Every rigid quantity of SPEC-NOTES section 2, symbolically.
 #[derive(Debug, Clone)]
@@ -338,11 +338,14 @@ pub fn lowered_quantities(model: &RobotModel) -> Result<Vec<LoweredQuantity>, De
     for form in Form::ALL {
         let d = RigidDynamics::derive_with(model, form.options())?;
         for (k, q) in d.quantities().into_iter().enumerate() {
-            let program = std::iter::once(&q.roots)
-                .chain(&q.alternatives)
-                .map(|roots| crate::lower::Program::lower(&d.pool, roots))
-                .min_by_key(|p| p.flops())
-                .unwrap_or_else(|| crate::lower::Program::lower(&d.pool, &q.roots));
+            // The cheapest of its derivations (the first of equals).
+            let mut program = crate::lower::Program::lower(&d.pool, &q.roots);
+            for roots in &q.alternatives {
+                let p = crate::lower::Program::lower(&d.pool, roots);
+                if p.flops() < program.flops() {
+                    program = p;
+                }
+            }
             let flops = program.flops();
             match out.get_mut(k) {
                 None => out.push(LoweredQuantity {

@@ -3,6 +3,9 @@
 use super::RigidDynamics;
 use crate::sym::Id;
 
+/// Names of the joint-variable arguments, by derivative order.
+pub const ARG_NAMES: [&str; 5] = ["q", "qd", "qdd", "qddd", "qdddd"];
+
 /// How a quantity's outputs are laid out (row-major; Christoffel symbols `[i][j][k]`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Layout {
@@ -113,10 +116,9 @@ impl QuantityKind {
 
     /// The joint-vector arguments' names (the third of `coriolis_product` is v, not q̈).
     pub fn arg_names(self) -> &'static [&'static str] {
-        const DERIVATIVES: [&str; 5] = ["q", "qd", "qdd", "qddd", "qdddd"];
         match self {
             QuantityKind::CoriolisProduct => &["q", "qd", "v"],
-            k => &DERIVATIVES[..k.orders() as usize],
+            k => &ARG_NAMES[..k.orders() as usize],
         }
     }
 
