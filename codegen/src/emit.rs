@@ -535,20 +535,12 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
     }
 }
 
-/// Text safe inside a comment (`//!`, `/** */`, `#`) or a Markdown line: control characters
-/// and line separators are written as escapes and `*/` is broken up, so a name cannot end
-/// the comment or start a new line of code.
+/// Text safe inside a comment (`//!`, `/** */`, `#`) or a Markdown line: control,
+/// bidirectional-text and line-separator characters are written as escapes (rustc rejects
+/// bidi controls in comments) and `*/` is broken up, so a name cannot end the comment or
+/// start a new line of code. String literals need none of this: they are emitted escaped.
 pub fn one_line(s: &str) -> String {
-    s.replace("*/", "* /")
-        .chars()
-        .flat_map(|c| {
-            if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}' | '\u{85}') {
-                c.escape_default().collect::<Vec<_>>()
-            } else {
-                vec![c]
-            }
-        })
-        .collect()
+    flexjoint_model::text::escape_line(&s.replace("*/", "* /")).into_owned()
 }
 
 /// Formats an emitted file.

@@ -15,5 +15,5 @@ pub use flexjoint_symbolic::{dynamics, lower, sym, transfer};
 
 pub use flexjoint_model::{
     Body, ErrorKind, Joint, JointKind, ModelError, ModelWarning, Pose, RobotModel, Transmission, error, model, table,
-    urdf,
+    text, urdf,
 };

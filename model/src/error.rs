@@ -64,6 +64,12 @@ pub enum ErrorKind {
     MissingTableJoint(String),
     #[error("the URDF has no movable joint")]
     NoMovableJoint,
+    #[error(
+        "its references expand the text to {bytes} bytes or more; flexjoint reads at most {max} (a URDF needs no entities: expand them with xacro)"
+    )]
+    EntityExpansion { bytes: u64, max: u64 },
+    #[error("{bytes} bytes: larger than the {max} bytes flexjoint reads for this file")]
+    TooLarge { bytes: u64, max: u64 },
 }
 
 /// A number as a person writes it: plain when moderate, in exponent form when huge or tiny
@@ -102,7 +108,8 @@ impl ModelError {
     }
 }
 
-/// `file:line: item: what`, the one format of every located message (errors and warnings).
+/// `file:line: item: what`, the one format of every located message (errors and warnings),
+/// on one line with control and bidirectional-text characters escaped.
 fn located(
     f: &mut fmt::Formatter<'_>,
     file: &Path,
@@ -110,14 +117,16 @@ fn located(
     item: &str,
     what: &dyn fmt::Display,
 ) -> fmt::Result {
-    write!(f, "{}", file.display())?;
+    // One line, whatever the names and values hold (they are the user's text).
+    let mut text = file.display().to_string();
     if let Some(line) = line {
-        write!(f, ":{line}")?;
+        text += &format!(":{line}");
     }
     if !item.is_empty() {
-        write!(f, ": {item}")?;
+        text += &format!(": {item}");
     }
-    write!(f, ": {what}")
+    text += &format!(": {what}");
+    f.write_str(&crate::text::escape_line(&text))
 }
 
 impl fmt::Display for ModelError {

@@ -8,7 +8,9 @@
 pub mod error;
 pub mod model;
 pub mod table;
+pub mod text;
 pub mod urdf;
+pub mod xml_limits;
 
 pub use error::{ErrorKind, ModelError, ModelWarning};
 pub use model::{Body, Joint, JointKind, Pose, RobotModel};

@@ -276,13 +276,36 @@ impl RobotModel {
 
     /// Loads a URDF file and an optional transmission table.
     pub fn load(urdf_path: &Path, table_path: Option<&Path>) -> Result<Self, ModelError> {
-        let read = |p: &Path| {
-            std::fs::read_to_string(p).map_err(|e| ModelError::new(p, None, "", ErrorKind::Io(e.to_string())))
+        use crate::xml_limits::{MAX_TABLE_BYTES, MAX_URDF_BYTES};
+        // The size is checked before the file is read, and the read stops at the bound (a
+        // FIFO or a growing file has no size to check).
+        let read = |p: &Path, max: u64| {
+            use std::io::Read;
+            let io = |e: std::io::Error| ModelError::new(p, None, "", ErrorKind::Io(e.to_string()));
+            let file = std::fs::File::open(p).map_err(io)?;
+            let len = file.metadata().map_err(io)?.len();
+            let too_large = |bytes| ModelError::new(p, None, "", ErrorKind::TooLarge { bytes, max });
+            if len > max {
+                return Err(too_large(len));
+            }
+            let mut bytes = Vec::with_capacity(len as usize);
+            file.take(max + 1).read_to_end(&mut bytes).map_err(io)?;
+            if bytes.len() as u64 > max {
+                return Err(too_large(bytes.len() as u64));
+            }
+            String::from_utf8(bytes).map_err(|e| {
+                ModelError::new(
+                    p,
+                    None,
+                    "",
+                    ErrorKind::Io(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())),
+                )
+            })
         };
-        let urdf_text = read(urdf_path)?;
+        let urdf_text = read(urdf_path, MAX_URDF_BYTES)?;
         let table = match table_path {
             None => None,
-            Some(p) => Some((p, read(p)?)),
+            Some(p) => Some((p, read(p, MAX_TABLE_BYTES)?)),
         };
         Self::from_sources(urdf_path, &urdf_text, table.as_ref().map(|(p, t)| (*p, t.as_str())))
     }
@@ -356,6 +379,78 @@ impl RobotModel {
                 })
                 .collect(),
         )
+    }
+}
+
+impl RobotModel {
+    /// The robot with every movable joint but `keep` locked at its value in `q` (one per
+    /// joint): a locked joint becomes a fixed one, its body merged into the body that carries
+    /// it (parallel-axis theorem), its motion folded into its children's origins. The kept
+    /// joints' M, C, g and the whole elastic model with the others held are those of the
+    /// full robot at `q` (the study's joint pair, on any number of joints). `keep` must be
+    /// increasing indices and `q` have one finite entry per joint (else `None`).
+    pub fn with_joints_locked(&self, keep: &[usize], q: &[f64]) -> Option<RobotModel> {
+        let n = self.dof();
+        if q.len() != n
+            || !q.iter().all(|v| v.is_finite())
+            || keep.is_empty()
+            || !keep.windows(2).all(|w| w[0] < w[1])
+            || keep.last().is_some_and(|&k| k >= n)
+        {
+            return None;
+        }
+        // Where each original joint's body now is: (new joint or the base, pose in its frame).
+        let mut host: Vec<(Option<usize>, Pose)> = Vec::with_capacity(n);
+        let mut joints: Vec<Joint> = Vec::with_capacity(keep.len());
+        let mut ground_links = self.ground_links.clone();
+        for (i, j) in self.joints.iter().enumerate() {
+            let (parent, at) = match j.parent {
+                None => (None, Pose::identity()),
+                Some(p) => host[p],
+            };
+            let origin = at.then(&j.origin);
+            if keep.contains(&i) {
+                let mut kept = j.clone();
+                kept.parent = parent;
+                kept.origin = origin;
+                joints.push(kept);
+                host.push((Some(joints.len() - 1), Pose::identity()));
+            } else {
+                let motion = match j.kind {
+                    JointKind::Prismatic => Pose {
+                        rotation: Matrix3::identity(),
+                        translation: j.axis * q[i],
+                    },
+                    JointKind::Revolute | JointKind::Continuous => Pose {
+                        rotation: *nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(j.axis), q[i])
+                            .matrix(),
+                        translation: Vector3::zeros(),
+                    },
+                };
+                let pose = origin.then(&motion);
+                match parent {
+                    None => ground_links.extend(j.links.iter().cloned()),
+                    Some(b) => {
+                        joints[b].body = joints[b].body.merged(&j.body.expressed_in(&pose));
+                        joints[b].links.extend(j.links.iter().cloned());
+                    }
+                }
+                host.push((parent, pose));
+            }
+        }
+        Some(RobotModel {
+            name: self.name.clone(),
+            urdf_path: self.urdf_path.clone(),
+            table_path: self.table_path.clone(),
+            joints,
+            gravity: self.gravity,
+            transmissions: self
+                .transmissions
+                .as_ref()
+                .map(|ts| keep.iter().map(|&k| ts[k]).collect()),
+            ground_links,
+            warnings: Vec::new(),
+        })
     }
 }
 

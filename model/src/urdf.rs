@@ -323,8 +323,21 @@ pub fn parse(file: &Path, text: &str) -> Result<RawRobot, ModelError> {
     } else {
         text.into()
     };
+    use crate::xml_limits::{MAX_EXPANDED_BYTES, MAX_XML_NODES, check_expansion};
+    check_expansion(&text).map_err(|e| {
+        ModelError::new(
+            file,
+            Some(LineIndex::new(&text).line(e.offset)),
+            format!("entity '{}'", e.entity),
+            ErrorKind::EntityExpansion {
+                bytes: e.bytes,
+                max: MAX_EXPANDED_BYTES,
+            },
+        )
+    })?;
     let opts = roxmltree::ParsingOptions {
         allow_dtd: true,
+        nodes_limit: MAX_XML_NODES,
         ..Default::default()
     };
     let doc = roxmltree::Document::parse_with_options(&text, opts).map_err(|e| {

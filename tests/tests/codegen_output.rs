@@ -73,17 +73,40 @@ fn cargo(dir: &Path, target: &Path, args: &[&str]) -> std::process::Output {
 #[test]
 fn a_new_robot_folder_becomes_a_no_std_crate_that_matches_the_reference() {
     let tmp = tempfile::tempdir().unwrap();
-    // A robot that is not built in: rr_vertical with a heavier forearm, in its own folder.
+    // A robot that is not built in: rr_vertical with a heavier forearm, in its own folder,
+    // its joint names holding what rustc rejects raw in comments (bidi controls), control
+    // characters and a comment end (they reach the crate as literals and doc comments).
     let desc = tmp.path().join("descriptions").join("my_arm");
     std::fs::create_dir_all(&desc).unwrap();
     let src = builtin_descriptions_dir().join("rr_vertical");
-    let urdf = std::fs::read_to_string(src.join("robot.urdf"))
+    let hostile = [
+        ("shoulder", "shoulder\u{202e}\t*/x"),
+        ("elbow", "elbow\u{2066}\n\u{85}"),
+    ];
+    let mut urdf = std::fs::read_to_string(src.join("robot.urdf"))
         .unwrap()
         .replace(r#"<mass value="2.5"/>"#, r#"<mass value="3.25"/>"#);
+    let mut table = std::fs::read_to_string(src.join("transmissions.toml")).unwrap();
+    for (plain, name) in hostile {
+        let xml: String = name
+            .chars()
+            .map(|c| {
+                if c.is_ascii_graphic() {
+                    c.to_string()
+                } else {
+                    format!("&#x{:x};", c as u32)
+                }
+            })
+            .collect();
+        urdf = urdf.replace(&format!("name=\"{plain}\""), &format!("name=\"{xml}\""));
+        let key: String = name.chars().map(|c| format!("\\u{:04X}", c as u32)).collect();
+        table = table.replace(&format!("[joints.{plain}]"), &format!("[joints.\"{key}\"]"));
+    }
     std::fs::write(desc.join("robot.urdf"), urdf).unwrap();
-    std::fs::copy(src.join("transmissions.toml"), desc.join("transmissions.toml")).unwrap();
+    std::fs::write(desc.join("transmissions.toml"), table).unwrap();
     let m = RobotModel::load_dir(&desc).unwrap();
     assert_eq!(m.name, "my_arm");
+    assert_eq!(m.joint_names(), hostile.map(|(_, n)| n));
 
     let support = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../generated")
