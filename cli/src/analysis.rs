@@ -10,7 +10,6 @@ use flexjoint_runtime::lti::{C64, Output, Tf2};
 use flexjoint_runtime::metrics::{gershgorin, log_grid, rga, rga_number};
 use nalgebra::DMatrix;
 use serde_json::{Value, json};
-use std::fmt::Write;
 
 /// `tf` and `analyze`: the closed form of one pair at one configuration.
 struct TransferCommand<'a> {
@@ -62,7 +61,18 @@ pub fn transfer(
         Some(p) => numbers::pair(p, n)?,
     };
     let theta = matches!(output, Output::Theta | Output::Thetad);
-    let (c, b) = dispatch(model, backend, TransferCommand { q: &q, pair, theta })?;
+    let (c, b) = match flexjoint_cli::robot::pair_model(model, pair, &q) {
+        None => dispatch(model, backend, TransferCommand { q: &q, pair, theta })?,
+        Some(reduced) => dispatch(
+            &reduced,
+            backend,
+            TransferCommand {
+                q: &[q[pair.0], q[pair.1]],
+                pair: (0, 1),
+                theta,
+            },
+        )?,
+    };
     let tf = Tf2::from_coefficients(&c);
     Ok((
         if matches!(output, Output::Qd | Output::Thetad) {
@@ -73,6 +83,10 @@ pub fn transfer(
         b,
     ))
 }
+
+/// The frequencies of `tf` without `--omega` [rad/s]: one per decade over the range the
+/// study's figures show.
+pub const DEFAULT_OMEGAS: [f64; 7] = [1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4];
 
 /// A complex number in JSON: `{"re": …, "im": …}`.
 fn cplx(c: C64) -> Value {
@@ -111,8 +125,7 @@ pub fn analyze(
     };
     let grid = log_grid(min, max, points)?;
     let mut rows = Vec::new();
-    let mut text =
-        String::from("omega,rga11_abs,rga12_abs,rga21_abs,rga22_abs,rga_number,radius1,radius2,ratio1,ratio2\n");
+    let mut csv_rows = Vec::new();
     for w in grid {
         let m = design.decoupled(tf, C64::new(0.0, w));
         let g = DMatrix::from_fn(2, 2, |i, j| m[i][j]);
@@ -131,17 +144,21 @@ pub fn analyze(
                 g: g.iter().map(|c| [c.re, c.im]).collect(),
             });
         }
-        let _ = writeln!(
-            text,
-            "{w:e},{:e},{:e},{:e},{:e},{num:e},{:e},{:e},{:e},{:e}",
-            l[(0, 0)].norm(),
-            l[(0, 1)].norm(),
-            l[(1, 0)].norm(),
-            l[(1, 1)].norm(),
-            radii[0],
-            radii[1],
-            ratios[0],
-            ratios[1]
+        csv_rows.push(
+            [
+                w,
+                l[(0, 0)].norm(),
+                l[(0, 1)].norm(),
+                l[(1, 0)].norm(),
+                l[(1, 1)].norm(),
+                num,
+                radii[0],
+                radii[1],
+                ratios[0],
+                ratios[1],
+            ]
+            .map(flexjoint_runtime::csv::Cell::Num)
+            .to_vec(),
         );
         rows.push(json!({
             "omega": w,
@@ -151,5 +168,20 @@ pub fn analyze(
             "gershgorin_ratio": ratios,
         }));
     }
+    let text = flexjoint_runtime::csv::to_string(
+        &[
+            "omega",
+            "rga11_abs",
+            "rga12_abs",
+            "rga21_abs",
+            "rga22_abs",
+            "rga_number",
+            "radius1",
+            "radius2",
+            "ratio1",
+            "ratio2",
+        ],
+        csv_rows,
+    );
     Ok((json!({"decoupler": decoupler.name(), "points": rows}), text))
 }

@@ -3,6 +3,7 @@
 
 pub mod control;
 pub mod crba;
+pub mod csv;
 pub mod decouple;
 pub mod dynamics;
 pub mod experiment;

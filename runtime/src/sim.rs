@@ -136,53 +136,36 @@ impl<const N: usize> Recorder<N> for Log<N> {
 /// Streams samples as CSV, header `t,q1..,qd1..,theta1..,thetad1..,tau1..` (1-based joints):
 /// memory stays constant however long the run.
 pub struct CsvRecorder<W: io::Write> {
-    out: W,
+    out: crate::csv::Writer<W>,
     pub rows: usize,
 }
 
 impl<W: io::Write> CsvRecorder<W> {
-    /// Writes the header.
-    pub fn new<const N: usize>(mut out: W) -> io::Result<Self> {
-        write!(out, "t")?;
+    /// Writes the header: `t`, then `q1…qN`, `qd1…`, `theta1…`, `thetad1…`, `tau1…`.
+    pub fn new<const N: usize>(out: W) -> io::Result<Self> {
+        let mut header = vec!["t".to_string()];
         for name in ["q", "qd", "theta", "thetad", "tau"] {
-            for i in 1..=N {
-                write!(out, ",{name}{i}")?;
-            }
+            header.extend((1..=N).map(|i| format!("{name}{i}")));
         }
-        writeln!(out)?;
-        Ok(CsvRecorder { out, rows: 0 })
+        let names: Vec<&str> = header.iter().map(String::as_str).collect();
+        Ok(CsvRecorder {
+            out: crate::csv::Writer::new(out, &names)?,
+            rows: 0,
+        })
     }
 
-    pub fn into_inner(self) -> W {
-        self.out
+    pub fn into_inner(self) -> io::Result<W> {
+        self.out.into_inner()
     }
 }
 
 impl<W: io::Write, const N: usize> Recorder<N> for CsvRecorder<W> {
     type Error = io::Error;
     fn record(&mut self, t: f64, x: &State<N>, tau: &[f64; N]) -> io::Result<()> {
-        write!(self.out, "{t}")?;
-        for v in [&x.q, &x.qd, &x.theta, &x.thetad, tau] {
-            for e in v {
-                write!(self.out, ",{e}")?;
-            }
-        }
+        let values = std::iter::once(t).chain([&x.q, &x.qd, &x.theta, &x.thetad, tau].into_iter().flatten().copied());
+        self.out.row(values.map(crate::csv::Cell::Num))?;
         self.rows += 1;
-        writeln!(self.out)
-    }
-}
-
-impl<const N: usize> Log<N> {
-    /// The log as CSV text (the format of [`CsvRecorder`]).
-    pub fn to_csv(&self) -> String {
-        let mut rec = match CsvRecorder::new::<N>(Vec::new()) {
-            Ok(r) => r,
-            Err(_) => return String::new(), // writing to a Vec cannot fail
-        };
-        for ((t, x), tau) in self.t.iter().zip(&self.x).zip(&self.tau) {
-            let _ = rec.record(*t, x, tau);
-        }
-        String::from_utf8(rec.into_inner()).unwrap_or_default()
+        Ok(())
     }
 }
 

@@ -2,11 +2,10 @@
 //! verdicts are the runtime's, see `flexjoint_runtime::study::robustness`).
 
 use super::plots::{Figure, Panel, Series};
-use super::tables::{csv_num, num};
+use super::tables::num;
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::study::robustness::{Parameter, RobustnessResult, ThesisClaim, quantile};
 use flexjoint_runtime::study::{Experiment, Scheme, Subject, System, output_name};
-use std::fmt::Write;
 
 fn subjects(e: Experiment) -> Vec<Subject> {
     match e {
@@ -17,55 +16,70 @@ fn subjects(e: Experiment) -> Vec<Subject> {
 
 /// `robustness.csv`: one row per axis of every run of every sample.
 pub fn runs_csv(r: &RobustnessResult) -> String {
-    let mut s = String::from("sample,experiment,system,moved_axis,axis,rmse,overshoot,settling_time,stable\n");
-    for row in &r.rows {
-        let (rmse, overshoot, settling) = match row.metrics {
-            Some(m) => (
-                csv_num(m.rmse),
-                csv_num(m.overshoot),
-                m.settling_time.map_or(String::new(), csv_num),
-            ),
-            None => Default::default(),
-        };
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{rmse},{overshoot},{settling},{}",
-            row.sample,
-            row.experiment.name(),
-            row.subject.name(),
-            row.moved_axis,
-            row.axis,
-            row.metrics.is_some()
-        );
-    }
-    s
+    let header = [
+        "sample",
+        "experiment",
+        "system",
+        "moved_axis",
+        "axis",
+        "rmse",
+        "overshoot",
+        "settling_time",
+        "stable",
+    ];
+    let rows = r.rows.iter().map(|row| {
+        let m = row.metrics;
+        vec![
+            row.sample.into(),
+            row.experiment.name().into(),
+            row.subject.name().into(),
+            row.moved_axis.into(),
+            row.axis.into(),
+            m.map(|m| m.rmse).into(),
+            m.map(|m| m.overshoot).into(),
+            m.and_then(|m| m.settling_time).into(),
+            row.metrics.is_some().into(),
+        ]
+    });
+    flexjoint_runtime::csv::to_string(&header, rows)
 }
 
 /// `robustness_samples.csv`: every perturbed value of every sample.
 pub fn samples_csv(r: &RobustnessResult) -> String {
-    let mut s = String::from("sample,parameter,nominal,value\n");
-    for p in &r.perturbed {
-        let _ = writeln!(s, "{},{},{},{}", p.sample, p.item, csv_num(p.nominal), csv_num(p.value));
-    }
-    s
+    let rows = r.perturbed.iter().map(|p| {
+        vec![
+            p.sample.into(),
+            p.item.as_str().into(),
+            p.nominal.into(),
+            p.value.into(),
+        ]
+    });
+    flexjoint_runtime::csv::to_string(&["sample", "parameter", "nominal", "value"], rows)
 }
 
 /// `robustness_sensitivity.csv`: the one-at-a-time sweeps.
 pub fn sensitivity_csv(r: &RobustnessResult) -> String {
-    let mut s = String::from("parameter,deviation,experiment,system,stationary_rmse,stable\n");
-    for p in &r.sweeps {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{}",
-            p.parameter.name(),
-            csv_num(p.deviation),
-            p.experiment.name(),
-            p.subject.name(),
-            p.rmse.map_or(String::new(), csv_num),
-            p.rmse.is_some()
-        );
-    }
-    s
+    let rows = r.sweeps.iter().map(|p| {
+        vec![
+            p.parameter.name().into(),
+            p.deviation.into(),
+            p.experiment.name().into(),
+            p.subject.name().into(),
+            p.rmse.into(),
+            p.rmse.is_some().into(),
+        ]
+    });
+    flexjoint_runtime::csv::to_string(
+        &[
+            "parameter",
+            "deviation",
+            "experiment",
+            "system",
+            "stationary_rmse",
+            "stable",
+        ],
+        rows,
+    )
 }
 
 /// A box (quartiles, named for the legend), its median and whiskers (5 % and 95 %) at x = k.

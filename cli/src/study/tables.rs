@@ -1,5 +1,6 @@
 //! The study's tables (like the thesis's 5.1–5.10 and A.1–A.6) and the tidy metrics file.
 
+use flexjoint_runtime::csv::Cell;
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::metrics::StepMetrics;
 use flexjoint_runtime::pid::AxisLoop;
@@ -14,7 +15,7 @@ pub struct Table {
     pub title: String,
     pub header: Vec<String>,
     pub shown: Vec<Vec<String>>,
-    pub raw: Vec<Vec<String>>,
+    pub raw: Vec<Vec<Cell>>,
 }
 
 impl Table {
@@ -28,7 +29,7 @@ impl Table {
         }
     }
 
-    fn push(&mut self, cells: Vec<(String, String)>) {
+    fn push(&mut self, cells: Vec<(String, Cell)>) {
         self.shown.push(cells.iter().map(|c| c.0.clone()).collect());
         self.raw.push(cells.into_iter().map(|c| c.1).collect());
     }
@@ -47,13 +48,8 @@ impl Table {
     }
 
     pub fn csv(&self) -> String {
-        let mut s = self.header.iter().map(|h| csv_cell(h)).collect::<Vec<_>>().join(",");
-        s.push('\n');
-        for r in &self.raw {
-            s.push_str(&r.iter().map(|c| csv_cell(c)).collect::<Vec<_>>().join(","));
-            s.push('\n');
-        }
-        s
+        let header: Vec<&str> = self.header.iter().map(String::as_str).collect();
+        flexjoint_runtime::csv::to_string(&header, self.raw.iter().cloned())
     }
 
     pub fn html(&self) -> String {
@@ -71,14 +67,6 @@ impl Table {
         }
         s.push_str("</tbody></table>");
         s
-    }
-}
-
-fn csv_cell(c: &str) -> String {
-    if c.contains([',', '"', '\n']) {
-        format!("\"{}\"", c.replace('"', "\"\""))
-    } else {
-        c.to_string()
     }
 }
 
@@ -107,33 +95,20 @@ pub fn num(v: f64) -> String {
     }
 }
 
-fn cell(v: f64) -> (String, String) {
-    (num(v), csv_num(v))
+fn cell(v: f64) -> (String, Cell) {
+    (num(v), Cell::Num(v))
 }
 
-/// A number for the CSV files: 12 significant digits (0.7999999999999998 is 0.8), exponent
-/// notation below 1e-4 and from 1e15 on; `inf`, `-inf`, `NaN` as such.
-pub fn csv_num(v: f64) -> String {
-    if !v.is_finite() {
-        return v.to_string();
-    }
-    let r: f64 = format!("{v:.11e}").parse().unwrap_or(v);
-    if r != 0.0 && (r.abs() < 1e-4 || r.abs() >= 1e15) {
-        format!("{r:e}")
-    } else {
-        r.to_string()
-    }
+/// A text cell, shown and written the same.
+fn txt(s: &str) -> (String, Cell) {
+    (s.to_string(), Cell::from(s))
 }
 
-fn csv_opt(v: Option<f64>) -> String {
-    v.map_or(String::new(), csv_num)
-}
-
-fn settling(m: &StepMetrics) -> (String, String) {
+fn settling(m: &StepMetrics) -> (String, Cell) {
     match m.settling_time {
-        Some(t) if t.is_infinite() => ("not settled".into(), "inf".into()),
-        Some(t) => (format!("{t:.4}"), csv_num(t)),
-        None => ("-".into(), String::new()),
+        Some(t) if t.is_infinite() => ("not settled".into(), Cell::Num(t)),
+        Some(t) => (format!("{t:.4}"), Cell::Num(t)),
+        None => ("-".into(), Cell::Empty),
     }
 }
 
@@ -160,7 +135,7 @@ impl Metric {
             Metric::Settling => "settling time [s]",
         }
     }
-    fn of(self, m: &StepMetrics) -> (String, String) {
+    fn of(self, m: &StepMetrics) -> (String, Cell) {
         match self {
             Metric::Rmse => cell(m.rmse),
             Metric::Overshoot => cell(m.overshoot),
@@ -234,11 +209,11 @@ fn tracking(r: &StudyResult) -> Table {
         t.push(vec![
             (x.experiment.title().into(), x.experiment.name().into()),
             (x.system.title().into(), x.system.name().into()),
-            (profile_name(x.profile), profile_name(x.profile)),
-            (x.axis.to_string(), x.axis.to_string()),
-            (num(x.rmse), csv_num(x.rmse)),
-            (num(x.max_error), csv_num(x.max_error)),
-            (num(x.peak_motor_torque), csv_num(x.peak_motor_torque)),
+            txt(&profile_name(x.profile)),
+            (x.axis.to_string(), x.axis.into()),
+            cell(x.rmse),
+            cell(x.max_error),
+            cell(x.peak_motor_torque),
         ]);
     }
     t
@@ -269,7 +244,7 @@ pub fn tuning_compact(r: &StudyResult) -> Table {
             AxisLoop::Cascade { velocity, .. } => ("cascade", num(velocity.b)),
         };
         let discrete = row.discrete.map_or("diverges".to_string(), |(os, st)| pair(os, st));
-        let txt = |s: String| (s.clone(), s);
+        let txt = |s: String| (s.clone(), Cell::Text(s));
         t.push(vec![
             txt(name.clone()),
             txt(structure.into()),
@@ -330,9 +305,8 @@ fn tuning(r: &StudyResult) -> Table {
             "meets",
         ],
     );
-    let empty = || (String::new(), String::new());
-    let txt = |s: &str| (s.to_string(), s.to_string());
-    let flag = |b: bool| txt(if b { "true" } else { "false" });
+    let empty = || (String::new(), Cell::Empty);
+    let flag = |b: bool| (if b { "true" } else { "false" }.to_string(), Cell::Bool(b));
     #[allow(clippy::too_many_arguments)]
     let mut push = |row: &flexjoint_runtime::study::loops::TuningRow,
                     structure: &str,
@@ -346,7 +320,7 @@ fn tuning(r: &StudyResult) -> Table {
         t.push(vec![
             txt(output_name(row.output)),
             txt(row.system.name()),
-            txt(&row.axis.to_string()),
+            (row.axis.to_string(), row.axis.into()),
             txt(structure),
             cell(g.kp),
             cell(g.ki),
@@ -442,11 +416,11 @@ fn lti(r: &StudyResult, targets: &[f64], out: Output, m: Metric) -> Table {
         for &target in targets {
             for axis in 1..=2 {
                 let reference = if axis == moved { target } else { 0.0 };
-                let mut cells = vec![(axis.to_string(), axis.to_string()), cell(reference)];
+                let mut cells = vec![(axis.to_string(), axis.into()), cell(reference)];
                 for s in System::ALL {
                     cells.push(match r.find(Experiment::Lti, out, s, moved, target, axis) {
                         Some(row) => m.of(&row.metrics),
-                        None => ("n/a".into(), String::new()),
+                        None => ("n/a".into(), Cell::Empty),
                     });
                 }
                 t.push(cells);
@@ -471,15 +445,11 @@ fn lpv(r: &StudyResult) -> Table {
                 .iter()
                 .find(|x| x.experiment == Experiment::Lpv && x.axis == axis);
             let target = row0.map_or(0.0, |x| x.target);
-            let mut cells = vec![
-                (m.title().into(), m.title().into()),
-                (axis.to_string(), axis.to_string()),
-                cell(target),
-            ];
+            let mut cells = vec![txt(m.title()), (axis.to_string(), axis.into()), cell(target)];
             for s in System::ALL {
                 cells.push(match r.find(Experiment::Lpv, Output::Q, s, axis, target, axis) {
                     Some(row) => m.of(&row.metrics),
-                    None => ("n/a".into(), String::new()),
+                    None => ("n/a".into(), Cell::Empty),
                 });
             }
             t.push(cells);
@@ -508,11 +478,11 @@ fn nonlinear(r: &StudyResult, moved: usize, targets: &[f64], m: Metric) -> Table
     for &target in targets {
         for axis in 1..=2 {
             let reference = if axis == moved { target } else { 0.0 };
-            let mut cells = vec![(axis.to_string(), axis.to_string()), cell(reference)];
+            let mut cells = vec![(axis.to_string(), axis.into()), cell(reference)];
             for c in Scheme::ALL {
                 cells.push(match r.find(Experiment::Nonlinear, Output::Q, c, moved, target, axis) {
                     Some(row) => m.of(&row.metrics),
-                    None => ("n/a".into(), String::new()),
+                    None => ("n/a".into(), Cell::Empty),
                 });
             }
             t.push(cells);
@@ -530,7 +500,7 @@ fn costs(r: &StudyResult) -> Table {
     for (scheme, ns) in &r.costs {
         t.push(vec![
             (scheme.title().into(), scheme.name().into()),
-            (format!("{ns:.0}"), csv_num(*ns)),
+            (format!("{ns:.0}"), Cell::Num(*ns)),
         ]);
     }
     t
@@ -538,33 +508,49 @@ fn costs(r: &StudyResult) -> Table {
 
 /// The tidy file: one row per axis of every run of the robot `robot`.
 pub fn metrics_csv(r: &StudyResult, robot: &str) -> String {
-    let mut s = String::from(
-        "experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction,overshoot_pct,rise_time,peak_time,t_window,robot\n",
-    );
-    for row in &r.rows {
+    let header = [
+        "experiment",
+        "output",
+        "system",
+        "moved_axis",
+        "target",
+        "axis",
+        "reference",
+        "rmse",
+        "overshoot",
+        "settling_time",
+        "peak_motor_torque",
+        "motor_torque_limit",
+        "saturated_fraction",
+        "overshoot_pct",
+        "rise_time",
+        "peak_time",
+        "t_window",
+        "robot",
+    ];
+    let rows = r.rows.iter().map(|row| {
         let (a, m) = (&row.actuation, &row.metrics);
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{robot}",
-            row.experiment.name(),
-            output_name(row.output),
-            row.system.name(),
-            row.moved_axis,
-            csv_num(row.target),
-            row.axis,
-            csv_num(row.reference),
-            csv_num(m.rmse),
-            csv_num(m.overshoot),
-            csv_opt(m.settling_time),
-            csv_num(a.peak_motor_torque),
+        vec![
+            row.experiment.name().into(),
+            output_name(row.output).into(),
+            row.system.name().into(),
+            row.moved_axis.into(),
+            row.target.into(),
+            row.axis.into(),
+            row.reference.into(),
+            m.rmse.into(),
+            m.overshoot.into(),
+            m.settling_time.into(),
+            a.peak_motor_torque.into(),
             // An empty cell: no limit.
-            csv_opt(Some(a.motor_torque_limit).filter(|l| l.is_finite())),
-            csv_num(a.saturated_fraction),
-            csv_opt(m.overshoot_pct),
-            csv_opt(m.rise_time),
-            csv_opt(m.peak_time),
-            csv_num(m.window),
-        );
-    }
-    s
+            Some(a.motor_torque_limit).filter(|l| l.is_finite()).into(),
+            a.saturated_fraction.into(),
+            m.overshoot_pct.into(),
+            m.rise_time.into(),
+            m.peak_time.into(),
+            m.window.into(),
+            robot.into(),
+        ]
+    });
+    flexjoint_runtime::csv::to_string(&header, rows)
 }

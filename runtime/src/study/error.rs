@@ -45,6 +45,15 @@ pub enum StudyError {
     Poles(#[from] PoleError),
     #[error(transparent)]
     Grid(#[from] GridError),
+    #[error("the control period {period} s is outside [{min}, {max}] s", min = super::MIN_PERIOD, max = super::MAX_PERIOD)]
+    Period { period: f64 },
+    #[error("the {run} run of {duration} s at a {period} s period is {periods:.0} periods; at most {max} (a longer period or a shorter run)", max = super::MAX_RUN_PERIODS)]
+    RunTooLong {
+        run: &'static str,
+        duration: f64,
+        period: f64,
+        periods: f64,
+    },
 }
 
 /// A run of the study that failed: listed under the findings, its cells `n/a`.

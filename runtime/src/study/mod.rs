@@ -102,7 +102,41 @@ pub struct StudyConfig {
     pub trace_points: usize,
 }
 
+/// The control periods a study accepts [s]: 10 µs (100 kHz) to 0.1 s.
+pub const MIN_PERIOD: f64 = 1e-5;
+pub const MAX_PERIOD: f64 = 0.1;
+/// The most control periods of one run (its samples are kept: 2e6 × a few arrays of two f64).
+pub const MAX_RUN_PERIODS: usize = 2_000_000;
+
 impl StudyConfig {
+    /// Checks the sizes the settings imply before anything is allocated: the period's range
+    /// and every run's number of periods.
+    pub fn validate(&self) -> Result<(), StudyError> {
+        if !(MIN_PERIOD..=MAX_PERIOD).contains(&self.period) {
+            return Err(StudyError::Period { period: self.period });
+        }
+        let runs = [
+            ("LTI q", self.lti_duration[0]),
+            ("LTI θ", self.lti_duration[1]),
+            ("LTI q̇", self.lti_duration[2]),
+            ("LTI θ̇", self.lti_duration[3]),
+            ("LPV", self.lpv_duration),
+            ("nonlinear", self.nonlinear_duration),
+        ];
+        for (run, duration) in runs {
+            let periods = duration / self.period;
+            if !(periods.is_finite() && periods >= 0.0 && periods <= MAX_RUN_PERIODS as f64) {
+                return Err(StudyError::RunTooLong {
+                    run,
+                    duration,
+                    period: self.period,
+                    periods,
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// The thesis's settings (chapter 5).
     pub fn thesis() -> Self {
         StudyConfig {
@@ -588,6 +622,7 @@ pub fn run<R: crate::ElasticDynamics<2>>(
     cfg: &StudyConfig,
     progress: Progress<'_>,
 ) -> Result<StudyResult, StudyError> {
+    cfg.validate()?;
     let transfers = Transfers::new(robot)?;
     let mut out = StudyResult::default();
     let g0 = robot.gravity_torque(&[0.0, 0.0]);

@@ -216,7 +216,17 @@ pub enum RobustnessError {
     Range { parameter: &'static str, range: f64 },
     #[error("robustness: the noise level and the disturbance must be finite and ≥ 0; got {noise} and {disturbance}")]
     Level { noise: f64, disturbance: f64 },
+    #[error("robustness: the payload must be finite, ≥ 0 and ≤ 1e12 kg; got {0}")]
+    Payload(f64),
+    #[error("robustness: {what} {got} is more than the {max} the study accepts")]
+    TooMany { what: &'static str, got: usize, max: usize },
 }
+
+/// The most perturbed samples of one robustness study (each is about 60 runs and 5 kB of
+/// results: 100 000 samples are half a GB and hours of computing).
+pub const MAX_SAMPLES: usize = 100_000;
+/// The most points of one sensitivity sweep.
+pub const MAX_SWEEP_POINTS: usize = 1_001;
 
 /// The plant of a sample: the pair `pair` of the (perturbed) model, the other joints locked
 /// at `q0` (a 2-axis robot is the pair [0, 1] of itself).
@@ -239,6 +249,16 @@ impl<const N: usize> PairPlant<N> {
 }
 
 fn validate(cfg: &RobustnessConfig) -> Result<(), RobustnessError> {
+    let too_many = |what, got, max| RobustnessError::TooMany { what, got, max };
+    if cfg.samples > MAX_SAMPLES {
+        return Err(too_many("samples", cfg.samples, MAX_SAMPLES));
+    }
+    if cfg.sweep_points > MAX_SWEEP_POINTS {
+        return Err(too_many("sweep points", cfg.sweep_points, MAX_SWEEP_POINTS));
+    }
+    if !(cfg.payload.is_finite() && (0.0..=1e12).contains(&cfg.payload)) {
+        return Err(RobustnessError::Payload(cfg.payload));
+    }
     for (k, (p, r)) in cfg.ranges.iter().enumerate() {
         if cfg.ranges[..k].iter().any(|(q, _)| q == p) {
             return Err(RobustnessError::Duplicate(p.name()));
@@ -580,6 +600,7 @@ pub fn run<R: crate::ElasticDynamics<2>, const N: usize>(
     rcfg: &RobustnessConfig,
 ) -> Result<RobustnessResult, RobustnessError> {
     validate(rcfg)?;
+    cfg.validate()?;
     let cx = Context {
         nominal: robot,
         designs,
@@ -604,6 +625,7 @@ pub fn run_parallel<R: crate::ElasticDynamics<2> + Sync, const N: usize>(
     rcfg: &RobustnessConfig,
 ) -> Result<RobustnessResult, RobustnessError> {
     validate(rcfg)?;
+    cfg.validate()?;
     let cx = Context {
         nominal: robot,
         designs,
