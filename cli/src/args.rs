@@ -65,8 +65,8 @@ pub struct StudyArgs {
     /// A shortened study: unit steps, shorter runs and fewer robustness samples (seconds, for a quick look).
     #[arg(long)]
     pub quick: bool,
-    /// Control period [s] (default 0.001: 1 kHz).
-    #[arg(long)]
+    /// Control period [s], 1e-5 to 0.1 (default 0.001: 1 kHz).
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::numbers::study_period)]
     pub period: Option<f64>,
     /// Ideal actuators (the thesis's setting): no motor torque limits. By default every
     /// motor torque is clamped to the URDF's effort / k_r, or the table's torque_max [N m].
@@ -90,9 +90,9 @@ pub struct StudyArgs {
 /// The robustness study's flags (`study` and `robustness`).
 #[derive(Args, Debug, Clone)]
 pub struct RobustnessFlags {
-    /// Perturbed plant samples, on top of the nominal one (default 200, with --quick 4; 0 skips
-    /// the robustness study).
-    #[arg(long)]
+    /// Perturbed plant samples, on top of the nominal one, 0 to 100 000 (default 200, with
+    /// --quick 4; 0 skips the robustness study).
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::numbers::samples)]
     pub samples: Option<usize>,
     /// Seed of the random draws (the same seed gives the same samples on any thread count).
     #[arg(long, default_value_t = 1)]
@@ -107,17 +107,17 @@ pub struct RobustnessFlags {
     /// How deviations are drawn.
     #[arg(long, value_enum, default_value_t = DistributionChoice::Uniform)]
     pub distribution: DistributionChoice,
-    /// Nominal payload [kg] at the last link's centre of mass (default 0: none).
-    #[arg(long, default_value_t = 0.0)]
+    /// Nominal payload [kg], ≥ 0, at the last link's centre of mass (default 0: none).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = crate::numbers::non_negative)]
     pub payload: f64,
-    /// Link-side torque step [N m] on the stationary axis, halfway through the nonlinear runs' window after the step (default 0: none).
-    #[arg(long, default_value_t = 0.0)]
+    /// Link-side torque step [N m], ≥ 0, on the stationary axis, halfway through the nonlinear runs' window after the step (default 0: none).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = crate::numbers::non_negative)]
     pub disturbance: f64,
-    /// Standard deviation [rad, or m for a prismatic joint] of white noise on every position measurement (q and θ) (default 0: none).
-    #[arg(long, default_value_t = 0.0)]
+    /// Standard deviation [rad, or m for a prismatic joint], ≥ 0, of white noise on every position measurement (q and θ) (default 0: none).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = crate::numbers::non_negative)]
     pub noise: f64,
-    /// Points of each one-at-a-time sensitivity sweep over −range…+range (default 5, with --quick 0; 0: none).
-    #[arg(long)]
+    /// Points of each one-at-a-time sensitivity sweep over −range…+range, 0 to 1001 (default 5, with --quick 0; 0: none).
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::numbers::sweep_points)]
     pub sweep_points: Option<usize>,
 }
 
@@ -130,11 +130,29 @@ fn parse_range(text: &str) -> Result<(ParameterChoice, f64), crate::numbers::Fla
     let (name, value) = text
         .split_once('=')
         .ok_or_else(|| fail("expected PARAMETER=RANGE, e.g. stiffness=0.5".into()))?;
-    let p = ParameterChoice::from_str(name.trim(), true).map_err(|e| fail(format!("`{name}`: {e}")))?;
+    let p = ParameterChoice::from_str(name.trim(), true)
+        .map_err(|e| fail(format!("`{}`: {e}", crate::console::escape(name))))?;
     let r: f64 = value
         .trim()
         .parse()
-        .map_err(|_| fail(format!("`{value}` is not a number")))?;
+        .map_err(|_| fail(format!("`{}` is not a number", crate::console::escape(value))))?;
+    let ok = if p == ParameterChoice::Payload {
+        (0.0..=1.0).contains(&r)
+    } else {
+        (0.0..1.0).contains(&r)
+    };
+    if !ok {
+        return Err(fail(format!(
+            "the range of {} must be in {} (a factor 1 ± range; payload: 0…(1 + range)× --payload)",
+            p.to_possible_value()
+                .map_or(String::new(), |v| v.get_name().to_string()),
+            if p == ParameterChoice::Payload {
+                "[0, 1]"
+            } else {
+                "[0, 1)"
+            }
+        )));
+    }
     Ok((p, r))
 }
 
@@ -296,8 +314,9 @@ pub enum Command {
         /// The output of G(s).
         #[arg(long, value_enum, default_value_t = OutputChoice::Q)]
         output: OutputChoice,
-        /// Frequencies [rad/s] for G(jω).
-        #[arg(long)]
+        /// Frequencies [rad/s] for G(jω), each ≥ 0, comma-separated, at most 10 000
+        /// (default one per decade, 0.01 to 10 000).
+        #[arg(long, allow_hyphen_values = true)]
         omega: Option<String>,
         /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
         #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
@@ -321,14 +340,14 @@ pub enum Command {
         /// The decoupler D; metrics are of G·D (Uᵀ G V for SVD).
         #[arg(long, value_enum, default_value_t = DecouplerChoice::None)]
         decoupler: DecouplerChoice,
-        /// Lowest frequency of the grid [rad/s].
-        #[arg(long, default_value_t = 1e-2)]
+        /// Lowest frequency of the grid [rad/s], > 0.
+        #[arg(long, default_value_t = 1e-2, allow_hyphen_values = true, value_parser = crate::numbers::frequency)]
         omega_min: f64,
-        /// Highest frequency of the grid [rad/s].
-        #[arg(long, default_value_t = 1e4)]
+        /// Highest frequency of the grid [rad/s], above --omega-min.
+        #[arg(long, default_value_t = 1e4, allow_hyphen_values = true, value_parser = crate::numbers::frequency)]
         omega_max: f64,
         /// Points of the log-spaced frequency grid, 2 to 100 000.
-        #[arg(long, default_value_t = 61)]
+        #[arg(long, default_value_t = 61, allow_hyphen_values = true, value_parser = crate::numbers::grid_points)]
         points: usize,
         /// CSV instead of JSON (the RGA entries as magnitudes |λ_ij|, the JSON has them complex).
         #[arg(long)]
@@ -354,8 +373,8 @@ pub enum Command {
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
-        /// Total time budget [s], at most 3600.
-        #[arg(long, default_value_t = 10.0)]
+        /// Total time budget [s], in (0, 3600].
+        #[arg(long, default_value_t = 10.0, allow_hyphen_values = true, value_parser = crate::numbers::bench_seconds)]
         seconds: f64,
         /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
         #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
@@ -381,17 +400,17 @@ pub enum Command {
         /// Target (step, poly) or amplitude (sine) per joint, default 0.5.
         #[arg(long, allow_hyphen_values = true)]
         target: Option<String>,
-        /// Move duration (poly) or period (sine) [s].
-        #[arg(long, default_value_t = 1.0)]
+        /// Move duration (poly) or period (sine) [s], > 0.
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_parser = crate::numbers::positive)]
         duration: f64,
-        /// End time [s]; at most 1e8 control periods per run (the log is streamed to --out).
-        #[arg(long, default_value_t = 2.0)]
+        /// End time [s], > 0; at most 1e8 control periods per run (the log is streamed to --out).
+        #[arg(long, default_value_t = 2.0, allow_hyphen_values = true, value_parser = crate::numbers::positive)]
         t_end: f64,
-        /// Control period [s] (zero-order hold; default 0.001: 1 kHz), as in `study`.
-        #[arg(long, conflicts_with = "rate")]
+        /// Control period [s], > 0 (zero-order hold; default 0.001: 1 kHz), as in `study`.
+        #[arg(long, conflicts_with = "rate", allow_hyphen_values = true, value_parser = crate::numbers::positive)]
         period: Option<f64>,
-        /// Control rate [Hz], the other way to give --period.
-        #[arg(long)]
+        /// Control rate [Hz], > 0, the other way to give --period.
+        #[arg(long, allow_hyphen_values = true, value_parser = crate::numbers::positive)]
         rate: Option<f64>,
         /// Outer-loop poles, r negative reals (default −30 each).
         #[arg(long, allow_hyphen_values = true)]

@@ -3,6 +3,11 @@
 use flexjoint_codegen::RobotModel;
 use std::fmt::Write;
 
+/// A name in a Markdown table cell: `|` would end the cell.
+fn cell(name: &str) -> String {
+    name.replace('|', "\\|")
+}
+
 pub fn summary(m: &RobotModel) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "robot {} ({} joints) — {}", m.name, m.dof(), m.urdf_path.display());
@@ -22,7 +27,7 @@ pub fn summary(m: &RobotModel) -> String {
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for (i, j) in m.joints.iter().enumerate() {
-        let parent = j.parent.map_or("base".to_string(), |p| m.joints[p].name.clone());
+        let parent = j.parent.map_or("base".to_string(), |p| cell(&m.joints[p].name));
         let limits = j.limits.map_or("-".to_string(), |(lo, hi)| format!("[{lo}, {hi}]"));
         let a = j.axis;
         let c = j.body.com;
@@ -30,7 +35,7 @@ pub fn summary(m: &RobotModel) -> String {
             s,
             "| {} | {} | {} | {} | [{:.4}, {:.4}, {:.4}] | {} | {:.6} | [{:.6}, {:.6}, {:.6}] | {} |",
             i + 1,
-            j.name,
+            cell(&j.name),
             j.kind.as_str(),
             parent,
             a.x,
@@ -41,7 +46,7 @@ pub fn summary(m: &RobotModel) -> String {
             c.x,
             c.y,
             c.z,
-            j.links.join(", ")
+            cell(&j.links.join(", "))
         );
     }
     if let Some(ts) = &m.transmissions {
@@ -54,7 +59,7 @@ pub fn summary(m: &RobotModel) -> String {
             let _ = writeln!(
                 s,
                 "| {} | {} | {:e} | {:e} | {} | {} | {:e} | {} | {} | {} | {:.6} |",
-                j.name,
+                cell(&j.name),
                 t.gear_ratio,
                 t.rotor_inertia,
                 t.stiffness,

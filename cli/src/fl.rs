@@ -107,6 +107,16 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
     if !(a.rate > 0.0 && a.rate.is_finite()) {
         return Err(CliError::Usage(format!("--rate {} Hz: must be positive", a.rate)));
     }
+    let gains = |flag: &str, v: &[f64; N]| -> Result<(), FlagError> {
+        match v.iter().find(|g| **g < 0.0) {
+            Some(g) => Err(FlagError::OutOfRange {
+                flag: flag.into(),
+                word: g.to_string(),
+                bound: "must be ≥ 0 (a negative gain destabilizes the loop)",
+            }),
+            None => Ok(()),
+        }
+    };
     let integrator = match a.integrator {
         IntegratorChoice::Rk4 => Integrator::Rk4 { substeps: 4 },
         IntegratorChoice::Dopri45 => Integrator::Dopri45(Default::default()),
@@ -136,7 +146,12 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
             };
             let r = law.relative_degree();
             let poles = match &a.poles {
-                Some(p) => numbers::list("--poles", p, r)?,
+                Some(p) => numbers::list_of(
+                    "--poles",
+                    p,
+                    r,
+                    &format!("one per order of the law's relative degree, {r}"),
+                )?,
                 None => vec![-30.0; r],
             };
             let mut c = FeedbackLinearization::<_, _, N>::new(robot, law, &poles, refr)?;
@@ -151,6 +166,8 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
                     2.0 * (0.05 * robot.drive().stiffness[i] * robot.drive().rotor_inertia[i]).sqrt()
                 }),
             )?;
+            gains("--kp", &kp)?;
+            gains("--kd", &kd)?;
             let mut c = MotorPd {
                 kp,
                 kd,

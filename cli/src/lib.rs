@@ -64,7 +64,7 @@ pub enum CliError {
     #[error("robot '{robot}' has no closed-form transfer matrix for joints ({}, {})", joints[0], joints[1])]
     NoClosedForm { robot: String, joints: [usize; 2] },
     #[error(
-        "robot '{robot}' has {joints} joints; the run-time backend handles up to {max} (study a joint pair with --pair, or use eval --backend numeric)"
+        "robot '{robot}' has {joints} joints; the run-time backend handles up to {max} (study, tf and analyze run on any joint pair with --pair; eval has --backend numeric)"
     )]
     TooManyJoints { robot: String, joints: usize, max: usize },
     #[error("robot '{0}' has no compiled code (it is not a built-in robot); use --backend runtime or auto")]

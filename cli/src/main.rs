@@ -18,8 +18,14 @@ fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            // Help and version go to stdout, usage errors to stderr; neither may panic.
-            let _ = e.print();
+            // Help and version go to stdout, usage errors to stderr; neither may panic, and
+            // the values clap echoes are the user's text (escaped like every message).
+            let text = e.render().to_string();
+            if e.use_stderr() {
+                note(text.trim_end());
+            } else if console::print(&text).is_err() {
+                return ExitCode::from(141);
+            }
             return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }
     };
@@ -125,11 +131,8 @@ fn main() -> ExitCode {
             let model = robot.load()?;
             let (tf, used) = analysis::transfer(&model, backend, &q0, pair.as_deref(), output.into())?;
             let omegas = match &omega {
-                None => Vec::new(),
-                Some(t) => {
-                    let n = t.split(',').count();
-                    numbers::list("--omega", t, n)?
-                }
+                None => analysis::DEFAULT_OMEGAS.to_vec(),
+                Some(t) => numbers::free_list("--omega", t, |w| w >= 0.0, "must be ≥ 0 rad/s")?,
             };
             let mut v = analysis::tf_json(&tf, &omegas);
             v["backend"] = used.as_str().into();
@@ -155,6 +158,11 @@ fn main() -> ExitCode {
             csv,
             backend,
         } => (|| -> Result<(), CliError> {
+            if omega_max <= omega_min {
+                return Err(CliError::Usage(format!(
+                    "--omega-max {omega_max} rad/s must be above --omega-min {omega_min} rad/s"
+                )));
+            }
             let model = robot.load()?;
             let (tf, _) = analysis::transfer(&model, backend, &q0, pair.as_deref(), output.into())?;
             let (mut v, text) = analysis::analyze(&tf, decoupler, omega_min, omega_max, points)?;
@@ -232,7 +240,10 @@ fn main() -> ExitCode {
             if out.as_os_str() == "-" {
                 let stdout = std::io::stdout();
                 let mut w = std::io::BufWriter::new(stdout.lock());
-                let n = fl::sim(&model, backend, &args, &mut w)?;
+                let n = fl::sim(&model, backend, &args, &mut w).map_err(|e| match e {
+                    CliError::Log(e) => CliError::from_stdout(e),
+                    e => e,
+                })?;
                 std::io::Write::flush(&mut w).map_err(CliError::from_stdout)?;
                 note(&format!("wrote {n} samples to stdout"));
                 return Ok(());
@@ -257,7 +268,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(CliError::BrokenPipe) => ExitCode::from(141),
         Err(e) => {
-            note(&format!("error: {e}"));
+            console::error(&e);
             ExitCode::FAILURE
         }
     }

@@ -43,6 +43,25 @@ impl Backend {
 /// monomorphized code); larger robots run by joint pair (`--pair`) or on the numeric backend.
 pub const MAX_RUNTIME_JOINTS: usize = 12;
 
+/// The model a joint-pair command (`study`, `tf`, `analyze`) runs on: `None` for the robot
+/// itself (the command selects the pair), or, for a robot with more joints than the run-time
+/// backend is compiled for, its 2-joint model with the other joints locked at `q`
+/// ([`RobotModel::with_joints_locked`]: the same M, g and elastic model of the pair).
+pub fn pair_model(model: &RobotModel, pair: (usize, usize), q: &[f64]) -> Option<RobotModel> {
+    if model.dof() <= MAX_RUNTIME_JOINTS {
+        return None;
+    }
+    let reduced = model.with_joints_locked(&[pair.0, pair.1], q)?;
+    crate::console::note(&format!(
+        "note: '{}' has {} joints, more than the {MAX_RUNTIME_JOINTS} the run-time backend is compiled for: joints {} and {} run as a 2-joint model with the others locked at --q",
+        crate::console::escape(&model.name),
+        model.dof(),
+        pair.0 + 1,
+        pair.1 + 1
+    ));
+    Some(reduced)
+}
+
 /// What a command does with a robot, whichever backend and joint count.
 pub trait RobotCommand {
     type Output;

@@ -58,7 +58,7 @@ fn bad_numbers_and_counts_are_errors() {
     assert!(!ok && err.contains("--q: `abc` is not a number"), "{err}");
     let (ok, _, err) = flexjoint(&["eval", "--robot", "scara2", "--q", "0.1"]);
     assert!(
-        !ok && err.contains("--q has 1 value(s); the robot has 2 joint(s)"),
+        !ok && err.contains("--q has 1 value(s); expected 2 (one per joint; the robot has 2)"),
         "{err}"
     );
     let (ok, _, err) = flexjoint(&["eval", "--robot", "scara2", "--q", "0,0", "--backend", "magic"]);

@@ -123,13 +123,21 @@ fn force_replaces_or_removes_only_what_flexjoint_wrote() {
     assert_eq!(std::fs::read_to_string(out.join("user.txt")).unwrap(), "keep me");
 
     // A file an older run wrote (listed in the manifest) is removed when no longer written;
-    // entries pointing outside the folder are never trusted.
+    // an entry pointing outside the folder stops the command before anything changes.
     std::fs::write(out.join("src/old.rs"), "// stale").unwrap();
     std::fs::write(tmp.path().join("victim.txt"), "outside").unwrap();
     let manifest = out.join(".flexjoint-manifest");
-    let mut m = std::fs::read_to_string(&manifest).unwrap();
-    m += "src/old.rs\n../victim.txt\n/etc/hostname\n";
-    std::fs::write(&manifest, m).unwrap();
+    let clean = std::fs::read_to_string(&manifest).unwrap() + "src/old.rs\n";
+    std::fs::write(&manifest, clean.clone() + "../victim.txt\n/etc/hostname\n").unwrap();
+    let before = tree(&out);
+    let o = generate(true);
+    assert!(
+        stderr(&o).contains("`../victim.txt`: not a plain relative path"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(tree(&out), before);
+    std::fs::write(&manifest, clean).unwrap();
     let o = generate(true);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!out.join("src/old.rs").exists());

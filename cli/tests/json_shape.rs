@@ -81,7 +81,7 @@ fn negative_numbers_need_no_equals_sign_and_q0_is_an_alias_of_q() {
     // A negative value is parsed as a value, and refused for what it is.
     let (ok, _, err) = flexjoint(&["analyze", "--robot", "scara2", "--q", "0,0", "--omega-min", "-1"]);
     assert!(
-        !ok && !err.contains("unexpected argument") && err.contains("frequency grid"),
+        !ok && !err.contains("unexpected argument") && err.contains("'--omega-min <OMEGA_MIN>': must be > 0 rad/s"),
         "{err}"
     );
     let (_, a, _) = json(&["tf", "--robot", "scara2", "--q", "-0.5,0.25"]);

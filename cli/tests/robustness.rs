@@ -20,14 +20,17 @@ fn size_flags_are_bounded_before_anything_is_allocated() {
     }
     refused(
         &["analyze", "--robot", "scara2", "--q0", "0,0", "--points", "1000000000"],
-        "2 to 100000 points",
+        "'--points <POINTS>': at most 100000",
     );
     refused(
         &["analyze", "--robot", "scara2", "--q0", "0,0", "--omega-max", "inf"],
-        "finite 0 < min < max",
+        "'--omega-max <OMEGA_MAX>': not a finite number",
     );
     let tmp = tempfile::tempdir().unwrap();
-    for (t_end, expected) in [("inf", "invalid timing"), ("1e9", "at most 1e8 per run")] {
+    for (t_end, expected) in [
+        ("inf", "'--t-end <T_END>': not a finite number"),
+        ("1e9", "at most 1e8 per run"),
+    ] {
         let o = flexjoint_in(
             tmp.path(),
             &[

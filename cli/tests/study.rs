@@ -182,7 +182,10 @@ fn study_refuses_robots_it_cannot_study_and_bad_periods() {
     );
     assert!(!dir.path().join("x").exists(), "a failed study leaves nothing behind");
     let (ok, _, stderr) = flexjoint(&["study", "--period=-1", "--out", o]);
-    assert!(!ok && stderr.contains("--period -1"), "{stderr}");
+    assert!(
+        !ok && stderr.contains("invalid value '-1' for '--period <PERIOD>': a control period in [1e-5, 0.1] s"),
+        "{stderr}"
+    );
     let file = dir.path().join("file");
     std::fs::write(&file, "keep").unwrap();
     let (ok, _, stderr) = flexjoint(&["study", "--quick", "--out", file.to_str().unwrap()]);

@@ -162,11 +162,20 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     };
     cfg.actuators = a.actuators;
     if let Some(p) = period {
-        if !(p.is_finite() && p > 0.0 && p <= 0.1) {
-            return Err(CliError::Usage(format!("--period {p}: a control period in (0, 0.1] s")));
-        }
         cfg.period = p;
     }
+    // Every size the settings imply, checked before anything is allocated or written.
+    cfg.validate()?;
+    // A robot with more joints than the run-time backend takes runs as its pair's model.
+    let reduced = flexjoint_cli::robot::pair_model(model, selection.pair, &selection.q0);
+    let run_selection = Selection {
+        pair: (0, 1),
+        q0: vec![selection.q0[selection.pair.0], selection.q0[selection.pair.1]],
+    };
+    let (run_model, run_selection) = match &reduced {
+        Some(m) => (m, &run_selection),
+        None => (model, &selection),
+    };
     let protect: Vec<&Path> = std::iter::once(&model.urdf_path)
         .chain(&model.table_path)
         .filter_map(|p| p.parent())
@@ -193,11 +202,11 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     };
     progress("loading", 0, 1);
     let results = dispatch(
-        model,
+        run_model,
         a.backend,
         StudyCommand {
-            model,
-            selection: &selection,
+            model: run_model,
+            selection: run_selection,
             cfg: &cfg,
             progress: &mut progress,
             experiments: a.experiments,
