@@ -223,6 +223,18 @@ fn main() -> ExitCode {
                 (None, Some(r)) => r,
                 (None, None) => 1000.0,
             };
+            // The run's length in periods, checked before the log file is created.
+            let periods = t_end * rate;
+            if periods.is_nan() || periods > flexjoint_runtime::sim::MAX_STEPS {
+                let given = match (period, rate) {
+                    (Some(p), _) => format!("--period {p} s"),
+                    _ => format!("--rate {rate} Hz"),
+                };
+                return Err(CliError::Usage(format!(
+                    "--t-end {t_end} s at {given} is {periods:e} control periods; at most {:e} per run",
+                    flexjoint_runtime::sim::MAX_STEPS
+                )));
+            }
             let args = fl::SimArgs {
                 plant,
                 controller,

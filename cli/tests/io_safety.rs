@@ -471,6 +471,10 @@ fn every_numeric_flag_is_validated_where_it_is_parsed_and_named() {
         (sim(&["--t-end", "-1"]), "'--t-end <T_END>': must be > 0"),
         (sim(&["--rate", "0"]), "'--rate <RATE>': must be > 0"),
         (sim(&["--period", "nan"]), "'--period <PERIOD>': not a finite number"),
+        (
+            sim(&["--rate", "1e12"]),
+            "--t-end 2 s at --rate 1000000000000 Hz is 2e12 control periods; at most 1e8 per run",
+        ),
         (sim(&["--controller", "pd", "--kp", "-1,2"]), "--kp: `-1` must be ≥ 0"),
         (
             sim(&["--poles", "-1,-2"]),

@@ -29,7 +29,10 @@ fn size_flags_are_bounded_before_anything_is_allocated() {
     let tmp = tempfile::tempdir().unwrap();
     for (t_end, expected) in [
         ("inf", "'--t-end <T_END>': not a finite number"),
-        ("1e9", "at most 1e8 per run"),
+        (
+            "1e9",
+            "--t-end 1000000000 s at --rate 1000 Hz is 1e12 control periods; at most 1e8 per run",
+        ),
     ] {
         let o = flexjoint_in(
             tmp.path(),

@@ -107,7 +107,24 @@ pub fn standalone_crate(
         )),
     );
     ctx.insert("dof", &model.dof());
-    ctx.insert("joints", &one_line(&model.joint_names().join(", ")));
+    // Each name a Markdown code span: nothing in a name can become a link or markup.
+    let span = |n: &str| {
+        let n = one_line(n);
+        if n.contains('`') {
+            format!("`` {n} ``")
+        } else {
+            format!("`{n}`")
+        }
+    };
+    ctx.insert(
+        "joints",
+        &model
+            .joint_names()
+            .iter()
+            .map(|n| span(n))
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
     ctx.insert("source", &one_line(&source));
     ctx.insert("support_dependency", &support.toml_body());
     ctx.insert("module", &module);
