@@ -158,8 +158,8 @@ fn parse_range(text: &str) -> Result<(ParameterChoice, f64), crate::numbers::Fla
 
 impl RobustnessFlags {
     /// The runtime's configuration: `quick` shortens the defaults.
-    pub fn config(&self, quick: bool) -> flexjoint_runtime::study::robustness::RobustnessConfig {
-        use flexjoint_runtime::study::robustness::{Parameter, RobustnessConfig};
+    pub fn config(&self, quick: bool) -> flexjoint_study::robustness::RobustnessConfig {
+        use flexjoint_study::robustness::{Parameter, RobustnessConfig};
         let varied: Vec<Parameter> = if self.vary.is_empty() {
             Parameter::ALL.to_vec()
         } else {

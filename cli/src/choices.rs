@@ -177,9 +177,9 @@ pub enum ParameterChoice {
     Payload,
 }
 
-impl From<ParameterChoice> for flexjoint_runtime::study::robustness::Parameter {
+impl From<ParameterChoice> for flexjoint_study::robustness::Parameter {
     fn from(p: ParameterChoice) -> Self {
-        use flexjoint_runtime::study::robustness::Parameter as P;
+        use flexjoint_study::robustness::Parameter as P;
         match p {
             ParameterChoice::Mass => P::Mass,
             ParameterChoice::Com => P::Com,
@@ -203,9 +203,9 @@ pub enum DistributionChoice {
     Normal,
 }
 
-impl From<DistributionChoice> for flexjoint_runtime::study::robustness::Distribution {
+impl From<DistributionChoice> for flexjoint_study::robustness::Distribution {
     fn from(d: DistributionChoice) -> Self {
-        use flexjoint_runtime::study::robustness::Distribution as D;
+        use flexjoint_study::robustness::Distribution as D;
         match d {
             DistributionChoice::Uniform => D::Uniform,
             DistributionChoice::Normal => D::Normal,

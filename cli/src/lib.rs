@@ -31,9 +31,9 @@ pub enum CliError {
     #[error(transparent)]
     Backend(#[from] flexjoint_runtime::program::BackendError),
     #[error(transparent)]
-    Study(#[from] flexjoint_runtime::study::StudyError),
+    Study(#[from] flexjoint_study::StudyError),
     #[error(transparent)]
-    Robustness(#[from] flexjoint_runtime::study::robustness::RobustnessError),
+    Robustness(#[from] flexjoint_study::robustness::RobustnessError),
     #[error(transparent)]
     Pair(#[from] flexjoint_runtime::pair::PairError),
     #[error(transparent)]

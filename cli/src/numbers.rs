@@ -171,7 +171,7 @@ pub fn frequency(s: &str) -> Result<f64, ValueError> {
 
 /// `--period` of the study: a control period in [MIN_PERIOD, MAX_PERIOD] s.
 pub fn study_period(s: &str) -> Result<f64, ValueError> {
-    use flexjoint_runtime::study::{MAX_PERIOD, MIN_PERIOD};
+    use flexjoint_study::{MAX_PERIOD, MIN_PERIOD};
     in_range(
         s,
         |v| (MIN_PERIOD..=MAX_PERIOD).contains(&v),
@@ -194,12 +194,12 @@ fn count(s: &str, max: usize) -> Result<usize, ValueError> {
 
 /// `--samples`: 0 to MAX_SAMPLES perturbed plants.
 pub fn samples(s: &str) -> Result<usize, ValueError> {
-    count(s, flexjoint_runtime::study::robustness::MAX_SAMPLES)
+    count(s, flexjoint_study::robustness::MAX_SAMPLES)
 }
 
 /// `--sweep-points`: 0 to MAX_SWEEP_POINTS points per sweep.
 pub fn sweep_points(s: &str) -> Result<usize, ValueError> {
-    count(s, flexjoint_runtime::study::robustness::MAX_SWEEP_POINTS)
+    count(s, flexjoint_study::robustness::MAX_SWEEP_POINTS)
 }
 
 /// `--points` of analyze: 2 to MAX_GRID_POINTS.

@@ -19,7 +19,6 @@ pub mod program;
 pub mod rnea;
 pub mod sample;
 pub mod sim;
-pub mod study;
 pub mod trajectory;
 pub mod tune;
 

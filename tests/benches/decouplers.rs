@@ -38,13 +38,13 @@ fn lpv_simplified_update(b: divan::Bencher) {
 /// One cycle of each controller of the study's nonlinear experiment (decentralized PIDs,
 /// LPV simplified and inverted with the per-cycle refresh, feedback linearization) on a
 /// moving state; compare each with `decentralized` of the same run.
-#[divan::bench(args = flexjoint_runtime::study::Scheme::ALL)]
-fn study_controller_cycle(b: divan::Bencher, scheme: flexjoint_runtime::study::Scheme) {
+#[divan::bench(args = flexjoint_study::Scheme::ALL)]
+fn study_controller_cycle(b: divan::Bencher, scheme: flexjoint_study::Scheme) {
     use flexjoint_runtime::plant::State;
     use flexjoint_runtime::sim::Controller;
-    use flexjoint_runtime::study::sampled::NonlinearController;
-    use flexjoint_runtime::study::{StudyConfig, loops};
-    let tr = flexjoint_runtime::study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap();
+    use flexjoint_study::sampled::NonlinearController;
+    use flexjoint_study::{StudyConfig, loops};
+    let tr = flexjoint_study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap();
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
     let mut c =

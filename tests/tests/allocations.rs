@@ -146,12 +146,12 @@ fn decoupled_cycle(plant: &Plant<Generated<flexjoint_generated::scara2::Robot>, 
 
 /// The study's nonlinear-experiment controllers on scara2, and a few states to run them on.
 fn study_controllers() -> (
-    Vec<flexjoint_runtime::study::sampled::NonlinearController<'static, flexjoint_generated::scara2::Robot>>,
+    Vec<flexjoint_study::sampled::NonlinearController<'static, flexjoint_generated::scara2::Robot>>,
     Vec<State<2>>,
 ) {
-    use flexjoint_runtime::study::sampled::NonlinearController;
-    use flexjoint_runtime::study::{Scheme, StudyConfig, loops};
-    let tr = flexjoint_runtime::study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap();
+    use flexjoint_study::sampled::NonlinearController;
+    use flexjoint_study::{Scheme, StudyConfig, loops};
+    let tr = flexjoint_study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap();
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
     let v = Scheme::ALL

@@ -64,7 +64,7 @@ fn sources(dirs: &[&str]) -> Vec<(std::path::PathBuf, String)> {
 /// only matrix exponential), one phase unwrapping, across the runtime and the CLI.
 #[test]
 fn each_algorithm_is_implemented_once() {
-    let files = sources(&["runtime/src", "cli/src"]);
+    let files = sources(&["runtime/src", "study/src", "cli/src"]);
     for (what, needle, home) in [
         ("an RK4 stage", "let k4 = ", "integrate.rs"),
         ("a matrix exponential", ".exp()", "discretize.rs"),
@@ -101,7 +101,7 @@ fn each_algorithm_is_implemented_once() {
 /// (the proc-macro's diagnostic text is the one string error, and it stays inside the macro).
 #[test]
 fn errors_are_typed() {
-    for (path, text) in sources(&["runtime/src", "cli/src", "model/src", "symbolic/src", "codegen/src"]) {
+    for (path, text) in sources(&["runtime/src", "study/src", "cli/src", "model/src", "symbolic/src", "codegen/src"]) {
         for (k, line) in text.lines().enumerate() {
             let string_error = line.contains("Result<") && line.contains(", String>") && !line.contains("Map<");
             assert!(!string_error, "{}:{}: {}", path.display(), k + 1, line.trim());

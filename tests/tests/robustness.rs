@@ -4,9 +4,9 @@
 
 use flexjoint_cli::robot::builtin_descriptions_dir;
 use flexjoint_codegen::RobotModel;
-use flexjoint_runtime::study::loops::{Designs, design_all};
-use flexjoint_runtime::study::robustness::{self, PairPlant, Parameter, RobustRow, RobustnessConfig, RobustnessResult};
-use flexjoint_runtime::study::{self, Actuators, Experiment, Scheme, StudyConfig, Subject, System, Transfers};
+use flexjoint_study::loops::{Designs, design_all};
+use flexjoint_study::robustness::{self, PairPlant, Parameter, RobustRow, RobustnessConfig, RobustnessResult};
+use flexjoint_study::{self, Actuators, Experiment, Scheme, StudyConfig, Subject, System, Transfers};
 use std::sync::OnceLock;
 
 type R = flexjoint_generated::scara2::Robot;
@@ -105,7 +105,7 @@ fn same_seed_same_result_on_one_or_two_threads_and_on_this_one() {
 fn the_nominal_sample_is_the_studys_own_run() {
     let cfg = StudyConfig::quick();
     let r = run(&cfg, &small(0));
-    let s = study::run(&R::default(), &cfg, &mut |_, _, _| {}).unwrap();
+    let s = flexjoint_study::run(&R::default(), &cfg, &mut |_, _, _| {}).unwrap();
     // Numeric and generated dynamics agree to round-off: relative on the runs' own values,
     // absolute (unit steps) on the cross-channels that are round-off themselves.
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-11;

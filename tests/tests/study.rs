@@ -4,16 +4,15 @@
 
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::lti::{C64, Output, Poly};
-use flexjoint_runtime::study::loops::design_all;
-use flexjoint_runtime::study::systems::{System, Transfers, decoupler, diagonal};
-use flexjoint_runtime::study::{
-    self, Actuators, Experiment, OUTPUTS, Row, RunCause, Scheme, StudyConfig, StudyResult, Subject,
-};
+use flexjoint_study as study;
+use flexjoint_study::loops::design_all;
+use flexjoint_study::systems::{System, Transfers, decoupler, diagonal};
+use flexjoint_study::{Actuators, Experiment, OUTPUTS, Row, RunCause, Scheme, StudyConfig, StudyResult, Subject};
 
 type R = flexjoint_generated::scara2::Robot;
 
 fn transfers() -> Transfers<'static> {
-    flexjoint_runtime::study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap()
+    flexjoint_study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap()
 }
 
 fn quick() -> &'static StudyResult {
@@ -343,7 +342,7 @@ fn stepinfo_figures_match_the_second_and_first_order_formulas() {
 fn lti_structure_holds_on_another_robot() {
     // rr_vertical: a vertical arm with other inertias and drives; the relation is structural.
     type V = flexjoint_generated::rr_vertical::Robot;
-    let tr = flexjoint_runtime::study::Transfers::new(&flexjoint_generated::rr_vertical::Robot).unwrap();
+    let tr = flexjoint_study::Transfers::new(&flexjoint_generated::rr_vertical::Robot).unwrap();
     let cfg = StudyConfig {
         actuators: Actuators::Ideal,
         ..StudyConfig::quick()
@@ -406,7 +405,7 @@ fn the_lpv_plant_is_the_linearized_model_at_the_current_configuration() {
     use flexjoint_runtime::dynamics::Generated;
     use flexjoint_runtime::lti::StateSpace;
     use flexjoint_runtime::plant::{Input, Model, Plant, State};
-    use flexjoint_runtime::study::sampled::LpvModel;
+    use flexjoint_study::sampled::LpvModel;
     let mut plant = Plant::new(
         LpvModel(Generated::new(R::default())),
         *R::default().drive(),
@@ -509,7 +508,7 @@ fn svd_decouples_near_its_design_frequency_with_channels_at_equal_bandwidth() {
 #[test]
 fn a_loop_meets_its_spec_only_when_the_discrete_loop_that_runs_does() {
     use flexjoint_runtime::pid::AxisLoop;
-    use flexjoint_runtime::study::loops::discrete_meets;
+    use flexjoint_study::loops::discrete_meets;
     let cfg = StudyConfig::quick();
     let designs = design_all(&transfers(), &cfg).unwrap();
     let rows = designs.tuning_rows();
@@ -563,8 +562,8 @@ fn lpv_static_and_svd_are_re_designed_along_q() {
     use flexjoint_runtime::decouple::Decoupler;
     use flexjoint_runtime::plant::State;
     use flexjoint_runtime::sim::Controller;
-    use flexjoint_runtime::study::sampled::DecoupledController;
     use flexjoint_runtime::trajectory::Profiled;
+    use flexjoint_study::sampled::DecoupledController;
     let (tr, cfg) = (transfers(), StudyConfig::quick());
     let designs = design_all(&tr, &cfg).unwrap();
     let q = [0.3, 1.7];

@@ -3,11 +3,9 @@
 use super::plots::{Figure, Panel, Series};
 use flexjoint_runtime::lti::C64;
 use flexjoint_runtime::lti::Output;
-use flexjoint_runtime::study::frequency::Mat2;
-use flexjoint_runtime::study::{
-    Experiment, OUTPUTS, Scheme, StudyConfig, StudyResult, Subject, System, Trace, output_name,
-};
 use flexjoint_runtime::trajectory::Profile;
+use flexjoint_study::frequency::Mat2;
+use flexjoint_study::{Experiment, OUTPUTS, Scheme, StudyConfig, StudyResult, Subject, System, Trace, output_name};
 
 fn db(c: C64) -> f64 {
     20.0 * c.norm().max(1e-300).log10()

@@ -13,9 +13,9 @@ use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::pair::PairRobot;
-use flexjoint_runtime::study::loops::{Designs, design_all};
-use flexjoint_runtime::study::robustness::{self, PairPlant, RobustnessConfig, RobustnessError, RobustnessResult};
-use flexjoint_runtime::study::{self, Actuators, StudyConfig, StudyResult, Transfers};
+use flexjoint_study::loops::{Designs, design_all};
+use flexjoint_study::robustness::{self, PairPlant, RobustnessConfig, RobustnessError, RobustnessResult};
+use flexjoint_study::{Actuators, StudyConfig, StudyResult, Transfers};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::Path;
 use std::time::Instant;
@@ -31,7 +31,7 @@ struct StudyCommand<'a> {
     model: &'a RobotModel,
     selection: &'a Selection,
     cfg: &'a StudyConfig,
-    progress: study::Progress<'a>,
+    progress: flexjoint_study::Progress<'a>,
     /// The study's experiments (false: the designs only, for `flexjoint robustness`).
     experiments: bool,
     /// The robustness study, when asked for (samples > 0).
@@ -64,7 +64,7 @@ impl StudyCommand<'_> {
         let (i, j) = self.selection.pair;
         let pair = PairRobot::new(robot, i, j, q0)?;
         let (result, designs) = if self.experiments {
-            let mut r = study::run(&pair, self.cfg, self.progress)?;
+            let mut r = flexjoint_study::run(&pair, self.cfg, self.progress)?;
             let d = r.designs.take();
             (Some(r), d)
         } else {

@@ -3,7 +3,7 @@
 use super::tables::{Table, esc, num};
 use flexjoint_codegen::RobotModel;
 use flexjoint_runtime::lti::Output;
-use flexjoint_runtime::study::{
+use flexjoint_study::{
     Actuators, Experiment, Row, Scheme, StudyConfig, StudyResult, Subject, System, find_row as find,
 };
 use serde_json::json;
@@ -70,7 +70,7 @@ fn actuator_finding(r: &StudyResult, cfg: &StudyConfig) -> String {
         Some(w) if w.actuation.saturated_fraction > 0.0 => format!(
             "; the longest: {} {} {}, step of axis {} to {}, motor {} at its limit {} % of the window",
             w.experiment.title(),
-            flexjoint_runtime::study::output_name(w.output),
+            flexjoint_study::output_name(w.output),
             w.system.title(),
             w.moved_axis,
             num(w.target),
@@ -88,7 +88,7 @@ fn actuator_finding(r: &StudyResult, cfg: &StudyConfig) -> String {
                 num(w.actuation.peak_motor_torque),
                 w.axis,
                 w.experiment.title(),
-                flexjoint_runtime::study::output_name(w.output),
+                flexjoint_study::output_name(w.output),
                 w.system.title(),
                 w.moved_axis
             )
@@ -143,8 +143,8 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Findings {
     // inactive; what saturation leaves of them.
     let ideal = r.rows_with(cfg, Actuators::Ideal);
     let limited = r.rows_with(cfg, Actuators::Limited);
-    for out in flexjoint_runtime::study::OUTPUTS {
-        let name = flexjoint_runtime::study::output_name(out);
+    for out in flexjoint_study::OUTPUTS {
+        let name = flexjoint_study::output_name(out);
         let worst_of = |rows: &[Row]| {
             let mut worst = 0.0f64;
             for s in [System::Ideal, System::Simplified, System::Inverted] {
@@ -329,7 +329,7 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Findings {
                          {} N m when axis 1 moves {} rad — and the decouplers are built from the linearized model, which \
                          has no gravity term{evidence})",
                         num(gravity),
-                        flexjoint_runtime::study::GRAVITY_PROBE
+                        flexjoint_study::GRAVITY_PROBE
                     )
                 } else {
                     " (target ≥ 5× and ≥ 10×: MISSED)".into()
@@ -439,7 +439,7 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Findings {
     for t in &r.tuning {
         let name = format!(
             "{} {} axis {}",
-            flexjoint_runtime::study::output_name(t.output),
+            flexjoint_study::output_name(t.output),
             t.system.name(),
             t.axis
         );
@@ -471,7 +471,7 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Findings {
     let all_margins = r.tuning.iter().flat_map(|t| {
         let name = format!(
             "{} {} axis {}",
-            flexjoint_runtime::study::output_name(t.output),
+            flexjoint_study::output_name(t.output),
             t.system.name(),
             t.axis
         );

@@ -1,11 +1,11 @@
 //! The robustness study rendered: its CSV tables, figures and findings (the numbers and the
-//! verdicts are the runtime's, see `flexjoint_runtime::study::robustness`).
+//! verdicts are the runtime's, see `flexjoint_study::robustness`).
 
 use super::plots::{Figure, Panel, Series};
 use super::tables::num;
 use flexjoint_runtime::lti::Output;
-use flexjoint_runtime::study::robustness::{Parameter, RobustnessResult, ThesisClaim, quantile};
-use flexjoint_runtime::study::{Experiment, Scheme, Subject, System, output_name};
+use flexjoint_study::robustness::{Parameter, RobustnessResult, ThesisClaim, quantile};
+use flexjoint_study::{Experiment, Scheme, Subject, System, output_name};
 
 fn subjects(e: Experiment) -> Vec<Subject> {
     match e {

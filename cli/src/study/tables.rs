@@ -4,8 +4,8 @@ use flexjoint_runtime::csv::Cell;
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::metrics::StepMetrics;
 use flexjoint_runtime::pid::AxisLoop;
-use flexjoint_runtime::study::{Experiment, OUTPUTS, Scheme, StudyResult, System, output_name};
 use flexjoint_runtime::trajectory::Profile;
+use flexjoint_study::{Experiment, OUTPUTS, Scheme, StudyResult, System, output_name};
 use std::fmt::Write;
 
 /// A table: cells as shown (markdown, HTML) and as written (CSV, full precision).
@@ -308,7 +308,7 @@ fn tuning(r: &StudyResult) -> Table {
     let empty = || (String::new(), Cell::Empty);
     let flag = |b: bool| (if b { "true" } else { "false" }.to_string(), Cell::Bool(b));
     #[allow(clippy::too_many_arguments)]
-    let mut push = |row: &flexjoint_runtime::study::loops::TuningRow,
+    let mut push = |row: &flexjoint_study::loops::TuningRow,
                     structure: &str,
                     g: flexjoint_runtime::pid::PidGains,
                     position_kp: Option<f64>,

@@ -1,4 +1,4 @@
-//! The decoupling study of the thesis's chapter 5, end to end on a 2-axis robot: decentralized
+//! flexjoint-study: the decoupling study of the thesis's chapter 5, end to end on a 2-axis robot: decentralized
 //! loops tuned on each system's own diagonal, the LTI, LPV and nonlinear experiments, and the
 //! tidy records every table and figure is made from.
 
@@ -11,10 +11,10 @@ pub mod sampled;
 pub mod systems;
 pub mod tracking;
 
-use crate::lti::Output;
-use crate::metrics::{StepMetrics, step_metrics};
-use crate::tune::Spec;
 pub use error::{RunCause, RunFailure, StudyError};
+use flexjoint_runtime::lti::Output;
+use flexjoint_runtime::metrics::{StepMetrics, step_metrics};
+use flexjoint_runtime::tune::Spec;
 pub use systems::{Scheme, Subject, System, Transfers};
 
 /// The specifications each loop is tuned to (thesis section 5.4; the velocity loops' are ours).
@@ -93,7 +93,7 @@ pub struct StudyConfig {
     /// Poles of the feedback-linearization error dynamics (three: the EJM law has relative degree 3).
     pub fl_poles: [f64; 3],
     /// Ramp and sine references run on the LTI and nonlinear models (axis 1 tracks).
-    pub tracking: Vec<crate::trajectory::Profile>,
+    pub tracking: Vec<flexjoint_runtime::trajectory::Profile>,
     /// Their amplitude [rad].
     pub tracking_amplitude: f64,
     /// RK4 substeps per control period for the sampled (LPV, nonlinear) runs.
@@ -154,8 +154,8 @@ impl StudyConfig {
             axis2_targets: vec![0.5, 1.0, 1.5, 2.0, 2.5],
             fl_poles: [-10.0, -10.0, -10.0],
             tracking: vec![
-                crate::trajectory::Profile::Ramp { duration: 2.0 },
-                crate::trajectory::Profile::Sine { period: 4.0 },
+                flexjoint_runtime::trajectory::Profile::Ramp { duration: 2.0 },
+                flexjoint_runtime::trajectory::Profile::Sine { period: 4.0 },
             ],
             tracking_amplitude: 1.0,
             substeps: 4,
@@ -184,7 +184,7 @@ impl StudyConfig {
     }
 
     /// The motor torque limits [N m] the runs apply: the drive's, or ∞ for ideal actuators.
-    pub fn motor_limits(&self, drive: &crate::dynamics::Drive<2>) -> [f64; 2] {
+    pub fn motor_limits(&self, drive: &flexjoint_runtime::dynamics::Drive<2>) -> [f64; 2] {
         match self.actuators {
             Actuators::Limited => drive.motor_torque_limit,
             Actuators::Ideal => [f64::INFINITY; 2],
@@ -617,7 +617,7 @@ pub type Progress<'a> = &'a mut dyn FnMut(&str, usize, usize);
 
 /// Runs the whole study on a 2-axis robot (compiled, run-time, or a joint pair of a larger
 /// one): its dynamics and its closed-form transfer matrices are all it needs.
-pub fn run<R: crate::ElasticDynamics<2>>(
+pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     cfg: &StudyConfig,
     progress: Progress<'_>,

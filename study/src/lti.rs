@@ -3,16 +3,16 @@
 //! own tuned loops; plant and decoupler integrated jointly and discretized exactly, the motor
 //! torques clamped to their limits.
 
-use super::loops::{Design, Designs};
-use super::systems::System;
-use super::{
+use crate::loops::{Design, Designs};
+use crate::systems::System;
+use crate::{
     Experiment, OUTPUTS, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, actuation,
     axis_metrics,
 };
-use crate::decouple::{Decoupler, Realization};
-use crate::experiment::{Response, Sampled, join, step_response};
-use crate::lti::{LtiError, Output, StateSpace};
-use crate::trajectory::Profiled;
+use flexjoint_runtime::decouple::{Decoupler, Realization};
+use flexjoint_runtime::experiment::{Response, Sampled, join, step_response};
+use flexjoint_runtime::lti::{LtiError, Output, StateSpace};
+use flexjoint_runtime::trajectory::Profiled;
 
 /// The SVD decoupler's map Uᵀ of references and outputs into its loops' coordinates.
 pub type OutputMap = Option<[[f64; 2]; 2]>;
@@ -70,7 +70,7 @@ pub fn tracking_run(
     }
 }
 
-pub fn run<R: crate::ElasticDynamics<2>>(
+pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     cfg: &StudyConfig,
     designs: &Designs,

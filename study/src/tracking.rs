@@ -1,15 +1,15 @@
 //! Ramp and sine references (beyond the thesis's steps): axis 1 tracks, axis 2 is held at 0,
 //! on the LTI model (every system, output q) and the nonlinear model (the thesis's schemes).
 
-use super::loops::Designs;
-use super::sampled::{NonlinearController, motor_torques, sim_config, split};
-use super::systems::{Scheme, Subject, System, Transfers};
-use super::{Experiment, StudyConfig, StudyError, StudyResult, Trace, decimate};
-use crate::dynamics::Generated;
-use crate::lti::{Output, StateSpace};
-use crate::plant::{Model, Plant, State};
-use crate::sim::simulate;
-use crate::trajectory::{Profile, Profiled};
+use crate::loops::Designs;
+use crate::sampled::{NonlinearController, motor_torques, sim_config, split};
+use crate::systems::{Scheme, Subject, System, Transfers};
+use crate::{Experiment, StudyConfig, StudyError, StudyResult, Trace, decimate};
+use flexjoint_runtime::dynamics::Generated;
+use flexjoint_runtime::lti::{Output, StateSpace};
+use flexjoint_runtime::plant::{Model, Plant, State};
+use flexjoint_runtime::sim::simulate;
+use flexjoint_runtime::trajectory::{Profile, Profiled};
 
 /// One axis of one tracking run.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,7 +63,7 @@ fn rows(
 }
 
 /// Every tracking run of `cfg.tracking` (ramp and sine of `cfg.tracking_amplitude` on axis 1).
-pub fn run<R: crate::ElasticDynamics<2>>(
+pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     transfers: &Transfers,
     cfg: &StudyConfig,
@@ -83,9 +83,9 @@ pub fn run<R: crate::ElasticDynamics<2>>(
         };
         for system in System::ALL {
             let d = designs.get(Output::Q, system);
-            let (sampled, post) = super::lti::sampled_loop(&ss, d, Output::Q, cfg.period)?;
+            let (sampled, post) = crate::lti::sampled_loop(&ss, d, Output::Q, cfg.period)?;
             let t_end = cfg.lti_duration_of(Output::Q);
-            if let Ok(r) = super::lti::tracking_run(&sampled, d, post, &reference, t_end, limit) {
+            if let Ok(r) = crate::lti::tracking_run(&sampled, d, post, &reference, t_end, limit) {
                 rows(
                     Experiment::Lti,
                     system.into(),

@@ -3,19 +3,19 @@
 //! digital controller at the control rate: decentralized loops, optionally behind a decoupler
 //! re-designed from G(s, q) at every cycle; and feedback linearization (section 6.2).
 
-use super::loops::Designs;
-use super::systems::{Scheme, System, Transfers};
-use super::{
+use crate::loops::Designs;
+use crate::systems::{Scheme, System, Transfers};
+use crate::{
     Experiment, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, actuation, axis_metrics,
 };
-use crate::control::{FeedbackLinearization, Law};
-use crate::decouple::{Decoupler, Kind, Realization};
-use crate::dynamics::{Drive, Dynamics, Generated};
-use crate::lti::Output;
-use crate::pid::{AxisController, AxisLoop};
-use crate::plant::{Input, Model, Plant, State};
-use crate::sim::{ControlError, Controller, Integrator, Log, SimConfig, simulate};
-use crate::trajectory::Profiled;
+use flexjoint_runtime::control::{FeedbackLinearization, Law};
+use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
+use flexjoint_runtime::dynamics::{Drive, Dynamics, Generated};
+use flexjoint_runtime::lti::Output;
+use flexjoint_runtime::pid::{AxisController, AxisLoop};
+use flexjoint_runtime::plant::{Input, Model, Plant, State};
+use flexjoint_runtime::sim::{ControlError, Controller, Integrator, Log, SimConfig, simulate};
+use flexjoint_runtime::trajectory::Profiled;
 use std::time::Instant;
 
 /// The LPV model (5.6): the linearized elastic-joint equations with M evaluated at the
@@ -186,7 +186,7 @@ pub(super) fn split(log: &Log<2>, out: Output) -> (Vec<f64>, Vec<[f64; 2]>) {
 /// decoupler re-designed from G(s, q) every cycle (static and SVD too: D(ρ), (4.15),
 /// (4.21)–(4.23)). Each system also runs on the LTI model at q₀ with its decoupler frozen
 /// there (figure 5.33), kept in `lpv_lti_traces`.
-pub fn run_lpv<R: crate::ElasticDynamics<2>>(
+pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     transfers: &Transfers,
     cfg: &StudyConfig,
@@ -227,8 +227,8 @@ pub fn run_lpv<R: crate::ElasticDynamics<2>>(
             &sim_config(cfg, cfg.lpv_duration),
         ) {
             let (t, y) = split(&log, Output::Q);
-            let (t, y) = super::decimate(&t, &y, cfg.trace_points);
-            out.lpv_lti_traces.push(super::Trace {
+            let (t, y) = crate::decimate(&t, &y, cfg.trace_points);
+            out.lpv_lti_traces.push(crate::Trace {
                 experiment: Experiment::Lpv,
                 output: Output::Q,
                 system: system.into(),
@@ -305,7 +305,7 @@ pub enum NonlinearController<'a, R> {
     Fl(FeedbackLinearization<R, Profiled<2>, 2>, [f64; 2]),
 }
 
-impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
+impl<'a, R: flexjoint_runtime::ElasticDynamics<2>> NonlinearController<'a, R> {
     /// The controller of `scheme` for a step of axis `moved` (1 or 2) to `target`, with the
     /// study's designs.
     pub fn new(
@@ -359,7 +359,7 @@ impl<'a, R: crate::ElasticDynamics<2>> NonlinearController<'a, R> {
     }
 }
 
-impl<R: crate::ElasticDynamics<2>> Controller<2> for NonlinearController<'_, R> {
+impl<R: flexjoint_runtime::ElasticDynamics<2>> Controller<2> for NonlinearController<'_, R> {
     fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], ControlError> {
         match self {
             NonlinearController::Decoupled(c) => c.control(t, x),
@@ -389,7 +389,7 @@ fn cycle_cost<C: Controller<2>>(make: impl Fn() -> Result<C, StudyError>, log: &
 #[derive(Debug, Clone, Copy)]
 pub struct WithoutGravity<R>(pub Generated<R>);
 
-impl<R: crate::RigidDynamics<2>> Dynamics<2> for WithoutGravity<R> {
+impl<R: flexjoint_runtime::RigidDynamics<2>> Dynamics<2> for WithoutGravity<R> {
     fn mass_matrix(&self, q: &[f64; 2]) -> [[f64; 2]; 2] {
         self.0.0.mass_matrix(q)
     }
@@ -408,7 +408,7 @@ impl<R: crate::RigidDynamics<2>> Dynamics<2> for WithoutGravity<R> {
 /// Tables 5.8–5.10: the industrial model (5.1) with friction, a step on axis 1 at t_step.
 /// When gravity couples the axes, the decentralized and LPV runs are repeated for the unit
 /// step on the same robot without gravity, so that the report can show what gravity costs.
-pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
+pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     transfers: &Transfers,
     cfg: &StudyConfig,
@@ -476,7 +476,7 @@ pub fn run_nonlinear<R: crate::ElasticDynamics<2>>(
 
 /// The nonlinear steps of `schemes` on axis `moved` to the first of `cfg.targets`, on the
 /// robot's own dynamics, quietly.
-pub(super) fn run_nonlinear_steps<R: crate::ElasticDynamics<2>>(
+pub(super) fn run_nonlinear_steps<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     schemes: &[Scheme],
     moved: usize,
@@ -500,7 +500,7 @@ pub(super) fn run_nonlinear_steps<R: crate::ElasticDynamics<2>>(
 }
 
 #[allow(clippy::too_many_arguments)]
-fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
+fn run_nonlinear_on<R: flexjoint_runtime::ElasticDynamics<2>, D: Dynamics<2>>(
     robot: &R,
     dynamics: D,
     controllers: &[Scheme],
@@ -548,7 +548,7 @@ fn run_nonlinear_on<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
 /// when `first` (the first target of its axis), its cost per cycle when first on axis 1, or
 /// its failure.
 #[allow(clippy::too_many_arguments)]
-fn nonlinear_run<R: crate::ElasticDynamics<2>, D: Dynamics<2>>(
+fn nonlinear_run<R: flexjoint_runtime::ElasticDynamics<2>, D: Dynamics<2>>(
     robot: &R,
     plant: &mut Plant<D, 2>,
     scheme: Scheme,

@@ -1,9 +1,9 @@
 //! The systems the decoupling study compares and the diagonal each one's decentralized
 //! controller is tuned on (thesis section 5.4).
 
-use super::StudyError;
-use crate::decouple::{Decoupler, DesignError, Kind, Variant};
-use crate::lti::{C64, Output, Poly, Rational, Tf2};
+use crate::StudyError;
+use flexjoint_runtime::decouple::{Decoupler, DesignError, Kind, Variant};
+use flexjoint_runtime::lti::{C64, Output, Poly, Rational, Tf2};
 
 /// One of the six closed-loop systems of tables 5.1–5.7.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -196,7 +196,7 @@ pub trait TransferSource {
     fn closed_form(&self, q: &[f64; 2], theta: bool) -> Option<Tf2>;
 }
 
-impl<R: crate::ElasticDynamics<2>> TransferSource for R {
+impl<R: flexjoint_runtime::ElasticDynamics<2>> TransferSource for R {
     fn closed_form(&self, q: &[f64; 2], theta: bool) -> Option<Tf2> {
         self.transfer_pair(q, 0, 1, theta).map(|c| Tf2::from_coefficients(&c))
     }

@@ -2,12 +2,12 @@
 //! q₀ (figures 5.9–5.23), RGA and Gershgorin ratios vs frequency, and G along the LPV
 //! trajectory (figures 5.28–5.32).
 
-use super::StudyError;
-use super::loops::Designs;
-use super::systems::{System, Transfers};
-use crate::decouple::{Decoupler, DesignError, Kind, Variant};
-use crate::lti::{C64, Output};
-use crate::metrics::{gershgorin, log_grid, rga, rga_number};
+use crate::StudyError;
+use crate::loops::Designs;
+use crate::systems::{System, Transfers};
+use flexjoint_runtime::decouple::{Decoupler, DesignError, Kind, Variant};
+use flexjoint_runtime::lti::{C64, Output};
+use flexjoint_runtime::metrics::{gershgorin, log_grid, rga, rga_number};
 use nalgebra::DMatrix;
 
 pub type Mat2 = [[C64; 2]; 2];

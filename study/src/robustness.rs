@@ -7,18 +7,18 @@
 //! whether it is varied or not, so that the results do not depend on the number of threads
 //! and switching one factor off leaves the others' draws unchanged.
 
-use super::loops::Designs;
-use super::sampled::{NonlinearController, sim_config, split};
-use super::systems::{Scheme, Subject, System, Transfers};
-use super::{Experiment, StudyConfig, StudyError, axis_metrics, lti};
-use crate::dynamics::{Dynamics, LockedPair, Numeric, drive_of_model};
-use crate::lti::{Output, StateSpace};
-use crate::metrics::StepMetrics;
-use crate::plant::{Disturbance, Model, Plant, State};
-use crate::program::BackendError;
-use crate::sim::{ControlError, Controller, simulate};
+use crate::loops::Designs;
+use crate::sampled::{NonlinearController, sim_config, split};
+use crate::systems::{Scheme, Subject, System, Transfers};
+use crate::{Experiment, StudyConfig, StudyError, axis_metrics, lti};
 use flexjoint_generated::Drive;
 use flexjoint_model::RobotModel;
+use flexjoint_runtime::dynamics::{Dynamics, LockedPair, Numeric, drive_of_model};
+use flexjoint_runtime::lti::{Output, StateSpace};
+use flexjoint_runtime::metrics::StepMetrics;
+use flexjoint_runtime::plant::{Disturbance, Model, Plant, State};
+use flexjoint_runtime::program::BackendError;
+use flexjoint_runtime::sim::{ControlError, Controller, simulate};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution as _, Normal, Uniform};
@@ -238,7 +238,7 @@ pub struct PairPlant<const N: usize> {
 
 impl<const N: usize> PairPlant<N> {
     fn build(&self, model: RobotModel) -> Result<(LockedPair<Numeric, N>, Drive<2>), BackendError> {
-        let drive = crate::pair::pair_drive(&drive_of_model::<N>(&model)?, self.pair);
+        let drive = flexjoint_runtime::pair::pair_drive(&drive_of_model::<N>(&model)?, self.pair);
         let dynamics = LockedPair {
             inner: Numeric::new(model),
             pair: self.pair,
@@ -421,7 +421,7 @@ struct Context<'a, R> {
 
 /// The LTI runs (unit steps of q on each axis, every system) on the sample's plant at q = 0.
 fn lti_runs<D: Dynamics<2>>(
-    cx: &Context<'_, impl crate::ElasticDynamics<2>>,
+    cx: &Context<'_, impl flexjoint_runtime::ElasticDynamics<2>>,
     dynamics: &D,
     drive: &Drive<2>,
     sample: usize,
@@ -459,7 +459,7 @@ fn lti_runs<D: Dynamics<2>>(
 }
 
 /// The nonlinear runs (unit step on axis 1, the study's window) of every scheme.
-fn nonlinear_runs<D: Dynamics<2>, R: crate::ElasticDynamics<2>>(
+fn nonlinear_runs<D: Dynamics<2>, R: flexjoint_runtime::ElasticDynamics<2>>(
     cx: &Context<'_, R>,
     dynamics: &D,
     drive: &Drive<2>,
@@ -511,7 +511,7 @@ fn nonlinear_runs<D: Dynamics<2>, R: crate::ElasticDynamics<2>>(
 }
 
 /// Every run of one sample.
-fn one_sample<R: crate::ElasticDynamics<2>, const N: usize>(
+fn one_sample<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
     cx: &Context<'_, R>,
     model: &RobotModel,
     plant: &PairPlant<N>,
@@ -529,7 +529,7 @@ fn one_sample<R: crate::ElasticDynamics<2>, const N: usize>(
 }
 
 /// One sweep point: `parameter` alone at `deviation`.
-fn sweep_point<R: crate::ElasticDynamics<2>, const N: usize>(
+fn sweep_point<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
     cx: &Context<'_, R>,
     model: &RobotModel,
     plant: &PairPlant<N>,
@@ -591,7 +591,7 @@ fn sweep_points(rcfg: &RobustnessConfig) -> Vec<(Parameter, f64, f64)> {
 
 /// Runs the robustness study on the pair `plant` of `model`, with the controllers of the
 /// nominal `robot` (the study's 2-axis view of it) and its `designs`, on this thread.
-pub fn run<R: crate::ElasticDynamics<2>, const N: usize>(
+pub fn run<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
     robot: &R,
     model: &RobotModel,
     plant: &PairPlant<N>,
@@ -616,7 +616,7 @@ pub fn run<R: crate::ElasticDynamics<2>, const N: usize>(
 }
 
 /// [`run`] with the samples and sweep points spread over rayon's threads: the same result.
-pub fn run_parallel<R: crate::ElasticDynamics<2> + Sync, const N: usize>(
+pub fn run_parallel<R: flexjoint_runtime::ElasticDynamics<2> + Sync, const N: usize>(
     robot: &R,
     model: &RobotModel,
     plant: &PairPlant<N>,

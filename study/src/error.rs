@@ -1,13 +1,13 @@
 //! Why the study stopped, and the runs that failed inside it (results, not errors).
 
-use super::systems::{Subject, System};
-use super::{Experiment, output_name};
-use crate::decouple::{DesignError, Kind};
-use crate::lti::{LtiError, Output};
-use crate::metrics::GridError;
-use crate::outer::PoleError;
-use crate::sim::SimError;
-use crate::tune::TuningError;
+use crate::systems::{Subject, System};
+use crate::{Experiment, output_name};
+use flexjoint_runtime::decouple::{DesignError, Kind};
+use flexjoint_runtime::lti::{LtiError, Output};
+use flexjoint_runtime::metrics::GridError;
+use flexjoint_runtime::outer::PoleError;
+use flexjoint_runtime::sim::SimError;
+use flexjoint_runtime::tune::TuningError;
 
 /// What stops the study: a design it cannot make at all.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -45,9 +45,9 @@ pub enum StudyError {
     Poles(#[from] PoleError),
     #[error(transparent)]
     Grid(#[from] GridError),
-    #[error("the control period {period} s is outside [{min}, {max}] s", min = super::MIN_PERIOD, max = super::MAX_PERIOD)]
+    #[error("the control period {period} s is outside [{min}, {max}] s", min = crate::MIN_PERIOD, max = crate::MAX_PERIOD)]
     Period { period: f64 },
-    #[error("the {run} run of {duration} s at a {period} s period is {periods:.0} periods; at most {max} (a longer period or a shorter run)", max = super::MAX_RUN_PERIODS)]
+    #[error("the {run} run of {duration} s at a {period} s period is {periods:.0} periods; at most {max} (a longer period or a shorter run)", max = crate::MAX_RUN_PERIODS)]
     RunTooLong {
         run: &'static str,
         duration: f64,

@@ -4,12 +4,12 @@
 //! motor velocities: PID. Velocity outputs use the decoupler of their position output
 //! (G_q̇ = s G_q: the ratios are the same), so their diagonals are s times the position ones.
 
-use super::systems::{self, System, Transfers};
-use super::{OUTPUTS, StudyConfig, StudyError};
-use crate::decouple::Decoupler;
-use crate::lti::{Margins, Output, Poly, Rational, Tf2, margins, open_loop, times_s};
-use crate::pid::AxisLoop;
-use crate::tune::{
+use crate::systems::{self, System, Transfers};
+use crate::{OUTPUTS, StudyConfig, StudyError};
+use flexjoint_runtime::decouple::Decoupler;
+use flexjoint_runtime::lti::{Margins, Output, Poly, Rational, Tf2, margins, open_loop, times_s};
+use flexjoint_runtime::pid::AxisLoop;
+use flexjoint_runtime::tune::{
     SETPOINT_WEIGHTS, SHAPES, Spec, Tuned, TunedCascade, best_of, candidates, discrete_step, tune_cascade,
 };
 
@@ -40,7 +40,7 @@ pub struct TuningRow {
     pub margins: Margins,
     /// Margins of a cascade's inner velocity loop.
     pub velocity_margins: Option<Margins>,
-    /// The loop as it runs (see [`crate::tune::discrete_step`]): overshoot % and settling
+    /// The loop as it runs (see [`flexjoint_runtime::tune::discrete_step`]): overshoot % and settling
     /// time, `None` when it diverges; `meets` requires it to meet `spec` too.
     pub discrete: Option<(f64, f64)>,
     /// The same for a cascade's inner velocity loop.
@@ -290,14 +290,14 @@ fn equal_bandwidth(rows: &mut [TuningRow; 2], diagonal: &[Rational; 2], period: 
     };
     let slow = 1 - fast;
     let reference = rows[fast].achieved;
-    let s = crate::lti::C64::new(0.0, reference.crossover);
+    let s = flexjoint_runtime::lti::C64::new(0.0, reference.crossover);
     let (df, ds) = (
         with_sampling_delay(&diagonal[fast], period),
         with_sampling_delay(&diagonal[slow], period),
     );
     let spec = rows[slow].spec;
     // First choice: the slower channel's own PID at the faster one's crossover, meeting its spec.
-    let (all, _) = crate::tune::candidates(&ds, spec, reference.crossover, &SHAPES, &SETPOINT_WEIGHTS);
+    let (all, _) = flexjoint_runtime::tune::candidates(&ds, spec, reference.crossover, &SHAPES, &SETPOINT_WEIGHTS);
     let same_crossover = all
         .into_iter()
         .filter(|(t, meets)| *meets && t.crossover == reference.crossover)
@@ -305,14 +305,14 @@ fn equal_bandwidth(rows: &mut [TuningRow; 2], diagonal: &[Rational; 2], period: 
     let k = df.eval(s).norm() / ds.eval(s).norm();
     let scaled = || {
         let g = reference.gains;
-        let gains = crate::pid::PidGains {
+        let gains = flexjoint_runtime::pid::PidGains {
             kp: k * g.kp,
             ki: k * g.ki,
             kd: k * g.kd,
             tau: g.tau,
             b: g.b,
         };
-        crate::tune::evaluate(&ds, gains, spec, reference.crossover)
+        flexjoint_runtime::tune::evaluate(&ds, gains, spec, reference.crossover)
     };
     // The scaled PID first: the same shape and weight as the faster channel's, so the two
     // channels' closed loops nearly coincide; else the slower channel's own PID at ω_c.
