@@ -2,8 +2,8 @@
 
 use crate::CliError;
 use crate::choices::{
-    ControllerChoice, DecouplerChoice, DistributionChoice, IntegratorChoice, LawChoice, OutputChoice, ParameterChoice,
-    PlantChoice, ReferenceChoice,
+    ActuatorChoice, ControllerChoice, DecouplerChoice, DistributionChoice, IntegratorChoice, LawChoice, OutputChoice,
+    ParameterChoice, PlantChoice, ReferenceChoice,
 };
 pub use crate::robot::BackendChoice;
 use crate::robot::resolve_robot;
@@ -68,9 +68,13 @@ pub struct StudyArgs {
     /// Control period [s], 1e-5 to 0.1 (default 0.001: 1 kHz).
     #[arg(long, allow_hyphen_values = true, value_parser = crate::numbers::study_period)]
     pub period: Option<f64>,
-    /// Ideal actuators (the thesis's setting): no motor torque limits. By default every
-    /// motor torque is clamped to the URDF's effort / k_r, or the table's torque_max [N m].
-    #[arg(long)]
+    /// The actuator settings every experiment runs in: ideal (no torque limits, the thesis's
+    /// setting), limited (every motor torque clamped to the URDF's effort / k_r, or the
+    /// table's torque_max [N m]) or both.
+    #[arg(long, value_enum, default_value_t = ActuatorChoice::Both)]
+    pub actuators: ActuatorChoice,
+    /// The same as --actuators ideal.
+    #[arg(long, conflicts_with = "actuators")]
     pub no_limits: bool,
     /// The two joints studied, 1-based (default 1,2); the others are locked at --q0.
     #[arg(long)]

@@ -212,3 +212,26 @@ impl From<DistributionChoice> for flexjoint_study::robustness::Distribution {
         }
     }
 }
+
+/// Which actuator settings the study runs (`--actuators`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
+pub enum ActuatorChoice {
+    /// No torque limits: the thesis's setting (what its tables are compared with).
+    Ideal,
+    /// Every motor torque clamped to its limit (the URDF's effort / k_r, or the table's torque_max).
+    Limited,
+    /// Both, every experiment in each (one metrics.csv with an `actuators` column).
+    #[default]
+    Both,
+}
+
+impl ActuatorChoice {
+    pub fn settings(self) -> Vec<flexjoint_study::Actuators> {
+        use flexjoint_study::Actuators;
+        match self {
+            ActuatorChoice::Ideal => vec![Actuators::Ideal],
+            ActuatorChoice::Limited => vec![Actuators::Limited],
+            ActuatorChoice::Both => Actuators::ALL.to_vec(),
+        }
+    }
+}

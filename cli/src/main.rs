@@ -338,9 +338,9 @@ fn study_command(a: &flexjoint_cli::args::StudyArgs, experiments: bool) -> Resul
             quick: a.quick,
             period: a.period,
             actuators: if a.no_limits {
-                flexjoint_study::Actuators::Ideal
+                vec![flexjoint_study::Actuators::Ideal]
             } else {
-                flexjoint_study::Actuators::Limited
+                a.actuators.settings()
             },
             pair: a.pair.as_deref(),
             q0: a.q0.as_deref(),

@@ -80,8 +80,9 @@ fn metrics(dir: &std::path::Path) -> Vec<(String, Vec<f64>)> {
         .skip(1)
         .map(|l| {
             let cells: Vec<&str> = l.split(',').collect();
-            let key = cells[..7].join(",");
-            let vals = cells[7..]
+            // actuators, experiment, output, system, moved_axis, target, axis, reference.
+            let key = cells[..8].join(",");
+            let vals = cells[8..]
                 .iter()
                 .map(|c| c.parse::<f64>().unwrap_or(f64::NAN))
                 .collect();
@@ -168,13 +169,16 @@ fn a_six_axis_robot_is_studied_by_joint_pair() {
     let mut checked = 0;
     for (key, vals) in &m {
         let c: Vec<&str> = key.split(',').collect();
-        let (experiment, output, system, moved, target, axis) = (c[0], c[1], c[2], c[3], c[4], c[5]);
+        let (actuators, experiment, output, system, moved, target, axis) = (c[0], c[1], c[2], c[3], c[4], c[5], c[6]);
+        assert_eq!(actuators, "ideal", "--no-limits runs the ideal setting alone");
         if experiment != "lti" || !["ideal", "simplified", "inverted"].contains(&system) || axis == moved {
             continue;
         }
         let moved_rmse = m
             .iter()
-            .find(|(k, _)| *k == format!("{experiment},{output},{system},{moved},{target},{moved},{target}"))
+            .find(|(k, _)| {
+                *k == format!("{actuators},{experiment},{output},{system},{moved},{target},{moved},{target}")
+            })
             .map(|(_, v)| v[0])
             .unwrap_or_else(|| panic!("no moved-axis row for {key}"));
         assert!(vals[0] <= 1e-6 * moved_rmse, "{key}: {} vs {moved_rmse}", vals[0]);

@@ -3,6 +3,17 @@
 mod common;
 use common::flexjoint;
 
+/// A CSV file's header and records (the csv crate: quoted fields stay whole).
+fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let header = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r
+        .records()
+        .map(|x| x.unwrap().iter().map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
 #[test]
 fn quick_study_writes_tables_figures_metrics_and_report() {
     let dir = tempfile::tempdir().unwrap();
@@ -11,42 +22,51 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     let (ok, stdout, stderr) = flexjoint(&["study", "--quick", "--out", o]);
     assert!(ok, "{stderr}");
     assert!(
-        stdout.contains("| n | Target | Original | Static | SVD | Ideal | Simplified | Inverted |"),
+        stdout.contains(
+            "| actuators | axis n | target [rad] | Original | Static | SVD | Ideal | Simplified | Inverted |"
+        ),
         "{stdout}"
     );
-    assert!(stdout.contains("target ≥ 5× and ≥ 10×: met"), "{stdout}");
+    assert!(stdout.contains("goal ≥ 5× and ≥ 10×: met"), "{stdout}");
 
-    let metrics = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
-    let mut lines = metrics.lines();
+    let (header, rows) = read_csv(&out.join("metrics.csv"));
     assert_eq!(
-        lines.next(),
-        Some(
-            "experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction,overshoot_pct,rise_time,peak_time,t_window,robot"
-        )
+        header.join(","),
+        "actuators,experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction,overshoot_pct,rise_time,peak_time,t_window,robot"
     );
-    // Quick study: LTI 4 outputs × 6 systems × 2 moved axes × 1 target × 2 axes; LPV 6 × 2;
-    // nonlinear 6 controllers × (a step on axis 1, a step on axis 2) × 2 axes.
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(rows.len(), 96 + 12 + 24);
-    assert!(rows.iter().all(|r| r.len() == 18 && r[17] == "scara2"));
+    // Quick study, per setting: LTI 4 outputs × 6 systems × 2 moved axes × 1 target × 2 axes;
+    // LPV 6 × 2; nonlinear 6 controllers × (a step on axis 1, a step on axis 2) × 2 axes.
+    assert_eq!(rows.len(), 2 * (96 + 12 + 24));
+    assert!(rows.iter().all(|r| r.len() == 19 && r[18] == "scara2"));
+    for a in ["ideal", "limited"] {
+        assert_eq!(rows.iter().filter(|r| r[0] == a).count(), 96 + 12 + 24, "{a}");
+    }
     // The stepinfo overshoot is ≥ 0 where there is a step, empty on a stationary axis.
     for r in &rows {
-        match r[6] {
-            "0" => assert!(r[13].is_empty(), "{r:?}"),
-            _ => assert!(r[13].parse::<f64>().unwrap() >= 0.0, "{r:?}"),
+        match r[7].as_str() {
+            "0" => assert!(r[14].is_empty(), "{r:?}"),
+            _ => assert!(r[14].parse::<f64>().unwrap() >= 0.0, "{r:?}"),
         }
     }
-    // Every motor torque stays within its limit (the URDF's effort / k_r: 3 and 1.875 N m).
+    // Limited: every motor torque within its limit (the URDF's effort / k_r: 3 and 1.875 N m);
+    // ideal: no limit (an empty cell) and nothing saturated.
     for r in &rows {
-        let (peak, limit, fraction): (f64, f64, f64) =
-            (r[10].parse().unwrap(), r[11].parse().unwrap(), r[12].parse().unwrap());
-        assert!([3.0, 1.875].contains(&limit), "{r:?}");
-        assert!(
-            peak <= limit * (1.0 + 1e-12) && (0.0..=1.0).contains(&fraction),
-            "{r:?}"
-        );
+        let (peak, fraction): (f64, f64) = (r[11].parse().unwrap(), r[13].parse().unwrap());
+        if r[0] == "limited" {
+            let limit: f64 = r[12].parse().unwrap();
+            assert!([3.0, 1.875].contains(&limit), "{r:?}");
+            assert!(
+                peak <= limit * (1.0 + 1e-12) && (0.0..=1.0).contains(&fraction),
+                "{r:?}"
+            );
+        } else {
+            assert!(r[12].is_empty() && fraction == 0.0, "{r:?}");
+        }
     }
-    assert!(rows.iter().any(|r| r[12] != "0"), "some run saturates");
+    assert!(
+        rows.iter().any(|r| r[0] == "limited" && r[13] != "0"),
+        "some run saturates"
+    );
     for (experiment, systems) in [
         (
             "lti",
@@ -63,53 +83,120 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     ] {
         for s in systems {
             assert!(
-                rows.iter().any(|r| r[0] == experiment && r[2] == *s),
+                rows.iter().any(|r| r[1] == experiment && r[3] == *s),
                 "{experiment} {s}"
             );
         }
     }
     // Exactly decoupled stationary axes never leave the band: an empty settling time.
-    assert!(
-        rows.iter()
-            .any(|r| r[0] == "lti" && r[2] == "ideal" && r[6] == "0" && r[9].is_empty())
+    assert!(rows.iter().any(|r| r[0] == "ideal"
+        && r[1] == "lti"
+        && r[3] == "ideal"
+        && r[7] == "0"
+        && r[10].is_empty()));
+
+    // The thesis side by side: every cell of its tables that the quick study produces (the
+    // unit steps: 12 LTI tables × 24, Table 5.7's 36, Tables 5.8–5.10 × 6).
+    let (header, cmp) = read_csv(&out.join("tables/thesis_comparison.csv"));
+    assert_eq!(
+        header.join(","),
+        "table,experiment,output,metric,system,moved_axis,target,axis,thesis,flexjoint_ideal,flexjoint_limited,ratio_ideal"
+    );
+    assert_eq!(cmp.len(), 12 * 24 + 36 + 3 * 6);
+    let cell = |table: &str, system: &str, moved: &str, axis: &str| {
+        cmp.iter()
+            .find(|r| r[0] == table && r[4] == system && r[5] == moved && r[6] == "1" && r[7] == axis)
+            .unwrap_or_else(|| panic!("{table} {system} {moved} {axis}"))
+    };
+    // Table 5.8, the unit step: the stationary axis under decentralized control, 0.0797 rad.
+    let c = cell("5.8", "decentralized", "1", "2");
+    assert_eq!(c[3], "rmse");
+    assert_eq!(c[8], "0.0797");
+    let (ideal, ratio): (f64, f64) = (c[9].parse().unwrap(), c[11].parse().unwrap());
+    assert!((ideal / 0.0797 - ratio).abs() < 1e-12, "{c:?}");
+    assert!(!c[10].is_empty(), "the limited value is there too");
+    // A thesis "-" (a settling time not defined) is an empty cell, and so is its ratio.
+    let dash = cmp.iter().find(|r| r[0] == "5.3" && r[8].is_empty()).unwrap();
+    assert!(dash[11].is_empty(), "{dash:?}");
+    let (header, found) = read_csv(&out.join("tables/thesis_findings.csv"));
+    assert_eq!(
+        header.join(","),
+        "finding,thesis_says,verdict_ideal,verdict_limited,measured_cause"
+    );
+    let ids: Vec<&str> = found.iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(
+        ids,
+        [
+            "lti_dynamic_decouplers_cancel",
+            "static_decoupler_worsens_coupling",
+            "svd_decoupler_reduces_coupling",
+            "simplified_best_tradeoff_under_model_error",
+            "lpv_model_close_to_lti_model",
+            "nonlinear_lpv_decouplers_cut_coupling",
+            "coupling_grows_with_step_decoupled_flat",
+            "simplified_beats_inverted_on_nonlinear_plant",
+            "feedback_linearization_too_costly",
+        ]
+    );
+    let verdicts = ["reproduced", "partly", "not_reproduced", "inconclusive", "not_measured"];
+    for r in &found {
+        assert!(
+            verdicts.contains(&r[2].as_str()) && verdicts.contains(&r[3].as_str()),
+            "{r:?}"
+        );
+        assert!(!r[1].is_empty() && !r[4].is_empty(), "{r:?}");
+    }
+    assert_eq!(
+        found[0][2], "reproduced",
+        "the LTI cancellation reproduces with ideal actuators"
+    );
+    // The quick study has one step size: the step-size trend is not measured, and says why.
+    assert_eq!(
+        (found[6][2].as_str(), found[6][3].as_str()),
+        ("not_measured", "not_measured")
+    );
+    // Four perturbed plants cannot settle the robustness claim.
+    assert_eq!(
+        (found[3][2].as_str(), found[3][3].as_str()),
+        ("inconclusive", "inconclusive")
     );
 
-    // Tables are numbers only (the cost per cycle lives in controller_cost.csv alone).
+    // Tables are numbers only but the names (the cost per cycle lives in controller_cost.csv).
     for name in [
         "nonlinear_rmse",
         "nonlinear_overshoot",
         "nonlinear_settling",
         "tracking",
     ] {
-        let text = std::fs::read_to_string(out.join(format!("tables/{name}.csv"))).unwrap();
-        for line in text.lines().skip(1) {
-            let cells: Vec<&str> = line.split(',').collect();
-            let numeric = if name == "tracking" { &cells[3..] } else { &cells[..] };
+        let (_, rows) = read_csv(&out.join(format!("tables/{name}.csv")));
+        for r in rows {
+            let numeric = if name == "tracking" { &r[4..] } else { &r[1..] };
             for c in numeric {
-                assert!(c.is_empty() || c.parse::<f64>().is_ok(), "{name}: {line}");
+                assert!(c.is_empty() || c.parse::<f64>().is_ok(), "{name}: {r:?}");
             }
         }
     }
     let report = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(report.contains("<svg") && report.contains("<table>") && report.contains("Findings"));
-    // Key numbers first, then the table of contents; the structural checks in one line.
-    let (key, toc, findings) = (
+    let (key, toc, thesis, findings) = (
         report.find("id=\"key\"").unwrap(),
         report.find("<nav>").unwrap(),
+        report.find("id=\"thesis\"").unwrap(),
         report.find("id=\"findings\"").unwrap(),
     );
-    assert!(key < toc && toc < findings);
-    assert!(report.contains("Structural checks: with the limits inactive") && report.contains(": holds;"));
-    assert!(report.contains("href=\"metrics.csv\"") && report.contains("href=\"tables/tuning.csv\""));
+    assert!(key < toc && toc < thesis && thesis < findings);
+    assert!(report.contains("Against the thesis") && report.contains("href=\"tables/thesis_comparison.csv\""));
+    assert!(report.contains("[holds]") && report.contains("href=\"metrics.csv\""));
     assert!(!report.contains("src=\"http"), "the report is self-contained");
     for name in [
-        "step_lti_q_axis1",
+        "step_lti_q_axis1_ideal",
+        "step_lti_q_axis1_limited",
         "bode_simplified_magnitude",
         "rga",
         "gershgorin",
         "lpv_bode_g",
-        "step_lpv",
-        "step_nonlinear",
+        "step_lpv_limited",
+        "step_nonlinear_ideal",
     ] {
         let png = std::fs::read(out.join("figures").join(format!("{name}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png");
@@ -120,54 +207,77 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
         );
     }
     // The robustness study rides along: 4 perturbed plants and the nominal one on --quick.
-    let runs = std::fs::read_to_string(out.join("robustness.csv")).unwrap();
-    let mut lines = runs.lines();
+    let (header, runs) = read_csv(&out.join("robustness.csv"));
     assert_eq!(
-        lines.next(),
-        Some("sample,experiment,system,moved_axis,axis,rmse,overshoot,settling_time,stable")
+        header.join(","),
+        "actuators,sample,experiment,system,moved_axis,axis,rmse,overshoot,settling_time,outcome"
     );
-    // Per sample: LTI 6 systems × 2 moved axes × 2 axes, nonlinear 4 schemes × 2 axes.
-    assert_eq!(lines.count(), 5 * (24 + 8));
+    // Per sample and setting: LTI 6 systems × 2 moved axes × 2 axes, nonlinear 4 schemes × 2 axes.
+    assert_eq!(runs.len(), 2 * 5 * (24 + 8));
+    assert!(
+        runs.iter()
+            .all(|r| ["ok", "missed_spec", "diverged"].contains(&r[9].as_str()))
+    );
     assert!(report.contains("Robustness under parameter error"));
-    assert!(stdout.contains("The thesis's claim (§5.5"), "{stdout}");
-    for name in ["robustness_coupling", "robustness_overshoot", "robustness_unstable"] {
+    assert!(stdout.contains("inconclusive at 4 samples"), "{stdout}");
+    for name in [
+        "robustness_degradation_ideal",
+        "robustness_overshoot_limited",
+        "robustness_outcomes_ideal",
+    ] {
         assert!(out.join("figures").join(format!("{name}.svg")).is_file(), "{name}");
     }
-    let tuning = std::fs::read_to_string(out.join("tables").join("tuning.csv")).unwrap();
-    let mut lines = tuning.lines();
+    let (header, tuning) = read_csv(&out.join("tables/tuning.csv"));
     assert_eq!(
-        lines.next(),
-        Some(
-            "output,system,axis,structure,kp,ki,kd,tau,b,position_kp,spec_overshoot_pct,spec_settling_s,design_overshoot_pct,design_settling_s,discrete_overshoot_pct,discrete_settling_s,phase_margin_deg,gain_margin_db,meets"
-        )
+        header.join(","),
+        "actuators,output,system,axis,structure,kp,ki,kd,tau,b,position_kp,spec_overshoot_pct,spec_settling_s,design_overshoot_pct,design_settling_s,discrete_overshoot_pct,discrete_settling_s,phase_margin_deg,gain_margin_db,meets_linear,run_overshoot_pct,run_settling_s,meets_run"
     );
-    // 48 loops and the 12 cascades' inner velocity loops; numbers only but the names and `meets`.
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(rows.len(), 60);
-    for r in &rows {
-        assert_eq!(r.len(), 19, "{r:?}");
-        assert!(r[18] == "true" || r[18] == "false");
-        for v in &r[4..18] {
+    // Per setting: 48 loops and the 12 cascades' inner velocity loops.
+    assert_eq!(tuning.len(), 2 * 60);
+    assert_eq!(tuning.iter().filter(|r| r[4] == "inner velocity").count(), 2 * 12);
+    // b is each loop's own setpoint weight (searched from 1, 0.8, 0.6, 0.4), not 1 everywhere.
+    let bs: Vec<f64> = tuning.iter().map(|r| r[9].parse().unwrap()).collect();
+    assert!(bs.iter().all(|b| [1.0, 0.8, 0.6, 0.4].contains(b)), "{bs:?}");
+    assert!(bs.iter().any(|b| *b < 1.0), "{bs:?}");
+    for r in &tuning {
+        assert!(r[19] == "true" || r[19] == "false", "{r:?}");
+        for v in &r[5..19] {
             assert!(v.is_empty() || v.parse::<f64>().is_ok(), "{v} in {r:?}");
         }
     }
-    assert_eq!(rows.iter().filter(|r| r[3] == "inner velocity").count(), 12);
-    let table = std::fs::read_to_string(out.join("tables").join("nonlinear_rmse.csv")).unwrap();
-    let header =
-        "n,Target,Decentralized,LPV Simplified,LPV Inverted,Feedback linearization,Frozen Simplified,Frozen Inverted\n";
-    assert!(table.starts_with(header), "{table}");
-    let axis2 = std::fs::read_to_string(out.join("tables").join("nonlinear_axis2_rmse.csv")).unwrap();
-    assert!(axis2.starts_with(header) && axis2.lines().count() == 3, "{axis2}");
-    assert!(out.join("figures").join("step_nonlinear_axis2.svg").is_file());
+    let (header, _) = read_csv(&out.join("tables/nonlinear_rmse.csv"));
+    assert_eq!(
+        header.join(","),
+        "actuators,axis n,target [rad],Decentralized,LPV Simplified,LPV Inverted,Feedback linearization,Frozen Simplified,Frozen Inverted"
+    );
+    let (_, axis2) = read_csv(&out.join("tables/nonlinear_axis2_rmse.csv"));
+    assert_eq!(axis2.len(), 2 * 2);
+    assert!(out.join("figures").join("step_nonlinear_axis2_limited.svg").is_file());
     assert!(stdout.contains("Nonlinear, step of axis 2 to 1.5 rad"), "{stdout}");
 
     // A second run refuses the non-empty folder and leaves it as it was.
+    let metrics = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let (ok, _, stderr) = flexjoint(&["study", "--quick", "--out", o]);
     assert!(
         !ok && stderr.contains("not empty") && stderr.contains("--force"),
         "{stderr}"
     );
     assert_eq!(std::fs::read_to_string(out.join("metrics.csv")).unwrap(), metrics);
+    // One setting: --actuators limited (and --no-limits is ideal).
+    let one = dir.path().join("one");
+    let (ok, _, stderr) = flexjoint(&[
+        "study",
+        "--quick",
+        "--samples",
+        "0",
+        "--actuators",
+        "limited",
+        "--out",
+        one.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let (_, rows) = read_csv(&one.join("metrics.csv"));
+    assert!(rows.iter().all(|r| r[0] == "limited") && rows.len() == 96 + 12 + 24);
 }
 
 #[test]
@@ -233,13 +343,25 @@ fn robustness_alone_writes_its_tables_within_the_ranges_asked() {
     }
     assert_eq!(seen, [true, true]);
     let sweeps = std::fs::read_to_string(out.join("robustness_sensitivity.csv")).unwrap();
-    assert!(sweeps.starts_with("parameter,deviation,experiment,system,stationary_rmse,stable\n"));
-    // Two groups × two points × (6 systems + 4 schemes).
-    assert_eq!(sweeps.lines().count(), 1 + 2 * 2 * 10);
+    assert!(sweeps.starts_with("actuators,parameter,deviation,experiment,system,stationary_rmse,outcome\n"));
+    // Two settings × two groups × two points × (6 systems + 4 schemes).
+    assert_eq!(sweeps.lines().count(), 1 + 2 * 2 * 2 * 10);
     assert!(!out.join("report.html").exists() && !out.join("metrics.csv").exists());
 
     let (ok, _, stderr) = flexjoint(&["robustness", "--range", "stiffnes=0.3", "--out", o]);
     assert!(!ok && stderr.contains("--range stiffnes=0.3"), "{stderr}");
     let (ok, _, stderr) = flexjoint(&["robustness", "--range", "stiffness=1.5", "--out", o, "--force"]);
     assert!(!ok && stderr.contains("the range of stiffness"), "{stderr}");
+}
+
+#[test]
+fn robustness_without_samples_is_refused_before_anything_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let (ok, _, stderr) = flexjoint(&["robustness", "--samples", "0", "--out", out.to_str().unwrap()]);
+    assert!(
+        !ok && stderr.contains("--samples 0: the robustness study has no sample to run"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing written");
 }

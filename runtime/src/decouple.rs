@@ -267,6 +267,32 @@ impl Decoupler {
 pub fn mul(a: [[C64; 2]; 2], b: [[C64; 2]; 2]) -> [[C64; 2]; 2] {
     std::array::from_fn(|i| std::array::from_fn(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j]))
 }
+/// The largest α ∈ [0, 1] with |e_i + α f_i| ≤ limit_i for both i; `None` when no α in
+/// [0, 1] fits.
+pub fn direction_scale(e: [f64; 2], f: [f64; 2], limit: [f64; 2]) -> Option<f64> {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for i in 0..2 {
+        if f[i] == 0.0 {
+            if e[i].abs() > limit[i] {
+                return None;
+            }
+            continue;
+        }
+        let (a, b) = ((-limit[i] - e[i]) / f[i], (limit[i] - e[i]) / f[i]);
+        lo = lo.max(a.min(b));
+        hi = hi.min(a.max(b));
+    }
+    (lo <= hi && hi.is_finite()).then_some(hi)
+}
+
+/// Torques within their limits and the controller outputs that realize them (`None`: no
+/// output realizes them; the loops hold).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Saturated {
+    pub applied: [f64; 2],
+    pub realized: Option<[f64; 2]>,
+}
+
 /// A decoupler running in time: u = D c, with states that carry over when the design is
 /// refreshed at a new configuration (LPV).
 #[derive(Debug, Clone)]
@@ -357,6 +383,93 @@ impl Realization {
         if let Some((a, b)) = &mut self.loops {
             a.advance(u[1], h);
             b.advance(u[0], h);
+        }
+    }
+
+    /// u = e + F c at the current state: the state part e and the feedthrough F of every
+    /// structure (none: 0 and I; static and SVD: 0 and D; ideal and simplified: the entries'
+    /// state outputs and D(∞); inverted: −L C x and L, L = [1 d12(∞); d21(∞) 1]⁻¹).
+    pub fn affine(&self) -> ([f64; 2], [[f64; 2]; 2]) {
+        let u0 = self.output([0.0, 0.0]);
+        let (u1, u2) = (self.output([1.0, 0.0]), self.output([0.0, 1.0]));
+        (u0, [[u1[0] - u0[0], u2[0] - u0[0]], [u1[1] - u0[1], u2[1] - u0[1]]])
+    }
+
+    /// What the actuators apply for the controller outputs `c` within ±`limit`, and the
+    /// outputs that realize it. Without a decoupler each axis clamps alone. With one, the
+    /// command vector keeps its direction (Walgama and Sternby, IEE Proc. D 140(4), 1993):
+    /// the largest α ≤ 1 with every |e + α F c| within its limit scales c, so that G D α c
+    /// stays diagonal and no loop receives the other's saturation; when even α = 0 does not
+    /// fit (the state part alone exceeds a limit) the torques clamp and the outputs that
+    /// realize them are [`Realization::realizable`]'s. While no limit acts: `c` and D c.
+    pub fn saturate(&self, c: [f64; 2], limit: [f64; 2]) -> Saturated {
+        let u = self.output(c);
+        if (0..2).all(|i| u[i].abs() <= limit[i]) {
+            return Saturated {
+                applied: u,
+                realized: Some(c),
+            };
+        }
+        let clamp = |u: [f64; 2]| std::array::from_fn(|i| u[i].clamp(-limit[i], limit[i]));
+        if matches!(self.design, Decoupler::None) {
+            let applied = clamp(u);
+            return Saturated {
+                applied,
+                realized: Some(applied),
+            };
+        }
+        let (e, f) = self.affine();
+        let fc = [f[0][0] * c[0] + f[0][1] * c[1], f[1][0] * c[0] + f[1][1] * c[1]];
+        if let Some(alpha) = direction_scale(e, fc, limit) {
+            let realized = [alpha * c[0], alpha * c[1]];
+            return Saturated {
+                applied: clamp(self.output(realized)),
+                realized: Some(realized),
+            };
+        }
+        let applied = clamp(u);
+        Saturated {
+            applied,
+            realized: self.realizable(applied),
+        }
+    }
+
+    /// The controller outputs c_r that give the torques `applied` at the current state,
+    /// `output(c_r) = applied`: what the controller realized when the actuators saturate
+    /// (the conditioning technique, Hanus et al. 1987, applied to each structure). u = E x + F c
+    /// for every structure (F = I, D, V, D(∞)), so c_r = F⁻¹(applied − E x); the inverted
+    /// structure's loop gives c_r directly, c = u + [d12 ∗ u₂, d21 ∗ u₁] on the applied u.
+    /// `None` when F is singular (a decoupler strictly proper on its diagonal).
+    pub fn realizable(&self, applied: [f64; 2]) -> Option<[f64; 2]> {
+        let solve = |f: [[f64; 2]; 2], b: [f64; 2]| {
+            let det = f[0][0] * f[1][1] - f[0][1] * f[1][0];
+            let scale = f.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            (det.abs() > 1e-12 * scale * scale && det.is_finite()).then(|| {
+                [
+                    (f[1][1] * b[0] - f[0][1] * b[1]) / det,
+                    (f[0][0] * b[1] - f[1][0] * b[0]) / det,
+                ]
+            })
+        };
+        match (&self.design, &self.entries, &self.loops) {
+            (Decoupler::None, _, _) => Some(applied),
+            (Decoupler::Constant(d), _, _) | (Decoupler::Svd { pre: d, .. }, _, _) => solve(*d, applied),
+            (Decoupler::Dynamic(_), Some(e), _) => {
+                let f = [
+                    [e[0][0].feedthrough(), e[0][1].feedthrough()],
+                    [e[1][0].feedthrough(), e[1][1].feedthrough()],
+                ];
+                let s = [
+                    e[0][0].state_output() + e[0][1].state_output(),
+                    e[1][0].state_output() + e[1][1].state_output(),
+                ];
+                solve(f, [applied[0] - s[0], applied[1] - s[1]])
+            }
+            (Decoupler::Inverted { .. }, _, Some((a, b))) => Some([
+                applied[0] + a.state_output() + a.feedthrough() * applied[1],
+                applied[1] + b.state_output() + b.feedthrough() * applied[0],
+            ]),
+            _ => None,
         }
     }
 

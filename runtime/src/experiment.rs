@@ -21,6 +21,8 @@ pub struct Joined {
     pub uc: DMatrix<f64>,
     pub c: DMatrix<f64>,
     pub cv: DMatrix<f64>,
+    /// A decoupler is joined (saturation then keeps the command's direction).
+    pub decoupled: bool,
 }
 
 /// Joins a 2-joint plant and a realized decoupler; `out` selects the measured output.
@@ -119,6 +121,7 @@ pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, 
         uc,
         c: widen(ss.c(out)),
         cv,
+        decoupled: !matches!(real.design, Decoupler::None),
     })
 }
 
@@ -134,6 +137,7 @@ pub struct Sampled {
     pub c: DMatrix<f64>,
     pub cv: DMatrix<f64>,
     pub period: f64,
+    pub decoupled: bool,
 }
 
 impl Joined {
@@ -149,6 +153,7 @@ impl Joined {
             c: self.c.clone(),
             cv: self.cv.clone(),
             period,
+            decoupled: self.decoupled,
         }
     }
 }
@@ -165,7 +170,11 @@ pub struct Response {
 /// tracking `reference` (a step, ramp or sine per joint). `post` maps references and
 /// measurements into the controller's coordinates (Uᵀ for SVD). The motor torques are
 /// clamped to ±`limit` at each sample and held (for a dynamic decoupler u drifts within the
-/// period; the clamp acts at the samples), and while one is clamped the loops' integrals hold.
+/// period; the clamp acts at the samples). A clamp conditions the loop (Hanus et al. 1987):
+/// the controller outputs that realize the applied torques, c_r = U_c⁻¹(sat(u) − U_x x), drive
+/// the decoupler's states and the PIDs' integrals, so that no filter or integral runs on
+/// torque that was never applied. While no limit acts the run is the linear one, bit for bit.
+/// With `noise`, the loops read y plus one draw of it per sample (the response records y).
 pub fn step_response(
     s: &Sampled,
     loops: [AxisLoop; 2],
@@ -173,6 +182,7 @@ pub fn step_response(
     reference: &Profiled<2>,
     t_end: f64,
     limit: [f64; 2],
+    mut noise: Option<&mut dyn FnMut() -> [f64; 2]>,
 ) -> Response {
     let period = s.period;
     let n = s.phi.nrows();
@@ -181,6 +191,7 @@ pub fn step_response(
         Some(p) => [p[0][0] * v[0] + p[0][1] * v[1], p[1][0] * v[0] + p[1][1] * v[1]],
         None => v,
     };
+    let uc_inv = Matrix2::new(s.uc[(0, 0)], s.uc[(0, 1)], s.uc[(1, 0)], s.uc[(1, 1)]).try_inverse();
     let mut x = DVector::<f64>::zeros(n);
     let steps = (t_end / period).round() as usize;
     let mut out = Response {
@@ -188,26 +199,85 @@ pub fn step_response(
         y: Vec::with_capacity(steps + 1),
         u: Vec::with_capacity(steps + 1),
     };
-    let mut saturated = false;
+    // Buffers reused every sample: the products are nalgebra's `mul_to`, the very kernels of
+    // `&A * &x`, so the run is the same to the bit without an allocation per sample.
+    let (mut y, mut yv) = (DVector::<f64>::zeros(2), DVector::<f64>::zeros(2));
+    let (mut c, mut ux, mut fc) = (
+        DVector::<f64>::zeros(2),
+        DVector::<f64>::zeros(2),
+        DVector::<f64>::zeros(2),
+    );
+    let (mut next, mut gc) = (DVector::<f64>::zeros(n), DVector::<f64>::zeros(n));
     for k in 0..=steps {
         let t = k as f64 * period;
-        let y = &s.c * &x;
-        let yv = &s.cv * &x;
+        s.c.mul_to(&x, &mut y);
+        s.cv.mul_to(&x, &mut yv);
         let yk = [y[0], y[1]];
+        let measured = match noise.as_mut() {
+            Some(draw) => {
+                let n = draw();
+                [yk[0] + n[0], yk[1] + n[1]]
+            }
+            None => yk,
+        };
         let r = reference.value(t);
-        let (rm, ym, yvm) = (map(r), map(yk), map([yv[0], yv[1]]));
-        let c = DVector::from_fn(2, |i, _| ctrl[i].step(rm[i], ym[i], yvm[i], saturated));
-        let u = &s.ux * &x + &s.uc * &c;
-        let applied: [f64; 2] = std::array::from_fn(|i| u[i].clamp(-limit[i], limit[i]));
-        let w = DVector::from_fn(2, |i, _| applied[i] - u[i]);
-        saturated = applied[0] != u[0] || applied[1] != u[1];
+        let (rm, ym, yvm) = (map(r), map(measured), map([yv[0], yv[1]]));
+        for i in 0..2 {
+            c[i] = ctrl[i].output(rm[i], ym[i], yvm[i]);
+        }
+        s.ux.mul_to(&x, &mut ux);
+        s.uc.mul_to(&c, &mut fc);
+        let u = [ux[0] + fc[0], ux[1] + fc[1]];
         out.t.push(t);
         out.y.push(yk);
-        out.u.push(applied);
-        x = &s.phi * &x + &s.gamma * &c;
-        if saturated {
-            x += &s.gamma_w * &w;
+        if (0..2).all(|i| u[i].abs() <= limit[i]) {
+            out.u.push(u);
+            for (a, ci) in ctrl.iter_mut().zip(c.iter()) {
+                a.condition(*ci);
+            }
+            s.phi.mul_to(&x, &mut next);
+            s.gamma.mul_to(&c, &mut gc);
+            next += &gc;
+            std::mem::swap(&mut x, &mut next);
+            continue;
         }
+        // A decoupler keeps the command's direction (see Realization::saturate): c scaled by
+        // the largest α that fits, so that the joined system stays decoupled.
+        let alpha = if s.decoupled {
+            crate::decouple::direction_scale([ux[0], ux[1]], [fc[0], fc[1]], limit)
+        } else {
+            None
+        };
+        if let Some(alpha) = alpha {
+            let c_r = &c * alpha;
+            let v = &ux + &s.uc * &c_r;
+            out.u.push(std::array::from_fn(|i| v[i].clamp(-limit[i], limit[i])));
+            for (a, ci) in ctrl.iter_mut().zip(c_r.iter()) {
+                a.condition(*ci);
+            }
+            x = &s.phi * &x + &s.gamma * &c_r;
+            continue;
+        }
+        let applied: [f64; 2] = std::array::from_fn(|i| u[i].clamp(-limit[i], limit[i]));
+        out.u.push(applied);
+        // Conditioned: c_r realizes the applied torques (U_c is the decoupler's direct
+        // feedthrough, invertible for every realizable structure; if not, the loops hold).
+        let c_r = match uc_inv {
+            Some(inv) => {
+                let v = inv * nalgebra::Vector2::new(applied[0] - ux[0], applied[1] - ux[1]);
+                for (a, ci) in ctrl.iter_mut().zip([v[0], v[1]]) {
+                    a.condition(ci);
+                }
+                DVector::from_column_slice(&[v[0], v[1]])
+            }
+            None => {
+                ctrl.iter_mut().for_each(AxisController::hold);
+                c.clone()
+            }
+        };
+        // The plant receives exactly the applied torques (w is round-off once conditioned).
+        let w = DVector::from_fn(2, |i, _| applied[i] - (ux[i] + (&s.uc * &c_r)[i]));
+        x = &s.phi * &x + &s.gamma * &c_r + &s.gamma_w * &w;
     }
     out
 }

@@ -51,7 +51,9 @@ impl PidGains {
 }
 
 /// A discrete two-degree-of-freedom PID (backward-Euler filtered derivative of the
-/// measurement, clamping anti-windup).
+/// measurement). Standalone ([`Pid::step`]) it clamps its own output with clamping
+/// anti-windup; behind a decoupler and saturating actuators it is conditioned instead
+/// ([`Pid::output`] then [`Pid::condition`] with what the actuators realized).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pid {
     pub gains: PidGains,
@@ -61,6 +63,8 @@ pub struct Pid {
     integral: f64,
     d_state: f64,
     last_measurement: Option<f64>,
+    /// The error and output of the last [`Pid::output`], until [`Pid::condition`].
+    pending: Option<(f64, f64)>,
 }
 
 impl Pid {
@@ -73,17 +77,43 @@ impl Pid {
             integral: 0.0,
             d_state: 0.0,
             last_measurement: None,
+            pending: None,
         }
     }
 
-    /// u for the reference r and the measurement y at this sample.
-    pub fn step(&mut self, r: f64, y: f64) -> f64 {
-        self.step_held(r, y, false)
+    /// The output for the reference r and the measurement y at this sample, unclamped; the
+    /// integral advances when [`Pid::condition`] says what was realized.
+    pub fn output(&mut self, r: f64, y: f64) -> f64 {
+        let (e, unsat) = self.unsaturated(r, y);
+        self.pending = Some((e, unsat));
+        unsat
     }
 
-    /// [`Pid::step`]; with `hold` the integral keeps its value (the actuator behind a decoupler
-    /// saturated at the last sample: conditional-integration anti-windup).
-    pub fn step_held(&mut self, r: f64, y: f64, hold: bool) -> f64 {
+    /// Advances the integral as if the output had been `realized` (the conditioning technique
+    /// of Hanus, Kinnaert and Henrotte, Automatica 23(6), 1987: the reference is replaced by
+    /// the realizable one, r_r = r + (realized − c) / (Kp b + Ki h), the output's direct
+    /// feedthrough from r). `realized` equal to the output: the plain integral, bit for bit.
+    /// Without feedthrough (Kp b + Ki h = 0) the integral holds.
+    pub fn condition(&mut self, realized: f64) {
+        let Some((e, c)) = self.pending.take() else { return };
+        let h = self.period;
+        if realized == c {
+            self.integral += e * h;
+            return;
+        }
+        let k = self.gains.kp * self.gains.b + self.gains.ki * h;
+        if k > 0.0 && k.is_finite() {
+            self.integral += (e + (realized - c) / k) * h;
+        }
+    }
+
+    /// Drops the last output without integrating (a saturation that cannot be conditioned).
+    pub fn hold(&mut self) {
+        self.pending = None;
+    }
+
+    /// The derivative state advanced, and (e, the unclamped output) for r, y.
+    fn unsaturated(&mut self, r: f64, y: f64) -> (f64, f64) {
         let g = &self.gains;
         let h = self.period;
         let dy = match self.last_measurement {
@@ -94,7 +124,22 @@ impl Pid {
         // Filtered derivative of −y: τ ḋ + d = −ẏ, backward Euler.
         self.d_state = (g.tau * self.d_state - h * dy) / (g.tau + h);
         let e = r - y;
-        let unsat = g.kp * (g.b * r - y) + g.ki * (self.integral + e * h) + g.kd * self.d_state;
+        (
+            e,
+            g.kp * (g.b * r - y) + g.ki * (self.integral + e * h) + g.kd * self.d_state,
+        )
+    }
+
+    /// u for the reference r and the measurement y at this sample.
+    pub fn step(&mut self, r: f64, y: f64) -> f64 {
+        self.step_held(r, y, false)
+    }
+
+    /// [`Pid::step`]; with `hold` the integral keeps its value (the actuator behind a decoupler
+    /// saturated at the last sample: conditional-integration anti-windup).
+    pub fn step_held(&mut self, r: f64, y: f64, hold: bool) -> f64 {
+        let h = self.period;
+        let (e, unsat) = self.unsaturated(r, y);
         let u = unsat.clamp(-self.limit, self.limit);
         // Integrate only while not pushing further into saturation.
         if !hold && (u == unsat || (unsat > u) != (e > 0.0)) {
@@ -142,12 +187,30 @@ impl AxisController {
         }
     }
 
-    /// The command for reference r, measurement y and its velocity yd (unused by a PID);
-    /// `hold` keeps the integral (see [`Pid::step_held`]).
-    pub fn step(&mut self, r: f64, y: f64, yd: f64, hold: bool) -> f64 {
+    /// The command for reference r, measurement y and its velocity yd (unused by a PID),
+    /// unclamped; the integral waits for [`AxisController::condition`].
+    pub fn output(&mut self, r: f64, y: f64, yd: f64) -> f64 {
         match self.design {
-            AxisLoop::Pid(_) => self.pid.step_held(r, y, hold),
-            AxisLoop::Cascade { kp, .. } => self.pid.step_held(kp * (r - y), yd, hold),
+            AxisLoop::Pid(_) => self.pid.output(r, y),
+            AxisLoop::Cascade { kp, .. } => self.pid.output(kp * (r - y), yd),
         }
+    }
+
+    /// What the actuators realized of the last output (see [`Pid::condition`]; a cascade's
+    /// outer proportional loop has no state, its velocity PID is conditioned).
+    pub fn condition(&mut self, realized: f64) {
+        self.pid.condition(realized);
+    }
+
+    /// The integral keeps its value (see [`Pid::hold`]).
+    pub fn hold(&mut self) {
+        self.pid.hold();
+    }
+
+    /// [`AxisController::output`] realized as computed (no saturation).
+    pub fn step(&mut self, r: f64, y: f64, yd: f64) -> f64 {
+        let c = self.output(r, y, yd);
+        self.condition(c);
+        c
     }
 }

@@ -184,6 +184,28 @@ struct PairTapes {
     forms: [(Tape, usize, usize); 2],
 }
 
+/// The table as the generated code has it (constants printed as shortest decimals, then
+/// read back): what both backends compute with.
+pub fn emitted_drive<const N: usize>(model: &RobotModel) -> Result<Drive<N>, BackendError> {
+    let mut drive = crate::dynamics::drive_of_model::<N>(model)?;
+    for field in [
+        &mut drive.gear_ratio,
+        &mut drive.rotor_inertia,
+        &mut drive.stiffness,
+        &mut drive.transmission_damping,
+        &mut drive.link_damping,
+        &mut drive.motor_damping,
+        &mut drive.torque_constant,
+        &mut drive.friction_max,
+        &mut drive.friction_speed,
+    ] {
+        for v in field.iter_mut() {
+            *v = flexjoint_symbolic::lower::emitted_value(*v);
+        }
+    }
+    Ok(drive)
+}
+
 /// The run-time backend of an elastic robot: rigid programs, the table, and the transfer
 /// closed forms of every joint pair.
 #[derive(Debug)]
@@ -201,23 +223,7 @@ impl<const N: usize> InterpretedElastic<N> {
             .transmissions
             .as_deref()
             .ok_or_else(|| BackendError::NoTable(model.name.clone()))?;
-        // The table as the generated code has it (constants printed as shortest decimals).
-        let mut drive = crate::dynamics::drive_of_model::<N>(model)?;
-        for field in [
-            &mut drive.gear_ratio,
-            &mut drive.rotor_inertia,
-            &mut drive.stiffness,
-            &mut drive.transmission_damping,
-            &mut drive.link_damping,
-            &mut drive.motor_damping,
-            &mut drive.torque_constant,
-            &mut drive.friction_max,
-            &mut drive.friction_speed,
-        ] {
-            for v in field.iter_mut() {
-                *v = flexjoint_symbolic::lower::emitted_value(*v);
-            }
-        }
+        let drive = emitted_drive::<N>(model)?;
         let mut pairs = Vec::new();
         let mut registers = rigid.regs.borrow().len();
         let mut longest = 0;

@@ -5,6 +5,19 @@ pub trait Reference<const N: usize> {
     fn eval(&self, t: f64) -> [[f64; N]; 5];
 }
 
+/// A reference's positions alone: its derivatives read as zero. What a controller gets when
+/// it is given the reference signal r(t) and nothing of the plan behind it (as a PID is).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionOnly<R>(pub R);
+
+impl<R: Reference<N>, const N: usize> Reference<N> for PositionOnly<R> {
+    fn eval(&self, t: f64) -> [[f64; N]; 5] {
+        let mut out = [[0.0; N]; 5];
+        out[0] = self.0.eval(t)[0];
+        out
+    }
+}
+
 /// Rest-to-rest move from `from` to `to` over [t0, t0 + duration] with the 7th-order
 /// polynomial s(τ) = 35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷ (zero velocity, acceleration and jerk at both ends).
 #[derive(Debug, Clone, Copy, PartialEq)]

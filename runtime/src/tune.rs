@@ -150,7 +150,7 @@ pub fn discrete_step(g: &Rational, design: AxisLoop, period: f64, t_end: f64) ->
         }
         t.push(k as f64 * period);
         y.push(yk);
-        u = ctrl.step(1.0, yk, yd, false);
+        u = ctrl.step(1.0, yk, yd);
         x = &phi * &x + &gamma * u;
     }
     let m = step_metrics(&t, &y, 1.0, 0.0, 0.02);

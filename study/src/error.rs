@@ -54,12 +54,15 @@ pub enum StudyError {
         period: f64,
         periods: f64,
     },
+    #[error("the study was given no actuator setting (ideal, limited or both)")]
+    NoActuatorSetting,
 }
 
 /// A run of the study that failed: listed under the findings, its cells `n/a`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{} {}, {} {}, {}: {cause}", experiment.title(), output_name(*output), subject.title(), match subject { Subject::System(_) => "system", Subject::Scheme(_) => "controller" }, step(*moved_axis, *target))]
+#[error("{}, {} {}, {} {}, {}: {cause}", actuators.title(), experiment.title(), output_name(*output), subject.title(), match subject { Subject::System(_) => "system", Subject::Scheme(_) => "controller" }, step(*moved_axis, *target))]
 pub struct RunFailure {
+    pub actuators: crate::Actuators,
     pub experiment: Experiment,
     pub output: Output,
     pub subject: Subject,

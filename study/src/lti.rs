@@ -6,8 +6,8 @@
 use crate::loops::{Design, Designs};
 use crate::systems::System;
 use crate::{
-    Experiment, OUTPUTS, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, actuation,
-    axis_metrics,
+    Actuators, Experiment, OUTPUTS, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult,
+    actuation, axis_metrics,
 };
 use flexjoint_runtime::decouple::{Decoupler, Realization};
 use flexjoint_runtime::experiment::{Response, Sampled, join, step_response};
@@ -51,6 +51,24 @@ pub fn step_run(
     tracking_run(sampled, d, post, &reference, t_end, limit)
 }
 
+/// [`step_run`] with the loops reading their outputs with additive noise, one draw per sample.
+#[allow(clippy::too_many_arguments)]
+pub fn step_run_noisy(
+    sampled: &Sampled,
+    d: &Design,
+    post: OutputMap,
+    moved: usize,
+    target: f64,
+    t_end: f64,
+    limit: [f64; 2],
+    noise: Option<&mut dyn FnMut() -> [f64; 2]>,
+) -> Result<Response, RunCause> {
+    let mut reference = Profiled::steps([f64::INFINITY; 2], [0.0; 2]);
+    reference.at[moved] = 0.0;
+    reference.to[moved] = target;
+    checked(step_response(sampled, d.loops, post, &reference, t_end, limit, noise))
+}
+
 /// [`step_run`] for any reference.
 pub fn tracking_run(
     sampled: &Sampled,
@@ -60,7 +78,11 @@ pub fn tracking_run(
     t_end: f64,
     limit: [f64; 2],
 ) -> Result<Response, RunCause> {
-    let run = step_response(sampled, d.loops, post, reference, t_end, limit);
+    checked(step_response(sampled, d.loops, post, reference, t_end, limit, None))
+}
+
+/// The run, or where it diverged (an output beyond ±1e6).
+fn checked(run: Response) -> Result<Response, RunCause> {
     match run.y.iter().position(|v| !(v[0].abs() <= 1e6 && v[1].abs() <= 1e6)) {
         Some(i) => Err(RunCause::Diverged {
             time: run.t[i],
@@ -70,21 +92,24 @@ pub fn tracking_run(
     }
 }
 
+/// Every output × system × moved axis × target of the LTI experiment, in `setting`.
 pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     cfg: &StudyConfig,
+    setting: Actuators,
     designs: &Designs,
     out: &mut StudyResult,
     progress: Progress<'_>,
 ) -> Result<(), StudyError> {
     let q0 = [0.0, 0.0];
     let ss = StateSpace::of_drive(&robot.mass_matrix(&q0), robot.drive())?;
-    let limit = cfg.motor_limits(robot.drive());
+    let limit = setting.limits(robot.drive());
+    let stage = format!("LTI experiments ({})", setting.name());
     let total = OUTPUTS.len() * System::ALL.len();
     let mut done = 0;
     for output in OUTPUTS {
         for system in System::ALL {
-            progress("LTI experiments", done, total);
+            progress(&stage, done, total);
             done += 1;
             let d = designs.get(output, system);
             let (sampled, post) = sampled_loop(&ss, d, output, cfg.period)?;
@@ -95,6 +120,7 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
                         Ok(run) => run,
                         Err(cause) => {
                             out.failures.push(RunFailure {
+                                actuators: setting,
                                 experiment: Experiment::Lti,
                                 output,
                                 subject: system.into(),
@@ -108,6 +134,7 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
                     for (axis, &lim) in limit.iter().enumerate() {
                         let reference = if axis == moved { target } else { 0.0 };
                         out.rows.push(Row {
+                            actuators: setting,
                             experiment: Experiment::Lti,
                             output,
                             system: system.into(),
@@ -121,6 +148,7 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
                     }
                     if k == 0 {
                         out.push_trace(
+                            setting,
                             Experiment::Lti,
                             output,
                             system.into(),
@@ -135,6 +163,6 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
             }
         }
     }
-    progress("LTI experiments", total, total);
+    progress(&stage, total, total);
     Ok(())
 }

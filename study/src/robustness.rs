@@ -8,17 +8,20 @@
 //! and switching one factor off leaves the others' draws unchanged.
 
 use crate::loops::Designs;
-use crate::sampled::{NonlinearController, sim_config, split};
+use crate::sampled::{NonlinearController, Sensed, Sensor, sim_config, split};
+use crate::stats::{Interval, quantile, quantile_interval};
 use crate::systems::{Scheme, Subject, System, Transfers};
-use crate::{Experiment, StudyConfig, StudyError, axis_metrics, lti};
+use crate::verdict::Verdict;
+use crate::{Actuators, Experiment, StudyConfig, StudyError, axis_metrics, lti};
 use flexjoint_generated::Drive;
 use flexjoint_model::RobotModel;
-use flexjoint_runtime::dynamics::{Dynamics, LockedPair, Numeric, drive_of_model};
+use flexjoint_runtime::dynamics::{Dynamics, Generated};
 use flexjoint_runtime::lti::{Output, StateSpace};
 use flexjoint_runtime::metrics::StepMetrics;
 use flexjoint_runtime::plant::{Disturbance, Model, Plant, State};
 use flexjoint_runtime::program::BackendError;
-use flexjoint_runtime::sim::{ControlError, Controller, simulate};
+use flexjoint_runtime::program::Interpreted;
+use flexjoint_runtime::sim::simulate;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution as _, Normal, Uniform};
@@ -139,55 +142,127 @@ pub struct Perturbed {
     pub value: f64,
 }
 
-/// One axis of one run of one sample; `metrics` is `None` when the run went unstable or diverged.
+/// How a run ended: the `outcome` column of `robustness.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Outcome {
+    /// Settled, and the stationary axis within [`STATIONARY_RMSE_LIMIT`].
+    Ok,
+    /// Ran to the end but missed the specification: the moved axis did not settle in the
+    /// window, or the stationary axis's RMSE is above [`STATIONARY_RMSE_LIMIT`] × the step.
+    MissedSpec,
+    /// The simulation diverged or failed (no metrics).
+    Diverged,
+}
+
+impl Outcome {
+    pub const ALL: [Outcome; 3] = [Outcome::Ok, Outcome::MissedSpec, Outcome::Diverged];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Ok => "ok",
+            Outcome::MissedSpec => "missed_spec",
+            Outcome::Diverged => "diverged",
+        }
+    }
+}
+
+/// The stationary axis's RMSE above which a run misses its specification, per unit of the
+/// moved axis's step [rad/rad]: 5 %, the joint loops' overshoot bound.
+pub const STATIONARY_RMSE_LIMIT: f64 = 0.05;
+
+/// One axis of one run of one sample; `metrics` is `None` when the run diverged.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobustRow {
     pub sample: usize,
+    pub actuators: Actuators,
     pub experiment: Experiment,
     pub subject: Subject,
     pub moved_axis: usize,
     pub axis: usize,
     pub metrics: Option<StepMetrics>,
+    /// The run's outcome (the same on both of its axes).
+    pub outcome: Outcome,
+}
+
+/// The outcome of a run from its two axes' metrics (`None`: diverged), `moved` 0-based.
+pub fn outcome(metrics: [Option<&StepMetrics>; 2], moved: usize, step: f64) -> Outcome {
+    match (metrics[moved], metrics[1 - moved]) {
+        (Some(m), Some(s)) => {
+            let settled = m.settling_time.is_none_or(f64::is_finite);
+            if settled && s.rmse <= STATIONARY_RMSE_LIMIT * step.abs() {
+                Outcome::Ok
+            } else {
+                Outcome::MissedSpec
+            }
+        }
+        _ => Outcome::Diverged,
+    }
 }
 
 /// The stationary-axis RMSE (step on axis 1) with one parameter group moved alone.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepPoint {
+    pub actuators: Actuators,
     pub parameter: Parameter,
     /// Relative deviation of every entry of the group (payload: of its factor).
     pub deviation: f64,
     pub experiment: Experiment,
     pub subject: Subject,
-    /// `None` when the run went unstable or diverged.
+    /// `None` when the run diverged.
     pub rmse: Option<f64>,
+    pub outcome: Outcome,
 }
 
-/// Per subject, over the samples: the stationary axis relative to the uncompensated loop.
+/// Per setting, experiment and subject, over the perturbed samples.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SubjectSummary {
+    pub actuators: Actuators,
     pub experiment: Experiment,
     pub subject: Subject,
-    /// Runs that went unstable or diverged, of all samples.
-    pub unstable: usize,
+    /// Runs per outcome, of the perturbed samples (the nominal one excluded).
+    pub outcomes: [(Outcome, usize); 3],
     pub runs: usize,
-    /// Median and 90th percentile over the stable samples of the stationary-axis RMSE divided
-    /// by the same sample's original (LTI) or decentralized (nonlinear) one.
-    pub coupling_median: f64,
-    pub coupling_p90: f64,
-    /// Median moved-axis absolute overshoot over the stable samples.
+    /// The nominal plant's stationary-axis RMSE [rad] (sample 0).
+    pub nominal_rmse: Option<f64>,
+    /// Degradation: each perturbed sample's stationary-axis RMSE over the same controller's
+    /// nominal one (1 = unchanged), its median and 90th percentile with 95 % bootstrap
+    /// intervals, over the samples that did not diverge.
+    pub degradation_median: Option<Interval>,
+    pub degradation_p90: Option<Interval>,
+    /// The level: the stationary-axis RMSE over the same sample's uncompensated loops'
+    /// (original or decentralized), median over the samples.
+    pub level_median: f64,
+    /// Median moved-axis absolute overshoot over the samples that did not diverge.
     pub overshoot_median: f64,
 }
 
+impl SubjectSummary {
+    pub fn count(&self, o: Outcome) -> usize {
+        self.outcomes.iter().find(|(x, _)| *x == o).map_or(0, |(_, n)| *n)
+    }
+}
+
 /// The thesis's claim (§5.5): the ideal decoupler is very sensitive to model error, the
-/// simplified one the best trade-off. Tested on the LTI experiment.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ThesisClaim {
-    /// Simplified's 90th-percentile coupling is at most ideal's and it is unstable no more often.
-    Holds,
-    /// Ideal degrades less than simplified on this robot.
-    Fails,
-    /// Too few stable samples to tell.
-    Undecided,
+/// simplified one the best trade-off; tested on the LTI experiment as the paired ratio of
+/// the two decouplers' degradations, sample by sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClaimTest {
+    pub actuators: Actuators,
+    /// The median over the samples of log(degradation simplified / degradation ideal), with
+    /// its 95 % interval: below 0, simplified degrades less.
+    pub log_ratio_median: Option<Interval>,
+    /// Holds when the interval lies below 0, fails above, inconclusive when it contains 0
+    /// (or too few samples).
+    pub verdict: Verdict,
+}
+
+/// Which LTI decoupler degrades least (lowest 90th-percentile degradation), stated only when
+/// its interval lies below every other's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeastDegraded {
+    pub actuators: Actuators,
+    pub best: Option<System>,
+    pub verdict: Verdict,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -197,10 +272,8 @@ pub struct RobustnessResult {
     pub perturbed: Vec<Perturbed>,
     pub sweeps: Vec<SweepPoint>,
     pub summary: Vec<SubjectSummary>,
-    /// The LTI decoupler (static, SVD, ideal, simplified, inverted) whose 90th-percentile
-    /// coupling is lowest.
-    pub least_degraded: Option<System>,
-    pub claim: ThesisClaim,
+    pub least_degraded: Vec<LeastDegraded>,
+    pub claim: Vec<ClaimTest>,
 }
 
 /// Why the robustness study could not run at all (single runs that fail are results).
@@ -237,14 +310,25 @@ pub struct PairPlant<const N: usize> {
 }
 
 impl<const N: usize> PairPlant<N> {
-    fn build(&self, model: RobotModel) -> Result<(LockedPair<Numeric, N>, Drive<2>), BackendError> {
-        let drive = flexjoint_runtime::pair::pair_drive(&drive_of_model::<N>(&model)?, self.pair);
-        let dynamics = LockedPair {
-            inner: Numeric::new(model),
-            pair: self.pair,
-            q0: self.q0,
+    /// The sample's plant: the pair of `model` with the other joints locked at `q0`, as its
+    /// own 2-joint model (`RobotModel::with_joints_locked`, the same dynamics), run on the
+    /// run-time backend (the generator's derivation of this very model, several times faster
+    /// to evaluate than the numeric recursions, and bitwise the compiled code's for an
+    /// unperturbed built-in robot).
+    fn build(&self, model: RobotModel) -> Result<(Generated<Interpreted<2>>, Drive<2>), BackendError> {
+        let reduced = if N == 2 {
+            model
+        } else {
+            model
+                .with_joints_locked(&self.pair, &self.q0)
+                .ok_or_else(|| BackendError::JointCount {
+                    robot: model.name.clone(),
+                    joints: model.dof(),
+                    expected: N,
+                })?
         };
-        Ok((dynamics, drive))
+        let drive = flexjoint_runtime::program::emitted_drive::<2>(&reduced)?;
+        Ok((Generated(Interpreted::<2>::new(&reduced)?), drive))
     }
 }
 
@@ -391,26 +475,6 @@ fn perturb(
     m
 }
 
-/// A controller that sees every position measurement with white noise added.
-struct Noisy<C> {
-    inner: C,
-    rng: ChaCha8Rng,
-    noise: Option<Normal<f64>>,
-}
-
-impl<C: Controller<2>> Controller<2> for Noisy<C> {
-    fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], ControlError> {
-        let Some(n) = self.noise else {
-            return self.inner.control(t, x);
-        };
-        let mut y = *x;
-        for v in y.q.iter_mut().chain(y.theta.iter_mut()) {
-            *v += n.sample(&mut self.rng);
-        }
-        self.inner.control(t, &y)
-    }
-}
-
 /// What every run of a sample shares.
 struct Context<'a, R> {
     nominal: &'a R,
@@ -419,51 +483,87 @@ struct Context<'a, R> {
     rcfg: &'a RobustnessConfig,
 }
 
-/// The LTI runs (unit steps of q on each axis, every system) on the sample's plant at q = 0.
+/// The noise of one run: seeded by the study's seed, the sample, the run and the setting, so
+/// that the draws do not depend on the thread count.
+fn noise_rng(seed: u64, sample: usize, run: u64, setting: Actuators) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6e6f_6973_6500_0000 ^ (run << 8) ^ setting as u64);
+    rng.set_stream(sample as u64);
+    rng
+}
+
+/// The LTI runs (unit steps of q on each axis, every system) on the sample's plant at q = 0,
+/// the loops reading q with the measurement noise.
+#[allow(clippy::too_many_arguments)]
 fn lti_runs<D: Dynamics<2>>(
     cx: &Context<'_, impl flexjoint_runtime::ElasticDynamics<2>>,
     dynamics: &D,
     drive: &Drive<2>,
     sample: usize,
+    setting: Actuators,
     systems: &[System],
     moved_axes: &[usize],
     out: &mut Vec<RobustRow>,
 ) {
     let ss = StateSpace::of_drive(&dynamics.mass_matrix(&[0.0, 0.0]), drive);
-    for &system in systems {
+    for (k, &system) in systems.iter().enumerate() {
         let d = cx.designs.get(Output::Q, system);
         let looped = ss
             .as_ref()
             .ok()
             .and_then(|ss| lti::sampled_loop(ss, d, Output::Q, cx.cfg.period).ok());
         for &moved in moved_axes {
+            let mut rng = noise_rng(cx.rcfg.seed, sample, (k * 2 + moved) as u64, setting);
+            let normal = (cx.rcfg.noise > 0.0)
+                .then(|| Normal::new(0.0, cx.rcfg.noise).ok())
+                .flatten();
+            let mut draw = || normal.map_or([0.0; 2], |n| [n.sample(&mut rng), n.sample(&mut rng)]);
+            let noise: Option<&mut dyn FnMut() -> [f64; 2]> = normal.is_some().then_some(&mut draw as _);
             let run = looped.as_ref().and_then(|(s, post)| {
                 let t_end = cx.cfg.lti_duration_of(Output::Q);
-                lti::step_run(s, d, *post, moved, 1.0, t_end, cx.cfg.motor_limits(cx.nominal.drive())).ok()
+                lti::step_run_noisy(
+                    s,
+                    d,
+                    *post,
+                    moved,
+                    1.0,
+                    t_end,
+                    setting.limits(cx.nominal.drive()),
+                    noise,
+                )
+                .ok()
             });
-            for axis in 0..2 {
-                let reference = if axis == moved { 1.0 } else { 0.0 };
+            let metrics: Vec<Option<StepMetrics>> = (0..2)
+                .map(|axis| {
+                    let reference = if axis == moved { 1.0 } else { 0.0 };
+                    run.as_ref()
+                        .map(|r| axis_metrics(&r.t, &r.y, axis, reference, 1.0, 0.0))
+                })
+                .collect();
+            let o = outcome([metrics[0].as_ref(), metrics[1].as_ref()], moved, 1.0);
+            for (axis, m) in metrics.into_iter().enumerate() {
                 out.push(RobustRow {
                     sample,
+                    actuators: setting,
                     experiment: Experiment::Lti,
                     subject: system.into(),
                     moved_axis: moved + 1,
                     axis: axis + 1,
-                    metrics: run
-                        .as_ref()
-                        .map(|r| axis_metrics(&r.t, &r.y, axis, reference, 1.0, 0.0)),
+                    metrics: m,
+                    outcome: o,
                 });
             }
         }
     }
 }
 
-/// The nonlinear runs (unit step on axis 1, the study's window) of every scheme.
+/// The nonlinear runs (unit step on axis 1, the study's window) of every scheme, each behind
+/// the study's sensor with the measurement noise.
 fn nonlinear_runs<D: Dynamics<2>, R: flexjoint_runtime::ElasticDynamics<2>>(
     cx: &Context<'_, R>,
     dynamics: &D,
     drive: &Drive<2>,
     sample: usize,
+    setting: Actuators,
     schemes: &[Scheme],
     out: &mut Vec<RobustRow>,
 ) -> Result<(), StudyError> {
@@ -479,38 +579,41 @@ fn nonlinear_runs<D: Dynamics<2>, R: flexjoint_runtime::ElasticDynamics<2>>(
             torque: [0.0, cx.rcfg.disturbance],
         });
     }
-    for &scheme in schemes {
-        let inner = NonlinearController::new(cx.nominal, scheme, 1, 1.0, cx.designs, &transfers, cfg)?;
+    for (k, &scheme) in schemes.iter().enumerate() {
+        let inner = NonlinearController::new(cx.nominal, scheme, 1, 1.0, cx.designs, &transfers, cfg, setting)?;
         plant.input = inner.input();
-        let mut rng = ChaCha8Rng::seed_from_u64(cx.rcfg.seed ^ 0x6e6f_6973_6500_0000);
-        rng.set_stream(sample as u64);
-        let mut c = Noisy {
+        let rng = noise_rng(cx.rcfg.seed, sample, 100 + k as u64, setting);
+        let mut c = Sensed {
             inner,
-            rng,
-            noise: (cx.rcfg.noise > 0.0)
-                .then(|| Normal::new(0.0, cx.rcfg.noise).ok())
-                .flatten(),
+            sensor: Sensor::new(cx.rcfg.noise, rng, cfg.velocity_filter, cfg.period),
         };
         let log = simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.nonlinear_duration)).ok();
         let yt = log.as_ref().map(|l| split(l, Output::Q));
-        for axis in 0..2 {
-            let reference = if axis == 0 { 1.0 } else { 0.0 };
+        let metrics: Vec<Option<StepMetrics>> = (0..2)
+            .map(|axis| {
+                let reference = if axis == 0 { 1.0 } else { 0.0 };
+                yt.as_ref()
+                    .map(|(t, y)| axis_metrics(t, y, axis, reference, 1.0, cfg.nonlinear_step))
+            })
+            .collect();
+        let o = outcome([metrics[0].as_ref(), metrics[1].as_ref()], 0, 1.0);
+        for (axis, m) in metrics.into_iter().enumerate() {
             out.push(RobustRow {
                 sample,
+                actuators: setting,
                 experiment: Experiment::Nonlinear,
                 subject: scheme.into(),
                 moved_axis: 1,
                 axis: axis + 1,
-                metrics: yt
-                    .as_ref()
-                    .map(|(t, y)| axis_metrics(t, y, axis, reference, 1.0, cfg.nonlinear_step)),
+                metrics: m,
+                outcome: o,
             });
         }
     }
     Ok(())
 }
 
-/// Every run of one sample.
+/// Every run of one sample, in every setting.
 fn one_sample<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
     cx: &Context<'_, R>,
     model: &RobotModel,
@@ -523,12 +626,14 @@ fn one_sample<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
     let m = perturb(model, ranges, cx.rcfg.payload, sample, |_| draws.next(), &mut record);
     let (dynamics, drive) = plant.build(m)?;
     let mut rows = Vec::new();
-    lti_runs(cx, &dynamics, &drive, sample, &System::ALL, &[0, 1], &mut rows);
-    nonlinear_runs(cx, &dynamics, &drive, sample, &Scheme::THESIS, &mut rows)?;
+    for &setting in &cx.cfg.actuators {
+        lti_runs(cx, &dynamics, &drive, sample, setting, &System::ALL, &[0, 1], &mut rows);
+        nonlinear_runs(cx, &dynamics, &drive, sample, setting, &Scheme::THESIS, &mut rows)?;
+    }
     Ok((rows, record))
 }
 
-/// One sweep point: `parameter` alone at `deviation`.
+/// One sweep point: `parameter` alone at `deviation`, in every setting.
 fn sweep_point<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
     cx: &Context<'_, R>,
     model: &RobotModel,
@@ -549,17 +654,21 @@ fn sweep_point<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
     );
     let (dynamics, drive) = plant.build(m)?;
     let mut rows = Vec::new();
-    lti_runs(cx, &dynamics, &drive, 0, &System::ALL, &[0], &mut rows);
-    nonlinear_runs(cx, &dynamics, &drive, 0, &Scheme::THESIS, &mut rows)?;
+    for &setting in &cx.cfg.actuators {
+        lti_runs(cx, &dynamics, &drive, 0, setting, &System::ALL, &[0], &mut rows);
+        nonlinear_runs(cx, &dynamics, &drive, 0, setting, &Scheme::THESIS, &mut rows)?;
+    }
     Ok(rows
         .into_iter()
         .filter(|r| r.axis == 2)
         .map(|r| SweepPoint {
+            actuators: r.actuators,
             parameter,
             deviation,
             experiment: r.experiment,
             subject: r.subject,
             rmse: r.metrics.map(|m| m.rmse),
+            outcome: r.outcome,
         })
         .collect())
 }
@@ -659,8 +768,13 @@ fn finish(
     for s in swept {
         sweeps.extend(s?);
     }
-    let summary = summarize(&rows);
-    let (least_degraded, claim) = verdicts(&summary);
+    let settings: Vec<Actuators> = Actuators::ALL
+        .into_iter()
+        .filter(|a| rows.iter().any(|r| r.actuators == *a))
+        .collect();
+    let summary = summarize(&rows, &settings, rcfg.seed);
+    let claim = settings.iter().map(|a| claim_test(&rows, *a, rcfg.seed)).collect();
+    let least_degraded = settings.iter().map(|a| least_degraded(&summary, *a)).collect();
     Ok(RobustnessResult {
         config: rcfg.clone(),
         rows,
@@ -672,19 +786,57 @@ fn finish(
     })
 }
 
-/// The q-th quantile (0…1) by linear interpolation; NaN for none.
-pub fn quantile(v: &[f64], q: f64) -> f64 {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return f64::NAN;
+/// The stationary-axis RMSE of (setting, experiment, subject) in each sample (step on axis 1,
+/// axis 2 stationary), `None` where the run diverged.
+fn stationary_rmse(rows: &[RobustRow], a: Actuators, e: Experiment, s: Subject, samples: usize) -> Vec<Option<f64>> {
+    let mut v = vec![None; samples];
+    for r in rows
+        .iter()
+        .filter(|r| r.actuators == a && r.experiment == e && r.subject == s && r.moved_axis == 1 && r.axis == 2)
+    {
+        if let Some(slot) = v.get_mut(r.sample) {
+            *slot = r.metrics.map(|m| m.rmse);
+        }
     }
-    s.sort_by(f64::total_cmp);
-    let pos = q.clamp(0.0, 1.0) * (s.len() - 1) as f64;
-    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
-    s[lo] + (s[hi] - s[lo]) * (pos - lo as f64)
+    v
 }
 
-fn summarize(rows: &[RobustRow]) -> Vec<SubjectSummary> {
+/// The resolution of a stationary-axis RMSE against the moved axis's: below it the axis is
+/// decoupled (the LTI decouplers' bound), and a nominal value below it is taken at it.
+pub const DEGRADATION_FLOOR: f64 = 1e-6;
+
+/// The nominal value a degradation divides by: the nominal stationary RMSE, or
+/// [`DEGRADATION_FLOOR`] × the nominal moved axis's when it is below (a decoupler that cancels
+/// exactly is then measured by the coupling model error brings, in units of that bound).
+fn nominal_floor(stationary: Option<f64>, moved: Option<f64>) -> Option<f64> {
+    let s = stationary?;
+    Some(moved.map_or(s, |m| s.max(DEGRADATION_FLOOR * m)))
+}
+
+/// Degradations of one subject: each perturbed sample's stationary RMSE over `nominal`.
+fn degradations(rmse: &[Option<f64>], nominal: Option<f64>) -> Vec<f64> {
+    let Some(nominal) = nominal.filter(|n| *n > 0.0) else {
+        return Vec::new();
+    };
+    rmse.iter()
+        .skip(1)
+        .filter_map(|r| r.map(|r| r / nominal))
+        .filter(|d| d.is_finite())
+        .collect()
+}
+
+/// The moved axis's RMSE of (setting, experiment, subject) on the nominal plant.
+fn nominal_moved(rows: &[RobustRow], a: Actuators, e: Experiment, s: Subject) -> Option<f64> {
+    rows.iter()
+        .find(|r| {
+            r.sample == 0 && r.actuators == a && r.experiment == e && r.subject == s && r.moved_axis == 1 && r.axis == 1
+        })
+        .and_then(|r| r.metrics)
+        .map(|m| m.rmse)
+}
+
+fn summarize(rows: &[RobustRow], settings: &[Actuators], seed: u64) -> Vec<SubjectSummary> {
+    let samples = rows.iter().map(|r| r.sample).max().map_or(0, |m| m + 1);
     let subjects: Vec<(Experiment, Subject, Subject)> = System::ALL
         .iter()
         .map(|s| (Experiment::Lti, Subject::from(*s), Subject::from(System::Original)))
@@ -696,64 +848,220 @@ fn summarize(rows: &[RobustRow]) -> Vec<SubjectSummary> {
             )
         }))
         .collect();
-    let get = |e: Experiment, s: Subject, sample: usize, axis: usize| {
-        rows.iter()
-            .find(|r| r.experiment == e && r.subject == s && r.sample == sample && r.moved_axis == 1 && r.axis == axis)
-            .and_then(|r| r.metrics)
-    };
-    let samples = rows.iter().map(|r| r.sample).max().map_or(0, |m| m + 1);
-    subjects
-        .into_iter()
-        .map(|(e, s, base)| {
-            let mut ratios = Vec::new();
+    let mut out = Vec::new();
+    for &a in settings {
+        for (k, &(e, s, base)) in subjects.iter().enumerate() {
+            let rmse = stationary_rmse(rows, a, e, s, samples);
+            let base_rmse = stationary_rmse(rows, a, e, base, samples);
+            let of_run = |sample: usize| {
+                rows.iter().find(|r| {
+                    r.actuators == a && r.experiment == e && r.subject == s && r.sample == sample && r.moved_axis == 1
+                })
+            };
+            let mut outcomes = Outcome::ALL.map(|o| (o, 0));
             let mut overshoots = Vec::new();
-            let mut unstable = 0;
-            for k in 0..samples {
-                match (get(e, s, k, 1), get(e, s, k, 2)) {
-                    (Some(moved), Some(stationary)) => {
-                        overshoots.push(moved.overshoot);
-                        if let Some(b) = get(e, base, k, 2) {
-                            ratios.push(stationary.rmse / b.rmse);
-                        }
-                    }
-                    _ => unstable += 1,
+            for sample in 1..samples {
+                if let Some(r) = of_run(sample)
+                    && let Some(slot) = outcomes.iter_mut().find(|(o, _)| *o == r.outcome)
+                {
+                    slot.1 += 1;
+                }
+                let moved = rows.iter().find(|r| {
+                    r.actuators == a
+                        && r.experiment == e
+                        && r.subject == s
+                        && r.sample == sample
+                        && r.moved_axis == 1
+                        && r.axis == 1
+                });
+                if let Some(m) = moved.and_then(|r| r.metrics) {
+                    overshoots.push(m.overshoot);
                 }
             }
-            SubjectSummary {
+            let levels: Vec<f64> = rmse
+                .iter()
+                .zip(&base_rmse)
+                .skip(1)
+                .filter_map(|(x, b)| Some(x.as_ref()? / b.as_ref()?))
+                .collect();
+            let d = degradations(&rmse, nominal_floor(rmse[0], nominal_moved(rows, a, e, s)));
+            let seed_k = seed
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                .wrapping_add(k as u64 * 2 + a as u64);
+            out.push(SubjectSummary {
+                actuators: a,
                 experiment: e,
                 subject: s,
-                unstable,
-                runs: samples,
-                coupling_median: quantile(&ratios, 0.5),
-                coupling_p90: quantile(&ratios, 0.9),
+                outcomes,
+                runs: samples.saturating_sub(1),
+                nominal_rmse: rmse.first().copied().flatten(),
+                degradation_median: quantile_interval(&d, 0.5, seed_k),
+                degradation_p90: quantile_interval(&d, 0.9, seed_k ^ 1),
+                level_median: quantile(&levels, 0.5),
                 overshoot_median: quantile(&overshoots, 0.5),
-            }
-        })
-        .collect()
+            });
+        }
+    }
+    out
 }
 
-fn verdicts(summary: &[SubjectSummary]) -> (Option<System>, ThesisClaim) {
-    let lti = |s: System| {
-        summary
-            .iter()
-            .find(|x| x.experiment == Experiment::Lti && x.subject == Subject::System(s))
+/// The paired test of the thesis's claim in setting `a`.
+fn claim_test(rows: &[RobustRow], a: Actuators, seed: u64) -> ClaimTest {
+    let samples = rows.iter().map(|r| r.sample).max().map_or(0, |m| m + 1);
+    let of = |s: System| stationary_rmse(rows, a, Experiment::Lti, s.into(), samples);
+    let (ideal, simplified) = (of(System::Ideal), of(System::Simplified));
+    let floor = |s: System, v: &[Option<f64>]| {
+        nominal_floor(
+            v.first().copied().flatten(),
+            nominal_moved(rows, a, Experiment::Lti, s.into()),
+        )
     };
-    let least = System::ALL
+    let ratios: Vec<f64> = match (floor(System::Ideal, &ideal), floor(System::Simplified, &simplified)) {
+        (Some(i0), Some(s0)) => ideal
+            .iter()
+            .zip(&simplified)
+            .skip(1)
+            .filter_map(|(i, s)| Some(((s.as_ref()? / s0) / (i.as_ref()? / i0)).ln()))
+            .filter(|x| x.is_finite())
+            .collect(),
+        _ => Vec::new(),
+    };
+    let interval = quantile_interval(&ratios, 0.5, seed ^ 0xC1A1 ^ a as u64);
+    let verdict = match interval {
+        Some(i) if i.below(0.0) => Verdict::Holds,
+        Some(i) if i.above(0.0) => Verdict::Fails,
+        _ => Verdict::Inconclusive,
+    };
+    ClaimTest {
+        actuators: a,
+        log_ratio_median: interval,
+        verdict,
+    }
+}
+
+fn least_degraded(summary: &[SubjectSummary], a: Actuators) -> LeastDegraded {
+    let p90: Vec<(System, Interval)> = System::ALL
         .iter()
         .filter(|s| **s != System::Original)
-        .filter_map(|s| lti(*s).map(|x| (*s, x.coupling_p90)))
-        .filter(|(_, p)| p.is_finite())
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(s, _)| s);
-    let claim = match (lti(System::Ideal), lti(System::Simplified)) {
-        (Some(i), Some(s)) if i.coupling_p90.is_finite() && s.coupling_p90.is_finite() => {
-            if s.coupling_p90 <= i.coupling_p90 && s.unstable <= i.unstable {
-                ThesisClaim::Holds
-            } else {
-                ThesisClaim::Fails
+        .filter_map(|s| {
+            let x = summary
+                .iter()
+                .find(|x| x.actuators == a && x.experiment == Experiment::Lti && x.subject == Subject::System(*s))?;
+            Some((*s, x.degradation_p90?))
+        })
+        .collect();
+    let best = p90.iter().min_by(|x, y| x.1.estimate.total_cmp(&y.1.estimate));
+    let verdict = match best {
+        Some((s, i)) if p90.iter().filter(|(t, _)| t != s).all(|(_, j)| i.high < j.low) => Verdict::Holds,
+        _ => Verdict::Inconclusive,
+    };
+    LeastDegraded {
+        actuators: a,
+        best: best.map(|(s, _)| *s),
+        verdict,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics(rmse: f64) -> Option<StepMetrics> {
+        Some(StepMetrics {
+            rmse,
+            overshoot: 0.01,
+            settling_time: Some(1.0),
+            overshoot_pct: Some(1.0),
+            rise_time: Some(0.5),
+            peak_time: Some(0.7),
+            window: 6.0,
+        })
+    }
+
+    /// LTI rows of ideal and simplified whose stationary RMSE is `stationary(system, sample)`
+    /// (the moved axis at 1), for `n` perturbed samples and the nominal one.
+    fn rows(n: usize, stationary: impl Fn(System, usize) -> f64) -> Vec<RobustRow> {
+        let mut v = Vec::new();
+        for sample in 0..=n {
+            for s in [System::Ideal, System::Simplified] {
+                for (axis, rmse) in [(1, 1.0), (2, stationary(s, sample))] {
+                    v.push(RobustRow {
+                        sample,
+                        actuators: Actuators::Ideal,
+                        experiment: Experiment::Lti,
+                        subject: s.into(),
+                        moved_axis: 1,
+                        axis,
+                        metrics: metrics(rmse),
+                        outcome: Outcome::Ok,
+                    });
+                }
             }
         }
-        _ => ThesisClaim::Undecided,
-    };
-    (least, claim)
+        v
+    }
+
+    /// A deterministic spread of ±20 % around 1 for sample k.
+    fn spread(k: usize) -> f64 {
+        1.0 + 0.4 * (((k * 7919) % 101) as f64 / 100.0 - 0.5)
+    }
+
+    #[test]
+    fn a_known_degradation_gets_its_verdict_and_few_samples_are_inconclusive() {
+        // Both decouplers exact on the nominal plant (round-off), perturbed: simplified moves
+        // three times further than ideal, sample by sample with scatter.
+        let known = |s: System, k: usize| match (s, k) {
+            (_, 0) => 1e-16,
+            (System::Simplified, k) => 3e-3 * spread(k),
+            (_, k) => 1e-3 * spread(k + 50),
+        };
+        let t = claim_test(&rows(60, known), Actuators::Ideal, 1);
+        assert_eq!(t.verdict, Verdict::Fails, "{t:?}");
+        let i = t.log_ratio_median.unwrap();
+        assert!(i.low > 0.0 && (f64::exp(i.estimate) - 3.0).abs() < 0.8, "{i:?}");
+        // The reverse, with a 10 % effect, is still clear at 60 samples without scatter of its own.
+        let reverse = |s: System, k: usize| match (s, k) {
+            (_, 0) => 1e-16,
+            (System::Simplified, k) => 0.9e-3 * spread(k),
+            (_, k) => 1e-3 * spread(k),
+        };
+        assert_eq!(
+            claim_test(&rows(60, reverse), Actuators::Ideal, 1).verdict,
+            Verdict::Holds
+        );
+        // No effect: the paired ratios scatter ×1.1 and ÷1.1 alike, parity inside the interval.
+        let same = |s: System, k: usize| match (s, k) {
+            (_, 0) => 1e-16,
+            (System::Simplified, k) => 1e-3 * spread(k) * if k % 2 == 0 { 1.1 } else { 1.0 / 1.1 },
+            (_, k) => 1e-3 * spread(k),
+        };
+        assert_eq!(
+            claim_test(&rows(60, same), Actuators::Ideal, 1).verdict,
+            Verdict::Inconclusive
+        );
+        // Four perturbed plants (the nominal one and four: `--quick`), even with the strong
+        // effect: too few to tell.
+        let t = claim_test(&rows(4, known), Actuators::Ideal, 1);
+        assert_eq!((t.verdict, t.log_ratio_median), (Verdict::Inconclusive, None));
+        // A nominal value at round-off is floored at the decoupling bound, not divided by.
+        let s = summarize(&rows(60, known), &[Actuators::Ideal], 1);
+        let ideal = s.iter().find(|x| x.subject == Subject::System(System::Ideal)).unwrap();
+        let median = ideal.degradation_median.unwrap().estimate;
+        assert!((median - 1e-3 / DEGRADATION_FLOOR).abs() < 0.2 * 1e3, "{median}");
+    }
+
+    #[test]
+    fn outcomes_follow_the_documented_thresholds() {
+        let m = |rmse: f64, settled: Option<f64>| StepMetrics {
+            settling_time: settled,
+            ..metrics(rmse).unwrap()
+        };
+        let ok = outcome([Some(&m(0.1, Some(1.0))), Some(&m(0.01, None))], 0, 1.0);
+        assert_eq!(ok, Outcome::Ok);
+        let far = outcome([Some(&m(0.1, Some(1.0))), Some(&m(0.06, None))], 0, 1.0);
+        assert_eq!(far, Outcome::MissedSpec);
+        let unsettled = outcome([Some(&m(0.1, Some(f64::INFINITY))), Some(&m(0.0, None))], 0, 1.0);
+        assert_eq!(unsettled, Outcome::MissedSpec);
+        assert_eq!(outcome([None, Some(&m(0.0, None))], 0, 1.0), Outcome::Diverged);
+    }
 }

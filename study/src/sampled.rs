@@ -1,12 +1,15 @@
 //! The sampled-data experiments: the LPV model (thesis section 5.6, table 5.7) and the
 //! nonlinear industrial model with friction (section 5.7, tables 5.8–5.10), each under a
 //! digital controller at the control rate: decentralized loops, optionally behind a decoupler
-//! re-designed from G(s, q) at every cycle; and feedback linearization (section 6.2).
+//! re-designed from G(s, q) at every cycle; and feedback linearization (section 6.2). Every
+//! controller reads the plant through the same [`Sensor`] and gets the same reference
+//! information (the reference's positions, [`PositionOnly`]).
 
 use crate::loops::Designs;
 use crate::systems::{Scheme, System, Transfers};
 use crate::{
-    Experiment, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, actuation, axis_metrics,
+    Actuators, Experiment, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, actuation,
+    axis_metrics,
 };
 use flexjoint_runtime::control::{FeedbackLinearization, Law};
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
@@ -15,8 +18,80 @@ use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::pid::{AxisController, AxisLoop};
 use flexjoint_runtime::plant::{Input, Model, Plant, State};
 use flexjoint_runtime::sim::{ControlError, Controller, Integrator, Log, SimConfig, simulate};
-use flexjoint_runtime::trajectory::Profiled;
+use flexjoint_runtime::trajectory::{PositionOnly, Profiled};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution as _, Normal};
 use std::time::Instant;
+
+/// What every controller of the sampled experiments reads: the positions q and θ as measured
+/// (with white noise of standard deviation σ when set), and the velocities q̇, θ̇ as the
+/// filtered difference of those measurements, τ v̇ + v = ẏ discretized by backward Euler,
+/// v_k = (τ v_{k−1} + (y_k − y_{k−1})) / (τ + h), starting at rest. No controller reads the
+/// plant's velocities.
+#[derive(Debug, Clone)]
+pub struct Sensor {
+    noise: Option<(Normal<f64>, ChaCha8Rng)>,
+    tau: f64,
+    period: f64,
+    last: Option<State<2>>,
+    velocity: ([f64; 2], [f64; 2]),
+}
+
+impl Sensor {
+    /// Exact positions (σ = 0) or noisy ones (σ > 0, drawn from `rng`), velocities filtered
+    /// with time constant `tau` at the control `period`.
+    pub fn new(noise: f64, rng: ChaCha8Rng, tau: f64, period: f64) -> Self {
+        Sensor {
+            noise: (noise > 0.0)
+                .then(|| Normal::new(0.0, noise).ok().map(|n| (n, rng)))
+                .flatten(),
+            tau,
+            period,
+            last: None,
+            velocity: ([0.0; 2], [0.0; 2]),
+        }
+    }
+
+    /// Noise-free positions, the study's default.
+    pub fn exact(cfg: &StudyConfig) -> Self {
+        use rand_chacha::rand_core::SeedableRng;
+        Sensor::new(0.0, ChaCha8Rng::seed_from_u64(0), cfg.velocity_filter, cfg.period)
+    }
+
+    /// The measured state of the true state `x`.
+    pub fn measure(&mut self, x: &State<2>) -> State<2> {
+        let mut m = *x;
+        if let Some((n, rng)) = &mut self.noise {
+            for v in m.q.iter_mut().chain(m.theta.iter_mut()) {
+                *v += n.sample(rng);
+            }
+        }
+        if let Some(prev) = self.last {
+            let (tau, h) = (self.tau, self.period);
+            for i in 0..2 {
+                self.velocity.0[i] = (tau * self.velocity.0[i] + (m.q[i] - prev.q[i])) / (tau + h);
+                self.velocity.1[i] = (tau * self.velocity.1[i] + (m.theta[i] - prev.theta[i])) / (tau + h);
+            }
+        }
+        self.last = Some(m);
+        m.qd = self.velocity.0;
+        m.thetad = self.velocity.1;
+        m
+    }
+}
+
+/// A controller behind a [`Sensor`].
+pub struct Sensed<C> {
+    pub inner: C,
+    pub sensor: Sensor,
+}
+
+impl<C: Controller<2>> Controller<2> for Sensed<C> {
+    fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], ControlError> {
+        let m = self.sensor.measure(x);
+        self.inner.control(t, &m)
+    }
+}
 
 /// The LPV model (5.6): the linearized elastic-joint equations with M evaluated at the
 /// current q — no Coriolis, centrifugal or gravity terms.
@@ -72,10 +147,9 @@ pub struct DecoupledController<'a> {
     pub transfers: Transfers<'a>,
     pub reference: Profiled<2>,
     pub period: f64,
-    /// The motor torque limits [N m]: the output is clamped to them.
+    /// The motor torque limits [N m]: the output is clamped to them, and a clamp conditions
+    /// the loops and the decoupler (see [`Realization::realizable`]).
     pub limit: [f64; 2],
-    /// A torque was clamped at the last sample (the loops' integrals hold).
-    saturated: bool,
 }
 
 impl<'a> DecoupledController<'a> {
@@ -96,7 +170,6 @@ impl<'a> DecoupledController<'a> {
             reference,
             period,
             limit,
-            saturated: false,
         }
     }
 }
@@ -117,15 +190,22 @@ impl Controller<2> for DecoupledController<'_> {
             real.map_output(x.q),
             real.map_output(x.qd),
         );
-        let hold = self.saturated;
         let c = [
-            self.loops[0].step(r[0], y[0], yd[0], hold),
-            self.loops[1].step(r[1], y[1], yd[1], hold),
+            self.loops[0].output(r[0], y[0], yd[0]),
+            self.loops[1].output(r[1], y[1], yd[1]),
         ];
-        let u = self.realization.output(c);
-        let applied: [f64; 2] = std::array::from_fn(|i| u[i].clamp(-self.limit[i], self.limit[i]));
-        self.saturated = applied != u;
-        self.realization.advance_applied(c, applied, self.period);
+        // Saturation conditions the decoupler's filters and the PIDs' integrals on the
+        // outputs that realize the applied torques (unchanged while no limit acts).
+        let flexjoint_runtime::decouple::Saturated { applied, realized } = self.realization.saturate(c, self.limit);
+        match realized {
+            Some(cr) => {
+                self.loops[0].condition(cr[0]);
+                self.loops[1].condition(cr[1]);
+            }
+            None => self.loops.iter_mut().for_each(AxisController::hold),
+        }
+        self.realization
+            .advance_applied(realized.unwrap_or(c), applied, self.period);
         Ok(applied)
     }
 }
@@ -190,10 +270,12 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     transfers: &Transfers,
     cfg: &StudyConfig,
+    setting: Actuators,
     designs: &Designs,
     out: &mut StudyResult,
     progress: Progress<'_>,
 ) -> Result<(), StudyError> {
+    let stage = format!("LPV experiment ({})", setting.name());
     let mut plant = Plant::new(LpvModel(Generated::new(robot)), *robot.drive(), Model::Industrial);
     plant.motor_friction = false;
     plant.input = Input::MotorTorque;
@@ -212,14 +294,17 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
         [cfg.lpv_steps[0].1, cfg.lpv_steps[1].1],
     );
     for (k, system) in System::ALL.into_iter().enumerate() {
-        progress("LPV experiment", k, System::ALL.len());
+        progress(&stage, k, System::ALL.len());
         let d = designs.get(Output::Q, system);
         let lpv = system.kind(cfg.static_omega, cfg.svd_omega);
         if let Some(kind) = lpv {
             check_lpv_grid(kind, transfers, 9)?;
         }
-        let limit = cfg.motor_limits(robot.drive());
-        let mut frozen = DecoupledController::new(d.loops, d.decoupler, None, transfers, reference, cfg.period, limit);
+        let limit = setting.limits(robot.drive());
+        let mut frozen = Sensed {
+            inner: DecoupledController::new(d.loops, d.decoupler, None, transfers, reference, cfg.period, limit),
+            sensor: Sensor::exact(cfg),
+        };
         if let Ok(log) = simulate(
             &lti_plant,
             State::zeros(),
@@ -229,6 +314,7 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
             let (t, y) = split(&log, Output::Q);
             let (t, y) = crate::decimate(&t, &y, cfg.trace_points);
             out.lpv_lti_traces.push(crate::Trace {
+                actuators: setting,
                 experiment: Experiment::Lpv,
                 output: Output::Q,
                 system: system.into(),
@@ -238,11 +324,15 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
                 y,
             });
         }
-        let mut c = DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period, limit);
+        let mut c = Sensed {
+            inner: DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period, limit),
+            sensor: Sensor::exact(cfg),
+        };
         let log = match simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.lpv_duration)) {
             Ok(log) => log,
             Err(e) => {
                 out.failures.push(RunFailure {
+                    actuators: setting,
                     experiment: Experiment::Lpv,
                     output: Output::Q,
                     subject: system.into(),
@@ -258,6 +348,7 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
         for (axis, &lim) in limit.iter().enumerate() {
             let target = reference.to[axis];
             out.rows.push(Row {
+                actuators: setting,
                 experiment: Experiment::Lpv,
                 output: Output::Q,
                 system: system.into(),
@@ -270,6 +361,7 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
             });
         }
         out.push_trace(
+            setting,
             Experiment::Lpv,
             Output::Q,
             system.into(),
@@ -280,7 +372,7 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
             cfg.trace_points,
         );
     }
-    progress("LPV experiment", System::ALL.len(), System::ALL.len());
+    progress(&stage, System::ALL.len(), System::ALL.len());
     Ok(())
 }
 
@@ -301,13 +393,15 @@ pub enum NonlinearController<'a, R> {
     /// Decentralized PIDs, alone or behind an LPV decoupler; outputs τ_m.
     Decoupled(DecoupledController<'a>),
     /// The EJM feedback-linearization law with friction feedforward; outputs τ (link side),
-    /// clamped to k_r times the motor torque limits.
-    Fl(FeedbackLinearization<R, Profiled<2>, 2>, [f64; 2]),
+    /// clamped to k_r times the motor torque limits. Its outer loop gets the reference's
+    /// positions only, as the PIDs do.
+    Fl(FeedbackLinearization<R, PositionOnly<Profiled<2>>, 2>, [f64; 2]),
 }
 
 impl<'a, R: flexjoint_runtime::ElasticDynamics<2>> NonlinearController<'a, R> {
     /// The controller of `scheme` for a step of axis `moved` (1 or 2) to `target`, with the
-    /// study's designs.
+    /// study's designs, in `setting`.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         robot: R,
         scheme: Scheme,
@@ -316,9 +410,10 @@ impl<'a, R: flexjoint_runtime::ElasticDynamics<2>> NonlinearController<'a, R> {
         designs: &Designs,
         transfers: &Transfers<'a>,
         cfg: &StudyConfig,
+        setting: Actuators,
     ) -> Result<Self, StudyError> {
         let reference = nonlinear_reference(cfg, moved, target);
-        Self::tracking(robot, scheme, reference, designs, transfers, cfg)
+        Self::tracking(robot, scheme, reference, designs, transfers, cfg, setting)
     }
 
     /// The controller of `scheme` tracking `reference`.
@@ -329,11 +424,12 @@ impl<'a, R: flexjoint_runtime::ElasticDynamics<2>> NonlinearController<'a, R> {
         designs: &Designs,
         transfers: &Transfers<'a>,
         cfg: &StudyConfig,
+        setting: Actuators,
     ) -> Result<Self, StudyError> {
         let drive = *robot.drive();
-        let limit = cfg.motor_limits(&drive);
+        let limit = setting.limits(&drive);
         let Some((system, lpv)) = scheme.decoupled() else {
-            let mut fl = FeedbackLinearization::new(robot, Law::Ejm, &cfg.fl_poles, reference)?;
+            let mut fl = FeedbackLinearization::new(robot, Law::Ejm, &cfg.fl_poles, PositionOnly(reference))?;
             fl.friction_feedforward = true;
             let link_limit = std::array::from_fn(|i| drive.gear_ratio[i] * limit[i]);
             return Ok(NonlinearController::Fl(fl, link_limit));
@@ -405,52 +501,64 @@ impl<R: flexjoint_runtime::RigidDynamics<2>> Dynamics<2> for WithoutGravity<R> {
     }
 }
 
-/// Tables 5.8–5.10: the industrial model (5.1) with friction, a step on axis 1 at t_step.
-/// When gravity couples the axes, the decentralized and LPV runs are repeated for the unit
-/// step on the same robot without gravity, so that the report can show what gravity costs.
+/// Tables 5.8–5.10: the industrial model (5.1) with friction, a step on axis 1 at t_step,
+/// in `setting`. When gravity couples the axes, the decentralized and LPV runs are repeated
+/// for the unit step on the same robot without gravity, and the axis-2 step on M(q) alone:
+/// the experiments that isolate what gravity and the velocity torques cost.
 pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     transfers: &Transfers,
     cfg: &StudyConfig,
+    setting: Actuators,
     designs: &Designs,
     out: &mut StudyResult,
     progress: Progress<'_>,
 ) -> Result<(), StudyError> {
-    run_nonlinear_on(
+    let run = Runs {
         robot,
+        transfers,
+        cfg,
+        setting,
+        designs,
+    };
+    let StudyResult {
+        rows,
+        traces,
+        costs,
+        failures,
+        ..
+    } = &mut *out;
+    run.on(
         Generated::new(robot),
         &Scheme::ALL,
         &[(1, &cfg.targets[..]), (2, &cfg.axis2_targets[..])],
-        transfers,
-        cfg,
-        designs,
-        out,
+        rows,
+        Some(Parts {
+            traces,
+            costs,
+            failures,
+        }),
+        true,
         progress,
     )?;
+    let unit = [cfg.unit_step()];
     if out.gravity_coupling.iter().any(|g| *g > 1e-9) {
-        let mut scratch = StudyResult::default();
-        let one = StudyConfig {
-            targets: cfg.targets.iter().take(1).copied().collect(),
-            ..cfg.clone()
-        };
         let linear = [Scheme::Decentralized, Scheme::LpvSimplified, Scheme::LpvInverted];
-        run_nonlinear_on(
-            robot,
+        let mut rows = Vec::new();
+        run.on(
             WithoutGravity(Generated::new(robot)),
             &linear,
-            &[(1, &one.targets[..])],
-            transfers,
-            &one,
-            designs,
-            &mut scratch,
+            &[(1, &unit[..])],
+            &mut rows,
+            None,
+            true,
             &mut |_, _, _| {},
         )?;
-        out.without_gravity = scratch.rows;
+        out.without_gravity.extend(rows);
     }
     // The axis-2 step again on M(q) alone (no Coriolis, centrifugal or gravity torques): what
     // scheduling the decoupler buys when the model it schedules on is the whole plant.
     if let Some(&target) = cfg.axis2_targets.last() {
-        let mut scratch = StudyResult::default();
         let schemes = [
             Scheme::Decentralized,
             Scheme::LpvSimplified,
@@ -458,158 +566,174 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
             Scheme::FrozenSimplified,
             Scheme::FrozenInverted,
         ];
-        run_nonlinear_on(
-            robot,
+        let mut rows = Vec::new();
+        run.on(
             LpvModel(Generated::new(robot)),
             &schemes,
-            &[(2, &[target][..])],
-            transfers,
-            cfg,
-            designs,
-            &mut scratch,
+            &[(1, &unit[..]), (2, &[target][..])],
+            &mut rows,
+            None,
+            true,
             &mut |_, _, _| {},
         )?;
-        out.mass_matrix_only = scratch.rows;
+        out.mass_matrix_only.extend(rows);
     }
+    // And the unit step on M(q) alone without motor friction: the decoupler itself.
+    let linear = [Scheme::Decentralized, Scheme::LpvSimplified, Scheme::LpvInverted];
+    let mut rows = Vec::new();
+    run.on(
+        LpvModel(Generated::new(robot)),
+        &linear,
+        &[(1, &unit[..])],
+        &mut rows,
+        None,
+        false,
+        &mut |_, _, _| {},
+    )?;
+    out.frictionless.extend(rows);
     Ok(())
 }
 
-/// The nonlinear steps of `schemes` on axis `moved` to the first of `cfg.targets`, on the
-/// robot's own dynamics, quietly.
-pub(super) fn run_nonlinear_steps<R: flexjoint_runtime::ElasticDynamics<2>>(
-    robot: &R,
-    schemes: &[Scheme],
-    moved: usize,
-    transfers: &Transfers,
-    cfg: &StudyConfig,
-    designs: &Designs,
-    out: &mut StudyResult,
-) -> Result<(), StudyError> {
-    let first = &cfg.targets[..cfg.targets.len().min(1)];
-    run_nonlinear_on(
-        robot,
-        Generated::new(robot),
-        schemes,
-        &[(moved, first)],
-        transfers,
-        cfg,
-        designs,
-        out,
-        &mut |_, _, _| {},
-    )
+/// Where a main run's traces, costs and failures go.
+struct Parts<'o> {
+    traces: &'o mut Vec<crate::Trace>,
+    costs: &'o mut Vec<(Scheme, f64)>,
+    failures: &'o mut Vec<RunFailure>,
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_nonlinear_on<R: flexjoint_runtime::ElasticDynamics<2>, D: Dynamics<2>>(
-    robot: &R,
-    dynamics: D,
-    controllers: &[Scheme],
-    steps: &[(usize, &[f64])],
-    transfers: &Transfers,
-    cfg: &StudyConfig,
-    designs: &Designs,
-    out: &mut StudyResult,
-    progress: Progress<'_>,
-) -> Result<(), StudyError> {
-    let mut plant = Plant::new(dynamics, *robot.drive(), Model::Industrial);
-    plant.motor_friction = true;
-    for scheme in controllers {
-        if let Some((_, Some(kind))) = scheme.decoupled() {
-            check_lpv_grid(kind, transfers, 9)?;
+/// What every nonlinear run of one setting shares.
+struct Runs<'a, 't, R> {
+    robot: &'a R,
+    transfers: &'a Transfers<'t>,
+    cfg: &'a StudyConfig,
+    setting: Actuators,
+    designs: &'a Designs,
+}
+
+impl<R: flexjoint_runtime::ElasticDynamics<2>> Runs<'_, '_, R> {
+    /// The runs of `controllers` for each (moved axis, targets) of `steps` on `dynamics` (with
+    /// or without motor friction), their rows into `rows`; the main experiment's traces, costs
+    /// and failures into `parts`.
+    #[allow(clippy::too_many_arguments)]
+    fn on<D: Dynamics<2>>(
+        &self,
+        dynamics: D,
+        controllers: &[Scheme],
+        steps: &[(usize, &[f64])],
+        rows: &mut Vec<Row>,
+        mut parts: Option<Parts<'_>>,
+        friction: bool,
+        progress: Progress<'_>,
+    ) -> Result<(), StudyError> {
+        let mut plant = Plant::new(dynamics, *self.robot.drive(), Model::Industrial);
+        plant.motor_friction = friction;
+        for scheme in controllers {
+            if let Some((_, Some(kind))) = scheme.decoupled() {
+                check_lpv_grid(kind, self.transfers, 9)?;
+            }
         }
+        let stage = format!("nonlinear experiment ({})", self.setting.name());
+        let total = controllers.len() * steps.iter().map(|(_, t)| t.len()).sum::<usize>();
+        let mut done = 0;
+        for &scheme in controllers {
+            for &(moved, targets) in steps {
+                for (k, &target) in targets.iter().enumerate() {
+                    progress(&stage, done, total);
+                    done += 1;
+                    self.one(&mut plant, scheme, moved, target, k == 0, rows, parts.as_mut())?;
+                }
+            }
+        }
+        progress(&stage, total, total);
+        Ok(())
     }
-    let total = controllers.len() * steps.iter().map(|(_, t)| t.len()).sum::<usize>();
-    let mut done = 0;
-    for &scheme in controllers {
-        for &(moved, targets) in steps {
-            for (k, &target) in targets.iter().enumerate() {
-                progress("nonlinear experiment", done, total);
-                done += 1;
-                nonlinear_run(
-                    robot,
-                    &mut plant,
+
+    /// One nonlinear run: `scheme` for a step of axis `moved` to `target`; its rows, and with
+    /// `parts` its trace when `first` (the first target of its axis), its cost per cycle when
+    /// first on axis 1 in the first setting, or its failure.
+    #[allow(clippy::too_many_arguments)]
+    fn one<D: Dynamics<2>>(
+        &self,
+        plant: &mut Plant<D, 2>,
+        scheme: Scheme,
+        moved: usize,
+        target: f64,
+        first: bool,
+        rows: &mut Vec<Row>,
+        parts: Option<&mut Parts<'_>>,
+    ) -> Result<(), StudyError> {
+        let cfg = self.cfg;
+        let reference = nonlinear_reference(cfg, moved, target);
+        let sc = sim_config(cfg, cfg.nonlinear_duration);
+        let make = || {
+            Ok(Sensed {
+                inner: NonlinearController::new(
+                    self.robot,
                     scheme,
                     moved,
                     target,
-                    k == 0,
-                    transfers,
+                    self.designs,
+                    self.transfers,
                     cfg,
-                    designs,
-                    out,
-                )?;
+                    self.setting,
+                )?,
+                sensor: Sensor::exact(cfg),
+            })
+        };
+        let mut c = make()?;
+        plant.input = c.inner.input();
+        let log = match simulate(plant, State::zeros(), &mut c, &sc) {
+            Ok(log) => log,
+            Err(e) => {
+                if let Some(p) = parts {
+                    p.failures.push(RunFailure {
+                        actuators: self.setting,
+                        experiment: Experiment::Nonlinear,
+                        output: Output::Q,
+                        subject: scheme.into(),
+                        moved_axis: moved,
+                        target,
+                        cause: RunCause::Simulation(e),
+                    });
+                }
+                return Ok(());
             }
-        }
-    }
-    progress("nonlinear experiment", total, total);
-    Ok(())
-}
-
-/// One nonlinear run: `scheme` for a step of axis `moved` to `target`; its rows, its trace
-/// when `first` (the first target of its axis), its cost per cycle when first on axis 1, or
-/// its failure.
-#[allow(clippy::too_many_arguments)]
-fn nonlinear_run<R: flexjoint_runtime::ElasticDynamics<2>, D: Dynamics<2>>(
-    robot: &R,
-    plant: &mut Plant<D, 2>,
-    scheme: Scheme,
-    moved: usize,
-    target: f64,
-    first: bool,
-    transfers: &Transfers,
-    cfg: &StudyConfig,
-    designs: &Designs,
-    out: &mut StudyResult,
-) -> Result<(), StudyError> {
-    let reference = nonlinear_reference(cfg, moved, target);
-    let sc = sim_config(cfg, cfg.nonlinear_duration);
-    let make = || NonlinearController::new(robot, scheme, moved, target, designs, transfers, cfg);
-    let mut c = make()?;
-    plant.input = c.input();
-    let log = match simulate(plant, State::zeros(), &mut c, &sc) {
-        Ok(log) => log,
-        Err(e) => {
-            out.failures.push(RunFailure {
+        };
+        let (t, y) = split(&log, Output::Q);
+        let u = motor_torques(&log, self.robot.drive());
+        let limit = self.setting.limits(self.robot.drive());
+        for (axis, &lim) in limit.iter().enumerate() {
+            let r = reference.to[axis];
+            rows.push(Row {
+                actuators: self.setting,
                 experiment: Experiment::Nonlinear,
                 output: Output::Q,
-                subject: scheme.into(),
+                system: scheme.into(),
                 moved_axis: moved,
                 target,
-                cause: RunCause::Simulation(e),
+                axis: axis + 1,
+                reference: r,
+                metrics: axis_metrics(&t, &y, axis, r, target, cfg.nonlinear_step),
+                actuation: actuation(&t, &u, axis, lim, cfg.nonlinear_step),
             });
-            return Ok(());
         }
-    };
-    if first && moved == 1 {
-        out.costs.push((scheme, cycle_cost(make, &log)?));
+        let Some(p) = parts else { return Ok(()) };
+        if first && moved == 1 && !p.costs.iter().any(|(s, _)| *s == scheme) {
+            p.costs.push((scheme, cycle_cost(make, &log)?));
+        }
+        if first {
+            let (t, y) = crate::decimate(&t, &y, cfg.trace_points);
+            p.traces.push(crate::Trace {
+                actuators: self.setting,
+                experiment: Experiment::Nonlinear,
+                output: Output::Q,
+                system: scheme.into(),
+                moved_axis: moved,
+                target,
+                t,
+                y,
+            });
+        }
+        Ok(())
     }
-    let (t, y) = split(&log, Output::Q);
-    let u = motor_torques(&log, robot.drive());
-    let limit = cfg.motor_limits(robot.drive());
-    for (axis, &lim) in limit.iter().enumerate() {
-        let r = reference.to[axis];
-        out.rows.push(Row {
-            experiment: Experiment::Nonlinear,
-            output: Output::Q,
-            system: scheme.into(),
-            moved_axis: moved,
-            target,
-            axis: axis + 1,
-            reference: r,
-            metrics: axis_metrics(&t, &y, axis, r, target, cfg.nonlinear_step),
-            actuation: actuation(&t, &u, axis, lim, cfg.nonlinear_step),
-        });
-    }
-    if first {
-        out.push_trace(
-            Experiment::Nonlinear,
-            Output::Q,
-            scheme.into(),
-            moved,
-            target,
-            &t,
-            &y,
-            cfg.trace_points,
-        );
-    }
-    Ok(())
 }

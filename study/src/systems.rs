@@ -169,6 +169,15 @@ impl Subject {
             Subject::Scheme(c) => c.title(),
         }
     }
+
+    /// The subject of a name in `metrics.csv`.
+    pub fn from_name(name: &str) -> Option<Subject> {
+        System::ALL
+            .iter()
+            .map(|s| Subject::System(*s))
+            .chain(Scheme::ALL.iter().map(|c| Subject::Scheme(*c)))
+            .find(|s| s.name() == name)
+    }
 }
 
 impl From<System> for Subject {

@@ -2,9 +2,9 @@
 //! on the LTI model (every system, output q) and the nonlinear model (the thesis's schemes).
 
 use crate::loops::Designs;
-use crate::sampled::{NonlinearController, motor_torques, sim_config, split};
+use crate::sampled::{NonlinearController, Sensed, Sensor, motor_torques, sim_config, split};
 use crate::systems::{Scheme, Subject, System, Transfers};
-use crate::{Experiment, StudyConfig, StudyError, StudyResult, Trace, decimate};
+use crate::{Actuators, Experiment, StudyConfig, StudyError, StudyResult, Trace, decimate};
 use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::lti::{Output, StateSpace};
 use flexjoint_runtime::plant::{Model, Plant, State};
@@ -14,6 +14,7 @@ use flexjoint_runtime::trajectory::{Profile, Profiled};
 /// One axis of one tracking run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingRow {
+    pub actuators: Actuators,
     pub experiment: Experiment,
     pub system: Subject,
     pub profile: Profile,
@@ -36,6 +37,7 @@ pub struct TrackingTrace {
 }
 
 fn rows(
+    actuators: Actuators,
     experiment: Experiment,
     system: Subject,
     reference: &Profiled<2>,
@@ -51,6 +53,7 @@ fn rows(
             .collect();
         let n = errors.len().max(1) as f64;
         out.push(TrackingRow {
+            actuators,
             experiment,
             system,
             profile: reference.profile,
@@ -62,15 +65,17 @@ fn rows(
     }
 }
 
-/// Every tracking run of `cfg.tracking` (ramp and sine of `cfg.tracking_amplitude` on axis 1).
+/// Every tracking run of `cfg.tracking` (ramp and sine of `cfg.tracking_amplitude` on axis 1),
+/// in `setting`. Every controller gets the reference's positions only.
 pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     transfers: &Transfers,
     cfg: &StudyConfig,
+    setting: Actuators,
     designs: &Designs,
     out: &mut StudyResult,
 ) -> Result<(), StudyError> {
-    let limit = cfg.motor_limits(robot.drive());
+    let limit = setting.limits(robot.drive());
     let ss = StateSpace::of_drive(&robot.mass_matrix(&[0.0, 0.0]), robot.drive())?;
     let mut plant = Plant::new(Generated::new(robot), *robot.drive(), Model::Industrial);
     plant.motor_friction = true;
@@ -87,6 +92,7 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
             let t_end = cfg.lti_duration_of(Output::Q);
             if let Ok(r) = crate::lti::tracking_run(&sampled, d, post, &reference, t_end, limit) {
                 rows(
+                    setting,
                     Experiment::Lti,
                     system.into(),
                     &reference,
@@ -101,14 +107,18 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
             ..reference
         };
         for scheme in Scheme::THESIS {
-            let mut c = NonlinearController::tracking(robot, scheme, reference, designs, transfers, cfg)?;
-            plant.input = c.input();
+            let mut c = Sensed {
+                inner: NonlinearController::tracking(robot, scheme, reference, designs, transfers, cfg, setting)?,
+                sensor: Sensor::exact(cfg),
+            };
+            plant.input = c.inner.input();
             let Ok(log) = simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.nonlinear_duration)) else {
                 continue;
             };
             let (t, y) = split(&log, Output::Q);
             let u = motor_torques(&log, robot.drive());
             rows(
+                setting,
                 Experiment::Nonlinear,
                 scheme.into(),
                 &reference,
@@ -120,6 +130,7 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
                 profile,
                 reference,
                 trace: Trace {
+                    actuators: setting,
                     experiment: Experiment::Nonlinear,
                     output: Output::Q,
                     system: scheme.into(),

@@ -47,8 +47,17 @@ fn study_controller_cycle(b: divan::Bencher, scheme: flexjoint_study::Scheme) {
     let tr = flexjoint_study::Transfers::new(&flexjoint_generated::scara2::Robot).unwrap();
     let cfg = StudyConfig::quick();
     let designs = loops::design_all(&tr, &cfg).unwrap();
-    let mut c =
-        NonlinearController::new(flexjoint_generated::scara2::Robot, scheme, 1, 1.0, &designs, &tr, &cfg).unwrap();
+    let mut c = NonlinearController::new(
+        flexjoint_generated::scara2::Robot,
+        scheme,
+        1,
+        1.0,
+        &designs,
+        &tr,
+        &cfg,
+        flexjoint_study::Actuators::Limited,
+    )
+    .unwrap();
     let mut k = 0.0f64;
     b.bench_local(|| {
         k += 0.001;

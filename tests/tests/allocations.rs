@@ -157,7 +157,18 @@ fn study_controllers() -> (
     let v = Scheme::ALL
         .iter()
         .map(|&scheme| {
-            NonlinearController::new(flexjoint_generated::scara2::Robot, scheme, 1, 1.0, &designs, &tr, &cfg).unwrap()
+            // Limited actuators: the conditioned saturation is on the hot path too.
+            NonlinearController::new(
+                flexjoint_generated::scara2::Robot,
+                scheme,
+                1,
+                1.0,
+                &designs,
+                &tr,
+                &cfg,
+                flexjoint_study::Actuators::Limited,
+            )
+            .unwrap()
         })
         .collect();
     let states = (0..5)

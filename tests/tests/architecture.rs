@@ -101,7 +101,14 @@ fn each_algorithm_is_implemented_once() {
 /// (the proc-macro's diagnostic text is the one string error, and it stays inside the macro).
 #[test]
 fn errors_are_typed() {
-    for (path, text) in sources(&["runtime/src", "study/src", "cli/src", "model/src", "symbolic/src", "codegen/src"]) {
+    for (path, text) in sources(&[
+        "runtime/src",
+        "study/src",
+        "cli/src",
+        "model/src",
+        "symbolic/src",
+        "codegen/src",
+    ]) {
         for (k, line) in text.lines().enumerate() {
             let string_error = line.contains("Result<") && line.contains(", String>") && !line.contains("Map<");
             assert!(!string_error, "{}:{}: {}", path.display(), k + 1, line.trim());

@@ -47,6 +47,7 @@ fn decoupled_systems_keep_the_stationary_axis_still() {
             &Profiled::steps([0.0, f64::INFINITY], [1.0, 0.0]),
             6.0,
             [f64::INFINITY; 2],
+            None,
         )
         .y
     };

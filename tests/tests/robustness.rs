@@ -5,7 +5,7 @@
 use flexjoint_cli::robot::builtin_descriptions_dir;
 use flexjoint_codegen::RobotModel;
 use flexjoint_study::loops::{Designs, design_all};
-use flexjoint_study::robustness::{self, PairPlant, Parameter, RobustRow, RobustnessConfig, RobustnessResult};
+use flexjoint_study::robustness::{self, Outcome, PairPlant, Parameter, RobustRow, RobustnessConfig, RobustnessResult};
 use flexjoint_study::{self, Actuators, Experiment, Scheme, StudyConfig, Subject, System, Transfers};
 use std::sync::OnceLock;
 
@@ -44,10 +44,18 @@ fn run(cfg: &StudyConfig, rcfg: &RobustnessConfig) -> RobustnessResult {
     robustness::run_parallel(&R::default(), &model(), &PLANT, &designs(cfg), cfg, rcfg).unwrap()
 }
 
+/// A row of the ideal-actuator runs.
 fn row(r: &RobustnessResult, sample: usize, e: Experiment, s: Subject, moved: usize, axis: usize) -> &RobustRow {
     r.rows
         .iter()
-        .find(|x| x.sample == sample && x.experiment == e && x.subject == s && x.moved_axis == moved && x.axis == axis)
+        .find(|x| {
+            x.actuators == Actuators::Ideal
+                && x.sample == sample
+                && x.experiment == e
+                && x.subject == s
+                && x.moved_axis == moved
+                && x.axis == axis
+        })
         .unwrap()
 }
 
@@ -103,16 +111,16 @@ fn same_seed_same_result_on_one_or_two_threads_and_on_this_one() {
 
 #[test]
 fn the_nominal_sample_is_the_studys_own_run() {
+    // Sample 0 runs on the run-time backend of the nominal model, the study on the compiled
+    // code: the same derivation, so the same runs to the bit, in both settings.
     let cfg = StudyConfig::quick();
     let r = run(&cfg, &small(0));
     let s = flexjoint_study::run(&R::default(), &cfg, &mut |_, _, _| {}).unwrap();
-    // Numeric and generated dynamics agree to round-off: relative on the runs' own values,
-    // absolute (unit steps) on the cross-channels that are round-off themselves.
-    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-11;
     let mut compared = 0;
     for x in &r.rows {
         let y = s
             .find(
+                x.actuators,
                 x.experiment,
                 flexjoint_runtime::lti::Output::Q,
                 x.subject,
@@ -121,20 +129,18 @@ fn the_nominal_sample_is_the_studys_own_run() {
                 x.axis,
             )
             .unwrap_or_else(|| panic!("{x:?} not in the study"));
-        let m = x.metrics.unwrap();
-        assert!(close(m.rmse, y.metrics.rmse), "{x:?} vs {y:?}");
-        assert!(close(m.overshoot, y.metrics.overshoot), "{x:?} vs {y:?}");
+        assert_eq!(x.metrics, Some(y.metrics), "{x:?} vs {y:?}");
         compared += 1;
     }
-    // Six systems × two steps × two axes, four schemes × two axes.
-    assert_eq!(compared, 6 * 2 * 2 + 4 * 2);
+    // Two settings × (six systems × two steps × two axes + four schemes × two axes).
+    assert_eq!(compared, 2 * (6 * 2 * 2 + 4 * 2));
 }
 
 #[test]
 fn a_large_stiffness_error_grows_the_ideal_decouplers_cross_channel() {
     // A linear claim: with ideal actuators (saturation would couple the channels by itself).
     let cfg = StudyConfig {
-        actuators: Actuators::Ideal,
+        actuators: vec![Actuators::Ideal],
         ..StudyConfig::quick()
     };
     let coupling = |range: f64| {
@@ -187,7 +193,7 @@ fn diverging_runs_are_reported_and_the_others_go_on() {
     // other runs of every sample complete.
     let cfg = StudyConfig {
         period: 2e-3,
-        actuators: Actuators::Ideal,
+        actuators: vec![Actuators::Ideal],
         ..StudyConfig::quick()
     };
     let r = run(&cfg, &small(2));
@@ -196,7 +202,7 @@ fn diverging_runs_are_reported_and_the_others_go_on() {
         .iter()
         .find(|x| x.subject == Subject::Scheme(Scheme::FeedbackLinearization))
         .unwrap();
-    assert_eq!((fl.unstable, fl.runs), (3, 3));
+    assert_eq!((fl.count(Outcome::Diverged), fl.runs), (2, 2));
     for k in 0..3 {
         assert!(
             row(&r, k, Experiment::Nonlinear, Scheme::FeedbackLinearization.into(), 1, 2)

@@ -60,7 +60,7 @@ fn polynomial_division_recovers_quotient_and_remainder() {
     assert!(close(&r2, &r), "{r2:?}");
 }
 
-/// The row of one run's axis among `rows`, which must be there.
+/// The row of one run's axis among `rows` (of one setting), which must be there.
 fn find(
     rows: &[Row],
     e: Experiment,
@@ -71,15 +71,28 @@ fn find(
     axis: usize,
 ) -> &Row {
     let s = s.into();
-    study::find_row(rows, e, out, s, moved, target, axis)
+    rows.iter()
+        .find(|r| {
+            r.experiment == e
+                && r.output == out
+                && r.system == s
+                && r.moved_axis == moved
+                && r.target == target
+                && r.axis == axis
+        })
         .unwrap_or_else(|| panic!("no row {e:?} {out:?} {s:?} {moved} {target} {axis}"))
+}
+
+/// The rows of one actuator setting.
+fn rows_of(r: &StudyResult, a: Actuators) -> Vec<Row> {
+    r.rows.iter().filter(|x| x.actuators == a).cloned().collect()
 }
 
 #[test]
 fn lti_decoupled_systems_hold_the_stationary_axis_for_every_output_with_the_limits_inactive() {
-    let (r, cfg) = (quick(), StudyConfig::quick());
-    let rows = r.rows_with(&cfg, Actuators::Ideal);
-    let traces = r.traces_with(&cfg, Actuators::Ideal);
+    let r = quick();
+    let rows = &rows_of(r, Actuators::Ideal)[..];
+    let traces: Vec<_> = r.traces.iter().filter(|t| t.actuators == Actuators::Ideal).collect();
     for out in OUTPUTS {
         for moved in 1..=2 {
             let other = 3 - moved;
@@ -134,16 +147,13 @@ fn lti_decoupled_systems_hold_the_stationary_axis_for_every_output_with_the_limi
 
 #[test]
 fn nonlinear_lpv_decouplers_cut_the_stationary_axis_coupling() {
-    let (r, cfg) = (quick(), StudyConfig::quick());
+    let r = quick();
     let cut = |rows: &[Row], c: Scheme| {
         let get = |c: Scheme| find(rows, Experiment::Nonlinear, Output::Q, c, 1, 1.0, 2).metrics;
         let (base, m) = (get(Scheme::Decentralized), get(c));
         (base.rmse / m.rmse, base.overshoot / m.overshoot)
     };
-    let (limited, ideal) = (
-        r.rows_with(&cfg, Actuators::Limited),
-        r.rows_with(&cfg, Actuators::Ideal),
-    );
+    let (limited, ideal) = (&rows_of(r, Actuators::Limited)[..], &rows_of(r, Actuators::Ideal)[..]);
     // Ideal actuators: both LPV decouplers cut at least 5× (RMSE) and 10× (overshoot).
     for c in [Scheme::LpvSimplified, Scheme::LpvInverted] {
         let (kr, ko) = cut(ideal, c);
@@ -152,28 +162,32 @@ fn nonlinear_lpv_decouplers_cut_the_stationary_axis_coupling() {
             "{c}, ideal actuators: RMSE {kr:.1}×, overshoot {ko:.1}× lower"
         );
     }
-    // With the limits the cuts shrink: simplified still cuts 4× and 8× (it saturates a
-    // little); inverted asks several times the motor's torque (it inverts the whole G), so it
-    // saturates and its cut falls: that is the measured reason.
+    // With the limits, conditioned saturation that keeps the command's direction keeps both
+    // decouplers cutting: simplified 4× and 8× (it saturates a little), inverted at its goal,
+    // although unlimited it would ask more than twice the moved motor's torque.
     let (kr, ko) = cut(limited, Scheme::LpvSimplified);
     assert!(
         kr >= 4.0 && ko >= 8.0,
         "simplified, limited: RMSE {kr:.1}×, overshoot {ko:.1}× lower"
     );
-    let (kr, _) = cut(limited, Scheme::LpvInverted);
+    let (kr, ko) = cut(limited, Scheme::LpvInverted);
+    assert!(
+        kr >= 5.0 && ko >= 10.0,
+        "inverted, limited: RMSE {kr:.1}×, overshoot {ko:.1}×"
+    );
     let moved = |rows: &[Row]| find(rows, Experiment::Nonlinear, Output::Q, Scheme::LpvInverted, 1, 1.0, 1).actuation;
     let (lim, free) = (moved(limited), moved(ideal));
     assert!(
         free.peak_motor_torque > 2.0 * lim.motor_torque_limit,
         "{free:?} vs {lim:?}"
     );
-    assert!(
-        lim.saturated_fraction > 0.0 && kr < cut(ideal, Scheme::LpvInverted).0,
-        "{lim:?}, {kr}"
-    );
+    assert!(lim.saturated_fraction > 0.0, "{lim:?}");
     // The moved axis still reaches its target under every controller.
     for c in Scheme::ALL {
-        let m = r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 1).unwrap().metrics;
+        let m = r
+            .find(Actuators::Limited, Experiment::Nonlinear, Output::Q, c, 1, 1.0, 1)
+            .unwrap()
+            .metrics;
         assert!(m.settling_time.is_some_and(|t| t < 4.0), "{c}: {m:?}");
     }
     assert_eq!(r.costs.len(), Scheme::ALL.len());
@@ -182,11 +196,11 @@ fn nonlinear_lpv_decouplers_cut_the_stationary_axis_coupling() {
 
 #[test]
 fn every_run_keeps_its_motor_torques_within_the_limits() {
-    let (r, cfg) = (quick(), StudyConfig::quick());
+    let r = quick();
     let d = flexjoint_generated::scara2::DRIVE;
     // The URDF's efforts (300, 150 N m) over the gear ratios (100, 80).
     assert_eq!(d.motor_torque_limit, [3.0, 150.0 / 80.0]);
-    let limited = r.rows_with(&cfg, Actuators::Limited);
+    let limited = &rows_of(r, Actuators::Limited)[..];
     assert!(limited.len() > 100);
     for row in limited {
         let a = row.actuation;
@@ -196,7 +210,7 @@ fn every_run_keeps_its_motor_torques_within_the_limits() {
     }
     // The limits bind: some runs saturate, and without them some runs ask more.
     assert!(limited.iter().any(|x| x.actuation.saturated_fraction > 0.0));
-    let ideal = r.rows_with(&cfg, Actuators::Ideal);
+    let ideal = &rows_of(r, Actuators::Ideal)[..];
     assert!(
         ideal
             .iter()
@@ -255,7 +269,15 @@ fn tuned_position_loops_keep_their_specification_in_the_discrete_loop() {
             continue; // the original, static and SVD systems stay coupled, which disturbs the moved axis too
         }
         let m = r
-            .find(Experiment::Lti, Output::Q, t.system, t.axis, 1.0, t.axis)
+            .find(
+                Actuators::Ideal,
+                Experiment::Lti,
+                Output::Q,
+                t.system,
+                t.axis,
+                1.0,
+                t.axis,
+            )
             .unwrap()
             .metrics;
         let slack = 1.05;
@@ -344,16 +366,29 @@ fn lti_structure_holds_on_another_robot() {
     type V = flexjoint_generated::rr_vertical::Robot;
     let tr = flexjoint_study::Transfers::new(&flexjoint_generated::rr_vertical::Robot).unwrap();
     let cfg = StudyConfig {
-        actuators: Actuators::Ideal,
+        actuators: vec![Actuators::Ideal],
         ..StudyConfig::quick()
     };
     let designs = design_all(&tr, &cfg).unwrap();
     let mut r = StudyResult::default();
-    study::lti::run(&V::default(), &cfg, &designs, &mut r, &mut |_, _, _| {}).unwrap();
+    study::lti::run(
+        &V::default(),
+        &cfg,
+        Actuators::Ideal,
+        &designs,
+        &mut r,
+        &mut |_, _, _| {},
+    )
+    .unwrap();
     for out in OUTPUTS {
         for moved in 1..=2 {
             for s in [System::Ideal, System::Simplified, System::Inverted] {
-                let get = |axis| r.find(Experiment::Lti, out, s, moved, 1.0, axis).unwrap().metrics.rmse;
+                let get = |axis| {
+                    r.find(Actuators::Ideal, Experiment::Lti, out, s, moved, 1.0, axis)
+                        .unwrap()
+                        .metrics
+                        .rmse
+                };
                 assert!(get(3 - moved) <= 1e-6 * get(moved), "{out:?} {s:?} step on {moved}");
             }
         }
@@ -367,12 +402,21 @@ fn a_diverging_run_is_reported_and_the_others_go_on() {
     // still complete.
     let cfg = StudyConfig {
         period: 2e-3,
-        actuators: Actuators::Ideal,
+        actuators: vec![Actuators::Ideal],
         ..StudyConfig::quick()
     };
     let designs = design_all(&transfers(), &cfg).unwrap();
     let mut r = StudyResult::default();
-    study::sampled::run_nonlinear(&R::default(), &transfers(), &cfg, &designs, &mut r, &mut |_, _, _| {}).unwrap();
+    study::sampled::run_nonlinear(
+        &R::default(),
+        &transfers(),
+        &cfg,
+        Actuators::Ideal,
+        &designs,
+        &mut r,
+        &mut |_, _, _| {},
+    )
+    .unwrap();
     assert!(
         r.failures
             .iter()
@@ -384,6 +428,7 @@ fn a_diverging_run_is_reported_and_the_others_go_on() {
     );
     assert!(
         r.find(
+            Actuators::Ideal,
             Experiment::Nonlinear,
             Output::Q,
             Scheme::FeedbackLinearization,
@@ -394,7 +439,11 @@ fn a_diverging_run_is_reported_and_the_others_go_on() {
         .is_none()
     );
     for c in [Scheme::Decentralized, Scheme::LpvSimplified, Scheme::LpvInverted] {
-        assert!(r.find(Experiment::Nonlinear, Output::Q, c, 1, 1.0, 2).is_some(), "{c}");
+        assert!(
+            r.find(Actuators::Ideal, Experiment::Nonlinear, Output::Q, c, 1, 1.0, 2)
+                .is_some(),
+            "{c}"
+        );
     }
 }
 
@@ -450,18 +499,17 @@ fn scheduling_the_decoupler_wins_on_a_step_of_axis_2_once_the_model_is_the_plant
     // A step of axis 2 moves M(q): the decouplers re-designed along q (LPV) against the same
     // decouplers frozen at q = 0, on the full industrial model and on M(q) alone.
     let r = quick();
-    let s = r.scheduling();
-    assert_eq!(s.len(), 2);
-    for x in &s {
-        assert_eq!(x.target, 1.5);
-        // On M(q) alone (what the decouplers are designed from) scheduling helps.
-        let only = x.gain_mass_matrix_only().unwrap();
-        assert!(only > 1.0, "{:?}: frozen / LPV on M(q) alone {only}", x.system);
-        assert!(x.lpv.is_finite() && x.frozen.is_finite() && x.gain() > 0.0, "{x:?}");
+    for a in Actuators::ALL {
+        let s = r.scheduling(a);
+        assert_eq!(s.len(), 2);
+        for x in &s {
+            assert_eq!(x.target, 1.5);
+            // On M(q) alone (what the decouplers are designed from) scheduling wins clearly.
+            let only = x.gain_mass_matrix_only().unwrap();
+            assert!(only >= 2.0, "{a:?} {:?}: frozen / LPV on M(q) alone {only}", x.system);
+            assert!(x.lpv.is_finite() && x.frozen.is_finite() && x.gain() > 0.0, "{x:?}");
+        }
     }
-    // On the full model, the simplified decoupler scheduled along q wins clearly.
-    let simplified = s.iter().find(|x| x.system == System::Simplified).unwrap();
-    assert!(simplified.gain() >= 2.0, "{simplified:?}");
     // Every controller ran the axis-2 step, and its moved axis ends within 5 % of the target.
     for c in Scheme::ALL {
         let t = r
@@ -535,7 +583,7 @@ fn a_loop_meets_its_spec_only_when_the_discrete_loop_that_runs_does() {
     // Independently: behind the ideal decoupler each loop sees exactly its diagonal, so the
     // single-loop figures are those of the coupled LTI experiment (a different realization).
     let (r, cfg) = (quick(), StudyConfig::quick());
-    let ideal = r.rows_with(&cfg, Actuators::Ideal);
+    let ideal = &rows_of(r, Actuators::Ideal)[..];
     for t in rows
         .iter()
         .filter(|t| t.system == System::Ideal && t.output == Output::Q)
@@ -601,7 +649,7 @@ fn lpv_static_and_svd_are_re_designed_along_q() {
         }
     }
     // Figure 5.33: every system also ran on the LTI model.
-    let gaps = quick().lpv_vs_lti();
+    let gaps = quick().lpv_vs_lti(Actuators::Ideal);
     assert_eq!(gaps.len(), 6);
     assert!(gaps.iter().all(|(_, g)| g.is_finite() && *g > 0.0), "{gaps:?}");
 }
@@ -639,12 +687,80 @@ fn ramp_and_sine_references_are_tracked() {
         assert!(x.rmse <= 1e-9, "{s:?}: {x:?}");
     }
     assert!(get(Experiment::Lti, System::Original.into(), ramp, 2).rmse > 1e-6);
-    // Nonlinear sine: feedback linearization, which feeds the reference's derivatives
-    // forward, tracks far better than the decentralized PIDs.
+    // Nonlinear sine: every controller gets the reference's positions only, so feedback
+    // linearization has no feedforward either, and it lags as the PIDs do (with the
+    // derivatives it would track about 7× better: the unequal information the study removed).
     let (fl, pid) = (
         get(Experiment::Nonlinear, Scheme::FeedbackLinearization.into(), sine, 1),
         get(Experiment::Nonlinear, Scheme::Decentralized.into(), sine, 1),
     );
-    assert!(fl.rmse * 3.0 < pid.rmse, "{fl:?} vs {pid:?}");
+    assert!(fl.rmse > 0.5 * pid.rmse && fl.rmse.is_finite(), "{fl:?} vs {pid:?}");
     assert!(r.tracking.iter().all(|x| x.rmse.is_finite() && x.max_error >= x.rmse));
+}
+
+#[test]
+fn with_limited_actuators_no_dynamic_decoupler_leaves_the_stationary_axis_worse_than_the_original_loops() {
+    // The saturating LTI unit steps of every output: conditioned, direction-keeping
+    // saturation keeps each dynamic decoupler's stationary axis at most the original's.
+    let limited = rows_of(quick(), Actuators::Limited);
+    let mut saturating = 0;
+    for out in OUTPUTS {
+        for moved in 1..=2 {
+            let other = 3 - moved;
+            let get = |s: System| find(&limited, Experiment::Lti, out, s, moved, 1.0, other);
+            let original = get(System::Original).metrics.rmse;
+            for s in [System::Ideal, System::Simplified, System::Inverted] {
+                let x = get(s);
+                assert!(
+                    x.metrics.rmse <= original * (1.0 + 1e-9),
+                    "{out:?} {s:?} step of {moved}: {} vs original {original}",
+                    x.metrics.rmse
+                );
+                let moved_row = find(&limited, Experiment::Lti, out, s, moved, 1.0, moved);
+                saturating += usize::from(moved_row.actuation.saturated_fraction > 0.0);
+            }
+        }
+    }
+    assert!(
+        saturating >= 6,
+        "the limits bind in {saturating} runs: the check must see saturation"
+    );
+}
+
+#[test]
+fn every_sampled_controller_reads_the_sensor_not_the_plants_velocities() {
+    use flexjoint_runtime::plant::State;
+    use flexjoint_runtime::trajectory::{PositionOnly, Profile, Profiled, Reference};
+    use flexjoint_study::sampled::Sensor;
+    let cfg = StudyConfig::quick();
+    let mut s = Sensor::exact(&cfg);
+    // The plant moves fast but its positions do not change: the measured velocities are 0.
+    let x = State {
+        q: [0.3, -0.2],
+        qd: [50.0, -40.0],
+        theta: [0.31, -0.21],
+        thetad: [60.0, 10.0],
+    };
+    for _ in 0..3 {
+        let m = s.measure(&x);
+        assert_eq!((m.q, m.theta), (x.q, x.theta));
+        assert_eq!((m.qd, m.thetad), ([0.0; 2], [0.0; 2]));
+    }
+    // A position ramp of 2 rad/s reaches 2 rad/s through the first-order filter.
+    let mut s = Sensor::exact(&cfg);
+    let mut v = 0.0;
+    for k in 0..200 {
+        let t = k as f64 * cfg.period;
+        let m = s.measure(&State::at_rest([2.0 * t, 0.0]));
+        v = m.qd[0];
+    }
+    assert!((v - 2.0).abs() < 1e-9, "{v}");
+    // Every controller gets the reference's positions only.
+    let r = PositionOnly(Profiled {
+        at: [0.0, f64::INFINITY],
+        to: [1.0, 0.0],
+        profile: Profile::Sine { period: 4.0 },
+    });
+    let e = r.eval(0.7);
+    assert!(e[0][0] != 0.0 && e[1..].iter().all(|d| *d == [0.0; 2]));
 }

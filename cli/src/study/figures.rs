@@ -4,8 +4,11 @@ use super::plots::{Figure, Panel, Series};
 use flexjoint_runtime::lti::C64;
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::trajectory::Profile;
+use flexjoint_study::findings::profile_name;
 use flexjoint_study::frequency::Mat2;
-use flexjoint_study::{Experiment, OUTPUTS, Scheme, StudyConfig, StudyResult, Subject, System, Trace, output_name};
+use flexjoint_study::{
+    Actuators, Experiment, OUTPUTS, Scheme, StudyConfig, StudyResult, Subject, System, Trace, num, output_name,
+};
 
 fn db(c: C64) -> f64 {
     20.0 * c.norm().max(1e-300).log10()
@@ -168,12 +171,7 @@ fn step_figure<'a>(
         let zoomed: Vec<Panel> = panels
             .iter()
             .map(|p| Panel {
-                title: format!(
-                    "{}, transient ({} to {} s)",
-                    p.title,
-                    super::tables::num(lo.max(0.0)),
-                    super::tables::num(hi)
-                ),
+                title: format!("{}, transient ({} to {} s)", p.title, num(lo.max(0.0)), num(hi)),
                 series: p
                     .series
                     .iter()
@@ -208,21 +206,32 @@ fn output_label(out: Output) -> &'static str {
 
 /// Every figure of the study, in report order: (section, figure).
 pub fn all(r: &StudyResult, cfg: &StudyConfig) -> Vec<(&'static str, Figure)> {
+    let mut v = frequency_figures(r);
+    for a in r.settings() {
+        v.extend(time_figures(r, cfg, a));
+    }
+    v
+}
+
+/// The figures of one actuator setting's runs (names end in `_ideal` or `_limited`).
+fn time_figures(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<(&'static str, Figure)> {
     let mut v = Vec::new();
     let systems: Vec<Subject> = System::ALL.map(Subject::from).to_vec();
+    let traces: Vec<&Trace> = r.traces.iter().filter(|t| t.actuators == a).collect();
+    let (suffix, setting) = (a.name(), a.title());
     for out in OUTPUTS {
         for moved in 1..=2 {
             let pick = |sys: Subject| {
-                r.traces.iter().find(|t| {
+                traces.iter().copied().find(|t| {
                     t.experiment == Experiment::Lti && t.output == out && t.system == sys && t.moved_axis == moved
                 })
             };
             v.push((
                 "lti",
                 step_figure(
-                    format!("step_lti_{}_axis{moved}", output_name(out)),
+                    format!("step_lti_{}_axis{moved}_{suffix}", output_name(out)),
                     format!(
-                        "LTI: unit step of axis {moved}'s {} reference, the other held at 0",
+                        "LTI, {setting}: unit step of axis {moved}'s {} reference, the other held at 0",
                         output_name(out)
                     ),
                     output_label(out),
@@ -233,6 +242,155 @@ pub fn all(r: &StudyResult, cfg: &StudyConfig) -> Vec<(&'static str, Figure)> {
             ));
         }
     }
+    let pick = |e: Experiment, moved: usize| {
+        let traces = &traces;
+        move |sys: Subject| {
+            traces
+                .iter()
+                .copied()
+                .find(|t| t.experiment == e && t.system == sys && t.moved_axis == moved)
+        }
+    };
+    v.push((
+        "lpv",
+        step_figure(
+            format!("step_lpv_{suffix}"),
+            format!("LPV model, {setting}: axis 1 and then axis 2 step"),
+            "q [rad]",
+            &systems,
+            pick(Experiment::Lpv, 0),
+            None,
+        ),
+    ));
+    let lpv_lti: Vec<&Trace> = r.lpv_lti_traces.iter().filter(|t| t.actuators == a).collect();
+    if !lpv_lti.is_empty() {
+        let mut panels = Vec::new();
+        for system in System::ALL {
+            let lpv = pick(Experiment::Lpv, 0)(system.into());
+            let lti = lpv_lti.iter().find(|t| t.system == Subject::System(system));
+            let (Some(lpv), Some(lti)) = (lpv, lti) else { continue };
+            for axis in 0..2 {
+                let curve = |t: &Trace, name: &str, color: usize, dashed: bool| Series {
+                    name: name.into(),
+                    points: t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
+                    color,
+                    dashed,
+                };
+                panels.push(Panel {
+                    title: format!("{}, axis {}", system.title(), axis + 1),
+                    x_label: "t [s]".into(),
+                    y_label: "q [rad]".into(),
+                    log_x: false,
+                    series: vec![curve(lpv, "LPV", 0, false), curve(lti, "LTI at q = 0", 1, true)],
+                });
+            }
+        }
+        v.push((
+            "lpv",
+            Figure {
+                name: format!("step_lpv_vs_lti_{suffix}"),
+                title: format!(
+                    "LPV model vs the LTI model at q = 0, {setting}, the same steps and controllers (fig. 5.33)"
+                ),
+                rows: panels.len() / 2,
+                cols: 2,
+                panels,
+            },
+        ));
+    }
+    let tracking: Vec<_> = r.tracking_traces.iter().filter(|x| x.trace.actuators == a).collect();
+    let profiles = tracking.iter().map(|x| x.profile).fold(Vec::new(), |mut v, p| {
+        if !v.contains(&p) {
+            v.push(p);
+        }
+        v
+    });
+    for profile in profiles {
+        let runs: Vec<_> = tracking.iter().filter(|x| x.profile == profile).collect();
+        let panels = (0..2)
+            .map(|axis| {
+                let mut series: Vec<Series> = runs
+                    .iter()
+                    .enumerate()
+                    .map(|(c, x)| Series {
+                        name: x.trace.system.title().into(),
+                        points: x
+                            .trace
+                            .t
+                            .iter()
+                            .copied()
+                            .zip(x.trace.y.iter().map(|y| y[axis]))
+                            .collect(),
+                        color: c,
+                        dashed: false,
+                    })
+                    .collect();
+                if let Some(x) = runs.first() {
+                    series.push(Series {
+                        name: "reference".into(),
+                        points: x.trace.t.iter().map(|t| (*t, x.reference.value(*t)[axis])).collect(),
+                        color: 7,
+                        dashed: true,
+                    });
+                }
+                step_panel_series(&format!("axis {}", axis + 1), "q [rad]", series)
+            })
+            .collect();
+        v.push((
+            "nonlinear",
+            Figure {
+                name: format!(
+                    "tracking_nonlinear_{}_{suffix}",
+                    match profile {
+                        Profile::Step => "step",
+                        Profile::Ramp { .. } => "ramp",
+                        Profile::Sine { .. } => "sine",
+                    }
+                ),
+                title: format!("Nonlinear model, {setting}: {} on axis 1", profile_name(profile)),
+                rows: 1,
+                cols: 2,
+                panels,
+            },
+        ));
+    }
+    let controllers: Vec<Subject> = Scheme::ALL.map(Subject::from).to_vec();
+    v.push((
+        "nonlinear",
+        step_figure(
+            format!("step_nonlinear_{suffix}"),
+            format!("Nonlinear industrial model with friction, {setting}: unit step on axis 1"),
+            "q [rad]",
+            &controllers,
+            pick(Experiment::Nonlinear, 1),
+            Some(cfg.nonlinear_step),
+        ),
+    ));
+    if let Some(t) = traces
+        .iter()
+        .find(|t| t.experiment == Experiment::Nonlinear && t.moved_axis == 2)
+    {
+        v.push((
+            "nonlinear",
+            step_figure(
+                format!("step_nonlinear_axis2_{suffix}"),
+                format!(
+                    "Nonlinear industrial model with friction, {setting}: step of axis 2 to {} rad (M(q) changes along the run)",
+                    t.target
+                ),
+                "q [rad]",
+                &controllers,
+                pick(Experiment::Nonlinear, 2),
+                Some(cfg.nonlinear_step),
+            ),
+        ));
+    }
+    v
+}
+
+/// The frequency-domain figures (at q = 0 and along the LPV path), the same in every setting.
+fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
+    let mut v = Vec::new();
     if let Some(f) = &r.frequency {
         let g = f
             .systems
@@ -406,148 +564,6 @@ pub fn all(r: &StudyResult, cfg: &StudyConfig) -> Vec<(&'static str, Figure)> {
                 ),
             ));
         }
-    }
-    let pick = |e: Experiment, moved: usize| {
-        move |sys: Subject| {
-            r.traces
-                .iter()
-                .find(|t| t.experiment == e && t.system == sys && t.moved_axis == moved)
-        }
-    };
-    v.push((
-        "lpv",
-        step_figure(
-            "step_lpv".into(),
-            "LPV model: axis 1 and then axis 2 step".into(),
-            "q [rad]",
-            &systems,
-            pick(Experiment::Lpv, 0),
-            None,
-        ),
-    ));
-    if !r.lpv_lti_traces.is_empty() {
-        let mut panels = Vec::new();
-        for system in System::ALL {
-            let lpv = pick(Experiment::Lpv, 0)(system.into());
-            let lti = r.lpv_lti_traces.iter().find(|t| t.system == Subject::System(system));
-            let (Some(lpv), Some(lti)) = (lpv, lti) else { continue };
-            for axis in 0..2 {
-                let curve = |t: &Trace, name: &str, color: usize, dashed: bool| Series {
-                    name: name.into(),
-                    points: t.t.iter().copied().zip(t.y.iter().map(|y| y[axis])).collect(),
-                    color,
-                    dashed,
-                };
-                panels.push(Panel {
-                    title: format!("{}, axis {}", system.title(), axis + 1),
-                    x_label: "t [s]".into(),
-                    y_label: "q [rad]".into(),
-                    log_x: false,
-                    series: vec![curve(lpv, "LPV", 0, false), curve(lti, "LTI at q = 0", 1, true)],
-                });
-            }
-        }
-        v.push((
-            "lpv",
-            Figure {
-                name: "step_lpv_vs_lti".into(),
-                title: "LPV model vs the LTI model at q = 0, the same steps and controllers (fig. 5.33)".into(),
-                rows: panels.len() / 2,
-                cols: 2,
-                panels,
-            },
-        ));
-    }
-    let profiles = r
-        .tracking_traces
-        .iter()
-        .map(|x| x.profile)
-        .fold(Vec::new(), |mut v, p| {
-            if !v.contains(&p) {
-                v.push(p);
-            }
-            v
-        });
-    for profile in profiles {
-        let runs: Vec<_> = r.tracking_traces.iter().filter(|x| x.profile == profile).collect();
-        let panels = (0..2)
-            .map(|axis| {
-                let mut series: Vec<Series> = runs
-                    .iter()
-                    .enumerate()
-                    .map(|(c, x)| Series {
-                        name: x.trace.system.title().into(),
-                        points: x
-                            .trace
-                            .t
-                            .iter()
-                            .copied()
-                            .zip(x.trace.y.iter().map(|y| y[axis]))
-                            .collect(),
-                        color: c,
-                        dashed: false,
-                    })
-                    .collect();
-                if let Some(x) = runs.first() {
-                    series.push(Series {
-                        name: "reference".into(),
-                        points: x.trace.t.iter().map(|t| (*t, x.reference.value(*t)[axis])).collect(),
-                        color: 7,
-                        dashed: true,
-                    });
-                }
-                step_panel_series(&format!("axis {}", axis + 1), "q [rad]", series)
-            })
-            .collect();
-        v.push((
-            "nonlinear",
-            Figure {
-                name: format!(
-                    "tracking_nonlinear_{}",
-                    match profile {
-                        Profile::Step => "step",
-                        Profile::Ramp { .. } => "ramp",
-                        Profile::Sine { .. } => "sine",
-                    }
-                ),
-                title: format!("Nonlinear model: {} on axis 1", super::tables::profile_name(profile)),
-                rows: 1,
-                cols: 2,
-                panels,
-            },
-        ));
-    }
-    let controllers: Vec<Subject> = Scheme::ALL.map(Subject::from).to_vec();
-    v.push((
-        "nonlinear",
-        step_figure(
-            "step_nonlinear".into(),
-            "Nonlinear industrial model with friction: unit step on axis 1".into(),
-            "q [rad]",
-            &controllers,
-            pick(Experiment::Nonlinear, 1),
-            Some(cfg.nonlinear_step),
-        ),
-    ));
-    if let Some(t) = r
-        .traces
-        .iter()
-        .find(|t| t.experiment == Experiment::Nonlinear && t.moved_axis == 2)
-    {
-        v.push((
-            "nonlinear",
-            step_figure(
-                "step_nonlinear_axis2".into(),
-                format!(
-                    "Nonlinear industrial model with friction: step of axis 2 to {} rad (M(q) changes along the run)",
-                    t.target
-                ),
-                "q [rad]",
-                &controllers,
-                pick(Experiment::Nonlinear, 2),
-                Some(cfg.nonlinear_step),
-            ),
-        ));
     }
     v
 }

@@ -64,8 +64,8 @@ impl StudyCommand<'_> {
         let (i, j) = self.selection.pair;
         let pair = PairRobot::new(robot, i, j, q0)?;
         let (result, designs) = if self.experiments {
-            let mut r = flexjoint_study::run(&pair, self.cfg, self.progress)?;
-            let d = r.designs.take();
+            let r = flexjoint_study::run(&pair, self.cfg, self.progress)?;
+            let d = r.designs.clone();
             (Some(r), d)
         } else {
             (self.progress)("designs", 0, 1);
@@ -143,7 +143,7 @@ pub struct StudyRun<'a> {
     pub force: bool,
     pub quick: bool,
     pub period: Option<f64>,
-    pub actuators: Actuators,
+    pub actuators: Vec<Actuators>,
     pub pair: Option<&'a str>,
     pub q0: Option<&'a str>,
     pub backend: BackendChoice,
@@ -154,13 +154,18 @@ pub struct StudyRun<'a> {
 
 pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     let (out, force, quick, period) = (a.out, a.force, a.quick, a.period);
+    if !a.experiments && a.robustness.samples == 0 {
+        return Err(CliError::Usage(
+            "--samples 0: the robustness study has no sample to run (give --samples N, N ≥ 1)".into(),
+        ));
+    }
     let selection = selection(model, a.pair, a.q0)?;
     let mut cfg = if quick {
         StudyConfig::quick()
     } else {
         StudyConfig::thesis()
     };
-    cfg.actuators = a.actuators;
+    cfg.actuators = a.actuators.clone();
     if let Some(p) = period {
         cfg.period = p;
     }
@@ -215,30 +220,41 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     )?;
     let compute = start.elapsed().as_secs_f64();
     let robust_figures = results.robustness.as_ref().map(robust::figures).unwrap_or_default();
-    let robust_findings = results.robustness.as_ref().map(robust::findings).unwrap_or_default();
+    let robust_findings = results
+        .robustness
+        .as_ref()
+        .map(flexjoint_study::findings::robustness_findings)
+        .unwrap_or_default();
     if let Some(r) = &results.robustness {
         dir.write("robustness.csv", robust::runs_csv(r).as_bytes())?;
         dir.write("robustness_samples.csv", robust::samples_csv(r).as_bytes())?;
         dir.write("robustness_sensitivity.csv", robust::sensitivity_csv(r).as_bytes())?;
     }
     let Some(result) = results.study else {
-        // `flexjoint robustness`: its figures and findings only.
+        // `flexjoint robustness`: its tables, figures and findings only.
+        let Some(r) = &results.robustness else {
+            bar.finish_and_clear();
+            return Err(CliError::Usage(
+                "--samples 0: the robustness study has no sample to run (give --samples N, N ≥ 1)".into(),
+            ));
+        };
         write_figures(&mut dir, &bar, robust_figures.iter().map(|f| ("robustness", f)))?;
         bar.finish_and_clear();
         dir.commit()?;
         let mut text = String::from("**Robustness**\n\n");
         for f in &robust_findings {
-            text += &format!("- {f}\n");
+            text += &format!("- {}\n", report::finding_text(f));
         }
         text += &format!(
-            "\nwrote {} (robustness.csv, robustness_samples.csv, robustness_sensitivity.csv, {} figures) in {:.1} s\n",
+            "\nwrote {} (robustness.csv, robustness_samples.csv, robustness_sensitivity.csv, {} figures; {} samples) in {:.1} s\n",
             out.display(),
             robust_figures.len(),
+            r.config.samples,
             start.elapsed().as_secs_f64()
         );
         return console::print(&text);
     };
-    let tables = tables::all(&result, &cfg.targets, &cfg.axis2_targets);
+    let tables = tables::all(&result, &cfg);
     let figures = figures::all(&result, &cfg);
     let svgs = write_figures(
         &mut dir,
@@ -249,6 +265,16 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
             .chain(robust_figures.iter().map(|f| ("robustness", f))),
     )?;
     bar.finish_and_clear();
+    let comparison = flexjoint_study::thesis::comparison(&result);
+    let thesis_findings = flexjoint_study::findings::thesis_findings(&result, &cfg, results.robustness.as_ref());
+    dir.write(
+        "tables/thesis_comparison.csv",
+        tables::thesis_comparison_csv(&comparison).as_bytes(),
+    )?;
+    dir.write(
+        "tables/thesis_findings.csv",
+        tables::thesis_findings_csv(&thesis_findings).as_bytes(),
+    )?;
     for t in &tables {
         dir.write(&format!("tables/{}.csv", t.name), t.csv().as_bytes())?;
     }
@@ -263,23 +289,23 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
         model.name.clone()
     };
     dir.write("metrics.csv", tables::metrics_csv(&result, &robot).as_bytes())?;
-    let mut findings = report::findings(&result, &cfg);
-    // The robustness verdict among the headline findings; its details in its own section.
-    findings.items.extend(robust_findings.last().cloned());
+    let findings = flexjoint_study::findings::findings(&result, &cfg);
+    let key = flexjoint_study::findings::key_numbers(&result, &cfg);
     let total = start.elapsed().as_secs_f64();
-    let robust_key = results.robustness.as_ref().and_then(robust::key_number);
-    let html = report::html(
+    let html = report::html(&report::Report {
         model,
-        &cfg,
-        &result,
-        &tables,
-        &svgs,
-        &findings,
-        &robust_findings,
-        robust_key,
+        cfg: &cfg,
+        result: &result,
+        tables: &tables,
+        svgs: &svgs,
+        findings: &findings,
+        key: &key,
+        thesis: &thesis_findings,
+        comparison: &comparison,
+        robustness: &robust_findings,
         compute,
         total,
-    )
+    })
     .map_err(|e| CliError::Report(e.to_string()))?;
     dir.write("report.html", html.as_bytes())?;
     dir.commit()?;
@@ -287,21 +313,35 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     for t in &tables {
         text += &format!("{}\n", t.markdown());
     }
-    text += "**Findings**\n\n";
-    text += &format!("- Structural checks: {}\n", findings.checks);
-    for f in &findings.items {
-        text += &format!("- {f}\n");
+    text += "**Against the thesis**\n\n";
+    for t in &thesis_findings {
+        text += &format!(
+            "- {}: ideal {}, limited {}. {}{}\n",
+            t.finding,
+            t.ideal.name(),
+            t.limited.name(),
+            t.measured,
+            if t.measured_cause.is_empty() {
+                String::new()
+            } else {
+                format!(" Cause: {}", t.measured_cause)
+            }
+        );
+    }
+    text += "\n**Findings**\n\n";
+    for f in findings.checks.iter().chain(&findings.items) {
+        text += &format!("- {}\n", report::finding_text(f));
     }
     if !robust_findings.is_empty() {
         text += "\n**Robustness**\n\n";
         for f in &robust_findings {
-            text += &format!("- {f}\n");
+            text += &format!("- {}\n", report::finding_text(f));
         }
     }
     text += &format!(
         "\nwrote {} ({} tables, {} figures as SVG and PNG, metrics.csv, report.html) in {total:.1} s\n",
         out.display(),
-        tables.len(),
+        tables.len() + 2,
         svgs.len()
     );
     console::print(&text)

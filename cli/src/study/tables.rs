@@ -1,12 +1,18 @@
-//! The study's tables (like the thesis's 5.1–5.10 and A.1–A.6) and the tidy metrics file.
+//! The study's tables rendered (like the thesis's 5.1–5.10 and A.1–A.6, in every actuator
+//! setting), the tidy metrics file and the thesis comparison files. Rendering only: every
+//! number is the study crate's.
 
 use flexjoint_runtime::csv::Cell;
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::metrics::StepMetrics;
-use flexjoint_runtime::pid::AxisLoop;
-use flexjoint_runtime::trajectory::Profile;
-use flexjoint_study::{Experiment, OUTPUTS, Scheme, StudyResult, System, output_name};
+use flexjoint_runtime::pid::{AxisLoop, PidGains};
+use flexjoint_study::findings::{ThesisFinding, profile_name};
+use flexjoint_study::loops::TuningRow;
+use flexjoint_study::thesis::Comparison;
+use flexjoint_study::{Actuators, Experiment, OUTPUTS, Scheme, StudyConfig, StudyResult, System, output_name};
 use std::fmt::Write;
+
+pub use flexjoint_study::num;
 
 /// A table: cells as shown (markdown, HTML) and as written (CSV, full precision).
 #[derive(Debug, Clone)]
@@ -35,14 +41,15 @@ impl Table {
     }
 
     pub fn markdown(&self) -> String {
+        let cell = |c: &str| c.replace('|', "\\|");
         let mut s = format!(
             "**{}**\n\n| {} |\n|{}\n",
             self.title,
-            self.header.join(" | "),
+            self.header.iter().map(|h| cell(h)).collect::<Vec<_>>().join(" | "),
             "---|".repeat(self.header.len())
         );
         for r in &self.shown {
-            let _ = writeln!(s, "| {} |", r.join(" | "));
+            let _ = writeln!(s, "| {} |", r.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | "));
         }
         s
     }
@@ -71,32 +78,24 @@ impl Table {
 }
 
 pub fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
-}
-
-/// A number as shown: four significant figures without trailing zeros (3, 1.875, 0.0019,
-/// 1252), scientific with two below 1e-3 and from 1e5 on.
-pub fn num(v: f64) -> String {
-    if !v.is_finite() {
-        format!("{v}")
-    } else if v == 0.0 {
-        "0".into()
-    } else if v.abs() < 1e-3 || v.abs() >= 1e5 {
-        format!("{v:.1e}")
-    } else {
-        let decimals = (3 - v.abs().log10().floor() as i32).max(0) as usize;
-        let text = format!("{v:.decimals$}");
-        let text = if text.contains('.') {
-            text.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            text
-        };
-        if text == "-0" { "0".into() } else { text }
-    }
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 fn cell(v: f64) -> (String, Cell) {
     (num(v), Cell::Num(v))
+}
+
+/// A quantity that is round-off when tiny (a cancelled stationary axis): shown as "< 1e-9"
+/// rather than signed noise, written exactly.
+fn small(v: f64) -> (String, Cell) {
+    if v.abs() < 1e-9 {
+        ("< 1e-9".into(), Cell::Num(v))
+    } else {
+        cell(v)
+    }
 }
 
 /// A text cell, shown and written the same.
@@ -104,10 +103,14 @@ fn txt(s: &str) -> (String, Cell) {
     (s.to_string(), Cell::from(s))
 }
 
+fn setting(a: Actuators) -> (String, Cell) {
+    txt(a.name())
+}
+
 fn settling(m: &StepMetrics) -> (String, Cell) {
     match m.settling_time {
         Some(t) if t.is_infinite() => ("not settled".into(), Cell::Num(t)),
-        Some(t) => (format!("{t:.4}"), Cell::Num(t)),
+        Some(t) => (num(t), Cell::Num(t)),
         None => ("-".into(), Cell::Empty),
     }
 }
@@ -128,17 +131,17 @@ impl Metric {
             Metric::Settling => "settling",
         }
     }
-    fn title(self) -> &'static str {
+    fn title(self, unit: &str) -> String {
         match self {
-            Metric::Rmse => "RMSE",
-            Metric::Overshoot => "absolute overshoot",
-            Metric::Settling => "settling time [s]",
+            Metric::Rmse => format!("RMSE [{unit}]"),
+            Metric::Overshoot => format!("absolute overshoot [{unit}]"),
+            Metric::Settling => "settling time [s]".into(),
         }
     }
     fn of(self, m: &StepMetrics) -> (String, Cell) {
         match self {
-            Metric::Rmse => cell(m.rmse),
-            Metric::Overshoot => cell(m.overshoot),
+            Metric::Rmse => small(m.rmse),
+            Metric::Overshoot => small(m.overshoot),
             Metric::Settling => settling(m),
         }
     }
@@ -161,19 +164,19 @@ fn output_title(out: Output) -> &'static str {
 }
 
 /// Every table of the study, in report order.
-pub fn all(r: &StudyResult, targets: &[f64], axis2_targets: &[f64]) -> Vec<Table> {
-    let mut v = vec![tuning(r)];
+pub fn all(r: &StudyResult, cfg: &StudyConfig) -> Vec<Table> {
+    let mut v = vec![tuning(r, cfg)];
     for out in OUTPUTS {
         for m in Metric::ALL {
-            v.push(lti(r, targets, out, m));
+            v.push(lti(r, &cfg.targets, out, m));
         }
     }
     v.push(lpv(r));
     for m in Metric::ALL {
-        v.push(nonlinear(r, 1, targets, m));
+        v.push(nonlinear(r, 1, &cfg.targets, m));
     }
     for m in Metric::ALL {
-        v.push(nonlinear(r, 2, axis2_targets, m));
+        v.push(nonlinear(r, 2, &cfg.axis2_targets, m));
     }
     v.push(costs(r));
     if !r.tracking.is_empty() {
@@ -182,20 +185,12 @@ pub fn all(r: &StudyResult, targets: &[f64], axis2_targets: &[f64]) -> Vec<Table
     v
 }
 
-/// The name of a reference profile in the tables.
-pub fn profile_name(p: Profile) -> String {
-    match p {
-        Profile::Step => "step".into(),
-        Profile::Ramp { duration } => format!("ramp over {} s", num(duration)),
-        Profile::Sine { period } => format!("sine of period {} s", num(period)),
-    }
-}
-
 fn tracking(r: &StudyResult) -> Table {
     let mut t = Table::new(
         "tracking",
         "Ramp and sine references on axis 1 (axis 2 held at 0): the tracking error r − q of each axis from the start of the reference, and the largest motor torque",
         &[
+            "actuators",
             "experiment",
             "system",
             "reference",
@@ -207,83 +202,98 @@ fn tracking(r: &StudyResult) -> Table {
     );
     for x in &r.tracking {
         t.push(vec![
+            setting(x.actuators),
             (x.experiment.title().into(), x.experiment.name().into()),
             (x.system.title().into(), x.system.name().into()),
             txt(&profile_name(x.profile)),
             (x.axis.to_string(), x.axis.into()),
-            cell(x.rmse),
-            cell(x.max_error),
+            small(x.rmse),
+            small(x.max_error),
             cell(x.peak_motor_torque),
         ]);
     }
     t
 }
 
-/// The tuning table as the report shows it: what each loop achieves against its spec.
-pub fn tuning_compact(r: &StudyResult) -> Table {
+fn loop_name(row: &TuningRow) -> String {
+    format!("{} {} axis {}", output_name(row.output), row.system.name(), row.axis)
+}
+
+/// What the LTI unit step of a loop's own axis achieved in `a`: stepinfo overshoot % and
+/// settling time (∞: not settled).
+fn run_of(r: &StudyResult, a: Actuators, row: &TuningRow, t1: f64) -> Option<(f64, f64)> {
+    let x = r.find(a, Experiment::Lti, row.output, row.system, row.axis, t1, row.axis)?;
+    Some((
+        x.metrics.overshoot_pct.unwrap_or(0.0),
+        x.metrics.settling_time.unwrap_or(0.0),
+    ))
+}
+
+/// The tuning table as the report shows it: what each loop achieves against its spec, in
+/// the linear loop it was tuned in and in each setting's LTI unit-step run.
+pub fn tuning_compact(r: &StudyResult, cfg: &StudyConfig) -> Table {
+    let settings = r.settings();
+    let mut header = vec![
+        "loop",
+        "structure",
+        "b",
+        "spec [% / s]",
+        "design [% / s]",
+        "discrete [% / s]",
+        "PM [°]",
+        "GM [dB]",
+        "meets (linear)",
+    ];
+    let run_heads: Vec<String> = settings.iter().map(|a| format!("run, {} [% / s]", a.name())).collect();
+    header.extend(run_heads.iter().map(String::as_str));
     let mut t = Table::new(
         "tuning",
-        "Tuned loops: the spec, the continuous design and the discrete loop that runs (overshoot % / 2 % settling s), margins",
-        &[
-            "loop",
-            "structure",
-            "b",
-            "spec",
-            "design",
-            "discrete",
-            "PM [°]",
-            "GM [dB]",
-            "meets",
-        ],
+        "Tuned loops: the spec, the continuous design and the discrete loop that runs (overshoot % / 2 % settling s), margins; then the LTI unit step of the loop's own axis in each actuator setting",
+        &header,
     );
-    let pair = |os: f64, st: f64| format!("{} % / {} s", num(os), num(st));
+    let pair = |os: f64, st: f64| {
+        if st.is_infinite() {
+            format!("{} / not settled", num(os))
+        } else {
+            format!("{} / {}", num(os), num(st))
+        }
+    };
+    let t1 = cfg.unit_step();
     for row in &r.tuning {
-        let name = format!("{} {} axis {}", output_name(row.output), row.system.name(), row.axis);
         let (structure, b) = match row.design {
             AxisLoop::Pid(g) => ("PID", num(g.b)),
             AxisLoop::Cascade { velocity, .. } => ("cascade", num(velocity.b)),
         };
         let discrete = row.discrete.map_or("diverges".to_string(), |(os, st)| pair(os, st));
-        let txt = |s: String| (s.clone(), Cell::Text(s));
-        t.push(vec![
-            txt(name.clone()),
-            txt(structure.into()),
-            txt(b),
-            txt(pair(row.spec.overshoot_percent, row.spec.settling_time)),
-            txt(pair(row.achieved.overshoot_percent, row.achieved.settling_time)),
-            txt(discrete),
-            txt(num(row.margins.phase_deg)),
-            txt(num(row.margins.gain_db)),
-            txt(if row.meets { "yes" } else { "NO" }.into()),
-        ]);
-        if let (Some((spec, achieved, meets)), Some(m)) = (row.velocity, row.velocity_margins) {
-            let discrete = row
-                .velocity_discrete
-                .map_or("diverges".to_string(), |(os, st)| pair(os, st));
-            t.push(vec![
-                txt(format!("{name}, inner velocity")),
-                txt("PID".into()),
-                txt(match row.design {
-                    AxisLoop::Cascade { velocity, .. } => num(velocity.b),
-                    AxisLoop::Pid(_) => String::new(),
-                }),
-                txt(pair(spec.overshoot_percent, spec.settling_time)),
-                txt(pair(achieved.overshoot_percent, achieved.settling_time)),
-                txt(discrete),
-                txt(num(m.phase_deg)),
-                txt(num(m.gain_db)),
-                txt(if meets { "yes" } else { "NO" }.into()),
-            ]);
+        let t_ = |s: String| (s.clone(), Cell::Text(s));
+        let mut cells = vec![
+            t_(loop_name(row)),
+            t_(structure.into()),
+            t_(b),
+            t_(pair(row.spec.overshoot_percent, row.spec.settling_time)),
+            t_(pair(row.achieved.overshoot_percent, row.achieved.settling_time)),
+            t_(discrete),
+            t_(num(row.margins.phase_deg)),
+            t_(num(row.margins.gain_db)),
+            t_(if row.meets { "yes" } else { "NO" }.into()),
+        ];
+        for a in &settings {
+            cells.push(t_(run_of(r, *a, row, t1).map_or("n/a".into(), |(os, st)| pair(os, st))));
         }
+        t.push(cells);
     }
     t
 }
 
-fn tuning(r: &StudyResult) -> Table {
+/// `tables/tuning.csv`: every loop (a cascade's inner velocity loop in its own row) with its
+/// gains, spec, design and discrete figures, once per actuator setting with that setting's
+/// LTI unit-step run of the loop's axis.
+fn tuning(r: &StudyResult, cfg: &StudyConfig) -> Table {
     let mut t = Table::new(
         "tuning",
-        "Decentralized loops tuned at q = 0 on each system's diagonal: the design (continuous loop with the sampling delay) and the loop as it runs (the diagonal sampled with a zero-order hold at the control rate, the discrete controller); `meets` requires both figures within the spec and phase margin ≥ 45°, gain margin ≥ 6 dB. A cascade's velocity loop has its own row (inner velocity). b is the proportional setpoint weight: u = kp (b r − y) + ki ∫(r − y) − kd ẏ (the derivative acts on the measurement).",
+        "Decentralized loops tuned at q = 0 on each system's diagonal: the design (continuous loop with the sampling delay) and the loop as it runs (the diagonal sampled with a zero-order hold at the control rate, the discrete controller); `meets_linear` requires both figures within the spec and phase margin ≥ 45°, gain margin ≥ 6 dB; `run_*` is the LTI unit step of the loop's own axis in the row's actuator setting (the position loop's), `meets_run` whether it meets the spec there. A cascade's velocity loop has its own row (inner velocity). b is the proportional setpoint weight: u = kp (b r − y) + ki ∫(r − y) − kd ẏ (the derivative acts on the measurement).",
         &[
+            "actuators",
             "output",
             "system",
             "axis",
@@ -302,96 +312,110 @@ fn tuning(r: &StudyResult) -> Table {
             "discrete_settling_s",
             "phase_margin_deg",
             "gain_margin_db",
-            "meets",
+            "meets_linear",
+            "run_overshoot_pct",
+            "run_settling_s",
+            "meets_run",
         ],
     );
     let empty = || (String::new(), Cell::Empty);
-    let flag = |b: bool| (if b { "true" } else { "false" }.to_string(), Cell::Bool(b));
-    #[allow(clippy::too_many_arguments)]
-    let mut push = |row: &flexjoint_study::loops::TuningRow,
-                    structure: &str,
-                    g: flexjoint_runtime::pid::PidGains,
-                    position_kp: Option<f64>,
-                    spec: flexjoint_runtime::tune::Spec,
-                    design: flexjoint_runtime::tune::Tuned,
-                    discrete: Option<(f64, f64)>,
-                    margins: Option<flexjoint_runtime::lti::Margins>,
-                    meets: bool| {
-        t.push(vec![
-            txt(output_name(row.output)),
-            txt(row.system.name()),
-            (row.axis.to_string(), row.axis.into()),
-            txt(structure),
-            cell(g.kp),
-            cell(g.ki),
-            cell(g.kd),
-            cell(g.tau),
-            cell(1.0),
-            position_kp.map_or_else(empty, cell),
-            cell(spec.overshoot_percent),
-            cell(spec.settling_time),
-            cell(design.overshoot_percent),
-            cell(design.settling_time),
-            discrete.map_or_else(empty, |d| cell(d.0)),
-            discrete.map_or_else(empty, |d| cell(d.1)),
-            margins.map_or_else(empty, |m| cell(m.phase_deg)),
-            margins.map_or_else(empty, |m| cell(m.gain_db)),
-            flag(meets),
-        ]);
-    };
-    for row in &r.tuning {
-        match row.design {
-            AxisLoop::Pid(g) => push(
-                row,
-                "PID",
-                g,
-                None,
-                row.spec,
-                row.achieved,
-                row.discrete,
-                Some(row.margins),
-                row.meets,
-            ),
-            AxisLoop::Cascade { kp, velocity } => {
-                let zero = flexjoint_runtime::pid::PidGains {
-                    kp,
-                    ki: 0.0,
-                    kd: 0.0,
-                    tau: 0.0,
-                    b: 1.0,
-                };
-                push(
-                    row,
-                    "cascade position P",
-                    zero,
-                    Some(kp),
+    let flag = |b: bool| (b.to_string(), Cell::Bool(b));
+    let t1 = cfg.unit_step();
+    for a in r.settings() {
+        for row in &r.tuning {
+            let run = run_of(r, a, row, t1);
+            let meets_run = run.map(|(os, st)| os <= row.spec.overshoot_percent && st <= row.spec.settling_time);
+            #[allow(clippy::type_complexity)]
+            let lines: Vec<(
+                &str,
+                PidGains,
+                Option<f64>,
+                flexjoint_runtime::tune::Spec,
+                flexjoint_runtime::tune::Tuned,
+                Option<(f64, f64)>,
+                Option<flexjoint_runtime::lti::Margins>,
+                bool,
+                bool,
+            )> = match row.design {
+                AxisLoop::Pid(g) => vec![(
+                    "PID",
+                    g,
+                    None,
                     row.spec,
                     row.achieved,
                     row.discrete,
                     Some(row.margins),
                     row.meets,
-                );
-                if let Some((spec, achieved, meets)) = row.velocity {
-                    push(
-                        row,
-                        "inner velocity",
-                        velocity,
-                        None,
-                        spec,
-                        achieved,
-                        row.velocity_discrete,
-                        row.velocity_margins,
-                        meets,
-                    );
+                    true,
+                )],
+                AxisLoop::Cascade { kp, velocity } => {
+                    let outer = PidGains {
+                        kp,
+                        ki: 0.0,
+                        kd: 0.0,
+                        tau: 0.0,
+                        b: velocity.b,
+                    };
+                    let mut v = vec![(
+                        "cascade position P",
+                        outer,
+                        Some(kp),
+                        row.spec,
+                        row.achieved,
+                        row.discrete,
+                        Some(row.margins),
+                        row.meets,
+                        true,
+                    )];
+                    if let Some((spec, achieved, meets)) = row.velocity {
+                        v.push((
+                            "inner velocity",
+                            velocity,
+                            None,
+                            spec,
+                            achieved,
+                            row.velocity_discrete,
+                            row.velocity_margins,
+                            meets,
+                            false,
+                        ));
+                    }
+                    v
                 }
+            };
+            for (structure, g, position_kp, spec, design, discrete, margins, meets, outer) in lines {
+                t.push(vec![
+                    setting(a),
+                    txt(output_name(row.output)),
+                    txt(row.system.name()),
+                    (row.axis.to_string(), row.axis.into()),
+                    txt(structure),
+                    cell(g.kp),
+                    cell(g.ki),
+                    cell(g.kd),
+                    cell(g.tau),
+                    cell(g.b),
+                    position_kp.map_or_else(empty, cell),
+                    cell(spec.overshoot_percent),
+                    cell(spec.settling_time),
+                    cell(design.overshoot_percent),
+                    cell(design.settling_time),
+                    discrete.map_or_else(empty, |d| cell(d.0)),
+                    discrete.map_or_else(empty, |d| cell(d.1)),
+                    margins.map_or_else(empty, |m| cell(m.phase_deg)),
+                    margins.map_or_else(empty, |m| cell(m.gain_db)),
+                    flag(meets),
+                    run.filter(|_| outer).map_or_else(empty, |d| cell(d.0)),
+                    run.filter(|_| outer).map_or_else(empty, |d| cell(d.1)),
+                    meets_run.filter(|_| outer).map_or_else(empty, flag),
+                ]);
             }
         }
     }
     t
 }
 
-/// The LTI tables of the unit step `t1` alone (what the report shows; the other step sizes
-/// differ only through saturation).
+/// The LTI tables of the unit step alone, in `a` (what the report shows).
 pub fn lti_unit_step(r: &StudyResult, t1: f64) -> Vec<Table> {
     OUTPUTS
         .iter()
@@ -400,25 +424,61 @@ pub fn lti_unit_step(r: &StudyResult, t1: f64) -> Vec<Table> {
 }
 
 fn lti(r: &StudyResult, targets: &[f64], out: Output, m: Metric) -> Table {
-    let mut header = vec!["n", "Target"];
-    header.extend(System::ALL.iter().map(|s| s.title()));
+    let mut header = vec![
+        "actuators".to_string(),
+        "axis n".into(),
+        format!("target [{}]", unit(out)),
+    ];
+    header.extend(System::ALL.iter().map(|s| s.title().to_string()));
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut t = Table::new(
         &format!("lti_{}_{}", output_name(out), m.name()),
         &format!(
-            "LTI {} response: {} with steps of 1 axis (target [{}]) per output n",
+            "LTI {} response: {} with steps of one axis, the other held at 0, per axis n (Tables 5.1–5.6, A.1–A.6)",
             output_title(out),
-            m.title(),
-            unit(out)
+            m.title(unit(out))
         ),
         &header,
     );
-    for moved in 1..=2 {
-        for &target in targets {
+    for a in r.settings() {
+        for moved in [2, 1] {
+            for &target in targets {
+                for axis in 1..=2 {
+                    let reference = if axis == moved { target } else { 0.0 };
+                    let mut cells = vec![setting(a), (axis.to_string(), axis.into()), cell(reference)];
+                    for s in System::ALL {
+                        cells.push(match r.find(a, Experiment::Lti, out, s, moved, target, axis) {
+                            Some(row) => m.of(&row.metrics),
+                            None => ("n/a".into(), Cell::Empty),
+                        });
+                    }
+                    t.push(cells);
+                }
+            }
+        }
+    }
+    t
+}
+
+fn lpv(r: &StudyResult) -> Table {
+    let mut header = vec!["actuators", "metric", "axis n", "target [rad]"];
+    header.extend(System::ALL.iter().map(|s| s.title()));
+    let mut t = Table::new(
+        "lpv",
+        "LPV model q response (Table 5.7): RMSE [rad], absolute overshoot [rad] and settling time [s] (axis 1 steps first, then axis 2; each axis measured from its own step)",
+        &header,
+    );
+    for a in r.settings() {
+        for m in Metric::ALL {
             for axis in 1..=2 {
-                let reference = if axis == moved { target } else { 0.0 };
-                let mut cells = vec![(axis.to_string(), axis.into()), cell(reference)];
+                let row0 = r
+                    .rows
+                    .iter()
+                    .find(|x| x.actuators == a && x.experiment == Experiment::Lpv && x.axis == axis);
+                let target = row0.map_or(0.0, |x| x.target);
+                let mut cells = vec![setting(a), txt(m.name()), (axis.to_string(), axis.into()), cell(target)];
                 for s in System::ALL {
-                    cells.push(match r.find(Experiment::Lti, out, s, moved, target, axis) {
+                    cells.push(match r.find(a, Experiment::Lpv, Output::Q, s, axis, target, axis) {
                         Some(row) => m.of(&row.metrics),
                         None => ("n/a".into(), Cell::Empty),
                     });
@@ -430,39 +490,12 @@ fn lti(r: &StudyResult, targets: &[f64], out: Output, m: Metric) -> Table {
     t
 }
 
-fn lpv(r: &StudyResult) -> Table {
-    let mut header = vec!["Metric", "n", "T."];
-    header.extend(System::ALL.iter().map(|s| s.title()));
-    let mut t = Table::new(
-        "lpv",
-        "LPV model q response: RMSE, overshoot and settling time (axis 1 steps first, then axis 2; each axis measured from its own step)",
-        &header,
-    );
-    for m in Metric::ALL {
-        for axis in 1..=2 {
-            let row0 = r
-                .rows
-                .iter()
-                .find(|x| x.experiment == Experiment::Lpv && x.axis == axis);
-            let target = row0.map_or(0.0, |x| x.target);
-            let mut cells = vec![txt(m.title()), (axis.to_string(), axis.into()), cell(target)];
-            for s in System::ALL {
-                cells.push(match r.find(Experiment::Lpv, Output::Q, s, axis, target, axis) {
-                    Some(row) => m.of(&row.metrics),
-                    None => ("n/a".into(), Cell::Empty),
-                });
-            }
-            t.push(cells);
-        }
-    }
-    t
-}
-
-/// The nonlinear experiment for a step of axis `moved`: tables 5.8–5.10 for axis 1 (with the
-/// cost row), and the same for axis 2 (`nonlinear_axis2_*`), where M(q) changes along the run.
+/// The nonlinear experiment for a step of axis `moved`: tables 5.8–5.10 for axis 1, and the
+/// same for axis 2 (`nonlinear_axis2_*`), where M(q) changes along the run.
 fn nonlinear(r: &StudyResult, moved: usize, targets: &[f64], m: Metric) -> Table {
-    let mut header = vec!["n", "Target"];
-    header.extend(Scheme::ALL.iter().map(|c| c.title()));
+    let mut header = vec!["actuators".to_string(), "axis n".into(), "target [rad]".into()];
+    header.extend(Scheme::ALL.iter().map(|c| c.title().to_string()));
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut t = Table::new(
         &if moved == 1 {
             format!("nonlinear_{}", m.name())
@@ -470,22 +503,27 @@ fn nonlinear(r: &StudyResult, moved: usize, targets: &[f64], m: Metric) -> Table
             format!("nonlinear_axis{moved}_{}", m.name())
         },
         &format!(
-            "Nonlinear industrial model (5.1) with friction, step on axis {moved}: joint position q {}",
-            m.title()
+            "Nonlinear industrial model (5.1) with friction, step on axis {moved}: joint position q {}{}",
+            m.title("rad"),
+            if moved == 1 { " (Tables 5.8–5.10)" } else { "" }
         ),
         &header,
     );
-    for &target in targets {
-        for axis in 1..=2 {
-            let reference = if axis == moved { target } else { 0.0 };
-            let mut cells = vec![(axis.to_string(), axis.into()), cell(reference)];
-            for c in Scheme::ALL {
-                cells.push(match r.find(Experiment::Nonlinear, Output::Q, c, moved, target, axis) {
-                    Some(row) => m.of(&row.metrics),
-                    None => ("n/a".into(), Cell::Empty),
-                });
+    for a in r.settings() {
+        for &target in targets {
+            for axis in 1..=2 {
+                let reference = if axis == moved { target } else { 0.0 };
+                let mut cells = vec![setting(a), (axis.to_string(), axis.into()), cell(reference)];
+                for c in Scheme::ALL {
+                    cells.push(
+                        match r.find(a, Experiment::Nonlinear, Output::Q, c, moved, target, axis) {
+                            Some(row) => m.of(&row.metrics),
+                            None => ("n/a".into(), Cell::Empty),
+                        },
+                    );
+                }
+                t.push(cells);
             }
-            t.push(cells);
         }
     }
     t
@@ -494,7 +532,7 @@ fn nonlinear(r: &StudyResult, moved: usize, targets: &[f64], m: Metric) -> Table
 fn costs(r: &StudyResult) -> Table {
     let mut t = Table::new(
         "controller_cost",
-        "Controller cost per control cycle (measured: each controller replayed on its own nonlinear run, best of 3)",
+        "Controller cost per control cycle (measured: each controller, sensor included, replayed on its own nonlinear run, best of 3)",
         &["controller", "ns per cycle"],
     );
     for (scheme, ns) in &r.costs {
@@ -509,6 +547,7 @@ fn costs(r: &StudyResult) -> Table {
 /// The tidy file: one row per axis of every run of the robot `robot`.
 pub fn metrics_csv(r: &StudyResult, robot: &str) -> String {
     let header = [
+        "actuators",
         "experiment",
         "output",
         "system",
@@ -531,6 +570,7 @@ pub fn metrics_csv(r: &StudyResult, robot: &str) -> String {
     let rows = r.rows.iter().map(|row| {
         let (a, m) = (&row.actuation, &row.metrics);
         vec![
+            row.actuators.name().into(),
             row.experiment.name().into(),
             output_name(row.output).into(),
             row.system.name().into(),
@@ -553,4 +593,72 @@ pub fn metrics_csv(r: &StudyResult, robot: &str) -> String {
         ]
     });
     flexjoint_runtime::csv::to_string(&header, rows)
+}
+
+/// `tables/thesis_comparison.csv`: every cell of the thesis's tables the study produced.
+pub fn thesis_comparison_csv(c: &[Comparison]) -> String {
+    let header = [
+        "table",
+        "experiment",
+        "output",
+        "metric",
+        "system",
+        "moved_axis",
+        "target",
+        "axis",
+        "thesis",
+        "flexjoint_ideal",
+        "flexjoint_limited",
+        "ratio_ideal",
+    ];
+    let rows = c.iter().map(|x| {
+        let v = &x.thesis;
+        vec![
+            v.table.as_str().into(),
+            v.experiment.name().into(),
+            output_name(v.output).into(),
+            v.metric.name().into(),
+            v.system.name().into(),
+            v.moved_axis.into(),
+            v.target.into(),
+            v.axis.into(),
+            v.value.into(),
+            x.ideal.into(),
+            x.limited.into(),
+            x.ratio_ideal().into(),
+        ]
+    });
+    flexjoint_runtime::csv::to_string(&header, rows)
+}
+
+/// `tables/thesis_findings.csv`: each finding the thesis states, with the study's verdicts.
+pub fn thesis_findings_csv(f: &[ThesisFinding]) -> String {
+    let rows = f.iter().map(|x| {
+        vec![
+            x.finding.into(),
+            x.thesis_says.into(),
+            x.ideal.name().into(),
+            x.limited.name().into(),
+            format!(
+                "{}{}",
+                x.measured,
+                if x.measured_cause.is_empty() {
+                    String::new()
+                } else {
+                    format!(". {}", x.measured_cause)
+                }
+            )
+            .into(),
+        ]
+    });
+    flexjoint_runtime::csv::to_string(
+        &[
+            "finding",
+            "thesis_says",
+            "verdict_ideal",
+            "verdict_limited",
+            "measured_cause",
+        ],
+        rows,
+    )
 }
