@@ -7,7 +7,7 @@ use flexjoint_runtime::decouple::{Kind, Variant};
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::plant::Model;
 
-/// A feedback-linearization law (SPEC-NOTES §3).
+/// A feedback-linearization law (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum LawChoice {
     /// (3.8) on the elastic model (2.36): q⁽⁴⁾ = v.
@@ -31,7 +31,7 @@ impl From<LawChoice> for Law {
     }
 }
 
-/// A plant model (SPEC-NOTES §1–3).
+/// A plant model (docs/model.md §1–3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum PlantChoice {
     /// (2.25), rigid joints.
@@ -88,7 +88,7 @@ pub enum IntegratorChoice {
     Dopri45,
 }
 
-/// Which output of the linearized model (SPEC-NOTES §4).
+/// Which output of the linearized model (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum OutputChoice {
     /// Link positions q.
@@ -112,7 +112,7 @@ impl From<OutputChoice> for Output {
     }
 }
 
-/// A decoupler of chapter 4 (SPEC-NOTES §5), or none.
+/// A decoupler of chapter 4 (docs/decouplers.md), or none.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum DecouplerChoice {
     None,

@@ -1,4 +1,4 @@
-//! Elastic-joint feedback linearization (thesis chapter 3, corrected as in SPEC-NOTES §3).
+//! Elastic-joint feedback linearization (thesis chapter 3, corrected as in docs/model.md §3).
 //!
 //! The laws are written once here, generic over a robot's generated dynamics; each robot's
 //! module supplies its table as a constant [`Drive`] returned by reference, so every
@@ -103,7 +103,7 @@ pub fn motor_friction(f_max: f64, omega_f: f64, motor_speed: f64) -> f64 {
     f_max * (motor_speed / omega_f).clamp(-1.0, 1.0)
 }
 
-/// Drive constants, link side (SPEC-NOTES section 1): one array per table field.
+/// Drive constants, link side (docs/model.md §1): one array per table field.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Drive<const N: usize> {
     /// k_r.
@@ -133,7 +133,7 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
     /// The transmission table, link side.
     fn drive(&self) -> &Drive<N>;
 
-    /// The closed-form 2×2 transfer matrix (SPEC-NOTES §4) of joints `i < j` at `q` (the
+    /// The closed-form 2×2 transfer matrix (docs/model.md §4) of joints `i < j` at `q` (the
     /// others locked), from motor torques to q, or to θ with `theta`; `None` for another pair.
     fn transfer_pair(&self, q: &[f64; N], i: usize, j: usize, theta: bool) -> Option<crate::TransferCoefficients>;
 
@@ -220,7 +220,7 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
         degree3_state::<Self, N>(self, q, qd, theta, thetad, outer, &[0.0; N], &[0.0; N], false)
     }
 
-    /// Complete industrial model (5.1), smooth part (SPEC-NOTES "Comau EJM"):
+    /// Complete industrial model (5.1), smooth part (docs/model.md §3):
     /// τ = B D_ml⁻¹[M v + Ṁ q̈ + ṅ + (D_l + D_ml) q̈ + K(q̇−θ̇)] + D_m θ̇ + D_ml(θ̇−q̇) + K(θ−q)
     /// gives q⁽³⁾ = v. From (q, q̇, q̈, θ), with θ̇ = q̇ + D_ml⁻¹(M q̈ + n + D_l q̇ + K(q−θ)).
     fn ejm_law(

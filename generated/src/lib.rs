@@ -31,7 +31,7 @@ pub mod elastic;
 pub use elastic::{Drive, ElasticDynamics, LawError, LawOutput};
 
 /// A closed-form 2×2 transfer matrix G_ij(s) = num[i][j](s) / den(s): descending powers
-/// of s, den monic, numerators padded to one length (SPEC-NOTES §4).
+/// of s, den monic, numerators padded to one length (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairTransfer<const D: usize, const K: usize> {
     pub den: [f64; D],
@@ -72,7 +72,7 @@ impl<const D: usize, const K: usize> From<PairTransfer<D, K>> for TransferCoeffi
     }
 }
 
-/// Closed-form rigid-body dynamics of an `N`-joint robot (SPEC-NOTES section 2), from its
+/// Closed-form rigid-body dynamics of an `N`-joint robot (docs/model.md §2), from its
 /// generated code (a zero-sized robot type) or from the run-time backend (a derived program).
 ///
 /// Arguments are joint positions `q`, velocities `qd`, accelerations `qdd` and jerks `qddd`

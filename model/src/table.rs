@@ -1,5 +1,5 @@
 //! The transmission table (`transmissions.toml`): gears, elasticity, damping and
-//! friction per movable joint, in the units of SPEC-NOTES section 1.
+//! friction per movable joint, in the units of docs/model.md §1.
 
 use crate::error::{ErrorKind, LineIndex, ModelError};
 use crate::urdf::MAX_MAGNITUDE;

@@ -7,7 +7,7 @@ use crate::sim::{ControlError, Controller};
 use crate::trajectory::Reference;
 use flexjoint_generated::ElasticDynamics;
 
-/// Which feedback-linearization law (SPEC-NOTES §3).
+/// Which feedback-linearization law (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Law {
     /// (3.8), q⁽⁴⁾ = v.
@@ -61,7 +61,6 @@ impl<R: ElasticDynamics<N>, Ref: Reference<N>, const N: usize> FeedbackLineariza
     pub fn new(robot: R, law: Law, poles: &[f64], reference: Ref) -> Result<Self, PoleError> {
         if poles.len() != law.relative_degree() {
             return Err(PoleError::Count {
-                law,
                 needed: law.relative_degree(),
                 got: poles.len(),
             });

@@ -1,5 +1,5 @@
 //! The five linear decouplers of chapter 4 for a 2×2 G(s) = N(s)/den(s), corrected as in
-//! SPEC-NOTES §5, as frequency-domain objects and as time-domain realizations.
+//! docs/decouplers.md, as frequency-domain objects and as time-domain realizations.
 //!
 //! Dynamic decouplers are built from the numerators N only: common denominators of G_ij
 //! and G_ii cancel (5.38)–(5.40).
@@ -22,7 +22,7 @@ pub enum Kind {
     Inverted,
 }
 
-/// Simplified-decoupler variants (SPEC-NOTES §5): every one makes G D diagonal.
+/// Simplified-decoupler variants (docs/decouplers.md): every one makes G D diagonal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variant {
     /// [[1, −G₁₂/G₁₁], [−G₂₁/G₂₂, 1]] (4.41).

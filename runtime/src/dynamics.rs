@@ -94,35 +94,6 @@ impl<const N: usize> Dynamics<N> for Numeric {
 
 pub use flexjoint_generated::Drive;
 
-/// The drive constants of a model's table; an error when it has none or its size is not N.
-pub fn drive_of_model<const N: usize>(model: &RobotModel) -> Result<Drive<N>, crate::program::BackendError> {
-    use crate::program::BackendError;
-    let ts = (model.transmissions.as_deref()).ok_or_else(|| BackendError::NoTable(model.name.clone()))?;
-    if ts.len() != N {
-        return Err(BackendError::JointCount {
-            robot: model.name.clone(),
-            joints: ts.len(),
-            expected: N,
-        });
-    }
-    let f = |g: &dyn Fn(&flexjoint_model::Transmission) -> f64| std::array::from_fn(|i| g(&ts[i]));
-    Ok(Drive {
-        gear_ratio: f(&|t| t.gear_ratio),
-        rotor_inertia: f(&|t| t.reflected_rotor_inertia()),
-        stiffness: f(&|t| t.stiffness),
-        transmission_damping: f(&|t| t.transmission_damping),
-        link_damping: f(&|t| t.link_damping),
-        motor_damping: f(&|t| t.reflected_motor_damping()),
-        torque_constant: f(&|t| t.torque_constant),
-        friction_max: f(&|t| t.friction_max),
-        friction_speed: f(&|t| t.friction_speed),
-        motor_torque_limit: model
-            .motor_torque_limits()
-            .and_then(|v| v.try_into().ok())
-            .unwrap_or([f64::INFINITY; N]),
-    })
-}
-
 /// Joints `pair` of an N-joint dynamics with the others locked at `q0` (and at rest): the
 /// 2×2 block of M, the pair's entries of n and the whole U (the plant side of a joint-pair
 /// study; [`crate::pair::PairRobot`] is the controller side).

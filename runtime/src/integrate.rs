@@ -1,7 +1,7 @@
 //! Integrators: fixed-step RK4 for control loops, adaptive Dormand–Prince 5(4) for accuracy.
 
+use crate::failure::{Failure, SimError};
 use crate::plant::State;
-use crate::sim::{Failure, SimError};
 
 /// What RK4 steps: a state of a vector space over f64 (the plant state, a realization's).
 pub trait Vector: Copy {

@@ -7,6 +7,7 @@ pub mod csv;
 pub mod decouple;
 pub mod dynamics;
 pub mod experiment;
+pub mod failure;
 pub mod integrate;
 pub mod kinematics;
 pub mod lti;

@@ -5,12 +5,8 @@
 pub enum PoleError {
     #[error("pole {pole} is not a finite negative number: the loop would not be stable")]
     Unstable { pole: f64 },
-    #[error("the {law:?} law needs {needed} poles, got {got}")]
-    Count {
-        law: crate::control::Law,
-        needed: usize,
-        got: usize,
-    },
+    #[error("the law's chain q⁽{needed}⁾ = v needs {needed} poles, got {got}")]
+    Count { needed: usize, got: usize },
 }
 
 /// Gains α₀…α_{r−1} placing the poles of e⁽ʳ⁾ + α_{r−1} e⁽ʳ⁻¹⁾ + … + α₀ e = 0 at `poles`

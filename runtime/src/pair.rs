@@ -5,7 +5,7 @@
 //! the pair's block of the full robot's at the full configuration: M, Ṁ, M̈ and C are the
 //! 2×2 sub-blocks, c_ijk the sub-tensor, g, n, ṅ, n̈ the pair's entries (so the locked
 //! joints' gravity and coupling at q₀ act on the pair), and G(s) is the full robot's closed
-//! form for the pair (SPEC-NOTES §4, "the others locked").
+//! form for the pair (docs/model.md §4, "the others locked").
 
 use flexjoint_generated::{Drive, ElasticDynamics, RigidDynamics, TransferCoefficients, solve_ldlt};
 

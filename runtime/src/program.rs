@@ -11,6 +11,34 @@ use flexjoint_symbolic::tape::Tape;
 use flexjoint_symbolic::transfer::PairTransfer;
 use std::cell::RefCell;
 
+/// The drive constants of a model's table; an error when it has none or its size is not N.
+pub fn drive_of_model<const N: usize>(model: &RobotModel) -> Result<Drive<N>, BackendError> {
+    let ts = (model.transmissions.as_deref()).ok_or_else(|| BackendError::NoTable(model.name.clone()))?;
+    if ts.len() != N {
+        return Err(BackendError::JointCount {
+            robot: model.name.clone(),
+            joints: ts.len(),
+            expected: N,
+        });
+    }
+    let f = |g: &dyn Fn(&flexjoint_model::Transmission) -> f64| std::array::from_fn(|i| g(&ts[i]));
+    Ok(Drive {
+        gear_ratio: f(&|t| t.gear_ratio),
+        rotor_inertia: f(&|t| t.reflected_rotor_inertia()),
+        stiffness: f(&|t| t.stiffness),
+        transmission_damping: f(&|t| t.transmission_damping),
+        link_damping: f(&|t| t.link_damping),
+        motor_damping: f(&|t| t.reflected_motor_damping()),
+        torque_constant: f(&|t| t.torque_constant),
+        friction_max: f(&|t| t.friction_max),
+        friction_speed: f(&|t| t.friction_speed),
+        motor_torque_limit: model
+            .motor_torque_limits()
+            .and_then(|v| v.try_into().ok())
+            .unwrap_or([f64::INFINITY; N]),
+    })
+}
+
 /// Why a model cannot run on the run-time backend.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BackendError {
@@ -187,7 +215,7 @@ struct PairTapes {
 /// The table as the generated code has it (constants printed as shortest decimals, then
 /// read back): what both backends compute with.
 pub fn emitted_drive<const N: usize>(model: &RobotModel) -> Result<Drive<N>, BackendError> {
-    let mut drive = crate::dynamics::drive_of_model::<N>(model)?;
+    let mut drive = drive_of_model::<N>(model)?;
     for field in [
         &mut drive.gear_ratio,
         &mut drive.rotor_inertia,

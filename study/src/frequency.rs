@@ -24,7 +24,7 @@ pub struct FrequencyData {
     pub gershgorin: Vec<(System, Vec<[f64; 2]>)>,
     /// The RGA-number ‖Λ − I‖_sum of each system's matrix (twice the thesis's (5.29)).
     pub rga_number: Vec<(System, Vec<f64>)>,
-    /// G D of the four simplified variants (SPEC-NOTES §5; V1 is the study's), or why a
+    /// G D of the four simplified variants (docs/decouplers.md; V1 is the study's), or why a
     /// variant cannot be realized on this robot.
     pub variants: Vec<(Variant, Result<Vec<Mat2>, DesignError>)>,
 }

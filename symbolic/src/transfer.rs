@@ -1,4 +1,4 @@
-//! Closed-form 2×2 transfer functions of the linearized elastic-joint model (SPEC-NOTES §4).
+//! Closed-form 2×2 transfer functions of the linearized elastic-joint model (docs/model.md §4).
 //!
 //! With Z_l = M s² + (D_l+D_ml) s + K, Z_m = B s² + (D_m+D_ml) s + K, E = D_ml s + K
 //! (Z_m, E diagonal) and P = Z_m Z_l − E²: G_q = P⁻¹ E K_r (from the link row Z_l Q = E Θ

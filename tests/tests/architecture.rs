@@ -115,3 +115,195 @@ fn errors_are_typed() {
         }
     }
 }
+
+/// The module a source file is, as a path below its crate root (`lti::poly`, `lti` for
+/// `lti/mod.rs`, `` for `lib.rs`).
+fn module_of(src: &std::path::Path, file: &std::path::Path) -> String {
+    let rel = file.strip_prefix(src).unwrap().with_extension("");
+    let mut parts: Vec<String> = rel
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    if matches!(parts.last().map(String::as_str), Some("mod" | "lib" | "main")) {
+        parts.pop();
+    }
+    parts.join("::")
+}
+
+/// The module paths a file's code names: `crate::a::b…` and `super::…`, resolved to the
+/// longest known module; comments and the trailing `#[cfg(test)]` module are not read.
+fn imports(
+    module: &str,
+    text: &str,
+    modules: &std::collections::BTreeSet<String>,
+) -> std::collections::BTreeSet<String> {
+    let code = text.split("#[cfg(test)]").next().unwrap_or("");
+    let parent = module.rsplit_once("::").map_or("", |(p, _)| p);
+    let mut out = std::collections::BTreeSet::new();
+    for line in code.lines().map(str::trim).filter(|l| !l.starts_with("//")) {
+        for (prefix, base) in [("crate::", ""), ("super::", parent)] {
+            let mut rest = line;
+            while let Some(at) = rest.find(prefix) {
+                let after = &rest[at + prefix.len()..];
+                let path: String = after
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+                    .collect();
+                let mut segments: Vec<&str> = if base.is_empty() {
+                    vec![]
+                } else {
+                    base.split("::").collect()
+                };
+                let mut best = None;
+                for seg in path.split("::").filter(|s| !s.is_empty()) {
+                    segments.push(seg);
+                    let candidate = segments.join("::");
+                    if modules.contains(&candidate) {
+                        best = Some(candidate);
+                    }
+                }
+                if let Some(target) = best.filter(|t| t != module) {
+                    out.insert(target);
+                }
+                rest = after;
+            }
+        }
+    }
+    out
+}
+
+/// No import circles between the files of a crate (a file naming another's items while the
+/// other names its own): each crate's modules form a directed acyclic graph.
+#[test]
+fn no_import_circles() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    for krate in [
+        "model",
+        "symbolic",
+        "codegen",
+        "generated",
+        "runtime",
+        "study",
+        "cli",
+        "macros",
+    ] {
+        let src = root.join(krate).join("src");
+        let files = sources(&[&format!("{krate}/src")]);
+        let modules: std::collections::BTreeSet<String> = files.iter().map(|(p, _)| module_of(&src, p)).collect();
+        let graph: std::collections::BTreeMap<String, std::collections::BTreeSet<String>> = files
+            .iter()
+            .map(|(p, text)| {
+                let m = module_of(&src, p);
+                let deps = imports(&m, text, &modules);
+                (m, deps)
+            })
+            .collect();
+        // Depth-first search with colours; a grey node reached again closes a circle.
+        fn visit<'a>(
+            node: &'a str,
+            graph: &'a std::collections::BTreeMap<String, std::collections::BTreeSet<String>>,
+            colour: &mut std::collections::BTreeMap<&'a str, u8>,
+            path: &mut Vec<&'a str>,
+        ) -> Option<Vec<String>> {
+            colour.insert(node, 1);
+            path.push(node);
+            for next in graph.get(node).into_iter().flatten() {
+                match colour.get(next.as_str()) {
+                    Some(1) => {
+                        let start = path.iter().position(|p| *p == next).unwrap();
+                        let mut circle: Vec<String> = path[start..].iter().map(|s| s.to_string()).collect();
+                        circle.push(next.clone());
+                        return Some(circle);
+                    }
+                    Some(_) => {}
+                    None => {
+                        if let Some(c) = visit(next, graph, colour, path) {
+                            return Some(c);
+                        }
+                    }
+                }
+            }
+            path.pop();
+            colour.insert(node, 2);
+            None
+        }
+        let mut colour = std::collections::BTreeMap::new();
+        for node in graph.keys() {
+            if !colour.contains_key(node.as_str()) {
+                let circle = visit(node, &graph, &mut colour, &mut Vec::new());
+                assert!(
+                    circle.is_none(),
+                    "{krate}: import circle {}",
+                    circle.unwrap().join(" -> ")
+                );
+            }
+        }
+    }
+}
+
+/// The repository explains itself: no source, manifest, template or description comment
+/// cites a file outside it (the notes and the thesis beside the checkout), and every
+/// `docs/…` page a comment cites exists.
+#[test]
+fn comments_cite_only_the_repository() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut stack = vec![root.clone()];
+    let mut checked = 0;
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if path.is_dir() {
+                if !name.starts_with('.') && name != "target" {
+                    stack.push(path);
+                }
+                continue;
+            }
+            let ext = path
+                .extension()
+                .map(|e| e.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            if !["rs", "toml", "tera", "py", "sh", "c", "cpp", "urdf"].contains(&ext.as_str()) {
+                continue;
+            }
+            let Ok(text) = std::fs::read_to_string(&path) else {
+                continue;
+            };
+            checked += 1;
+            for (k, line) in text.lines().enumerate() {
+                // Spelled in pieces so that this line does not cite them itself.
+                for outside in [
+                    concat!("SPEC", "-NOTES"),
+                    concat!("../", "shared"),
+                    concat!("shared", "/seed"),
+                ] {
+                    assert!(
+                        !line.contains(outside),
+                        "{}:{}: cites `{outside}`: {}",
+                        path.display(),
+                        k + 1,
+                        line.trim()
+                    );
+                }
+                let mut rest = line;
+                while let Some(at) = rest.find("docs/") {
+                    let page: String = rest[at..]
+                        .chars()
+                        .take_while(|c| c.is_alphanumeric() || "/_-.".contains(*c))
+                        .collect();
+                    let page = page.trim_end_matches('.');
+                    if page.ends_with(".md") {
+                        assert!(
+                            root.join(page).is_file(),
+                            "{}:{}: cites {page}, which does not exist",
+                            path.display(),
+                            k + 1
+                        );
+                    }
+                    rest = &rest[at + 5..];
+                }
+            }
+        }
+    }
+    assert!(checked > 100, "only {checked} files read");
+}

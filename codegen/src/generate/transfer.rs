@@ -6,7 +6,7 @@ use crate::model::RobotModel;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
-/// Closed-form 2×2 transfer functions (SPEC-NOTES §4) for every pair of joints of a robot
+/// Closed-form 2×2 transfer functions (docs/model.md §4) for every pair of joints of a robot
 /// with a table, as functions of q (the other joints locked) and of (m_ii, m_ij, m_jj).
 pub(super) fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<TokenStream, crate::GenerateError> {
     let Some(ts) = &model.transmissions else {

@@ -1,5 +1,5 @@
 //! Linear time-invariant systems: polynomials and rational functions in s, the closed-form
-//! 2×2 transfer matrix, the linearized state space (SPEC-NOTES §4) with its frequency
+//! 2×2 transfer matrix, the linearized state space (docs/model.md §4) with its frequency
 //! response, time-domain realization, exact discretization and stability margins.
 //!
 //! One implementation each: [`zoh`] is the one discretization, [`unwrap_degrees`] the one

@@ -1,4 +1,4 @@
-//! The linearized elastic-joint model around q₀ (SPEC-NOTES §4): state space, numeric
+//! The linearized elastic-joint model around q₀ (docs/model.md §4): state space, numeric
 //! frequency response and poles.
 
 use super::{C64, LtiError};

@@ -1,4 +1,4 @@
-//! M(q) by the composite-rigid-body recursion (SPEC-NOTES §2, (2.10)), on symbolic scalars.
+//! M(q) by the composite-rigid-body recursion (docs/model.md §2, (2.10)), on symbolic scalars.
 
 use super::algebra::*;
 use crate::sym::{Id, Pool};

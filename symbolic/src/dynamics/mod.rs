@@ -25,7 +25,7 @@ mod thesis;
 pub use algebra::{M3, V3};
 pub use quantities::{ARG_NAMES, Layout, Quantity, QuantityKind};
 
-/// Every rigid quantity of SPEC-NOTES section 2, symbolically.
+/// Every rigid quantity of docs/model.md §2, symbolically.
 #[derive(Debug, Clone)]
 pub struct RigidDynamics {
     pub pool: Pool,
