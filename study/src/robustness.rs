@@ -234,6 +234,11 @@ pub struct SubjectSummary {
     pub level_median: f64,
     /// Median moved-axis absolute overshoot over the samples that did not diverge.
     pub overshoot_median: f64,
+    /// The degradations the statistics are taken over, one per perturbed sample that did not
+    /// diverge, in sample order.
+    pub degradations: Vec<f64>,
+    /// The moved axis's absolute overshoot [rad] of the same samples.
+    pub overshoots: Vec<f64>,
 }
 
 impl SubjectSummary {
@@ -899,6 +904,8 @@ fn summarize(rows: &[RobustRow], settings: &[Actuators], seed: u64) -> Vec<Subje
                 degradation_p90: quantile_interval(&d, 0.9, seed_k ^ 1),
                 level_median: quantile(&levels, 0.5),
                 overshoot_median: quantile(&overshoots, 0.5),
+                degradations: d,
+                overshoots,
             });
         }
     }
@@ -1048,6 +1055,14 @@ mod tests {
         let ideal = s.iter().find(|x| x.subject == Subject::System(System::Ideal)).unwrap();
         let median = ideal.degradation_median.unwrap().estimate;
         assert!((median - 1e-3 / DEGRADATION_FLOOR).abs() < 0.2 * 1e3, "{median}");
+        // The per-sample values the report plots are those the statistics use: each sample's
+        // stationary RMSE over the floor (moved axis 1 rad, so 1e-6 rad), in sample order.
+        let expected: Vec<f64> = (1..=60).map(|k| known(System::Ideal, k) / 1e-6).collect();
+        assert_eq!(ideal.degradations.len(), 60);
+        for (d, e) in ideal.degradations.iter().zip(&expected) {
+            assert!((d / e - 1.0).abs() < 1e-12, "{d} vs {e}");
+        }
+        assert_eq!(ideal.overshoots, vec![0.01; 60]);
     }
 
     #[test]

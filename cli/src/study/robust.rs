@@ -107,32 +107,21 @@ fn box_series(name: &str, k: usize, values: &[f64]) -> Vec<Series> {
     ]
 }
 
-/// Each perturbed sample's degradation (log10 of its stationary RMSE over the nominal one),
-/// or the moved axis's overshoot, for one subject in one setting.
+/// Each perturbed sample's degradation (log10, as the study measures it), or the moved
+/// axis's overshoot, for one subject in one setting.
 fn values(r: &RobustnessResult, a: Actuators, e: Experiment, s: Subject, degradation: bool) -> Vec<f64> {
-    let of = |sample: usize, axis: usize| {
-        r.rows
-            .iter()
-            .find(|x| {
-                x.actuators == a
-                    && x.experiment == e
-                    && x.subject == s
-                    && x.moved_axis == 1
-                    && x.axis == axis
-                    && x.sample == sample
-            })
-            .and_then(|x| x.metrics)
+    let Some(summary) = r
+        .summary
+        .iter()
+        .find(|x| x.actuators == a && x.experiment == e && x.subject == s)
+    else {
+        return Vec::new();
     };
-    let nominal = of(0, 2).map(|m| m.rmse);
-    (1..=r.config.samples)
-        .filter_map(|k| {
-            if degradation {
-                Some((of(k, 2)?.rmse / nominal?).max(1e-300).log10())
-            } else {
-                Some(of(k, 1)?.overshoot)
-            }
-        })
-        .collect()
+    if degradation {
+        summary.degradations.iter().map(|d| d.max(1e-300).log10()).collect()
+    } else {
+        summary.overshoots.clone()
+    }
 }
 
 pub fn figures(r: &RobustnessResult) -> Vec<Figure> {
