@@ -116,9 +116,9 @@ impl From<OutputChoice> for Output {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum DecouplerChoice {
     None,
-    /// (4.10)/(4.15) at ω₀ = 1 rad/s.
+    /// (4.10)/(4.15) at ω₀ = `STATIC_OMEGA0` (1 rad/s).
     Static,
-    /// (4.25)–(4.31) at ω₀ = 10 rad/s.
+    /// (4.25)–(4.31) at ω₀ = `SVD_OMEGA0` (10 rad/s).
     Svd,
     /// (4.36).
     Ideal,
@@ -138,8 +138,12 @@ impl DecouplerChoice {
     pub fn kind(self) -> Option<Kind> {
         Some(match self {
             DecouplerChoice::None => return None,
-            DecouplerChoice::Static => Kind::Static { omega0: 1.0 },
-            DecouplerChoice::Svd => Kind::Svd { omega0: 10.0 },
+            DecouplerChoice::Static => Kind::Static {
+                omega0: flexjoint_runtime::decouple::STATIC_OMEGA0,
+            },
+            DecouplerChoice::Svd => Kind::Svd {
+                omega0: flexjoint_runtime::decouple::SVD_OMEGA0,
+            },
             DecouplerChoice::Ideal => Kind::Ideal,
             DecouplerChoice::Simplified => Kind::Simplified(Variant::V1),
             DecouplerChoice::Simplified2 => Kind::Simplified(Variant::V2),

@@ -7,6 +7,11 @@
 use crate::lti::{C64, Poly, Rational, Siso, Tf2};
 use nalgebra::{Matrix2, SVD};
 
+/// The static decoupler's design frequency ω₀ [rad/s], the source's (docs/model.md §4).
+pub const STATIC_OMEGA0: f64 = 1.0;
+/// The SVD decoupler's design frequency ω₀ [rad/s], the source's (docs/model.md §4).
+pub const SVD_OMEGA0: f64 = 10.0;
+
 /// Which decoupler (thesis chapter 4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Kind {
