@@ -542,8 +542,9 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
         progress,
     )?;
     let unit = [cfg.unit_step()];
+    // The controllers built from the linearized model (feedback linearization has its own).
+    let linear = [Scheme::Decentralized, Scheme::LpvSimplified, Scheme::LpvInverted];
     if out.gravity_coupling.iter().any(|g| *g > 1e-9) {
-        let linear = [Scheme::Decentralized, Scheme::LpvSimplified, Scheme::LpvInverted];
         let mut rows = Vec::new();
         run.on(
             WithoutGravity(Generated::new(robot)),
@@ -579,7 +580,6 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
         out.mass_matrix_only.extend(rows);
     }
     // And the unit step on M(q) alone without motor friction: the decoupler itself.
-    let linear = [Scheme::Decentralized, Scheme::LpvSimplified, Scheme::LpvInverted];
     let mut rows = Vec::new();
     run.on(
         LpvModel(Generated::new(robot)),
