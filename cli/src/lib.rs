@@ -2,6 +2,7 @@
 
 pub mod args;
 pub mod choices;
+pub mod commands;
 pub mod console;
 pub mod numbers;
 pub mod output;
@@ -36,6 +37,8 @@ pub enum CliError {
     Robustness(#[from] flexjoint_study::robustness::RobustnessError),
     #[error(transparent)]
     Pair(#[from] flexjoint_runtime::pair::PairError),
+    #[error(transparent)]
+    Session(#[from] flexjoint_study::session::SessionError),
     #[error(transparent)]
     Poles(#[from] flexjoint_runtime::outer::PoleError),
     #[error(transparent)]

@@ -47,11 +47,12 @@ pub const MAX_RUNTIME_JOINTS: usize = 12;
 /// itself (the command selects the pair), or, for a robot with more joints than the run-time
 /// backend is compiled for, its 2-joint model with the other joints locked at `q`
 /// ([`RobotModel::with_joints_locked`]: the same M, g and elastic model of the pair).
-pub fn pair_model(model: &RobotModel, pair: (usize, usize), q: &[f64]) -> Option<RobotModel> {
+pub fn pair_model(model: &RobotModel, pair: &flexjoint_runtime::pair::JointPair) -> Option<RobotModel> {
     if model.dof() <= MAX_RUNTIME_JOINTS {
         return None;
     }
-    let reduced = model.with_joints_locked(&[pair.0, pair.1], q)?;
+    let reduced = model.with_joints_locked(&pair.joints(), pair.q0())?;
+    let pair = (pair.joints()[0], pair.joints()[1]);
     crate::console::note(&format!(
         "note: '{}' has {} joints, more than the {MAX_RUNTIME_JOINTS} the run-time backend is compiled for: joints {} and {} run as a 2-joint model with the others locked at --q",
         crate::console::escape(&model.name),

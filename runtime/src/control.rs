@@ -9,6 +9,7 @@ use flexjoint_generated::ElasticDynamics;
 
 /// Which feedback-linearization law (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Law {
     /// (3.8), q⁽⁴⁾ = v.
     Elastic,

@@ -40,6 +40,74 @@ pub enum Variant {
     V4,
 }
 
+impl Kind {
+    /// Every decoupler of the library, at the source's design frequencies: the list the
+    /// CLI offers (`--decoupler`), the study and the report iterate over.
+    pub const ALL: [Kind; 8] = [
+        Kind::Static { omega0: STATIC_OMEGA0 },
+        Kind::Svd { omega0: SVD_OMEGA0 },
+        Kind::Ideal,
+        Kind::Simplified(Variant::V1),
+        Kind::Simplified(Variant::V2),
+        Kind::Simplified(Variant::V3),
+        Kind::Simplified(Variant::V4),
+        Kind::Inverted,
+    ];
+
+    /// The name on the command line and in `metrics.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Static { .. } => "static",
+            Kind::Svd { .. } => "svd",
+            Kind::Ideal => "ideal",
+            Kind::Simplified(Variant::V1) => "simplified",
+            Kind::Simplified(Variant::V2) => "simplified2",
+            Kind::Simplified(Variant::V3) => "simplified3",
+            Kind::Simplified(Variant::V4) => "simplified4",
+            Kind::Inverted => "inverted",
+        }
+    }
+
+    /// The title of tables and figures.
+    pub fn title(self) -> &'static str {
+        match self {
+            Kind::Static { .. } => "Static",
+            Kind::Svd { .. } => "SVD",
+            Kind::Ideal => "Ideal",
+            Kind::Simplified(Variant::V1) => "Simplified",
+            Kind::Simplified(Variant::V2) => "Simplified (variant 2)",
+            Kind::Simplified(Variant::V3) => "Simplified (variant 3)",
+            Kind::Simplified(Variant::V4) => "Simplified (variant 4)",
+            Kind::Inverted => "Inverted",
+        }
+    }
+
+    /// What it is, with the thesis's equations (docs/decouplers.md).
+    pub fn equation(self) -> &'static str {
+        match self {
+            Kind::Static { .. } => "(4.10)/(4.15): D = G_r(jω₀)⁻¹, the align algorithm's real approximation",
+            Kind::Svd { .. } => "(4.25)–(4.31): G_r(jω₀) = U Σ Vᵀ, pre-compensator V, post-compensator Uᵀ",
+            Kind::Ideal => "(4.36): D = G⁻¹ diag(G₁₁, G₂₂)",
+            Kind::Simplified(Variant::V1) => "(4.41): [[1, −G₁₂/G₁₁], [−G₂₁/G₂₂, 1]]",
+            Kind::Simplified(Variant::V2) => "[[−G₂₂/G₂₁, 1], [1, −G₁₁/G₁₂]]",
+            Kind::Simplified(Variant::V3) => "[[−G₂₂/G₂₁, −G₁₂/G₁₁], [1, 1]]",
+            Kind::Simplified(Variant::V4) => "[[1, 1], [−G₂₁/G₂₂, −G₁₁/G₁₂]]",
+            Kind::Inverted => "(4.58)–(4.61): u₁ = c₁ − (G₁₂/G₁₁) u₂, u₂ = c₂ − (G₂₁/G₂₂) u₁",
+        }
+    }
+}
+
+/// `--decoupler NAME`: the names of [`Kind::ALL`], each with its equation as help.
+#[cfg(feature = "clap")]
+impl clap::ValueEnum for Kind {
+    fn value_variants<'a>() -> &'a [Self] {
+        &Kind::ALL
+    }
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.name()).help(self.equation()))
+    }
+}
+
 /// Why a decoupler cannot be built at this configuration.
 #[derive(Debug, Clone, PartialEq)]
 pub enum DesignError {

@@ -23,4 +23,6 @@ pub mod sim;
 pub mod trajectory;
 pub mod tune;
 
-pub use flexjoint_generated::{ElasticDynamics, RigidDynamics};
+pub use flexjoint_generated::{
+    ElasticDynamics, EvalError, Layout, QuantityKind, RigidDynamics, check_shape, not_evaluated, write_outputs,
+};

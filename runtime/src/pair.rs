@@ -7,7 +7,9 @@
 //! joints' gravity and coupling at q₀ act on the pair), and G(s) is the full robot's closed
 //! form for the pair (docs/model.md §4, "the others locked").
 
-use flexjoint_generated::{Drive, ElasticDynamics, RigidDynamics, TransferCoefficients, solve_ldlt};
+use flexjoint_generated::{
+    Drive, ElasticDynamics, EvalError, Layout, QuantityKind, RigidDynamics, TransferCoefficients, check_shape,
+};
 
 /// The drive constants of joints `pair` of an N-joint drive.
 pub fn pair_drive<const N: usize>(d: &Drive<N>, pair: [usize; 2]) -> Drive<2> {
@@ -26,21 +28,105 @@ pub fn pair_drive<const N: usize>(d: &Drive<N>, pair: [usize; 2]) -> Drive<2> {
     }
 }
 
-/// A joint pair that does not exist on the robot.
+/// A joint pair that does not exist on the robot, or a locking configuration of the wrong size.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("joints {} and {}: two different joints from 1 to {dof}", joints[0], joints[1])]
-pub struct PairError {
-    /// The joints asked for, 1-based.
-    pub joints: [usize; 2],
-    pub dof: usize,
+pub enum PairError {
+    #[error("joints {} and {}: two different joints from 1 to {dof}", joints[0], joints[1])]
+    Joints {
+        /// The joints asked for, 1-based.
+        joints: [usize; 2],
+        dof: usize,
+    },
+    #[error("the locking configuration has {got} values; the robot has {dof} joints")]
+    Configuration { got: usize, dof: usize },
 }
 
-/// Joints `i < j` of `robot`, the others locked at `q0`.
+/// Two joints of a robot and the configuration q₀ the others are locked at (at rest): the
+/// one description of "a joint pair at q₀" — what `--pair`/`--q0` select, what the study
+/// and the robustness plants run on, what [`PairRobot`] views a robot through. A 2-joint
+/// robot is the pair [0, 1] of itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointPair {
+    joints: [usize; 2],
+    q0: Vec<f64>,
+}
+
+impl JointPair {
+    /// Joints `i` and `j` (0-based, different, below `q0.len()`, in either order) with the
+    /// others locked at `q0`.
+    pub fn new(i: usize, j: usize, q0: Vec<f64>) -> Result<Self, PairError> {
+        let dof = q0.len();
+        if i == j || i >= dof || j >= dof {
+            return Err(PairError::Joints {
+                joints: [i + 1, j + 1],
+                dof,
+            });
+        }
+        Ok(JointPair {
+            joints: [i.min(j), i.max(j)],
+            q0,
+        })
+    }
+
+    /// The pair's joints (0-based, ascending) in the full robot.
+    pub fn joints(&self) -> [usize; 2] {
+        self.joints
+    }
+
+    /// Where the locked joints are (the whole configuration; the pair's own entries are
+    /// where the pair starts).
+    pub fn q0(&self) -> &[f64] {
+        &self.q0
+    }
+
+    /// The robot's number of joints.
+    pub fn dof(&self) -> usize {
+        self.q0.len()
+    }
+
+    /// The pair's own starting configuration.
+    pub fn pair_q0(&self) -> [f64; 2] {
+        self.joints.map(|k| self.q0.get(k).copied().unwrap_or(0.0))
+    }
+
+    /// The same pair of the robot reduced to it (`RobotModel::with_joints_locked`): [0, 1]
+    /// at the pair's own q₀.
+    pub fn reduced(&self) -> JointPair {
+        JointPair {
+            joints: [0, 1],
+            q0: self.pair_q0().to_vec(),
+        }
+    }
+
+    /// The full configuration for the pair's `q`.
+    fn full<const N: usize>(&self, q: &[f64; 2]) -> [f64; N] {
+        let mut x: [f64; N] = std::array::from_fn(|k| self.q0.get(k).copied().unwrap_or(0.0));
+        self.place(&mut x, q);
+        x
+    }
+
+    /// A rate of the pair, zero on the locked joints.
+    fn rate<const N: usize>(&self, v: &[f64; 2]) -> [f64; N] {
+        let mut x = [0.0; N];
+        self.place(&mut x, v);
+        x
+    }
+
+    fn place<const N: usize>(&self, x: &mut [f64; N], v: &[f64; 2]) {
+        for (k, vk) in self.joints.iter().zip(v) {
+            if let Some(xk) = x.get_mut(*k) {
+                *xk = *vk;
+            }
+        }
+    }
+}
+
+/// A robot seen through a [`JointPair`]: a 2-joint robot whose every quantity is the full
+/// robot's pair block at the full configuration.
 #[derive(Debug, Clone)]
 pub struct PairRobot<'a, R, const N: usize> {
     robot: &'a R,
-    pair: [usize; 2],
-    q0: [f64; N],
+    pair: JointPair,
     name: String,
     drive: Drive<2>,
 }
@@ -48,13 +134,18 @@ pub struct PairRobot<'a, R, const N: usize> {
 impl<'a, R: ElasticDynamics<N>, const N: usize> PairRobot<'a, R, N> {
     /// Joints `i` and `j` (0-based, different, below N) of `robot` at `q0`.
     pub fn new(robot: &'a R, i: usize, j: usize, q0: [f64; N]) -> Result<Self, PairError> {
-        if i == j || i >= N || j >= N {
-            return Err(PairError {
-                joints: [i + 1, j + 1],
+        Self::of(robot, JointPair::new(i, j, q0.to_vec())?)
+    }
+
+    /// `robot` through `pair` (whose configuration must have N entries).
+    pub fn of(robot: &'a R, pair: JointPair) -> Result<Self, PairError> {
+        if pair.dof() != N {
+            return Err(PairError::Configuration {
+                got: pair.dof(),
                 dof: N,
             });
         }
-        let (i, j) = (i.min(j), i.max(j));
+        let [i, j] = pair.joints();
         let drive = pair_drive(robot.drive(), [i, j]);
         let name = if N == 2 {
             robot.name().to_string()
@@ -63,8 +154,7 @@ impl<'a, R: ElasticDynamics<N>, const N: usize> PairRobot<'a, R, N> {
         };
         Ok(PairRobot {
             robot,
-            pair: [i, j],
-            q0,
+            pair,
             name,
             drive,
         })
@@ -72,32 +162,12 @@ impl<'a, R: ElasticDynamics<N>, const N: usize> PairRobot<'a, R, N> {
 
     /// The pair's joints (0-based) in the full robot.
     pub fn joints(&self) -> [usize; 2] {
-        self.pair
+        self.pair.joints()
     }
 
-    /// The full configuration for the pair's `q`.
-    fn full(&self, q: &[f64; 2]) -> [f64; N] {
-        let mut x = self.q0;
-        x[self.pair[0]] = q[0];
-        x[self.pair[1]] = q[1];
-        x
-    }
-
-    /// A rate of the pair, zero on the locked joints.
-    fn rate(&self, v: &[f64; 2]) -> [f64; N] {
-        let mut x = [0.0; N];
-        x[self.pair[0]] = v[0];
-        x[self.pair[1]] = v[1];
-        x
-    }
-
-    fn block(&self, m: &[[f64; N]; N]) -> [[f64; 2]; 2] {
-        let [i, j] = self.pair;
-        [[m[i][i], m[i][j]], [m[j][i], m[j][j]]]
-    }
-
-    fn entries(&self, v: &[f64; N]) -> [f64; 2] {
-        [v[self.pair[0]], v[self.pair[1]]]
+    /// The selection this robot is seen through.
+    pub fn pair(&self) -> &JointPair {
+        &self.pair
     }
 }
 
@@ -107,55 +177,42 @@ impl<R: ElasticDynamics<N>, const N: usize> RigidDynamics<2> for PairRobot<'_, R
     }
     fn joint_names(&self) -> [&str; 2] {
         let names = self.robot.joint_names();
-        [names[self.pair[0]], names[self.pair[1]]]
+        self.pair.joints().map(|k| names.get(k).copied().unwrap_or(""))
     }
-    fn mass_matrix(&self, q: &[f64; 2]) -> [[f64; 2]; 2] {
-        self.block(&self.robot.mass_matrix(&self.full(q)))
+    fn provides(&self, quantity: QuantityKind) -> bool {
+        self.robot.provides(quantity)
     }
-    fn christoffel(&self, q: &[f64; 2]) -> [[[f64; 2]; 2]; 2] {
-        let c = self.robot.christoffel(&self.full(q));
-        let p = self.pair;
-        std::array::from_fn(|a| std::array::from_fn(|b| std::array::from_fn(|k| c[p[a]][p[b]][p[k]])))
-    }
-    fn coriolis_matrix(&self, q: &[f64; 2], qd: &[f64; 2]) -> [[f64; 2]; 2] {
-        self.block(&self.robot.coriolis_matrix(&self.full(q), &self.rate(qd)))
-    }
-    fn gravity_torque(&self, q: &[f64; 2]) -> [f64; 2] {
-        self.entries(&self.robot.gravity_torque(&self.full(q)))
-    }
-    fn potential_energy(&self, q: &[f64; 2]) -> f64 {
-        self.robot.potential_energy(&self.full(q))
-    }
-    fn nonlinear_effects(&self, q: &[f64; 2], qd: &[f64; 2]) -> [f64; 2] {
-        self.entries(&self.robot.nonlinear_effects(&self.full(q), &self.rate(qd)))
-    }
-    fn mass_matrix_dot(&self, q: &[f64; 2], qd: &[f64; 2]) -> [[f64; 2]; 2] {
-        self.block(&self.robot.mass_matrix_dot(&self.full(q), &self.rate(qd)))
-    }
-    fn mass_matrix_ddot(&self, q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2]) -> [[f64; 2]; 2] {
-        self.block(
-            &self
-                .robot
-                .mass_matrix_ddot(&self.full(q), &self.rate(qd), &self.rate(qdd)),
-        )
-    }
-    fn nonlinear_effects_dot(&self, q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2]) -> [f64; 2] {
-        self.entries(
-            &self
-                .robot
-                .nonlinear_effects_dot(&self.full(q), &self.rate(qd), &self.rate(qdd)),
-        )
-    }
-    fn nonlinear_effects_ddot(&self, q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2], qddd: &[f64; 2]) -> [f64; 2] {
-        self.entries(&self.robot.nonlinear_effects_ddot(
-            &self.full(q),
-            &self.rate(qd),
-            &self.rate(qdd),
-            &self.rate(qddd),
-        ))
-    }
-    fn solve_mass_matrix(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
-        solve_ldlt(m, b)
+    /// The full robot's quantity at the full configuration (the pair's q, the locked
+    /// joints' q₀; every rate zero on the locked joints), restricted to the pair: the
+    /// entries of a vector, the 2×2 block of a matrix, the sub-tensor of c_ijk.
+    #[inline(always)]
+    fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; 2]], out: &mut [f64]) -> Result<(), EvalError> {
+        check_shape(quantity, args, out)?;
+        let full: [[f64; N]; 5] = std::array::from_fn(|k| match (k, args.get(k)) {
+            (0, Some(q)) => self.pair.full(q),
+            (_, Some(v)) => self.pair.rate(v),
+            (_, None) => [0.0; N],
+        });
+        let refs: [&[f64; N]; 5] = std::array::from_fn(|k| &full[k]);
+        // The full robot's outputs: N² numbers at most, N³ for c_ijk.
+        let (mut matrix, mut tensor) = ([[0.0; N]; N], None);
+        let whole = match quantity.layout() {
+            Layout::Tensor3 => tensor.insert([[[0.0; N]; N]; N]).as_flattened_mut().as_flattened_mut(),
+            _ => matrix.as_flattened_mut(),
+        };
+        let whole = &mut whole[..quantity.outputs(N)];
+        self.robot.evaluate(quantity, &refs[..args.len()], whole)?;
+        let [i, j] = self.pair.joints();
+        let p = [i, j];
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = match quantity.layout() {
+                Layout::Scalar => whole[0],
+                Layout::Vector => whole[p[k]],
+                Layout::Matrix => whole[p[k / 2] * N + p[k % 2]],
+                Layout::Tensor3 => whole[(p[k / 4] * N + p[(k / 2) % 2]) * N + p[k % 2]],
+            };
+        }
+        Ok(())
     }
 }
 
@@ -167,7 +224,7 @@ impl<R: ElasticDynamics<N>, const N: usize> ElasticDynamics<2> for PairRobot<'_,
         if (i, j) != (0, 1) {
             return None;
         }
-        self.robot
-            .transfer_pair(&self.full(q), self.pair[0], self.pair[1], theta)
+        let [a, b] = self.pair.joints();
+        self.robot.transfer_pair(&self.pair.full(q), a, b, theta)
     }
 }

@@ -1,6 +1,7 @@
 //! Plant models as ODE right-hand sides on the state [q, q̇, θ, θ̇] (link-side θ).
 
-use crate::dynamics::{Drive, Dynamics};
+use crate::dynamics::Drive;
+use flexjoint_generated::RigidDynamics;
 use flexjoint_generated::elastic::motor_friction;
 
 /// The state of an elastic-joint robot.
@@ -68,6 +69,7 @@ impl<const N: usize> State<N> {
 
 /// Which equations (thesis chapter 2 and 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Model {
     /// (2.25): M q̈ + n = τ; θ follows q.
     Rigid,
@@ -78,6 +80,7 @@ pub enum Model {
     /// (2.50): D_l on q̇, D_m on θ̇.
     DirectDamped,
     /// (5.1): D_l, D_m, D_ml and the saturated motor friction (5.2).
+    #[cfg_attr(feature = "clap", value(alias = "ejm"))]
     Industrial,
 }
 
@@ -122,7 +125,7 @@ pub enum PlantError {
     MassMatrixNotPositiveDefinite,
 }
 
-impl<D: Dynamics<N>, const N: usize> Plant<D, N> {
+impl<D: RigidDynamics<N>, const N: usize> Plant<D, N> {
     pub fn new(dynamics: D, drive: Drive<N>, model: Model) -> Self {
         Plant {
             dynamics,
@@ -174,7 +177,7 @@ impl<D: Dynamics<N>, const N: usize> Plant<D, N> {
             let rhs: [f64; N] = std::array::from_fn(|i| tau[i] - n[i] + external[i]);
             let qdd = self
                 .dynamics
-                .solve(&m, &rhs)
+                .solve_mass_matrix(&m, &rhs)
                 .ok_or(PlantError::MassMatrixNotPositiveDefinite)?;
             return Ok(State {
                 q: x.qd,
@@ -193,7 +196,7 @@ impl<D: Dynamics<N>, const N: usize> Plant<D, N> {
         let rhs: [f64; N] = std::array::from_fn(|i| coupling[i] - n[i] - dl[i] * x.qd[i] - link_fr[i] + external[i]);
         let qdd = self
             .dynamics
-            .solve(&m, &rhs)
+            .solve_mass_matrix(&m, &rhs)
             .ok_or(PlantError::MassMatrixNotPositiveDefinite)?;
         let with_friction = self.model == Model::Industrial && self.motor_friction;
         let thetadd: [f64; N] = std::array::from_fn(|i| {

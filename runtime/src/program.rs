@@ -3,9 +3,12 @@
 //! register file. Same expressions, same constants, same operation order as the generated
 //! code, so a built-in robot gives the compiled code's numbers; nothing is allocated per call.
 
-use flexjoint_generated::{Drive, ElasticDynamics, RigidDynamics, TRANSFER_CAPACITY, TransferCoefficients, solve_ldlt};
+use flexjoint_generated::{
+    ARG_NAMES, Drive, ElasticDynamics, EvalError, QuantityKind, RigidDynamics, TRANSFER_CAPACITY, TransferCoefficients,
+    check_shape,
+};
 use flexjoint_model::RobotModel;
-use flexjoint_symbolic::dynamics::{DeriveError, QuantityKind};
+use flexjoint_symbolic::dynamics::DeriveError;
 use flexjoint_symbolic::lower::Program;
 use flexjoint_symbolic::tape::Tape;
 use flexjoint_symbolic::transfer::PairTransfer;
@@ -100,19 +103,6 @@ impl<const N: usize> Interpreted<N> {
         })
     }
 
-    /// Runs quantity `kind` into `out`. Every quantity is derived and the register file is
-    /// never borrowed twice (nothing calls back), so this always runs; were it not to, `out`
-    /// is NaN, which every consumer refuses, never silent zeros.
-    fn run(&self, kind: QuantityKind, orders: &[&[f64]], out: &mut [f64]) {
-        let ran = match (self.tapes.iter().find(|(k, _)| *k == kind), self.regs.try_borrow_mut()) {
-            (Some((_, tape)), Ok(mut regs)) => tape.run(orders, &[], &mut regs, out),
-            _ => false,
-        };
-        if !ran {
-            out.fill(f64::NAN);
-        }
-    }
-
     /// Operations per quantity (a size measure, for the bench).
     pub fn operations(&self) -> Vec<(&'static str, usize)> {
         self.tapes.iter().map(|(k, t)| (k.name(), t.len())).collect()
@@ -126,80 +116,21 @@ impl<const N: usize> RigidDynamics<N> for Interpreted<N> {
     fn joint_names(&self) -> [&str; N] {
         std::array::from_fn(|i| self.joint_names.get(i).map_or("", String::as_str))
     }
-    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
-        let mut m = [[0.0; N]; N];
-        self.run(QuantityKind::MassMatrix, &[q], m.as_flattened_mut());
-        m
-    }
-    fn christoffel(&self, q: &[f64; N]) -> [[[f64; N]; N]; N] {
-        let mut c = [[[0.0; N]; N]; N];
-        self.run(QuantityKind::Christoffel, &[q], c.as_flattened_mut().as_flattened_mut());
-        c
-    }
-    fn coriolis_matrix(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
-        let mut m = [[0.0; N]; N];
-        self.run(QuantityKind::CoriolisMatrix, &[q, qd], m.as_flattened_mut());
-        m
-    }
-    fn gravity_torque(&self, q: &[f64; N]) -> [f64; N] {
-        let mut g = [0.0; N];
-        self.run(QuantityKind::GravityTorque, &[q], &mut g);
-        g
-    }
-    fn potential_energy(&self, q: &[f64; N]) -> f64 {
-        let mut u = [0.0];
-        self.run(QuantityKind::PotentialEnergy, &[q], &mut u);
-        u[0]
-    }
-    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
-        let mut n = [0.0; N];
-        self.run(QuantityKind::NonlinearEffects, &[q, qd], &mut n);
-        n
-    }
-    fn mass_matrix_dot(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
-        let mut m = [[0.0; N]; N];
-        self.run(QuantityKind::MassMatrixDot, &[q, qd], m.as_flattened_mut());
-        m
-    }
-    fn mass_matrix_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [[f64; N]; N] {
-        let mut m = [[0.0; N]; N];
-        self.run(QuantityKind::MassMatrixDdot, &[q, qd, qdd], m.as_flattened_mut());
-        m
-    }
-    fn nonlinear_effects_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
-        let mut n = [0.0; N];
-        self.run(QuantityKind::NonlinearEffectsDot, &[q, qd, qdd], &mut n);
-        n
-    }
-    fn nonlinear_effects_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
-        let mut n = [0.0; N];
-        self.run(QuantityKind::NonlinearEffectsDdot, &[q, qd, qdd, qddd], &mut n);
-        n
-    }
-    fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
-        solve_ldlt(m, b)
-    }
-    fn coriolis_product(&self, q: &[f64; N], qd: &[f64; N], v: &[f64; N]) -> [f64; N] {
-        let mut t = [0.0; N];
-        self.run(QuantityKind::CoriolisProduct, &[q, qd, v], &mut t);
-        t
-    }
-    fn inverse_dynamics_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
-        let mut t = [0.0; N];
-        self.run(QuantityKind::InverseDynamicsDot, &[q, qd, qdd, qddd], &mut t);
-        t
-    }
-    fn inverse_dynamics_ddot(
-        &self,
-        q: &[f64; N],
-        qd: &[f64; N],
-        qdd: &[f64; N],
-        qddd: &[f64; N],
-        qdddd: &[f64; N],
-    ) -> [f64; N] {
-        let mut t = [0.0; N];
-        self.run(QuantityKind::InverseDynamicsDdot, &[q, qd, qdd, qddd, qdddd], &mut t);
-        t
+    /// Runs the quantity's tape. Every quantity is derived and the register file is never
+    /// borrowed twice (nothing calls back), so this runs; were it not to, the error says so.
+    fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; N]], out: &mut [f64]) -> Result<(), EvalError> {
+        check_shape(quantity, args, out)?;
+        let tape = (self.tapes.iter().find(|(k, _)| *k == quantity)).ok_or(EvalError::Unavailable(quantity))?;
+        let mut orders: [&[f64]; ARG_NAMES.len()] = [&[]; ARG_NAMES.len()];
+        for (o, a) in orders.iter_mut().zip(args) {
+            *o = a.as_slice();
+        }
+        let mut regs = self.regs.try_borrow_mut().map_err(|_| EvalError::NotRun(quantity))?;
+        if tape.1.run(&orders[..args.len()], &[], &mut regs, out) {
+            Ok(())
+        } else {
+            Err(EvalError::NotRun(quantity))
+        }
     }
 }
 
@@ -308,54 +239,8 @@ impl<const N: usize> RigidDynamics<N> for InterpretedElastic<N> {
     fn joint_names(&self) -> [&str; N] {
         self.rigid.joint_names()
     }
-    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
-        self.rigid.mass_matrix(q)
-    }
-    fn christoffel(&self, q: &[f64; N]) -> [[[f64; N]; N]; N] {
-        self.rigid.christoffel(q)
-    }
-    fn coriolis_matrix(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
-        self.rigid.coriolis_matrix(q, qd)
-    }
-    fn gravity_torque(&self, q: &[f64; N]) -> [f64; N] {
-        self.rigid.gravity_torque(q)
-    }
-    fn potential_energy(&self, q: &[f64; N]) -> f64 {
-        self.rigid.potential_energy(q)
-    }
-    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
-        self.rigid.nonlinear_effects(q, qd)
-    }
-    fn mass_matrix_dot(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
-        self.rigid.mass_matrix_dot(q, qd)
-    }
-    fn mass_matrix_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [[f64; N]; N] {
-        self.rigid.mass_matrix_ddot(q, qd, qdd)
-    }
-    fn nonlinear_effects_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
-        self.rigid.nonlinear_effects_dot(q, qd, qdd)
-    }
-    fn nonlinear_effects_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
-        self.rigid.nonlinear_effects_ddot(q, qd, qdd, qddd)
-    }
-    fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
-        solve_ldlt(m, b)
-    }
-    fn coriolis_product(&self, q: &[f64; N], qd: &[f64; N], v: &[f64; N]) -> [f64; N] {
-        self.rigid.coriolis_product(q, qd, v)
-    }
-    fn inverse_dynamics_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
-        self.rigid.inverse_dynamics_dot(q, qd, qdd, qddd)
-    }
-    fn inverse_dynamics_ddot(
-        &self,
-        q: &[f64; N],
-        qd: &[f64; N],
-        qdd: &[f64; N],
-        qddd: &[f64; N],
-        qdddd: &[f64; N],
-    ) -> [f64; N] {
-        self.rigid.inverse_dynamics_ddot(q, qd, qdd, qddd, qdddd)
+    fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; N]], out: &mut [f64]) -> Result<(), EvalError> {
+        self.rigid.evaluate(quantity, args, out)
     }
 }
 

@@ -1,10 +1,10 @@
 //! Closed-loop simulation: a discrete controller sampled at a fixed rate (zero-order
 //! hold) on a continuous plant; logs and CSV export.
 
-use crate::dynamics::Dynamics;
 pub use crate::failure::{ControlError, Failure, MAX_STEPS, SimError};
 use crate::integrate::{Tolerance, dopri45, rk4_step};
 use crate::plant::{Plant, State};
+use flexjoint_generated::RigidDynamics;
 use std::io;
 
 /// A discrete-time controller: the plant input u (the plant's `Input`) at sample time t.
@@ -118,7 +118,7 @@ pub enum RunError<E> {
 }
 
 /// Runs the closed loop from x0 over [0, t_end], keeping the log in memory.
-pub fn simulate<D: Dynamics<N>, const N: usize>(
+pub fn simulate<D: RigidDynamics<N>, const N: usize>(
     plant: &Plant<D, N>,
     x0: State<N>,
     controller: &mut impl Controller<N>,
@@ -133,7 +133,7 @@ pub fn simulate<D: Dynamics<N>, const N: usize>(
 }
 
 /// Runs the closed loop from x0 over [0, t_end], handing each logged sample to `rec`.
-pub fn simulate_into<D: Dynamics<N>, R: Recorder<N>, const N: usize>(
+pub fn simulate_into<D: RigidDynamics<N>, R: Recorder<N>, const N: usize>(
     plant: &Plant<D, N>,
     x0: State<N>,
     controller: &mut impl Controller<N>,

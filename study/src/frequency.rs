@@ -123,3 +123,34 @@ pub fn along(
         systems,
     })
 }
+
+/// One entry of a 2×2 frequency response as a Bode plot draws it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodeEntry {
+    /// 20 log₁₀|g| [dB] at each frequency (|g| floored at 1e-300).
+    pub magnitude_db: Vec<f64>,
+    /// arg g [deg], unwrapped along the grid.
+    pub phase_deg: Vec<f64>,
+    /// Cancelled to round-off: every |g| under 1e-9 of the response's largest entry, so
+    /// neither its magnitude nor its phase is worth drawing.
+    pub cancelled: bool,
+}
+
+/// The Bode data of a 2×2 response over its grid, `[i][j]`.
+pub fn bode(m: &[Mat2]) -> [[BodeEntry; 2]; 2] {
+    let largest = m
+        .iter()
+        .flat_map(|g| g.iter().flatten())
+        .map(|c| c.norm())
+        .fold(0.0, f64::max);
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let e: Vec<C64> = m.iter().map(|g| g[i][j]).collect();
+            BodeEntry {
+                magnitude_db: e.iter().map(|c| 20.0 * c.norm().max(1e-300).log10()).collect(),
+                phase_deg: flexjoint_runtime::lti::unwrap_degrees(e.iter().map(|c| c.arg().to_degrees())),
+                cancelled: e.iter().all(|c| c.norm() <= 1e-9 * largest),
+            }
+        })
+    })
+}

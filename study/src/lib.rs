@@ -13,6 +13,7 @@ pub mod lti;
 pub mod records;
 pub mod robustness;
 pub mod sampled;
+pub mod session;
 pub mod stats;
 pub mod systems;
 pub mod thesis;

@@ -15,9 +15,10 @@ use crate::verdict::Verdict;
 use crate::{Actuators, Experiment, StudyConfig, StudyError, axis_metrics, lti};
 use flexjoint_generated::Drive;
 use flexjoint_model::RobotModel;
-use flexjoint_runtime::dynamics::{Dynamics, Generated};
+use flexjoint_runtime::RigidDynamics;
 use flexjoint_runtime::lti::{Output, StateSpace};
 use flexjoint_runtime::metrics::StepMetrics;
+use flexjoint_runtime::pair::JointPair;
 use flexjoint_runtime::plant::{Disturbance, Model, Plant, State};
 use flexjoint_runtime::program::BackendError;
 use flexjoint_runtime::program::Interpreted;
@@ -29,6 +30,7 @@ use rayon::prelude::*;
 
 /// A group of plant parameters perturbed together (each entry with its own draw).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Parameter {
     /// Each link's mass.
     Mass,
@@ -87,6 +89,7 @@ impl Parameter {
 
 /// How a factor's deviation is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Distribution {
     /// Uniform on 1 ± range.
     Uniform,
@@ -245,6 +248,17 @@ impl SubjectSummary {
     pub fn count(&self, o: Outcome) -> usize {
         self.outcomes.iter().find(|(x, _)| *x == o).map_or(0, |(_, n)| *n)
     }
+
+    /// The box plot of log₁₀ degradation over the samples (what the robustness figures draw).
+    pub fn degradation_box(&self) -> crate::stats::BoxPlot {
+        let logs: Vec<f64> = self.degradations.iter().map(|d| d.max(1e-300).log10()).collect();
+        crate::stats::BoxPlot::of(&logs)
+    }
+
+    /// The box plot of the moved axis's overshoot [rad] over the samples.
+    pub fn overshoot_box(&self) -> crate::stats::BoxPlot {
+        crate::stats::BoxPlot::of(&self.overshoots)
+    }
 }
 
 /// The thesis's claim (§5.5): the ideal decoupler is very sensitive to model error, the
@@ -306,35 +320,25 @@ pub const MAX_SAMPLES: usize = 100_000;
 /// The most points of one sensitivity sweep.
 pub const MAX_SWEEP_POINTS: usize = 1_001;
 
-/// The plant of a sample: the pair `pair` of the (perturbed) model, the other joints locked
-/// at `q0` (a 2-axis robot is the pair [0, 1] of itself).
-#[derive(Debug, Clone)]
-pub struct PairPlant<const N: usize> {
-    pub pair: [usize; 2],
-    pub q0: [f64; N],
-}
-
-impl<const N: usize> PairPlant<N> {
-    /// The sample's plant: the pair of `model` with the other joints locked at `q0`, as its
-    /// own 2-joint model (`RobotModel::with_joints_locked`, the same dynamics), run on the
-    /// run-time backend (the generator's derivation of this very model, several times faster
-    /// to evaluate than the numeric recursions, and bitwise the compiled code's for an
-    /// unperturbed built-in robot).
-    fn build(&self, model: RobotModel) -> Result<(Generated<Interpreted<2>>, Drive<2>), BackendError> {
-        let reduced = if N == 2 {
-            model
-        } else {
-            model
-                .with_joints_locked(&self.pair, &self.q0)
-                .ok_or_else(|| BackendError::JointCount {
-                    robot: model.name.clone(),
-                    joints: model.dof(),
-                    expected: N,
-                })?
-        };
-        let drive = flexjoint_runtime::program::emitted_drive::<2>(&reduced)?;
-        Ok((Generated(Interpreted::<2>::new(&reduced)?), drive))
-    }
+/// A sample's plant: the pair of the (perturbed) `model` with the other joints locked at
+/// the pair's q₀, as its own 2-joint model (`RobotModel::with_joints_locked`, the same
+/// dynamics), run on the run-time backend (the generator's derivation of this very model,
+/// several times faster to evaluate than the numeric recursions, and bitwise the compiled
+/// code's for an unperturbed built-in robot). A 2-joint model is its own pair.
+fn pair_plant(pair: &JointPair, model: RobotModel) -> Result<(Interpreted<2>, Drive<2>), BackendError> {
+    let reduced = if model.dof() == 2 {
+        model
+    } else {
+        model
+            .with_joints_locked(&pair.joints(), pair.q0())
+            .ok_or_else(|| BackendError::JointCount {
+                robot: model.name.clone(),
+                joints: model.dof(),
+                expected: pair.dof(),
+            })?
+    };
+    let drive = flexjoint_runtime::program::emitted_drive::<2>(&reduced)?;
+    Ok((Interpreted::<2>::new(&reduced)?, drive))
 }
 
 fn validate(cfg: &RobustnessConfig) -> Result<(), RobustnessError> {
@@ -499,7 +503,7 @@ fn noise_rng(seed: u64, sample: usize, run: u64, setting: Actuators) -> ChaCha8R
 /// The LTI runs (unit steps of q on each axis, every system) on the sample's plant at q = 0,
 /// the loops reading q with the measurement noise.
 #[allow(clippy::too_many_arguments)]
-fn lti_runs<D: Dynamics<2>>(
+fn lti_runs<D: RigidDynamics<2>>(
     cx: &Context<'_, impl flexjoint_runtime::ElasticDynamics<2>>,
     dynamics: &D,
     drive: &Drive<2>,
@@ -563,7 +567,7 @@ fn lti_runs<D: Dynamics<2>>(
 
 /// The nonlinear runs (unit step on axis 1, the study's window) of every scheme, each behind
 /// the study's sensor with the measurement noise.
-fn nonlinear_runs<D: Dynamics<2>, R: flexjoint_runtime::ElasticDynamics<2>>(
+fn nonlinear_runs<D: RigidDynamics<2>, R: flexjoint_runtime::ElasticDynamics<2>>(
     cx: &Context<'_, R>,
     dynamics: &D,
     drive: &Drive<2>,
@@ -619,17 +623,17 @@ fn nonlinear_runs<D: Dynamics<2>, R: flexjoint_runtime::ElasticDynamics<2>>(
 }
 
 /// Every run of one sample, in every setting.
-fn one_sample<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
+fn one_sample<R: flexjoint_runtime::ElasticDynamics<2>>(
     cx: &Context<'_, R>,
     model: &RobotModel,
-    plant: &PairPlant<N>,
+    plant: &JointPair,
     sample: usize,
 ) -> Result<(Vec<RobustRow>, Vec<Perturbed>), RobustnessError> {
     let mut record = Vec::new();
     let mut draws = Draws::new(cx.rcfg.seed, sample, cx.rcfg.distribution);
     let ranges: &[(Parameter, f64)] = if sample == 0 { &[] } else { &cx.rcfg.ranges };
     let m = perturb(model, ranges, cx.rcfg.payload, sample, |_| draws.next(), &mut record);
-    let (dynamics, drive) = plant.build(m)?;
+    let (dynamics, drive) = pair_plant(plant, m)?;
     let mut rows = Vec::new();
     for &setting in &cx.cfg.actuators {
         lti_runs(cx, &dynamics, &drive, sample, setting, &System::ALL, &[0, 1], &mut rows);
@@ -639,10 +643,10 @@ fn one_sample<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
 }
 
 /// One sweep point: `parameter` alone at `deviation`, in every setting.
-fn sweep_point<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
+fn sweep_point<R: flexjoint_runtime::ElasticDynamics<2>>(
     cx: &Context<'_, R>,
     model: &RobotModel,
-    plant: &PairPlant<N>,
+    plant: &JointPair,
     parameter: Parameter,
     range: f64,
     deviation: f64,
@@ -657,7 +661,7 @@ fn sweep_point<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
         |p| if p == parameter { u } else { 0.0 },
         &mut record,
     );
-    let (dynamics, drive) = plant.build(m)?;
+    let (dynamics, drive) = pair_plant(plant, m)?;
     let mut rows = Vec::new();
     for &setting in &cx.cfg.actuators {
         lti_runs(cx, &dynamics, &drive, 0, setting, &System::ALL, &[0], &mut rows);
@@ -705,10 +709,10 @@ fn sweep_points(rcfg: &RobustnessConfig) -> Vec<(Parameter, f64, f64)> {
 
 /// Runs the robustness study on the pair `plant` of `model`, with the controllers of the
 /// nominal `robot` (the study's 2-axis view of it) and its `designs`, on this thread.
-pub fn run<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
+pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
     robot: &R,
     model: &RobotModel,
-    plant: &PairPlant<N>,
+    plant: &JointPair,
     designs: &Designs,
     cfg: &StudyConfig,
     rcfg: &RobustnessConfig,
@@ -730,10 +734,10 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>, const N: usize>(
 }
 
 /// [`run`] with the samples and sweep points spread over rayon's threads: the same result.
-pub fn run_parallel<R: flexjoint_runtime::ElasticDynamics<2> + Sync, const N: usize>(
+pub fn run_parallel<R: flexjoint_runtime::ElasticDynamics<2> + Sync>(
     robot: &R,
     model: &RobotModel,
-    plant: &PairPlant<N>,
+    plant: &JointPair,
     designs: &Designs,
     cfg: &StudyConfig,
     rcfg: &RobustnessConfig,

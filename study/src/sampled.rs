@@ -13,12 +13,13 @@ use crate::{
 };
 use flexjoint_runtime::control::{FeedbackLinearization, Law};
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
-use flexjoint_runtime::dynamics::{Drive, Dynamics, Generated};
+use flexjoint_runtime::dynamics::Drive;
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::pid::{AxisController, AxisLoop};
 use flexjoint_runtime::plant::{Input, Model, Plant, State};
 use flexjoint_runtime::sim::{ControlError, Controller, Integrator, Log, SimConfig, simulate};
 use flexjoint_runtime::trajectory::{PositionOnly, Profiled};
+use flexjoint_runtime::{EvalError, QuantityKind, RigidDynamics, check_shape, not_evaluated};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution as _, Normal};
 use std::time::Instant;
@@ -98,19 +99,48 @@ impl<C: Controller<2>> Controller<2> for Sensed<C> {
 #[derive(Debug, Clone, Copy)]
 pub struct LpvModel<D>(pub D);
 
-impl<D: Dynamics<2>> Dynamics<2> for LpvModel<D> {
-    fn mass_matrix(&self, q: &[f64; 2]) -> [[f64; 2]; 2] {
-        self.0.mass_matrix(q)
+impl<D: RigidDynamics<2>> RigidDynamics<2> for LpvModel<D> {
+    fn name(&self) -> &str {
+        self.0.name()
     }
-    fn nonlinear_effects(&self, _q: &[f64; 2], _qd: &[f64; 2]) -> [f64; 2] {
-        [0.0; 2]
+    fn joint_names(&self) -> [&str; 2] {
+        self.0.joint_names()
     }
-    fn potential_energy(&self, _q: &[f64; 2]) -> f64 {
-        0.0
+    fn provides(&self, quantity: QuantityKind) -> bool {
+        PLANT_QUANTITIES.contains(&quantity)
     }
-    fn solve(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
-        self.0.solve(m, b)
+    fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; 2]], out: &mut [f64]) -> Result<(), EvalError> {
+        plant_model(quantity, args, out, |q| self.0.mass_matrix(q), |_, _| [0.0; 2], |_| 0.0)
     }
+    fn solve_mass_matrix(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
+        self.0.solve_mass_matrix(m, b)
+    }
+}
+
+/// What a plant integrates: M, n and U (the diagnostic models give only these).
+const PLANT_QUANTITIES: [QuantityKind; 3] = [
+    QuantityKind::MassMatrix,
+    QuantityKind::NonlinearEffects,
+    QuantityKind::PotentialEnergy,
+];
+
+/// `evaluate` of a diagnostic plant model from its M, n and U.
+fn plant_model(
+    quantity: QuantityKind,
+    args: &[&[f64; 2]],
+    out: &mut [f64],
+    m: impl Fn(&[f64; 2]) -> [[f64; 2]; 2],
+    n: impl Fn(&[f64; 2], &[f64; 2]) -> [f64; 2],
+    u: impl Fn(&[f64; 2]) -> f64,
+) -> Result<(), EvalError> {
+    check_shape(quantity, args, out)?;
+    match (quantity, args) {
+        (QuantityKind::MassMatrix, [q]) => out.copy_from_slice(m(q).as_flattened()),
+        (QuantityKind::NonlinearEffects, [q, qd]) => out.copy_from_slice(&n(q, qd)),
+        (QuantityKind::PotentialEnergy, [q]) => out.fill(u(q)),
+        _ => return Err(not_evaluated(quantity, args, out)),
+    }
+    Ok(())
 }
 
 /// The LTI model the LPV one is compared with (figure 5.33): the same equations with M
@@ -121,18 +151,28 @@ pub struct LtiModel<D> {
     pub q0: [f64; 2],
 }
 
-impl<D: Dynamics<2>> Dynamics<2> for LtiModel<D> {
-    fn mass_matrix(&self, _q: &[f64; 2]) -> [[f64; 2]; 2] {
-        self.dynamics.mass_matrix(&self.q0)
+impl<D: RigidDynamics<2>> RigidDynamics<2> for LtiModel<D> {
+    fn name(&self) -> &str {
+        self.dynamics.name()
     }
-    fn nonlinear_effects(&self, _q: &[f64; 2], _qd: &[f64; 2]) -> [f64; 2] {
-        [0.0; 2]
+    fn joint_names(&self) -> [&str; 2] {
+        self.dynamics.joint_names()
     }
-    fn potential_energy(&self, _q: &[f64; 2]) -> f64 {
-        0.0
+    fn provides(&self, quantity: QuantityKind) -> bool {
+        PLANT_QUANTITIES.contains(&quantity)
     }
-    fn solve(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
-        self.dynamics.solve(m, b)
+    fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; 2]], out: &mut [f64]) -> Result<(), EvalError> {
+        plant_model(
+            quantity,
+            args,
+            out,
+            |_| self.dynamics.mass_matrix(&self.q0),
+            |_, _| [0.0; 2],
+            |_| 0.0,
+        )
+    }
+    fn solve_mass_matrix(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
+        self.dynamics.solve_mass_matrix(m, b)
     }
 }
 
@@ -276,12 +316,12 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
     progress: Progress<'_>,
 ) -> Result<(), StudyError> {
     let stage = format!("LPV experiment ({})", setting.name());
-    let mut plant = Plant::new(LpvModel(Generated::new(robot)), *robot.drive(), Model::Industrial);
+    let mut plant = Plant::new(LpvModel(robot), *robot.drive(), Model::Industrial);
     plant.motor_friction = false;
     plant.input = Input::MotorTorque;
     let mut lti_plant = Plant::new(
         LtiModel {
-            dynamics: Generated::new(robot),
+            dynamics: robot,
             q0: [0.0; 2],
         },
         *robot.drive(),
@@ -483,21 +523,27 @@ fn cycle_cost<C: Controller<2>>(make: impl Fn() -> Result<C, StudyError>, log: &
 
 /// The robot's dynamics without the gravity torque (a diagnostic plant).
 #[derive(Debug, Clone, Copy)]
-pub struct WithoutGravity<R>(pub Generated<R>);
+pub struct WithoutGravity<R>(pub R);
 
-impl<R: flexjoint_runtime::RigidDynamics<2>> Dynamics<2> for WithoutGravity<R> {
-    fn mass_matrix(&self, q: &[f64; 2]) -> [[f64; 2]; 2] {
-        self.0.0.mass_matrix(q)
+impl<R: RigidDynamics<2>> RigidDynamics<2> for WithoutGravity<R> {
+    fn name(&self) -> &str {
+        self.0.name()
     }
-    fn nonlinear_effects(&self, q: &[f64; 2], qd: &[f64; 2]) -> [f64; 2] {
-        let (n, g) = (self.0.0.nonlinear_effects(q, qd), self.0.0.gravity_torque(q));
-        [n[0] - g[0], n[1] - g[1]]
+    fn joint_names(&self) -> [&str; 2] {
+        self.0.joint_names()
     }
-    fn potential_energy(&self, _q: &[f64; 2]) -> f64 {
-        0.0
+    fn provides(&self, quantity: QuantityKind) -> bool {
+        PLANT_QUANTITIES.contains(&quantity)
     }
-    fn solve(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
-        self.0.0.solve_mass_matrix(m, b)
+    fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; 2]], out: &mut [f64]) -> Result<(), EvalError> {
+        let n = |q: &[f64; 2], qd: &[f64; 2]| {
+            let (n, g) = (self.0.nonlinear_effects(q, qd), self.0.gravity_torque(q));
+            [n[0] - g[0], n[1] - g[1]]
+        };
+        plant_model(quantity, args, out, |q| self.0.mass_matrix(q), n, |_| 0.0)
+    }
+    fn solve_mass_matrix(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
+        self.0.solve_mass_matrix(m, b)
     }
 }
 
@@ -529,7 +575,7 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
         ..
     } = &mut *out;
     run.on(
-        Generated::new(robot),
+        robot,
         &Scheme::ALL,
         &[(1, &cfg.targets[..]), (2, &cfg.axis2_targets[..])],
         rows,
@@ -547,7 +593,7 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
     if out.gravity_coupling.iter().any(|g| *g > 1e-9) {
         let mut rows = Vec::new();
         run.on(
-            WithoutGravity(Generated::new(robot)),
+            WithoutGravity(robot),
             &linear,
             &[(1, &unit[..])],
             &mut rows,
@@ -569,7 +615,7 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
         ];
         let mut rows = Vec::new();
         run.on(
-            LpvModel(Generated::new(robot)),
+            LpvModel(robot),
             &schemes,
             &[(1, &unit[..]), (2, &[target][..])],
             &mut rows,
@@ -582,7 +628,7 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
     // And the unit step on M(q) alone without motor friction: the decoupler itself.
     let mut rows = Vec::new();
     run.on(
-        LpvModel(Generated::new(robot)),
+        LpvModel(robot),
         &linear,
         &[(1, &unit[..])],
         &mut rows,
@@ -615,7 +661,7 @@ impl<R: flexjoint_runtime::ElasticDynamics<2>> Runs<'_, '_, R> {
     /// or without motor friction), their rows into `rows`; the main experiment's traces, costs
     /// and failures into `parts`.
     #[allow(clippy::too_many_arguments)]
-    fn on<D: Dynamics<2>>(
+    fn on<D: RigidDynamics<2>>(
         &self,
         dynamics: D,
         controllers: &[Scheme],
@@ -652,7 +698,7 @@ impl<R: flexjoint_runtime::ElasticDynamics<2>> Runs<'_, '_, R> {
     /// `parts` its trace when `first` (the first target of its axis), its cost per cycle when
     /// first on axis 1 in the first setting, or its failure.
     #[allow(clippy::too_many_arguments)]
-    fn one<D: Dynamics<2>>(
+    fn one<D: RigidDynamics<2>>(
         &self,
         plant: &mut Plant<D, 2>,
         scheme: Scheme,

@@ -93,3 +93,27 @@ mod tests {
         assert_eq!(quantile_interval(&v, 0.9, 3), quantile_interval(&v, 0.9, 3));
     }
 }
+
+/// The five quantiles a box plot draws: whiskers at 5 % and 95 %, the box at the quartiles,
+/// the median (NaN without finite values).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoxPlot {
+    pub p05: f64,
+    pub p25: f64,
+    pub p50: f64,
+    pub p75: f64,
+    pub p95: f64,
+}
+
+impl BoxPlot {
+    pub fn of(values: &[f64]) -> BoxPlot {
+        let q = |p| quantile(values, p);
+        BoxPlot {
+            p05: q(0.05),
+            p25: q(0.25),
+            p50: q(0.5),
+            p75: q(0.75),
+            p95: q(0.95),
+        }
+    }
+}

@@ -26,28 +26,14 @@ impl System {
         System::Inverted,
     ];
 
-    /// The name in `metrics.csv`.
+    /// The name in `metrics.csv`: the decoupler's ([`Kind::name`]).
     pub fn name(self) -> &'static str {
-        match self {
-            System::Original => "original",
-            System::Static => "static",
-            System::Svd => "svd",
-            System::Ideal => "ideal",
-            System::Simplified => "simplified",
-            System::Inverted => "inverted",
-        }
+        self.kind(1.0, 1.0).map_or("original", Kind::name)
     }
 
-    /// The column title of the tables.
+    /// The column title of the tables: the decoupler's ([`Kind::title`]).
     pub fn title(self) -> &'static str {
-        match self {
-            System::Original => "Original",
-            System::Static => "Static",
-            System::Svd => "SVD",
-            System::Ideal => "Ideal",
-            System::Simplified => "Simplified",
-            System::Inverted => "Inverted",
-        }
+        self.kind(1.0, 1.0).map_or("Original", Kind::title)
     }
 
     /// The decoupler's kind (`None` for the original system). Static at ω₀ = `static_omega`,

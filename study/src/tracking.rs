@@ -5,7 +5,6 @@ use crate::loops::Designs;
 use crate::sampled::{NonlinearController, Sensed, Sensor, motor_torques, sim_config, split};
 use crate::systems::{Scheme, Subject, System, Transfers};
 use crate::{Actuators, Experiment, StudyConfig, StudyError, StudyResult, Trace, decimate};
-use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::lti::{Output, StateSpace};
 use flexjoint_runtime::plant::{Model, Plant, State};
 use flexjoint_runtime::sim::simulate;
@@ -77,7 +76,7 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
 ) -> Result<(), StudyError> {
     let limit = setting.limits(robot.drive());
     let ss = StateSpace::of_drive(&robot.mass_matrix(&[0.0, 0.0]), robot.drive())?;
-    let mut plant = Plant::new(Generated::new(robot), *robot.drive(), Model::Industrial);
+    let mut plant = Plant::new(robot, *robot.drive(), Model::Industrial);
     plant.motor_friction = true;
     for &profile in &cfg.tracking {
         // LTI: from t = 0, every system.

@@ -3,7 +3,6 @@
 
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::Law;
-use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::integrate::rk4_step;
 use flexjoint_runtime::outer::chain_control;
 use flexjoint_runtime::plant::{Model, Plant, State};
@@ -32,6 +31,10 @@ fn states<const N: usize>() -> Vec<State<N>> {
 }
 
 fn law<R: ElasticDynamics<N> + Default, const N: usize>(b: divan::Bencher, law: Law) {
+    law_on(b, law, &R::default());
+}
+
+fn law_on<R: ElasticDynamics<N>, const N: usize>(b: divan::Bencher, law: Law, robot: &R) {
     let s = states::<N>();
     let gains = [24.0, 50.0, 35.0, 10.0];
     let g = &gains[..law.relative_degree()];
@@ -41,7 +44,7 @@ fn law<R: ElasticDynamics<N> + Default, const N: usize>(b: divan::Bencher, law: 
             let x = black_box(x);
             black_box(
                 law.torque(
-                    &R::default(),
+                    robot,
                     x,
                     |qdd, q3| chain_control(g, &yd, &[x.q, x.qd, *qdd, *q3]),
                     false,
@@ -53,7 +56,7 @@ fn law<R: ElasticDynamics<N> + Default, const N: usize>(b: divan::Bencher, law: 
 }
 
 fn rk4<R: ElasticDynamics<N> + Default, const N: usize>(b: divan::Bencher) {
-    let plant = Plant::new(Generated::new(R::default()), *R::default().drive(), Model::Industrial);
+    let plant = Plant::new(R::default(), *R::default().drive(), Model::Industrial);
     let s = states::<N>();
     let u = [1.0; N];
     b.counter(divan::counter::ItemsCount::new(STATES)).bench_local(|| {
@@ -84,3 +87,25 @@ macro_rules! robot {
 }
 
 robot!(scara2: 2, rr_vertical: 2, ur5: 6);
+
+/// The law on a joint pair seen through `PairRobot` (the study's view, every quantity the
+/// full robot's pair block), against the same law on the robot itself above.
+mod pair_view {
+    use super::*;
+    use flexjoint_runtime::pair::PairRobot;
+    #[divan::bench]
+    fn ejm_scara2(b: divan::Bencher) {
+        let r = flexjoint_generated::scara2::Robot;
+        law_on(b, Law::Ejm, &PairRobot::new(&r, 0, 1, [0.0; 2]).unwrap());
+    }
+    #[divan::bench]
+    fn elastic_scara2(b: divan::Bencher) {
+        let r = flexjoint_generated::scara2::Robot;
+        law_on(b, Law::Elastic, &PairRobot::new(&r, 0, 1, [0.0; 2]).unwrap());
+    }
+    #[divan::bench]
+    fn ejm_ur5_joints_2_3(b: divan::Bencher) {
+        let r = flexjoint_generated::ur5::Robot;
+        law_on(b, Law::Ejm, &PairRobot::new(&r, 1, 2, [0.0; 6]).unwrap());
+    }
+}

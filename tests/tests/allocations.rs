@@ -4,7 +4,6 @@
 use flexjoint_generated::ElasticDynamics;
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization, Variant};
-use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::integrate::rk4_step;
 use flexjoint_runtime::lti::Tf2;
 use flexjoint_runtime::outer::chain_control;
@@ -75,7 +74,7 @@ fn every_function<R: ElasticDynamics<N>, const N: usize>(robot: &R) -> f64 {
     acc
 }
 
-fn control_and_plant_step<R: ElasticDynamics<N> + Default, const N: usize>(plant: &Plant<Generated<R>, N>) -> f64 {
+fn control_and_plant_step<R: ElasticDynamics<N> + Default, const N: usize>(plant: &Plant<R, N>) -> f64 {
     let x = State {
         q: [0.3; N],
         qd: [0.2; N],
@@ -99,7 +98,7 @@ fn control_and_plant_step<R: ElasticDynamics<N> + Default, const N: usize>(plant
 
 /// One decoupled cycle on a ur5 axis pair (joints 2 and 3, the others locked): LPV refresh
 /// from the closed form at the current q, decoupler output and state update, plant RK4 step.
-fn decoupled_cycle_ur5(plant: &Plant<Generated<flexjoint_generated::ur5::Robot>, 6>, real: &mut Realization) -> f64 {
+fn decoupled_cycle_ur5(plant: &Plant<flexjoint_generated::ur5::Robot, 6>, real: &mut Realization) -> f64 {
     use flexjoint_runtime::lti::Rational;
     let x = State {
         q: [0.1, -0.4, 0.8, 0.3, -1.2, 0.5],
@@ -123,7 +122,7 @@ fn decoupled_cycle_ur5(plant: &Plant<Generated<flexjoint_generated::ur5::Robot>,
 
 /// One full decoupled control cycle on scara2: LPV refresh from the current q (closed-form
 /// coefficients and redesign of the ratios), decoupler output and state update, plant RK4 step.
-fn decoupled_cycle(plant: &Plant<Generated<flexjoint_generated::scara2::Robot>, 2>, real: &mut Realization) -> f64 {
+fn decoupled_cycle(plant: &Plant<flexjoint_generated::scara2::Robot, 2>, real: &mut Realization) -> f64 {
     use flexjoint_runtime::lti::Rational;
     let x = State {
         q: [0.3, -0.6],
@@ -188,12 +187,12 @@ fn study_controllers() -> (
 #[test]
 fn hot_paths_do_not_allocate() {
     let p2 = Plant::new(
-        Generated::new(flexjoint_generated::scara2::Robot),
+        flexjoint_generated::scara2::Robot,
         *flexjoint_generated::scara2::Robot.drive(),
         Model::Industrial,
     );
     let p6 = Plant::new(
-        Generated::new(flexjoint_generated::ur5::Robot),
+        flexjoint_generated::ur5::Robot,
         *flexjoint_generated::ur5::Robot.drive(),
         Model::Industrial,
     );

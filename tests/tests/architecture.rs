@@ -102,6 +102,7 @@ fn each_algorithm_is_implemented_once() {
 #[test]
 fn errors_are_typed() {
     for (path, text) in sources(&[
+        "dynamics/src",
         "runtime/src",
         "study/src",
         "cli/src",
@@ -178,6 +179,7 @@ fn imports(
 fn no_import_circles() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     for krate in [
+        "dynamics",
         "model",
         "symbolic",
         "codegen",
@@ -306,4 +308,190 @@ fn comments_cite_only_the_repository() {
         }
     }
     assert!(checked > 100, "only {checked} files read");
+}
+
+/// One dynamics interface: the quantities are listed once (`QuantityKind`, in the dynamics
+/// crate), the typed methods are written once (the trait's provided methods, on top of its
+/// one entry point `evaluate`), and no second trait for "what a plant integrates" exists.
+/// The generator emits its overrides from the table; hand-written backends (the run-time
+/// tape, the numeric reference, joint-pair views, diagnostic plants, tests) implement
+/// `evaluate` only.
+#[test]
+fn the_dynamics_interface_is_written_once() {
+    let files = sources(&[
+        "dynamics/src",
+        "generated/src",
+        "runtime/src",
+        "study/src",
+        "cli/src",
+        "tests/tests",
+    ]);
+    for (what, needle, home) in [
+        ("a typed quantity method", concat!("fn mass_", "matrix(&self"), "lib.rs"),
+        (
+            "a typed quantity method",
+            concat!("fn inverse_dynamics_", "ddot("),
+            "lib.rs",
+        ),
+        (
+            "the list of quantities",
+            concat!("enum Quantity", "Kind"),
+            "quantity.rs",
+        ),
+    ] {
+        let hits: Vec<_> = files
+            .iter()
+            .filter(|(_, text)| text.contains(needle))
+            .map(|(p, _)| {
+                p.strip_prefix(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+                    .unwrap_or(p)
+                    .display()
+                    .to_string()
+            })
+            .collect();
+        assert_eq!(hits.len(), 1, "{what} (`{needle}`) is written in {hits:?}");
+        assert!(
+            hits[0].ends_with(home) && hits[0].starts_with("dynamics/src/"),
+            "{what} lives in {hits:?}"
+        );
+    }
+    for (path, text) in &files {
+        assert!(
+            !text.contains(concat!("trait ", "Dynamics<")),
+            "{}: a second dynamics trait (plants take RigidDynamics)",
+            path.display()
+        );
+    }
+    // The interface crate is no_std and depends on nothing but libm.
+    let deps = dependencies("dynamics/Cargo.toml");
+    assert_eq!(deps, ["libm"], "flexjoint-dynamics depends on {deps:?}");
+}
+
+/// The CLI renders, the study computes: the CLI's study module (`cli/src/commands/study/`)
+/// runs the study through its one entry point (`flexjoint_study::session`) and otherwise
+/// names only result types, their views and the renderers — no design, simulation,
+/// robustness run, finding, statistic or frequency-response algorithm of the runtime or the
+/// study crate.
+#[test]
+fn the_cli_study_module_calls_no_computation() {
+    // Paths the module may name: the session, result types and their views, formatting.
+    // `a::b::{c, d}` names `a::b::c` and `a::b::d` (one level of braces, on one line).
+    fn paths(after: &str) -> Vec<String> {
+        let head: String = after
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+            .collect();
+        match after[head.len()..].strip_prefix('{') {
+            Some(list) => list
+                .split('}')
+                .next()
+                .unwrap_or("")
+                .split(',')
+                .map(|item| item.split_whitespace().collect::<String>())
+                .filter(|item| !item.is_empty())
+                .map(|item| format!("{head}{item}"))
+                .collect(),
+            None => vec![head],
+        }
+    }
+    let allowed_study = [
+        "session",
+        "Actuators",
+        "Experiment",
+        "OUTPUTS",
+        "Scheme",
+        "StudyConfig",
+        "StudyResult",
+        "Subject",
+        "System",
+        "Trace",
+        "num",
+        "output_name",
+        "Progress",
+        "findings::Finding",
+        "findings::KeyNumber",
+        "findings::ThesisFinding",
+        "findings::Findings",
+        "findings::profile_name",
+        "findings::NONLINEAR_GOAL",
+        "loops::TuningRow",
+        "frequency::Mat2",
+        "frequency::bode",
+        "frequency::BodeEntry",
+        "frequency::self",
+        "robustness::",
+        "thesis::",
+        "stats::BoxPlot",
+        "verdict::",
+        "records::",
+        "Verdict",
+    ];
+    let allowed_runtime = [
+        "lti::Output",
+        "lti::C64",
+        "metrics::StepMetrics",
+        "pid::",
+        "trajectory::Profile",
+        "tune::Tuned",
+        "tune::Spec",
+        "lti::Margins",
+        "pair::JointPair",
+        "csv::",
+    ];
+    // Study functions that compute, named anywhere (`robustness::` is otherwise allowed
+    // for its result types).
+    let computing = [
+        concat!("robustness::", "run"),
+        concat!("design_", "all"),
+        concat!("quan", "tile("),
+        concat!("unwrap_", "degrees"),
+        concat!("findings::", "findings("),
+        concat!("findings::", "thesis_findings("),
+        concat!("findings::", "key_numbers("),
+        concat!("thesis::", "comparison("),
+        concat!("flexjoint_study::", "run("),
+    ];
+    let files = sources(&["cli/src/commands/study"]);
+    assert!(files.len() >= 5, "the CLI's study module moved: {}", files.len());
+    for (path, text) in &files {
+        let code = text.split("#[cfg(test)]").next().unwrap_or("");
+        // The code without comments, on one line (imports span lines).
+        let flat: String = code
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        for (krate, allowed) in [
+            ("flexjoint_study::", &allowed_study[..]),
+            ("flexjoint_runtime::", &allowed_runtime[..]),
+        ] {
+            let mut rest = flat.as_str();
+            while let Some(at) = rest.find(krate) {
+                let after = &rest[at + krate.len()..];
+                for named in paths(after) {
+                    assert!(
+                        allowed.iter().any(|a| named.starts_with(a)),
+                        "{}: the CLI's study module names `{krate}{named}`, not a result type or renderer",
+                        path.display(),
+                    );
+                }
+                rest = after;
+            }
+        }
+        for (k, line) in code
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim_start().starts_with("//"))
+        {
+            for c in computing {
+                assert!(
+                    !line.contains(c),
+                    "{}:{}: the CLI's study module computes (`{c}`): {}",
+                    path.display(),
+                    k + 1,
+                    line.trim()
+                );
+            }
+        }
+    }
 }

@@ -6,7 +6,7 @@ use flexjoint_cli::robot::builtin_descriptions_dir;
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, LawOutput};
 use flexjoint_runtime::control::Law;
-use flexjoint_runtime::dynamics::{Generated, Numeric};
+use flexjoint_runtime::dynamics::Numeric;
 use flexjoint_runtime::integrate::{Tolerance, dopri45};
 use flexjoint_runtime::outer::{chain_control, chain_gains};
 use flexjoint_runtime::plant::{Model, Plant, State};
@@ -64,7 +64,7 @@ fn exactness_abs<R: ElasticDynamics<N> + Default, const N: usize>(
     v_scale: f64,
     motor_friction: bool,
 ) -> (f64, f64) {
-    let mut plant = Plant::new(Generated::new(R::default()), *R::default().drive(), matching_plant(law));
+    let mut plant = Plant::new(R::default(), *R::default().drive(), matching_plant(law));
     plant.motor_friction = motor_friction;
     let mut rng = Rng::new(seed);
     let r = law.relative_degree();
@@ -237,7 +237,7 @@ fn tracking<R: ElasticDynamics<N> + Default, const N: usize>(
     poles: &[f64],
     t_end: f64,
 ) -> Option<(f64, f64)> {
-    let mut plant = Plant::new(Generated::new(R::default()), *R::default().drive(), matching_plant(law));
+    let mut plant = Plant::new(R::default(), *R::default().drive(), matching_plant(law));
     plant.motor_friction = false;
     let gains = chain_gains(poles).unwrap();
     let yd = reference::<N>();
@@ -312,11 +312,7 @@ fn misprinted_312_does_not_track() {
 fn relative_damped_internal_dynamics_stay_bounded() {
     type R = flexjoint_generated::scara2::Robot;
     const N: usize = 2;
-    let plant = Plant::new(
-        Generated::new(R::default()),
-        *R::default().drive(),
-        Model::RelativeDamped,
-    );
+    let plant = Plant::new(R::default(), *R::default().drive(), Model::RelativeDamped);
     let gains = chain_gains(&[-10.0, -12.0, -14.0]).unwrap();
     let yd = reference::<N>();
     let x0 = State::at_rest(yd.eval(0.0)[0]);
@@ -418,7 +414,7 @@ fn ten_percent_model_errors_keep_the_loop_stable() {
 #[test]
 fn undamped_elastic_plant_conserves_energy() {
     fn check<R: ElasticDynamics<N> + Default, const N: usize>(name: &str) {
-        let plant = Plant::new(Generated::new(R::default()), *R::default().drive(), Model::Elastic);
+        let plant = Plant::new(R::default(), *R::default().drive(), Model::Elastic);
         let mut rng = Rng::new(31);
         let q: [f64; N] = rng.array(-1.0, 1.0);
         let x0 = State {

@@ -2,9 +2,9 @@
 
 use flexjoint_cli::robot::builtin_descriptions_dir;
 use flexjoint_codegen::RobotModel;
-use flexjoint_generated::{ElasticDynamics, LawError, RigidDynamics};
+use flexjoint_generated::{ElasticDynamics, LawError, QuantityKind, RigidDynamics};
 use flexjoint_runtime::control::Law;
-use flexjoint_runtime::dynamics::{Drive, Generated, Numeric};
+use flexjoint_runtime::dynamics::{Drive, Numeric};
 use flexjoint_runtime::outer::PoleError;
 use flexjoint_runtime::plant::{Model, Plant, PlantError, State};
 use flexjoint_runtime::sim::Failure;
@@ -22,38 +22,17 @@ macro_rules! variant {
             fn joint_names(&self) -> [&str; 2] {
                 S2.joint_names()
             }
-            fn mass_matrix(&self, q: &[f64; 2]) -> [[f64; 2]; 2] {
-                S2.mass_matrix(q).map(|r| r.map(|v| v * $ms))
-            }
-            fn christoffel(&self, q: &[f64; 2]) -> [[[f64; 2]; 2]; 2] {
-                S2.christoffel(q)
-            }
-            fn coriolis_matrix(&self, q: &[f64; 2], qd: &[f64; 2]) -> [[f64; 2]; 2] {
-                S2.coriolis_matrix(q, qd)
-            }
-            fn gravity_torque(&self, q: &[f64; 2]) -> [f64; 2] {
-                S2.gravity_torque(q)
-            }
-            fn potential_energy(&self, q: &[f64; 2]) -> f64 {
-                S2.potential_energy(q)
-            }
-            fn nonlinear_effects(&self, q: &[f64; 2], qd: &[f64; 2]) -> [f64; 2] {
-                S2.nonlinear_effects(q, qd)
-            }
-            fn mass_matrix_dot(&self, q: &[f64; 2], qd: &[f64; 2]) -> [[f64; 2]; 2] {
-                S2.mass_matrix_dot(q, qd)
-            }
-            fn mass_matrix_ddot(&self, q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2]) -> [[f64; 2]; 2] {
-                S2.mass_matrix_ddot(q, qd, qdd)
-            }
-            fn nonlinear_effects_dot(&self, q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2]) -> [f64; 2] {
-                S2.nonlinear_effects_dot(q, qd, qdd)
-            }
-            fn solve_mass_matrix(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
-                S2.solve_mass_matrix(m, b)
-            }
-            fn nonlinear_effects_ddot(&self, q: &[f64; 2], qd: &[f64; 2], qdd: &[f64; 2], qddd: &[f64; 2]) -> [f64; 2] {
-                S2.nonlinear_effects_ddot(q, qd, qdd, qddd)
+            fn evaluate(
+                &self,
+                quantity: QuantityKind,
+                args: &[&[f64; 2]],
+                out: &mut [f64],
+            ) -> Result<(), flexjoint_generated::EvalError> {
+                S2.evaluate(quantity, args, out)?;
+                if quantity == QuantityKind::MassMatrix {
+                    out.iter_mut().for_each(|v| *v *= $ms);
+                }
+                Ok(())
             }
         }
         impl ElasticDynamics<2> for $name {
@@ -102,7 +81,7 @@ fn mass_matrix_not_positive_definite_is_an_error() {
         assert_eq!(e, LawError::MassMatrixNotPositiveDefinite, "{law:?}");
         assert_eq!(e.to_string(), "M(q) is not positive definite at this configuration");
     }
-    let plant = Plant::new(Generated::new(Massless), *S2.drive(), Model::Elastic);
+    let plant = Plant::new(Massless, *S2.drive(), Model::Elastic);
     assert_eq!(
         plant.derivative(&x0(), &[0.0; 2]),
         Err(PlantError::MassMatrixNotPositiveDefinite)
@@ -150,7 +129,7 @@ fn a_law_that_divides_by_zero_damping_is_an_error() {
 
 #[test]
 fn non_finite_or_diverging_simulations_stop_with_the_time_and_variable() {
-    let plant = Plant::new(Generated::new(S2), *S2.drive(), Model::Elastic);
+    let plant = Plant::new(S2, *S2.drive(), Model::Elastic);
     let mut nan = |t: f64, _x: &State<2>| Ok(if t > 0.0105 { [0.0, f64::NAN] } else { [0.0; 2] });
     let e = simulate(&plant, x0(), &mut nan, &SimConfig::default()).unwrap_err();
     assert_eq!(

@@ -2,7 +2,7 @@
 //! laws use: derived in one recursion by the generator, checked against (1) the numeric
 //! Newton–Euler algorithm differentiated by finite differences along a polynomial
 //! trajectory (an independent algorithm) and (2) their composition from the separately
-//! derived M, Ṁ, M̈, ṅ, n̈ (the trait's default). And C(q, q̇) v without the C table, against
+//! derived M, Ṁ, M̈, ṅ, n̈ (composed here). And C(q, q̇) v without the C table, against
 //! the numeric recursion's polarization (n(q̇ + v) − n(q̇ − v)) / 4 and C v.
 
 use flexjoint_cli::robot::builtin_descriptions_dir;
@@ -11,49 +11,15 @@ use flexjoint_generated::RigidDynamics;
 use flexjoint_runtime::rnea::{RneaData, rnea};
 use flexjoint_tests::{Rng, rel_err};
 
-/// The trait's default composition, on any robot (it does not override the defaults).
-struct Composed<'a, R>(&'a R);
-
-impl<R: RigidDynamics<N>, const N: usize> RigidDynamics<N> for Composed<'_, R> {
-    fn name(&self) -> &str {
-        self.0.name()
+/// M x + P y + R z + v, written here (the composition of the separately derived matrices).
+fn compose<const N: usize>(terms: [(&[[f64; N]; N], &[f64; N]); 3], v: [f64; N]) -> [f64; N] {
+    let mut out = v;
+    for (m, x) in terms {
+        for (o, row) in out.iter_mut().zip(m) {
+            *o += row.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        }
     }
-    fn joint_names(&self) -> [&str; N] {
-        self.0.joint_names()
-    }
-    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
-        self.0.mass_matrix(q)
-    }
-    fn christoffel(&self, q: &[f64; N]) -> [[[f64; N]; N]; N] {
-        self.0.christoffel(q)
-    }
-    fn coriolis_matrix(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
-        self.0.coriolis_matrix(q, qd)
-    }
-    fn gravity_torque(&self, q: &[f64; N]) -> [f64; N] {
-        self.0.gravity_torque(q)
-    }
-    fn potential_energy(&self, q: &[f64; N]) -> f64 {
-        self.0.potential_energy(q)
-    }
-    fn nonlinear_effects(&self, q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
-        self.0.nonlinear_effects(q, qd)
-    }
-    fn mass_matrix_dot(&self, q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
-        self.0.mass_matrix_dot(q, qd)
-    }
-    fn mass_matrix_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [[f64; N]; N] {
-        self.0.mass_matrix_ddot(q, qd, qdd)
-    }
-    fn nonlinear_effects_dot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
-        self.0.nonlinear_effects_dot(q, qd, qdd)
-    }
-    fn nonlinear_effects_ddot(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], qddd: &[f64; N]) -> [f64; N] {
-        self.0.nonlinear_effects_ddot(q, qd, qdd, qddd)
-    }
-    fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
-        self.0.solve_mass_matrix(m, b)
-    }
+    out
 }
 
 fn check<R: RigidDynamics<N>, const N: usize>(robot: &R, name: &str) {
@@ -97,10 +63,20 @@ fn check<R: RigidDynamics<N>, const N: usize>(robot: &R, name: &str) {
             e2 < 1e-5,
             "{name}: d²/dt² τ vs finite differences of the numeric RNEA: {e2:e}\n{d2:?}\n{fd2:?}"
         );
-        let c = Composed(robot);
-        let (c1, c2) = (
-            c.inverse_dynamics_dot(&q, &qd, &qdd, &q3),
-            c.inverse_dynamics_ddot(&q, &qd, &qdd, &q3, &q4),
+        let (m, md, mdd) = (
+            robot.mass_matrix(&q),
+            robot.mass_matrix_dot(&q, &qd),
+            robot.mass_matrix_ddot(&q, &qd, &qdd),
+        );
+        let zero = [[0.0; N]; N];
+        let c1 = compose(
+            [(&md, &qdd), (&m, &q3), (&zero, &q3)],
+            robot.nonlinear_effects_dot(&q, &qd, &qdd),
+        );
+        let twice_md = md.map(|r| r.map(|x| 2.0 * x));
+        let c2 = compose(
+            [(&mdd, &qdd), (&twice_md, &q3), (&m, &q4)],
+            robot.nonlinear_effects_ddot(&q, &qd, &qdd, &q3),
         );
         assert!(
             rel_err(&d1, &c1) < 1e-12,

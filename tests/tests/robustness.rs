@@ -4,8 +4,9 @@
 
 use flexjoint_cli::robot::builtin_descriptions_dir;
 use flexjoint_codegen::RobotModel;
+use flexjoint_runtime::pair::JointPair;
 use flexjoint_study::loops::{Designs, design_all};
-use flexjoint_study::robustness::{self, Outcome, PairPlant, Parameter, RobustRow, RobustnessConfig, RobustnessResult};
+use flexjoint_study::robustness::{self, Outcome, Parameter, RobustRow, RobustnessConfig, RobustnessResult};
 use flexjoint_study::{self, Actuators, Experiment, Scheme, StudyConfig, Subject, System, Transfers};
 use std::sync::OnceLock;
 
@@ -15,10 +16,10 @@ fn model() -> RobotModel {
     RobotModel::load_dir(&builtin_descriptions_dir().join("scara2")).unwrap()
 }
 
-const PLANT: PairPlant<2> = PairPlant {
-    pair: [0, 1],
-    q0: [0.0; 2],
-};
+/// scara2 is its own pair.
+fn plant() -> JointPair {
+    JointPair::new(0, 1, vec![0.0; 2]).unwrap()
+}
 
 fn small(samples: usize) -> RobustnessConfig {
     RobustnessConfig {
@@ -41,7 +42,7 @@ fn designs(cfg: &StudyConfig) -> Designs {
 }
 
 fn run(cfg: &StudyConfig, rcfg: &RobustnessConfig) -> RobustnessResult {
-    robustness::run_parallel(&R::default(), &model(), &PLANT, &designs(cfg), cfg, rcfg).unwrap()
+    robustness::run_parallel(&R::default(), &model(), &plant(), &designs(cfg), cfg, rcfg).unwrap()
 }
 
 /// A row of the ideal-actuator runs.
@@ -80,7 +81,7 @@ fn same_seed_same_result_on_one_or_two_threads_and_on_this_one() {
     let one = pool(1).install(|| run(&cfg, &rcfg));
     let two = pool(2).install(|| run(&cfg, &rcfg));
     assert_eq!(one, two);
-    let serial = robustness::run(&R::default(), &model(), &PLANT, &designs(&cfg), &cfg, &rcfg).unwrap();
+    let serial = robustness::run(&R::default(), &model(), &plant(), &designs(&cfg), &cfg, &rcfg).unwrap();
     assert_eq!(one, serial);
     // Perturbed samples differ from the nominal one and from each other; every group was drawn.
     let rmse = |s| {
@@ -244,7 +245,7 @@ fn bad_ranges_and_levels_are_refused_naming_them() {
             "noise level",
         ),
     ] {
-        let e = robustness::run(&R::default(), &model(), &PLANT, &designs, &cfg, &rcfg).unwrap_err();
+        let e = robustness::run(&R::default(), &model(), &plant(), &designs, &cfg, &rcfg).unwrap_err();
         assert!(e.to_string().contains(text), "{e}");
     }
 }

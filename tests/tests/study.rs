@@ -451,15 +451,10 @@ fn a_diverging_run_is_reported_and_the_others_go_on() {
 fn the_lpv_plant_is_the_linearized_model_at_the_current_configuration() {
     // ẋ of the LPV plant (5.6) at any state equals A(q) x + B τ_m of the state space built
     // independently from M(q) and the drives.
-    use flexjoint_runtime::dynamics::Generated;
     use flexjoint_runtime::lti::StateSpace;
     use flexjoint_runtime::plant::{Input, Model, Plant, State};
     use flexjoint_study::sampled::LpvModel;
-    let mut plant = Plant::new(
-        LpvModel(Generated::new(R::default())),
-        *R::default().drive(),
-        Model::Industrial,
-    );
+    let mut plant = Plant::new(LpvModel(R::default()), *R::default().drive(), Model::Industrial);
     plant.motor_friction = false;
     plant.input = Input::MotorTorque;
     let mut rng = flexjoint_tests::Rng::new(7);

@@ -62,6 +62,8 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
     let mut fns = Vec::new();
     let mut stats = ModuleStats::default();
     let mut trait_fns = Vec::new();
+    let mut eval_arms = Vec::new();
+    let mut provided = Vec::new();
     for lq in lowered {
         let (kind, program) = (lq.kind, lq.program);
         stats.functions.push(FunctionStats {
@@ -95,7 +97,27 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
             #[inline]
             fn #name(&self, #(#params: &[f64; #n]),*) -> #ret { #name(#(#params),*) }
         });
+        let variant = format_ident!("{kind:?}");
+        let values = match kind.layout() {
+            Layout::Scalar => quote!(&[#name(#(#params),*)]),
+            Layout::Vector => quote!(&#name(#(#params),*)),
+            Layout::Matrix => quote!(#name(#(#params),*).as_flattened()),
+            Layout::Tensor3 => quote!(#name(#(#params),*).as_flattened().as_flattened()),
+        };
+        eval_arms.push(quote! {
+            (K::#variant, [#(#params),*]) => #support::write_outputs(quantity, out, #values),
+        });
+        provided.push(quote!(K::#variant));
     }
+    // Only a robot derived without some quantities (no time derivatives) says which it has.
+    let provides = (provided.len() < QuantityKind::ALL.len()).then(|| {
+        quote! {
+            fn provides(&self, quantity: #support::QuantityKind) -> bool {
+                use #support::QuantityKind as K;
+                matches!(quantity, #(#provided)|*)
+            }
+        }
+    });
     let solve = crate::solve::solve_mass_matrix(model.dof());
     trait_fns.push(quote! {
         #[inline]
@@ -128,6 +150,17 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
             impl #support::RigidDynamics<#n> for Robot {
                 fn name(&self) -> &str { #robot_name }
                 fn joint_names(&self) -> [&str; #n] { JOINT_NAMES }
+                // Always inlined: a call with a constant quantity (every typed method of a
+                // view such as a joint pair) folds to the one emitted function.
+                #[inline(always)]
+                fn evaluate(&self, quantity: #support::QuantityKind, args: &[&[f64; #n]], out: &mut [f64]) -> Result<(), #support::EvalError> {
+                    use #support::QuantityKind as K;
+                    match (quantity, args) {
+                        #(#eval_arms)*
+                        _ => Err(#support::not_evaluated(quantity, args, out)),
+                    }
+                }
+                #provides
                 #(#trait_fns)*
             }
             #(#fns)*

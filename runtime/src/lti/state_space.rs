@@ -5,12 +5,17 @@ use super::{C64, LtiError};
 use crate::dynamics::Drive;
 use nalgebra::DMatrix;
 
-/// Which output.
+/// Which output of the linearized model (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Output {
+    /// Link positions q.
     Q,
+    /// Link velocities q̇ (s·G_q).
     Qd,
+    /// Motor positions θ, link side.
     Theta,
+    /// Motor velocities θ̇ (s·G_θ).
     Thetad,
 }
 

@@ -9,7 +9,7 @@
 //!
 //! One file per step: `kinematics.rs` (relative motions, world poses, U), `crba.rs` (M),
 //! `rnea.rs` (n, g), `christoffel.rs` (c_ijk, C), `thesis.rs` (the cross-check forms),
-//! `quantities.rs` (the table of what is emitted), `algebra.rs` (3-vector helpers).
+//! `algebra.rs` (3-vector helpers).
 
 use crate::sym::{Id, Pool, Symbol};
 use flexjoint_model::RobotModel;
@@ -18,12 +18,11 @@ mod algebra;
 mod christoffel;
 mod crba;
 mod kinematics;
-mod quantities;
 mod rnea;
 mod thesis;
 
 pub use algebra::{M3, V3};
-pub use quantities::{ARG_NAMES, Layout, Quantity, QuantityKind};
+pub use flexjoint_dynamics::quantity::{ARG_NAMES, Layout, QuantityKind};
 
 /// Every rigid quantity of docs/model.md §2, symbolically.
 #[derive(Debug, Clone)]
@@ -366,4 +365,53 @@ pub fn lowered_quantities(model: &RobotModel) -> Result<Vec<LoweredQuantity>, De
         }
     }
     Ok(out)
+}
+
+// The symbolic side of the quantity table (`QuantityKind`, in flexjoint-dynamics): each
+// quantity's derived expressions.
+
+/// A quantity and the expressions of its outputs, in [`Layout`] order.
+#[derive(Debug, Clone)]
+pub struct Quantity {
+    pub kind: QuantityKind,
+    pub roots: Vec<Id>,
+    /// Other derivations of the same outputs (the lowering keeps the cheapest).
+    pub alternatives: Vec<Vec<Id>>,
+}
+
+fn flat(m: &[Vec<Id>]) -> Vec<Id> {
+    m.iter().flatten().copied().collect()
+}
+
+impl RigidDynamics {
+    /// Every quantity derived (the time derivatives only when they were).
+    pub fn quantities(&self) -> Vec<Quantity> {
+        QuantityKind::ALL
+            .iter()
+            .filter(|k| !k.is_time_derivative() || !self.mass_matrix_dot.is_empty())
+            .map(|&kind| Quantity {
+                kind,
+                roots: match kind {
+                    QuantityKind::MassMatrix => flat(&self.mass_matrix),
+                    QuantityKind::Christoffel => self.christoffel.iter().flat_map(|p| flat(p)).collect(),
+                    QuantityKind::CoriolisMatrix => flat(&self.coriolis_matrix),
+                    QuantityKind::GravityTorque => self.gravity_torque.clone(),
+                    QuantityKind::PotentialEnergy => vec![self.potential_energy],
+                    QuantityKind::NonlinearEffects => self.nonlinear_effects.clone(),
+                    QuantityKind::MassMatrixDot => flat(&self.mass_matrix_dot),
+                    QuantityKind::MassMatrixDdot => flat(&self.mass_matrix_ddot),
+                    QuantityKind::NonlinearEffectsDot => self.nonlinear_effects_dot.clone(),
+                    QuantityKind::NonlinearEffectsDdot => self.nonlinear_effects_ddot.clone(),
+                    QuantityKind::InverseDynamicsDot => self.inverse_dynamics_dot.clone(),
+                    QuantityKind::InverseDynamicsDdot => self.inverse_dynamics_ddot.clone(),
+                    QuantityKind::CoriolisProduct => self.coriolis_product.clone(),
+                },
+                alternatives: match kind {
+                    QuantityKind::CoriolisProduct => vec![self.coriolis_product_from_christoffel.clone()],
+                    QuantityKind::CoriolisMatrix => vec![flat(&self.coriolis_matrix_from_rnea)],
+                    _ => Vec::new(),
+                },
+            })
+            .collect()
+    }
 }

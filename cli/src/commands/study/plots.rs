@@ -1,7 +1,7 @@
 //! Figures: a small model (panels of named series) rendered by plotters to SVG and PNG.
 //! The PNG text uses the DejaVu Sans font shipped in `cli/assets` (a fresh machine may have none).
 
-use flexjoint_cli::CliError;
+use crate::CliError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -61,7 +61,7 @@ fn tick(v: &f64) -> String {
     if text == "-0" { "0".into() } else { text }
 }
 
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
 
 /// Registers the shipped font for the PNG backend (once).
 pub fn register_font() -> Result<(), CliError> {

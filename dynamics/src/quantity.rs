@@ -1,7 +1,5 @@
-//! The list of derived quantities, one table for the generator and the run-time backend.
-
-use super::RigidDynamics;
-use crate::sym::Id;
+//! The table of rigid-dynamics quantities: the one list the generator derives and emits,
+//! the run-time backend runs, the trait evaluates, and the CLI prints and times.
 
 /// Names of the joint-variable arguments, by derivative order.
 pub const ARG_NAMES: [&str; 5] = ["q", "qd", "qdd", "qddd", "qdddd"];
@@ -52,7 +50,7 @@ impl QuantityKind {
     ];
 
     /// The function name.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             QuantityKind::MassMatrix => "mass_matrix",
             QuantityKind::Christoffel => "christoffel",
@@ -100,6 +98,7 @@ impl QuantityKind {
     }
 
     /// How many joint-variable arguments (q, q̇, q̈, q⁽³⁾) it takes.
+    #[inline]
     pub fn orders(self) -> u8 {
         match self {
             QuantityKind::MassMatrix
@@ -118,10 +117,11 @@ impl QuantityKind {
     pub fn arg_names(self) -> &'static [&'static str] {
         match self {
             QuantityKind::CoriolisProduct => &["q", "qd", "v"],
-            k => &ARG_NAMES[..k.orders() as usize],
+            k => ARG_NAMES.split_at(k.arguments().min(ARG_NAMES.len())).0,
         }
     }
 
+    #[inline]
     pub fn layout(self) -> Layout {
         match self {
             QuantityKind::PotentialEnergy => Layout::Scalar,
@@ -134,7 +134,7 @@ impl QuantityKind {
         }
     }
 
-    /// Whether it needs the time derivatives ([`DeriveOptions::time_derivatives`]).
+    /// Whether it is a time derivative (derived only when asked for).
     pub fn is_time_derivative(self) -> bool {
         matches!(
             self,
@@ -146,50 +146,40 @@ impl QuantityKind {
                 | QuantityKind::InverseDynamicsDdot
         )
     }
-}
 
-/// A quantity and the expressions of its outputs, in [`Layout`] order.
-#[derive(Debug, Clone)]
-pub struct Quantity {
-    pub kind: QuantityKind,
-    pub roots: Vec<Id>,
-    /// Other derivations of the same outputs (the lowering keeps the cheapest).
-    pub alternatives: Vec<Vec<Id>>,
-}
+    /// How many joint vectors it takes (q, q̇, … in order; [`Self::arg_names`]).
+    #[inline]
+    pub fn arguments(self) -> usize {
+        self.orders() as usize
+    }
 
-fn flat(m: &[Vec<Id>]) -> Vec<Id> {
-    m.iter().flatten().copied().collect()
-}
+    /// How many numbers it returns for `n` joints, in [`Layout`] order.
+    #[inline]
+    pub fn outputs(self, n: usize) -> usize {
+        match self.layout() {
+            Layout::Scalar => 1,
+            Layout::Vector => n,
+            Layout::Matrix => n * n,
+            Layout::Tensor3 => n * n * n,
+        }
+    }
 
-impl RigidDynamics {
-    /// Every quantity derived (the time derivatives only when they were).
-    pub fn quantities(&self) -> Vec<Quantity> {
-        QuantityKind::ALL
-            .iter()
-            .filter(|k| !k.is_time_derivative() || !self.mass_matrix_dot.is_empty())
-            .map(|&kind| Quantity {
-                kind,
-                roots: match kind {
-                    QuantityKind::MassMatrix => flat(&self.mass_matrix),
-                    QuantityKind::Christoffel => self.christoffel.iter().flat_map(|p| flat(p)).collect(),
-                    QuantityKind::CoriolisMatrix => flat(&self.coriolis_matrix),
-                    QuantityKind::GravityTorque => self.gravity_torque.clone(),
-                    QuantityKind::PotentialEnergy => vec![self.potential_energy],
-                    QuantityKind::NonlinearEffects => self.nonlinear_effects.clone(),
-                    QuantityKind::MassMatrixDot => flat(&self.mass_matrix_dot),
-                    QuantityKind::MassMatrixDdot => flat(&self.mass_matrix_ddot),
-                    QuantityKind::NonlinearEffectsDot => self.nonlinear_effects_dot.clone(),
-                    QuantityKind::NonlinearEffectsDdot => self.nonlinear_effects_ddot.clone(),
-                    QuantityKind::InverseDynamicsDot => self.inverse_dynamics_dot.clone(),
-                    QuantityKind::InverseDynamicsDdot => self.inverse_dynamics_ddot.clone(),
-                    QuantityKind::CoriolisProduct => self.coriolis_product.clone(),
-                },
-                alternatives: match kind {
-                    QuantityKind::CoriolisProduct => vec![self.coriolis_product_from_christoffel.clone()],
-                    QuantityKind::CoriolisMatrix => vec![flat(&self.coriolis_matrix_from_rnea)],
-                    _ => Vec::new(),
-                },
-            })
-            .collect()
+    /// Its short symbol, the key in `flexjoint eval` and `flexjoint bench` output.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            QuantityKind::MassMatrix => "M",
+            QuantityKind::Christoffel => "christoffel",
+            QuantityKind::CoriolisMatrix => "C",
+            QuantityKind::GravityTorque => "g",
+            QuantityKind::PotentialEnergy => "U",
+            QuantityKind::NonlinearEffects => "n",
+            QuantityKind::MassMatrixDot => "M_dot",
+            QuantityKind::MassMatrixDdot => "M_ddot",
+            QuantityKind::NonlinearEffectsDot => "n_dot",
+            QuantityKind::NonlinearEffectsDdot => "n_ddot",
+            QuantityKind::InverseDynamicsDot => "id_dot",
+            QuantityKind::InverseDynamicsDdot => "id_ddot",
+            QuantityKind::CoriolisProduct => "C_v",
+        }
     }
 }

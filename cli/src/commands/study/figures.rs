@@ -1,23 +1,13 @@
 //! The study's figures built from its results.
 
 use super::plots::{Figure, Panel, Series};
-use flexjoint_runtime::lti::C64;
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::trajectory::Profile;
 use flexjoint_study::findings::profile_name;
-use flexjoint_study::frequency::Mat2;
+use flexjoint_study::frequency::{self, Mat2};
 use flexjoint_study::{
     Actuators, Experiment, OUTPUTS, Scheme, StudyConfig, StudyResult, Subject, System, Trace, num, output_name,
 };
-
-fn db(c: C64) -> f64 {
-    20.0 * c.norm().max(1e-300).log10()
-}
-
-/// Phase in degrees, unwrapped along the frequency grid.
-fn phase(v: &[C64]) -> Vec<f64> {
-    flexjoint_runtime::lti::unwrap_degrees(v.iter().map(|c| c.arg().to_degrees()))
-}
 
 /// Magnitudes more than `span` dB under the figure's peak (all panels) are drawn at that
 /// floor: an exactly cancelled entry is round-off, which would otherwise fill its panel with noise.
@@ -53,32 +43,24 @@ fn clamp_floor(panels: &mut [Panel], span: f64) {
     }
 }
 
-fn entry(m: &[Mat2], i: usize, j: usize) -> Vec<C64> {
-    m.iter().map(|g| g[i][j]).collect()
-}
-
 fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usize, bool)], magnitude: bool) -> Figure {
     let mut panels = Vec::new();
+    let data: Vec<_> = curves.iter().map(|(_, m, _, _)| frequency::bode(m)).collect();
     for i in 0..2 {
         for j in 0..2 {
             let series: Vec<Series> = curves
                 .iter()
-                .map(|(label, m, color, dashed)| {
-                    let e = entry(m, i, j);
-                    // An entry cancelled to round-off (under 1e-9 of the matrix's largest) is
-                    // neither a magnitude nor a phase worth drawing: absent, and named so.
-                    let largest = m
-                        .iter()
-                        .flat_map(|g| g.iter().flatten())
-                        .map(|c| c.norm())
-                        .fold(0.0, f64::max);
-                    let cancelled = e.iter().all(|c| c.norm() <= 1e-9 * largest);
+                .zip(&data)
+                .map(|((label, _, color, dashed), b)| {
+                    let e = &b[i][j];
+                    // A cancelled entry is drawn absent, and named so.
+                    let cancelled = e.cancelled;
                     let ys: Vec<f64> = if cancelled {
                         Vec::new()
                     } else if magnitude {
-                        e.iter().map(|c| db(*c)).collect()
+                        e.magnitude_db.clone()
                     } else {
-                        phase(&e)
+                        e.phase_deg.clone()
                     };
                     Series {
                         name: if cancelled {

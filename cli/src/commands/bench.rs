@@ -1,10 +1,13 @@
 //! `flexjoint bench`: ns per call of every generated function and of the numeric reference,
 //! on the same random states, in one run.
 
-use flexjoint_cli::CliError;
-use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
+use crate::CliError;
+use crate::args::RobotArg;
+use crate::console::{self, note};
+use crate::robot::{Backend, BackendChoice, RobotCommand, dispatch};
+use clap::Args;
 use flexjoint_codegen::RobotModel;
-use flexjoint_generated::{ElasticDynamics, RigidDynamics};
+use flexjoint_generated::{ElasticDynamics, QuantityKind, RigidDynamics};
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::decouple::{Decoupler, Realization};
 use flexjoint_runtime::lti::Tf2;
@@ -15,6 +18,35 @@ use flexjoint_runtime::{crba, rnea};
 use serde_json::{Map, Value, json};
 use std::hint::black_box;
 use std::time::Instant;
+
+/// The flags of `bench`.
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Total time budget [s], in (0, 3600].
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true, value_parser = crate::numbers::bench_seconds)]
+    pub seconds: f64,
+    /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+}
+
+pub fn run(a: &BenchArgs, pretty: bool) -> Result<(), CliError> {
+    let model = a.robot.load()?;
+    if cfg!(debug_assertions) {
+        note("warning: a debug build; time with `cargo run --release -p flexjoint-cli -- bench ...`");
+    }
+    let v = bench(&model, a.backend, a.seconds)?;
+    if a.json {
+        console::json(&v, pretty)
+    } else {
+        console::print(&table(&v))
+    }
+}
 
 const STATES: usize = 64;
 
@@ -53,7 +85,7 @@ fn time(budget: f64, mut f: impl FnMut(usize)) -> (f64, f64, f64) {
     (ns[REPS / 2], ns[0], ns[REPS - 1])
 }
 
-fn states<const N: usize>() -> Vec<[[f64; N]; 4]> {
+fn states<const N: usize>() -> Vec<[[f64; N]; 5]> {
     let mut rng = flexjoint_runtime::sample::XorShift::new(0x2545_F491_4F6C_DD1Du64, -2.0, 2.0);
     (0..STATES).map(|_| std::array::from_fn(|_| rng.array())).collect()
 }
@@ -68,101 +100,32 @@ type Timed<'a> = (&'static str, Box<dyn FnMut(usize) + 'a>);
 /// The functions of `robot` to time, on the states `s` (and `xs` for the laws).
 fn functions<'a, R: ElasticDynamics<N>, const N: usize>(
     robot: &'a R,
-    s: &'a [[[f64; N]; 4]],
+    s: &'a [[[f64; N]; 5]],
     xs: &'a [State<N>],
 ) -> Vec<Timed<'a>> {
     let gains = [24.0, 50.0, 35.0, 10.0];
     let yd = [[0.1; N]; 5];
-    let mut fns: Vec<Timed<'_>> = vec![
-        (
-            "M",
-            Box::new(|k| sink(black_box(robot.mass_matrix(black_box(&s[k][0]))))),
-        ),
-        (
-            "C",
-            Box::new(|k| sink(black_box(robot.coriolis_matrix(black_box(&s[k][0]), &s[k][1])))),
-        ),
-        (
-            "g",
-            Box::new(|k| sink(black_box(robot.gravity_torque(black_box(&s[k][0]))))),
-        ),
-        (
-            "n",
-            Box::new(|k| sink(black_box(robot.nonlinear_effects(black_box(&s[k][0]), &s[k][1])))),
-        ),
-        (
-            "christoffel",
-            Box::new(|k| sink(black_box(robot.christoffel(black_box(&s[k][0]))))),
-        ),
-        (
-            "M_dot",
-            Box::new(|k| sink(black_box(robot.mass_matrix_dot(black_box(&s[k][0]), &s[k][1])))),
-        ),
-        (
-            "M_ddot",
-            Box::new(|k| {
-                sink(black_box(robot.mass_matrix_ddot(
-                    black_box(&s[k][0]),
-                    &s[k][1],
-                    &s[k][2],
-                )))
-            }),
-        ),
-        (
-            "n_dot",
-            Box::new(|k| {
-                sink(black_box(robot.nonlinear_effects_dot(
-                    black_box(&s[k][0]),
-                    &s[k][1],
-                    &s[k][2],
-                )))
-            }),
-        ),
-        (
-            "n_ddot",
-            Box::new(|k| {
-                sink(black_box(robot.nonlinear_effects_ddot(
-                    black_box(&s[k][0]),
-                    &s[k][1],
-                    &s[k][2],
-                    &s[k][3],
-                )))
-            }),
-        ),
-        (
-            "C_v",
-            Box::new(|k| {
-                sink(black_box(robot.coriolis_product(
-                    black_box(&s[k][0]),
-                    &s[k][1],
-                    &s[k][2],
-                )))
-            }),
-        ),
-        (
-            "id_dot",
-            Box::new(|k| {
-                sink(black_box(robot.inverse_dynamics_dot(
-                    black_box(&s[k][0]),
-                    &s[k][1],
-                    &s[k][2],
-                    &s[k][3],
-                )))
-            }),
-        ),
-        (
-            "id_ddot",
-            Box::new(|k| {
-                sink(black_box(robot.inverse_dynamics_ddot(
-                    black_box(&s[k][0]),
-                    &s[k][1],
-                    &s[k][2],
-                    &s[k][3],
-                    &s[k][1],
-                )))
-            }),
-        ),
-    ];
+    // Every quantity of the table, through the one entry point (for generated code a
+    // direct call to the emitted function and a copy of its outputs).
+    let mut fns: Vec<Timed<'_>> = QuantityKind::ALL
+        .iter()
+        .filter(|kind| robot.provides(**kind))
+        .map(|&kind| -> Timed<'a> {
+            let mut out = vec![0.0; kind.outputs(N)];
+            (
+                kind.symbol(),
+                Box::new(move |k| {
+                    let args: [&[f64; N]; 5] = std::array::from_fn(|o| &s[k][o]);
+                    sink(black_box(robot.evaluate(
+                        kind,
+                        black_box(&args[..kind.arguments()]),
+                        &mut out,
+                    )));
+                    sink(black_box(&out));
+                }),
+            )
+        })
+        .collect();
     for (name, law) in [
         ("fl_elastic", Law::Elastic),
         ("fl_direct_damped", Law::DirectDamped),
@@ -199,7 +162,7 @@ fn functions<'a, R: ElasticDynamics<N>, const N: usize>(
     fns
 }
 
-fn law_states<const N: usize>(s: &[[[f64; N]; 4]]) -> Vec<State<N>> {
+fn law_states<const N: usize>(s: &[[[f64; N]; 5]]) -> Vec<State<N>> {
     s.iter()
         .map(|v| State {
             q: v[0],
@@ -213,7 +176,7 @@ fn law_states<const N: usize>(s: &[[[f64; N]; 4]]) -> Vec<State<N>> {
 /// Median of three timing rounds.
 const ROUNDS: usize = 3;
 
-fn run<R: ElasticDynamics<N>, const N: usize>(
+fn time_all<R: ElasticDynamics<N>, const N: usize>(
     robot: &R,
     runtime: Option<&InterpretedElastic<N>>,
     model: &RobotModel,
@@ -256,11 +219,11 @@ fn run<R: ElasticDynamics<N>, const N: usize>(
             .map(|c| Tf2::from_coefficients(&c))
     {
         {
-            use flexjoint_cli::choices::DecouplerChoice as D;
-            for choice in [D::Static, D::Svd, D::Ideal, D::Simplified, D::Inverted] {
-                let (Some(kind), kind_name) = (choice.kind(), choice.name()) else {
-                    continue;
-                };
+            // The study's five decouplers, at the source's design frequencies.
+            use flexjoint_runtime::decouple::{STATIC_OMEGA0, SVD_OMEGA0};
+            let kinds = flexjoint_study::systems::System::ALL.map(|s| s.kind(STATIC_OMEGA0, SVD_OMEGA0));
+            for kind in kinds.into_iter().flatten() {
+                let kind_name = kind.name();
                 if let Ok(d) = Decoupler::design(kind, &tf) {
                     let mut r = Realization::new(d);
                     let t = time(budget / 5.0, |k| {
@@ -329,7 +292,7 @@ impl RobotCommand for BenchCommand<'_> {
             Backend::Compiled => Some(InterpretedElastic::<N>::new(self.model)?),
             Backend::Runtime => None,
         };
-        let mut v = run(robot, rt.as_ref(), self.model, self.seconds);
+        let mut v = time_all(robot, rt.as_ref(), self.model, self.seconds);
         if let Some(rt) = &rt {
             v["runtime_operations"] = rt
                 .operations()

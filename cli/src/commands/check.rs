@@ -1,7 +1,21 @@
 //! `flexjoint check`: a human-readable summary of a validated model.
 
+use crate::args::RobotArg;
+use crate::{CliError, console};
+use clap::Args;
 use flexjoint_codegen::RobotModel;
 use std::fmt::Write;
+
+/// The flags of `check`.
+#[derive(Args, Debug, Clone)]
+pub struct CheckArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+}
+
+pub fn run(a: &CheckArgs) -> Result<(), CliError> {
+    console::print(&summary(&a.robot.load()?))
+}
 
 /// A name in a Markdown table cell: `|` would end the cell.
 fn cell(name: &str) -> String {

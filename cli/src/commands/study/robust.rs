@@ -3,7 +3,7 @@
 
 use super::plots::{Figure, Panel, Series};
 use flexjoint_study::robustness::{Outcome, Parameter, RobustnessResult};
-use flexjoint_study::stats::quantile;
+use flexjoint_study::stats::BoxPlot;
 use flexjoint_study::{Actuators, Experiment, Scheme, Subject, System};
 
 fn subjects(e: Experiment) -> Vec<Subject> {
@@ -86,10 +86,9 @@ pub fn sensitivity_csv(r: &RobustnessResult) -> String {
 }
 
 /// A box (quartiles, named for the legend), its median and whiskers (5 % and 95 %) at x = k.
-fn box_series(name: &str, k: usize, values: &[f64]) -> Vec<Series> {
+fn box_series(name: &str, k: usize, b: Option<BoxPlot>) -> Vec<Series> {
+    let Some(b) = b else { return Vec::new() };
     let (x, w) = (k as f64, 0.3);
-    let q = |p| quantile(values, p);
-    let (p05, p25, p50, p75, p95) = (q(0.05), q(0.25), q(0.5), q(0.75), q(0.95));
     let line = |name: &str, points: Vec<(f64, f64)>| Series {
         name: name.to_string(),
         points,
@@ -99,29 +98,32 @@ fn box_series(name: &str, k: usize, values: &[f64]) -> Vec<Series> {
     vec![
         line(
             name,
-            vec![(x - w, p25), (x + w, p25), (x + w, p75), (x - w, p75), (x - w, p25)],
+            vec![
+                (x - w, b.p25),
+                (x + w, b.p25),
+                (x + w, b.p75),
+                (x - w, b.p75),
+                (x - w, b.p25),
+            ],
         ),
-        line("", vec![(x - w, p50), (x + w, p50)]),
-        line("", vec![(x, p05), (x, p25)]),
-        line("", vec![(x, p75), (x, p95)]),
+        line("", vec![(x - w, b.p50), (x + w, b.p50)]),
+        line("", vec![(x, b.p05), (x, b.p25)]),
+        line("", vec![(x, b.p75), (x, b.p95)]),
     ]
 }
 
-/// Each perturbed sample's degradation (log10, as the study measures it), or the moved
-/// axis's overshoot, for one subject in one setting.
-fn values(r: &RobustnessResult, a: Actuators, e: Experiment, s: Subject, degradation: bool) -> Vec<f64> {
-    let Some(summary) = r
+/// The box of each perturbed sample's degradation (log10, as the study measures it), or of
+/// the moved axis's overshoot, for one subject in one setting.
+fn boxes(r: &RobustnessResult, a: Actuators, e: Experiment, s: Subject, degradation: bool) -> Option<BoxPlot> {
+    let summary = r
         .summary
         .iter()
-        .find(|x| x.actuators == a && x.experiment == e && x.subject == s)
-    else {
-        return Vec::new();
-    };
-    if degradation {
-        summary.degradations.iter().map(|d| d.max(1e-300).log10()).collect()
+        .find(|x| x.actuators == a && x.experiment == e && x.subject == s)?;
+    Some(if degradation {
+        summary.degradation_box()
     } else {
-        summary.overshoots.clone()
-    }
+        summary.overshoot_box()
+    })
 }
 
 pub fn figures(r: &RobustnessResult) -> Vec<Figure> {
@@ -151,7 +153,7 @@ pub fn figures(r: &RobustnessResult) -> Vec<Figure> {
                     series: subjects(e)
                         .iter()
                         .enumerate()
-                        .flat_map(|(k, s)| box_series(s.title(), k + 1, &values(r, *a, e, *s, degradation)))
+                        .flat_map(|(k, s)| box_series(s.title(), k + 1, boxes(r, *a, e, *s, degradation)))
                         .collect(),
                 })
                 .collect();

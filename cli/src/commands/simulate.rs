@@ -1,31 +1,82 @@
-//! `flexjoint fl` (one law evaluation) and `flexjoint simulate` (a closed loop to CSV).
+//! `flexjoint simulate`: a closed loop from rest, its log written as CSV.
 
-use flexjoint_cli::choices::{ControllerChoice, IntegratorChoice, LawChoice, PlantChoice, ReferenceChoice};
-use flexjoint_cli::numbers::FlagError;
-use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
-use flexjoint_cli::{CliError, numbers};
+use super::fl::{no_table, vector};
+use crate::args::RobotArg;
+use crate::choices::{ControllerChoice, IntegratorChoice, ReferenceChoice};
+use crate::console::note;
+use crate::numbers::FlagError;
+use crate::output::AtomicFile;
+use crate::robot::{Backend, BackendChoice, RobotCommand, dispatch};
+use crate::{CliError, numbers};
+use clap::Args;
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::control::{FeedbackLinearization, Law, MotorPd};
-use flexjoint_runtime::dynamics::Generated;
 use flexjoint_runtime::plant::{Model, Plant, State};
 use flexjoint_runtime::sim::{CsvRecorder, Integrator, RunError, SimConfig, simulate_into};
 use flexjoint_runtime::trajectory::{PointToPoint, Reference, Step, SumOfSines};
-use serde_json::json;
+use std::path::PathBuf;
 
-pub struct FlArgs {
-    pub law: LawChoice,
-    pub q: String,
-    pub qd: Option<String>,
-    pub theta: Option<String>,
-    pub thetad: Option<String>,
-    pub v: String,
+/// The flags of `simulate`.
+#[derive(Args, Debug, Clone)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// The plant model.
+    #[arg(long, value_enum)]
+    pub plant: Model,
+    /// The controller.
+    #[arg(long, value_enum, default_value_t = ControllerChoice::Fl)]
+    pub controller: ControllerChoice,
+    /// The law for --controller fl (default: the plant's own).
+    #[arg(long, value_enum)]
+    pub law: Option<Law>,
+    /// The reference.
+    #[arg(long, value_enum, default_value_t = ReferenceChoice::Poly)]
+    pub reference: ReferenceChoice,
+    /// Target (step, poly) or amplitude (sine) per joint, default 0.5.
+    #[arg(long, allow_hyphen_values = true)]
+    pub target: Option<String>,
+    /// Move duration (poly) or period (sine) [s], > 0.
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_parser = crate::numbers::positive)]
+    pub duration: f64,
+    /// End time [s], > 0; at most 1e8 control periods per run (the log is streamed to --out).
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true, value_parser = crate::numbers::positive)]
+    pub t_end: f64,
+    /// Control period [s], > 0 (zero-order hold; default 0.001: 1 kHz), as in `study`.
+    #[arg(long, conflicts_with = "rate", allow_hyphen_values = true, value_parser = crate::numbers::positive)]
+    pub period: Option<f64>,
+    /// Control rate [Hz], > 0, the other way to give --period.
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::numbers::positive)]
+    pub rate: Option<f64>,
+    /// Outer-loop poles, r negative reals (default −30 each).
+    #[arg(long, allow_hyphen_values = true)]
+    pub poles: Option<String>,
+    /// PD position gains per joint [N m/rad, link side] (default 0.05 K).
+    #[arg(long, allow_hyphen_values = true)]
+    pub kp: Option<String>,
+    /// PD velocity gains per joint [N m s/rad, link side] (default critically damped with B).
+    #[arg(long, allow_hyphen_values = true)]
+    pub kd: Option<String>,
+    /// The integrator.
+    #[arg(long, value_enum, default_value_t = IntegratorChoice::Rk4)]
+    pub integrator: IntegratorChoice,
+    /// The CSV log [t, q, q̇, θ, θ̇, τ per joint, SI units]; `-` writes it to stdout.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace an existing --out file.
+    #[arg(long)]
+    pub force: bool,
+    /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
 }
 
+/// The run's settings, as the closed loop reads them (the rate resolved from --period or --rate).
 pub struct SimArgs {
-    pub plant: PlantChoice,
+    pub plant: Model,
     pub controller: ControllerChoice,
-    pub law: Option<LawChoice>,
+    pub law: Option<Law>,
     pub reference: ReferenceChoice,
     pub target: Option<String>,
     pub duration: f64,
@@ -35,37 +86,6 @@ pub struct SimArgs {
     pub kp: Option<String>,
     pub kd: Option<String>,
     pub integrator: IntegratorChoice,
-}
-
-fn vector<const N: usize>(flag: &str, v: &Option<String>, default: [f64; N]) -> Result<[f64; N], FlagError> {
-    match v {
-        None => Ok(default),
-        Some(t) => numbers::list(flag, t, N).map(|v| std::array::from_fn(|i| v[i])),
-    }
-}
-
-fn fl_run<R: ElasticDynamics<N>, const N: usize>(robot: &R, a: &FlArgs) -> Result<serde_json::Value, CliError> {
-    let law = Law::from(a.law);
-    let q = vector::<N>("--q", &Some(a.q.clone()), [0.0; N])?;
-    let x = State {
-        q,
-        qd: vector("--qd", &a.qd, [0.0; N])?,
-        theta: vector("--theta", &a.theta, q)?,
-        thetad: vector("--thetad", &a.thetad, [0.0; N])?,
-    };
-    let v = vector::<N>("--v", &Some(a.v.clone()), [0.0; N])?;
-    let out = law.torque(robot, &x, |_, _| v, false)?;
-    let v = json!({"tau": out.tau.to_vec(), "qdd": out.qdd.to_vec(), "q3": out.q3.to_vec()});
-    let inputs = format!(
-        "--q {} --qd {} --theta {} --thetad {} --v {}",
-        a.q,
-        a.qd.as_deref().unwrap_or("0"),
-        a.theta.as_deref().unwrap_or("q"),
-        a.thetad.as_deref().unwrap_or("0"),
-        a.v
-    );
-    flexjoint_cli::reject_non_finite(&v, &inputs)?;
-    Ok(v)
 }
 
 fn reference<const N: usize>(a: &SimArgs, start: [f64; N]) -> Result<Box<dyn Reference<N>>, FlagError> {
@@ -100,8 +120,8 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
     robot: &R,
     (a, out): (&SimArgs, &mut dyn std::io::Write),
 ) -> Result<usize, CliError> {
-    let model = Model::from(a.plant);
-    let plant = Plant::new(Generated::new(robot), *robot.drive(), model);
+    let model = a.plant;
+    let plant = Plant::new(robot, *robot.drive(), model);
     let x0 = State::<N>::zeros();
     let refr = Boxed(reference::<N>(a, x0.q)?);
     if !(a.rate > 0.0 && a.rate.is_finite()) {
@@ -131,7 +151,7 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
     let run = match a.controller {
         ControllerChoice::Fl => {
             let law = match a.law {
-                Some(l) => Law::from(l),
+                Some(l) => l,
                 None => match model {
                     Model::Elastic => Law::Elastic,
                     Model::DirectDamped => Law::DirectDamped,
@@ -183,25 +203,6 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
     }
 }
 
-/// `fl` on whatever backend runs the robot.
-struct FlCommand<'a>(&'a FlArgs);
-
-impl RobotCommand for FlCommand<'_> {
-    type Output = serde_json::Value;
-    fn elastic<R: ElasticDynamics<N>, const N: usize>(
-        self,
-        robot: &R,
-        backend: Backend,
-    ) -> Result<Self::Output, CliError> {
-        let mut v = fl_run(robot, self.0)?;
-        v["backend"] = backend.as_str().into();
-        Ok(v)
-    }
-    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Self::Output, CliError> {
-        Err(no_table(robot.name()))
-    }
-}
-
 /// `simulate` on whatever backend runs the robot; the log streams into the writer.
 struct SimCommand<'a>(&'a SimArgs, &'a mut dyn std::io::Write);
 
@@ -215,17 +216,6 @@ impl RobotCommand for SimCommand<'_> {
     }
 }
 
-fn no_table(robot: &str) -> CliError {
-    CliError::NoTable {
-        robot: robot.into(),
-        needs: "this command needs one",
-    }
-}
-
-pub fn fl(model: &RobotModel, backend: BackendChoice, a: &FlArgs) -> Result<serde_json::Value, CliError> {
-    dispatch(model, backend, FlCommand(a))
-}
-
 /// Runs the closed loop and streams its log as CSV into `out`; returns the number of samples.
 pub fn sim(
     model: &RobotModel,
@@ -234,4 +224,66 @@ pub fn sim(
     out: &mut dyn std::io::Write,
 ) -> Result<usize, CliError> {
     dispatch(model, backend, SimCommand(a, out))
+}
+
+pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
+    let model = a.robot.load()?;
+    let rate = match (a.period, a.rate) {
+        (Some(p), _) => 1.0 / p,
+        (None, Some(r)) => r,
+        (None, None) => 1000.0,
+    };
+    // The run's length in periods, checked before the log file is created.
+    let periods = a.t_end * rate;
+    if periods.is_nan() || periods > flexjoint_runtime::sim::MAX_STEPS {
+        let given = match (a.period, a.rate) {
+            (Some(p), _) => format!("--period {p} s"),
+            _ => format!("--rate {rate} Hz"),
+        };
+        return Err(CliError::Usage(format!(
+            "--t-end {} s at {given} is {periods:e} control periods; at most {:e} per run",
+            a.t_end,
+            flexjoint_runtime::sim::MAX_STEPS
+        )));
+    }
+    let args = SimArgs {
+        plant: a.plant,
+        controller: a.controller,
+        law: a.law,
+        reference: a.reference,
+        target: a.target.clone(),
+        duration: a.duration,
+        t_end: a.t_end,
+        rate,
+        poles: a.poles.clone(),
+        kp: a.kp.clone(),
+        kd: a.kd.clone(),
+        integrator: a.integrator,
+    };
+    let out = &a.out;
+    if out.as_os_str() == "-" {
+        let stdout = std::io::stdout();
+        let mut w = std::io::BufWriter::new(stdout.lock());
+        let n = sim(&model, a.backend, &args, &mut w).map_err(|e| match e {
+            CliError::Log(e) => CliError::from_stdout(e),
+            e => e,
+        })?;
+        std::io::Write::flush(&mut w).map_err(CliError::from_stdout)?;
+        note(&format!("wrote {n} samples to stdout"));
+        return Ok(());
+    }
+    // Checked (and the temporary created) before the run, so a refusal costs nothing.
+    let mut file = AtomicFile::create(out, a.force)?;
+    let samples = {
+        let mut w = std::io::BufWriter::new(&mut file);
+        let n = sim(&model, a.backend, &args, &mut w)?;
+        std::io::Write::flush(&mut w).map_err(|source| CliError::Write {
+            path: out.clone(),
+            source,
+        })?;
+        n
+    };
+    file.commit()?;
+    note(&format!("wrote {} ({samples} samples)", out.display()));
+    Ok(())
 }

@@ -1,0 +1,483 @@
+//! `flexjoint study` and `flexjoint robustness`: the thesis's chapter 5 end to end, written
+//! as tables, figures and a report.
+
+mod figures;
+mod plots;
+mod report;
+mod robust;
+mod tables;
+
+use crate::CliError;
+use crate::args::RobotArg;
+use crate::choices::ActuatorChoice;
+use crate::console;
+use crate::output::OutputDir;
+use crate::robot::{Backend, BackendChoice, RobotCommand, dispatch};
+use clap::Args;
+use flexjoint_codegen::RobotModel;
+use flexjoint_generated::{ElasticDynamics, RigidDynamics};
+use flexjoint_runtime::pair::JointPair;
+use flexjoint_study::robustness::{Distribution, Parameter, RobustnessConfig};
+use flexjoint_study::session::{self, Session, SessionConfig};
+use flexjoint_study::{Actuators, StudyConfig};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::path::Path;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The flags of `study` and `robustness`.
+#[derive(Args, Debug, Clone)]
+pub struct StudyArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Output folder (refused when not empty, unless --force; default study-out, or
+    /// robustness-out for `robustness`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write into a non-empty output folder (files of the same name are replaced).
+    #[arg(long)]
+    pub force: bool,
+    /// A shortened study: unit steps, shorter runs and fewer robustness samples (seconds, for a quick look).
+    #[arg(long)]
+    pub quick: bool,
+    /// Control period [s], 1e-5 to 0.1 (default 0.001: 1 kHz).
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::numbers::study_period)]
+    pub period: Option<f64>,
+    /// The actuator settings every experiment runs in: ideal (no torque limits, the thesis's
+    /// setting), limited (every motor torque clamped to the URDF's effort / k_r, or the
+    /// table's torque_max [N m]) or both.
+    #[arg(long, value_enum, default_value_t = ActuatorChoice::Both)]
+    pub actuators: ActuatorChoice,
+    /// The same as --actuators ideal.
+    #[arg(long, conflicts_with = "actuators")]
+    pub no_limits: bool,
+    /// The two joints studied, 1-based (default 1,2); the others are locked at --q0.
+    #[arg(long)]
+    pub pair: Option<String>,
+    /// The configuration q where the other joints are locked, all joints, comma-separated
+    /// [rad or m] (default zeros).
+    #[arg(long = "q", visible_alias = "q0", allow_hyphen_values = true)]
+    pub q0: Option<String>,
+    /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime
+    /// (the run-time backend runs the robustness samples on one thread).
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    #[command(flatten)]
+    pub robustness: RobustnessFlags,
+}
+
+/// The robustness study's flags (`study` and `robustness`).
+#[derive(Args, Debug, Clone)]
+pub struct RobustnessFlags {
+    /// Perturbed plant samples, on top of the nominal one, 0 to 100 000 (default 200, with
+    /// --quick 4; 0 skips the robustness study).
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::numbers::samples)]
+    pub samples: Option<usize>,
+    /// Seed of the random draws (the same seed gives the same samples on any thread count).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The parameter groups varied, comma-separated (default all).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub vary: Vec<Parameter>,
+    /// Relative half-ranges overriding the defaults, e.g. `stiffness=0.5,mass=0.05` (a
+    /// factor 1 ± range; payload: 0…(1+range)× --payload).
+    #[arg(long, value_delimiter = ',', value_parser = parse_range)]
+    pub range: Vec<(Parameter, f64)>,
+    /// How deviations are drawn.
+    #[arg(long, value_enum, default_value_t = Distribution::Uniform)]
+    pub distribution: Distribution,
+    /// Nominal payload [kg], ≥ 0, at the last link's centre of mass (default 0: none).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = crate::numbers::non_negative)]
+    pub payload: f64,
+    /// Link-side torque step [N m], ≥ 0, on the stationary axis, halfway through the nonlinear runs' window after the step (default 0: none).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = crate::numbers::non_negative)]
+    pub disturbance: f64,
+    /// Standard deviation [rad, or m for a prismatic joint], ≥ 0, of white noise on every position measurement (q and θ) (default 0: none).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = crate::numbers::non_negative)]
+    pub noise: f64,
+    /// Points of each one-at-a-time sensitivity sweep over −range…+range, 0 to 1001 (default 5, with --quick 0; 0: none).
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::numbers::sweep_points)]
+    pub sweep_points: Option<usize>,
+}
+
+fn parse_range(text: &str) -> Result<(Parameter, f64), crate::numbers::FlagError> {
+    use clap::ValueEnum;
+    let fail = |reason: String| crate::numbers::FlagError::Range {
+        text: text.into(),
+        reason,
+    };
+    let (name, value) = text
+        .split_once('=')
+        .ok_or_else(|| fail("expected PARAMETER=RANGE, e.g. stiffness=0.5".into()))?;
+    let p =
+        Parameter::from_str(name.trim(), true).map_err(|e| fail(format!("`{}`: {e}", crate::console::escape(name))))?;
+    let r: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| fail(format!("`{}` is not a number", crate::console::escape(value))))?;
+    let ok = if p == Parameter::Payload {
+        (0.0..=1.0).contains(&r)
+    } else {
+        (0.0..1.0).contains(&r)
+    };
+    if !ok {
+        return Err(fail(format!(
+            "the range of {} must be in {} (a factor 1 ± range; payload: 0…(1 + range)× --payload)",
+            p.to_possible_value()
+                .map_or(String::new(), |v| v.get_name().to_string()),
+            if p == Parameter::Payload { "[0, 1]" } else { "[0, 1)" }
+        )));
+    }
+    Ok((p, r))
+}
+
+impl RobustnessFlags {
+    /// The runtime's configuration: `quick` shortens the defaults.
+    pub fn config(&self, quick: bool) -> flexjoint_study::robustness::RobustnessConfig {
+        use flexjoint_study::robustness::{Parameter, RobustnessConfig};
+        let varied: Vec<Parameter> = if self.vary.is_empty() {
+            Parameter::ALL.to_vec()
+        } else {
+            self.vary.clone()
+        };
+        let ranges = varied
+            .into_iter()
+            .map(|p| {
+                let r = self
+                    .range
+                    .iter()
+                    .rev()
+                    .find(|(q, _)| *q == p)
+                    .map_or(p.default_range(), |(_, r)| *r);
+                (p, r)
+            })
+            .collect();
+        RobustnessConfig {
+            samples: self.samples.unwrap_or(if quick { 4 } else { 200 }),
+            seed: self.seed,
+            ranges,
+            distribution: self.distribution,
+            payload: self.payload,
+            disturbance: self.disturbance,
+            noise: self.noise,
+            sweep_points: self.sweep_points.unwrap_or(if quick { 0 } else { 5 }),
+        }
+    }
+}
+
+/// `study` (the experiments and the robustness study) or `robustness` (the latter alone).
+pub fn run(a: &StudyArgs, experiments: bool) -> Result<(), CliError> {
+    let m = a.robot.load_or(Some("scara2"))?;
+    let default = if experiments { "study-out" } else { "robustness-out" };
+    let out = a.out.clone().unwrap_or_else(|| std::path::PathBuf::from(default));
+    study(
+        &m,
+        &StudyRun {
+            out: &out,
+            force: a.force,
+            quick: a.quick,
+            period: a.period,
+            actuators: if a.no_limits {
+                vec![flexjoint_study::Actuators::Ideal]
+            } else {
+                a.actuators.settings()
+            },
+            pair: a.pair.as_deref(),
+            q0: a.q0.as_deref(),
+            backend: a.backend,
+            robustness: a.robustness.config(a.quick),
+            experiments,
+        },
+    )
+}
+
+struct StudyCommand<'a> {
+    model: &'a RobotModel,
+    selection: &'a JointPair,
+    cfg: SessionConfig<'a>,
+    progress: flexjoint_study::Progress<'a>,
+}
+
+impl RobotCommand for StudyCommand<'_> {
+    type Output = Session;
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Session, CliError> {
+        Ok(session::run(
+            robot,
+            self.model,
+            self.selection,
+            self.cfg,
+            self.progress,
+        )?)
+    }
+    fn elastic_shared<R: ElasticDynamics<N> + Sync, const N: usize>(
+        self,
+        robot: &R,
+        _: Backend,
+    ) -> Result<Session, CliError> {
+        Ok(session::run_parallel(
+            robot,
+            self.model,
+            self.selection,
+            self.cfg,
+            self.progress,
+        )?)
+    }
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Session, CliError> {
+        Err(CliError::NoTable {
+            robot: robot.name().into(),
+            needs: "the study needs the elastic model",
+        })
+    }
+}
+
+/// Which joints and where the others are locked, from `--pair` and `--q0`.
+pub fn selection(model: &RobotModel, pair: Option<&str>, q0: Option<&str>) -> Result<JointPair, CliError> {
+    let n = model.dof();
+    if n < 2 {
+        return Err(CliError::Usage(format!(
+            "robot '{}' has {n} joint: the decoupling study needs two",
+            model.name
+        )));
+    }
+    let pair = match pair {
+        Some(p) => crate::numbers::pair(p, n)?,
+        None if n == 2 => (0, 1),
+        None => {
+            return Err(CliError::Usage(format!(
+                "robot '{}' has {n} joints: choose the two to study with --pair I,J (1-based; the others are locked at --q0, default zeros)",
+                model.name
+            )));
+        }
+    };
+    let q0 = match q0 {
+        Some(t) => crate::numbers::list("--q", t, n)?,
+        None => vec![0.0; n],
+    };
+    crate::warn_outside_limits(model, "--q", &q0);
+    Ok(JointPair::new(pair.0, pair.1, q0)?)
+}
+
+/// Runs the study and writes it to `out` (see [`OutputDir`]: staged beside it, moved into
+/// place at the end, locked against a concurrent study).
+pub struct StudyRun<'a> {
+    pub out: &'a Path,
+    pub force: bool,
+    pub quick: bool,
+    pub period: Option<f64>,
+    pub actuators: Vec<Actuators>,
+    pub pair: Option<&'a str>,
+    pub q0: Option<&'a str>,
+    pub backend: BackendChoice,
+    pub robustness: RobustnessConfig,
+    /// The study's experiments too (false: `flexjoint robustness`, the designs only).
+    pub experiments: bool,
+}
+
+pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
+    let (out, force, quick, period) = (a.out, a.force, a.quick, a.period);
+    if !a.experiments && a.robustness.samples == 0 {
+        return Err(CliError::Usage(
+            "--samples 0: the robustness study has no sample to run (give --samples N, N ≥ 1)".into(),
+        ));
+    }
+    let selection = selection(model, a.pair, a.q0)?;
+    let mut cfg = if quick {
+        StudyConfig::quick()
+    } else {
+        StudyConfig::thesis()
+    };
+    cfg.actuators = a.actuators.clone();
+    if let Some(p) = period {
+        cfg.period = p;
+    }
+    // Every size the settings imply, checked before anything is allocated or written.
+    cfg.validate()?;
+    // A robot with more joints than the run-time backend takes runs as its pair's model.
+    let reduced = crate::robot::pair_model(model, &selection);
+    let run_selection = selection.reduced();
+    let (run_model, run_selection) = match &reduced {
+        Some(m) => (m, &run_selection),
+        None => (model, &selection),
+    };
+    let protect: Vec<&Path> = std::iter::once(&model.urdf_path)
+        .chain(&model.table_path)
+        .filter_map(|p| p.parent())
+        .collect();
+    let mut dir = OutputDir::create(out, force, &protect)?;
+    let start = Instant::now();
+    let bar = ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg:24} [{bar:30}] {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    // On a terminal a bar; elsewhere (a CI log, a pipe) one plain line per stage.
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut stage_shown = String::new();
+    let mut progress = |stage: &str, done: usize, total: usize| {
+        if !terminal && stage != stage_shown {
+            crate::console::note(&format!("{stage} ({:.1} s)", start.elapsed().as_secs_f64()));
+            stage_shown = stage.to_string();
+        }
+        bar.set_message(stage.to_string());
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    };
+    progress("loading", 0, 1);
+    let results = dispatch(
+        run_model,
+        a.backend,
+        StudyCommand {
+            model: run_model,
+            selection: run_selection,
+            cfg: SessionConfig {
+                study: &cfg,
+                experiments: a.experiments,
+                robustness: Some(&a.robustness),
+            },
+            progress: &mut progress,
+        },
+    )?;
+    let compute = start.elapsed().as_secs_f64();
+    let robust_figures = results.robustness.as_ref().map(robust::figures).unwrap_or_default();
+    let robust_findings = &results.robustness_findings;
+    if let Some(r) = &results.robustness {
+        dir.write("robustness.csv", robust::runs_csv(r).as_bytes())?;
+        dir.write("robustness_samples.csv", robust::samples_csv(r).as_bytes())?;
+        dir.write("robustness_sensitivity.csv", robust::sensitivity_csv(r).as_bytes())?;
+    }
+    let Some(report) = &results.study else {
+        // `flexjoint robustness`: its tables, figures and findings only.
+        let Some(r) = &results.robustness else {
+            bar.finish_and_clear();
+            return Err(CliError::Usage(
+                "--samples 0: the robustness study has no sample to run (give --samples N, N ≥ 1)".into(),
+            ));
+        };
+        write_figures(&mut dir, &bar, robust_figures.iter().map(|f| ("robustness", f)))?;
+        bar.finish_and_clear();
+        dir.commit()?;
+        let mut text = String::from("**Robustness**\n\n");
+        for f in robust_findings {
+            text += &format!("- {}\n", report::finding_text(f));
+        }
+        text += &format!(
+            "\nwrote {} (robustness.csv, robustness_samples.csv, robustness_sensitivity.csv, {} figures; {} samples) in {:.1} s\n",
+            out.display(),
+            robust_figures.len(),
+            r.config.samples,
+            start.elapsed().as_secs_f64()
+        );
+        return console::print(&text);
+    };
+    let result = &report.result;
+    let tables = tables::all(result, &cfg);
+    let figures = figures::all(result, &cfg);
+    let svgs = write_figures(
+        &mut dir,
+        &bar,
+        figures
+            .iter()
+            .map(|(s, f)| (*s, f))
+            .chain(robust_figures.iter().map(|f| ("robustness", f))),
+    )?;
+    bar.finish_and_clear();
+    let (comparison, thesis_findings) = (&report.comparison, &report.thesis_findings);
+    dir.write(
+        "tables/thesis_comparison.csv",
+        tables::thesis_comparison_csv(comparison).as_bytes(),
+    )?;
+    dir.write(
+        "tables/thesis_findings.csv",
+        tables::thesis_findings_csv(thesis_findings).as_bytes(),
+    )?;
+    for t in &tables {
+        dir.write(&format!("tables/{}.csv", t.name), t.csv().as_bytes())?;
+    }
+    let robot = if model.dof() > 2 {
+        format!(
+            "{} joints {}-{}",
+            model.name,
+            selection.joints()[0] + 1,
+            selection.joints()[1] + 1
+        )
+    } else {
+        model.name.clone()
+    };
+    dir.write("metrics.csv", tables::metrics_csv(result, &robot).as_bytes())?;
+    let (findings, key) = (&report.findings, &report.key_numbers);
+    let total = start.elapsed().as_secs_f64();
+    let html = report::html(&report::Report {
+        model,
+        cfg: &cfg,
+        result,
+        tables: &tables,
+        svgs: &svgs,
+        findings,
+        key,
+        thesis: thesis_findings,
+        comparison,
+        robustness: robust_findings,
+        compute,
+        total,
+    })
+    .map_err(|e| CliError::Report(e.to_string()))?;
+    dir.write("report.html", html.as_bytes())?;
+    dir.commit()?;
+    let mut text = String::new();
+    for t in &tables {
+        text += &format!("{}\n", t.markdown());
+    }
+    text += "**Against the thesis**\n\n";
+    for t in thesis_findings {
+        text += &format!(
+            "- {}: ideal {}, limited {}. {}{}\n",
+            t.finding,
+            t.ideal.name(),
+            t.limited.name(),
+            t.measured,
+            if t.measured_cause.is_empty() {
+                String::new()
+            } else {
+                format!(" Cause: {}", t.measured_cause)
+            }
+        );
+    }
+    text += "\n**Findings**\n\n";
+    for f in findings.checks.iter().chain(&findings.items) {
+        text += &format!("- {}\n", report::finding_text(f));
+    }
+    if !robust_findings.is_empty() {
+        text += "\n**Robustness**\n\n";
+        for f in robust_findings {
+            text += &format!("- {}\n", report::finding_text(f));
+        }
+    }
+    text += &format!(
+        "\nwrote {} ({} tables, {} figures as SVG and PNG, metrics.csv, report.html) in {total:.1} s\n",
+        out.display(),
+        tables.len() + 2,
+        svgs.len()
+    );
+    console::print(&text)
+}
+
+/// Writes each figure as SVG and PNG; the SVGs with their section, name and title, for the report.
+fn write_figures<'f>(
+    dir: &mut OutputDir,
+    bar: &ProgressBar,
+    figures: impl Iterator<Item = (&'static str, &'f plots::Figure)>,
+) -> Result<Vec<(&'static str, String, String, String)>, CliError> {
+    let figures: Vec<_> = figures.collect();
+    bar.set_message("figures");
+    bar.set_length(figures.len() as u64);
+    let mut svgs = Vec::with_capacity(figures.len());
+    for (k, (section, f)) in figures.into_iter().enumerate() {
+        bar.set_position(k as u64);
+        let svg = plots::svg(f)?;
+        dir.write(&format!("figures/{}.svg", f.name), svg.as_bytes())?;
+        dir.write(&format!("figures/{}.png", f.name), &plots::png(f, &svg)?)?;
+        svgs.push((section, f.name.clone(), f.title.clone(), svg));
+    }
+    Ok(svgs)
+}
