@@ -76,6 +76,15 @@ pub enum CliError {
         "the built-in generated code of '{0}' was made from another version of this description; rebuild, or use --backend runtime"
     )]
     StaleCompiledCode(String),
+    #[error(
+        "{}: the crate is not what the description produces now ({}); regenerate with --force",
+        folder.display(),
+        files.iter().map(|f| crate::console::escape(f)).collect::<Vec<_>>().join(", ")
+    )]
+    GeneratedCrateDiffers {
+        folder: std::path::PathBuf,
+        files: Vec<String>,
+    },
     #[error("{}: {source}", path.display())]
     Write {
         path: std::path::PathBuf,

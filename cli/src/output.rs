@@ -757,6 +757,65 @@ fn read_manifest(dir: &Dir) -> Result<Vec<(usize, PathBuf)>, OutputError> {
     Ok(entries)
 }
 
+/// What is in an output folder now, for `--check`: each file of `rels` that is there (at most
+/// `max_bytes` bytes each, read through no link), and the files the folder's manifest lists
+/// that are not among `rels` (what `--force` would remove). Nothing is written.
+pub struct Present {
+    /// (relative path, its bytes, or `None` when the file is missing).
+    pub files: Vec<(PathBuf, Option<Vec<u8>>)>,
+    /// Listed in the manifest, not produced any more.
+    pub stale: Vec<PathBuf>,
+}
+
+/// Reads what [`Present`] describes from `folder` (missing folder: every file missing).
+pub fn present(folder: &Path, rels: &[PathBuf], max_bytes: u64) -> Result<Present, OutputError> {
+    if classify(folder)? == Existing::Missing {
+        return Ok(Present {
+            files: rels.iter().map(|r| (r.clone(), None)).collect(),
+            stale: Vec::new(),
+        });
+    }
+    let dir = Dir::open(folder)?;
+    let mut files = Vec::new();
+    for rel in rels {
+        let bytes = match dir.walk(rel, None)? {
+            None => None,
+            Some((parent, name)) => match parent.kind(&name)? {
+                Existing::Missing => None,
+                Existing::File => {
+                    let path = parent.path.join(&name);
+                    let fd = rustix::fs::openat(
+                        &parent.fd,
+                        &name,
+                        OFlags::RDONLY | OFlags::NOFOLLOW | OFlags::CLOEXEC,
+                        Mode::empty(),
+                    )
+                    .map_err(errno(&path))?;
+                    let mut raw = Vec::new();
+                    File::from(fd)
+                        .take(max_bytes + 1)
+                        .read_to_end(&mut raw)
+                        .map_err(io_err(&path))?;
+                    Some(raw)
+                }
+                k => {
+                    return Err(OutputError::InsideNotPlain {
+                        path: parent.path.join(&name),
+                        kind: kind_name(k),
+                    });
+                }
+            },
+        };
+        files.push((rel.clone(), bytes));
+    }
+    let stale = read_manifest(&dir)?
+        .into_iter()
+        .map(|(_, p)| p)
+        .filter(|p| !rels.contains(p))
+        .collect();
+    Ok(Present { files, stale })
+}
+
 fn manifest_text(files: &BTreeSet<PathBuf>) -> String {
     let mut s = String::from("# Files flexjoint wrote here; --force replaces or removes these and nothing else.\n");
     for f in files {

@@ -324,3 +324,85 @@ fn rel(a: &[f64], b: &[f64]) -> f64 {
     let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
 }
+
+#[test]
+fn generate_check_and_diff_compare_the_committed_crate_with_the_description() {
+    let dir = tempfile::tempdir().unwrap();
+    let desc = common::copy_description("scara2", dir.path(), "my_arm");
+    let out = dir.path().join("my-arm-dynamics");
+    let (d, o) = (desc.to_str().unwrap(), out.to_str().unwrap());
+    let (ok, _, err) = flexjoint(&["generate", "--robot", d, "--out", o]);
+    assert!(ok, "{err}");
+    // The regeneration command the crate prints works from its own folder.
+    let manifest = std::fs::read_to_string(out.join("Cargo.toml")).unwrap();
+    assert!(manifest.contains("--robot ../my_arm --out . --check"), "{manifest}");
+    let run = common::flexjoint_in(&out, &["generate", "--robot", "../my_arm", "--out", ".", "--check"]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(run.stdout.is_empty(), "no diff when up to date");
+    // An edit of the committed crate, and a changed description: both are differences.
+    let lib = out.join("src/lib.rs");
+    let text = std::fs::read_to_string(&lib).unwrap();
+    std::fs::write(
+        &lib,
+        text.replacen("pub const DOF: usize = 2;", "pub const DOF: usize = 3;", 1),
+    )
+    .unwrap();
+    let (ok, diff, err) = flexjoint(&["generate", "--robot", d, "--out", o, "--check"]);
+    assert!(
+        !ok && err.contains("src/lib.rs") && err.contains("regenerate with --force"),
+        "{err}"
+    );
+    assert!(
+        diff.contains("--- a/src/lib.rs")
+            && diff.contains("+++ b/src/lib.rs")
+            && diff.contains("-    pub const DOF: usize = 3;")
+            && diff.contains("+    pub const DOF: usize = 2;"),
+        "{diff}"
+    );
+    let (ok, diff2, err) = flexjoint(&["generate", "--robot", d, "--out", o, "--diff"]);
+    assert!(ok && diff2 == diff, "--diff prints the same and does not fail: {err}");
+    assert_eq!(
+        std::fs::read_to_string(&lib).unwrap().matches("DOF: usize = 3").count(),
+        1,
+        "nothing written"
+    );
+    // With a dependency instead of the vendored interface, the vendored files would go.
+    let (ok, diff, _) = flexjoint(&[
+        "generate",
+        "--robot",
+        d,
+        "--out",
+        o,
+        "--diff",
+        "--support-dependency",
+        "0.1",
+    ]);
+    assert!(ok && diff.contains("--- a/src/support/mod.rs\n+++ /dev/null"), "{diff}");
+    // A mass edit of the description: the committed crate is stale, with the diff.
+    std::fs::write(&lib, &text).unwrap();
+    let (ok, _, err) = flexjoint(&["generate", "--robot", d, "--out", o, "--check"]);
+    assert!(ok, "the restored crate is current again: {err}");
+    let urdf = desc.join("robot.urdf");
+    let edited = std::fs::read_to_string(&urdf)
+        .unwrap()
+        .replace(r#"<mass value="6.0"/>"#, r#"<mass value="6.5"/>"#);
+    assert!(edited.contains(r#"<mass value="6.5"/>"#));
+    std::fs::write(&urdf, edited).unwrap();
+    let (ok, diff, err) = flexjoint(&["generate", "--robot", d, "--out", o, "--check"]);
+    assert!(!ok && err.contains("src/lib.rs"), "{err}");
+    assert!(
+        diff.contains("MODEL_FINGERPRINT") && diff.lines().filter(|l| l.starts_with('+')).count() > 3,
+        "{diff}"
+    );
+    // A missing crate: every file is new.
+    let (ok, diff, _) = flexjoint(&[
+        "generate",
+        "--robot",
+        d,
+        "--out",
+        dir.path().join("none").to_str().unwrap(),
+        "--check",
+    ]);
+    assert!(!ok && diff.contains("--- /dev/null\n+++ b/Cargo.toml"), "{diff}");
+    assert!(!dir.path().join("none").exists());
+}

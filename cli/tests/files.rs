@@ -117,6 +117,10 @@ fn force_replaces_or_removes_only_what_flexjoint_wrote() {
             "README.md",
             "src",
             "src/lib.rs",
+            "src/support",
+            "src/support/elastic.rs",
+            "src/support/mod.rs",
+            "src/support/quantity.rs",
             "user.txt"
         ]
     );

@@ -115,7 +115,17 @@ fn force_never_reaches_outside_the_output_folder() {
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(
         tree(&o),
-        [".flexjoint-manifest", "Cargo.toml", "README.md", "src", "src/lib.rs"]
+        [
+            ".flexjoint-manifest",
+            "Cargo.toml",
+            "README.md",
+            "src",
+            "src/lib.rs",
+            "src/support",
+            "src/support/elastic.rs",
+            "src/support/mod.rs",
+            "src/support/quantity.rs",
+        ]
     );
     assert_eq!(std::fs::read_to_string(outside.join("victim.txt")).unwrap(), "precious");
 }
@@ -206,7 +216,17 @@ fn a_separate_file_system_and_the_longest_names_are_legal_destinations() {
     }
     assert_eq!(
         tree(&mnt.0),
-        [".flexjoint-manifest", "Cargo.toml", "README.md", "src", "src/lib.rs"]
+        [
+            ".flexjoint-manifest",
+            "Cargo.toml",
+            "README.md",
+            "src",
+            "src/lib.rs",
+            "src/support",
+            "src/support/elastic.rs",
+            "src/support/mod.rs",
+            "src/support/quantity.rs",
+        ]
     );
     assert!(debris(tmp.path()).is_empty(), "{:?}", debris(tmp.path()));
 }

@@ -242,7 +242,7 @@ fn names_reach_the_generated_crate_only_escaped() {
     let cargo = std::fs::read_to_string(out.join("Cargo.toml")).unwrap();
     let manifest: toml::Table = toml::from_str(&cargo).unwrap();
     let deps = manifest["dependencies"].as_table().unwrap();
-    assert_eq!(deps.keys().collect::<Vec<_>>(), ["flexjoint-generated"], "{cargo}");
+    assert_eq!(deps.keys().collect::<Vec<_>>(), ["libm"], "{cargo}");
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
     assert!(!readme.lines().any(|l| l.starts_with("pub fn injected")));
 }

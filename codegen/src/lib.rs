@@ -8,6 +8,7 @@ pub mod emit;
 mod generate_error;
 pub use generate_error::GenerateError;
 pub mod generate;
+pub mod inline;
 pub mod scaffold;
 pub mod solve;
 

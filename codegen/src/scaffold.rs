@@ -1,18 +1,23 @@
-//! A standalone generated crate (Cargo.toml, src/lib.rs, README.md) from tera templates.
+//! A standalone generated crate (Cargo.toml, src/lib.rs, src/support/, README.md) from tera
+//! templates: by default self-contained, the interface it implements vendored into it.
 
 use crate::GenerateError;
 use crate::emit::{self, EmitOptions, one_line};
 use crate::generate;
 use crate::model::RobotModel;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 const CARGO_TOML: &str = include_str!("../templates/Cargo.toml.tera");
 const LIB_RS: &str = include_str!("../templates/lib.rs.tera");
 const README: &str = include_str!("../templates/README.md.tera");
 
-/// How the generated crate depends on `flexjoint-generated`.
+/// Where the generated crate gets the interface it implements (the traits, the quantity
+/// table, the laws: `flexjoint-dynamics`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Support {
+    /// Copied into the crate (`src/support/`): the crate builds anywhere with no path back
+    /// into a flexjoint checkout; its traits are its own, not flexjoint's.
+    Vendored,
     /// A local checkout's `generated/` folder.
     Path(PathBuf),
     /// A registry version requirement, such as `0.1`.
@@ -44,6 +49,7 @@ impl Support {
 
     fn toml_body(&self) -> String {
         match self {
+            Support::Vendored => String::new(),
             Support::Path(p) => format!("path = {}", toml_string(&p.display().to_string())),
             Support::Version(v) => format!("version = {}", toml_string(v)),
             Support::Inline(t) => t.clone(),
@@ -79,21 +85,59 @@ pub fn package_name(model: &RobotModel, name: Option<&str>) -> Result<String, Ge
     }
 }
 
+/// The interface as `flexjoint-dynamics` has it, vendored into a generated crate.
+const SUPPORT: [(&str, &str); 3] = [
+    ("src/support/mod.rs", include_str!("../../dynamics/src/lib.rs")),
+    (
+        "src/support/quantity.rs",
+        include_str!("../../dynamics/src/quantity.rs"),
+    ),
+    ("src/support/elastic.rs", include_str!("../../dynamics/src/elastic.rs")),
+];
+
+/// A vendored file: the crate-level `no_std` left to the crate root, `crate::` paths made
+/// relative to the support module, and a header saying where it comes from.
+fn vendored(rel: &str, text: &str) -> String {
+    let body = text.replace("#![no_std]\n", "");
+    let body = if rel.ends_with("mod.rs") {
+        body
+    } else {
+        body.replace("crate::", "super::")
+    };
+    format!(
+        "// Vendored from flexjoint-dynamics {} by `flexjoint generate`: the interface this crate\n// implements. Do not edit; regenerate.\n{body}",
+        env!("CARGO_PKG_VERSION")
+    )
+}
+
+/// Options of a standalone crate.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CrateOptions<'a> {
+    pub support: Support,
+    /// The package name (default `<robot>-dynamics`).
+    pub package: Option<&'a str>,
+    /// A member of the user's workspace (no `[workspace]` table of its own).
+    pub member: bool,
+    /// The description folder as the crate's folder sees it (for the regeneration command).
+    pub description: String,
+}
+
 /// Files of a standalone crate, relative path → contents. Names from the description reach
 /// the files only as escaped strings or one-line comment text.
-pub fn standalone_crate(
-    model: &RobotModel,
-    support: &Support,
-    package: Option<&str>,
-) -> Result<Vec<(PathBuf, String)>, GenerateError> {
+pub fn standalone_crate(model: &RobotModel, o: &CrateOptions<'_>) -> Result<Vec<(PathBuf, String)>, GenerateError> {
+    let (support, package) = (&o.support, o.package);
     let crate_name = package_name(model, package)?;
+    let vendor = *support == Support::Vendored;
     let opts = EmitOptions {
-        support: quote::quote!(::flexjoint_generated),
+        support: if vendor {
+            quote::quote!(crate::support)
+        } else {
+            quote::quote!(::flexjoint_generated)
+        },
         ..EmitOptions::default()
     };
     let (tokens, stats) = generate::robot_module(model, &opts)?;
     let module = emit::format_file(tokens)?;
-    let source = model.urdf_path.parent().unwrap_or(Path::new(".")).display().to_string();
     let mut ctx = tera::Context::new();
     ctx.insert("robot", &model.name); // a valid Rust identifier (checked by robot_module)
     ctx.insert("crate_name", &crate_name);
@@ -125,7 +169,13 @@ pub fn standalone_crate(
             .collect::<Vec<_>>()
             .join(", "),
     );
-    ctx.insert("source", &one_line(&source));
+    // The description as the crate's folder sees it: the same bytes whatever folder the
+    // command ran in (what `--check` compares).
+    ctx.insert("source", &one_line(&o.description));
+    ctx.insert("description", &one_line(&o.description));
+    ctx.insert("vendored", &vendor);
+    ctx.insert("member", &o.member);
+    ctx.insert("support_path", if vendor { "support" } else { "flexjoint_generated" });
     ctx.insert("support_dependency", &support.toml_body());
     ctx.insert("module", &module);
     // Each function with its argument list, from the one quantity table.
@@ -150,9 +200,17 @@ pub fn standalone_crate(
         what: "the generated Cargo.toml does not parse",
         message: e.message().to_string(),
     })?;
-    Ok(vec![
+    let mut files = vec![
         (PathBuf::from("Cargo.toml"), cargo_toml),
         (PathBuf::from("src/lib.rs"), render("lib.rs", LIB_RS)?),
         (PathBuf::from("README.md"), render("README.md", README)?),
-    ])
+    ];
+    if vendor {
+        files.extend(
+            SUPPORT
+                .iter()
+                .map(|(rel, text)| (PathBuf::from(rel), vendored(rel, text))),
+        );
+    }
+    Ok(files)
 }

@@ -4,6 +4,7 @@
 //! feedback-linearization laws written once over it. `no_std`, allocation-free; generated
 //! crates depend on it (through `flexjoint-generated`, which re-exports it).
 #![no_std]
+#![warn(missing_docs)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
 pub mod quantity;
@@ -19,11 +20,13 @@ pub mod math {
         libm::sincos(x)
     }
 
+    /// sin x.
     #[inline(always)]
     pub fn sin(x: f64) -> f64 {
         libm::sincos(x).0
     }
 
+    /// cos x.
     #[inline(always)]
     pub fn cos(x: f64) -> f64 {
         libm::sincos(x).1
@@ -37,7 +40,9 @@ pub use elastic::{Drive, ElasticDynamics, LawError, LawOutput};
 /// of s, den monic, numerators padded to one length (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairTransfer<const D: usize, const K: usize> {
+    /// The common denominator, monic.
     pub den: [f64; D],
+    /// The numerators, `[i][j]`.
     pub num: [[[f64; K]; 2]; 2],
 }
 
@@ -47,9 +52,13 @@ pub const TRANSFER_CAPACITY: usize = 16;
 /// A pair's transfer matrix with run-time lengths (for choosing the pair at run time).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TransferCoefficients {
+    /// The common denominator (its first `den_len` entries), monic.
     pub den: [f64; TRANSFER_CAPACITY],
+    /// Coefficients of the denominator.
     pub den_len: usize,
+    /// The numerators, `[i][j]` (their first `num_len` entries).
     pub num: [[[f64; TRANSFER_CAPACITY]; 2]; 2],
+    /// Coefficients of each numerator.
     pub num_len: usize,
 }
 
@@ -84,8 +93,11 @@ pub enum EvalError {
     /// The call gave `arguments` joint vectors or an output of `outputs` numbers; the
     /// quantity takes [`QuantityKind::arguments`] and [`QuantityKind::outputs`].
     Shape {
+        /// The quantity asked for.
         quantity: QuantityKind,
+        /// Joint vectors given.
         arguments: usize,
+        /// Numbers of room given for the outputs.
         outputs: usize,
     },
     /// The run-time backend could not run its program (its register file was in use).

@@ -7,9 +7,13 @@ pub const ARG_NAMES: [&str; 5] = ["q", "qd", "qdd", "qddd", "qdddd"];
 /// How a quantity's outputs are laid out (row-major; Christoffel symbols `[i][j][k]`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Layout {
+    /// One number.
     Scalar,
+    /// N numbers, one per joint.
     Vector,
+    /// N × N, row-major.
     Matrix,
+    /// N × N × N, `[i][j][k]`.
     Tensor3,
 }
 
@@ -17,22 +21,36 @@ pub enum Layout {
 /// them: one list for both.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum QuantityKind {
+    /// M(q).
     MassMatrix,
+    /// c_ijk(q).
     Christoffel,
+    /// C(q, q̇).
     CoriolisMatrix,
+    /// g(q).
     GravityTorque,
+    /// U(q).
     PotentialEnergy,
+    /// n(q, q̇) = C q̇ + g.
     NonlinearEffects,
+    /// Ṁ(q, q̇).
     MassMatrixDot,
+    /// M̈(q, q̇, q̈).
     MassMatrixDdot,
+    /// ṅ(q, q̇, q̈).
     NonlinearEffectsDot,
+    /// n̈(q, q̇, q̈, q⁽³⁾).
     NonlinearEffectsDdot,
+    /// d/dt [M q̈ + n].
     InverseDynamicsDot,
+    /// d²/dt² [M q̈ + n].
     InverseDynamicsDdot,
+    /// C(q, q̇) v.
     CoriolisProduct,
 }
 
 impl QuantityKind {
+    /// Every quantity, in emission order.
     pub const ALL: [QuantityKind; 13] = [
         QuantityKind::MassMatrix,
         QuantityKind::Christoffel,
@@ -121,6 +139,7 @@ impl QuantityKind {
         }
     }
 
+    /// How its outputs are laid out.
     #[inline]
     pub fn layout(self) -> Layout {
         match self {

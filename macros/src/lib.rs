@@ -1,47 +1,64 @@
 //! `robot!("dir")`: flexjoint's generated dynamics inside your own crate.
 //!
 //! ```ignore
-//! flexjoint_macros::robot!("robot-descriptions/my_arm");
+//! flexjoint_macros::robot!("robot-descriptions/my_arm");            // elastic: URDF + table
+//! flexjoint_macros::robot!("robot-descriptions/my_arm", rigid);     // the URDF alone
+//! flexjoint_macros::robot!("robot-descriptions/my_arm", name = "arm");
 //! let m = my_arm::mass_matrix(&[0.0; 2]);
 //! ```
 //! The path is relative to the calling crate's `CARGO_MANIFEST_DIR`; the crate must also
-//! depend on `flexjoint-generated` (the traits). The module is rebuilt when the URDF or the
-//! table changes (they are tracked through `include_bytes!`).
+//! depend on `flexjoint-generated` (the traits; a missing dependency is a compile error that
+//! says so). Every file the expansion reads is tracked, so it is rebuilt when the URDF or
+//! the table changes, and the elastic form fails to compile when the table disappears. The
+//! expansion is the module `flexjoint generate --support-dependency …` writes into its
+//! src/lib.rs, byte for byte once formatted (`flexjoint_codegen::inline`).
 
-use flexjoint_codegen::emit::EmitOptions;
-use flexjoint_codegen::{RobotModel, generate};
+use flexjoint_codegen::inline::{RobotMacro, expand};
 use proc_macro::TokenStream;
-use quote::quote;
 use std::path::PathBuf;
+use syn::parse::{Parse, ParseStream};
+use syn::{Ident, LitStr, Token};
+
+struct Args(RobotMacro, proc_macro2::Span);
+
+impl Parse for Args {
+    fn parse(input: ParseStream<'_>) -> syn::Result<Self> {
+        let folder: LitStr = input.parse()?;
+        let mut m = RobotMacro {
+            folder: folder.value(),
+            rigid: false,
+            name: None,
+        };
+        while input.parse::<Token![,]>().is_ok() && !input.is_empty() {
+            let key: Ident = input.parse()?;
+            match key.to_string().as_str() {
+                "rigid" => m.rigid = true,
+                "elastic" => m.rigid = false,
+                "name" => {
+                    input.parse::<Token![=]>()?;
+                    m.name = Some(input.parse::<LitStr>()?.value());
+                }
+                other => {
+                    return Err(syn::Error::new(
+                        key.span(),
+                        format!("robot!: unknown argument `{other}` (expected rigid, elastic or name = \"…\")"),
+                    ));
+                }
+            }
+        }
+        Ok(Args(m, folder.span()))
+    }
+}
 
 /// Expands to `pub mod <folder name> { … }` with the robot's generated dynamics.
 #[proc_macro]
 pub fn robot(input: TokenStream) -> TokenStream {
-    let lit = syn::parse_macro_input!(input as syn::LitStr);
-    match expand(&lit.value()) {
-        Ok(t) => t.into(),
-        Err(e) => syn::Error::new(lit.span(), e).to_compile_error().into(),
-    }
-}
-
-fn expand(rel: &str) -> Result<proc_macro2::TokenStream, String> {
+    let Args(m, span) = syn::parse_macro_input!(input as Args);
     let base = std::env::var_os("CARGO_MANIFEST_DIR")
         .map(PathBuf::from)
         .unwrap_or_default();
-    let dir = base.join(rel);
-    let model = RobotModel::load_dir(&dir).map_err(|e| e.to_string())?;
-    let opts = EmitOptions {
-        support: quote!(::flexjoint_generated),
-        ..EmitOptions::default()
-    };
-    let (module, _) = generate::robot_module(&model, &opts).map_err(|e| e.to_string())?;
-    // Stable proc-macros cannot declare tracked files; include_bytes! makes cargo rebuild on change.
-    let mut tracked: Vec<String> = vec![model.urdf_path.display().to_string()];
-    if let Some(t) = &model.table_path {
-        tracked.push(t.display().to_string());
+    match expand(&base, &m) {
+        Ok(t) => t.into(),
+        Err(e) => syn::Error::new(span, e.to_string()).to_compile_error().into(),
     }
-    Ok(quote! {
-        #module
-        #(const _: &[u8] = include_bytes!(#tracked);)*
-    })
 }

@@ -26,6 +26,21 @@ fn snapshot_rr_vertical() {
 }
 
 #[test]
+fn snapshot_scara4() {
+    insta::assert_snapshot!("scara4", source("scara4"));
+}
+
+#[test]
+fn snapshot_ur5() {
+    insta::assert_snapshot!("ur5", source("ur5"));
+}
+
+#[test]
+fn snapshot_panda() {
+    insta::assert_snapshot!("panda", source("panda"));
+}
+
+#[test]
 fn generation_is_deterministic() {
     for name in ["scara2", "scara4", "ur5"] {
         assert_eq!(source(name), source(name), "{name}: two generations differ");
@@ -108,11 +123,13 @@ fn a_new_robot_folder_becomes_a_no_std_crate_that_matches_the_reference() {
     assert_eq!(m.name, "my_arm");
     assert_eq!(m.joint_names(), hostile.map(|(_, n)| n));
 
-    let support = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../generated")
-        .canonicalize()
-        .unwrap();
-    let files = scaffold::standalone_crate(&m, &scaffold::Support::Path(support), None).unwrap();
+    let options = scaffold::CrateOptions {
+        support: scaffold::Support::Vendored,
+        package: None,
+        member: false,
+        description: desc.display().to_string(),
+    };
+    let files = scaffold::standalone_crate(&m, &options).unwrap();
     let krate = tmp.path().join("my_arm_dynamics");
     let write = |force| -> Result<(), flexjoint_cli::output::OutputError> {
         let mut dir = flexjoint_cli::output::OutputDir::create(&krate, force, &[])?;
@@ -122,15 +139,34 @@ fn a_new_robot_folder_becomes_a_no_std_crate_that_matches_the_reference() {
         dir.commit()
     };
     write(false).unwrap();
+    // Self-contained: no dependency path, nothing naming this checkout, the interface vendored.
+    let checkout = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .canonicalize()
+        .unwrap();
+    for (rel, text) in &files {
+        assert!(
+            !text.contains(&checkout.display().to_string()),
+            "{}: names the checkout",
+            rel.display()
+        );
+    }
+    let manifest = std::fs::read_to_string(krate.join("Cargo.toml")).unwrap();
+    assert!(
+        !manifest.contains("path =") && !manifest.contains("flexjoint-generated"),
+        "{manifest}"
+    );
+    assert!(krate.join("src/support/mod.rs").is_file());
     // A second write without force must refuse and keep the crate.
     let err = write(false).unwrap_err().to_string();
     assert!(err.contains("is not empty; pass --force"), "{err}");
 
-    // An example that prints M and g at a fixed state.
+    // An example that prints M (m12 through the one entry point `evaluate`) and g at a fixed state.
     std::fs::create_dir_all(krate.join("examples")).unwrap();
     std::fs::write(
         krate.join("examples/print.rs"),
-        "use my_arm_dynamics::{ElasticDynamics, Robot};\nfn main() { let q = [0.4, -0.9]; let m = my_arm_dynamics::mass_matrix(&q); let g = my_arm_dynamics::gravity_torque(&q); let tau = Robot.elastic_law_state(&q, &[0.3, -0.2], &[0.41, -0.88], &[0.1, 0.0], |_, _| [2.0, -1.0]).unwrap().tau; println!(\"{:?} {:?} {:?} {:?} {:?} {:?} {:?}\", m[0][0], m[0][1], m[1][1], g[0], g[1], tau[0], tau[1]); }\n",
+        "use my_arm_dynamics::{ElasticDynamics, QuantityKind, RigidDynamics, Robot};\nfn main() { let q = [0.4, -0.9]; let m = my_arm_dynamics::mass_matrix(&q); let mut e = [0.0; 4]; Robot.evaluate(QuantityKind::MassMatrix, &[&q], &mut e).unwrap(); let g = my_arm_dynamics::gravity_torque(&q); let tau = Robot.elastic_law_state(&q, &[0.3, -0.2], &[0.41, -0.88], &[0.1, 0.0], |_, _| [2.0, -1.0]).unwrap().tau; println!(\"{:?} {:?} {:?} {:?} {:?} {:?} {:?}\", m[0][0], e[1], m[1][1], g[0], g[1], tau[0], tau[1]); }\n",
     )
     .unwrap();
     let target = tmp.path().join("target");
@@ -138,6 +174,20 @@ fn a_new_robot_folder_becomes_a_no_std_crate_that_matches_the_reference() {
     assert!(
         out.status.success(),
         "no_std build failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Every public item documented (the crate warns on missing docs): no warning at all.
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !stderr.contains("warning"),
+        "the generated crate builds with warnings:\n{stderr}"
+    );
+    // The crate's documentation example (no unwrap) compiles and runs.
+    let out = cargo(&krate, &target, &["test", "--offline", "--quiet", "--doc"]);
+    assert!(
+        out.status.success(),
+        "doctest failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );
     let out = cargo(&krate, &target, &["run", "--offline", "--quiet", "--example", "print"]);
@@ -171,4 +221,130 @@ fn a_new_robot_folder_becomes_a_no_std_crate_that_matches_the_reference() {
     // The heavier forearm shows: this is not rr_vertical's code.
     let builtin = flexjoint_generated::rr_vertical::mass_matrix(&q);
     assert!((builtin[1][1] - printed[2]).abs() > 1e-3);
+}
+
+/// Copies a folder tree (files only).
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let (src, dst) = (e.path(), to.join(e.file_name()));
+        if src.is_dir() {
+            copy_tree(&src, &dst);
+        } else {
+            std::fs::copy(&src, &dst).unwrap();
+        }
+    }
+}
+
+/// The generated crate as a controller team ships it: written to one folder, copied to
+/// another that has no path to this checkout, made a member of a fresh workspace beside a
+/// binary that calls M(q) and a law (built in release) and a `no_std` library with its own
+/// panic handler (built for the host); the binary's numbers are the run-time backend's, bit
+/// for bit.
+#[test]
+fn a_generated_crate_ships_into_another_workspace() {
+    let tmp = tempfile::tempdir().unwrap();
+    let m = model("rr_vertical");
+    let options = scaffold::CrateOptions {
+        support: scaffold::Support::Vendored,
+        package: Some("arm-dynamics"),
+        member: true,
+        description: "../robot-descriptions/rr_vertical".into(),
+    };
+    let files = scaffold::standalone_crate(&m, &options).unwrap();
+    let first = tmp.path().join("generated-here");
+    let mut dir = flexjoint_cli::output::OutputDir::create(&first, false, &[]).unwrap();
+    for (rel, text) in &files {
+        dir.write(&rel.to_string_lossy(), text.as_bytes()).unwrap();
+    }
+    dir.commit().unwrap();
+    let ws = tmp.path().join("elsewhere").join("controller");
+    copy_tree(&first, &ws.join("arm-dynamics"));
+    std::fs::remove_dir_all(&first).unwrap();
+    let manifest = std::fs::read_to_string(ws.join("arm-dynamics/Cargo.toml")).unwrap();
+    assert!(
+        !manifest.contains("[workspace]"),
+        "--member: no workspace table of its own"
+    );
+    std::fs::write(
+        ws.join("Cargo.toml"),
+        "[workspace]\nmembers = [\"arm-dynamics\", \"app\", \"probe\"]\nresolver = \"2\"\n\n[profile.dev]\npanic = \"abort\"\n[profile.release]\npanic = \"abort\"\n",
+    )
+    .unwrap();
+    std::fs::create_dir_all(ws.join("app/src")).unwrap();
+    std::fs::write(
+        ws.join("app/Cargo.toml"),
+        "[package]\nname = \"app\"\nversion = \"0.1.0\"\nedition = \"2021\"\n\n[dependencies]\narm-dynamics = { path = \"../arm-dynamics\" }\n",
+    )
+    .unwrap();
+    std::fs::write(
+        ws.join("app/src/main.rs"),
+        r#"use arm_dynamics::{ElasticDynamics, RigidDynamics, Robot};
+fn main() {
+    let q = [0.4, -0.9];
+    let m = Robot.mass_matrix(&q);
+    let g = Robot.gravity_torque(&q);
+    match Robot.ejm_law_state(&q, &[0.3, -0.2], &[0.41, -0.88], &[0.1, 0.0], |_, _| [2.0, -1.0], true) {
+        Ok(out) => println!("{:?} {:?} {:?} {:?} {:?} {:?} {:?}", m[0][0], m[0][1], m[1][1], g[0], g[1], out.tau[0], out.tau[1]),
+        Err(e) => eprintln!("{e}"),
+    }
+}
+"#,
+    )
+    .unwrap();
+    std::fs::create_dir_all(ws.join("probe/src")).unwrap();
+    std::fs::write(
+        ws.join("probe/Cargo.toml"),
+        "[package]\nname = \"probe\"\nversion = \"0.1.0\"\nedition = \"2021\"\n\n[lib]\ncrate-type = [\"cdylib\"]\n\n[dependencies]\narm-dynamics = { path = \"../arm-dynamics\", default-features = false }\n",
+    )
+    .unwrap();
+    std::fs::write(
+        ws.join("probe/src/lib.rs"),
+        r#"#![no_std]
+use arm_dynamics::{ElasticDynamics, RigidDynamics, Robot};
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    loop {}
+}
+/// M₁₁ and the EJM law's τ₁ at q, without std.
+#[no_mangle]
+pub extern "C" fn probe(q0: f64, q1: f64) -> f64 {
+    let q = [q0, q1];
+    let tau = Robot.ejm_law_state(&q, &[0.0; 2], &q, &[0.0; 2], |_, _| [1.0, 1.0], true).map_or(f64::NAN, |o| o.tau[0]);
+    Robot.mass_matrix(&q)[0][0] + tau
+}
+"#,
+    )
+    .unwrap();
+    let target = tmp.path().join("target");
+    let out = cargo(&ws, &target, &["build", "--offline", "--release", "-p", "probe"]);
+    assert!(
+        out.status.success(),
+        "no_std build with a panic handler failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = cargo(&ws, &target, &["run", "--offline", "--release", "--quiet", "-p", "app"]);
+    assert!(
+        out.status.success(),
+        "release run failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed: Vec<f64> = String::from_utf8_lossy(&out.stdout)
+        .split_whitespace()
+        .map(|w| w.parse().unwrap())
+        .collect();
+    use flexjoint_generated::{ElasticDynamics, RigidDynamics};
+    let rt = flexjoint_runtime::program::InterpretedElastic::<2>::new(&m).unwrap();
+    let q = [0.4, -0.9];
+    let (mm, g) = (rt.mass_matrix(&q), rt.gravity_torque(&q));
+    let tau = rt
+        .ejm_law_state(&q, &[0.3, -0.2], &[0.41, -0.88], &[0.1, 0.0], |_, _| [2.0, -1.0], true)
+        .unwrap()
+        .tau;
+    let want = [mm[0][0], mm[0][1], mm[1][1], g[0], g[1], tau[0], tau[1]];
+    assert_eq!(printed.len(), want.len(), "{printed:?}");
+    for (a, b) in printed.iter().zip(want) {
+        assert_eq!(a.to_bits(), b.to_bits(), "{printed:?} vs the run-time backend {want:?}");
+    }
 }
