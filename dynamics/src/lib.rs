@@ -201,6 +201,13 @@ pub trait RigidDynamics<const N: usize> {
         read(self, QuantityKind::GravityTorque, &[q], &mut g);
         g
     }
+    /// ∂g/∂q, the gravity stiffness (symmetric).
+    #[inline(always)]
+    fn gravity_stiffness(&self, q: &[f64; N]) -> [[f64; N]; N] {
+        let mut k = [[f64::NAN; N]; N];
+        read(self, QuantityKind::GravityStiffness, &[q], k.as_flattened_mut());
+        k
+    }
     /// U(q).
     #[inline(always)]
     fn potential_energy(&self, q: &[f64; N]) -> f64 {

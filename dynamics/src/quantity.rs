@@ -47,11 +47,13 @@ pub enum QuantityKind {
     InverseDynamicsDdot,
     /// C(q, q̇) v.
     CoriolisProduct,
+    /// ∂g/∂q (q), the gravity stiffness.
+    GravityStiffness,
 }
 
 impl QuantityKind {
     /// Every quantity, in emission order.
-    pub const ALL: [QuantityKind; 13] = [
+    pub const ALL: [QuantityKind; 14] = [
         QuantityKind::MassMatrix,
         QuantityKind::Christoffel,
         QuantityKind::CoriolisMatrix,
@@ -65,6 +67,7 @@ impl QuantityKind {
         QuantityKind::InverseDynamicsDot,
         QuantityKind::InverseDynamicsDdot,
         QuantityKind::CoriolisProduct,
+        QuantityKind::GravityStiffness,
     ];
 
     /// The function name.
@@ -83,6 +86,7 @@ impl QuantityKind {
             QuantityKind::InverseDynamicsDot => "inverse_dynamics_dot",
             QuantityKind::InverseDynamicsDdot => "inverse_dynamics_ddot",
             QuantityKind::CoriolisProduct => "coriolis_product",
+            QuantityKind::GravityStiffness => "gravity_stiffness",
         }
     }
 
@@ -109,6 +113,9 @@ impl QuantityKind {
             QuantityKind::InverseDynamicsDdot => {
                 "d²/dt² [M q̈ + n] = M̈ q̈ + 2 Ṁ q⁽³⁾ + M q⁽⁴⁾ + n̈, by the Newton–Euler recursion differentiated twice: the bracket of law (3.8) with q⁽⁴⁾ = v."
             }
+            QuantityKind::GravityStiffness => {
+                "∂g/∂q (q), the gravity stiffness: the Hessian of U, symmetric; what linearizing M q̈ + n + K(q − θ) = 0 about a configuration adds to K (docs/model.md §4)."
+            }
             QuantityKind::CoriolisProduct => {
                 "C(q, q̇) v (2.22) without the N² table: ½ the derivative of n along q̇ → v (c_ijk = c_ikj), or Σ c_ijk q̇_k v_j, whichever has fewer operations."
             }
@@ -122,7 +129,8 @@ impl QuantityKind {
             QuantityKind::MassMatrix
             | QuantityKind::Christoffel
             | QuantityKind::GravityTorque
-            | QuantityKind::PotentialEnergy => 1,
+            | QuantityKind::PotentialEnergy
+            | QuantityKind::GravityStiffness => 1,
             QuantityKind::CoriolisMatrix | QuantityKind::NonlinearEffects | QuantityKind::MassMatrixDot => 2,
             QuantityKind::CoriolisProduct => 3,
             QuantityKind::MassMatrixDdot | QuantityKind::NonlinearEffectsDot => 3,
@@ -199,6 +207,7 @@ impl QuantityKind {
             QuantityKind::InverseDynamicsDot => "id_dot",
             QuantityKind::InverseDynamicsDdot => "id_ddot",
             QuantityKind::CoriolisProduct => "C_v",
+            QuantityKind::GravityStiffness => "dg_dq",
         }
     }
 }

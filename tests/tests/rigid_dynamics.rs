@@ -204,6 +204,43 @@ fn time_derivatives<R: RigidDynamics<N> + Default, const N: usize>(name: &str, s
     }
 }
 
+/// ∂g/∂q (generated) against central differences of g from the numeric RNEA, an
+/// independent algorithm; and symmetric (the Hessian of U).
+fn gravity_stiffness<R: RigidDynamics<N> + Default, const N: usize>(name: &str, seed: u64) {
+    let m = model(name);
+    let mut data = RneaData::new(&m);
+    let mut rng = Rng::new(seed);
+    let zero = [0.0; N];
+    for _ in 0..10 {
+        let (q, _, _, _) = random_state::<N>(&mut rng);
+        let k = R::default().gravity_stiffness(&q);
+        let h = 1e-6;
+        let mut fd = [[0.0; N]; N];
+        for j in 0..N {
+            let (mut qp, mut qm) = (q, q);
+            qp[j] += h;
+            qm[j] -= h;
+            let gp = rnea(&m, &mut data, &qp, &zero, &zero).to_vec();
+            let gm = rnea(&m, &mut data, &qm, &zero, &zero).to_vec();
+            for i in 0..N {
+                fd[i][j] = (gp[i] - gm[i]) / (2.0 * h);
+            }
+        }
+        let scale = flat(&fd).iter().fold(1.0f64, |a, b| a.max(b.abs()));
+        for i in 0..N {
+            for j in 0..N {
+                assert!(
+                    (k[i][j] - fd[i][j]).abs() <= 1e-7 * scale,
+                    "{name}: ∂g{i}/∂q{j} = {} vs finite differences {}",
+                    k[i][j],
+                    fd[i][j]
+                );
+                assert!((k[i][j] - k[j][i]).abs() <= 1e-12 * scale, "{name}: not symmetric");
+            }
+        }
+    }
+}
+
 macro_rules! robot_tests {
     ($($robot:ident: $n:literal),*) => {$(
         mod $robot {
@@ -220,6 +257,10 @@ macro_rules! robot_tests {
             #[test]
             fn time_derivatives_match_finite_differences() {
                 time_derivatives::<Robot, $n>(stringify!($robot), 3);
+            }
+            #[test]
+            fn gravity_stiffness_matches_finite_differences() {
+                gravity_stiffness::<Robot, $n>(stringify!($robot), 4);
             }
         }
     )*};

@@ -38,6 +38,8 @@ struct Physical {
     dl: Vec<f64>,
     dm: Vec<f64>,
     kr: Vec<f64>,
+    /// ∂g/∂q at q₀ (zero until [`StateSpace::with_gravity_stiffness`]).
+    kg: DMatrix<f64>,
 }
 
 impl StateSpace {
@@ -82,6 +84,7 @@ impl StateSpace {
             dl: dl.to_vec(),
             dm: dm.to_vec(),
             kr: kr.to_vec(),
+            kg: DMatrix::zeros(n, n),
         };
         Ok(StateSpace {
             n,
@@ -103,6 +106,37 @@ impl StateSpace {
             &d.motor_damping,
             &d.gear_ratio,
         )
+    }
+
+    /// The gravity stiffness K_g = ∂g/∂q(q₀) (n×n) in the link equations: linearized about
+    /// the equilibrium at q₀ (spring deflection K(θ₀ − q₀) = g(q₀)), M δq̈ + (K + K_g) δq −
+    /// K δθ + … = 0 (docs/model.md §4). Zero where gravity acts along the joint axes.
+    pub fn with_gravity_stiffness(mut self, kg: &DMatrix<f64>) -> Result<Self, LtiError> {
+        let n = self.n;
+        let p = self.physical.as_mut().ok_or(LtiError::NoPhysicalConstants)?;
+        let minv =
+            p.m.clone()
+                .cholesky()
+                .ok_or(LtiError::MassMatrixNotPositiveDefinite)?
+                .inverse();
+        let mk = &minv * kg;
+        for i in 0..n {
+            for j in 0..n {
+                self.a[(n + i, j)] -= mk[(i, j)];
+            }
+        }
+        p.kg = kg.clone();
+        Ok(self)
+    }
+
+    /// The whole arm linearized at `q0`: M(q₀), the drives and ∂g/∂q(q₀), every axis.
+    pub fn of_robot<R: crate::ElasticDynamics<N>, const N: usize>(robot: &R, q0: &[f64; N]) -> Result<Self, LtiError> {
+        let kg = robot.gravity_stiffness(q0);
+        Self::of_drive(&robot.mass_matrix(q0), robot.drive())?.with_gravity_stiffness(&DMatrix::from_fn(
+            N,
+            N,
+            |i, j| kg[i][j],
+        ))
     }
 
     /// The pair (i, j) with the other joints locked: the 2×2 block of M and the two drives.
@@ -184,7 +218,7 @@ impl StateSpace {
         let mut z = DMatrix::<C64>::zeros(2 * n, 2 * n);
         for i in 0..n {
             for j in 0..n {
-                let mut v = C64::new(p.m[(i, j)], 0.0) * s * s;
+                let mut v = C64::new(p.m[(i, j)], 0.0) * s * s + p.kg[(i, j)];
                 if i == j {
                     v += s * (p.dl[i] + p.dml[i]) + p.k[i];
                     z[(n + i, n + i)] = s * s * p.b[i] + s * (p.dm[i] + p.dml[i]) + p.k[i];

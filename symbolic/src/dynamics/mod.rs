@@ -40,6 +40,8 @@ pub struct RigidDynamics {
     pub mass_matrix: Vec<Vec<Id>>,
     /// g(q) = ∂U/∂q, by the Newton–Euler recursion at q̇ = q̈ = 0.
     pub gravity_torque: Vec<Id>,
+    /// ∂g/∂q, the gravity stiffness (symmetric, the Hessian of U; both halves share ids).
+    pub gravity_stiffness: Vec<Vec<Id>>,
     /// c_ijk (2.22), indexed `[i][j][k]`; c_ijk = c_ikj share ids.
     pub christoffel: Vec<Vec<Vec<Id>>>,
     /// C(q, q̇), C_ij = Σ_k c_ijk q̇_k.
@@ -190,6 +192,18 @@ impl RigidDynamics {
         let nonlinear_effects = rnea::rnea(&mut p, model, &kin.r_rel, &kin.t_rel, &qd, &qdd_zero, &kin.g0);
         let gravity_torque = rnea::rnea(&mut p, model, &kin.r_rel, &kin.t_rel, &qdd_zero, &qdd_zero, &kin.g0);
 
+        // ∂g_i/∂q_j for j ≥ i, mirrored (the Hessian of U).
+        let mut upper: Vec<Vec<Id>> = Vec::with_capacity(n);
+        for (i, &gi) in gravity_torque.iter().enumerate() {
+            upper.push((i..n).map(|j| p.diff(gi, Symbol::q(j, 0))).collect());
+        }
+        let gravity_stiffness: Vec<Vec<Id>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| if j >= i { upper[i][j - i] } else { upper[j][i - j] })
+                    .collect()
+            })
+            .collect();
         let (christoffel, coriolis_matrix) = christoffel::christoffel(&mut p, &mass_matrix, &qd);
         let v: Vec<Id> = (0..n).map(|k| p.q(k, 2)).collect();
         let mut memo = std::collections::HashMap::new();
@@ -226,6 +240,7 @@ impl RigidDynamics {
             potential_energy: kin.potential_energy,
             mass_matrix,
             gravity_torque,
+            gravity_stiffness,
             christoffel,
             coriolis_matrix,
             nonlinear_effects,
@@ -396,6 +411,7 @@ impl RigidDynamics {
                     QuantityKind::Christoffel => self.christoffel.iter().flat_map(|p| flat(p)).collect(),
                     QuantityKind::CoriolisMatrix => flat(&self.coriolis_matrix),
                     QuantityKind::GravityTorque => self.gravity_torque.clone(),
+                    QuantityKind::GravityStiffness => flat(&self.gravity_stiffness),
                     QuantityKind::PotentialEnergy => vec![self.potential_energy],
                     QuantityKind::NonlinearEffects => self.nonlinear_effects.clone(),
                     QuantityKind::MassMatrixDot => flat(&self.mass_matrix_dot),
