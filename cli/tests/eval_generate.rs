@@ -52,6 +52,72 @@ fn three_backends_agree_on_m_g_n() {
     assert_eq!(numbers(&gen_["christoffel"]).len(), 216);
 }
 
+/// Every quantity of the table, C(q, q̇) v and d²/dt² [M q̈ + n] included (`--v`, `--q4`):
+/// the compiled and symbolic backends agree; C v is the printed C times v, and U is the
+/// numeric reference's.
+#[test]
+fn eval_prints_the_whole_table() {
+    let run = |backend: &str| -> Value {
+        let (ok, out, err) = flexjoint(&[
+            "eval",
+            "--robot",
+            "rr_vertical",
+            "--q",
+            "0.3,0.5",
+            "--qd",
+            "0.7,-0.2",
+            "--qdd",
+            "1,2",
+            "--q3",
+            "-1,0.5",
+            "--q4",
+            "3,-2",
+            "--v",
+            "0.4,-0.9",
+            "--backend",
+            backend,
+        ]);
+        assert!(ok, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let (gen_, sym, num) = (run("compiled"), run("symbolic"), run("numeric"));
+    for key in [
+        "M",
+        "christoffel",
+        "C",
+        "g",
+        "U",
+        "n",
+        "M_dot",
+        "M_ddot",
+        "n_dot",
+        "n_ddot",
+        "id_dot",
+        "id_ddot",
+        "C_v",
+        "dg_dq",
+    ] {
+        let (a, b) = (numbers(&gen_[key]), numbers(&sym[key]));
+        assert!(!a.is_empty() && a.len() == b.len(), "{key}: {a:?} {b:?}");
+        let scale = a.iter().map(|x| x.abs()).fold(1.0, f64::max);
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() <= 1e-10 * scale, "{key}: compiled {x} vs symbolic {y}");
+        }
+    }
+    let (c, cv) = (numbers(&gen_["C"]), numbers(&gen_["C_v"]));
+    let v = [0.4, -0.9];
+    for i in 0..2 {
+        let by_c = c[2 * i] * v[0] + c[2 * i + 1] * v[1];
+        assert!((cv[i] - by_c).abs() <= 1e-12 * by_c.abs().max(1.0), "C v {cv:?} vs C·v");
+    }
+    let (u, un) = (numbers(&gen_["U"]), numbers(&num["U"]));
+    assert!(
+        (u[0] - un[0]).abs() <= 1e-10 * un[0].abs().max(1.0),
+        "U {u:?} vs numeric {un:?}"
+    );
+    assert!(num["C_v"].is_null() && num["dg_dq"].is_null());
+}
+
 #[test]
 fn bad_numbers_and_counts_are_errors() {
     let (ok, _, err) = flexjoint(&["eval", "--robot", "scara2", "--q", "0.1,abc"]);

@@ -40,9 +40,15 @@ pub struct EvalArgs {
     /// Joint jerks (default zero).
     #[arg(long, allow_hyphen_values = true)]
     pub q3: Option<String>,
+    /// Joint snaps q⁽⁴⁾, for d²/dt² [M q̈ + n] (default zero).
+    #[arg(long, allow_hyphen_values = true)]
+    pub q4: Option<String>,
+    /// The vector v of C(q, q̇) v (default zero).
+    #[arg(long, allow_hyphen_values = true)]
+    pub v: Option<String>,
     /// auto (compiled code for an unchanged built-in robot, else runtime), compiled (alias
     /// generated), runtime (the derived programs, any description), symbolic (the expression
-    /// interpreter, slow) or numeric (RNEA/CRBA: M, g, n only; no joint limit).
+    /// interpreter, slow) or numeric (RNEA/CRBA: M, g, n and U only; no joint limit).
     #[arg(long, value_enum, default_value_t = EvalBackend::Auto)]
     pub backend: EvalBackend,
 }
@@ -61,6 +67,8 @@ pub fn run(a: &EvalArgs, pretty: bool) -> Result<(), CliError> {
         qd: vec("--qd", &a.qd)?,
         qdd: vec("--qdd", &a.qdd)?,
         q3: vec("--q3", &a.q3)?,
+        q4: vec("--q4", &a.q4)?,
+        v: vec("--v", &a.v)?,
     };
     let mut v = evaluate(&model, a.backend, &state)?;
     let inputs = [
@@ -68,6 +76,8 @@ pub fn run(a: &EvalArgs, pretty: bool) -> Result<(), CliError> {
         ("--qd", a.qd.as_ref()),
         ("--qdd", a.qdd.as_ref()),
         ("--q3", a.q3.as_ref()),
+        ("--q4", a.q4.as_ref()),
+        ("--v", a.v.as_ref()),
     ]
     .iter()
     .filter_map(|(f, v)| v.map(|v| format!("{f} {v}")))
@@ -76,10 +86,12 @@ pub fn run(a: &EvalArgs, pretty: bool) -> Result<(), CliError> {
     crate::reject_non_finite(&v, &inputs)?;
     v["inputs"] = json!({
         "robot": model.name, "q": state.q, "qd": state.qd, "qdd": state.qdd, "q3": state.q3,
+        "q4": state.q4, "v": state.v,
     });
     v["units"] = json!({
         "q": "rad or m", "qd": "rad/s or m/s", "M": "kg m² (kg for prismatic)", "g": "N m or N",
-        "n": "N m or N", "U": "J", "christoffel": "kg m²", "time derivatives": "per second of each order",
+        "n": "N m or N", "U": "J", "christoffel": "kg m²", "dg_dq": "N m/rad (N/m for prismatic)",
+        "C_v": "N m or N", "time derivatives": "per second of each order",
     });
     console::json(&v, pretty)
 }
@@ -90,13 +102,22 @@ pub struct State {
     pub qd: Vec<f64>,
     pub qdd: Vec<f64>,
     pub q3: Vec<f64>,
+    pub q4: Vec<f64>,
+    /// The v of C(q, q̇) v.
+    pub v: Vec<f64>,
 }
 
 impl State {
-    /// The joint vectors a quantity takes, when the state has them (q, q̇, q̈, q⁽³⁾; not the
-    /// v of C(q, q̇) v nor q⁽⁴⁾).
+    /// The joint vectors a quantity takes, by their names in the table.
     fn arguments(&self, kind: QuantityKind) -> Option<Vec<&[f64]>> {
-        let orders = [("q", &self.q), ("qd", &self.qd), ("qdd", &self.qdd), ("qddd", &self.q3)];
+        let orders = [
+            ("q", &self.q),
+            ("qd", &self.qd),
+            ("qdd", &self.qdd),
+            ("qddd", &self.q3),
+            ("qdddd", &self.q4),
+            ("v", &self.v),
+        ];
         kind.arg_names()
             .iter()
             .map(|a| orders.iter().find(|(n, _)| n == a).map(|(_, v)| v.as_slice()))
@@ -156,15 +177,14 @@ impl RobotCommand for EvalCommand<'_> {
 /// The symbolic expressions, evaluated by the expression pool (no lowering).
 fn symbolic(model: &RobotModel, s: &State) -> Result<Value, CliError> {
     let d = Symbolic::derive(model)?;
-    let orders: [&[f64]; 4] = [&s.q, &s.qd, &s.qdd, &s.q3];
-    let env = joint_env(&orders);
     let quantities = d.quantities();
-    Ok(table(model.dof(), s, |kind, _, out| {
+    // Each quantity's arguments bind the joint symbols by order (C v's v is its order 2).
+    Ok(table(model.dof(), s, |kind, args, out| {
         let q = quantities
             .iter()
             .find(|q| q.kind == kind)
             .ok_or(EvalError::Unavailable(kind))?;
-        out.copy_from_slice(&d.pool.eval(&q.roots, &env));
+        out.copy_from_slice(&d.pool.eval(&q.roots, &joint_env(args)));
         Ok(())
     }))
 }
