@@ -109,21 +109,7 @@ fn force_replaces_or_removes_only_what_flexjoint_wrote() {
     std::fs::remove_file(out.join("README.md")).unwrap();
     let o = generate(true);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(
-        tree(&out),
-        [
-            ".flexjoint-manifest",
-            "Cargo.toml",
-            "README.md",
-            "src",
-            "src/lib.rs",
-            "src/support",
-            "src/support/elastic.rs",
-            "src/support/mod.rs",
-            "src/support/quantity.rs",
-            "user.txt"
-        ]
-    );
+    assert_eq!(tree(&out), [common::GENERATED_CRATE.as_slice(), &["user.txt"]].concat());
     assert_eq!(std::fs::read_to_string(out.join("user.txt")).unwrap(), "keep me");
 
     // A file an older run wrote (listed in the manifest) is removed when no longer written;

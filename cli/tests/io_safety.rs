@@ -113,20 +113,7 @@ fn force_never_reaches_outside_the_output_folder() {
     std::fs::write(o.join("old.txt"), "stale").unwrap();
     let out = generate();
     assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(
-        tree(&o),
-        [
-            ".flexjoint-manifest",
-            "Cargo.toml",
-            "README.md",
-            "src",
-            "src/lib.rs",
-            "src/support",
-            "src/support/elastic.rs",
-            "src/support/mod.rs",
-            "src/support/quantity.rs",
-        ]
-    );
+    assert_eq!(tree(&o), common::GENERATED_CRATE);
     assert_eq!(std::fs::read_to_string(outside.join("victim.txt")).unwrap(), "precious");
 }
 
@@ -214,20 +201,7 @@ fn a_separate_file_system_and_the_longest_names_are_legal_destinations() {
         let out = flexjoint_in(tmp.path(), &args);
         assert!(out.status.success(), "force {force}: {}", stderr(&out));
     }
-    assert_eq!(
-        tree(&mnt.0),
-        [
-            ".flexjoint-manifest",
-            "Cargo.toml",
-            "README.md",
-            "src",
-            "src/lib.rs",
-            "src/support",
-            "src/support/elastic.rs",
-            "src/support/mod.rs",
-            "src/support/quantity.rs",
-        ]
-    );
+    assert_eq!(tree(&mnt.0), common::GENERATED_CRATE);
     assert!(debris(tmp.path()).is_empty(), "{:?}", debris(tmp.path()));
 }
 

@@ -5,7 +5,7 @@
 use crate::crba::{CrbaData, crba};
 use crate::kinematics::{KinematicsData, forward_kinematics};
 use crate::rnea::{RneaData, rnea};
-use flexjoint_generated::{ARG_NAMES, EvalError, QuantityKind, RigidDynamics, check_shape};
+use flexjoint_generated::{ARG_NAMES, EvalError, QuantityKind, RigidDynamics};
 use flexjoint_model::RobotModel;
 use std::cell::RefCell;
 
@@ -90,8 +90,8 @@ impl<const N: usize> RigidDynamics<N> for Numeric {
     fn provides(&self, quantity: QuantityKind) -> bool {
         PROVIDED.contains(&quantity)
     }
+    /// [`Numeric::evaluate_slices`], which checks the shape against the model.
     fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; N]], out: &mut [f64]) -> Result<(), EvalError> {
-        check_shape(quantity, args, out)?;
         let mut slices: [&[f64]; ARG_NAMES.len()] = [&[]; ARG_NAMES.len()];
         for (s, a) in slices.iter_mut().zip(args) {
             *s = a.as_slice();

@@ -94,26 +94,29 @@ impl<C: Controller<2>> Controller<2> for Sensed<C> {
     }
 }
 
-/// The LPV model (5.6): the linearized elastic-joint equations with M evaluated at the
-/// current q — no Coriolis, centrifugal or gravity terms.
-#[derive(Debug, Clone, Copy)]
-pub struct LpvModel<D>(pub D);
+/// The diagnostic plants: what a plant integrates (M, n, U) for a reduced model of the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reduced {
+    /// The LPV model (5.6): the linearized elastic-joint equations with M evaluated at the
+    /// current q — no Coriolis, centrifugal or gravity terms.
+    Lpv,
+    /// The LTI model the LPV one is compared with (figure 5.33): the same equations with M
+    /// frozen at this configuration.
+    Lti([f64; 2]),
+    /// The robot's dynamics without the gravity torque.
+    WithoutGravity,
+}
 
-impl<D: RigidDynamics<2>> RigidDynamics<2> for LpvModel<D> {
-    fn name(&self) -> &str {
-        self.0.name()
-    }
-    fn joint_names(&self) -> [&str; 2] {
-        self.0.joint_names()
-    }
-    fn provides(&self, quantity: QuantityKind) -> bool {
-        PLANT_QUANTITIES.contains(&quantity)
-    }
-    fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; 2]], out: &mut [f64]) -> Result<(), EvalError> {
-        plant_model(quantity, args, out, |q| self.0.mass_matrix(q), |_, _| [0.0; 2], |_| 0.0)
-    }
-    fn solve_mass_matrix(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
-        self.0.solve_mass_matrix(m, b)
+/// `dynamics` reduced as `model` says; it provides M, n and U only.
+#[derive(Debug, Clone, Copy)]
+pub struct ReducedModel<D> {
+    pub dynamics: D,
+    pub model: Reduced,
+}
+
+impl<D> ReducedModel<D> {
+    pub fn new(dynamics: D, model: Reduced) -> Self {
+        ReducedModel { dynamics, model }
     }
 }
 
@@ -124,34 +127,7 @@ const PLANT_QUANTITIES: [QuantityKind; 3] = [
     QuantityKind::PotentialEnergy,
 ];
 
-/// `evaluate` of a diagnostic plant model from its M, n and U.
-fn plant_model(
-    quantity: QuantityKind,
-    args: &[&[f64; 2]],
-    out: &mut [f64],
-    m: impl Fn(&[f64; 2]) -> [[f64; 2]; 2],
-    n: impl Fn(&[f64; 2], &[f64; 2]) -> [f64; 2],
-    u: impl Fn(&[f64; 2]) -> f64,
-) -> Result<(), EvalError> {
-    check_shape(quantity, args, out)?;
-    match (quantity, args) {
-        (QuantityKind::MassMatrix, [q]) => out.copy_from_slice(m(q).as_flattened()),
-        (QuantityKind::NonlinearEffects, [q, qd]) => out.copy_from_slice(&n(q, qd)),
-        (QuantityKind::PotentialEnergy, [q]) => out.fill(u(q)),
-        _ => return Err(not_evaluated(quantity, args, out)),
-    }
-    Ok(())
-}
-
-/// The LTI model the LPV one is compared with (figure 5.33): the same equations with M
-/// frozen at `q0`.
-#[derive(Debug, Clone, Copy)]
-pub struct LtiModel<D> {
-    pub dynamics: D,
-    pub q0: [f64; 2],
-}
-
-impl<D: RigidDynamics<2>> RigidDynamics<2> for LtiModel<D> {
+impl<D: RigidDynamics<2>> RigidDynamics<2> for ReducedModel<D> {
     fn name(&self) -> &str {
         self.dynamics.name()
     }
@@ -162,14 +138,30 @@ impl<D: RigidDynamics<2>> RigidDynamics<2> for LtiModel<D> {
         PLANT_QUANTITIES.contains(&quantity)
     }
     fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; 2]], out: &mut [f64]) -> Result<(), EvalError> {
-        plant_model(
-            quantity,
-            args,
-            out,
-            |_| self.dynamics.mass_matrix(&self.q0),
-            |_, _| [0.0; 2],
-            |_| 0.0,
-        )
+        check_shape(quantity, args, out)?;
+        let d = &self.dynamics;
+        match (quantity, args) {
+            (QuantityKind::MassMatrix, [q]) => {
+                let at = match &self.model {
+                    Reduced::Lti(q0) => q0,
+                    Reduced::Lpv | Reduced::WithoutGravity => q,
+                };
+                out.copy_from_slice(d.mass_matrix(at).as_flattened());
+            }
+            (QuantityKind::NonlinearEffects, [q, qd]) => {
+                let n = match self.model {
+                    Reduced::Lpv | Reduced::Lti(_) => [0.0; 2],
+                    Reduced::WithoutGravity => {
+                        let (n, g) = (d.nonlinear_effects(q, qd), d.gravity_torque(q));
+                        [n[0] - g[0], n[1] - g[1]]
+                    }
+                };
+                out.copy_from_slice(&n);
+            }
+            (QuantityKind::PotentialEnergy, [_]) => out.fill(0.0),
+            _ => return Err(not_evaluated(quantity, args, out)),
+        }
+        Ok(())
     }
     fn solve_mass_matrix(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
         self.dynamics.solve_mass_matrix(m, b)
@@ -316,14 +308,15 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
     progress: Progress<'_>,
 ) -> Result<(), StudyError> {
     let stage = format!("LPV experiment ({})", setting.name());
-    let mut plant = Plant::new(LpvModel(robot), *robot.drive(), Model::Industrial);
+    let mut plant = Plant::new(
+        ReducedModel::new(robot, Reduced::Lpv),
+        *robot.drive(),
+        Model::Industrial,
+    );
     plant.motor_friction = false;
     plant.input = Input::MotorTorque;
     let mut lti_plant = Plant::new(
-        LtiModel {
-            dynamics: robot,
-            q0: [0.0; 2],
-        },
+        ReducedModel::new(robot, Reduced::Lti([0.0; 2])),
         *robot.drive(),
         Model::Industrial,
     );
@@ -521,32 +514,6 @@ fn cycle_cost<C: Controller<2>>(make: impl Fn() -> Result<C, StudyError>, log: &
     Ok(best)
 }
 
-/// The robot's dynamics without the gravity torque (a diagnostic plant).
-#[derive(Debug, Clone, Copy)]
-pub struct WithoutGravity<R>(pub R);
-
-impl<R: RigidDynamics<2>> RigidDynamics<2> for WithoutGravity<R> {
-    fn name(&self) -> &str {
-        self.0.name()
-    }
-    fn joint_names(&self) -> [&str; 2] {
-        self.0.joint_names()
-    }
-    fn provides(&self, quantity: QuantityKind) -> bool {
-        PLANT_QUANTITIES.contains(&quantity)
-    }
-    fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; 2]], out: &mut [f64]) -> Result<(), EvalError> {
-        let n = |q: &[f64; 2], qd: &[f64; 2]| {
-            let (n, g) = (self.0.nonlinear_effects(q, qd), self.0.gravity_torque(q));
-            [n[0] - g[0], n[1] - g[1]]
-        };
-        plant_model(quantity, args, out, |q| self.0.mass_matrix(q), n, |_| 0.0)
-    }
-    fn solve_mass_matrix(&self, m: &[[f64; 2]; 2], b: &[f64; 2]) -> Option<[f64; 2]> {
-        self.0.solve_mass_matrix(m, b)
-    }
-}
-
 /// Tables 5.8–5.10: the industrial model (5.1) with friction, a step on axis 1 at t_step,
 /// in `setting`. When gravity couples the axes, the decentralized and LPV runs are repeated
 /// for the unit step on the same robot without gravity, and the axis-2 step on M(q) alone:
@@ -593,7 +560,7 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
     if out.gravity_coupling.iter().any(|g| *g > 1e-9) {
         let mut rows = Vec::new();
         run.on(
-            WithoutGravity(robot),
+            ReducedModel::new(robot, Reduced::WithoutGravity),
             &linear,
             &[(1, &unit[..])],
             &mut rows,
@@ -615,7 +582,7 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
         ];
         let mut rows = Vec::new();
         run.on(
-            LpvModel(robot),
+            ReducedModel::new(robot, Reduced::Lpv),
             &schemes,
             &[(1, &unit[..]), (2, &[target][..])],
             &mut rows,
@@ -628,7 +595,7 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
     // And the unit step on M(q) alone without motor friction: the decoupler itself.
     let mut rows = Vec::new();
     run.on(
-        LpvModel(robot),
+        ReducedModel::new(robot, Reduced::Lpv),
         &linear,
         &[(1, &unit[..])],
         &mut rows,

@@ -453,8 +453,12 @@ fn the_lpv_plant_is_the_linearized_model_at_the_current_configuration() {
     // independently from M(q) and the drives.
     use flexjoint_runtime::lti::StateSpace;
     use flexjoint_runtime::plant::{Input, Model, Plant, State};
-    use flexjoint_study::sampled::LpvModel;
-    let mut plant = Plant::new(LpvModel(R::default()), *R::default().drive(), Model::Industrial);
+    use flexjoint_study::sampled::{Reduced, ReducedModel};
+    let mut plant = Plant::new(
+        ReducedModel::new(R::default(), Reduced::Lpv),
+        *R::default().drive(),
+        Model::Industrial,
+    );
     plant.motor_friction = false;
     plant.input = Input::MotorTorque;
     let mut rng = flexjoint_tests::Rng::new(7);

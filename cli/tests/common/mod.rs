@@ -58,3 +58,17 @@ pub fn tree(dir: &std::path::Path) -> Vec<String> {
     v.sort();
     v
 }
+
+/// What `flexjoint generate` writes into its folder (its manifest included), as `tree` lists it.
+#[allow(dead_code)]
+pub const GENERATED_CRATE: [&str; 9] = [
+    ".flexjoint-manifest",
+    "Cargo.toml",
+    "README.md",
+    "src",
+    "src/lib.rs",
+    "src/support",
+    "src/support/elastic.rs",
+    "src/support/mod.rs",
+    "src/support/quantity.rs",
+];
