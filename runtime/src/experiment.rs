@@ -2,6 +2,7 @@
 //! system, discretized exactly for the control period (ZOH on the controller output c), and
 //! closed by two decentralized PIDs — so the continuous-time cancellation of G·D is kept.
 
+use crate::decouple::axes::AxesDecoupler;
 use crate::decouple::{Decoupler, Realization};
 use crate::lti::{LtiError, Output, StateSpace, zoh};
 use crate::pid::{AxisController, AxisLoop};
@@ -125,6 +126,43 @@ pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, 
     })
 }
 
+/// Joins the whole arm's plant and an n×n decoupler (docs/decouplers.md, "All n axes"):
+/// states [plant x (4n); decoupler ξ], u = U_ξ ξ + U_c c + w.
+pub fn join_axes(ss: &StateSpace, d: &AxesDecoupler, out: Output) -> Joined {
+    let (n, np) = (ss.n, 4 * ss.n);
+    let blk = &d.block;
+    let nd = blk.order();
+    let total = np + nd;
+    let mut a = DMatrix::<f64>::zeros(total, total);
+    a.view_mut((0, 0), (np, np)).copy_from(&ss.a);
+    a.view_mut((0, np), (np, nd)).copy_from(&(&ss.b * &blk.ux));
+    a.view_mut((np, np), (nd, nd)).copy_from(&blk.a);
+    let mut b = DMatrix::<f64>::zeros(total, n);
+    b.view_mut((0, 0), (np, n)).copy_from(&(&ss.b * &blk.uc));
+    b.view_mut((np, 0), (nd, n)).copy_from(&blk.b);
+    let mut bw = DMatrix::<f64>::zeros(total, n);
+    bw.view_mut((0, 0), (np, n)).copy_from(&ss.b);
+    bw.view_mut((np, 0), (nd, n)).copy_from(&blk.bw);
+    let mut ux = DMatrix::<f64>::zeros(n, total);
+    ux.view_mut((0, np), (n, nd)).copy_from(&blk.ux);
+    let widen = |cp: DMatrix<f64>| DMatrix::from_fn(n, total, |i, j| if j < np { cp[(i, j)] } else { 0.0 });
+    let cv = match out {
+        Output::Q => widen(ss.c(Output::Qd)),
+        Output::Theta => widen(ss.c(Output::Thetad)),
+        Output::Qd | Output::Thetad => DMatrix::zeros(n, total),
+    };
+    Joined {
+        a,
+        b,
+        bw,
+        ux,
+        uc: blk.uc.clone(),
+        c: widen(ss.c(out)),
+        cv,
+        decoupled: d.kind.is_some(),
+    }
+}
+
 /// The joined system sampled with a zero-order hold on c and w: x⁺ = Φ x + Γ c + Γ_w w,
 /// exactly while w = 0.
 #[derive(Debug, Clone)]
@@ -159,14 +197,24 @@ impl Joined {
 }
 
 /// A sampled closed-loop run: the outputs y and the motor torques u applied, per sample.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Response {
+#[derive(Debug, Clone, PartialEq)]
+pub struct Response<const N: usize = 2> {
     pub t: Vec<f64>,
-    pub y: Vec<[f64; 2]>,
-    pub u: Vec<[f64; 2]>,
+    pub y: Vec<[f64; N]>,
+    pub u: Vec<[f64; N]>,
 }
 
-/// Closed-loop run: two decentralized loops at the sampling period on the joined system,
+impl<const N: usize> Default for Response<N> {
+    fn default() -> Self {
+        Response {
+            t: Vec::new(),
+            y: Vec::new(),
+            u: Vec::new(),
+        }
+    }
+}
+
+/// Closed-loop run: N decentralized loops at the sampling period on the joined system,
 /// tracking `reference` (a step, ramp or sine per joint). `post` maps references and
 /// measurements into the controller's coordinates (Uᵀ for SVD). The motor torques are
 /// clamped to ±`limit` at each sample and held (for a dynamic decoupler u drifts within the
@@ -175,23 +223,25 @@ pub struct Response {
 /// the decoupler's states and the PIDs' integrals, so that no filter or integral runs on
 /// torque that was never applied. While no limit acts the run is the linear one, bit for bit.
 /// With `noise`, the loops read y plus one draw of it per sample (the response records y).
-pub fn step_response(
+pub fn step_response<const N: usize>(
     s: &Sampled,
-    loops: [AxisLoop; 2],
-    post: Option<[[f64; 2]; 2]>,
-    reference: &Profiled<2>,
+    loops: [AxisLoop; N],
+    post: Option<[[f64; N]; N]>,
+    reference: &Profiled<N>,
     t_end: f64,
-    limit: [f64; 2],
-    mut noise: Option<&mut dyn FnMut() -> [f64; 2]>,
-) -> Response {
+    limit: [f64; N],
+    mut noise: Option<&mut dyn FnMut() -> [f64; N]>,
+) -> Response<N> {
     let period = s.period;
     let n = s.phi.nrows();
     let mut ctrl = loops.map(|l| AxisController::new(l, period, f64::INFINITY));
-    let map = |v: [f64; 2]| match post {
-        Some(p) => [p[0][0] * v[0] + p[0][1] * v[1], p[1][0] * v[0] + p[1][1] * v[1]],
-        None => v,
+    let map = |v: [f64; N]| -> [f64; N] {
+        match post {
+            Some(p) => std::array::from_fn(|i| (0..N).fold(0.0, |acc, j| acc + p[i][j] * v[j])),
+            None => v,
+        }
     };
-    let uc_inv = Matrix2::new(s.uc[(0, 0)], s.uc[(0, 1)], s.uc[(1, 0)], s.uc[(1, 1)]).try_inverse();
+    let uc_inv = s.uc.clone().try_inverse();
     let mut x = DVector::<f64>::zeros(n);
     let steps = (t_end / period).round() as usize;
     let mut out = Response {
@@ -201,36 +251,36 @@ pub fn step_response(
     };
     // Buffers reused every sample: the products are nalgebra's `mul_to`, the very kernels of
     // `&A * &x`, so the run is the same to the bit without an allocation per sample.
-    let (mut y, mut yv) = (DVector::<f64>::zeros(2), DVector::<f64>::zeros(2));
+    let (mut y, mut yv) = (DVector::<f64>::zeros(N), DVector::<f64>::zeros(N));
     let (mut c, mut ux, mut fc) = (
-        DVector::<f64>::zeros(2),
-        DVector::<f64>::zeros(2),
-        DVector::<f64>::zeros(2),
+        DVector::<f64>::zeros(N),
+        DVector::<f64>::zeros(N),
+        DVector::<f64>::zeros(N),
     );
     let (mut next, mut gc) = (DVector::<f64>::zeros(n), DVector::<f64>::zeros(n));
     for k in 0..=steps {
         let t = k as f64 * period;
         s.c.mul_to(&x, &mut y);
         s.cv.mul_to(&x, &mut yv);
-        let yk = [y[0], y[1]];
+        let yk: [f64; N] = std::array::from_fn(|i| y[i]);
         let measured = match noise.as_mut() {
             Some(draw) => {
                 let n = draw();
-                [yk[0] + n[0], yk[1] + n[1]]
+                std::array::from_fn(|i| yk[i] + n[i])
             }
             None => yk,
         };
         let r = reference.value(t);
-        let (rm, ym, yvm) = (map(r), map(measured), map([yv[0], yv[1]]));
-        for i in 0..2 {
+        let (rm, ym, yvm) = (map(r), map(measured), map(std::array::from_fn(|i| yv[i])));
+        for i in 0..N {
             c[i] = ctrl[i].output(rm[i], ym[i], yvm[i]);
         }
         s.ux.mul_to(&x, &mut ux);
         s.uc.mul_to(&c, &mut fc);
-        let u = [ux[0] + fc[0], ux[1] + fc[1]];
+        let u: [f64; N] = std::array::from_fn(|i| ux[i] + fc[i]);
         out.t.push(t);
         out.y.push(yk);
-        if (0..2).all(|i| u[i].abs() <= limit[i]) {
+        if (0..N).all(|i| u[i].abs() <= limit[i]) {
             out.u.push(u);
             for (a, ci) in ctrl.iter_mut().zip(c.iter()) {
                 a.condition(*ci);
@@ -244,7 +294,7 @@ pub fn step_response(
         // A decoupler keeps the command's direction (see Realization::saturate): c scaled by
         // the largest α that fits, so that the joined system stays decoupled.
         let alpha = if s.decoupled {
-            crate::decouple::direction_scale([ux[0], ux[1]], [fc[0], fc[1]], limit)
+            crate::decouple::direction_scale(std::array::from_fn(|i| ux[i]), std::array::from_fn(|i| fc[i]), limit)
         } else {
             None
         };
@@ -258,17 +308,17 @@ pub fn step_response(
             x = &s.phi * &x + &s.gamma * &c_r;
             continue;
         }
-        let applied: [f64; 2] = std::array::from_fn(|i| u[i].clamp(-limit[i], limit[i]));
+        let applied: [f64; N] = std::array::from_fn(|i| u[i].clamp(-limit[i], limit[i]));
         out.u.push(applied);
         // Conditioned: c_r realizes the applied torques (U_c is the decoupler's direct
         // feedthrough, invertible for every realizable structure; if not, the loops hold).
-        let c_r = match uc_inv {
+        let c_r = match &uc_inv {
             Some(inv) => {
-                let v = inv * nalgebra::Vector2::new(applied[0] - ux[0], applied[1] - ux[1]);
-                for (a, ci) in ctrl.iter_mut().zip([v[0], v[1]]) {
-                    a.condition(ci);
+                let v = inv * DVector::from_fn(N, |i, _| applied[i] - ux[i]);
+                for (a, ci) in ctrl.iter_mut().zip(v.iter()) {
+                    a.condition(*ci);
                 }
-                DVector::from_column_slice(&[v[0], v[1]])
+                v
             }
             None => {
                 ctrl.iter_mut().for_each(AxisController::hold);
@@ -276,7 +326,7 @@ pub fn step_response(
             }
         };
         // The plant receives exactly the applied torques (w is round-off once conditioned).
-        let w = DVector::from_fn(2, |i, _| applied[i] - (ux[i] + (&s.uc * &c_r)[i]));
+        let w = DVector::from_fn(N, |i, _| applied[i] - (ux[i] + (&s.uc * &c_r)[i]));
         x = &s.phi * &x + &s.gamma * &c_r + &s.gamma_w * &w;
     }
     out

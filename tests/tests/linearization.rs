@@ -81,10 +81,34 @@ fn check<R: ElasticDynamics<N> + Default + Copy, const N: usize>(name: &str, see
                 );
             }
         }
-        // Two numeric paths to G(jω) agree, gravity stiffness included.
-        for w in [0.3, 3.0, 30.0, 300.0] {
-            let a = ss.freq_response(Output::Q, w).unwrap();
-            let b = ss.freq_response_impedance(Output::Q, w).unwrap();
+        // With gravity compensation, τ_m = u₀ + δc + K_r⁻¹ (g(q) − g(q₀)): the motor rows gain K_g/b.
+        let comp = ss.clone().with_gravity_compensation().unwrap();
+        let fc = |x: &[f64]| {
+            let st = from_vec::<N>(x);
+            let gq = robot.gravity_torque(&st.q);
+            let u: [f64; N] = std::array::from_fn(|i| u0[i] + (gq[i] - g[i]) / d.gear_ratio[i]);
+            to_vec(&plant.derivative(&st, &u).unwrap())
+        };
+        for c in 0..N {
+            let h = 1e-6 * x[c].abs().max(1e-2);
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[c] += h;
+            xm[c] -= h;
+            let (fp, fm) = (fc(&xp), fc(&xm));
+            for r in 0..4 * N {
+                let fd = (fp[r] - fm[r]) / (2.0 * h);
+                let row_scale = (0..4 * N).map(|k| comp.a[(r, k)].abs()).fold(1e-300, f64::max);
+                assert!(
+                    (comp.a[(r, c)] - fd).abs() <= 1e-6 * row_scale,
+                    "{name}, compensated: A[{r}][{c}] = {} vs {fd}",
+                    comp.a[(r, c)]
+                );
+            }
+        }
+        // Two numeric paths to G(jω) agree, gravity stiffness included (and compensated).
+        for (w, m) in [0.3, 3.0, 30.0, 300.0].into_iter().flat_map(|w| [(w, &ss), (w, &comp)]) {
+            let a = m.freq_response(Output::Q, w).unwrap();
+            let b = m.freq_response_impedance(Output::Q, w).unwrap();
             let scale = b.iter().map(|c| c.norm()).fold(0.0, f64::max);
             let err = (&a - &b).iter().map(|c| c.norm()).fold(0.0, f64::max) / scale;
             assert!(

@@ -1,7 +1,7 @@
 //! The linearized elastic-joint model around q₀ (docs/model.md §4): state space, numeric
 //! frequency response and poles.
 
-use super::{C64, LtiError};
+use super::{C64, LtiError, Poly, Rational};
 use crate::dynamics::Drive;
 use nalgebra::DMatrix;
 
@@ -40,6 +40,8 @@ struct Physical {
     kr: Vec<f64>,
     /// ∂g/∂q at q₀ (zero until [`StateSpace::with_gravity_stiffness`]).
     kg: DMatrix<f64>,
+    /// The motors add g(q)/k_r of the measured q ([`StateSpace::with_gravity_compensation`]).
+    compensated: bool,
 }
 
 impl StateSpace {
@@ -85,6 +87,7 @@ impl StateSpace {
             dm: dm.to_vec(),
             kr: kr.to_vec(),
             kg: DMatrix::zeros(n, n),
+            compensated: false,
         };
         Ok(StateSpace {
             n,
@@ -129,6 +132,28 @@ impl StateSpace {
         Ok(self)
     }
 
+    /// The motors add the gravity torque of the measured link positions, τ_m = c + K_r⁻¹ g(q):
+    /// linearized, K_g δq enters the motor equations, B δθ̈ + K(δθ − δq) + … = K_r δc + K_g δq
+    /// (docs/model.md §4), and the rigid mode is back at s = 0 however gravity loads the arm.
+    pub fn with_gravity_compensation(mut self) -> Result<Self, LtiError> {
+        let n = self.n;
+        let p = self.physical.as_mut().ok_or(LtiError::NoPhysicalConstants)?;
+        if !p.compensated {
+            for i in 0..n {
+                for j in 0..n {
+                    self.a[(3 * n + i, j)] += p.kg[(i, j)] / p.b[i];
+                }
+            }
+            p.compensated = true;
+        }
+        Ok(self)
+    }
+
+    /// Whether [`StateSpace::with_gravity_compensation`] was applied.
+    pub fn gravity_compensated(&self) -> bool {
+        self.physical.as_ref().is_some_and(|p| p.compensated)
+    }
+
     /// The whole arm linearized at `q0`: M(q₀), the drives and ∂g/∂q(q₀), every axis.
     pub fn of_robot<R: crate::ElasticDynamics<N>, const N: usize>(robot: &R, q0: &[f64; N]) -> Result<Self, LtiError> {
         let kg = robot.gravity_stiffness(q0);
@@ -158,6 +183,76 @@ impl StateSpace {
             &pick(&d.motor_damping),
             &pick(&d.gear_ratio),
         )
+    }
+
+    /// Axis `i` alone, the other links held at q₀ (δq_j = 0): the 1-axis model with M_ii(q₀),
+    /// its drive and K_g,ii. Its G_q is 1/[G_q⁻¹]_ii (docs/decouplers.md, "All n axes").
+    pub fn axis_alone(&self, i: usize) -> Result<StateSpace, LtiError> {
+        let p = self.physical.as_ref().ok_or(LtiError::NoPhysicalConstants)?;
+        let one = |v: &[f64]| [v[i]];
+        let m = DMatrix::from_element(1, 1, p.m[(i, i)]);
+        StateSpace::new(
+            &m,
+            &one(&p.b),
+            &one(&p.k),
+            &one(&p.dml),
+            &one(&p.dl),
+            &one(&p.dm),
+            &one(&p.kr),
+        )?
+        .with_gravity_stiffness(&DMatrix::from_element(1, 1, p.kg[(i, i)]))
+        .and_then(|a| {
+            if p.compensated {
+                a.with_gravity_compensation()
+            } else {
+                Ok(a)
+            }
+        })
+    }
+
+    /// G_q of axis `i` alone (see [`StateSpace::axis_alone`]) in closed form:
+    /// k_r (d_ml s + k) / [(b s² + (d_m + d_ml) s + k)(m_ii s² + (d_l + d_ml) s + k + k_g,ii) − (d_ml s + k)²
+    /// − c k_g,ii (d_ml s + k)], c = 1 with gravity compensation, else 0.
+    pub fn axis_alone_transfer(&self, i: usize) -> Result<Rational, LtiError> {
+        let p = self.physical.as_ref().ok_or(LtiError::NoPhysicalConstants)?;
+        let e = Poly::new(&[p.dml[i], p.k[i]]);
+        let zm = Poly::new(&[p.b[i], p.dm[i] + p.dml[i], p.k[i]]);
+        let zl = Poly::new(&[p.m[(i, i)], p.dl[i] + p.dml[i], p.k[i] + p.kg[(i, i)]]);
+        let mut den = zm.mul(&zl).add(&e.mul(&e).scale(-1.0));
+        if p.compensated {
+            den = den.add(&e.scale(-p.kg[(i, i)]));
+            // k (k + k_g) − k² − k_g k: the rigid mode at s = 0 exactly, not its round-off.
+            let mut c = den.coeffs().to_vec();
+            if let Some(last) = c.last_mut() {
+                *last = 0.0;
+            }
+            den = Poly::new(&c);
+        }
+        Ok(Rational::new(e.scale(p.kr[i]), den))
+    }
+
+    /// G_q⁻¹(s) = K_r⁻¹ [Z_m E⁻¹ Z_l − E − c K_g] (n×n, docs/model.md §4; c = 1 with gravity
+    /// compensation): only M(q₀) and K_g couple the axes, the rest is diagonal. A third path
+    /// to G_q(jω), without A.
+    pub fn inverse_q(&self, s: C64) -> Result<DMatrix<C64>, LtiError> {
+        let p = self.physical.as_ref().ok_or(LtiError::NoPhysicalConstants)?;
+        let n = self.n;
+        Ok(DMatrix::from_fn(n, n, |i, j| {
+            let e = s * p.dml[i] + p.k[i];
+            let zm = s * s * p.b[i] + s * (p.dm[i] + p.dml[i]) + p.k[i];
+            let mut zl = C64::new(p.m[(i, j)], 0.0) * s * s + p.kg[(i, j)];
+            if i == j {
+                zl += s * (p.dl[i] + p.dml[i]) + p.k[i];
+            }
+            let mut v = zm / e * zl;
+            if i == j {
+                v -= e;
+            }
+            if p.compensated {
+                v -= p.kg[(i, j)];
+            }
+            v / p.kr[i]
+        }))
     }
 
     pub fn c(&self, out: Output) -> DMatrix<f64> {
@@ -226,6 +321,9 @@ impl StateSpace {
                     z[(n + i, i)] = -(s * p.dml[i] + p.k[i]);
                 }
                 z[(i, j)] = v;
+                if p.compensated {
+                    z[(n + i, j)] -= p.kg[(i, j)];
+                }
             }
         }
         let mut rhs = DMatrix::<C64>::zeros(2 * n, n);

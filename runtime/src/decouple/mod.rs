@@ -7,6 +7,8 @@
 use crate::lti::{C64, Poly, Rational, Siso, Tf2};
 use nalgebra::{Matrix2, SVD};
 
+pub mod axes;
+
 /// The static decoupler's design frequency ω₀ [rad/s], the source's (docs/model.md §4).
 pub const STATIC_OMEGA0: f64 = 1.0;
 /// The SVD decoupler's design frequency ω₀ [rad/s], the source's (docs/model.md §4).
@@ -121,6 +123,18 @@ pub enum DesignError {
     IllPosedLoop { value: f64 },
     /// A numerator is identically zero where it is divided by.
     ZeroEntry { entry: (usize, usize) },
+    /// n axes: output `axis` is not reached by any torque (no relative degree).
+    NoInverse { axis: usize },
+    /// n axes: the decoupling matrix L = [c_i A^{r_i−1} B] is singular (no inverse system).
+    SingularDecouplingMatrix,
+    /// n axes: the realization's pole in the right half plane (an unstable cancellation).
+    UnstableDecoupler { pole: C64 },
+    /// n axes: dynamic decouplers are designed for position outputs (q, θ).
+    PositionOutputOnly,
+    /// This decoupler exists for a pair only.
+    PairOnly { kind: Kind },
+    /// The eigenvalue iteration on the decoupler's realization did not converge.
+    PolesNotConverged,
 }
 
 impl std::fmt::Display for DesignError {
@@ -144,6 +158,21 @@ impl std::fmt::Display for DesignError {
                     "the inverted decoupler's algebraic loop is ill-posed: 1 − d12(∞) d21(∞) = {value:e}"
                 )
             }
+            DesignError::NoInverse { axis } => write!(f, "no motor torque reaches output {}", axis + 1),
+            DesignError::SingularDecouplingMatrix => {
+                write!(
+                    f,
+                    "the decoupling matrix [c_i A^(r_i-1) B] is singular: G has no inverse system"
+                )
+            }
+            DesignError::UnstableDecoupler { pole } => write!(
+                f,
+                "the decoupler has the unstable pole {:.4}{:+.4}j: it would cancel an unstable pole or a right-half-plane zero",
+                pole.re, pole.im
+            ),
+            DesignError::PositionOutputOnly => write!(f, "n-axis dynamic decouplers are designed for q or θ"),
+            DesignError::PolesNotConverged => write!(f, "the decoupler's poles could not be computed (no convergence)"),
+            DesignError::PairOnly { kind } => write!(f, "the {} decoupler exists for a joint pair only", kind.name()),
             DesignError::ZeroEntry { entry } => write!(
                 f,
                 "G{}{} is identically zero and is divided by",
@@ -340,11 +369,11 @@ impl Decoupler {
 pub fn mul(a: [[C64; 2]; 2], b: [[C64; 2]; 2]) -> [[C64; 2]; 2] {
     std::array::from_fn(|i| std::array::from_fn(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j]))
 }
-/// The largest α ∈ [0, 1] with |e_i + α f_i| ≤ limit_i for both i; `None` when no α in
+/// The largest α ∈ [0, 1] with |e_i + α f_i| ≤ limit_i for every i; `None` when no α in
 /// [0, 1] fits.
-pub fn direction_scale(e: [f64; 2], f: [f64; 2], limit: [f64; 2]) -> Option<f64> {
+pub fn direction_scale<const N: usize>(e: [f64; N], f: [f64; N], limit: [f64; N]) -> Option<f64> {
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
-    for i in 0..2 {
+    for i in 0..N {
         if f[i] == 0.0 {
             if e[i].abs() > limit[i] {
                 return None;
