@@ -285,11 +285,8 @@ fn study_refuses_robots_it_cannot_study_and_bad_periods() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().join("x");
     let o = o.to_str().unwrap();
-    let (ok, _, stderr) = flexjoint(&["study", "--robot", "ur5", "--out", o]);
-    assert!(
-        !ok && stderr.contains("robot 'ur5' has 6 joints: choose the two to study with --pair"),
-        "{stderr}"
-    );
+    let (ok, _, stderr) = flexjoint(&["study", "--robot", "ur5", "--q", "0,0", "--out", o]);
+    assert!(!ok && stderr.contains("--q") && stderr.contains('6'), "{stderr}");
     assert!(!dir.path().join("x").exists(), "a failed study leaves nothing behind");
     let (ok, _, stderr) = flexjoint(&["study", "--period=-1", "--out", o]);
     assert!(
@@ -364,4 +361,74 @@ fn robustness_without_samples_is_refused_before_anything_is_written() {
         "{stderr}"
     );
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing written");
+}
+
+/// `study` without `--pair` on ur5: every axis stepped in turn and all at once, on the LTI and
+/// the nonlinear model; the CSV's own numbers show the LTI decoupling (ideal, inverted,
+/// simplified ≤ 1e-6 of the moved axis) and the coupling without a decoupler.
+#[test]
+fn the_n_axis_study_steps_every_axis_of_a_six_axis_arm() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ur5");
+    let o = out.to_str().unwrap();
+    let started = std::time::Instant::now();
+    let (ok, stdout, stderr) = flexjoint(&["study", "--robot", "ur5", "--quick", "--actuators", "ideal", "--out", o]);
+    let seconds = started.elapsed().as_secs_f64();
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains("**Which decoupler holds the stationary axes best"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("nonlinear, ideal actuators: **")
+            || stdout.contains("nonlinear, ideal actuators: inconclusive"),
+        "{stdout}"
+    );
+    let (header, rows) = read_csv(&out.join("metrics.csv"));
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (exp, sys, moved, axis, rmse) = (
+        col("experiment"),
+        col("system"),
+        col("moved_axis"),
+        col("axis"),
+        col("rmse"),
+    );
+    // Six single-axis steps and the coordinated move (0), six axes each, six systems, two
+    // experiments, less the runs that failed (the report lists them).
+    let moved_axes: std::collections::BTreeSet<&str> = rows.iter().map(|r| r[moved].as_str()).collect();
+    assert_eq!(
+        moved_axes.into_iter().collect::<Vec<_>>(),
+        ["0", "1", "2", "3", "4", "5", "6"]
+    );
+    let rms = |e: &str, s: &str, m: usize, a: usize| -> Option<f64> {
+        rows.iter()
+            .find(|r| r[exp] == e && r[sys] == s && r[moved] == m.to_string() && r[axis] == a.to_string())
+            .map(|r| r[rmse].parse().unwrap())
+    };
+    for s in ["ideal", "inverted", "simplified"] {
+        for m in 1..=6 {
+            let own = rms("lti", s, m, m).unwrap_or_else(|| panic!("{s} step on {m} missing"));
+            for a in (1..=6).filter(|&a| a != m) {
+                let r = rms("lti", s, m, a).unwrap() / own;
+                assert!(r <= 1e-6, "{s}: axis {a} moved {r:e} of axis {m}");
+            }
+        }
+    }
+    let none = (2..=6)
+        .map(|a| rms("lti", "original", 1, a).unwrap())
+        .fold(0.0, f64::max)
+        / rms("lti", "original", 1, 1).unwrap();
+    assert!(none > 1e-3, "without a decoupler the arm is coupled: {none:e}");
+    for t in ["axes_tuning", "axes_designs", "axes_holds_best", "axes_coupling"] {
+        assert!(out.join(format!("tables/{t}.csv")).is_file(), "{t}");
+    }
+    for e in ["lti", "nonlinear"] {
+        let svg = std::fs::read_to_string(out.join(format!("figures/axes_coupling_{e}_ideal.svg"))).unwrap();
+        roxmltree::Document::parse(&svg).unwrap_or_else(|err| panic!("{e}: {err}"));
+        assert_eq!(svg.matches("<rect").count(), 6 * 36, "{e}: a 6×6 map per system");
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("All 6 axes of ur5") && html.contains("Coupling by moved axis"));
+    // The bound for --quick; the whole study is measured in the README.
+    assert!(seconds < 30.0, "--quick took {seconds:.1} s");
 }

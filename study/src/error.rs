@@ -35,6 +35,8 @@ pub enum StudyError {
         output: Output,
         axis: usize,
     },
+    #[error("tuning axis {axis} of the arm on the axis alone: no stable design on the frequency grid")]
+    NoStableAxisDesign { axis: usize },
     #[error("the LPV {kind:?} decoupler is not realizable at q = {q:?}: {source}")]
     LpvDecoupler {
         kind: Kind,
@@ -60,22 +62,24 @@ pub enum StudyError {
 
 /// A run of the study that failed: listed under the findings, its cells `n/a`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}, {} {}, {} {}, {}: {cause}", actuators.title(), experiment.title(), output_name(*output), subject.title(), match subject { Subject::System(_) => "system", Subject::Scheme(_) => "controller" }, step(*moved_axis, *target))]
+#[error("{}, {} {}, {} {}, {}: {cause}", actuators.title(), experiment.title(), output_name(*output), subject.title(), match subject { Subject::System(_) => "system", Subject::Scheme(_) => "controller" }, step(*experiment, *moved_axis, *target))]
 pub struct RunFailure {
     pub actuators: crate::Actuators,
     pub experiment: Experiment,
     pub output: Output,
     pub subject: Subject,
-    /// The stepped axis (1-based), 0 when both are (the LPV experiment).
+    /// The stepped axis (1-based), 0 when every axis is (the LPV experiment, the n-axis
+    /// study's coordinated move).
     pub moved_axis: usize,
     pub target: f64,
     pub cause: RunCause,
 }
 
-fn step(moved_axis: usize, target: f64) -> String {
-    match moved_axis {
-        0 => "the two-step reference".to_string(),
-        a => format!("step {target} on axis {a}"),
+fn step(experiment: Experiment, moved_axis: usize, target: f64) -> String {
+    match (moved_axis, experiment) {
+        (0, Experiment::Lpv) => "the two-step reference".to_string(),
+        (0, _) => format!("step {target} on every axis at once"),
+        (a, _) => format!("step {target} on axis {a}"),
     }
 }
 
@@ -86,5 +90,5 @@ pub enum RunCause {
     Simulation(#[from] SimError),
     /// An output of the exactly discretized LTI loop left ±1e6.
     #[error("diverged at t = {time:.3} s (y = {y:?})")]
-    Diverged { time: f64, y: [f64; 2] },
+    Diverged { time: f64, y: Vec<f64> },
 }

@@ -4,6 +4,7 @@
 //! study, and what they mean (findings, verdicts, the thesis's tables side by side) as typed
 //! data that the command line renders. The model and equations are in docs/study.md.
 
+pub mod axes;
 pub mod config;
 pub mod error;
 pub mod findings;

@@ -9,9 +9,8 @@ use crate::{OUTPUTS, StudyConfig, StudyError};
 use flexjoint_runtime::decouple::Decoupler;
 use flexjoint_runtime::lti::{Margins, Output, Poly, Rational, Tf2, margins, open_loop, times_s};
 use flexjoint_runtime::pid::AxisLoop;
-use flexjoint_runtime::tune::{
-    SETPOINT_WEIGHTS, SHAPES, Spec, Tuned, TunedCascade, best_of, candidates, discrete_step, tune_cascade,
-};
+pub use flexjoint_runtime::tune::{SETPOINT_WEIGHTS, SHAPES};
+use flexjoint_runtime::tune::{Spec, Tuned, TunedCascade, best_of, candidates, discrete_step, tune_cascade};
 
 /// The position output whose transfer matrix a velocity output's decoupler is designed on.
 pub fn base_output(out: Output) -> Output {
@@ -117,6 +116,14 @@ impl Cache {
     }
 }
 
+/// Of the continuous designs `all` (tuned with the sampling delay), the best whose discrete
+/// loop on `raw` at `period` meets the spec too (else the best effort, `false`).
+pub fn best_discrete_pid(raw: &Rational, all: &[(Tuned, bool)], spec: Spec, period: f64) -> Option<(Tuned, bool)> {
+    let window = 3.0 * spec.settling_time;
+    let run = |t: &Tuned| discrete_step(raw, AxisLoop::Pid(t.gains), period, window);
+    best_of(all, spec, DISCRETE_TRIES, |t| discrete_meets(run(t), spec))
+}
+
 /// The half-sample delay of the zero-order hold, as a first-order Padé factor (1 − sh/2)/(1 + sh/2)
 /// of one full period (ZOH plus the backward-Euler derivative): the continuous tuning then
 /// accounts for the discrete controller's phase lag.
@@ -161,19 +168,13 @@ fn design_one(
         let d = &with_sampling_delay(&diagonal[i], period);
         let raw = &diagonal[i];
         let mut pid = |spec: Spec| -> Result<TuningRow, StudyError> {
-            // Designed on the continuous loop with the sampling delay, accepted only when the
-            // discrete loop that runs meets the spec too.
-            let window = 3.0 * spec.settling_time;
-            let run = |t: &Tuned| discrete_step(raw, AxisLoop::Pid(t.gains), period, window);
             let all = cache.candidates(d, spec, cap);
-            let (achieved, meets) = best_of(all, spec, DISCRETE_TRIES, |t| discrete_meets(run(t), spec)).ok_or(
-                StudyError::NoStableDesign {
-                    system,
-                    output: out,
-                    axis: i + 1,
-                },
-            )?;
-            let discrete = run(&achieved);
+            let (achieved, meets) = best_discrete_pid(raw, all, spec, period).ok_or(StudyError::NoStableDesign {
+                system,
+                output: out,
+                axis: i + 1,
+            })?;
+            let discrete = discrete_step(raw, AxisLoop::Pid(achieved.gains), period, 3.0 * spec.settling_time);
             Ok(TuningRow {
                 output: out,
                 system,

@@ -86,7 +86,7 @@ fn checked(run: Response) -> Result<Response, RunCause> {
     match run.y.iter().position(|v| !(v[0].abs() <= 1e6 && v[1].abs() <= 1e6)) {
         Some(i) => Err(RunCause::Diverged {
             time: run.t[i],
-            y: run.y[i],
+            y: run.y[i].to_vec(),
         }),
         None => Ok(run),
     }

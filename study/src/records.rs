@@ -66,7 +66,7 @@ pub struct Actuation {
 }
 
 /// [`Actuation`] of `axis` from `t0` on, `u` the motor torques per sample.
-pub fn actuation(t: &[f64], u: &[[f64; 2]], axis: usize, limit: f64, t0: f64) -> Actuation {
+pub fn actuation<const N: usize>(t: &[f64], u: &[[f64; N]], axis: usize, limit: f64, t0: f64) -> Actuation {
     let window = || t.iter().zip(u).filter(|(ti, _)| **ti >= t0).map(|(_, v)| v[axis].abs());
     let samples = window().count().max(1);
     // Motor torques come back from link-side logs as τ / k_r: an ulp below the clamp counts.
@@ -95,7 +95,14 @@ pub struct Trace {
 
 /// Metrics of one axis against `reference` from `t0` on. A zero-reference axis uses a band of
 /// 2 % of `step` (the other axis's step), as the thesis's tables do for the stationary axis.
-pub fn axis_metrics(t: &[f64], y: &[[f64; 2]], axis: usize, reference: f64, step: f64, t0: f64) -> StepMetrics {
+pub fn axis_metrics<const N: usize>(
+    t: &[f64],
+    y: &[[f64; N]],
+    axis: usize,
+    reference: f64,
+    step: f64,
+    t0: f64,
+) -> StepMetrics {
     let v: Vec<f64> = y.iter().map(|p| p[axis]).collect();
     let band = if reference == 0.0 { 0.02 * step.abs() } else { 0.02 };
     step_metrics(t, &v, reference, t0, band)

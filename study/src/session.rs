@@ -3,6 +3,7 @@
 //! thesis comparison, the findings with their verdicts, the key numbers — as data that the
 //! CLI renders and nothing else computes.
 
+use crate::axes::{self, AxesConfig, AxesResult};
 use crate::findings::{Finding, Findings, KeyNumber, ThesisFinding};
 use crate::robustness::{RobustnessConfig, RobustnessError, RobustnessResult};
 use crate::thesis::Comparison;
@@ -30,6 +31,8 @@ pub enum SessionError {
     Study(#[from] StudyError),
     #[error(transparent)]
     Robustness(#[from] RobustnessError),
+    #[error("q₀ has {given} values for {joints} joints")]
+    Configuration { given: usize, joints: usize },
 }
 
 /// The experiments' results with what the study concludes from them.
@@ -120,4 +123,18 @@ fn session<R: ElasticDynamics<2>>(
             .unwrap_or_default(),
         robustness,
     })
+}
+
+/// The n-axis study on every axis of `robot` at `q0` (docs/study.md, "All n axes").
+pub fn run_axes<R: ElasticDynamics<N>, const N: usize>(
+    robot: &R,
+    q0: &[f64],
+    cfg: &AxesConfig,
+    progress: Progress<'_>,
+) -> Result<AxesResult, SessionError> {
+    let q0: [f64; N] = q0.try_into().map_err(|_| SessionError::Configuration {
+        given: q0.len(),
+        joints: N,
+    })?;
+    Ok(axes::run(robot, &q0, cfg, progress)?)
 }

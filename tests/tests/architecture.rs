@@ -396,6 +396,10 @@ fn the_cli_study_module_calls_no_computation() {
     }
     let allowed_study = [
         "session",
+        "axes::AxesConfig",
+        "axes::AxesResult",
+        "axes::CouplingMap",
+        "axes::HoldsBest",
         "Actuators",
         "Experiment",
         "OUTPUTS",
@@ -450,6 +454,7 @@ fn the_cli_study_module_calls_no_computation() {
         concat!("findings::", "key_numbers("),
         concat!("thesis::", "comparison("),
         concat!("flexjoint_study::", "run("),
+        concat!("axes::", "run("),
     ];
     let files = sources(&["cli/src/commands/study"]);
     assert!(files.len() >= 5, "the CLI's study module moved: {}", files.len());

@@ -1,6 +1,7 @@
 //! `flexjoint study` and `flexjoint robustness`: the thesis's chapter 5 end to end, written
 //! as tables, figures and a report.
 
+mod axes;
 mod figures;
 mod plots;
 mod report;
@@ -17,6 +18,7 @@ use clap::Args;
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::pair::JointPair;
+use flexjoint_study::axes::{AxesConfig, AxesResult};
 use flexjoint_study::robustness::{Distribution, Parameter, RobustnessConfig};
 use flexjoint_study::session::{self, Session, SessionConfig};
 use flexjoint_study::{Actuators, StudyConfig};
@@ -280,6 +282,9 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
             "--samples 0: the robustness study has no sample to run (give --samples N, N ≥ 1)".into(),
         ));
     }
+    if a.experiments && a.pair.is_none() && model.dof() > 2 {
+        return study_axes(model, a);
+    }
     let selection = selection(model, a.pair, a.q0)?;
     let mut cfg = if quick {
         StudyConfig::quick()
@@ -404,7 +409,7 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     } else {
         model.name.clone()
     };
-    dir.write("metrics.csv", tables::metrics_csv(result, &robot).as_bytes())?;
+    dir.write("metrics.csv", tables::metrics_csv(&result.rows, &robot).as_bytes())?;
     let (findings, key) = (&report.findings, &report.key_numbers);
     let total = start.elapsed().as_secs_f64();
     let html = report::html(&report::Report {
@@ -480,4 +485,89 @@ fn write_figures<'f>(
         svgs.push((section, f.name.clone(), f.title.clone(), svg));
     }
     Ok(svgs)
+}
+
+struct AxesCommand<'a> {
+    q0: &'a [f64],
+    cfg: &'a AxesConfig,
+    progress: flexjoint_study::Progress<'a>,
+}
+
+impl RobotCommand for AxesCommand<'_> {
+    type Output = AxesResult;
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<AxesResult, CliError> {
+        Ok(session::run_axes(robot, self.q0, self.cfg, self.progress)?)
+    }
+    fn elastic_shared<R: ElasticDynamics<N> + Sync, const N: usize>(
+        self,
+        robot: &R,
+        b: Backend,
+    ) -> Result<AxesResult, CliError> {
+        self.elastic(robot, b)
+    }
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<AxesResult, CliError> {
+        Err(CliError::NoTable {
+            robot: robot.name().into(),
+            needs: "the study needs the elastic model",
+        })
+    }
+}
+
+/// `study` without `--pair` on an arm of more than two joints: every axis at once
+/// (docs/study.md, "All n axes"). The robustness study stays with `--pair`.
+fn study_axes(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
+    let n = model.dof();
+    let q0 = match a.q0 {
+        Some(t) => crate::numbers::list("--q", t, n)?,
+        None => vec![0.0; n],
+    };
+    crate::warn_outside_limits(model, "--q", &q0);
+    let mut base = if a.quick {
+        StudyConfig::quick()
+    } else {
+        StudyConfig::thesis()
+    };
+    base.actuators = a.actuators.clone();
+    if let Some(p) = a.period {
+        base.period = p;
+    }
+    base.validate()?;
+    let cfg = AxesConfig::of(&base, a.quick);
+    let protect: Vec<&Path> = std::iter::once(&model.urdf_path)
+        .chain(&model.table_path)
+        .filter_map(|p| p.parent())
+        .collect();
+    let mut dir = OutputDir::create(a.out, a.force, &protect)?;
+    let start = Instant::now();
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut shown = String::new();
+    let mut progress = |stage: &str, done: usize, total: usize| {
+        if stage != shown {
+            if !terminal || done == 0 {
+                crate::console::note(&format!(
+                    "{stage} ({:.1} s, {done}/{total})",
+                    start.elapsed().as_secs_f64()
+                ));
+            }
+            shown = stage.to_string();
+        }
+    };
+    let result = dispatch(
+        model,
+        a.backend,
+        AxesCommand {
+            q0: &q0,
+            cfg: &cfg,
+            progress: &mut progress,
+        },
+    )?;
+    let seconds = start.elapsed().as_secs_f64();
+    let mut text = axes::write(&mut dir, model, &result, seconds)?;
+    dir.commit()?;
+    text += &format!(
+        "\nwrote {} (4 tables, {} heat maps, metrics.csv, report.html) in {seconds:.1} s; the robustness study runs on a pair (--pair I,J)\n",
+        a.out.display(),
+        2 * cfg.actuators.len()
+    );
+    console::print(&text)
 }

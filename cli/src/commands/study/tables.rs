@@ -545,7 +545,8 @@ fn costs(r: &StudyResult) -> Table {
 }
 
 /// The tidy file: one row per axis of every run of the robot `robot`.
-pub fn metrics_csv(r: &StudyResult, robot: &str) -> String {
+/// `metrics.csv`: one line per axis of every run (the 2×2 and the n-axis study alike).
+pub fn metrics_csv(rows: &[flexjoint_study::Row], robot: &str) -> String {
     let header = [
         "actuators",
         "experiment",
@@ -567,7 +568,7 @@ pub fn metrics_csv(r: &StudyResult, robot: &str) -> String {
         "t_window",
         "robot",
     ];
-    let rows = r.rows.iter().map(|row| {
+    let rows = rows.iter().map(|row| {
         let (a, m) = (&row.actuation, &row.metrics);
         vec![
             row.actuators.name().into(),

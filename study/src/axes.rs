@@ -1,0 +1,486 @@
+//! The n-axis study (docs/study.md, "All n axes"): the whole arm linearized at q₀ with its
+//! gravity compensated, each axis's loop tuned on the axis alone, the n×n decouplers, and
+//! every axis stepped in turn while the others hold — on the LTI model and on the nonlinear
+//! industrial model — plus a coordinated move of all axes. What it finds (the stationary
+//! axes' coupling by moved axis, which decoupler holds them best) is data the CLI renders.
+
+use crate::config::Actuators;
+use crate::loops::{best_discrete_pid, with_sampling_delay};
+use crate::records::{Experiment, Row, actuation, axis_metrics};
+use crate::systems::System;
+use crate::{Progress, RunCause, RunFailure, StudyConfig, StudyError};
+use flexjoint_runtime::ElasticDynamics;
+use flexjoint_runtime::decouple::axes::AxesDecoupler;
+use flexjoint_runtime::decouple::{DesignError, STATIC_OMEGA0, SVD_OMEGA0};
+use flexjoint_runtime::experiment::{join_axes, step_response};
+use flexjoint_runtime::lti::{C64, Output, StateSpace, zoh};
+use flexjoint_runtime::pid::{AxisController, AxisLoop, PidGains};
+use flexjoint_runtime::plant::{Input, Model, Plant, State};
+use flexjoint_runtime::sim::{ControlError, Integrator, SimConfig, simulate};
+use flexjoint_runtime::trajectory::Profiled;
+use flexjoint_runtime::tune::{Spec, Tuned, candidates};
+use nalgebra::{DMatrix, DVector};
+
+/// What the n-axis study runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxesConfig {
+    pub actuators: Vec<Actuators>,
+    /// Control period [s].
+    pub period: f64,
+    /// The step of the moved axis [rad or m], from q₀.
+    pub step: f64,
+    /// Run lengths [s]: the LTI and the nonlinear experiments (the step at t = 0).
+    pub lti_duration: f64,
+    pub nonlinear_duration: f64,
+    /// Every axis's loop spec (the thesis's joint spec).
+    pub spec: Spec,
+    /// RK4 substeps per control period of the nonlinear runs.
+    pub substeps: usize,
+    /// The coupling figures tie when within this factor (see [`HoldsBest`]).
+    pub tie: f64,
+}
+
+impl AxesConfig {
+    /// From the 2×2 study's settings: its period, actuators and joint spec; 0.5 rad steps
+    /// (where the nonlinear model departs from its linearization without leaving q₀'s
+    /// neighbourhood), 6 s runs (twice the 3 s settling spec).
+    pub fn of(cfg: &StudyConfig, quick: bool) -> Self {
+        AxesConfig {
+            actuators: cfg.actuators.clone(),
+            period: cfg.period,
+            step: 0.5,
+            lti_duration: if quick { 3.0 } else { 6.0 },
+            nonlinear_duration: if quick { 3.0 } else { 6.0 },
+            spec: cfg.specs.joint,
+            substeps: cfg.substeps,
+            tie: 1.1,
+        }
+    }
+}
+
+/// Axis `axis`'s loop, tuned on the axis alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisTuning {
+    pub axis: usize,
+    pub gains: PidGains,
+    pub achieved: Tuned,
+    /// The discrete loop meets the spec (else the best effort runs).
+    pub meets: bool,
+}
+
+/// One system's n×n decoupler: designed, or why it is not realizable at q₀.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxesDesign {
+    pub system: System,
+    pub outcome: Result<AxesDesigned, DesignError>,
+}
+
+/// A realizable design and the loops it runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxesDesigned {
+    pub decoupler: AxesDecoupler,
+    /// Per axis: the factor the axis-alone PID is scaled by so that its crossover on this
+    /// system's own diagonal (G D)_ii is the design's.
+    pub loop_scale: Vec<f64>,
+    pub loops: Vec<AxisLoop>,
+}
+
+/// The stationary axes' coupling of one system in one experiment: `ratio[m][a]` is axis
+/// a's RMSE over moved axis m's (NaN on the diagonal and where the run failed).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CouplingMap {
+    pub actuators: Actuators,
+    pub experiment: Experiment,
+    pub system: System,
+    pub ratio: Vec<Vec<f64>>,
+}
+
+impl CouplingMap {
+    /// The mean and the largest stationary-axis ratio over every moved axis (`None` when a
+    /// run failed).
+    pub fn summary(&self) -> Option<(f64, f64)> {
+        let cells: Vec<f64> = self
+            .ratio
+            .iter()
+            .enumerate()
+            .flat_map(|(m, row)| row.iter().enumerate().filter(move |(a, _)| *a != m).map(|(_, v)| *v))
+            .collect();
+        if cells.is_empty() || cells.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let mean = cells.iter().sum::<f64>() / cells.len() as f64;
+        Some((mean, cells.iter().copied().fold(0.0, f64::max)))
+    }
+}
+
+/// Which system holds the stationary axes best in one experiment: ranked by the mean
+/// stationary/moved RMSE ratio. `winner` is `None` (inconclusive) when the first two are
+/// within `tie` of each other, or no system ran every step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HoldsBest {
+    pub actuators: Actuators,
+    pub experiment: Experiment,
+    /// (system, mean ratio, largest ratio), best first; systems with a failed run left out.
+    pub ranking: Vec<(System, f64, f64)>,
+    pub winner: Option<System>,
+    /// Mean ratio of the original (undecoupled) system, for scale.
+    pub original: Option<f64>,
+}
+
+/// Everything the n-axis study measured and concluded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxesResult {
+    pub joints: usize,
+    pub q0: Vec<f64>,
+    pub config: AxesConfig,
+    pub tuning: Vec<AxisTuning>,
+    pub designs: Vec<AxesDesign>,
+    pub rows: Vec<Row>,
+    pub failures: Vec<RunFailure>,
+    pub coupling: Vec<CouplingMap>,
+    pub holds_best: Vec<HoldsBest>,
+    /// |λ| of the linearized arm's fastest mode [rad/s], and the RK4 substeps per control
+    /// period it asks of the nonlinear runs.
+    pub fastest_mode: f64,
+    pub substeps: usize,
+}
+
+/// Moved axis 0 in `metrics.csv`: every axis moved at once (the coordinated move).
+pub const ALL_AXES: usize = 0;
+
+/// Runs the n-axis study on `robot` at `q0`.
+pub fn run<R: ElasticDynamics<N>, const N: usize>(
+    robot: &R,
+    q0: &[f64; N],
+    cfg: &AxesConfig,
+    progress: Progress<'_>,
+) -> Result<AxesResult, StudyError> {
+    let ss = StateSpace::of_robot(robot, q0)?.with_gravity_compensation()?;
+    // RK4 is stable to |λ| h ≈ 2.8: the substeps keep the fastest mode of the linearized arm
+    // (a wrist's transmission damping over its link inertia, 6e4 rad/s on ur5) at 2.5.
+    let fastest = flexjoint_runtime::decouple::axes::eigenvalues(ss.a.clone())
+        .map(|e| e.iter().map(|p| p.norm()).fold(0.0, f64::max))
+        .unwrap_or_else(|| ss.a.row_iter().map(|r| r.abs().sum()).fold(0.0, f64::max));
+    let substeps = cfg.substeps.max((cfg.period * fastest / 2.5).ceil() as usize);
+    progress("tuning the axes", 0, 1);
+    let tuning = (0..N).map(|i| tune_axis(&ss, i, cfg)).collect::<Result<Vec<_>, _>>()?;
+    progress("tuning the axes", 1, 1);
+    let designs: Vec<AxesDesign> = System::ALL
+        .iter()
+        .map(|&system| AxesDesign {
+            system,
+            outcome: design(system, &ss, &tuning),
+        })
+        .collect();
+    let mut out = AxesResult {
+        joints: N,
+        q0: q0.to_vec(),
+        config: cfg.clone(),
+        tuning,
+        designs,
+        rows: Vec::new(),
+        failures: Vec::new(),
+        coupling: Vec::new(),
+        holds_best: Vec::new(),
+        fastest_mode: fastest,
+        substeps,
+    };
+    let total = cfg.actuators.len() * System::ALL.len() * 2;
+    let mut done = 0;
+    for &setting in &cfg.actuators {
+        let limit: [f64; N] = match setting {
+            Actuators::Limited => robot.drive().motor_torque_limit,
+            Actuators::Ideal => [f64::INFINITY; N],
+        };
+        for experiment in [Experiment::Lti, Experiment::Nonlinear] {
+            for d in &out.designs.clone() {
+                progress(
+                    &format!("{} axes, {} ({})", N, experiment.title(), setting.name()),
+                    done,
+                    total,
+                );
+                done += 1;
+                let Ok(designed) = &d.outcome else { continue };
+                let mut ratio = vec![vec![f64::NAN; N]; N];
+                for moved in (0..N).map(Some).chain([None]) {
+                    let mut reference = Profiled::steps([f64::INFINITY; N], *q0);
+                    for (i, at) in reference.at.iter_mut().enumerate() {
+                        if moved.is_none_or(|m| m == i) {
+                            *at = 0.0;
+                            reference.to[i] = q0[i] + cfg.step;
+                        }
+                    }
+                    let run = match experiment {
+                        Experiment::Nonlinear => nonlinear(robot, designed, &reference, q0, cfg, limit, substeps),
+                        _ => lti(&ss, designed, &reference, q0, cfg, limit),
+                    };
+                    let moved_axis = moved.map_or(ALL_AXES, |m| m + 1);
+                    let (t, y, u) = match run {
+                        Ok(r) => r,
+                        Err(cause) => {
+                            out.failures.push(RunFailure {
+                                actuators: setting,
+                                experiment,
+                                output: Output::Q,
+                                subject: d.system.into(),
+                                moved_axis,
+                                target: cfg.step,
+                                cause,
+                            });
+                            continue;
+                        }
+                    };
+                    // Deviations from q₀: the metrics of the 2×2 study's steps from 0.
+                    let dy: Vec<[f64; N]> = y.iter().map(|v| std::array::from_fn(|i| v[i] - q0[i])).collect();
+                    let mut rmse = [0.0; N];
+                    for axis in 0..N {
+                        let reference = if moved.is_none_or(|m| m == axis) { cfg.step } else { 0.0 };
+                        let metrics = axis_metrics(&t, &dy, axis, reference, cfg.step, 0.0);
+                        rmse[axis] = metrics.rmse;
+                        out.rows.push(Row {
+                            actuators: setting,
+                            experiment,
+                            output: Output::Q,
+                            system: d.system.into(),
+                            moved_axis,
+                            target: cfg.step,
+                            axis: axis + 1,
+                            reference,
+                            metrics,
+                            actuation: actuation(&t, &u, axis, limit[axis], 0.0),
+                        });
+                    }
+                    if let Some(m) = moved {
+                        for a in (0..N).filter(|&a| a != m) {
+                            ratio[m][a] = rmse[a] / rmse[m];
+                        }
+                    }
+                }
+                out.coupling.push(CouplingMap {
+                    actuators: setting,
+                    experiment,
+                    system: d.system,
+                    ratio,
+                });
+            }
+            out.holds_best
+                .push(holds_best(&out.coupling, setting, experiment, cfg.tie));
+        }
+    }
+    progress("done", total, total);
+    Ok(out)
+}
+
+fn holds_best(maps: &[CouplingMap], setting: Actuators, experiment: Experiment, tie: f64) -> HoldsBest {
+    let of = |m: &CouplingMap| m.actuators == setting && m.experiment == experiment;
+    let mut ranking: Vec<(System, f64, f64)> = maps
+        .iter()
+        .filter(|m| of(m) && m.system != System::Original)
+        .filter_map(|m| m.summary().map(|(mean, worst)| (m.system, mean, worst)))
+        .collect();
+    ranking.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let winner = match ranking.as_slice() {
+        [first] => Some(first.0),
+        [first, second, ..] if second.1 > tie * first.1 => Some(first.0),
+        _ => None,
+    };
+    HoldsBest {
+        actuators: setting,
+        experiment,
+        winner,
+        original: maps
+            .iter()
+            .find(|m| of(m) && m.system == System::Original)
+            .and_then(|m| m.summary().map(|s| s.0)),
+        ranking,
+    }
+}
+
+/// Axis `i`'s PID tuned on the axis alone with the sampling delay, accepted on the
+/// discrete loop that runs (the 2×2 study's tuner).
+fn tune_axis(ss: &StateSpace, i: usize, cfg: &AxesConfig) -> Result<AxisTuning, StudyError> {
+    let raw = ss.axis_alone_transfer(i)?;
+    let delayed = with_sampling_delay(&raw, cfg.period);
+    let cap = 0.1 * 2.0 * std::f64::consts::PI / cfg.period;
+    let (all, _) = candidates(
+        &delayed,
+        cfg.spec,
+        cap,
+        &crate::loops::SHAPES,
+        &crate::loops::SETPOINT_WEIGHTS,
+    );
+    let (achieved, meets) =
+        best_discrete_pid(&raw, &all, cfg.spec, cfg.period).ok_or(StudyError::NoStableAxisDesign { axis: i + 1 })?;
+    Ok(AxisTuning {
+        axis: i + 1,
+        gains: achieved.gains,
+        achieved,
+        meets,
+    })
+}
+
+fn scaled(g: PidGains, k: f64) -> PidGains {
+    PidGains {
+        kp: k * g.kp,
+        ki: k * g.ki,
+        kd: k * g.kd,
+        ..g
+    }
+}
+
+/// The system's decoupler at q₀ and its loops: the axis-alone PIDs, each scaled so that
+/// |C (G D)_ii| = 1 at the design's crossover ω_c (the loop then crosses over where it
+/// was tuned; for the simplified system (G D)_ii is the axis alone and the factor is 1).
+fn design(system: System, ss: &StateSpace, tuning: &[AxisTuning]) -> Result<AxesDesigned, DesignError> {
+    let n = ss.n;
+    let decoupler = match system.kind(STATIC_OMEGA0, SVD_OMEGA0) {
+        None => AxesDecoupler::none(n),
+        Some(kind) => AxesDecoupler::design(kind, ss, Output::Q)?,
+    };
+    let mut loop_scale = Vec::with_capacity(n);
+    for t in tuning {
+        let i = t.axis - 1;
+        let w = t.achieved.crossover;
+        let s = C64::new(0.0, w);
+        let alone = ss.axis_alone_transfer(i).map(|g| g.eval(s).norm()).unwrap_or(f64::NAN);
+        let own = ss
+            .freq_response(Output::Q, w)
+            .ok()
+            .and_then(|g| decoupler.decoupled(&g, s))
+            .map_or(f64::NAN, |gd| gd[(i, i)].norm());
+        let k = alone / own;
+        loop_scale.push(if k.is_finite() && k > 0.0 { k } else { 1.0 });
+    }
+    let loops = tuning
+        .iter()
+        .zip(&loop_scale)
+        .map(|(t, k)| AxisLoop::Pid(scaled(t.gains, *k)))
+        .collect();
+    Ok(AxesDesigned {
+        decoupler,
+        loop_scale,
+        loops,
+    })
+}
+
+type Run<const N: usize> = (Vec<f64>, Vec<[f64; N]>, Vec<[f64; N]>);
+
+fn loops_of<const N: usize>(d: &AxesDesigned) -> [AxisLoop; N] {
+    std::array::from_fn(|i| d.loops[i])
+}
+
+fn post_of<const N: usize>(d: &AxesDesigned) -> Option<[[f64; N]; N]> {
+    d.decoupler
+        .post
+        .as_ref()
+        .map(|p| std::array::from_fn(|i| std::array::from_fn(|j| p[(i, j)])))
+}
+
+/// The LTI experiment: deviations from q₀ on the linearized, gravity-compensated arm.
+fn lti<const N: usize>(
+    ss: &StateSpace,
+    d: &AxesDesigned,
+    reference: &Profiled<N>,
+    q0: &[f64; N],
+    cfg: &AxesConfig,
+    limit: [f64; N],
+) -> Result<Run<N>, RunCause> {
+    let sampled = join_axes(ss, &d.decoupler, Output::Q).sample(cfg.period);
+    let deviation = Profiled {
+        at: reference.at,
+        to: std::array::from_fn(|i| reference.to[i] - q0[i]),
+        profile: reference.profile,
+    };
+    let r = step_response(
+        &sampled,
+        loops_of(d),
+        post_of(d),
+        &deviation,
+        cfg.lti_duration,
+        limit,
+        None,
+    );
+    if let Some(i) = r.y.iter().position(|v| v.iter().any(|x| x.is_nan() || x.abs() > 1e6)) {
+        return Err(RunCause::Diverged {
+            time: r.t[i],
+            y: r.y[i].to_vec(),
+        });
+    }
+    let y = r.y.iter().map(|v| std::array::from_fn(|i| v[i] + q0[i])).collect();
+    Ok((r.t, y, r.u))
+}
+
+/// The nonlinear experiment on the industrial model (5.1) with motor friction: the loops
+/// read the link positions, the decoupler designed at q₀ runs sampled (exact ZOH of its own
+/// block), and the motors add K_r⁻¹ g(q) of the measured q. A clamped torque conditions the
+/// loops and the decoupler on the command that realizes it, c_r = U_c⁻¹(u_applied − U_ξ ξ).
+fn nonlinear<R: ElasticDynamics<N>, const N: usize>(
+    robot: &R,
+    d: &AxesDesigned,
+    reference: &Profiled<N>,
+    q0: &[f64; N],
+    cfg: &AxesConfig,
+    limit: [f64; N],
+    substeps: usize,
+) -> Result<Run<N>, RunCause> {
+    let drive = *robot.drive();
+    let mut plant = Plant::new(robot, drive, Model::Industrial);
+    plant.input = Input::MotorTorque;
+    let g0 = robot.gravity_torque(q0);
+    let x0 = State {
+        q: *q0,
+        qd: [0.0; N],
+        theta: std::array::from_fn(|i| q0[i] + g0[i] / drive.stiffness[i]),
+        thetad: [0.0; N],
+    };
+    let blk = &d.decoupler.block;
+    let k = blk.order();
+    let inputs = DMatrix::from_fn(k, 2 * N, |r, c| if c < N { blk.b[(r, c)] } else { blk.bw[(r, c - N)] });
+    let (phi, gamma) = zoh(&blk.a, &inputs, cfg.period);
+    let uc_inv = blk.uc.clone().try_inverse();
+    let post = post_of::<N>(d);
+    let map = |v: [f64; N]| -> [f64; N] {
+        match &post {
+            Some(p) => std::array::from_fn(|i| (0..N).fold(0.0, |acc, j| acc + p[i][j] * v[j])),
+            None => v,
+        }
+    };
+    let mut ctrl: [AxisController; N] =
+        std::array::from_fn(|i| AxisController::new(d.loops[i], cfg.period, f64::INFINITY));
+    let mut xi = DVector::<f64>::zeros(k);
+    let mut torques: Vec<[f64; N]> = Vec::new();
+    let mut controller = |t: f64, x: &State<N>| -> Result<[f64; N], ControlError> {
+        let (r, y) = (map(reference.value(t)), map(x.q));
+        let c = DVector::from_fn(N, |i, _| ctrl[i].output(r[i], y[i], 0.0));
+        let u = &blk.ux * &xi + &blk.uc * &c;
+        let g = robot.gravity_torque(&x.q);
+        let comp: [f64; N] = std::array::from_fn(|i| g[i] / drive.gear_ratio[i]);
+        let applied: [f64; N] = std::array::from_fn(|i| (u[i] + comp[i]).clamp(-limit[i], limit[i]));
+        let clamped = (0..N).any(|i| applied[i] != u[i] + comp[i]);
+        let c_r = match (&uc_inv, clamped) {
+            (Some(inv), true) => inv * DVector::from_fn(N, |i, _| applied[i] - comp[i] - (&blk.ux * &xi)[i]),
+            _ => c,
+        };
+        for (a, v) in ctrl.iter_mut().zip(c_r.iter()) {
+            a.condition(*v);
+        }
+        let realized = &blk.ux * &xi + &blk.uc * &c_r;
+        let mut input = DVector::<f64>::zeros(2 * N);
+        for i in 0..N {
+            input[i] = c_r[i];
+            input[N + i] = applied[i] - comp[i] - realized[i];
+        }
+        xi = &phi * &xi + &gamma * input;
+        torques.push(applied);
+        Ok(applied)
+    };
+    let sim = SimConfig {
+        t_end: cfg.nonlinear_duration,
+        period: cfg.period,
+        integrator: Integrator::Rk4 { substeps },
+        ..SimConfig::default()
+    };
+    let log = simulate(&plant, x0, &mut controller, &sim)?;
+    let y = log.x.iter().map(|s| s.q).collect();
+    Ok((log.t, y, torques))
+}
