@@ -419,14 +419,27 @@ fn the_n_axis_study_steps_every_axis_of_a_six_axis_arm() {
         .fold(0.0, f64::max)
         / rms("lti", "original", 1, 1).unwrap();
     assert!(none > 1e-3, "without a decoupler the arm is coupled: {none:e}");
-    for t in ["axes_tuning", "axes_designs", "axes_holds_best", "axes_coupling"] {
+    for t in [
+        "axes_tuning",
+        "axes_designs",
+        "axes_holds_best",
+        "axes_coupling",
+        "axes_interaction",
+    ] {
         assert!(out.join(format!("tables/{t}.csv")).is_file(), "{t}");
     }
-    for e in ["lti", "nonlinear"] {
+    // The six systems, and on the nonlinear model LPV simplified (--quick leaves LPV inverted out).
+    for (e, panels) in [("lti", 6), ("nonlinear", 7)] {
         let svg = std::fs::read_to_string(out.join(format!("figures/axes_coupling_{e}_ideal.svg"))).unwrap();
         roxmltree::Document::parse(&svg).unwrap_or_else(|err| panic!("{e}: {err}"));
-        assert_eq!(svg.matches("<rect").count(), 6 * 36, "{e}: a 6×6 map per system");
+        assert_eq!(svg.matches("<rect").count(), panels * 36, "{e}: a 6×6 map per system");
     }
+    let svg = std::fs::read_to_string(out.join("figures/axes_interaction.svg")).unwrap();
+    roxmltree::Document::parse(&svg).unwrap();
+    assert!(
+        svg.matches("<polyline").count() >= 2 * 4,
+        "RGA and Gershgorin of the realizable systems"
+    );
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("All 6 axes of ur5") && html.contains("Coupling by moved axis"));
     // The bound for --quick; the whole study is measured in the README.

@@ -16,6 +16,9 @@ pub enum ControlError {
     /// An LPV decoupler's per-cycle redesign failed at this configuration.
     #[error("LPV redesign at q = {q:?}: {source}")]
     Redesign { q: Vec<f64>, source: DesignError },
+    /// An n-axis LPV decoupler could not linearize the arm at this configuration.
+    #[error("LPV linearization at q = {q:?}: {source}")]
+    Linearization { q: Vec<f64>, source: crate::lti::LtiError },
 }
 
 /// What stopped a run.

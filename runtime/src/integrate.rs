@@ -3,8 +3,9 @@
 use crate::failure::{Failure, SimError};
 use crate::plant::State;
 
-/// What RK4 steps: a state of a vector space over f64 (the plant state, a realization's).
-pub trait Vector: Copy {
+/// What RK4 steps: a state of a vector space over f64 (the plant state, a realization's, an
+/// n-axis decoupler's).
+pub trait Vector: Clone {
     /// self + h·d.
     fn axpy(&self, h: f64, d: &Self) -> Self;
 }
@@ -18,6 +19,12 @@ impl<const N: usize> Vector for State<N> {
 impl<const M: usize> Vector for [f64; M] {
     fn axpy(&self, h: f64, d: &Self) -> Self {
         std::array::from_fn(|i| self[i] + h * d[i])
+    }
+}
+
+impl Vector for nalgebra::DVector<f64> {
+    fn axpy(&self, h: f64, d: &Self) -> Self {
+        self + d * h
     }
 }
 

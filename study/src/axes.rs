@@ -7,13 +7,15 @@
 use crate::config::Actuators;
 use crate::loops::{best_discrete_pid, with_sampling_delay};
 use crate::records::{Experiment, Row, actuation, axis_metrics};
-use crate::systems::System;
+use crate::systems::{Scheme, Subject, System};
 use crate::{Progress, RunCause, RunFailure, StudyConfig, StudyError};
 use flexjoint_runtime::ElasticDynamics;
 use flexjoint_runtime::decouple::axes::AxesDecoupler;
-use flexjoint_runtime::decouple::{DesignError, STATIC_OMEGA0, SVD_OMEGA0};
+use flexjoint_runtime::decouple::{DesignError, STATIC_OMEGA0, SVD_OMEGA0, direction_scale};
 use flexjoint_runtime::experiment::{join_axes, step_response};
+use flexjoint_runtime::integrate::rk4_step;
 use flexjoint_runtime::lti::{C64, Output, StateSpace, zoh};
+use flexjoint_runtime::metrics::{self, log_grid, rga, rga_number};
 use flexjoint_runtime::pid::{AxisController, AxisLoop, PidGains};
 use flexjoint_runtime::plant::{Input, Model, Plant, State};
 use flexjoint_runtime::sim::{ControlError, Integrator, SimConfig, simulate};
@@ -38,6 +40,9 @@ pub struct AxesConfig {
     pub substeps: usize,
     /// The coupling figures tie when within this factor (see [`HoldsBest`]).
     pub tie: f64,
+    /// Run LPV inverted too (its re-design every cycle, a 4n(n+1)-state realization, costs
+    /// ≈ 2 s per 3 s run on ur5; `--quick` leaves it out).
+    pub lpv_inverted: bool,
 }
 
 impl AxesConfig {
@@ -54,6 +59,7 @@ impl AxesConfig {
             spec: cfg.specs.joint,
             substeps: cfg.substeps,
             tie: 1.1,
+            lpv_inverted: !quick,
         }
     }
 }
@@ -91,7 +97,8 @@ pub struct AxesDesigned {
 pub struct CouplingMap {
     pub actuators: Actuators,
     pub experiment: Experiment,
-    pub system: System,
+    /// A system (the decoupler designed at q₀) or, nonlinear only, an LPV scheme.
+    pub subject: Subject,
     pub ratio: Vec<Vec<f64>>,
 }
 
@@ -120,11 +127,22 @@ impl CouplingMap {
 pub struct HoldsBest {
     pub actuators: Actuators,
     pub experiment: Experiment,
-    /// (system, mean ratio, largest ratio), best first; systems with a failed run left out.
-    pub ranking: Vec<(System, f64, f64)>,
-    pub winner: Option<System>,
+    /// (subject, mean ratio, largest ratio), best first; those with a failed run left out.
+    pub ranking: Vec<(Subject, f64, f64)>,
+    pub winner: Option<Subject>,
     /// Mean ratio of the original (undecoupled) system, for scale.
     pub original: Option<f64>,
+}
+
+/// The n×n interaction metrics (5.25)–(5.37) of one system at q₀: at each frequency the
+/// RGA-number ‖Λ − I‖_sum of the loops' plant (G, or G D) and its largest Gershgorin ratio
+/// max_i Σ_{j≠i} |·_ij| / |·_ii| (row bands).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Interaction {
+    pub system: System,
+    pub omega: Vec<f64>,
+    pub rga_number: Vec<f64>,
+    pub gershgorin: Vec<f64>,
 }
 
 /// Everything the n-axis study measured and concluded.
@@ -143,6 +161,8 @@ pub struct AxesResult {
     /// period it asks of the nonlinear runs.
     pub fastest_mode: f64,
     pub substeps: usize,
+    /// Per realizable system, over 0.1…1000 rad/s.
+    pub interaction: Vec<Interaction>,
 }
 
 /// Moved axis 0 in `metrics.csv`: every axis moved at once (the coordinated move).
@@ -184,8 +204,10 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
         holds_best: Vec::new(),
         fastest_mode: fastest,
         substeps,
+        interaction: Vec::new(),
     };
-    let total = cfg.actuators.len() * System::ALL.len() * 2;
+    out.interaction = interaction(&ss, &out.designs)?;
+    let total = cfg.actuators.len() * (2 * System::ALL.len() + 1 + usize::from(cfg.lpv_inverted));
     let mut done = 0;
     for &setting in &cfg.actuators {
         let limit: [f64; N] = match setting {
@@ -193,14 +215,29 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
             Actuators::Ideal => [f64::INFINITY; N],
         };
         for experiment in [Experiment::Lti, Experiment::Nonlinear] {
-            for d in &out.designs.clone() {
+            // Every realizable system; on the nonlinear model also the LPV schemes, the
+            // simplified and inverted decouplers re-designed at the measured q every cycle.
+            let designed: Vec<(Subject, AxesDesigned, bool)> = out
+                .designs
+                .iter()
+                .filter_map(|d| d.outcome.as_ref().ok().map(|ok| (d.system, ok)))
+                .flat_map(|(system, ok)| {
+                    let lpv = match (experiment, system) {
+                        (Experiment::Nonlinear, System::Simplified) => Some(Scheme::LpvSimplified),
+                        (Experiment::Nonlinear, System::Inverted) if cfg.lpv_inverted => Some(Scheme::LpvInverted),
+                        _ => None,
+                    };
+                    std::iter::once((Subject::System(system), ok.clone(), false))
+                        .chain(lpv.map(|s| (Subject::Scheme(s), ok.clone(), true)))
+                })
+                .collect();
+            for (subject, designed, lpv) in &designed {
                 progress(
                     &format!("{} axes, {} ({})", N, experiment.title(), setting.name()),
                     done,
                     total,
                 );
                 done += 1;
-                let Ok(designed) = &d.outcome else { continue };
                 let mut ratio = vec![vec![f64::NAN; N]; N];
                 for moved in (0..N).map(Some).chain([None]) {
                     let mut reference = Profiled::steps([f64::INFINITY; N], *q0);
@@ -211,7 +248,7 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
                         }
                     }
                     let run = match experiment {
-                        Experiment::Nonlinear => nonlinear(robot, designed, &reference, q0, cfg, limit, substeps),
+                        Experiment::Nonlinear => nonlinear(robot, designed, *lpv, &reference, q0, cfg, limit, substeps),
                         _ => lti(&ss, designed, &reference, q0, cfg, limit),
                     };
                     let moved_axis = moved.map_or(ALL_AXES, |m| m + 1);
@@ -222,7 +259,7 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
                                 actuators: setting,
                                 experiment,
                                 output: Output::Q,
-                                subject: d.system.into(),
+                                subject: *subject,
                                 moved_axis,
                                 target: cfg.step,
                                 cause,
@@ -241,7 +278,7 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
                             actuators: setting,
                             experiment,
                             output: Output::Q,
-                            system: d.system.into(),
+                            system: *subject,
                             moved_axis,
                             target: cfg.step,
                             axis: axis + 1,
@@ -259,7 +296,7 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
                 out.coupling.push(CouplingMap {
                     actuators: setting,
                     experiment,
-                    system: d.system,
+                    subject: *subject,
                     ratio,
                 });
             }
@@ -271,12 +308,45 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
     Ok(out)
 }
 
+fn interaction(ss: &StateSpace, designs: &[AxesDesign]) -> Result<Vec<Interaction>, StudyError> {
+    let omega = log_grid(0.1, 1e3, 41)?;
+    let mut out = Vec::new();
+    for d in designs {
+        let Ok(ok) = &d.outcome else { continue };
+        let (mut numbers, mut gershgorin) = (Vec::new(), Vec::new());
+        for &w in &omega {
+            let s = C64::new(0.0, w);
+            let gd = ss
+                .freq_response(Output::Q, w)
+                .ok()
+                .and_then(|g| ok.decoupler.decoupled(&g, s));
+            let (r, z) = match gd {
+                Some(gd) => (
+                    rga(&gd).map_or(f64::NAN, |l| rga_number(&l)),
+                    metrics::gershgorin(&gd).1.into_iter().fold(0.0, f64::max),
+                ),
+                None => (f64::NAN, f64::NAN),
+            };
+            numbers.push(r);
+            gershgorin.push(z);
+        }
+        out.push(Interaction {
+            system: d.system,
+            omega: omega.clone(),
+            rga_number: numbers,
+            gershgorin,
+        });
+    }
+    Ok(out)
+}
+
 fn holds_best(maps: &[CouplingMap], setting: Actuators, experiment: Experiment, tie: f64) -> HoldsBest {
     let of = |m: &CouplingMap| m.actuators == setting && m.experiment == experiment;
-    let mut ranking: Vec<(System, f64, f64)> = maps
+    let original = Subject::System(System::Original);
+    let mut ranking: Vec<(Subject, f64, f64)> = maps
         .iter()
-        .filter(|m| of(m) && m.system != System::Original)
-        .filter_map(|m| m.summary().map(|(mean, worst)| (m.system, mean, worst)))
+        .filter(|m| of(m) && m.subject != original)
+        .filter_map(|m| m.summary().map(|(mean, worst)| (m.subject, mean, worst)))
         .collect();
     ranking.sort_by(|a, b| a.1.total_cmp(&b.1));
     let winner = match ranking.as_slice() {
@@ -290,7 +360,7 @@ fn holds_best(maps: &[CouplingMap], setting: Actuators, experiment: Experiment, 
         winner,
         original: maps
             .iter()
-            .find(|m| of(m) && m.system == System::Original)
+            .find(|m| of(m) && m.subject == original)
             .and_then(|m| m.summary().map(|s| s.0)),
         ranking,
     }
@@ -411,12 +481,17 @@ fn lti<const N: usize>(
 }
 
 /// The nonlinear experiment on the industrial model (5.1) with motor friction: the loops
-/// read the link positions, the decoupler designed at q₀ runs sampled (exact ZOH of its own
-/// block), and the motors add K_r⁻¹ g(q) of the measured q. A clamped torque conditions the
-/// loops and the decoupler on the command that realizes it, c_r = U_c⁻¹(u_applied − U_ξ ξ).
+/// read the link positions, the motors add K_r⁻¹ g(q) of the measured q, and the decoupler
+/// runs sampled — designed at q₀ (exact ZOH of its own block), or with `lpv` re-designed at
+/// the measured q every cycle (5.38)–(5.40), its state kept and advanced by RK4 over the
+/// period. A clamped torque scales a decoupler's command vector to the largest α ≤ 1 that
+/// fits (its direction kept), or conditions the loops and the decoupler on the command that
+/// realizes the clamped torques, c_r = U_c⁻¹(u_applied − U_ξ ξ).
+#[allow(clippy::too_many_arguments)]
 fn nonlinear<R: ElasticDynamics<N>, const N: usize>(
     robot: &R,
     d: &AxesDesigned,
+    lpv: bool,
     reference: &Profiled<N>,
     q0: &[f64; N],
     cfg: &AxesConfig,
@@ -433,11 +508,10 @@ fn nonlinear<R: ElasticDynamics<N>, const N: usize>(
         theta: std::array::from_fn(|i| q0[i] + g0[i] / drive.stiffness[i]),
         thetad: [0.0; N],
     };
-    let blk = &d.decoupler.block;
+    let mut blk = d.decoupler.block.clone();
     let k = blk.order();
     let inputs = DMatrix::from_fn(k, 2 * N, |r, c| if c < N { blk.b[(r, c)] } else { blk.bw[(r, c - N)] });
     let (phi, gamma) = zoh(&blk.a, &inputs, cfg.period);
-    let uc_inv = blk.uc.clone().try_inverse();
     let post = post_of::<N>(d);
     let map = |v: [f64; N]| -> [f64; N] {
         match &post {
@@ -449,28 +523,66 @@ fn nonlinear<R: ElasticDynamics<N>, const N: usize>(
         std::array::from_fn(|i| AxisController::new(d.loops[i], cfg.period, f64::INFINITY));
     let mut xi = DVector::<f64>::zeros(k);
     let mut torques: Vec<[f64; N]> = Vec::new();
+    let kind = d.decoupler.kind;
+    let poles = d.decoupler.error_poles.clone();
     let mut controller = |t: f64, x: &State<N>| -> Result<[f64; N], ControlError> {
+        if let (true, Some(kind)) = (lpv, kind) {
+            let q = x.q.to_vec();
+            let ss = StateSpace::of_robot(robot, &x.q)
+                .and_then(|s| s.with_gravity_compensation())
+                .map_err(|source| ControlError::Linearization { q: q.clone(), source })?;
+            blk = AxesDecoupler::formulas(kind, &ss, Output::Q, Some(&poles))
+                .map_err(|source| ControlError::Redesign { q, source })?
+                .block;
+        }
         let (r, y) = (map(reference.value(t)), map(x.q));
         let c = DVector::from_fn(N, |i, _| ctrl[i].output(r[i], y[i], 0.0));
-        let u = &blk.ux * &xi + &blk.uc * &c;
+        let state_part = &blk.ux * &xi;
+        let u = &state_part + &blk.uc * &c;
         let g = robot.gravity_torque(&x.q);
         let comp: [f64; N] = std::array::from_fn(|i| g[i] / drive.gear_ratio[i]);
-        let applied: [f64; N] = std::array::from_fn(|i| (u[i] + comp[i]).clamp(-limit[i], limit[i]));
-        let clamped = (0..N).any(|i| applied[i] != u[i] + comp[i]);
-        let c_r = match (&uc_inv, clamped) {
-            (Some(inv), true) => inv * DVector::from_fn(N, |i, _| applied[i] - comp[i] - (&blk.ux * &xi)[i]),
+        let wanted: [f64; N] = std::array::from_fn(|i| u[i] + comp[i]);
+        let clamped = (0..N).any(|i| wanted[i].abs() > limit[i]);
+        // Clamped: a decoupler keeps the command's direction (the largest α ≤ 1 that fits,
+        // as the LTI runs and the 2×2 study's Realization::saturate), else the command that
+        // realizes the clamped torques.
+        let fc = &blk.uc * &c;
+        let alpha = (clamped && d.decoupler.kind.is_some())
+            .then(|| {
+                direction_scale(
+                    std::array::from_fn(|i| comp[i] + state_part[i]),
+                    std::array::from_fn(|i| fc[i]),
+                    limit,
+                )
+            })
+            .flatten();
+        let c_r = match (clamped, alpha, blk.uc.clone().try_inverse()) {
+            (true, Some(a), _) => &c * a,
+            (true, None, Some(inv)) => {
+                inv * DVector::from_fn(N, |i, _| wanted[i].clamp(-limit[i], limit[i]) - comp[i] - state_part[i])
+            }
             _ => c,
         };
+        let applied: [f64; N] =
+            std::array::from_fn(|i| (comp[i] + state_part[i] + (&blk.uc * &c_r)[i]).clamp(-limit[i], limit[i]));
         for (a, v) in ctrl.iter_mut().zip(c_r.iter()) {
             a.condition(*v);
         }
-        let realized = &blk.ux * &xi + &blk.uc * &c_r;
-        let mut input = DVector::<f64>::zeros(2 * N);
-        for i in 0..N {
-            input[i] = c_r[i];
-            input[N + i] = applied[i] - comp[i] - realized[i];
+        let realized = &state_part + &blk.uc * &c_r;
+        let w = DVector::from_fn(N, |i, _| applied[i] - comp[i] - realized[i]);
+        if lpv {
+            let drive_in = &blk.b * &c_r + &blk.bw * &w;
+            let h = cfg.period / substeps as f64;
+            let mut f = |s: &DVector<f64>| -> Result<DVector<f64>, ControlError> { Ok(&blk.a * s + &drive_in) };
+            for _ in 0..substeps {
+                xi = rk4_step(&mut f, &xi, h)?;
+            }
+        } else {
+            let mut input = DVector::<f64>::zeros(2 * N);
+            input.rows_mut(0, N).copy_from(&c_r);
+            input.rows_mut(N, N).copy_from(&w);
+            xi = &phi * &xi + &gamma * input;
         }
-        xi = &phi * &xi + &gamma * input;
         torques.push(applied);
         Ok(applied)
     };

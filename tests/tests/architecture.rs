@@ -400,6 +400,7 @@ fn the_cli_study_module_calls_no_computation() {
         "axes::AxesResult",
         "axes::CouplingMap",
         "axes::HoldsBest",
+        "axes::Interaction",
         "Actuators",
         "Experiment",
         "OUTPUTS",

@@ -120,7 +120,7 @@ pub fn tables(r: &AxesResult) -> Vec<Table> {
                             vec![
                                 text(m.actuators.name()),
                                 text(m.experiment.name()),
-                                text(m.system.name()),
+                                text(m.subject.name()),
                                 number((mv + 1) as f64),
                                 number((a + 1) as f64),
                                 number(*v),
@@ -130,8 +130,29 @@ pub fn tables(r: &AxesResult) -> Vec<Table> {
             })
             .collect(),
     );
-    vec![tuning, designs, best, coupling]
+    let interaction = table(
+        "axes_interaction",
+        "Interaction of the loops' plant (G, or G D) at q₀: RGA-number and largest Gershgorin ratio",
+        &["system", "omega", "rga_number", "gershgorin_ratio_max"],
+        r.interaction
+            .iter()
+            .flat_map(|i| {
+                i.omega.iter().enumerate().map(move |(k, w)| {
+                    vec![
+                        text(i.system.name()),
+                        number(*w),
+                        number(i.rga_number[k]),
+                        number(i.gershgorin[k]),
+                    ]
+                })
+            })
+            .collect(),
+    );
+    vec![tuning, designs, best, coupling, interaction]
 }
+
+/// Tables written as CSV only (one line per cell of every map or frequency).
+const LONG: [&str; 2] = ["axes_coupling", "axes_interaction"];
 
 /// What a holds-best record says, in one sentence.
 pub fn holds_best_text(h: &HoldsBest, joints: usize) -> String {
@@ -214,7 +235,7 @@ pub fn heat_map(r: &AxesResult, setting: Actuators, experiment: Experiment) -> S
             s,
             "<text x=\"{x0}\" y=\"{}\"><tspan font-weight=\"bold\">{}</tspan> · {}</text>",
             y0 - 12.0,
-            esc(m.system.title()),
+            esc(m.subject.title()),
             esc(&mean)
         );
         for (mv, row) in m.ratio.iter().enumerate() {
@@ -257,6 +278,112 @@ pub fn heat_map(r: &AxesResult, setting: Actuators, experiment: Experiment) -> S
     s
 }
 
+/// RGA-number (left) and largest Gershgorin ratio (right) against ω, log-log, per system.
+pub fn interaction_plot(r: &AxesResult) -> String {
+    const COLOURS: [&str; 6] = ["#0072b2", "#d55e00", "#009e73", "#e69f00", "#cc79a7", "#56b4e9"];
+    let (pw, ph, left, top) = (420.0, 260.0, 50.0, 30.0);
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {} {}\" width=\"100%\" role=\"img\" font-family=\"sans-serif\" \
+         font-size=\"11\"><title>RGA-number and Gershgorin ratio of each system at q₀</title>",
+        2.0 * (pw + left) + 160.0,
+        ph + top + 50.0
+    );
+    let decade = |v: f64| v.max(1e-12).log10();
+    for (p, (title, pick)) in [("RGA-number ‖Λ − I‖_sum", 0usize), ("largest Gershgorin ratio", 1usize)]
+        .into_iter()
+        .enumerate()
+    {
+        let x0 = left + p as f64 * (pw + left);
+        let series = |i: &flexjoint_study::axes::Interaction| -> Vec<f64> {
+            if pick == 0 {
+                i.rga_number.clone()
+            } else {
+                i.gershgorin.clone()
+            }
+        };
+        let values: Vec<f64> = r
+            .interaction
+            .iter()
+            .flat_map(series)
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        let lo = values
+            .iter()
+            .copied()
+            .map(decade)
+            .fold(f64::INFINITY, f64::min)
+            .floor()
+            .max(-12.0);
+        let hi = values
+            .iter()
+            .copied()
+            .map(decade)
+            .fold(f64::NEG_INFINITY, f64::max)
+            .ceil()
+            .max(lo + 1.0);
+        let _ = write!(
+            s,
+            "<text x=\"{x0}\" y=\"{}\" font-weight=\"bold\">{}</text><rect x=\"{x0}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#999\"/>",
+            top - 10.0,
+            esc(title)
+        );
+        let wx = |w: f64| x0 + (w.log10() + 1.0) / 4.0 * pw;
+        let vy = |v: f64| top + ph - (decade(v) - lo) / (hi - lo) * ph;
+        for d in (lo as i32)..=(hi as i32) {
+            let y = top + ph - (d as f64 - lo) / (hi - lo) * ph;
+            let _ = write!(
+                s,
+                "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">1e{d}</text>",
+                x0 - 4.0,
+                y + 4.0
+            );
+        }
+        for d in -1..=3 {
+            let _ = write!(
+                s,
+                "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">1e{d}</text>",
+                wx(10f64.powi(d)),
+                top + ph + 14.0
+            );
+        }
+        let _ = write!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">ω [rad/s]</text>",
+            x0 + pw / 2.0,
+            top + ph + 30.0
+        );
+        for (k, i) in r.interaction.iter().enumerate() {
+            let pts: Vec<String> = i
+                .omega
+                .iter()
+                .zip(series(i))
+                .filter(|(_, v)| v.is_finite() && *v > 0.0)
+                .map(|(w, v)| format!("{:.1},{:.1}", wx(*w), vy(v)))
+                .collect();
+            let _ = write!(
+                s,
+                "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>",
+                COLOURS[k % COLOURS.len()],
+                pts.join(" ")
+            );
+        }
+    }
+    for (k, i) in r.interaction.iter().enumerate() {
+        let (x, y) = (2.0 * (pw + left) + 10.0, top + 16.0 * k as f64 + 10.0);
+        let _ = write!(
+            s,
+            "<line x1=\"{x}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"{}\" stroke-width=\"2\"/><text x=\"{}\" y=\"{}\">{}</text>",
+            x + 20.0,
+            COLOURS[k % COLOURS.len()],
+            x + 26.0,
+            y + 4.0,
+            esc(i.system.title())
+        );
+    }
+    s.push_str("</svg>");
+    s
+}
+
 /// Writes the n-axis study into `dir` and returns the console text.
 pub fn write(dir: &mut OutputDir, model: &RobotModel, r: &AxesResult, seconds: f64) -> Result<String, CliError> {
     let tables = tables(r);
@@ -274,6 +401,8 @@ pub fn write(dir: &mut OutputDir, model: &RobotModel, r: &AxesResult, seconds: f
             maps.push((a, e, svg));
         }
     }
+    let interaction = interaction_plot(r);
+    dir.write("figures/axes_interaction.svg", interaction.as_bytes())?;
     let sentences: Vec<String> = r.holds_best.iter().map(|h| holds_best_text(h, r.joints)).collect();
     let q0 = r.q0.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", ");
     let mut html = format!(
@@ -297,8 +426,12 @@ pub fn write(dir: &mut OutputDir, model: &RobotModel, r: &AxesResult, seconds: f
     for (a, e, svg) in &maps {
         let _ = write!(html, "<h3>{}, {}</h3>{svg}", esc(e.title()), esc(a.title()));
     }
+    let _ = write!(
+        html,
+        "<h2>Interaction at q₀</h2><p>The n×n RGA-number and the largest Gershgorin ratio of the plant each system's loops see (G, or G D), linearized at q₀.</p>{interaction}"
+    );
     html.push_str("<h2>Tables</h2>");
-    for t in tables.iter().filter(|t| t.name != "axes_coupling") {
+    for t in tables.iter().filter(|t| !LONG.contains(&t.name.as_str())) {
         html.push_str(&t.html());
     }
     if !r.failures.is_empty() {
@@ -311,7 +444,7 @@ pub fn write(dir: &mut OutputDir, model: &RobotModel, r: &AxesResult, seconds: f
     html.push_str("</body></html>\n");
     dir.write("report.html", html.as_bytes())?;
     let mut out = String::new();
-    for t in tables.iter().filter(|t| t.name != "axes_coupling") {
+    for t in tables.iter().filter(|t| !LONG.contains(&t.name.as_str())) {
         out += &format!("{}\n", t.markdown());
     }
     out += "**Findings**\n\n";

@@ -565,7 +565,7 @@ fn study_axes(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     let mut text = axes::write(&mut dir, model, &result, seconds)?;
     dir.commit()?;
     text += &format!(
-        "\nwrote {} (4 tables, {} heat maps, metrics.csv, report.html) in {seconds:.1} s; the robustness study runs on a pair (--pair I,J)\n",
+        "\nwrote {} (5 tables, {} heat maps and the interaction figure, metrics.csv, report.html) in {seconds:.1} s; the robustness study runs on a pair (--pair I,J)\n",
         a.out.display(),
         2 * cfg.actuators.len()
     );

@@ -546,7 +546,7 @@ fn costs(r: &StudyResult) -> Table {
 
 /// The tidy file: one row per axis of every run of the robot `robot`.
 /// `metrics.csv`: one line per axis of every run (the 2×2 and the n-axis study alike).
-pub fn metrics_csv(rows: &[flexjoint_study::Row], robot: &str) -> String {
+pub fn metrics_csv(rows: &[flexjoint_study::records::Row], robot: &str) -> String {
     let header = [
         "actuators",
         "experiment",
