@@ -22,8 +22,7 @@ fn from_vec<const N: usize>(v: &[f64]) -> State<N> {
     }
 }
 
-fn check<R: ElasticDynamics<N> + Default + Copy, const N: usize>(name: &str, seed: u64) {
-    let robot = R::default();
+fn check<R: ElasticDynamics<N>, const N: usize>(robot: &R, name: &str, seed: u64) {
     let d = *robot.drive();
     let mut plant = Plant::new(robot, d, Model::Industrial);
     plant.motor_friction = false;
@@ -46,7 +45,7 @@ fn check<R: ElasticDynamics<N> + Default + Copy, const N: usize>(name: &str, see
             at_rest.iter().all(|v| v.abs() < 1e-6),
             "{name}: not an equilibrium: {at_rest:?}"
         );
-        let ss = StateSpace::of_robot(&robot, &q0).unwrap();
+        let ss = StateSpace::of_robot(robot, &q0).unwrap();
         let x = to_vec(&x0);
         let f = |x: &[f64], u: &[f64; N]| to_vec(&plant.derivative(&from_vec::<N>(x), u).unwrap());
         // Central differences, column by column, in x and in u.
@@ -121,9 +120,21 @@ fn check<R: ElasticDynamics<N> + Default + Copy, const N: usize>(name: &str, see
 
 #[test]
 fn the_whole_arm_linearization_matches_finite_differences() {
-    check::<flexjoint_generated::rr_vertical::Robot, 2>("rr_vertical", 1);
-    check::<flexjoint_generated::ur5::Robot, 6>("ur5", 2);
-    check::<flexjoint_generated::panda::Robot, 7>("panda", 3);
+    check(&flexjoint_generated::rr_vertical::Robot, "rr_vertical", 1);
+    check(&flexjoint_generated::ur5::Robot, "ur5", 2);
+    check(&flexjoint_generated::panda::Robot, "panda", 3);
+}
+
+/// The same on a six-joint arm this test writes (the run-time backend: no generated code).
+#[test]
+fn a_six_joint_arm_written_by_the_test_linearizes_like_finite_differences() {
+    let dir = tempfile::tempdir().unwrap();
+    let (urdf, table) = flexjoint_tests::six_joint_arm();
+    std::fs::write(dir.path().join("robot.urdf"), urdf).unwrap();
+    std::fs::write(dir.path().join("transmissions.toml"), table).unwrap();
+    let model = flexjoint_codegen::RobotModel::load_dir(dir.path()).unwrap();
+    let six = flexjoint_runtime::program::InterpretedElastic::<6>::new(&model).unwrap();
+    check(&six, "six", 4);
 }
 
 /// Gravity along scara2's joint axes: its gravity stiffness is zero, so its linearized model
