@@ -122,7 +122,7 @@ impl CouplingMap {
 
 /// Which system holds the stationary axes best in one experiment: ranked by the mean
 /// stationary/moved RMSE ratio. `winner` is `None` (inconclusive) when the first two are
-/// within `tie` of each other, or no system ran every step.
+/// within `tie` of each other, both at round-off, or no system ran every step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HoldsBest {
     pub actuators: Actuators,
@@ -130,6 +130,8 @@ pub struct HoldsBest {
     /// (subject, mean ratio, largest ratio), best first; those with a failed run left out.
     pub ranking: Vec<(Subject, f64, f64)>,
     pub winner: Option<Subject>,
+    /// Why there is no winner.
+    pub undecided: Option<Undecided>,
     /// Mean ratio of the original (undecoupled) system, for scale.
     pub original: Option<f64>,
 }
@@ -143,6 +145,21 @@ pub struct Interaction {
     pub omega: Vec<f64>,
     pub rga_number: Vec<f64>,
     pub gershgorin: Vec<f64>,
+}
+
+/// Below this stationary/moved RMSE ratio a decoupler cancels the coupling to round-off:
+/// two such are not ranked (their difference is the arithmetic's, not the design's).
+pub const ROUND_OFF: f64 = 1e-9;
+
+/// Why [`HoldsBest`] names no winner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Undecided {
+    /// The first two are within the tie factor of each other.
+    WithinTie,
+    /// The first two both cancel the coupling to round-off (≤ [`ROUND_OFF`]).
+    RoundOff,
+    /// No decoupler ran every step.
+    NoneRan,
 }
 
 /// Everything the n-axis study measured and concluded.
@@ -349,15 +366,18 @@ fn holds_best(maps: &[CouplingMap], setting: Actuators, experiment: Experiment, 
         .filter_map(|m| m.summary().map(|(mean, worst)| (m.subject, mean, worst)))
         .collect();
     ranking.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let winner = match ranking.as_slice() {
-        [first] => Some(first.0),
-        [first, second, ..] if second.1 > tie * first.1 => Some(first.0),
-        _ => None,
+    let (winner, undecided) = match ranking.as_slice() {
+        [] => (None, Some(Undecided::NoneRan)),
+        [first] => (Some(first.0), None),
+        [first, second, ..] if second.1 <= ROUND_OFF => (None, Some(Undecided::RoundOff)),
+        [first, second, ..] if second.1 > tie * first.1 => (Some(first.0), None),
+        _ => (None, Some(Undecided::WithinTie)),
     };
     HoldsBest {
         actuators: setting,
         experiment,
         winner,
+        undecided,
         original: maps
             .iter()
             .find(|m| of(m) && m.subject == original)
@@ -595,4 +615,45 @@ fn nonlinear<R: ElasticDynamics<N>, const N: usize>(
     let log = simulate(&plant, x0, &mut controller, &sim)?;
     let y = log.x.iter().map(|s| s.q).collect();
     Ok((log.t, y, torques))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn map(system: System, value: f64) -> CouplingMap {
+        CouplingMap {
+            actuators: Actuators::Ideal,
+            experiment: Experiment::Nonlinear,
+            subject: system.into(),
+            ratio: vec![vec![f64::NAN, value], vec![value, f64::NAN]],
+        }
+    }
+
+    fn best(values: &[(System, f64)]) -> HoldsBest {
+        let maps: Vec<CouplingMap> = values.iter().map(|(s, v)| map(*s, *v)).collect();
+        holds_best(&maps, Actuators::Ideal, Experiment::Nonlinear, 1.1)
+    }
+
+    #[test]
+    fn a_winner_needs_a_margin_above_the_tie_and_above_round_off() {
+        let b = best(&[
+            (System::Original, 0.01),
+            (System::Ideal, 0.003),
+            (System::Simplified, 0.002),
+        ]);
+        assert_eq!(b.winner, Some(System::Simplified.into()));
+        assert_eq!(b.original, Some(0.01));
+        assert_eq!(b.ranking[1].0, System::Ideal.into());
+        let b = best(&[(System::Ideal, 0.00205), (System::Simplified, 0.002)]);
+        assert_eq!((b.winner, b.undecided), (None, Some(Undecided::WithinTie)));
+        let b = best(&[(System::Ideal, 1e-11), (System::Simplified, 6e-12)]);
+        assert_eq!((b.winner, b.undecided), (None, Some(Undecided::RoundOff)));
+        let b = best(&[(System::Original, 0.01)]);
+        assert_eq!((b.winner, b.undecided), (None, Some(Undecided::NoneRan)));
+        // A failed run (NaN) leaves its subject out of the ranking.
+        let b = best(&[(System::Ideal, f64::NAN), (System::Simplified, 0.002)]);
+        assert_eq!(b.winner, Some(System::Simplified.into()));
+        assert_eq!(b.ranking.len(), 1);
+    }
 }

@@ -401,6 +401,8 @@ fn the_cli_study_module_calls_no_computation() {
         "axes::CouplingMap",
         "axes::HoldsBest",
         "axes::Interaction",
+        "axes::ROUND_OFF",
+        "axes::Undecided",
         "Actuators",
         "Experiment",
         "OUTPUTS",

@@ -7,7 +7,7 @@ use crate::console;
 use crate::output::OutputDir;
 use flexjoint_codegen::RobotModel;
 use flexjoint_runtime::csv::Cell;
-use flexjoint_study::axes::{AxesResult, CouplingMap, HoldsBest};
+use flexjoint_study::axes::{AxesResult, CouplingMap, HoldsBest, ROUND_OFF, Undecided};
 use flexjoint_study::{Actuators, Experiment, num};
 use std::fmt::Write as _;
 
@@ -167,6 +167,17 @@ pub fn holds_best_text(h: &HoldsBest, joints: usize) -> String {
         (Some(o), _) => format!("; without a decoupler {}", num(o)),
         (None, _) => String::new(),
     };
+    if let (Some(Undecided::RoundOff), [first, second, ..]) = (h.undecided, h.ranking.as_slice()) {
+        return format!(
+            "{setting}: inconclusive — {} ({}) and {} ({}) both cancel the coupling to round-off (≤ {}){}.",
+            first.0.title(),
+            num(first.1),
+            second.0.title(),
+            num(second.1),
+            num(ROUND_OFF),
+            scale
+        );
+    }
     match (h.winner, h.ranking.as_slice()) {
         (Some(w), [first, rest @ ..]) => format!(
             "{setting}: **{}** holds the other {} axes best — their RMSE is {} of the moved axis's on average (largest {}){}{}.",
