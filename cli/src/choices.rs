@@ -13,6 +13,8 @@ pub enum ControllerChoice {
     Fl,
     /// A joint PD on the motor side.
     Pd,
+    /// No feedback: the constant torques of --torque (the plant's input, link side).
+    OpenLoop,
 }
 
 /// The reference of `simulate`.

@@ -115,6 +115,68 @@ fn simulate_writes_to_stdout_for_a_dash_and_takes_a_period_or_a_rate() {
     assert!(!ok && err.contains("--period") && err.contains("--rate"), "{err}");
 }
 
+/// `--controller open-loop`: the torques of `--torque`, held from t = 0. From rest on the rigid
+/// plant q(t) = ½ M(0)⁻¹ τ t² + O(t⁴) (the velocity terms are O(t²) in q̈), with M(0) from
+/// `flexjoint eval`.
+#[test]
+fn open_loop_simulation_applies_the_torques_it_is_given() {
+    let (ok, out, err) = flexjoint(&[
+        "simulate",
+        "--robot",
+        "scara2",
+        "--plant",
+        "rigid",
+        "--controller",
+        "open-loop",
+        "--torque",
+        "2,-1",
+        "--t-end",
+        "0.01",
+        "--out",
+        "-",
+    ]);
+    assert!(ok, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], "t,q1,q2,qd1,qd2,theta1,theta2,thetad1,thetad2,tau1,tau2");
+    let last: Vec<f64> = lines.last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    assert_eq!((last[0], last[9], last[10]), (0.01, 2.0, -1.0), "the torques as given");
+    let (_, m, _) = json(&["eval", "--robot", "scara2", "--q", "0,0"]);
+    let m: Vec<Vec<f64>> = serde_json::from_value(m["M"].clone()).unwrap();
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let tau = [2.0, -1.0];
+    let a = [
+        (m[1][1] * tau[0] - m[0][1] * tau[1]) / det,
+        (m[0][0] * tau[1] - m[1][0] * tau[0]) / det,
+    ];
+    for i in 0..2 {
+        let expected = 0.5 * a[i] * 0.01f64.powi(2);
+        assert!(
+            (last[1 + i] - expected).abs() <= 1e-3 * expected.abs(),
+            "q{} = {} against ½ (M⁻¹τ) t² = {expected}",
+            i + 1,
+            last[1 + i]
+        );
+    }
+    let (ok, _, err) = flexjoint(&[
+        "simulate", "--robot", "scara2", "--plant", "rigid", "--torque", "2,-1", "--out", "-",
+    ]);
+    assert!(!ok && err.contains("--controller open-loop"), "{err}");
+    let (ok, _, err) = flexjoint(&[
+        "simulate",
+        "--robot",
+        "scara2",
+        "--plant",
+        "rigid",
+        "--controller",
+        "open-loop",
+        "--torque",
+        "2",
+        "--out",
+        "-",
+    ]);
+    assert!(!ok && err.contains("--torque"), "{err}");
+}
+
 #[test]
 fn a_configuration_outside_the_urdf_limits_is_warned_about() {
     // scara2's joint1 is limited to ±2.6 rad.

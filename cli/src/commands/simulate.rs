@@ -13,7 +13,7 @@ use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::control::{FeedbackLinearization, Law, MotorPd};
 use flexjoint_runtime::plant::{Model, Plant, State};
-use flexjoint_runtime::sim::{CsvRecorder, Integrator, RunError, SimConfig, simulate_into};
+use flexjoint_runtime::sim::{ControlError, CsvRecorder, Integrator, RunError, SimConfig, simulate_into};
 use flexjoint_runtime::trajectory::{PointToPoint, Reference, Step, SumOfSines};
 use std::path::PathBuf;
 
@@ -31,6 +31,10 @@ pub struct SimulateArgs {
     /// The law for --controller fl (default: the plant's own).
     #[arg(long, value_enum)]
     pub law: Option<Law>,
+    /// Constant link-side torques τ [N m] per joint for --controller open-loop (the CSV's
+    /// tau columns), from t = 0 (default zeros).
+    #[arg(long, allow_hyphen_values = true)]
+    pub torque: Option<String>,
     /// The reference.
     #[arg(long, value_enum, default_value_t = ReferenceChoice::Poly)]
     pub reference: ReferenceChoice,
@@ -85,6 +89,7 @@ pub struct SimArgs {
     pub poles: Option<String>,
     pub kp: Option<String>,
     pub kd: Option<String>,
+    pub torque: Option<String>,
     pub integrator: IntegratorChoice,
 }
 
@@ -195,6 +200,11 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
             };
             simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
         }
+        ControllerChoice::OpenLoop => {
+            let tau = vector::<N>("--torque", &a.torque, [0.0; N])?;
+            let mut c = |_: f64, _: &State<N>| -> Result<[f64; N], ControlError> { Ok(tau) };
+            simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
+        }
     };
     match run {
         Ok(()) => Ok(rec.rows),
@@ -258,8 +268,14 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
         poles: a.poles.clone(),
         kp: a.kp.clone(),
         kd: a.kd.clone(),
+        torque: a.torque.clone(),
         integrator: a.integrator,
     };
+    if a.torque.is_some() && a.controller != ControllerChoice::OpenLoop {
+        return Err(CliError::Usage(
+            "--torque gives the open loop's torques: use it with --controller open-loop".into(),
+        ));
+    }
     let out = &a.out;
     if out.as_os_str() == "-" {
         let stdout = std::io::stdout();
