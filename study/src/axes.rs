@@ -231,6 +231,12 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
             Actuators::Limited => robot.drive().motor_torque_limit,
             Actuators::Ideal => [f64::INFINITY; N],
         };
+        // The LTI model's torques are deviations from the equilibrium torque K_r⁻¹ g(q₀):
+        // clamped at the smaller of the two margins it leaves, so that the whole torque stays
+        // within the limit on either side.
+        let g0 = robot.gravity_torque(q0);
+        let lti_limit: [f64; N] =
+            std::array::from_fn(|i| (limit[i] - (g0[i] / robot.drive().gear_ratio[i]).abs()).max(0.0));
         for experiment in [Experiment::Lti, Experiment::Nonlinear] {
             // Every realizable system; on the nonlinear model also the LPV schemes, the
             // simplified and inverted decouplers re-designed at the measured q every cycle.
@@ -266,7 +272,7 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
                     }
                     let run = match experiment {
                         Experiment::Nonlinear => nonlinear(robot, designed, *lpv, &reference, q0, cfg, limit, substeps),
-                        _ => lti(&ss, designed, &reference, q0, cfg, limit),
+                        _ => lti(&ss, designed, &reference, q0, cfg, lti_limit),
                     };
                     let moved_axis = moved.map_or(ALL_AXES, |m| m + 1);
                     let (t, y, u) = match run {
@@ -301,7 +307,10 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
                             axis: axis + 1,
                             reference,
                             metrics,
-                            actuation: actuation(&t, &u, axis, limit[axis], 0.0),
+                            actuation: match experiment {
+                                Experiment::Nonlinear => actuation(&t, &u, axis, limit[axis], 0.0),
+                                _ => actuation(&t, &u, axis, lti_limit[axis], 0.0),
+                            },
                         });
                     }
                     if let Some(m) = moved {
