@@ -214,6 +214,14 @@ impl<const N: usize> Default for Response<N> {
     }
 }
 
+/// A reference or measurement in the loops' coordinates: `post · v` (Uᵀ v for SVD), or `v`.
+pub fn post_map<const N: usize>(post: Option<&[[f64; N]; N]>, v: [f64; N]) -> [f64; N] {
+    match post {
+        Some(p) => std::array::from_fn(|i| (0..N).fold(0.0, |acc, j| acc + p[i][j] * v[j])),
+        None => v,
+    }
+}
+
 /// Closed-loop run: N decentralized loops at the sampling period on the joined system,
 /// tracking `reference` (a step, ramp or sine per joint). `post` maps references and
 /// measurements into the controller's coordinates (Uᵀ for SVD). The motor torques are
@@ -235,12 +243,7 @@ pub fn step_response<const N: usize>(
     let period = s.period;
     let n = s.phi.nrows();
     let mut ctrl = loops.map(|l| AxisController::new(l, period, f64::INFINITY));
-    let map = |v: [f64; N]| -> [f64; N] {
-        match post {
-            Some(p) => std::array::from_fn(|i| (0..N).fold(0.0, |acc, j| acc + p[i][j] * v[j])),
-            None => v,
-        }
-    };
+    let map = |v: [f64; N]| post_map(post.as_ref(), v);
     let uc_inv = s.uc.clone().try_inverse();
     let mut x = DVector::<f64>::zeros(n);
     let steps = (t_end / period).round() as usize;

@@ -12,7 +12,7 @@ use crate::{Progress, RunCause, RunFailure, StudyConfig, StudyError};
 use flexjoint_runtime::ElasticDynamics;
 use flexjoint_runtime::decouple::axes::AxesDecoupler;
 use flexjoint_runtime::decouple::{DesignError, STATIC_OMEGA0, SVD_OMEGA0, direction_scale};
-use flexjoint_runtime::experiment::{join_axes, step_response};
+use flexjoint_runtime::experiment::{join_axes, post_map, step_response};
 use flexjoint_runtime::integrate::rk4_step;
 use flexjoint_runtime::lti::{C64, Output, StateSpace, zoh};
 use flexjoint_runtime::metrics::{self, log_grid, rga, rga_number};
@@ -542,12 +542,7 @@ fn nonlinear<R: ElasticDynamics<N>, const N: usize>(
     let inputs = DMatrix::from_fn(k, 2 * N, |r, c| if c < N { blk.b[(r, c)] } else { blk.bw[(r, c - N)] });
     let (phi, gamma) = zoh(&blk.a, &inputs, cfg.period);
     let post = post_of::<N>(d);
-    let map = |v: [f64; N]| -> [f64; N] {
-        match &post {
-            Some(p) => std::array::from_fn(|i| (0..N).fold(0.0, |acc, j| acc + p[i][j] * v[j])),
-            None => v,
-        }
-    };
+    let map = |v: [f64; N]| post_map(post.as_ref(), v);
     let mut ctrl: [AxisController; N] =
         std::array::from_fn(|i| AxisController::new(d.loops[i], cfg.period, f64::INFINITY));
     let mut xi = DVector::<f64>::zeros(k);
@@ -592,12 +587,13 @@ fn nonlinear<R: ElasticDynamics<N>, const N: usize>(
             }
             _ => c,
         };
+        let uc_cr = &blk.uc * &c_r;
         let applied: [f64; N] =
-            std::array::from_fn(|i| (comp[i] + state_part[i] + (&blk.uc * &c_r)[i]).clamp(-limit[i], limit[i]));
+            std::array::from_fn(|i| (comp[i] + state_part[i] + uc_cr[i]).clamp(-limit[i], limit[i]));
         for (a, v) in ctrl.iter_mut().zip(c_r.iter()) {
             a.condition(*v);
         }
-        let realized = &state_part + &blk.uc * &c_r;
+        let realized = &state_part + &uc_cr;
         let w = DVector::from_fn(N, |i, _| applied[i] - comp[i] - realized[i]);
         if lpv {
             let drive_in = &blk.b * &c_r + &blk.bw * &w;

@@ -74,3 +74,11 @@ pub fn six_joint_arm() -> (String, String) {
     urdf += "</robot>\n";
     (urdf, table)
 }
+
+/// Writes [`six_joint_arm`] as `robot.urdf` and `transmissions.toml` into `dir` (a test's
+/// temporary folder).
+pub fn write_six_joint_arm(dir: &std::path::Path) {
+    let (urdf, table) = six_joint_arm();
+    std::fs::write(dir.join("robot.urdf"), urdf).expect("the test's temporary folder is writable");
+    std::fs::write(dir.join("transmissions.toml"), table).expect("the test's temporary folder is writable");
+}

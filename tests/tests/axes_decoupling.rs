@@ -14,9 +14,7 @@ use nalgebra::DMatrix;
 /// The six-joint arm of [`flexjoint_tests::six_joint_arm`], loaded from a fresh folder.
 pub fn six_joint_arm() -> RobotModel {
     let dir = tempfile::tempdir().unwrap();
-    let (urdf, table) = flexjoint_tests::six_joint_arm();
-    std::fs::write(dir.path().join("robot.urdf"), urdf).unwrap();
-    std::fs::write(dir.path().join("transmissions.toml"), table).unwrap();
+    flexjoint_tests::write_six_joint_arm(dir.path());
     RobotModel::load_dir(dir.path()).unwrap()
 }
 

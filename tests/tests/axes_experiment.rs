@@ -81,9 +81,7 @@ fn ideal_inverted_and_simplified_hold_every_stationary_axis_of_a_six_axis_arm() 
             .unwrap(),
     );
     let dir = tempfile::tempdir().unwrap();
-    let (urdf, table) = flexjoint_tests::six_joint_arm();
-    std::fs::write(dir.path().join("robot.urdf"), urdf).unwrap();
-    std::fs::write(dir.path().join("transmissions.toml"), table).unwrap();
+    flexjoint_tests::write_six_joint_arm(dir.path());
     let model = flexjoint_codegen::RobotModel::load_dir(dir.path()).unwrap();
     let six = InterpretedElastic::<6>::new(&model).unwrap();
     check(

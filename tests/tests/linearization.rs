@@ -129,9 +129,7 @@ fn the_whole_arm_linearization_matches_finite_differences() {
 #[test]
 fn a_six_joint_arm_written_by_the_test_linearizes_like_finite_differences() {
     let dir = tempfile::tempdir().unwrap();
-    let (urdf, table) = flexjoint_tests::six_joint_arm();
-    std::fs::write(dir.path().join("robot.urdf"), urdf).unwrap();
-    std::fs::write(dir.path().join("transmissions.toml"), table).unwrap();
+    flexjoint_tests::write_six_joint_arm(dir.path());
     let model = flexjoint_codegen::RobotModel::load_dir(dir.path()).unwrap();
     let six = flexjoint_runtime::program::InterpretedElastic::<6>::new(&model).unwrap();
     check(&six, "six", 4);

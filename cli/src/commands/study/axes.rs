@@ -1,7 +1,7 @@
 //! `flexjoint study` on every axis of an arm (no `--pair`): the n-axis study's tables, heat
 //! maps and report. Everything here renders `flexjoint_study::axes`'s result.
 
-use super::tables::{Table, esc, metrics_csv};
+use super::tables::{Table, cell, esc, metrics_csv, txt};
 use crate::CliError;
 use crate::console;
 use crate::output::OutputDir;
@@ -11,23 +11,10 @@ use flexjoint_study::axes::{AxesResult, CouplingMap, HoldsBest, ROUND_OFF, Undec
 use flexjoint_study::{Actuators, Experiment, num};
 use std::fmt::Write as _;
 
-fn text(s: impl Into<String>) -> (String, Cell) {
-    let s = s.into();
-    (s.clone(), Cell::Text(s))
-}
-
-fn number(v: f64) -> (String, Cell) {
-    (num(v), Cell::Num(v))
-}
-
 fn table(name: &str, title: &str, header: &[&str], rows: Vec<Vec<(String, Cell)>>) -> Table {
-    Table {
-        name: name.into(),
-        title: title.into(),
-        header: header.iter().map(|h| h.to_string()).collect(),
-        shown: rows.iter().map(|r| r.iter().map(|c| c.0.clone()).collect()).collect(),
-        raw: rows.into_iter().map(|r| r.into_iter().map(|c| c.1).collect()).collect(),
-    }
+    let mut t = Table::new(name, title, header);
+    rows.into_iter().for_each(|r| t.push(r));
+    t
 }
 
 /// The tables of the n-axis study.
@@ -49,14 +36,14 @@ pub fn tables(r: &AxesResult) -> Vec<Table> {
             .iter()
             .map(|t| {
                 vec![
-                    number(t.axis as f64),
-                    number(t.gains.kp),
-                    number(t.gains.ki),
-                    number(t.gains.kd),
-                    number(t.achieved.overshoot_percent),
-                    number(t.achieved.settling_time),
-                    number(t.achieved.crossover),
-                    text(if t.meets { "yes" } else { "no" }),
+                    cell(t.axis as f64),
+                    cell(t.gains.kp),
+                    cell(t.gains.ki),
+                    cell(t.gains.kd),
+                    cell(t.achieved.overshoot_percent),
+                    cell(t.achieved.settling_time),
+                    cell(t.achieved.crossover),
+                    txt(if t.meets { "yes" } else { "no" }),
                 ]
             })
             .collect(),
@@ -69,12 +56,12 @@ pub fn tables(r: &AxesResult) -> Vec<Table> {
             .iter()
             .map(|d| match &d.outcome {
                 Ok(ok) => vec![
-                    text(d.system.title()),
-                    text("yes"),
-                    text(ok.loop_scale.iter().map(|k| num(*k)).collect::<Vec<_>>().join(" ")),
-                    text(""),
+                    txt(d.system.title()),
+                    txt("yes"),
+                    txt(&ok.loop_scale.iter().map(|k| num(*k)).collect::<Vec<_>>().join(" ")),
+                    txt(""),
                 ],
-                Err(e) => vec![text(d.system.title()), text("no"), text(""), text(e.to_string())],
+                Err(e) => vec![txt(d.system.title()), txt("no"), txt(""), txt(&e.to_string())],
             })
             .collect(),
     );
@@ -94,12 +81,12 @@ pub fn tables(r: &AxesResult) -> Vec<Table> {
             .flat_map(|h| {
                 h.ranking.iter().enumerate().map(move |(k, (s, mean, worst))| {
                     vec![
-                        text(h.actuators.name()),
-                        text(h.experiment.name()),
-                        number((k + 1) as f64),
-                        text(s.title()),
-                        number(*mean),
-                        number(*worst),
+                        txt(h.actuators.name()),
+                        txt(h.experiment.name()),
+                        cell((k + 1) as f64),
+                        txt(s.title()),
+                        cell(*mean),
+                        cell(*worst),
                     ]
                 })
             })
@@ -118,12 +105,12 @@ pub fn tables(r: &AxesResult) -> Vec<Table> {
                         .filter(move |(a, _)| *a != mv)
                         .map(move |(a, v)| {
                             vec![
-                                text(m.actuators.name()),
-                                text(m.experiment.name()),
-                                text(m.subject.name()),
-                                number((mv + 1) as f64),
-                                number((a + 1) as f64),
-                                number(*v),
+                                txt(m.actuators.name()),
+                                txt(m.experiment.name()),
+                                txt(m.subject.name()),
+                                cell((mv + 1) as f64),
+                                cell((a + 1) as f64),
+                                cell(*v),
                             ]
                         })
                 })
@@ -139,10 +126,10 @@ pub fn tables(r: &AxesResult) -> Vec<Table> {
             .flat_map(|i| {
                 i.omega.iter().enumerate().map(move |(k, w)| {
                     vec![
-                        text(i.system.name()),
-                        number(*w),
-                        number(i.rga_number[k]),
-                        number(i.gershgorin[k]),
+                        txt(i.system.name()),
+                        cell(*w),
+                        cell(i.rga_number[k]),
+                        cell(i.gershgorin[k]),
                     ]
                 })
             })

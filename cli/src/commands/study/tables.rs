@@ -25,7 +25,7 @@ pub struct Table {
 }
 
 impl Table {
-    fn new(name: &str, title: &str, header: &[&str]) -> Self {
+    pub(super) fn new(name: &str, title: &str, header: &[&str]) -> Self {
         Table {
             name: name.into(),
             title: title.into(),
@@ -35,7 +35,7 @@ impl Table {
         }
     }
 
-    fn push(&mut self, cells: Vec<(String, Cell)>) {
+    pub(super) fn push(&mut self, cells: Vec<(String, Cell)>) {
         self.shown.push(cells.iter().map(|c| c.0.clone()).collect());
         self.raw.push(cells.into_iter().map(|c| c.1).collect());
     }
@@ -84,7 +84,7 @@ pub fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-fn cell(v: f64) -> (String, Cell) {
+pub(super) fn cell(v: f64) -> (String, Cell) {
     (num(v), Cell::Num(v))
 }
 
@@ -99,7 +99,7 @@ fn small(v: f64) -> (String, Cell) {
 }
 
 /// A text cell, shown and written the same.
-fn txt(s: &str) -> (String, Cell) {
+pub(super) fn txt(s: &str) -> (String, Cell) {
     (s.to_string(), Cell::from(s))
 }
 
