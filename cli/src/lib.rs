@@ -7,6 +7,7 @@ pub mod console;
 pub mod numbers;
 pub mod output;
 pub mod robot;
+pub mod zip;
 
 /// Why a command failed.
 #[derive(Debug, thiserror::Error)]

@@ -39,9 +39,7 @@ impl Backend {
     }
 }
 
-/// Most joints the run-time backend is compiled for (each joint count is its own
-/// monomorphized code); larger robots run by joint pair (`--pair`) or on the numeric backend.
-pub const MAX_RUNTIME_JOINTS: usize = 12;
+pub use flexjoint_runtime::program::MAX_RUNTIME_JOINTS;
 
 /// The model a joint-pair command (`study`, `tf`, `analyze`) runs on: `None` for the robot
 /// itself (the command selects the pair), or, for a robot with more joints than the run-time

@@ -76,10 +76,40 @@ pub struct Table {
     pub entries: Vec<(String, u32, Transmission)>,
 }
 
-#[derive(Clone, Copy)]
-enum Rule {
+/// What a table field's value must be, besides finite and at most 1e12 in magnitude.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rule {
     Positive,
     NonNegative,
+}
+
+impl Rule {
+    /// The rule of a table field (`torque_max` included), `None` for an unknown name.
+    pub fn of_field(field: &str) -> Option<Rule> {
+        Some(match field {
+            "gear_ratio" | "rotor_inertia" | "stiffness" | "torque_constant" | "friction_speed" | "torque_max" => {
+                Rule::Positive
+            }
+            "transmission_damping" | "link_damping" | "motor_damping" | "friction_max" => Rule::NonNegative,
+            _ => return None,
+        })
+    }
+
+    /// Why `value` is not a valid value under this rule, `None` when it is: the one check of
+    /// the table's values, for the loader and for values set later (an FMU's parameters).
+    pub fn violation(self, value: f64) -> Option<&'static str> {
+        if !value.is_finite() {
+            Some("must be finite")
+        } else if value.abs() > MAX_MAGNITUDE {
+            Some("exceeds the supported magnitude 1e12 (the reflected quantities would overflow)")
+        } else {
+            match self {
+                Rule::Positive if value <= 0.0 => Some("must be positive"),
+                Rule::NonNegative if value < 0.0 => Some("must not be negative"),
+                _ => None,
+            }
+        }
+    }
 }
 
 /// Parses and checks a transmission table.
@@ -124,20 +154,11 @@ pub fn parse(file: &Path, text: &str) -> Result<Table, ModelError> {
     let mut entries = Vec::new();
     for (name, e) in raw.joints {
         let item = format!("table entry '{}'", name.get_ref());
-        let check = |field: &str, v: &Spanned<f64>, rule: Rule| -> Result<f64, ModelError> {
+        let check = |field: &str, v: &Spanned<f64>| -> Result<f64, ModelError> {
             let value = *v.get_ref();
-            let reason = if !value.is_finite() {
-                Some("must be finite")
-            } else if value.abs() > MAX_MAGNITUDE {
-                Some("exceeds the supported magnitude 1e12 (the reflected quantities would overflow)")
-            } else {
-                match rule {
-                    Rule::Positive if value <= 0.0 => Some("must be positive"),
-                    Rule::NonNegative if value < 0.0 => Some("must not be negative"),
-                    _ => None,
-                }
-            };
-            match reason {
+            // Every field has a rule (a unit test holds it); an unknown one would be checked
+            // as NonNegative, never skipped.
+            match Rule::of_field(field).unwrap_or(Rule::NonNegative).violation(value) {
                 None => Ok(value),
                 Some(r) => Err(ModelError::new(
                     file,
@@ -151,24 +172,48 @@ pub fn parse(file: &Path, text: &str) -> Result<Table, ModelError> {
                 )),
             }
         };
-        use Rule::*;
         let t = Transmission {
-            gear_ratio: check("gear_ratio", &e.gear_ratio, Positive)?,
-            rotor_inertia: check("rotor_inertia", &e.rotor_inertia, Positive)?,
-            stiffness: check("stiffness", &e.stiffness, Positive)?,
-            transmission_damping: check("transmission_damping", &e.transmission_damping, NonNegative)?,
-            link_damping: check("link_damping", &e.link_damping, NonNegative)?,
-            motor_damping: check("motor_damping", &e.motor_damping, NonNegative)?,
-            torque_constant: check("torque_constant", &e.torque_constant, Positive)?,
-            friction_max: check("friction_max", &e.friction_max, NonNegative)?,
-            friction_speed: check("friction_speed", &e.friction_speed, Positive)?,
+            gear_ratio: check("gear_ratio", &e.gear_ratio)?,
+            rotor_inertia: check("rotor_inertia", &e.rotor_inertia)?,
+            stiffness: check("stiffness", &e.stiffness)?,
+            transmission_damping: check("transmission_damping", &e.transmission_damping)?,
+            link_damping: check("link_damping", &e.link_damping)?,
+            motor_damping: check("motor_damping", &e.motor_damping)?,
+            torque_constant: check("torque_constant", &e.torque_constant)?,
+            friction_max: check("friction_max", &e.friction_max)?,
+            friction_speed: check("friction_speed", &e.friction_speed)?,
             torque_max: match &e.torque_max {
                 None => None,
-                Some(v) => Some(check("torque_max", v, Positive)?),
+                Some(v) => Some(check("torque_max", v)?),
             },
         };
         let line = line_of(name.span().start);
         entries.push((name.into_inner(), line, t));
     }
     Ok(Table { gravity, entries })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_table_field_has_its_rule() {
+        let text = "[joints.j]\ngear_ratio = 1.0\nrotor_inertia = 1.0\nstiffness = 1.0\ntransmission_damping = 0.0\nlink_damping = 0.0\nmotor_damping = 0.0\ntorque_constant = 1.0\nfriction_max = 0.0\nfriction_speed = 1.0\ntorque_max = 1.0\n";
+        let keys: Vec<&str> = text.lines().skip(1).filter_map(|l| l.split(" = ").next()).collect();
+        assert_eq!(keys.len(), 10);
+        assert!(parse(Path::new("t.toml"), text).is_ok());
+        for key in keys {
+            let rule = Rule::of_field(key).unwrap_or_else(|| panic!("{key} has no rule"));
+            // The zero a NonNegative field takes is refused where the rule says Positive.
+            let zero = text.replace(&format!("{key} = 1.0"), &format!("{key} = 0.0"));
+            assert_eq!(
+                parse(Path::new("t.toml"), &zero).is_err(),
+                rule == Rule::Positive,
+                "{key}"
+            );
+        }
+        assert_eq!(Rule::Positive.violation(f64::NAN), Some("must be finite"));
+        assert_eq!(Rule::NonNegative.violation(-1.0), Some("must not be negative"));
+    }
 }

@@ -84,6 +84,36 @@ pub enum Model {
     Industrial,
 }
 
+impl Model {
+    /// Every model, in the order the command line lists them.
+    pub const ALL: [Model; 5] = [
+        Model::Rigid,
+        Model::Elastic,
+        Model::RelativeDamped,
+        Model::DirectDamped,
+        Model::Industrial,
+    ];
+
+    /// The name on the command line (`--plant`) and in files that record the model.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Model::Rigid => "rigid",
+            Model::Elastic => "elastic",
+            Model::RelativeDamped => "relative-damped",
+            Model::DirectDamped => "direct-damped",
+            Model::Industrial => "industrial",
+        }
+    }
+
+    /// The model of a name [`Model::as_str`] gives (or `ejm`, the industrial model's alias).
+    pub fn from_name(name: &str) -> Option<Model> {
+        match name {
+            "ejm" => Some(Model::Industrial),
+            _ => Model::ALL.into_iter().find(|m| m.as_str() == name),
+        }
+    }
+}
+
 /// What the plant's input u is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Input {

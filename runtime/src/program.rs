@@ -14,6 +14,10 @@ use flexjoint_symbolic::tape::Tape;
 use flexjoint_symbolic::transfer::PairTransfer;
 use std::cell::RefCell;
 
+/// Most joints the run-time backend is compiled for (each joint count is its own
+/// monomorphized code); larger robots run by joint pair (`--pair`) or on the numeric backend.
+pub const MAX_RUNTIME_JOINTS: usize = 12;
+
 /// The drive constants of a model's table; an error when it has none or its size is not N.
 pub fn drive_of_model<const N: usize>(model: &RobotModel) -> Result<Drive<N>, BackendError> {
     let ts = (model.transmissions.as_deref()).ok_or_else(|| BackendError::NoTable(model.name.clone()))?;

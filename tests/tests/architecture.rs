@@ -109,6 +109,7 @@ fn errors_are_typed() {
         "model/src",
         "symbolic/src",
         "codegen/src",
+        "fmu/src",
     ]) {
         for (k, line) in text.lines().enumerate() {
             let string_error = line.contains("Result<") && line.contains(", String>") && !line.contains("Map<");
@@ -186,6 +187,7 @@ fn no_import_circles() {
         "generated",
         "runtime",
         "study",
+        "fmu",
         "cli",
         "macros",
     ] {

@@ -7,6 +7,7 @@ pub mod bench;
 pub mod check;
 pub mod eval;
 pub mod fl;
+pub mod fmu;
 pub mod generate;
 pub mod simulate;
 pub mod study;
@@ -45,6 +46,9 @@ pub enum Command {
     /// Time every generated function, the laws, the decouplers and the numeric reference (build with --release).
     #[command(allow_negative_numbers = true)]
     Bench(bench::BenchArgs),
+    /// Write an FMI 2.0 co-simulation FMU of the robot's plant (torques in, link and motor
+    /// states out) for Simulink, OpenModelica, Dymola or fmpy.
+    Fmu(fmu::FmuArgs),
     /// Simulate a closed loop from rest at q = 0 and write the log as CSV.
     #[command(allow_negative_numbers = true)]
     Simulate(simulate::SimulateArgs),
@@ -64,6 +68,7 @@ impl Command {
             Command::Robustness(a) => study::run(a, false),
             Command::Bench(a) => bench::run(a, pretty),
             Command::Simulate(a) => simulate::run(a),
+            Command::Fmu(a) => fmu::run(a),
         }
     }
 }

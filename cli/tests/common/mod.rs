@@ -72,3 +72,25 @@ pub const GENERATED_CRATE: [&str; 9] = [
     "src/support/mod.rs",
     "src/support/quantity.rs",
 ];
+
+/// A Python interpreter that imports `module`: `$FLEXJOINT_TEST_PYTHON`, else `python3`.
+/// `None` (the test is skipped, saying why) when there is none, unless
+/// `$FLEXJOINT_REQUIRE_CLIENTS` is set (CI sets it: there a missing client fails the test).
+#[allow(dead_code)]
+pub fn python_with(module: &str) -> Option<std::path::PathBuf> {
+    let python = std::env::var_os("FLEXJOINT_TEST_PYTHON").map_or_else(|| "python3".into(), std::path::PathBuf::from);
+    let found = Command::new(&python)
+        .args(["-c", &format!("import {module}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if found {
+        return Some(python);
+    }
+    let why = format!(
+        "{} cannot import {module} (set FLEXJOINT_TEST_PYTHON to a Python that can: .ci/run makes one)",
+        python.display()
+    );
+    assert!(std::env::var_os("FLEXJOINT_REQUIRE_CLIENTS").is_none(), "{why}");
+    eprintln!("skipped: {why}");
+    None
+}
