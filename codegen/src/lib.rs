@@ -7,6 +7,7 @@
 pub mod emit;
 mod generate_error;
 pub use generate_error::GenerateError;
+pub mod c_api;
 pub mod generate;
 pub mod inline;
 pub mod scaffold;

@@ -120,6 +120,9 @@ pub struct CrateOptions<'a> {
     pub member: bool,
     /// The description folder as the crate's folder sees it (for the regeneration command).
     pub description: String,
+    /// Add the C interface (`src/c_api.rs`, `include/<robot>.h`) and build the crate as a
+    /// static and a shared library too.
+    pub c_api: bool,
 }
 
 /// Files of a standalone crate, relative path → contents. Names from the description reach
@@ -189,6 +192,10 @@ pub fn standalone_crate(model: &RobotModel, o: &CrateOptions<'_>) -> Result<Vec<
         .collect();
     ctx.insert("functions", &signatures);
     ctx.insert("elastic", &model.transmissions.is_some());
+    ctx.insert("c_api", &o.c_api);
+    ctx.insert("robot_upper", &model.name.to_ascii_uppercase());
+    ctx.insert("library", &crate_name.replace('-', "_"));
+    let provided: Vec<&str> = stats.functions.iter().map(|f| f.name).collect();
     let render = |name: &'static str, t: &str| {
         tera::Tera::one_off(t, &ctx, false).map_err(|e| GenerateError::Internal {
             what: name,
@@ -205,6 +212,14 @@ pub fn standalone_crate(model: &RobotModel, o: &CrateOptions<'_>) -> Result<Vec<
         (PathBuf::from("src/lib.rs"), render("lib.rs", LIB_RS)?),
         (PathBuf::from("README.md"), render("README.md", README)?),
     ];
+    if o.c_api {
+        files.push((
+            PathBuf::from("src/c_api.rs"),
+            crate::c_api::rust_source(model, &provided)?,
+        ));
+        let header = crate::c_api::header(model, &provided, &crate_name.replace('-', "_"));
+        files.push((PathBuf::from(format!("include/{}.h", model.name)), header));
+    }
     if vendor {
         files.extend(
             SUPPORT

@@ -40,6 +40,35 @@ fn snapshot_panda() {
     insta::assert_snapshot!("panda", source("panda"));
 }
 
+/// `generate --c-api`'s two files for a robot: the Rust entry points and the C header.
+fn c_interface(name: &str) -> String {
+    let options = scaffold::CrateOptions {
+        support: scaffold::Support::Vendored,
+        package: None,
+        member: false,
+        description: name.into(),
+        c_api: true,
+    };
+    let files = scaffold::standalone_crate(&model(name), &options).unwrap();
+    let file = |rel: &str| {
+        files
+            .iter()
+            .find(|(p, _)| p == Path::new(rel))
+            .map(|(_, t)| t.clone())
+            .unwrap_or_else(|| panic!("no {rel}"))
+    };
+    format!(
+        "// src/c_api.rs\n{}\n/* include/{name}.h */\n{}",
+        file("src/c_api.rs"),
+        file(&format!("include/{name}.h"))
+    )
+}
+
+#[test]
+fn snapshot_c_interface_scara2() {
+    insta::assert_snapshot!("c_api_scara2", c_interface("scara2"));
+}
+
 #[test]
 fn generation_is_deterministic() {
     for name in ["scara2", "scara4", "ur5"] {
@@ -124,6 +153,7 @@ fn a_new_robot_folder_becomes_a_no_std_crate_that_matches_the_reference() {
     assert_eq!(m.joint_names(), hostile.map(|(_, n)| n));
 
     let options = scaffold::CrateOptions {
+        c_api: false,
         support: scaffold::Support::Vendored,
         package: None,
         member: false,
@@ -247,6 +277,7 @@ fn a_generated_crate_ships_into_another_workspace() {
     let tmp = tempfile::tempdir().unwrap();
     let m = model("rr_vertical");
     let options = scaffold::CrateOptions {
+        c_api: false,
         support: scaffold::Support::Vendored,
         package: Some("arm-dynamics"),
         member: true,

@@ -69,6 +69,7 @@ fn the_expansion_is_the_generated_crates_module() {
     let expanded = emit::format_file(expand(manifest, &m).unwrap()).unwrap();
     let model = flexjoint_codegen::RobotModel::load_dir(&manifest.join(&m.folder)).unwrap();
     let options = scaffold::CrateOptions {
+        c_api: false,
         support: scaffold::Support::Version("0.1".into()),
         package: None,
         member: false,

@@ -41,6 +41,11 @@ pub struct GenerateArgs {
     /// A member of an enclosing workspace: no `[workspace]` table of its own.
     #[arg(long)]
     pub member: bool,
+    /// Add a C interface: `extern "C"` functions for every quantity, the four laws and the
+    /// transfer coefficients (`src/c_api.rs`), a header (`include/<robot>.h`), and build the
+    /// crate as a static and a shared library as well (with the `std` feature).
+    #[arg(long)]
+    pub c_api: bool,
 }
 
 /// The largest file `--check` reads back (a generated lib.rs of a 24-joint arm is a few MB).
@@ -53,6 +58,7 @@ pub fn run(a: &GenerateArgs) -> Result<(), CliError> {
         None => Support::Vendored,
     };
     let options = CrateOptions {
+        c_api: a.c_api,
         support,
         package: a.name.as_deref(),
         member: a.member,
