@@ -179,6 +179,18 @@ fn the_fmu_parameters_are_the_table_s_fields() {
     // And the change matters: the unedited description moves differently.
     let c = simulate("scara2", "industrial", "1,0.5", 1e-3);
     assert!(worst_relative(&a, &c, 2) > 1e-4);
+    // The table's gravity reaches a rigid plant too.
+    let tilted = copy_description("rr_vertical", dir.path(), "tilted");
+    let table = tilted.join("transmissions.toml");
+    let text = std::fs::read_to_string(&table).unwrap();
+    assert!(!text.contains("gravity"), "rr_vertical's table sets no gravity");
+    std::fs::write(&table, format!("gravity = [0.0, -4.0, -3.0]\n{text}")).unwrap();
+    let fmu = write_fmu(dir.path(), tilted.to_str().unwrap(), "rigid");
+    let a = fmpy(&python, &fmu, 1.0, 1e-3, r#"{"tau1": 3.0, "tau2": 1.0}"#);
+    let b = simulate(tilted.to_str().unwrap(), "rigid", "3,1", 1e-3);
+    let e = worst_relative(&a, &b, 2);
+    assert!(e <= 1e-10, "{e:e}");
+    assert!(worst_relative(&a, &simulate("rr_vertical", "rigid", "3,1", 1e-3), 2) > 1e-3);
 }
 
 #[test]

@@ -171,9 +171,10 @@ pub fn run(a: &FmuArgs) -> Result<(), CliError> {
     let tool = format!("flexjoint {}", env!("CARGO_PKG_VERSION"));
     let description = flexjoint_fmu::model_description(&model, a.plant, &id, &config, &tool);
     let urdf = read(&model.urdf_path, flexjoint_fmu::description::MAX_URDF_BYTES)?;
+    // The table also for a rigid plant: it may set the gravity vector.
     let table = match &model.table_path {
-        Some(p) if a.plant != Model::Rigid => Some(read(p, flexjoint_fmu::description::MAX_TABLE_BYTES)?),
-        _ => None,
+        Some(p) => Some(read(p, flexjoint_fmu::description::MAX_TABLE_BYTES)?),
+        None => None,
     };
     let lib = read(&lib_path, MAX_LIBRARY_BYTES)?;
     let binary = format!("binaries/{platform}/{id}{}", std::env::consts::DLL_SUFFIX);
