@@ -34,9 +34,29 @@ pub fn print(text: &str) -> Result<(), crate::CliError> {
         .map_err(crate::CliError::from_stdout)
 }
 
+/// Where notes go while [`capture_notes`] runs (the Python bindings), else stderr.
+static CAPTURED: std::sync::Mutex<Option<Vec<String>>> = std::sync::Mutex::new(None);
+
 /// A line on stderr (a note, a warning, progress); a closed stderr is ignored.
 pub fn note(text: &str) {
+    if let Some(lines) = CAPTURED.lock().unwrap_or_else(|p| p.into_inner()).as_mut() {
+        lines.push(text.to_string());
+        return;
+    }
     let _ = writeln!(io::stderr().lock(), "{}", terminal(text));
+}
+
+/// Runs `f` with the notes kept instead of printed, and returns them (a library caller
+/// shows them its own way: Python warnings).
+pub fn capture_notes<T>(f: impl FnOnce() -> T) -> (T, Vec<String>) {
+    *CAPTURED.lock().unwrap_or_else(|p| p.into_inner()) = Some(Vec::new());
+    let out = f();
+    let lines = CAPTURED
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .take()
+        .unwrap_or_default();
+    (out, lines)
 }
 
 /// An error on stderr, on one line whatever the names in it hold.

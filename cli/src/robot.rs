@@ -84,6 +84,37 @@ pub trait RobotCommand {
     }
     /// Without one (a bare URDF); commands that need the table refuse here.
     fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, backend: Backend) -> Result<Self::Output, CliError>;
+    /// The compiled code of a built-in robot, by value: a command that keeps the robot (the
+    /// Python bindings) overrides this; by default it is [`RobotCommand::elastic_shared`].
+    fn compiled<R: ElasticDynamics<N> + Sync + Send + 'static, const N: usize>(
+        self,
+        robot: R,
+    ) -> Result<Self::Output, CliError>
+    where
+        Self: Sized,
+    {
+        self.elastic_shared(&robot, Backend::Compiled)
+    }
+    /// The run-time backend with a table, by value; by default [`RobotCommand::elastic`].
+    fn elastic_owned<R: ElasticDynamics<N> + Send + 'static, const N: usize>(
+        self,
+        robot: R,
+    ) -> Result<Self::Output, CliError>
+    where
+        Self: Sized,
+    {
+        self.elastic(&robot, Backend::Runtime)
+    }
+    /// The run-time backend without one, by value; by default [`RobotCommand::rigid`].
+    fn rigid_owned<R: RigidDynamics<N> + Send + 'static, const N: usize>(
+        self,
+        robot: R,
+    ) -> Result<Self::Output, CliError>
+    where
+        Self: Sized,
+    {
+        self.rigid(&robot, Backend::Runtime)
+    }
 }
 
 /// Runs `cmd` on `model` and says on stderr which backend it used.
@@ -98,7 +129,7 @@ pub fn dispatch<C: RobotCommand>(model: &RobotModel, choice: BackendChoice, cmd:
                             "backend: compiled code of the built-in robot '{}'",
                             model.name
                         ));
-                        return cmd.elastic_shared(&flexjoint_generated::$robot::Robot, Backend::Compiled);
+                        return cmd.compiled(flexjoint_generated::$robot::Robot);
                     } else if choice == BackendChoice::Compiled {
                         return Err(CliError::StaleCompiledCode(model.name.clone()));
                     }
@@ -118,11 +149,11 @@ pub fn dispatch<C: RobotCommand>(model: &RobotModel, choice: BackendChoice, cmd:
                     let out = if model.transmissions.is_some() {
                         let robot = InterpretedElastic::<$n>::new(model)?;
                         announce(model, started);
-                        cmd.elastic(&robot, Backend::Runtime)
+                        cmd.elastic_owned(robot)
                     } else {
                         let robot = Interpreted::<$n>::new(model)?;
                         announce(model, started);
-                        cmd.rigid(&robot, Backend::Runtime)
+                        cmd.rigid_owned(robot)
                     };
                     return out;
                 })*

@@ -733,6 +733,29 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
     finish(rcfg, samples, sweeps)
 }
 
+/// One sample of [`run`] (0: the nominal plant), alone: its rows and perturbed values are
+/// those `run` gives for it, whatever process computes it (each sample draws from its own
+/// stream), so a distributed sweep can map this over the samples and join them in order.
+pub fn sample<R: flexjoint_runtime::ElasticDynamics<2>>(
+    robot: &R,
+    model: &RobotModel,
+    plant: &JointPair,
+    designs: &Designs,
+    cfg: &StudyConfig,
+    rcfg: &RobustnessConfig,
+    sample: usize,
+) -> Result<(Vec<RobustRow>, Vec<Perturbed>), RobustnessError> {
+    validate(rcfg)?;
+    cfg.validate()?;
+    let cx = Context {
+        nominal: robot,
+        designs,
+        cfg,
+        rcfg,
+    };
+    one_sample(&cx, model, plant, sample)
+}
+
 /// [`run`] with the samples and sweep points spread over rayon's threads: the same result.
 pub fn run_parallel<R: flexjoint_runtime::ElasticDynamics<2> + Sync>(
     robot: &R,

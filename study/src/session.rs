@@ -125,6 +125,31 @@ fn session<R: ElasticDynamics<2>>(
     })
 }
 
+/// The nominal designs the robustness samples run with (what each worker of a distributed
+/// sweep computes once): the same as [`run`]'s with `experiments: false`.
+pub fn robustness_designs<R: ElasticDynamics<N>, const N: usize>(
+    robot: &R,
+    pair: &JointPair,
+    cfg: &StudyConfig,
+) -> Result<loops::Designs, SessionError> {
+    let view = PairRobot::of(robot, pair.clone())?;
+    Ok(loops::design_all(&Transfers::new(&view)?, cfg)?)
+}
+
+/// One robustness sample with the nominal `designs` ([`robustness::sample`]).
+pub fn robustness_sample<R: ElasticDynamics<N>, const N: usize>(
+    robot: &R,
+    model: &RobotModel,
+    pair: &JointPair,
+    designs: &loops::Designs,
+    cfg: &StudyConfig,
+    rcfg: &RobustnessConfig,
+    sample: usize,
+) -> Result<(Vec<robustness::RobustRow>, Vec<robustness::Perturbed>), SessionError> {
+    let view = PairRobot::of(robot, pair.clone())?;
+    Ok(robustness::sample(&view, model, pair, designs, cfg, rcfg, sample)?)
+}
+
 /// The n-axis study on every axis of `robot` at `q0` (docs/study.md, "All n axes").
 pub fn run_axes<R: ElasticDynamics<N>, const N: usize>(
     robot: &R,

@@ -110,6 +110,7 @@ fn errors_are_typed() {
         "symbolic/src",
         "codegen/src",
         "fmu/src",
+        "python/src",
     ]) {
         for (k, line) in text.lines().enumerate() {
             let string_error = line.contains("Result<") && line.contains(", String>") && !line.contains("Map<");

@@ -5,7 +5,7 @@ mod axes;
 mod figures;
 mod plots;
 mod report;
-mod robust;
+pub mod robust;
 mod tables;
 
 use crate::CliError;
@@ -172,10 +172,15 @@ pub fn run(a: &StudyArgs, experiments: bool) -> Result<(), CliError> {
     let m = a.robot.load_or(Some("scara2"))?;
     let default = if experiments { "study-out" } else { "robustness-out" };
     let out = a.out.clone().unwrap_or_else(|| std::path::PathBuf::from(default));
-    study(
-        &m,
-        &StudyRun {
-            out: &out,
+    study(&m, &a.run(&out, experiments))
+}
+
+impl StudyArgs {
+    /// The run these flags ask for, written to `out`.
+    pub fn run<'a>(&'a self, out: &'a Path, experiments: bool) -> StudyRun<'a> {
+        let a = self;
+        StudyRun {
+            out,
             force: a.force,
             quick: a.quick,
             period: a.period,
@@ -189,8 +194,8 @@ pub fn run(a: &StudyArgs, experiments: bool) -> Result<(), CliError> {
             backend: a.backend,
             robustness: a.robustness.config(a.quick),
             experiments,
-        },
-    )
+        }
+    }
 }
 
 struct StudyCommand<'a> {
@@ -275,8 +280,39 @@ pub struct StudyRun<'a> {
     pub experiments: bool,
 }
 
+/// What the pair study runs with, from its flags: the settings, the pair, and for a robot
+/// with more joints than the run-time backend takes, the pair's own model.
+pub struct Prepared {
+    pub cfg: StudyConfig,
+    pub selection: JointPair,
+    pub reduced: Option<RobotModel>,
+}
+
+/// The settings of a pair study or robustness run (the CLI's and the Python package's).
+pub fn prepare(model: &RobotModel, a: &StudyRun<'_>) -> Result<Prepared, CliError> {
+    let selection = selection(model, a.pair, a.q0)?;
+    let mut cfg = if a.quick {
+        StudyConfig::quick()
+    } else {
+        StudyConfig::thesis()
+    };
+    cfg.actuators = a.actuators.clone();
+    if let Some(p) = a.period {
+        cfg.period = p;
+    }
+    // Every size the settings imply, checked before anything is allocated or written.
+    cfg.validate()?;
+    // A robot with more joints than the run-time backend takes runs as its pair's model.
+    let reduced = crate::robot::pair_model(model, &selection);
+    Ok(Prepared {
+        cfg,
+        selection,
+        reduced,
+    })
+}
+
 pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
-    let (out, force, quick, period) = (a.out, a.force, a.quick, a.period);
+    let (out, force) = (a.out, a.force);
     if !a.experiments && a.robustness.samples == 0 {
         return Err(CliError::Usage(
             "--samples 0: the robustness study has no sample to run (give --samples N, N ≥ 1)".into(),
@@ -285,20 +321,11 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     if a.experiments && a.pair.is_none() && model.dof() > 2 {
         return study_axes(model, a);
     }
-    let selection = selection(model, a.pair, a.q0)?;
-    let mut cfg = if quick {
-        StudyConfig::quick()
-    } else {
-        StudyConfig::thesis()
-    };
-    cfg.actuators = a.actuators.clone();
-    if let Some(p) = period {
-        cfg.period = p;
-    }
-    // Every size the settings imply, checked before anything is allocated or written.
-    cfg.validate()?;
-    // A robot with more joints than the run-time backend takes runs as its pair's model.
-    let reduced = crate::robot::pair_model(model, &selection);
+    let Prepared {
+        cfg,
+        selection,
+        reduced,
+    } = prepare(model, a)?;
     let run_selection = selection.reduced();
     let (run_model, run_selection) = match &reduced {
         Some(m) => (m, &run_selection),

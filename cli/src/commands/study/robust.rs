@@ -2,7 +2,7 @@
 //! verdicts are the study crate's, see `flexjoint_study::robustness` and `findings`).
 
 use super::plots::{Figure, Panel, Series};
-use flexjoint_study::robustness::{Outcome, Parameter, RobustnessResult};
+use flexjoint_study::robustness::{Outcome, Parameter, RobustRow, RobustnessResult};
 use flexjoint_study::stats::BoxPlot;
 use flexjoint_study::{Actuators, Experiment, Scheme, Subject, System};
 
@@ -15,6 +15,12 @@ fn subjects(e: Experiment) -> Vec<Subject> {
 
 /// `robustness.csv`: one row per axis of every run of every sample, in every setting.
 pub fn runs_csv(r: &RobustnessResult) -> String {
+    rows_csv(&r.rows)
+}
+
+/// The same table of any rows (one sample's, for a distributed sweep that joins them in
+/// sample order: the header once, then each sample's rows without theirs).
+pub fn rows_csv(rows: &[RobustRow]) -> String {
     let header = [
         "actuators",
         "sample",
@@ -27,7 +33,7 @@ pub fn runs_csv(r: &RobustnessResult) -> String {
         "settling_time",
         "outcome",
     ];
-    let rows = r.rows.iter().map(|row| {
+    let rows = rows.iter().map(|row| {
         let m = row.metrics;
         vec![
             row.actuators.name().into(),

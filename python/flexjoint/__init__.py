@@ -1,0 +1,137 @@
+"""flexjoint from Python: elastic-joint robot dynamics, laws, transfer functions and simulation.
+
+    >>> import numpy as np, flexjoint
+    >>> arm = flexjoint.Robot("ur5")                    # a built-in name or a description folder
+    >>> M = arm.mass_matrix(np.zeros(6))                # (6, 6)
+    >>> Ms = arm.mass_matrix(np.random.rand(1000, 6))   # (1000, 6, 6): one call, GIL released
+
+Every quantity takes joint vectors of shape ``(n,)`` or a batch ``(..., n)`` (all arguments the
+same shape) and returns numpy arrays. The numbers are those of ``flexjoint eval`` / ``fl`` /
+``tf`` / ``simulate``: the same resolution of ``robot`` (built-in name or folder, compiled code
+or the run-time backend), the same code.
+"""
+
+from __future__ import annotations
+
+import numpy as _np
+
+from . import _flexjoint
+from ._flexjoint import __version__, robustness_header, robustness_sample
+
+__all__ = ["Robot", "Transfer", "Simulation", "robustness_sample", "robustness_header", "robustness_csv", "__version__"]
+
+
+def robustness_csv(parts):
+    """``robustness.csv`` from the samples' parts, in sample order (0 … N):
+    ``robustness_header()`` and then each ``robustness_sample(robot, flags, i)``."""
+    return robustness_header() + "".join(parts)
+
+
+def _quantity_method(name, args, doc):
+    def method(self, *values):
+        if len(values) != len(args):
+            raise TypeError(f"{name}({', '.join(args)}): {len(values)} arguments given")
+        return self.evaluate(name, *(_np.ascontiguousarray(v, dtype=float) for v in values))
+
+    method.__name__ = name
+    method.__doc__ = f"{doc}\n\nArguments {', '.join(args)}: arrays of shape (n,) or (..., n)."
+    return method
+
+
+class Robot(_flexjoint.Robot):
+    """A robot description (``robot.urdf`` and, for the elastic quantities,
+    ``transmissions.toml``): a built-in name (scara2, rr_vertical, scara4, ur5, panda) or a
+    folder. ``backend`` is ``"auto"`` (compiled code for an unchanged built-in, else the
+    run-time backend), ``"compiled"`` or ``"runtime"``. A description the loader refuses
+    raises ``ValueError`` with its ``file:line: item: what`` message; an unknown name,
+    ``FileNotFoundError``."""
+
+    # The short names users of Pinocchio and the issue tracker know.
+    def coriolis(self, q, qd):
+        """C(q, q̇) (2.22); same as ``coriolis_matrix``."""
+        return self.coriolis_matrix(q, qd)
+
+    def gravity(self, q):
+        """g(q) (2.23); same as ``gravity_torque``."""
+        return self.gravity_torque(q)
+
+    def bias(self, q, qd):
+        """n(q, q̇) = C(q, q̇) q̇ + g(q); same as ``nonlinear_effects``."""
+        return self.nonlinear_effects(q, qd)
+
+    def _law(self, law, q, qd, theta, thetad, v, friction_feedforward=False):
+        f = lambda x: _np.ascontiguousarray(x, dtype=float)  # noqa: E731
+        tau, qdd, q3 = self.law(law, f(q), f(qd), f(theta), f(thetad), f(v), friction_feedforward)
+        return {"tau": tau, "qdd": qdd, "q3": q3}
+
+    def elastic_law(self, q, qd, theta, thetad, v):
+        """Law (3.8) from the measured state: tau with q⁽⁴⁾ = v; returns dict tau, qdd, q3."""
+        return self._law("elastic", q, qd, theta, thetad, v)
+
+    def direct_damped_law(self, q, qd, theta, thetad, v):
+        """Law (3.24, corrected): q⁽⁴⁾ = v on the direct elastic-damped model."""
+        return self._law("direct-damped", q, qd, theta, thetad, v)
+
+    def relative_damped_law(self, q, qd, theta, thetad, v):
+        """Law (3.30, corrected): q⁽³⁾ = v on the relative elastic-damped model."""
+        return self._law("relative-damped", q, qd, theta, thetad, v)
+
+    def ejm_law(self, q, qd, theta, thetad, v, friction_feedforward=False):
+        """The industrial model's law (5.1): q⁽³⁾ = v."""
+        return self._law("ejm", q, qd, theta, thetad, v, friction_feedforward)
+
+    def transfer(self, q0, pair=None, output="q"):
+        """The closed-form 2×2 transfer matrix from the motor torques of joints ``pair``
+        (1-based, as ``flexjoint tf --pair``; default (1, 2)) to q (``output="q"``) or θ, at
+        q0, the other joints locked."""
+        i, j = (1, 2) if pair is None else pair
+        if output not in ("q", "theta"):
+            raise ValueError(f"output '{output}': one of q, theta")
+        q0 = [float(x) for x in _np.asarray(q0, dtype=float).ravel()]
+        den, num = self.transfer_coefficients(q0, i - 1, j - 1, output == "theta")
+        return Transfer(den, num, (i, j), output)
+
+    def simulate(self, plant, **options):
+        """``flexjoint simulate`` (same options, same defaults; lists for per-joint values):
+        a :class:`Simulation`, the log's columns as numpy arrays by their CSV names."""
+        header, columns = super().simulate(plant, **options)
+        return Simulation({h: _np.asarray(c) for h, c in zip(header, columns)})
+
+
+for _name, _args, _doc in _flexjoint.Robot.quantities():
+    setattr(Robot, _name, _quantity_method(_name, _args, _doc))
+
+
+class Transfer:
+    """G(s) = num[i][j](s) / den(s), descending powers of s (``flexjoint tf``'s arrays)."""
+
+    def __init__(self, den, num, pair, output):
+        self.den = _np.asarray(den, dtype=float)
+        self.num = [[_np.asarray(e, dtype=float) for e in row] for row in num]
+        self.pair = pair
+        self.output = output
+
+    def freq(self, omega):
+        """G(jω) for each ω [rad/s]: an array of shape (len(omega), 2, 2), complex."""
+        s = 1j * _np.atleast_1d(_np.asarray(omega, dtype=float))
+        d = _np.polyval(self.den, s)
+        return _np.stack([[_np.polyval(e, s) / d for e in row] for row in self.num]).transpose(2, 0, 1)
+
+    def to_control(self):
+        """The 2×2 ``control.TransferFunction`` (python-control, MIMO)."""
+        import control
+
+        return control.TransferFunction([[list(e) for e in row] for row in self.num], [[list(self.den)] * 2] * 2)
+
+    def __repr__(self):
+        return f"Transfer(pair={self.pair}, output={self.output!r}, order={len(self.den) - 1})"
+
+
+class Simulation(dict):
+    """A simulation log: ``t``, ``q1…``, ``qd1…``, ``theta1…``, ``thetad1…``, ``tau1…``."""
+
+    def to_pandas(self):
+        """The log as a ``pandas.DataFrame`` indexed by ``t``."""
+        import pandas
+
+        return pandas.DataFrame(self).set_index("t")

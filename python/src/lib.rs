@@ -1,0 +1,604 @@
+//! `flexjoint._flexjoint`: the Python bindings. A robot is resolved and dispatched exactly as
+//! the CLI does (`flexjoint_cli::robot`: built-in names or a folder, compiled code or the
+//! run-time backend) and kept by value; every quantity and law is evaluated on one state or
+//! on a batch (`(..., n)` arrays, one call, the GIL released). `flexjoint/__init__.py` adds
+//! the named methods, `Transfer` and the python-control / pandas conversions.
+
+use flexjoint_cli::CliError;
+use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
+use flexjoint_codegen::RobotModel;
+use flexjoint_generated::{ElasticDynamics, LawError, QuantityKind, RigidDynamics, TransferCoefficients};
+use flexjoint_runtime::control::Law;
+use flexjoint_runtime::plant::State;
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use std::sync::Mutex;
+
+/// Runs `f` with the CLI's notes captured; its warnings become Python `UserWarning`s, the
+/// rest (which backend ran, what was written) is dropped: the objects say it.
+fn quietly<T>(py: Python<'_>, f: impl FnOnce() -> T) -> PyResult<T> {
+    let (out, notes) = flexjoint_cli::console::capture_notes(f);
+    for n in notes.iter().filter(|n| n.starts_with("warning")) {
+        let text = std::ffi::CString::new(n.replace('\0', " ")).unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &text, 1)?;
+    }
+    Ok(out)
+}
+
+/// A CLI error as the Python exception a user expects, with the CLI's message.
+fn py_err(e: CliError) -> PyErr {
+    match e {
+        CliError::UnknownRobot { .. } => PyFileNotFoundError::new_err(e.to_string()),
+        CliError::Model(_) | CliError::Usage(_) | CliError::NoTable { .. } | CliError::Flag(_) => {
+            PyValueError::new_err(e.to_string())
+        }
+        e => PyRuntimeError::new_err(e.to_string()),
+    }
+}
+
+/// Why one sample of a batch failed.
+#[derive(Debug, thiserror::Error)]
+enum BatchError {
+    #[error("sample {sample}: {quantity}: the arguments do not fit it")]
+    Eval { sample: usize, quantity: &'static str },
+    #[error("sample {sample}: {source}")]
+    Law { sample: usize, source: LawError },
+    #[error("robot '{0}' has no transmission table (transmissions.toml): the laws need one")]
+    NoTable(String),
+}
+
+/// A robot of any joint count behind one interface: flat `f64` slices of `count` samples.
+trait Arm: Send + Sync {
+    fn evaluate(&self, kind: QuantityKind, args: &[&[f64]], count: usize, out: &mut [f64]) -> Result<(), BatchError>;
+    fn law(&self, law: Law, x: [&[f64]; 5], ff: bool, count: usize, out: [&mut [f64]; 3]) -> Result<(), BatchError>;
+    fn transfer(&self, q: &[f64], i: usize, j: usize, theta: bool) -> Option<TransferCoefficients>;
+}
+
+/// The samples' N-vectors of a flat slice.
+fn rows<const N: usize>(flat: &[f64]) -> impl Iterator<Item = &[f64; N]> {
+    flat.chunks_exact(N).filter_map(|c| c.try_into().ok())
+}
+
+struct Rigid<R, const N: usize>(Mutex<R>, String);
+struct Elastic<R, const N: usize>(Mutex<R>);
+
+fn evaluate_rows<R: RigidDynamics<N>, const N: usize>(
+    r: &R,
+    kind: QuantityKind,
+    args: &[&[f64]],
+    count: usize,
+    out: &mut [f64],
+) -> Result<(), BatchError> {
+    let width = kind.outputs(N);
+    let zero = [0.0; N];
+    // At most five joint vectors (q … q⁽⁴⁾): no allocation per sample.
+    let mut x: [&[f64; N]; 5] = [&zero; 5];
+    let k = args.len().min(5);
+    for (sample, o) in out.chunks_exact_mut(width).take(count).enumerate() {
+        for (slot, a) in x.iter_mut().zip(args) {
+            *slot = a
+                .get(sample * N..(sample + 1) * N)
+                .and_then(|c| c.try_into().ok())
+                .ok_or(BatchError::Eval {
+                    sample,
+                    quantity: kind.name(),
+                })?;
+        }
+        r.evaluate(kind, &x[..k], o).map_err(|_| BatchError::Eval {
+            sample,
+            quantity: kind.name(),
+        })?;
+    }
+    Ok(())
+}
+
+impl<R: RigidDynamics<N> + Send, const N: usize> Arm for Rigid<R, N> {
+    fn evaluate(&self, kind: QuantityKind, args: &[&[f64]], count: usize, out: &mut [f64]) -> Result<(), BatchError> {
+        let r = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        evaluate_rows(&*r, kind, args, count, out)
+    }
+    fn law(&self, _: Law, _: [&[f64]; 5], _: bool, _: usize, _: [&mut [f64]; 3]) -> Result<(), BatchError> {
+        Err(BatchError::NoTable(self.1.clone()))
+    }
+    fn transfer(&self, _: &[f64], _: usize, _: usize, _: bool) -> Option<TransferCoefficients> {
+        None
+    }
+}
+
+impl<R: ElasticDynamics<N> + Send, const N: usize> Arm for Elastic<R, N> {
+    fn evaluate(&self, kind: QuantityKind, args: &[&[f64]], count: usize, out: &mut [f64]) -> Result<(), BatchError> {
+        let r = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        evaluate_rows(&*r, kind, args, count, out)
+    }
+    fn law(&self, law: Law, x: [&[f64]; 5], ff: bool, count: usize, out: [&mut [f64]; 3]) -> Result<(), BatchError> {
+        let r = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let [q, qd, th, thd, v] = x.map(rows::<N>);
+        let [tau, qdd, q3] = out;
+        let outs = tau
+            .chunks_exact_mut(N)
+            .zip(qdd.chunks_exact_mut(N))
+            .zip(q3.chunks_exact_mut(N));
+        let ins = q.zip(qd).zip(th).zip(thd).zip(v);
+        for (sample, (((((q, qd), theta), thetad), v), ((t, a), j))) in ins.zip(outs).take(count).enumerate() {
+            let x = State {
+                q: *q,
+                qd: *qd,
+                theta: *theta,
+                thetad: *thetad,
+            };
+            let o = law
+                .torque(&*r, &x, |_, _| *v, ff)
+                .map_err(|source| BatchError::Law { sample, source })?;
+            t.copy_from_slice(&o.tau);
+            a.copy_from_slice(&o.qdd);
+            j.copy_from_slice(&o.q3);
+        }
+        Ok(())
+    }
+    fn transfer(&self, q: &[f64], i: usize, j: usize, theta: bool) -> Option<TransferCoefficients> {
+        let q: &[f64; N] = q.try_into().ok()?;
+        self.0
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .transfer_pair(q, i, j, theta)
+    }
+}
+
+/// Keeps the robot `dispatch` hands over.
+struct Keep(String);
+
+impl RobotCommand for Keep {
+    type Output = (Box<dyn Arm>, Backend);
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, _: &R, _: Backend) -> Result<Self::Output, CliError> {
+        Err(CliError::Usage("internal: a robot by reference".into()))
+    }
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, _: &R, _: Backend) -> Result<Self::Output, CliError> {
+        Err(CliError::Usage("internal: a robot by reference".into()))
+    }
+    fn compiled<R: ElasticDynamics<N> + Sync + Send + 'static, const N: usize>(
+        self,
+        robot: R,
+    ) -> Result<Self::Output, CliError> {
+        Ok((Box::new(Elastic::<R, N>(Mutex::new(robot))), Backend::Compiled))
+    }
+    fn elastic_owned<R: ElasticDynamics<N> + Send + 'static, const N: usize>(
+        self,
+        robot: R,
+    ) -> Result<Self::Output, CliError> {
+        Ok((Box::new(Elastic::<R, N>(Mutex::new(robot))), Backend::Runtime))
+    }
+    fn rigid_owned<R: RigidDynamics<N> + Send + 'static, const N: usize>(
+        self,
+        robot: R,
+    ) -> Result<Self::Output, CliError> {
+        Ok((Box::new(Rigid::<R, N>(Mutex::new(robot), self.0)), Backend::Runtime))
+    }
+}
+
+/// A robot description, resolved as `flexjoint --robot` resolves it, on the backend chosen.
+#[pyclass(subclass, module = "flexjoint._flexjoint")]
+struct Robot {
+    arm: Box<dyn Arm>,
+    model: RobotModel,
+    choice: BackendChoice,
+    #[pyo3(get)]
+    backend: &'static str,
+    #[pyo3(get)]
+    source: String,
+}
+
+/// A shape as Python writes it: `(3,)`, `(4, 2)`.
+fn py_shape(shape: &[usize]) -> String {
+    match shape {
+        [one] => format!("({one},)"),
+        _ => format!(
+            "({})",
+            shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")
+        ),
+    }
+}
+
+/// `(count, leading shape)` of arrays whose last axis is n, all with the same shape.
+fn batch_shape(arrays: &[PyReadonlyArrayDyn<f64>], n: usize, names: &[&str]) -> PyResult<(usize, Vec<usize>)> {
+    let Some(first) = arrays.first() else {
+        return Ok((1, vec![]));
+    };
+    let shape = first.shape().to_vec();
+    for (a, name) in arrays.iter().zip(names) {
+        if a.shape() != shape.as_slice() || shape.last() != Some(&n) {
+            return Err(PyValueError::new_err(format!(
+                "{name}: shape {}; every argument must have shape (..., {n}), all the same",
+                py_shape(a.shape())
+            )));
+        }
+    }
+    let lead = shape[..shape.len() - 1].to_vec();
+    Ok((lead.iter().product(), lead))
+}
+
+impl Robot {
+    fn n(&self) -> usize {
+        self.model.dof()
+    }
+}
+
+#[pymethods]
+impl Robot {
+    #[new]
+    #[pyo3(signature = (robot, backend = "auto"))]
+    fn new(py: Python<'_>, robot: &str, backend: &str) -> PyResult<Self> {
+        let choice = <BackendChoice as clap::ValueEnum>::from_str(backend, false)
+            .map_err(|_| PyValueError::new_err(format!("backend '{backend}': one of auto, compiled, runtime")))?;
+        let args = flexjoint_cli::args::RobotArg {
+            robot: Some(robot.into()),
+            urdf: None,
+            table: None,
+        };
+        let (model, arm, backend) = quietly(py, || {
+            let model = args.load()?;
+            let (arm, backend) = dispatch(&model, choice, Keep(model.name.clone()))?;
+            Ok::<_, CliError>((model, arm, backend))
+        })?
+        .map_err(py_err)?;
+        Ok(Robot {
+            arm,
+            choice,
+            source: robot.into(),
+            backend: backend.as_str(),
+            model,
+        })
+    }
+
+    /// The robot's name (its folder's, else the URDF's).
+    #[getter]
+    fn name(&self) -> String {
+        self.model.name.clone()
+    }
+
+    /// The movable joints' names, in joint order.
+    #[getter]
+    fn joints(&self) -> Vec<String> {
+        self.model.joint_names().iter().map(|s| s.to_string()).collect()
+    }
+
+    /// Number of joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.n()
+    }
+
+    /// Whether the description has a transmission table (the elastic quantities).
+    #[getter]
+    fn elastic(&self) -> bool {
+        self.model.transmissions.is_some()
+    }
+
+    /// The names of the quantities `evaluate` takes (the generator's table).
+    #[staticmethod]
+    fn quantities() -> Vec<(&'static str, Vec<&'static str>, &'static str)> {
+        QuantityKind::ALL
+            .iter()
+            .map(|k| (k.name(), k.arg_names().to_vec(), k.doc()))
+            .collect()
+    }
+
+    /// `quantity` at the joint vectors `args` (each of shape (..., n), the same for all):
+    /// one call for the whole batch, the GIL released.
+    #[pyo3(signature = (quantity, *args))]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        quantity: &str,
+        args: Vec<PyReadonlyArrayDyn<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let kind = QuantityKind::ALL
+            .into_iter()
+            .find(|k| k.name() == quantity)
+            .ok_or_else(|| PyValueError::new_err(format!("'{quantity}' is not a quantity")))?;
+        let names = kind.arg_names();
+        if args.len() != names.len() {
+            return Err(PyValueError::new_err(format!(
+                "{quantity} takes {} arguments ({}), {} given",
+                names.len(),
+                names.join(", "),
+                args.len()
+            )));
+        }
+        let n = self.n();
+        let (count, mut shape) = batch_shape(&args, n, names)?;
+        let slices: Vec<&[f64]> = args.iter().map(|a| a.as_slice()).collect::<Result<_, _>>()?;
+        let width = kind.outputs(n);
+        let arm = &self.arm;
+        let out = py.detach(|| {
+            let mut out = vec![0.0; count * width];
+            arm.evaluate(kind, &slices, count, &mut out).map(|_| out)
+        });
+        let out = out.map_err(|e| PyValueError::new_err(e.to_string()))?;
+        shape.extend(match kind.layout() {
+            flexjoint_generated::Layout::Scalar => vec![],
+            flexjoint_generated::Layout::Vector => vec![n],
+            flexjoint_generated::Layout::Matrix => vec![n, n],
+            flexjoint_generated::Layout::Tensor3 => vec![n, n, n],
+        });
+        out.into_pyarray(py).reshape(shape)
+    }
+
+    /// A feedback-linearization law from the measured state with a given v: (tau, qdd, q3).
+    #[pyo3(signature = (law, q, qd, theta, thetad, v, friction_feedforward = false))]
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn law<'py>(
+        &self,
+        py: Python<'py>,
+        law: &str,
+        q: PyReadonlyArrayDyn<'py, f64>,
+        qd: PyReadonlyArrayDyn<'py, f64>,
+        theta: PyReadonlyArrayDyn<'py, f64>,
+        thetad: PyReadonlyArrayDyn<'py, f64>,
+        v: PyReadonlyArrayDyn<'py, f64>,
+        friction_feedforward: bool,
+    ) -> PyResult<(
+        Bound<'py, PyArrayDyn<f64>>,
+        Bound<'py, PyArrayDyn<f64>>,
+        Bound<'py, PyArrayDyn<f64>>,
+    )> {
+        let law = <Law as clap::ValueEnum>::from_str(law, false).map_err(|_| {
+            PyValueError::new_err(format!(
+                "law '{law}': one of elastic, direct-damped, relative-damped, ejm"
+            ))
+        })?;
+        let n = self.n();
+        let arrays = [q, qd, theta, thetad, v];
+        let (count, shape) = batch_shape(&arrays, n, &["q", "qd", "theta", "thetad", "v"])?;
+        let s: Vec<&[f64]> = arrays.iter().map(|a| a.as_slice()).collect::<Result<_, _>>()?;
+        let arm = &self.arm;
+        let out = py.detach(|| {
+            let (mut tau, mut qdd, mut q3) = (vec![0.0; count * n], vec![0.0; count * n], vec![0.0; count * n]);
+            let x = [s[0], s[1], s[2], s[3], s[4]];
+            arm.law(law, x, friction_feedforward, count, [&mut tau, &mut qdd, &mut q3])
+                .map(|_| (tau, qdd, q3))
+        });
+        let (tau, qdd, q3) = out.map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let mut shape = shape;
+        shape.push(n);
+        Ok((
+            tau.into_pyarray(py).reshape(shape.clone())?,
+            qdd.into_pyarray(py).reshape(shape.clone())?,
+            q3.into_pyarray(py).reshape(shape)?,
+        ))
+    }
+
+    /// The closed-form 2×2 transfer matrix of joints i < j (0-based) at q0, the others locked
+    /// (to q, or to θ with `theta`): (den, num[i][j]), descending powers of s.
+    #[pyo3(signature = (q0, i, j, theta = false))]
+    #[allow(clippy::type_complexity)]
+    fn transfer_coefficients(
+        &self,
+        q0: Vec<f64>,
+        i: usize,
+        j: usize,
+        theta: bool,
+    ) -> PyResult<(Vec<f64>, Vec<Vec<Vec<f64>>>)> {
+        if q0.len() != self.n() {
+            return Err(PyValueError::new_err(format!(
+                "q0: {} values for {} joints",
+                q0.len(),
+                self.n()
+            )));
+        }
+        let t = self.arm.transfer(&q0, i, j, theta).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "robot '{}': no closed-form transfer matrix for joints ({i}, {j}) (0-based, i < j; a table is needed)",
+                self.model.name
+            ))
+        })?;
+        let den = t.den.iter().take(t.den_len).copied().collect();
+        let num = t
+            .num
+            .iter()
+            .map(|row| {
+                row.iter()
+                    .map(|e| e.iter().take(t.num_len).copied().collect())
+                    .collect()
+            })
+            .collect();
+        Ok((den, num))
+    }
+
+    /// `flexjoint simulate` as a function: the log's columns by their CSV names.
+    #[pyo3(signature = (plant, controller = "fl", law = None, torque = None, reference = "poly", target = None, duration = 1.0, t_end = 2.0, period = 1e-3, poles = None, kp = None, kd = None, integrator = "rk4"))]
+    #[allow(clippy::too_many_arguments)]
+    fn simulate(
+        &self,
+        py: Python<'_>,
+        plant: &str,
+        controller: &str,
+        law: Option<&str>,
+        torque: Option<Vec<f64>>,
+        reference: &str,
+        target: Option<Vec<f64>>,
+        duration: f64,
+        t_end: f64,
+        period: f64,
+        poles: Option<Vec<f64>>,
+        kp: Option<Vec<f64>>,
+        kd: Option<Vec<f64>>,
+        integrator: &str,
+    ) -> PyResult<(Vec<String>, Vec<Vec<f64>>)> {
+        fn choice<T: clap::ValueEnum>(what: &str, text: &str) -> PyResult<T> {
+            T::from_str(text, false).map_err(|_| {
+                let names: Vec<String> = T::value_variants()
+                    .iter()
+                    .filter_map(|v| v.to_possible_value().map(|p| p.get_name().to_string()))
+                    .collect();
+                PyValueError::new_err(format!("{what} '{text}': one of {}", names.join(", ")))
+            })
+        }
+        let list = |v: Option<Vec<f64>>| v.map(|v| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(","));
+        if !(period > 0.0 && period.is_finite()) {
+            return Err(PyValueError::new_err(format!("period {period} s: must be positive")));
+        }
+        let args = flexjoint_cli::commands::simulate::SimArgs {
+            plant: choice("plant", plant)?,
+            controller: choice("controller", controller)?,
+            law: law.map(|l| choice("law", l)).transpose()?,
+            reference: choice("reference", reference)?,
+            target: list(target),
+            duration,
+            t_end,
+            rate: 1.0 / period,
+            poles: list(poles),
+            kp: list(kp),
+            kd: list(kd),
+            torque: list(torque),
+            integrator: choice("integrator", integrator)?,
+        };
+        let (model, choice) = (&self.model, self.choice);
+        let csv = quietly(py, || {
+            py.detach(|| {
+                let mut out = Vec::new();
+                flexjoint_cli::commands::simulate::sim(model, choice, &args, &mut out).map(|_| out)
+            })
+        })?;
+        let csv = String::from_utf8(csv.map_err(py_err)?).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let mut lines = csv.lines();
+        let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
+        let mut columns = vec![Vec::new(); header.len()];
+        for line in lines {
+            for (c, v) in columns.iter_mut().zip(line.split(',')) {
+                c.push(
+                    v.parse::<f64>()
+                        .map_err(|e| PyRuntimeError::new_err(format!("{v}: {e}")))?,
+                );
+            }
+        }
+        Ok((header, columns))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Robot({:?}, {} joints, backend={:?})",
+            self.model.name,
+            self.n(),
+            self.backend
+        )
+    }
+}
+
+/// The flags of `flexjoint robustness`, as a list of words.
+#[derive(clap::Parser)]
+#[command(name = "robustness")]
+struct RobustnessFlags {
+    #[command(flatten)]
+    study: flexjoint_cli::commands::study::StudyArgs,
+}
+
+/// One robustness sample on a robot the command keeps.
+struct OneSample<'a> {
+    model: &'a RobotModel,
+    pair: &'a flexjoint_runtime::pair::JointPair,
+    cfg: &'a flexjoint_study::StudyConfig,
+    rcfg: &'a flexjoint_study::robustness::RobustnessConfig,
+    designs: Option<Designs>,
+    index: usize,
+}
+
+type Designs = flexjoint_study::loops::Designs;
+type SampleRows = (Designs, Vec<flexjoint_study::robustness::RobustRow>);
+
+impl RobotCommand for OneSample<'_> {
+    type Output = SampleRows;
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<SampleRows, CliError> {
+        use flexjoint_study::session;
+        let designs = match self.designs {
+            Some(d) => d,
+            None => session::robustness_designs(robot, self.pair, self.cfg)?,
+        };
+        let (rows, _) =
+            session::robustness_sample(robot, self.model, self.pair, &designs, self.cfg, self.rcfg, self.index)?;
+        Ok((designs, rows))
+    }
+    fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<SampleRows, CliError> {
+        Err(CliError::NoTable {
+            robot: robot.name().into(),
+            needs: "the robustness study needs the elastic model",
+        })
+    }
+}
+
+/// The nominal designs of each (robot, flags) this process has run: a worker designs once.
+static DESIGNS: Mutex<Vec<(Vec<String>, Designs)>> = Mutex::new(Vec::new());
+
+/// One sample of `flexjoint robustness --robot ROBOT FLAGS…` (0: the nominal plant): its
+/// rows of `robustness.csv`, without the header. Deterministic per index (each sample has
+/// its own random stream), so samples can be computed anywhere and joined in order.
+#[pyfunction]
+#[pyo3(signature = (robot, flags, index))]
+fn robustness_sample(py: Python<'_>, robot: &str, flags: Vec<String>, index: usize) -> PyResult<String> {
+    use clap::Parser;
+    let words = ["robustness".to_string(), "--robot".into(), robot.into()]
+        .into_iter()
+        .chain(flags.iter().cloned());
+    let parsed = RobustnessFlags::try_parse_from(words).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let a = parsed.study;
+    let key: Vec<String> = std::iter::once(robot.to_string()).chain(flags).collect();
+    let cached = DESIGNS
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .iter()
+        .find(|(k, _)| *k == key)
+        .map(|(_, d)| d.clone());
+    let out = quietly(py, || {
+        py.detach(|| {
+            let model = a.robot.load_or(Some("scara2"))?;
+            let run = a.run(std::path::Path::new(""), false);
+            if index > run.robustness.samples {
+                return Err(CliError::Usage(format!(
+                    "sample {index}: the run has samples 0 to {}",
+                    run.robustness.samples
+                )));
+            }
+            let p = flexjoint_cli::commands::study::prepare(&model, &run)?;
+            let reduced_pair = p.selection.reduced();
+            let (run_model, pair) = match &p.reduced {
+                Some(m) => (m, &reduced_pair),
+                None => (&model, &p.selection),
+            };
+            let cmd = OneSample {
+                model: run_model,
+                pair,
+                cfg: &p.cfg,
+                rcfg: &run.robustness,
+                designs: cached,
+                index,
+            };
+            dispatch(run_model, run.backend, cmd)
+        })
+    })?;
+    let (designs, rows) = out.map_err(py_err)?;
+    let mut cache = DESIGNS.lock().unwrap_or_else(|p| p.into_inner());
+    if !cache.iter().any(|(k, _)| *k == key) {
+        cache.push((key, designs));
+    }
+    let csv = flexjoint_cli::commands::study::robust::rows_csv(&rows);
+    Ok(csv
+        .split_once('\n')
+        .map(|(_, body)| body.to_string())
+        .unwrap_or_default())
+}
+
+/// The header line of `robustness.csv` (with its line end).
+#[pyfunction]
+fn robustness_header() -> String {
+    let csv = flexjoint_cli::commands::study::robust::rows_csv(&[]);
+    csv.lines().next().map(|h| format!("{h}\n")).unwrap_or_default()
+}
+
+#[pymodule]
+fn _flexjoint(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Robot>()?;
+    m.add_function(wrap_pyfunction!(robustness_sample, m)?)?;
+    m.add_function(wrap_pyfunction!(robustness_header, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
