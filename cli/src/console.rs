@@ -28,34 +28,55 @@ fn terminal(text: &str) -> Cow<'_, str> {
 
 /// Writes `text` to stdout and flushes it.
 pub fn print(text: &str) -> Result<(), crate::CliError> {
+    if capturing() {
+        // A library caller (the Python bindings) gets the command's results as data.
+        return Ok(());
+    }
     let mut out = io::stdout().lock();
     out.write_all(terminal(text).as_bytes())
         .and_then(|()| out.flush())
         .map_err(crate::CliError::from_stdout)
 }
 
-/// Where notes go while [`capture_notes`] runs (the Python bindings), else stderr.
-static CAPTURED: std::sync::Mutex<Option<Vec<String>>> = std::sync::Mutex::new(None);
+/// Where notes go instead of stderr while [`with_notes`] runs (the Python bindings).
+type Sink = Box<dyn FnMut(&str) + Send>;
+static SINK: std::sync::Mutex<Option<Sink>> = std::sync::Mutex::new(None);
 
 /// A line on stderr (a note, a warning, progress); a closed stderr is ignored.
 pub fn note(text: &str) {
-    if let Some(lines) = CAPTURED.lock().unwrap_or_else(|p| p.into_inner()).as_mut() {
-        lines.push(text.to_string());
+    // Taken out while it runs: a note from inside the sink goes to stderr, not into a deadlock.
+    let sink = SINK.lock().unwrap_or_else(|p| p.into_inner()).take();
+    if let Some(mut sink) = sink {
+        sink(text);
+        *SINK.lock().unwrap_or_else(|p| p.into_inner()) = Some(sink);
         return;
     }
     let _ = writeln!(io::stderr().lock(), "{}", terminal(text));
 }
 
+/// Whether notes go to a sink (then the study reports every stage, as off a terminal).
+pub fn capturing() -> bool {
+    SINK.lock().unwrap_or_else(|p| p.into_inner()).is_some()
+}
+
+/// Runs `f` with every note handed to `sink` instead of printed.
+pub fn with_notes<T>(sink: impl FnMut(&str) + Send + 'static, f: impl FnOnce() -> T) -> T {
+    *SINK.lock().unwrap_or_else(|p| p.into_inner()) = Some(Box::new(sink));
+    let out = f();
+    *SINK.lock().unwrap_or_else(|p| p.into_inner()) = None;
+    out
+}
+
 /// Runs `f` with the notes kept instead of printed, and returns them (a library caller
 /// shows them its own way: Python warnings).
 pub fn capture_notes<T>(f: impl FnOnce() -> T) -> (T, Vec<String>) {
-    *CAPTURED.lock().unwrap_or_else(|p| p.into_inner()) = Some(Vec::new());
-    let out = f();
-    let lines = CAPTURED
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .take()
-        .unwrap_or_default();
+    let lines = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let kept = lines.clone();
+    let out = with_notes(
+        move |t| kept.lock().unwrap_or_else(|p| p.into_inner()).push(t.to_string()),
+        f,
+    );
+    let lines = std::mem::take(&mut *lines.lock().unwrap_or_else(|p| p.into_inner()));
     (out, lines)
 }
 

@@ -13,12 +13,27 @@ or the run-time backend), the same code.
 
 from __future__ import annotations
 
+import csv as _csv
+import os as _os
+import shutil as _shutil
+import tempfile as _tempfile
+
 import numpy as _np
 
 from . import _flexjoint
 from ._flexjoint import __version__, robustness_header, robustness_sample
 
-__all__ = ["Robot", "Transfer", "Simulation", "robustness_sample", "robustness_header", "robustness_csv", "__version__"]
+__all__ = [
+    "Robot",
+    "Transfer",
+    "Simulation",
+    "Study",
+    "study",
+    "robustness_sample",
+    "robustness_header",
+    "robustness_csv",
+    "__version__",
+]
 
 
 def robustness_csv(parts):
@@ -91,6 +106,36 @@ class Robot(_flexjoint.Robot):
         den, num = self.transfer_coefficients(q0, i - 1, j - 1, output == "theta")
         return Transfer(den, num, (i, j), output)
 
+    def interaction(self, q0, pair=None, decoupler=None, output="q", omega_min=1e-2, omega_max=1e4, points=61):
+        """``flexjoint analyze``: the interaction metrics of G·D over a log grid of ω, D the
+        decoupler (``"static"``, ``"svd"``, ``"ideal"``, ``"simplified"``, ``"inverted"``, …)
+        designed on the pair's closed forms at q0 (none by default). A dict of arrays:
+        ``omega`` (k,), ``rga`` (k, 2, 2) complex, ``rga_number`` (k,),
+        ``gershgorin_radius`` and ``gershgorin_ratio`` (k, 2)."""
+        import json
+
+        q0 = [float(x) for x in _np.asarray(q0, dtype=float).ravel()]
+        v = json.loads(self.interaction_json(q0, pair, decoupler, output, omega_min, omega_max, points))
+        pts = v["points"]
+        cplx = lambda z: complex(z["re"], z["im"])  # noqa: E731
+        return {
+            "decoupler": v["decoupler"],
+            "omega": _np.array([p["omega"] for p in pts]),
+            "rga": _np.array([[[cplx(z) for z in row] for row in p["rga"]] for p in pts]),
+            "rga_number": _np.array([p["rga_number"] for p in pts]),
+            "gershgorin_radius": _np.array([p["gershgorin_radius"] for p in pts]),
+            "gershgorin_ratio": _np.array([p["gershgorin_ratio"] for p in pts]),
+        }
+
+    def decoupler(self, q0, kind, omega, pair=None, output="q"):
+        """The decoupler ``kind`` designed at q0 on the pair's closed forms: a dict with ``D``,
+        D(jω), and ``GD``, the decoupled system (Uᵀ G V for SVD), each (len(omega), 2, 2)."""
+        q0 = [float(x) for x in _np.asarray(q0, dtype=float).ravel()]
+        omega = [float(w) for w in _np.atleast_1d(_np.asarray(omega, dtype=float))]
+        d, gd = self.decoupler_response(q0, kind, omega, pair, output)
+        z = lambda a: _np.asarray(a)[..., 0] + 1j * _np.asarray(a)[..., 1]  # noqa: E731
+        return {"D": z(d), "GD": z(gd), "omega": _np.asarray(omega)}
+
     def simulate(self, plant, **options):
         """``flexjoint simulate`` (same options, same defaults; lists for per-joint values):
         a :class:`Simulation`, the log's columns as numpy arrays by their CSV names."""
@@ -135,3 +180,53 @@ class Simulation(dict):
         import pandas
 
         return pandas.DataFrame(self).set_index("t")
+
+
+def _cell(text):
+    if text == "":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+class Study(dict):
+    """The study's tables by name (``metrics``, ``tables/tuning``, …): each a list of records
+    (dicts by column, numbers as floats, empty cells as None). ``folder``: where the files are
+    (None when they were written to a temporary folder, since removed)."""
+
+    folder = None
+
+    def to_pandas(self, name):
+        """One table as a ``pandas.DataFrame``."""
+        import pandas
+
+        return pandas.DataFrame(self[name])
+
+
+def study(robot="scara2", flags=(), out=None, progress=None):
+    """``flexjoint study --robot ROBOT FLAGS…`` (the CLI's run, the same files), the GIL
+    released: ``progress(stage)`` is called as each stage starts. Returns a :class:`Study` of
+    every CSV table; with ``out`` the files (the report, the figures) stay there."""
+    tmp = None
+    if out is None:
+        tmp = _tempfile.mkdtemp(prefix="flexjoint-study-")
+        folder = _os.path.join(tmp, "study")
+    else:
+        folder = str(out)
+    try:
+        _flexjoint.study(robot, list(flags), folder, progress)
+        result = Study()
+        for root, _, files in _os.walk(folder):
+            for name in sorted(files):
+                if name.endswith(".csv"):
+                    path = _os.path.join(root, name)
+                    key = _os.path.relpath(path, folder)[: -len(".csv")].replace(_os.sep, "/")
+                    with open(path, newline="") as f:
+                        result[key] = [{k: _cell(v) for k, v in row.items()} for row in _csv.DictReader(f)]
+        result.folder = None if tmp else folder
+        return result
+    finally:
+        if tmp:
+            _shutil.rmtree(tmp, ignore_errors=True)

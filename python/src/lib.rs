@@ -475,6 +475,84 @@ impl Robot {
         Ok((header, columns))
     }
 
+    /// `flexjoint analyze` as data: the RGA, RGA-number and Gershgorin bands of G·D (D the
+    /// decoupler designed on the pair's closed forms at q0, none by default) over a log grid,
+    /// as the JSON text `analyze` prints.
+    #[pyo3(signature = (q0, pair = None, decoupler = None, output = "q", omega_min = 1e-2, omega_max = 1e4, points = 61))]
+    #[allow(clippy::too_many_arguments)]
+    fn interaction_json(
+        &self,
+        py: Python<'_>,
+        q0: Vec<f64>,
+        pair: Option<(usize, usize)>,
+        decoupler: Option<&str>,
+        output: &str,
+        omega_min: f64,
+        omega_max: f64,
+        points: usize,
+    ) -> PyResult<String> {
+        use flexjoint_cli::commands::{analyze, tf};
+        let output: flexjoint_runtime::lti::Output = <_ as clap::ValueEnum>::from_str(output, true)
+            .map_err(|_| PyValueError::new_err(format!("output '{output}': one of q, theta")))?;
+        let kind = decoupler
+            .map(|d| {
+                <flexjoint_runtime::decouple::Kind as clap::ValueEnum>::from_str(d, false).map_err(|_| {
+                    PyValueError::new_err(format!("decoupler '{d}': not a decoupler of `flexjoint analyze`"))
+                })
+            })
+            .transpose()?;
+        if !(omega_min > 0.0 && omega_max > omega_min && omega_max.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "omega_min {omega_min}, omega_max {omega_max}: need 0 < omega_min < omega_max"
+            )));
+        }
+        let q0 = q0.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+        let pair = pair.map(|(i, j)| format!("{i},{j}"));
+        let v = quietly(py, || {
+            let (g, _) = tf::transfer(&self.model, self.choice, &q0, pair.as_deref(), output)?;
+            let (v, _) = analyze::analyze(&g, kind, omega_min, omega_max, points)?;
+            Ok::<_, CliError>(v)
+        })?
+        .map_err(py_err)?;
+        Ok(v.to_string())
+    }
+
+    /// The decoupler `kind` designed on the pair's closed forms at q0 (as `analyze` and the
+    /// study design it): D(jω) and the decoupled G·D(jω) (Uᵀ G V for SVD) at each ω, as
+    /// (re, im) arrays of shape (len(omega), 2, 2).
+    #[pyo3(signature = (q0, kind, omega, pair = None, output = "q"))]
+    #[allow(clippy::type_complexity)]
+    fn decoupler_response(
+        &self,
+        py: Python<'_>,
+        q0: Vec<f64>,
+        kind: &str,
+        omega: Vec<f64>,
+        pair: Option<(usize, usize)>,
+        output: &str,
+    ) -> PyResult<(Vec<[[[f64; 2]; 2]; 2]>, Vec<[[[f64; 2]; 2]; 2]>)> {
+        use flexjoint_runtime::decouple::{Decoupler, Kind};
+        use flexjoint_runtime::lti::C64;
+        let output: flexjoint_runtime::lti::Output = <_ as clap::ValueEnum>::from_str(output, true)
+            .map_err(|_| PyValueError::new_err(format!("output '{output}': one of q, theta")))?;
+        let k = <Kind as clap::ValueEnum>::from_str(kind, false).map_err(|_| {
+            PyValueError::new_err(format!("decoupler '{kind}': not a decoupler of `flexjoint analyze`"))
+        })?;
+        let q0 = q0.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+        let pair = pair.map(|(i, j)| format!("{i},{j}"));
+        let (g, _) = quietly(py, || {
+            flexjoint_cli::commands::tf::transfer(&self.model, self.choice, &q0, pair.as_deref(), output)
+        })?
+        .map_err(py_err)?;
+        let d = Decoupler::design(k, &g).map_err(|e| PyValueError::new_err(format!("decoupler '{kind}': {e}")))?;
+        let parts = |m: [[C64; 2]; 2]| m.map(|r| r.map(|z| [z.re, z.im]));
+        let s = |w: f64| C64::new(0.0, w);
+        Ok((
+            omega.iter().map(|w| parts(d.eval(s(*w)))).collect(),
+            omega.iter().map(|w| parts(d.decoupled(&g, s(*w)))).collect(),
+        ))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Robot({:?}, {} joints, backend={:?})",
@@ -587,6 +665,60 @@ fn robustness_sample(py: Python<'_>, robot: &str, flags: Vec<String>, index: usi
         .unwrap_or_default())
 }
 
+/// The flags of `flexjoint study`, as a list of words.
+#[derive(clap::Parser)]
+#[command(name = "study")]
+struct StudyFlags {
+    #[command(flatten)]
+    study: flexjoint_cli::commands::study::StudyArgs,
+}
+
+/// `flexjoint study --robot ROBOT FLAGS… --out OUT` (the CLI's run: the same files), the GIL
+/// released; `progress(stage)` is called as each stage starts, and what the study would print
+/// is not printed (its tables are the files).
+#[pyfunction]
+#[pyo3(signature = (robot, flags, out, progress = None))]
+fn study(py: Python<'_>, robot: &str, flags: Vec<String>, out: &str, progress: Option<Py<PyAny>>) -> PyResult<()> {
+    use clap::Parser;
+    let words = [
+        "study".to_string(),
+        "--robot".into(),
+        robot.into(),
+        "--out".into(),
+        out.into(),
+    ]
+    .into_iter()
+    .chain(flags);
+    let parsed = StudyFlags::try_parse_from(words).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let warnings = std::sync::Arc::new(Mutex::new(Vec::new()));
+    let (kept, callback_error) = (warnings.clone(), std::sync::Arc::new(Mutex::new(None)));
+    let failed = callback_error.clone();
+    let sink = move |line: &str| {
+        if line.starts_with("warning") {
+            kept.lock().unwrap_or_else(|p| p.into_inner()).push(line.to_string());
+        } else if let Some(cb) = &progress {
+            // The stage's name, without the elapsed time the CLI adds.
+            let stage = line.split(" (").next().unwrap_or(line).to_string();
+            Python::attach(|py| {
+                if let Err(e) = cb.call1(py, (stage,)) {
+                    *failed.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                }
+            });
+        }
+    };
+    let ran = py.detach(|| {
+        flexjoint_cli::console::with_notes(sink, || flexjoint_cli::commands::study::run(&parsed.study, true))
+    });
+    for w in warnings.lock().unwrap_or_else(|p| p.into_inner()).iter() {
+        let text = std::ffi::CString::new(w.replace('\0', " ")).unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &text, 1)?;
+    }
+    if let Some(e) = callback_error.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        return Err(e);
+    }
+    ran.map_err(py_err)
+}
+
 /// The header line of `robustness.csv` (with its line end).
 #[pyfunction]
 fn robustness_header() -> String {
@@ -599,6 +731,7 @@ fn _flexjoint(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Robot>()?;
     m.add_function(wrap_pyfunction!(robustness_sample, m)?)?;
     m.add_function(wrap_pyfunction!(robustness_header, m)?)?;
+    m.add_function(wrap_pyfunction!(study, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -187,3 +187,58 @@ def test_a_robustness_sample_is_a_pure_function_of_its_arguments():
         flexjoint.robustness_sample("scara2", flags, 5)
     with pytest.raises(ValueError, match="--sampels"):
         flexjoint.robustness_sample("scara2", ["--sampels", "4"], 0)
+
+
+def test_study_writes_the_cli_s_tables_and_returns_them_as_records(tmp_path):
+    stages = []
+    result = flexjoint.study("scara2", ["--quick"], out=str(tmp_path / "py"), progress=stages.append)
+    cli("study", "--robot", "scara2", "--quick", "--out", str(tmp_path / "cli"))
+    ours, theirs = tmp_path / "py", tmp_path / "cli"
+    tables = sorted(p.relative_to(theirs).as_posix() for p in theirs.rglob("*.csv"))
+    assert sorted(p.relative_to(ours).as_posix() for p in ours.rglob("*.csv")) == tables
+    for rel in tables:
+        a, b = (ours / rel).read_text(), (theirs / rel).read_text()
+        if rel == "tables/controller_cost.csv" or "findings" in rel:
+            # They quote the measured nanoseconds per controller cycle: the same table, other timings.
+            assert a.splitlines()[0] == b.splitlines()[0] and len(a.splitlines()) == len(b.splitlines())
+            continue
+        assert a == b, rel
+    assert (ours / "report.html").is_file() and result.folder == str(ours)
+    metrics = result["metrics"]
+    header = (theirs / "metrics.csv").read_text().splitlines()[0].split(",")
+    assert list(metrics[0]) == header and len(metrics) == len((theirs / "metrics.csv").read_text().splitlines()) - 1
+    assert isinstance(metrics[0]["rmse"], float)
+    assert "designs" in " ".join(stages) or len(stages) >= 3, stages
+    # Without `out`, nothing is left behind.
+    assert flexjoint.study("scara2", ["--quick", "--no-limits"]).folder is None
+
+
+def test_interaction_metrics_are_flexjoint_analyze_s():
+    arm = flexjoint.Robot("scara2")
+    for decoupler in [None, "simplified", "svd"]:
+        args = ["analyze", "--robot", "scara2", "--q", "0.1,0.5", "--points", "7"]
+        if decoupler:
+            args += ["--decoupler", decoupler]
+        ref = cli_json(*args)
+        got = arm.interaction([0.1, 0.5], decoupler=decoupler, points=7)
+        assert got["decoupler"] == ref["decoupler"]
+        assert np.array_equal(got["omega"], [p["omega"] for p in ref["points"]])
+        assert np.array_equal(got["rga_number"], [p["rga_number"] for p in ref["points"]])
+        assert np.array_equal(got["gershgorin_ratio"], [p["gershgorin_ratio"] for p in ref["points"]])
+        assert got["rga"].shape == (7, 2, 2) and got["rga"].dtype == complex
+    # Decoupled by the simplified decoupler: the RGA is the identity to round-off.
+    assert np.max(arm.interaction([0.1, 0.5], decoupler="simplified")["rga_number"]) < 1e-9
+    with pytest.raises(ValueError, match="decoupler 'magic'"):
+        arm.interaction([0.1, 0.5], decoupler="magic")
+
+
+def test_a_decoupler_times_g_is_the_decoupled_system():
+    arm = flexjoint.Robot("scara2")
+    q0, omega = [0.1, 0.5], [0.3, 3.0, 30.0, 300.0]
+    g = arm.transfer(q0).freq(omega)  # numpy's own polynomial evaluation of the closed forms
+    for kind in ["static", "ideal", "simplified", "inverted"]:
+        r = arm.decoupler(q0, kind, omega)
+        gd = g @ r["D"]
+        assert np.allclose(gd, r["GD"], rtol=1e-9, atol=1e-12 * np.abs(gd).max()), kind
+    simplified = arm.decoupler(q0, "simplified", omega)["GD"]
+    assert np.max(np.abs(simplified[:, 0, 1]) / np.abs(simplified[:, 0, 0])) < 1e-9

@@ -337,14 +337,19 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
         .collect();
     let mut dir = OutputDir::create(out, force, &protect)?;
     let start = Instant::now();
-    let bar = ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::stderr());
+    let target = if crate::console::capturing() {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    let bar = ProgressBar::with_draw_target(Some(1), target);
     bar.set_style(
         ProgressStyle::with_template("{spinner} {msg:24} [{bar:30}] {pos}/{len} {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
     // On a terminal a bar; elsewhere (a CI log, a pipe) one plain line per stage.
-    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr()) && !crate::console::capturing();
     let mut stage_shown = String::new();
     let mut progress = |stage: &str, done: usize, total: usize| {
         if !terminal && stage != stage_shown {
@@ -566,7 +571,7 @@ fn study_axes(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
         .collect();
     let mut dir = OutputDir::create(a.out, a.force, &protect)?;
     let start = Instant::now();
-    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr()) && !crate::console::capturing();
     let mut shown = String::new();
     let mut progress = |stage: &str, done: usize, total: usize| {
         if stage != shown {
