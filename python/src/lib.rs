@@ -309,6 +309,12 @@ impl Robot {
         let (count, mut shape) = batch_shape(&args, n, names)?;
         let slices: Vec<&[f64]> = args.iter().map(|a| a.as_slice()).collect::<Result<_, _>>()?;
         let width = kind.outputs(n);
+        // The output is bounded before it is allocated (1 GiB of numbers, 8 GiB).
+        if count.checked_mul(width).is_none_or(|e| e > 1 << 30) {
+            return Err(PyValueError::new_err(format!(
+                "{quantity} of {count} samples: {width} numbers each is more than 2^30 numbers; evaluate in smaller batches"
+            )));
+        }
         let arm = &self.arm;
         let out = py.detach(|| {
             let mut out = vec![0.0; count * width];
