@@ -307,3 +307,38 @@ fn the_fmu_archive_is_deterministic_and_written_safely() {
     ]);
     assert!(ok && out.exists(), "{err}");
 }
+
+#[test]
+fn the_loader_s_warnings_reach_the_importer_s_logger() {
+    let Some(python) = python_with("fmpy") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    // An inertia that breaks the triangle inequality (ixx > iyy + izz): kept, with a warning.
+    let arm = copy_description("rr_vertical", dir.path(), "odd");
+    let urdf = arm.join("robot.urdf");
+    let text = std::fs::read_to_string(&urdf).unwrap();
+    let odd = r#"<inertia ixx="0.002" ixy="0" ixz="0" iyy="0.09" iyz="0" izz="0.09"/>"#;
+    assert!(text.contains(odd));
+    std::fs::write(
+        &urdf,
+        text.replacen(
+            odd,
+            r#"<inertia ixx="0.3" ixy="0" ixz="0" iyy="0.09" iyz="0" izz="0.09"/>"#,
+            1,
+        ),
+    )
+    .unwrap();
+    let fmu = write_fmu(dir.path(), arm.to_str().unwrap(), "elastic");
+    let out = Command::new(&python)
+        .arg(client())
+        .args(["warnings", fmu.to_str().unwrap()])
+        .output()
+        .expect("python runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let warned = v.as_array().unwrap().iter().any(|m| {
+        m[0] == 1
+            && m[1].as_str().unwrap().contains("robot.urdf:")
+            && m[1].as_str().unwrap().contains("triangle inequality")
+    });
+    assert!(warned, "{v}");
+}

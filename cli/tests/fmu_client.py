@@ -121,5 +121,26 @@ def checks(fmu):
     print(json.dumps(out))
 
 
+def warnings(fmu):
+    """The messages logged while the FMU is instantiated (the loader's warnings)."""
+    md = read_model_description(fmu)
+    unzipped = extract(fmu)
+    messages = []
+
+    def logger(component_environment, instance_name, status, category, message):
+        messages.append([status, message.decode()])
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(byref(callbacks))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="w")
+    slave.instantiate(callbacks=callbacks, loggingOn=False)
+    slave.freeInstance()
+    shutil.rmtree(unzipped, ignore_errors=True)
+    print(json.dumps(messages))
+
+
 if __name__ == "__main__":
-    {"simulate": simulate, "checks": checks}[sys.argv[1]](*sys.argv[2:])
+    {"simulate": simulate, "checks": checks, "warnings": warnings}[sys.argv[1]](*sys.argv[2:])

@@ -8,6 +8,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 type Status = c_int;
 const OK: Status = 0;
+const WARNING: Status = 1;
 const DISCARD: Status = 2;
 const ERROR: Status = 3;
 const FATAL: Status = 4;
@@ -178,6 +179,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 environment: env,
                 logging: logging_on != 0,
             });
+            for w in comp.instance.warnings() {
+                log(logger, env, &name, WARNING, "logStatusWarning", &w);
+            }
             if comp.logging {
                 log(logger, env, &name, OK, "logAll", "instantiated");
             }

@@ -457,6 +457,11 @@ impl Instance {
         }
     }
 
+    /// The loader's warnings about the description (logged as fmi2Warning at instantiation).
+    pub fn warnings(&self) -> Vec<String> {
+        self.model.warnings.iter().map(|w| w.to_string()).collect()
+    }
+
     pub fn time(&self) -> f64 {
         self.time
     }
