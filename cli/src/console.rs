@@ -61,10 +61,16 @@ pub fn capturing() -> bool {
 
 /// Runs `f` with every note handed to `sink` instead of printed.
 pub fn with_notes<T>(sink: impl FnMut(&str) + Send + 'static, f: impl FnOnce() -> T) -> T {
+    /// Puts stderr back however `f` ends (a panic included).
+    struct Restore;
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            *SINK.lock().unwrap_or_else(|p| p.into_inner()) = None;
+        }
+    }
     *SINK.lock().unwrap_or_else(|p| p.into_inner()) = Some(Box::new(sink));
-    let out = f();
-    *SINK.lock().unwrap_or_else(|p| p.into_inner()) = None;
-    out
+    let _restore = Restore;
+    f()
 }
 
 /// Runs `f` with the notes kept instead of printed, and returns them (a library caller
@@ -133,5 +139,22 @@ mod tests {
             assert_eq!(serde_json::from_str::<serde_json::Value>(&text).unwrap(), v);
         }
         assert_eq!(super::terminal("a\tb\nc\u{1b}"), "a\tb\nc\\u{1b}");
+    }
+
+    #[test]
+    fn captured_notes_are_returned_and_stderr_comes_back_after_a_panic() {
+        use super::{capture_notes, capturing, note, with_notes};
+        let ((), lines) = capture_notes(|| {
+            note("one");
+            note("two");
+            assert!(capturing());
+        });
+        // (A note another test prints meanwhile would be captured too.)
+        let at = |t: &str| lines.iter().position(|l| l == t);
+        assert!(at("one").is_some() && at("one") < at("two"), "{lines:?}");
+        assert!(!capturing());
+        let unwound = std::panic::catch_unwind(|| with_notes(|_| {}, || panic!("inside")));
+        assert!(unwound.is_err());
+        assert!(!capturing(), "a panic inside leaves no sink behind");
     }
 }
