@@ -21,9 +21,7 @@ fn c_compiler() -> Option<String> {
     {
         return Some(cc);
     }
-    let why = format!("no C compiler `{cc}` (set CC)");
-    assert!(std::env::var_os("FLEXJOINT_REQUIRE_CLIENTS").is_none(), "{why}");
-    eprintln!("skipped: {why}");
+    common::skip(&format!("no C compiler `{cc}` (set CC)"));
     None
 }
 

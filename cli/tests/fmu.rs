@@ -60,6 +60,17 @@ fn fmpy(python: &Path, fmu: &Path, stop: f64, interval: f64, start: &str) -> Vec
     columns(&stdout)
 }
 
+/// The client's JSON for `mode` (`checks`, `warnings`) on `fmu`.
+fn client_json(python: &Path, mode: &str, fmu: &Path) -> serde_json::Value {
+    let out = Command::new(python)
+        .arg(client())
+        .args([mode, fmu.to_str().unwrap()])
+        .output()
+        .expect("python runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 /// The largest difference over the column's largest magnitude, worst over the state columns.
 fn worst_relative(fmu: &[(String, Vec<f64>)], cli: &[(String, Vec<f64>)], n: usize) -> f64 {
     let mut worst = 0.0f64;
@@ -198,13 +209,7 @@ fn an_importer_s_mistakes_are_fmi2_errors_with_a_message() {
     let Some(python) = python_with("fmpy") else { return };
     let dir = tempfile::tempdir().unwrap();
     let fmu = write_fmu(dir.path(), "scara2", "industrial");
-    let out = Command::new(&python)
-        .arg(client())
-        .args(["checks", fmu.to_str().unwrap()])
-        .output()
-        .expect("python runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = client_json(&python, "checks", &fmu);
     for key in [
         "bad_stiffness",
         "nan_torque",
@@ -328,13 +333,7 @@ fn the_loader_s_warnings_reach_the_importer_s_logger() {
     )
     .unwrap();
     let fmu = write_fmu(dir.path(), arm.to_str().unwrap(), "elastic");
-    let out = Command::new(&python)
-        .arg(client())
-        .args(["warnings", fmu.to_str().unwrap()])
-        .output()
-        .expect("python runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = client_json(&python, "warnings", &fmu);
     let warned = v.as_array().unwrap().iter().any(|m| {
         m[0] == 1
             && m[1].as_str().unwrap().contains("robot.urdf:")

@@ -349,6 +349,20 @@ pub unsafe extern "C" fn fmi2SetString(
     with(c, "fmi2SetString", |_| no_variables(vr, n))
 }
 
+/// Puts `snapshot` where `state` points: into the state already there, or a new one.
+///
+/// # Safety
+/// `state` is non-null and writable; a non-null `*state` is a `Box<Snapshot>` of this library.
+unsafe fn store(state: *mut *mut c_void, snapshot: Snapshot) {
+    // SAFETY: as documented.
+    unsafe {
+        match ((*state) as *mut Snapshot).as_mut() {
+            Some(old) => *old = snapshot,
+            None => *state = Box::into_raw(Box::new(snapshot)) as *mut c_void,
+        }
+    }
+}
+
 /// # Safety
 /// The FMI 2.0 contract: `state` points to NULL or to a state this library made.
 #[unsafe(no_mangle)]
@@ -357,14 +371,8 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void
         if state.is_null() {
             return Err(FmuError::BadState("NULL pointer"));
         }
-        let snapshot = comp.instance.snapshot();
-        // SAFETY: `state` is writable; a non-null *state is a Box<Snapshot> of ours.
-        unsafe {
-            match ((*state) as *mut Snapshot).as_mut() {
-                Some(old) => *old = snapshot,
-                None => *state = Box::into_raw(Box::new(snapshot)) as *mut c_void,
-            }
-        }
+        // SAFETY: as `store` requires (the FMI contract).
+        unsafe { store(state, comp.instance.snapshot()) };
         Ok(OK)
     })
 }
@@ -449,13 +457,8 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         if state.is_null() {
             return Err(FmuError::BadState("NULL pointer"));
         }
-        // SAFETY: as in fmi2GetFMUstate.
-        unsafe {
-            match ((*state) as *mut Snapshot).as_mut() {
-                Some(old) => *old = snapshot,
-                None => *state = Box::into_raw(Box::new(snapshot)) as *mut c_void,
-            }
-        }
+        // SAFETY: as `store` requires (the FMI contract).
+        unsafe { store(state, snapshot) };
         Ok(OK)
     })
 }

@@ -10,7 +10,6 @@ use flexjoint_model::{RobotModel, Transmission};
 use flexjoint_runtime::integrate::rk4_step;
 use flexjoint_runtime::plant::{Model, Plant, PlantError, State};
 use flexjoint_runtime::program::{BackendError, Interpreted, MAX_RUNTIME_JOINTS, drive_of_model};
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// Why a call failed: the message the logger receives with `fmi2Error`.
@@ -171,20 +170,6 @@ pub struct Instance {
     pub phase: Phase,
 }
 
-/// Reads a file of the resources folder, bounded.
-fn read_bounded(path: &Path, max: u64) -> Result<String, FmuError> {
-    let fail = |what: String| FmuError::Resources(format!("{}: {what}", path.display()));
-    let file = std::fs::File::open(path).map_err(|e| fail(e.to_string()))?;
-    let mut text = String::new();
-    file.take(max + 1)
-        .read_to_string(&mut text)
-        .map_err(|e| fail(e.to_string()))?;
-    if text.len() as u64 > max {
-        return Err(fail(format!("more than {max} bytes")));
-    }
-    Ok(text)
-}
-
 /// The folder of an `fmuResourceLocation` URI (`file:///…`, `file://localhost/…`, `file:/…`).
 pub fn resource_folder(uri: &str) -> Result<PathBuf, FmuError> {
     let rest = uri
@@ -217,7 +202,10 @@ impl Instance {
     /// Reads the description and settings in `resources` and builds the plant.
     pub fn new(name: &str, guid: &str, resources: &Path) -> Result<Instance, FmuError> {
         let config_path = resources.join(CONFIG_FILE);
-        let text = read_bounded(&config_path, MAX_CONFIG_BYTES)?;
+        let bytes = flexjoint_model::model::read_bounded(&config_path, MAX_CONFIG_BYTES)
+            .map_err(|e| FmuError::Resources(e.to_string()))?;
+        let text = String::from_utf8(bytes)
+            .map_err(|_| FmuError::Resources(format!("{}: not UTF-8 text", config_path.display())))?;
         let (config, plant) =
             Config::parse(&config_path.display().to_string(), &text).map_err(|e| FmuError::Resources(e.to_string()))?;
         if guid != config.guid {

@@ -277,23 +277,8 @@ impl RobotModel {
     /// Loads a URDF file and an optional transmission table.
     pub fn load(urdf_path: &Path, table_path: Option<&Path>) -> Result<Self, ModelError> {
         use crate::xml_limits::{MAX_TABLE_BYTES, MAX_URDF_BYTES};
-        // The size is checked before the file is read, and the read stops at the bound (a
-        // FIFO or a growing file has no size to check).
         let read = |p: &Path, max: u64| {
-            use std::io::Read;
-            let io = |e: std::io::Error| ModelError::new(p, None, "", ErrorKind::Io(e.to_string()));
-            let file = std::fs::File::open(p).map_err(io)?;
-            let len = file.metadata().map_err(io)?.len();
-            let too_large = |bytes| ModelError::new(p, None, "", ErrorKind::TooLarge { bytes, max });
-            if len > max {
-                return Err(too_large(len));
-            }
-            let mut bytes = Vec::with_capacity(len as usize);
-            file.take(max + 1).read_to_end(&mut bytes).map_err(io)?;
-            if bytes.len() as u64 > max {
-                return Err(too_large(bytes.len() as u64));
-            }
-            String::from_utf8(bytes).map_err(|e| {
+            String::from_utf8(read_bounded(p, max)?).map_err(|e| {
                 ModelError::new(
                     p,
                     None,
@@ -602,4 +587,24 @@ fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
         return Err(ModelError::new(file, None, "", ErrorKind::NoMovableJoint));
     }
     Ok(model)
+}
+
+/// The bytes of the file at `p`, at most `max` of them: the size is checked before the file
+/// is read, and the read stops at the bound (a FIFO or a growing file has no size to check).
+/// The one bounded read of flexjoint's inputs (descriptions, an FMU's resources and library).
+pub fn read_bounded(p: &Path, max: u64) -> Result<Vec<u8>, ModelError> {
+    use std::io::Read;
+    let io = |e: std::io::Error| ModelError::new(p, None, "", ErrorKind::Io(e.to_string()));
+    let file = std::fs::File::open(p).map_err(io)?;
+    let len = file.metadata().map_err(io)?.len();
+    let too_large = |bytes| ModelError::new(p, None, "", ErrorKind::TooLarge { bytes, max });
+    if len > max {
+        return Err(too_large(len));
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.take(max + 1).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 > max {
+        return Err(too_large(bytes.len() as u64));
+    }
+    Ok(bytes)
 }

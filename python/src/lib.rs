@@ -19,11 +19,34 @@ use std::sync::Mutex;
 /// rest (which backend ran, what was written) is dropped: the objects say it.
 fn quietly<T>(py: Python<'_>, f: impl FnOnce() -> T) -> PyResult<T> {
     let (out, notes) = flexjoint_cli::console::capture_notes(f);
+    warn(py, &notes)?;
+    Ok(out)
+}
+
+/// The CLI's warnings among `notes`, as Python `UserWarning`s.
+fn warn(py: Python<'_>, notes: &[String]) -> PyResult<()> {
     for n in notes.iter().filter(|n| n.starts_with("warning")) {
         let text = std::ffi::CString::new(n.replace('\0', " ")).unwrap_or_default();
         PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &text, 1)?;
     }
-    Ok(out)
+    Ok(())
+}
+
+/// A command-line choice (`--plant`, `--law`, `--decoupler`, …) from its name, or a
+/// ValueError naming `what` and the names it takes.
+fn choice<T: clap::ValueEnum>(what: &str, text: &str) -> PyResult<T> {
+    T::from_str(text, false).map_err(|_| {
+        let names: Vec<String> = T::value_variants()
+            .iter()
+            .filter_map(|v| v.to_possible_value().map(|p| p.get_name().to_string()))
+            .collect();
+        PyValueError::new_err(format!("{what} '{text}': one of {}", names.join(", ")))
+    })
+}
+
+/// Numbers as a command-line list (`0.1,0.2`), in their shortest round-trip form.
+fn flag_list(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",")
 }
 
 /// A CLI error as the Python exception a user expects, with the CLI's message.
@@ -228,8 +251,7 @@ impl Robot {
     #[new]
     #[pyo3(signature = (robot, backend = "auto"))]
     fn new(py: Python<'_>, robot: &str, backend: &str) -> PyResult<Self> {
-        let choice = <BackendChoice as clap::ValueEnum>::from_str(backend, false)
-            .map_err(|_| PyValueError::new_err(format!("backend '{backend}': one of auto, compiled, runtime")))?;
+        let choice: BackendChoice = choice("backend", backend)?;
         let args = flexjoint_cli::args::RobotArg {
             robot: Some(robot.into()),
             urdf: None,
@@ -348,11 +370,7 @@ impl Robot {
         Bound<'py, PyArrayDyn<f64>>,
         Bound<'py, PyArrayDyn<f64>>,
     )> {
-        let law = <Law as clap::ValueEnum>::from_str(law, false).map_err(|_| {
-            PyValueError::new_err(format!(
-                "law '{law}': one of elastic, direct-damped, relative-damped, ejm"
-            ))
-        })?;
+        let law: Law = choice("law", law)?;
         let n = self.n();
         let arrays = [q, qd, theta, thetad, v];
         let (count, shape) = batch_shape(&arrays, n, &["q", "qd", "theta", "thetad", "v"])?;
@@ -431,16 +449,7 @@ impl Robot {
         kd: Option<Vec<f64>>,
         integrator: &str,
     ) -> PyResult<(Vec<String>, Vec<Vec<f64>>)> {
-        fn choice<T: clap::ValueEnum>(what: &str, text: &str) -> PyResult<T> {
-            T::from_str(text, false).map_err(|_| {
-                let names: Vec<String> = T::value_variants()
-                    .iter()
-                    .filter_map(|v| v.to_possible_value().map(|p| p.get_name().to_string()))
-                    .collect();
-                PyValueError::new_err(format!("{what} '{text}': one of {}", names.join(", ")))
-            })
-        }
-        let list = |v: Option<Vec<f64>>| v.map(|v| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(","));
+        let list = |v: Option<Vec<f64>>| v.as_deref().map(flag_list);
         if !(period > 0.0 && period.is_finite()) {
             return Err(PyValueError::new_err(format!("period {period} s: must be positive")));
         }
@@ -498,21 +507,16 @@ impl Robot {
         points: usize,
     ) -> PyResult<String> {
         use flexjoint_cli::commands::{analyze, tf};
-        let output: flexjoint_runtime::lti::Output = <_ as clap::ValueEnum>::from_str(output, true)
-            .map_err(|_| PyValueError::new_err(format!("output '{output}': one of q, theta")))?;
+        let output: flexjoint_runtime::lti::Output = choice("output", output)?;
         let kind = decoupler
-            .map(|d| {
-                <flexjoint_runtime::decouple::Kind as clap::ValueEnum>::from_str(d, false).map_err(|_| {
-                    PyValueError::new_err(format!("decoupler '{d}': not a decoupler of `flexjoint analyze`"))
-                })
-            })
+            .map(|d| choice::<flexjoint_runtime::decouple::Kind>("decoupler", d))
             .transpose()?;
         if !(omega_min > 0.0 && omega_max > omega_min && omega_max.is_finite()) {
             return Err(PyValueError::new_err(format!(
                 "omega_min {omega_min}, omega_max {omega_max}: need 0 < omega_min < omega_max"
             )));
         }
-        let q0 = q0.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+        let q0 = flag_list(&q0);
         let pair = pair.map(|(i, j)| format!("{i},{j}"));
         let v = quietly(py, || {
             let (g, _) = tf::transfer(&self.model, self.choice, &q0, pair.as_deref(), output)?;
@@ -539,12 +543,9 @@ impl Robot {
     ) -> PyResult<(Vec<[[[f64; 2]; 2]; 2]>, Vec<[[[f64; 2]; 2]; 2]>)> {
         use flexjoint_runtime::decouple::{Decoupler, Kind};
         use flexjoint_runtime::lti::C64;
-        let output: flexjoint_runtime::lti::Output = <_ as clap::ValueEnum>::from_str(output, true)
-            .map_err(|_| PyValueError::new_err(format!("output '{output}': one of q, theta")))?;
-        let k = <Kind as clap::ValueEnum>::from_str(kind, false).map_err(|_| {
-            PyValueError::new_err(format!("decoupler '{kind}': not a decoupler of `flexjoint analyze`"))
-        })?;
-        let q0 = q0.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+        let output: flexjoint_runtime::lti::Output = choice("output", output)?;
+        let k: Kind = choice("decoupler", kind)?;
+        let q0 = flag_list(&q0);
         let pair = pair.map(|(i, j)| format!("{i},{j}"));
         let (g, _) = quietly(py, || {
             flexjoint_cli::commands::tf::transfer(&self.model, self.choice, &q0, pair.as_deref(), output)
@@ -569,10 +570,9 @@ impl Robot {
     }
 }
 
-/// The flags of `flexjoint robustness`, as a list of words.
+/// The flags of `flexjoint study` or `flexjoint robustness` (the same), as a list of words.
 #[derive(clap::Parser)]
-#[command(name = "robustness")]
-struct RobustnessFlags {
+struct StudyFlags {
     #[command(flatten)]
     study: flexjoint_cli::commands::study::StudyArgs,
 }
@@ -623,7 +623,7 @@ fn robustness_sample(py: Python<'_>, robot: &str, flags: Vec<String>, index: usi
     let words = ["robustness".to_string(), "--robot".into(), robot.into()]
         .into_iter()
         .chain(flags.iter().cloned());
-    let parsed = RobustnessFlags::try_parse_from(words).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let parsed = StudyFlags::try_parse_from(words).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let a = parsed.study;
     let key: Vec<String> = std::iter::once(robot.to_string()).chain(flags).collect();
     let cached = DESIGNS
@@ -671,14 +671,6 @@ fn robustness_sample(py: Python<'_>, robot: &str, flags: Vec<String>, index: usi
         .unwrap_or_default())
 }
 
-/// The flags of `flexjoint study`, as a list of words.
-#[derive(clap::Parser)]
-#[command(name = "study")]
-struct StudyFlags {
-    #[command(flatten)]
-    study: flexjoint_cli::commands::study::StudyArgs,
-}
-
 /// `flexjoint study --robot ROBOT FLAGS… --out OUT` (the CLI's run: the same files), the GIL
 /// released; `progress(stage)` is called as each stage starts, and what the study would print
 /// is not printed (its tables are the files).
@@ -715,10 +707,7 @@ fn study(py: Python<'_>, robot: &str, flags: Vec<String>, out: &str, progress: O
     let ran = py.detach(|| {
         flexjoint_cli::console::with_notes(sink, || flexjoint_cli::commands::study::run(&parsed.study, true))
     });
-    for w in warnings.lock().unwrap_or_else(|p| p.into_inner()).iter() {
-        let text = std::ffi::CString::new(w.replace('\0', " ")).unwrap_or_default();
-        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &text, 1)?;
-    }
+    warn(py, &warnings.lock().unwrap_or_else(|p| p.into_inner()))?;
     if let Some(e) = callback_error.lock().unwrap_or_else(|p| p.into_inner()).take() {
         return Err(e);
     }

@@ -707,6 +707,23 @@ fn sweep_points(rcfg: &RobustnessConfig) -> Vec<(Parameter, f64, f64)> {
         .collect()
 }
 
+/// The settings checked, then what every sample runs with.
+fn context<'a, R>(
+    robot: &'a R,
+    designs: &'a Designs,
+    cfg: &'a StudyConfig,
+    rcfg: &'a RobustnessConfig,
+) -> Result<Context<'a, R>, RobustnessError> {
+    validate(rcfg)?;
+    cfg.validate()?;
+    Ok(Context {
+        nominal: robot,
+        designs,
+        cfg,
+        rcfg,
+    })
+}
+
 /// Runs the robustness study on the pair `plant` of `model`, with the controllers of the
 /// nominal `robot` (the study's 2-axis view of it) and its `designs`, on this thread.
 pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
@@ -717,14 +734,7 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
     cfg: &StudyConfig,
     rcfg: &RobustnessConfig,
 ) -> Result<RobustnessResult, RobustnessError> {
-    validate(rcfg)?;
-    cfg.validate()?;
-    let cx = Context {
-        nominal: robot,
-        designs,
-        cfg,
-        rcfg,
-    };
+    let cx = context(robot, designs, cfg, rcfg)?;
     let samples = (0..=rcfg.samples).map(|s| one_sample(&cx, model, plant, s)).collect();
     let sweeps = sweep_points(rcfg)
         .iter()
@@ -745,15 +755,7 @@ pub fn sample<R: flexjoint_runtime::ElasticDynamics<2>>(
     rcfg: &RobustnessConfig,
     sample: usize,
 ) -> Result<(Vec<RobustRow>, Vec<Perturbed>), RobustnessError> {
-    validate(rcfg)?;
-    cfg.validate()?;
-    let cx = Context {
-        nominal: robot,
-        designs,
-        cfg,
-        rcfg,
-    };
-    one_sample(&cx, model, plant, sample)
+    one_sample(&context(robot, designs, cfg, rcfg)?, model, plant, sample)
 }
 
 /// [`run`] with the samples and sweep points spread over rayon's threads: the same result.
@@ -765,14 +767,7 @@ pub fn run_parallel<R: flexjoint_runtime::ElasticDynamics<2> + Sync>(
     cfg: &StudyConfig,
     rcfg: &RobustnessConfig,
 ) -> Result<RobustnessResult, RobustnessError> {
-    validate(rcfg)?;
-    cfg.validate()?;
-    let cx = Context {
-        nominal: robot,
-        designs,
-        cfg,
-        rcfg,
-    };
+    let cx = context(robot, designs, cfg, rcfg)?;
     let samples = (0..=rcfg.samples)
         .into_par_iter()
         .map(|s| one_sample(&cx, model, plant, s))

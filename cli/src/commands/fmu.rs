@@ -14,7 +14,6 @@ use flexjoint_fmu::Config;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::lti::StateSpace;
 use flexjoint_runtime::plant::Model;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// The flags of `fmu`.
@@ -94,17 +93,7 @@ fn library(given: &Option<PathBuf>) -> Result<PathBuf, CliError> {
 }
 
 fn read(path: &Path, max: u64) -> Result<Vec<u8>, CliError> {
-    let fail = |source| CliError::Write {
-        path: path.to_path_buf(),
-        source,
-    };
-    let file = std::fs::File::open(path).map_err(fail)?;
-    let mut bytes = Vec::new();
-    file.take(max + 1).read_to_end(&mut bytes).map_err(fail)?;
-    if bytes.len() as u64 > max {
-        return Err(CliError::Usage(format!("{}: more than {max} bytes", path.display())));
-    }
-    Ok(bytes)
+    Ok(flexjoint_codegen::model::read_bounded(path, max)?)
 }
 
 /// A C identifier from the robot's name (the FMU's modelIdentifier names its library).

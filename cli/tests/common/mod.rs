@@ -86,11 +86,17 @@ pub fn python_with(module: &str) -> Option<std::path::PathBuf> {
     if found {
         return Some(python);
     }
-    let why = format!(
+    skip(&format!(
         "{} cannot import {module} (set FLEXJOINT_TEST_PYTHON to a Python that can: .ci/run makes one)",
         python.display()
-    );
+    ));
+    None
+}
+
+/// Says why a test that needs a real client skips; fails instead where
+/// `$FLEXJOINT_REQUIRE_CLIENTS` is set (CI: there every client is installed).
+#[allow(dead_code)]
+pub fn skip(why: &str) {
     assert!(std::env::var_os("FLEXJOINT_REQUIRE_CLIENTS").is_none(), "{why}");
     eprintln!("skipped: {why}");
-    None
 }
