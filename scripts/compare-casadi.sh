@@ -42,7 +42,7 @@ gcc -O3 -march=native -o "$work/casadi_bench" scripts/casadi_bench.c "$work/dyn.
 results=()
 for round in $(seq "$rounds"); do
   c=$("$work/casadi_bench" "$dof" "$secs")
-  f=$($bin bench --robot "$dir" --json --seconds "$secs")
+  f=$($bin bench --robot "$dir" --format json --seconds "$secs")
   results+=("$c" "$f")
 done
 python3 - "${results[@]}" <<'PY'

@@ -16,7 +16,7 @@ g++ -O3 -DNDEBUG -std=c++17 -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VEC
 cargo build --release -q -p flexjoint-cli
 for round in 1 2; do
   pin=$("$work/pin_bench" "robot-descriptions/$robot/robot.urdf")
-  fj=$(target/release/flexjoint bench --robot "$robot" --json --seconds 6)
+  fj=$(target/release/flexjoint bench --robot "$robot" --format json --seconds 6)
   python3 - "$pin" "$fj" "$round" <<'PY'
 import json, sys
 p, f, r = json.loads(sys.argv[1]), json.loads(sys.argv[2]), sys.argv[3]

@@ -44,7 +44,7 @@ for robot in ${ROBOTS:-scara2 rr_vertical scara4 ur5 panda}; do
   dof=$($bin check --robot "$robot" | sed -n 's/.*(\([0-9]*\) joints).*/\1/p' | head -1)
   gen=$($bin generate --robot "$robot" --out "$work/$robot" 2>&1 | sed -n 's/.*generated in \([0-9.]*\) s, src\/lib.rs \([0-9]*\) lines.*/\1 \2/p')
   comp=$(compile "$work/$robot" "$dof")
-  json=$($bin bench --robot "$robot" --json --seconds "$secs")
+  json=$($bin bench --robot "$robot" --format json --seconds "$secs")
   builtin+=("$robot|$dof|$gen|$comp|$json")
 done
 arms=()

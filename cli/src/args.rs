@@ -17,9 +17,6 @@ use std::path::PathBuf;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
-    /// Pretty-print JSON output (default: compact, one line).
-    #[arg(long, global = true)]
-    pub pretty: bool,
 }
 
 /// Loads `--robot`: a description folder or a built-in robot's name. The model's warnings

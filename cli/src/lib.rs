@@ -4,6 +4,7 @@ pub mod args;
 pub mod choices;
 pub mod commands;
 pub mod console;
+pub mod format;
 pub mod numbers;
 pub mod output;
 pub mod robot;

@@ -23,7 +23,7 @@ fn main() -> ExitCode {
         }
     };
     output::install_interrupt_cleanup();
-    let result = cli.command.run(cli.pretty);
+    let result = cli.command.run();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(CliError::BrokenPipe) => ExitCode::from(141),

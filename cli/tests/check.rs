@@ -7,7 +7,8 @@ use common::flexjoint;
 fn check_builtin_robot_prints_summary() {
     let (ok, out, err) = flexjoint(&["check", "--robot", "scara2"]);
     assert!(ok, "{err}");
-    assert!(out.contains("robot scara2 (2 joints)"), "{out}");
+    assert!(out.starts_with("inputs: robot scara2\n"), "{out}");
+    assert!(out.contains("| joint_count | 2 | 1 |"), "{out}");
     assert!(out.contains("| 2 | joint2 | revolute | joint1 |"), "{out}");
     assert!(out.contains("link2, payload"), "{out}");
 }
@@ -19,7 +20,10 @@ fn check_bare_urdf_is_a_rigid_model() {
     std::fs::write(&p, r#"<robot name="r"><link name="b"/><joint name="j" type="continuous"><parent link="b"/><child link="c"/></joint><link name="c"/></robot>"#).unwrap();
     let (ok, out, err) = flexjoint(&["check", "--urdf", p.to_str().unwrap()]);
     assert!(ok, "{err}");
-    assert!(out.contains("transmission table: none (rigid model)"), "{out}");
+    assert!(
+        out.contains("| joint_count | 1 | 1 |") && !out.contains("transmissions"),
+        "{out}"
+    );
 }
 
 #[test]

@@ -243,7 +243,7 @@ fn fl_prints_tau_qdd_q3_and_simulate_writes_csv() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "t,q1,q2,qd1,qd2,theta1,theta2,thetad1,thetad2,tau1,tau2"
+        "t_s,q1_rad,q2_rad,qd1_rad_s,qd2_rad_s,theta1_rad,theta2_rad,thetad1_rad_s,thetad2_rad_s,tau1_Nm,tau2_Nm"
     );
     let last: Vec<f64> = lines.last().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
     assert!(
@@ -296,16 +296,19 @@ fn tf_and_analyze_print_the_documented_shapes() {
         "0,0.3,0.5,0,0,0",
         "--pair",
         "2,3",
-        "--csv",
+        "--format",
+        "csv",
         "--points",
         "3",
     ]);
     assert!(ok, "{err}");
-    assert!(
-        out.starts_with("omega,rga11_abs,rga12_abs,rga21_abs,rga22_abs,rga_number,radius1,radius2,ratio1,ratio2\n"),
+    assert!(out.starts_with("quantity,index,value,unit\n"), "{out}");
+    // Per point: ω, 4 complex RGA entries (re, im), the RGA-number, 2 radii, 2 ratios: 14 rows.
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("points.")).count(),
+        3 * 14,
         "{out}"
     );
-    assert_eq!(out.lines().count(), 4);
 
     let (ok, _, err) = flexjoint(&["tf", "--robot", "scara2", "--q0", "0,0", "--pair", "1,3"]);
     assert!(

@@ -174,7 +174,7 @@ fn links_fifos_and_devices_are_refused_without_force_and_written_through_with_it
     assert!(
         std::fs::read_to_string(tmp.path().join("target.csv"))
             .unwrap()
-            .starts_with("t,q1,q2,")
+            .starts_with("t_s,q1_rad,q2_rad,")
     );
     // A dangling link is not followed into creating a file.
     std::os::unix::fs::symlink("nowhere/x.csv", tmp.path().join("dangling.csv")).unwrap();
@@ -203,7 +203,7 @@ fn links_fifos_and_devices_are_refused_without_force_and_written_through_with_it
     };
     let o = sim("pipe.csv", true);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(reader.join().unwrap().starts_with("t,q1,q2,"));
+    assert!(reader.join().unwrap().starts_with("t_s,q1_rad,q2_rad,"));
     assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
 
     // A full disk is an error, not a panic.

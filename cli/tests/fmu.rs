@@ -11,10 +11,16 @@ fn client() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmu_client.py")
 }
 
-/// Columns by name, from a CSV with a header row.
+/// Columns by name (simulate's unit suffixes `_rad`, `_rad_s`, … dropped: the FMU's names),
+/// from a CSV with a header row.
 fn columns(csv: &str) -> Vec<(String, Vec<f64>)> {
     let mut lines = csv.lines();
-    let header: Vec<String> = lines.next().expect("a header").split(',').map(String::from).collect();
+    let header: Vec<String> = lines
+        .next()
+        .expect("a header")
+        .split(',')
+        .map(|h| h.split('_').next().unwrap_or(h).to_string())
+        .collect();
     let mut cols: Vec<(String, Vec<f64>)> = header.into_iter().map(|h| (h, Vec::new())).collect();
     for line in lines {
         for (c, v) in cols.iter_mut().zip(line.split(',')) {
@@ -108,6 +114,7 @@ fn simulate(robot: &str, plant: &str, torque: &str, period: f64) -> Vec<(String,
         "open-loop",
         "--torque",
         torque,
+        "--no-limits",
         "--t-end",
         "1",
         "--period",

@@ -548,7 +548,7 @@ fn a_closed_stdout_ends_every_streaming_command_quietly() {
             "-",
         ],
         vec![
-            "analyze", "--robot", "scara2", "--q", "0,0", "--points", "100000", "--csv",
+            "analyze", "--robot", "scara2", "--q", "0,0", "--points", "100000", "--format", "csv",
         ],
     ] {
         let mut child = Command::new(env!("CARGO_BIN_EXE_flexjoint"))

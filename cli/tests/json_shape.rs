@@ -37,10 +37,7 @@ fn every_json_command_echoes_its_inputs_and_units_compactly() {
         let (text, v, _) = json(args);
         assert_eq!(text.trim_end().lines().count(), 1, "{args:?}: compact, one line");
         assert_eq!(v["inputs"]["robot"], "scara2", "{args:?}");
-        assert!(
-            v["inputs"]["q"].is_string() || v["inputs"]["q"].is_array(),
-            "{args:?}: {v}"
-        );
+        assert!(v["inputs"]["q"].is_array(), "{args:?}: {v}");
         assert!(v["units"].is_object(), "{args:?}");
         // --pretty: the same value, indented.
         let mut pretty: Vec<&str> = args.to_vec();
@@ -100,7 +97,7 @@ fn simulate_writes_to_stdout_for_a_dash_and_takes_a_period_or_a_rate() {
     ]);
     assert!(ok, "{err}");
     let lines: Vec<&str> = out.lines().collect();
-    assert!(lines[0].starts_with("t,q1,q2,"), "{}", lines[0]);
+    assert!(lines[0].starts_with("t_s,q1_rad,q2_rad,"), "{}", lines[0]);
     // 0.01 s at 1 kHz: 11 samples.
     assert_eq!(lines.len(), 12);
     assert!(!std::path::Path::new("-").exists(), "no file named -");
@@ -137,7 +134,10 @@ fn open_loop_simulation_applies_the_torques_it_is_given() {
     ]);
     assert!(ok, "{err}");
     let lines: Vec<&str> = out.lines().collect();
-    assert_eq!(lines[0], "t,q1,q2,qd1,qd2,theta1,theta2,thetad1,thetad2,tau1,tau2");
+    assert_eq!(
+        lines[0],
+        "t_s,q1_rad,q2_rad,qd1_rad_s,qd2_rad_s,theta1_rad,theta2_rad,thetad1_rad_s,thetad2_rad_s,tau1_Nm,tau2_Nm"
+    );
     let last: Vec<f64> = lines.last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
     assert_eq!((last[0], last[9], last[10]), (0.01, 2.0, -1.0), "the torques as given");
     let (_, m, _) = json(&["eval", "--robot", "scara2", "--q", "0,0"]);

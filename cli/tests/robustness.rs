@@ -86,7 +86,8 @@ fn overflowing_results_are_errors_naming_the_entry_and_the_inputs() {
             "1e-300",
             "--points",
             "3",
-            "--csv",
+            "--format",
+            "csv",
         ],
         "ω = 1e-310 rad/s: a metric of G·D is not finite",
     );

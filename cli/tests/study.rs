@@ -19,7 +19,7 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("study");
     let o = out.to_str().unwrap();
-    let (ok, stdout, stderr) = flexjoint(&["study", "--quick", "--out", o]);
+    let (ok, stdout, stderr) = flexjoint(&["study", "--quick", "--format", "table", "--out", o]);
     assert!(ok, "{stderr}");
     assert!(
         stdout.contains(
@@ -307,6 +307,8 @@ fn robustness_alone_writes_its_tables_within_the_ranges_asked() {
     let o = out.to_str().unwrap();
     let (ok, stdout, stderr) = flexjoint(&[
         "robustness",
+        "--format",
+        "table",
         "--quick",
         "--samples",
         "2",
@@ -372,7 +374,18 @@ fn the_n_axis_study_steps_every_axis_of_a_six_axis_arm() {
     let out = dir.path().join("ur5");
     let o = out.to_str().unwrap();
     let started = std::time::Instant::now();
-    let (ok, stdout, stderr) = flexjoint(&["study", "--robot", "ur5", "--quick", "--actuators", "ideal", "--out", o]);
+    let (ok, stdout, stderr) = flexjoint(&[
+        "study",
+        "--robot",
+        "ur5",
+        "--quick",
+        "--actuators",
+        "ideal",
+        "--format",
+        "table",
+        "--out",
+        o,
+    ]);
     let seconds = started.elapsed().as_secs_f64();
     assert!(ok, "{stderr}");
     assert!(

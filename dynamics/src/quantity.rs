@@ -210,4 +210,21 @@ impl QuantityKind {
             QuantityKind::GravityStiffness => "dg_dq",
         }
     }
+
+    /// Its unit for a revolute joint (prismatic in parentheses where it differs): the
+    /// `units` entry of `flexjoint eval`'s JSON. `C_v`'s assumes v is a velocity.
+    pub fn unit(self) -> &'static str {
+        match self {
+            QuantityKind::MassMatrix | QuantityKind::Christoffel => "kg m² (kg for prismatic)",
+            QuantityKind::CoriolisMatrix | QuantityKind::MassMatrixDot => "kg m²/s (kg/s for prismatic)",
+            QuantityKind::MassMatrixDdot => "kg m²/s² (kg/s² for prismatic)",
+            QuantityKind::GravityTorque | QuantityKind::NonlinearEffects | QuantityKind::CoriolisProduct => {
+                "N m (N for prismatic)"
+            }
+            QuantityKind::PotentialEnergy => "J",
+            QuantityKind::NonlinearEffectsDot | QuantityKind::InverseDynamicsDot => "N m/s (N/s for prismatic)",
+            QuantityKind::NonlinearEffectsDdot | QuantityKind::InverseDynamicsDdot => "N m/s² (N/s² for prismatic)",
+            QuantityKind::GravityStiffness => "N m/rad (N/m for prismatic)",
+        }
+    }
 }

@@ -137,8 +137,9 @@ class Robot(_flexjoint.Robot):
         return {"D": z(d), "GD": z(gd), "omega": _np.asarray(omega)}
 
     def simulate(self, plant, **options):
-        """``flexjoint simulate`` (same options, same defaults; lists for per-joint values):
-        a :class:`Simulation`, the log's columns as numpy arrays by their CSV names."""
+        """``flexjoint simulate`` (same options, same defaults; lists for per-joint values;
+        ``limits=False`` for ``--no-limits``): a :class:`Simulation`, the log's columns as
+        numpy arrays by their CSV names (with units: ``t_s``, ``q1_rad``, ``tau1_Nm``)."""
         header, columns = super().simulate(plant, **options)
         return Simulation({h: _np.asarray(c) for h, c in zip(header, columns)})
 
@@ -173,13 +174,14 @@ class Transfer:
 
 
 class Simulation(dict):
-    """A simulation log: ``t``, ``q1…``, ``qd1…``, ``theta1…``, ``thetad1…``, ``tau1…``."""
+    """A simulation log: ``t_s``, ``q1_rad…``, ``qd1_rad_s…``, ``theta1_rad…``,
+    ``thetad1_rad_s…``, ``tau1_Nm…`` (``m``, ``m_s``, ``N`` for a prismatic joint)."""
 
     def to_pandas(self):
         """The log as a ``pandas.DataFrame`` indexed by ``t``."""
         import pandas
 
-        return pandas.DataFrame(self).set_index("t")
+        return pandas.DataFrame(self).set_index("t_s")
 
 
 def _cell(text):

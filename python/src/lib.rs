@@ -429,8 +429,9 @@ impl Robot {
         Ok((den, num))
     }
 
-    /// `flexjoint simulate` as a function: the log's columns by their CSV names.
-    #[pyo3(signature = (plant, controller = "fl", law = None, torque = None, reference = "poly", target = None, duration = 1.0, t_end = 2.0, period = 1e-3, poles = None, kp = None, kd = None, integrator = "rk4"))]
+    /// `flexjoint simulate` as a function: the log's columns by their CSV names (`t_s`,
+    /// `q1_rad`, …); `limits = False` is `--no-limits`.
+    #[pyo3(signature = (plant, controller = "fl", law = None, torque = None, reference = "poly", target = None, duration = 1.0, t_end = 2.0, period = 1e-3, poles = None, kp = None, kd = None, integrator = "rk4", limits = true))]
     #[allow(clippy::too_many_arguments)]
     fn simulate(
         &self,
@@ -448,6 +449,7 @@ impl Robot {
         kp: Option<Vec<f64>>,
         kd: Option<Vec<f64>>,
         integrator: &str,
+        limits: bool,
     ) -> PyResult<(Vec<String>, Vec<Vec<f64>>)> {
         let list = |v: Option<Vec<f64>>| v.as_deref().map(flag_list);
         if !(period > 0.0 && period.is_finite()) {
@@ -467,6 +469,8 @@ impl Robot {
             kd: list(kd),
             torque: list(torque),
             integrator: choice("integrator", integrator)?,
+            limits,
+            format: flexjoint_cli::format::Format::Csv,
         };
         let (model, choice) = (&self.model, self.choice);
         let csv = quietly(py, || {
@@ -520,7 +524,7 @@ impl Robot {
         let pair = pair.map(|(i, j)| format!("{i},{j}"));
         let v = quietly(py, || {
             let (g, _) = tf::transfer(&self.model, self.choice, &q0, pair.as_deref(), output)?;
-            let (v, _) = analyze::analyze(&g, kind, omega_min, omega_max, points)?;
+            let v = analyze::analyze(&g, kind, omega_min, omega_max, points)?;
             Ok::<_, CliError>(v)
         })?
         .map_err(py_err)?;

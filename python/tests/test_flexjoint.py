@@ -160,7 +160,7 @@ def test_simulate_returns_the_cli_s_log(tmp_path):
         assert np.array_equal(log[name], ref[:, k]), name
     pandas = need("pandas")
     frame = log.to_pandas()
-    assert isinstance(frame, pandas.DataFrame) and frame.index.name == "t" and len(frame) == 201
+    assert isinstance(frame, pandas.DataFrame) and frame.index.name == "t_s" and len(frame) == 201
 
 
 def test_the_dask_example_writes_the_cli_s_robustness_csv(tmp_path):

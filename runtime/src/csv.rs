@@ -49,17 +49,18 @@ impl From<Option<f64>> for Cell {
 }
 
 /// A number as the CSV files write it: the shortest text that reads back to the same f64
-/// (`1`, `0.1`, `0.30000000000000004`), exponent form below 1e-5 and from 1e16 on; `inf`,
-/// `-inf`, `NaN` as such.
+/// (`1`, `0.1`, `0.30000000000000004`, `4.95e-5`, `1e16`), positional unless the exponent
+/// form is shorter; `inf`, `-inf`, `NaN` as such; zero as `0`.
 pub fn number(v: f64) -> String {
-    let a = v.abs();
     if v == 0.0 {
-        "0".into()
-    } else if !v.is_finite() || (1e-5..1e16).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
+        return "0".into();
     }
+    let plain = format!("{v}");
+    if !v.is_finite() {
+        return plain;
+    }
+    let exponent = format!("{v:e}");
+    if exponent.len() < plain.len() { exponent } else { plain }
 }
 
 /// Text that a spreadsheet would evaluate (`=HYPERLINK(…)`, `+1`, `-2+3`, `@SUM`) prefixed
@@ -163,5 +164,9 @@ mod tests {
             assert_eq!(number(v).parse::<f64>().unwrap(), v);
         }
         assert_eq!(number(1.0), "1");
+        assert_eq!(number(4.951622186316337e-5), "4.951622186316337e-5");
+        assert_eq!(number(123456.0), "123456");
+        assert_eq!(number(1e16), "1e16");
+        assert_eq!(number(-0.0), "0");
     }
 }

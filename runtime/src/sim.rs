@@ -74,23 +74,19 @@ impl<const N: usize> Recorder<N> for Log<N> {
     }
 }
 
-/// Streams samples as CSV, header `t,q1..,qd1..,theta1..,thetad1..,tau1..` (1-based joints):
-/// memory stays constant however long the run.
+/// Streams samples as CSV: `t`, then q, q̇, θ, θ̇, τ per joint (1-based), under the
+/// caller's column names (`flexjoint simulate` adds their units); memory stays constant
+/// however long the run.
 pub struct CsvRecorder<W: io::Write> {
     out: crate::csv::Writer<W>,
     pub rows: usize,
 }
 
 impl<W: io::Write> CsvRecorder<W> {
-    /// Writes the header: `t`, then `q1…qN`, `qd1…`, `theta1…`, `thetad1…`, `tau1…`.
-    pub fn new<const N: usize>(out: W) -> io::Result<Self> {
-        let mut header = vec!["t".to_string()];
-        for name in ["q", "qd", "theta", "thetad", "tau"] {
-            header.extend((1..=N).map(|i| format!("{name}{i}")));
-        }
-        let names: Vec<&str> = header.iter().map(String::as_str).collect();
+    /// Writes the header, `1 + 5 N` names in the order of [`log_columns`].
+    pub fn new(out: W, header: &[&str]) -> io::Result<Self> {
         Ok(CsvRecorder {
-            out: crate::csv::Writer::new(out, &names)?,
+            out: crate::csv::Writer::new(out, header)?,
             rows: 0,
         })
     }
@@ -107,6 +103,38 @@ impl<W: io::Write, const N: usize> Recorder<N> for CsvRecorder<W> {
         self.out.row(values.map(crate::csv::Cell::Num))?;
         self.rows += 1;
         Ok(())
+    }
+}
+
+/// The log's columns without units: `t`, then `q1…qN`, `qd1…`, `theta1…`, `thetad1…`,
+/// `tau1…`, the order every recorder writes.
+pub fn log_columns(n: usize) -> Vec<String> {
+    let mut names = vec!["t".to_string()];
+    for name in ["q", "qd", "theta", "thetad", "tau"] {
+        names.extend((1..=n).map(|i| format!("{name}{i}")));
+    }
+    names
+}
+
+/// A controller whose link-side torques are clamped to ±`limit` (k_r times the drive's motor
+/// torque limit), as a drive does; `clamped` counts the periods in which any torque was.
+pub struct Limited<C, const N: usize> {
+    pub inner: C,
+    pub limit: [f64; N],
+    pub clamped: usize,
+}
+
+impl<C: Controller<N>, const N: usize> Controller<N> for Limited<C, N> {
+    fn control(&mut self, t: f64, x: &State<N>) -> Result<[f64; N], ControlError> {
+        let mut u = self.inner.control(t, x)?;
+        let mut any = false;
+        for (u, l) in u.iter_mut().zip(&self.limit) {
+            let c = u.clamp(-l, *l);
+            any |= c != *u;
+            *u = c;
+        }
+        self.clamped += usize::from(any);
+        Ok(u)
     }
 }
 

@@ -191,6 +191,45 @@ pub const SHAPES: [(f64, f64); 17] = [
     (8.0, 64.0),
 ];
 
+/// The search's grid: `crossovers` log-spaced crossovers over five decades from 0.02 rad/s,
+/// each with every PID shape and setpoint weight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    pub crossovers: usize,
+    pub shapes: &'static [(f64, f64)],
+    pub weights: &'static [f64],
+}
+
+impl Grid {
+    /// The study's grid: 56 crossovers (11 per decade) × 17 shapes × 4 weights.
+    pub const FULL: Grid = Grid {
+        crossovers: 56,
+        shapes: &SHAPES,
+        weights: &SETPOINT_WEIGHTS,
+    };
+    /// A smoke run's grid (`study --quick`): 16 crossovers (3 per decade) × 5 shapes × 2
+    /// weights, 1/27 of the candidates; loops may then miss a spec the full grid meets.
+    pub const COARSE: Grid = Grid {
+        crossovers: 16,
+        shapes: &[(0.0, 2.0), (0.0, 8.0), (0.5, 4.0), (1.0, 8.0), (2.0, 16.0)],
+        weights: &[1.0, 0.6],
+    };
+
+    /// The same crossovers with a proportional gain only.
+    fn proportional(self) -> Grid {
+        Grid {
+            shapes: &PROPORTIONAL,
+            weights: &[1.0],
+            ..self
+        }
+    }
+
+    fn omegas(self) -> impl Iterator<Item = f64> {
+        let last = self.crossovers.saturating_sub(1).max(1) as f64;
+        (0..self.crossovers).map(move |k| 0.02 * 10f64.powf(k as f64 * 5.0 / last))
+    }
+}
+
 /// Tunes a PID on G(s) (input → output of one loop) to `spec`, deterministically: for a
 /// grid of crossovers ω_c and derivative/integral shapes, Kp sets |C(jω_c) G(jω_c)| = 1; of
 /// the stable designs meeting the spec, the one settling first wins.
@@ -201,7 +240,7 @@ pub fn tune(g: &Rational, spec: Spec) -> Result<Tuned, TuningError> {
 /// [`tune`] with the crossover kept at or below `max_crossover` [rad/s] (a discrete loop at
 /// period h should stay well under the sampling frequency 2π/h).
 pub fn tune_below(g: &Rational, spec: Spec, max_crossover: f64) -> Result<Tuned, TuningError> {
-    search(g, spec, max_crossover, &SHAPES, &SETPOINT_WEIGHTS).into_result(spec)
+    search(g, spec, max_crossover, Grid::FULL).into_result(spec)
 }
 
 /// The outcome of a tuning search: the best design meeting the spec, else the one that
@@ -241,11 +280,11 @@ impl Search {
 /// loop, whose reference is not weighted).
 const PROPORTIONAL: [(f64, f64); 1] = [(0.0, f64::INFINITY)];
 
-/// The deterministic search behind [`tune`]; `shapes` are (ω_c T_d, ω_c T_i) pairs, T_i = ∞
-/// for no integral action, each tried with the setpoint weights `weights`. A design that
-/// never settles has settling time ∞.
-pub fn search(g: &Rational, spec: Spec, max_crossover: f64, shapes: &[(f64, f64)], weights: &[f64]) -> Search {
-    let (all, any_gain) = candidates(g, spec, max_crossover, shapes, weights);
+/// The deterministic search behind [`tune`] over `grid`; its shapes are (ω_c T_d, ω_c T_i)
+/// pairs, T_i = ∞ for no integral action, each tried with the grid's setpoint weights. A
+/// design that never settles has settling time ∞.
+pub fn search(g: &Rational, spec: Spec, max_crossover: f64, grid: Grid) -> Search {
+    let (all, any_gain) = candidates(g, spec, max_crossover, grid);
     let mut out = Search {
         meeting: None,
         least_bad: None,
@@ -343,23 +382,15 @@ pub fn evaluate_weighted(
     out
 }
 
-/// Every stable candidate of the grid (crossovers × `shapes` × setpoint `weights`) with
-/// whether it meets `spec`; and whether any had gain.
-pub fn candidates(
-    g: &Rational,
-    spec: Spec,
-    max_crossover: f64,
-    shapes: &[(f64, f64)],
-    weights: &[f64],
-) -> (Vec<(Tuned, bool)>, bool) {
+/// Every stable candidate of `grid` (crossovers × shapes × setpoint weights) with whether
+/// it meets `spec`; and whether any had gain.
+pub fn candidates(g: &Rational, spec: Spec, max_crossover: f64, grid: Grid) -> (Vec<(Tuned, bool)>, bool) {
     let mut all = Vec::new();
     let mut any_gain = false;
     let sign = dc_sign(g);
-    let omegas = (0..56)
-        .map(|k| 0.02 * 10f64.powf(k as f64 * 5.0 / 55.0))
-        .filter(|w| *w <= max_crossover);
-    for wc in omegas {
-        for &(td_ratio, ti_ratio) in shapes {
+    let weights = grid.weights;
+    for wc in grid.omegas().filter(|w| *w <= max_crossover) {
+        for &(td_ratio, ti_ratio) in grid.shapes {
             let td = td_ratio / wc;
             let ki_rel = 1.0 / (ti_ratio / wc);
             let tau = if td > 0.0 { td / 10.0 } else { 0.0 };
@@ -410,11 +441,12 @@ pub fn tune_cascade(
     velocity_spec: Spec,
     position_spec: Spec,
     max_crossover: f64,
+    grid: Grid,
     mut accept: impl FnMut(AxisLoop) -> bool,
 ) -> Result<TunedCascade, TuningError> {
     let gv = times_s(g);
     // The velocity designs to try: the fastest ones meeting their spec (else the least violating).
-    let (mut inner, any_gain) = candidates(&gv, velocity_spec, max_crossover, &SHAPES, &SETPOINT_WEIGHTS);
+    let (mut inner, any_gain) = candidates(&gv, velocity_spec, max_crossover, grid);
     if !any_gain || inner.is_empty() {
         return Err(TuningError::NoGain);
     }
@@ -430,7 +462,7 @@ pub fn tune_cascade(
         let closed = velocity.gains.closed_loop(&gv);
         let outer = Rational::new(closed.num, closed.den.times_s());
         let Some((position, position_meets)) =
-            search(&outer, position_spec, max_crossover, &PROPORTIONAL, &[1.0]).best_effort()
+            search(&outer, position_spec, max_crossover, grid.proportional()).best_effort()
         else {
             continue;
         };

@@ -43,6 +43,8 @@ pub struct AxesConfig {
     /// Run LPV inverted too (its re-design every cycle, a 4n(n+1)-state realization, costs
     /// ≈ 2 s per 3 s run on ur5; `--quick` leaves it out).
     pub lpv_inverted: bool,
+    /// The tuner's grid (the 2×2 study's).
+    pub tuning: flexjoint_runtime::tune::Grid,
 }
 
 impl AxesConfig {
@@ -60,6 +62,7 @@ impl AxesConfig {
             substeps: cfg.substeps,
             tie: 1.1,
             lpv_inverted: !quick,
+            tuning: cfg.tuning,
         }
     }
 }
@@ -401,13 +404,7 @@ fn tune_axis(ss: &StateSpace, i: usize, cfg: &AxesConfig) -> Result<AxisTuning, 
     let raw = ss.axis_alone_transfer(i)?;
     let delayed = with_sampling_delay(&raw, cfg.period);
     let cap = 0.1 * 2.0 * std::f64::consts::PI / cfg.period;
-    let (all, _) = candidates(
-        &delayed,
-        cfg.spec,
-        cap,
-        &crate::loops::SHAPES,
-        &crate::loops::SETPOINT_WEIGHTS,
-    );
+    let (all, _) = candidates(&delayed, cfg.spec, cap, cfg.tuning);
     let (achieved, meets) =
         best_discrete_pid(&raw, &all, cfg.spec, cfg.period).ok_or(StudyError::NoStableAxisDesign { axis: i + 1 })?;
     Ok(AxisTuning {

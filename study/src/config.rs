@@ -110,6 +110,8 @@ pub struct StudyConfig {
     /// The time constant [s] of the filtered difference that gives every controller of the
     /// sampled experiments its velocities from the measured positions.
     pub velocity_filter: f64,
+    /// The tuner's grid (the full one; `smoke`: a coarse one).
+    pub tuning: flexjoint_runtime::tune::Grid,
 }
 
 /// The control periods a study accepts [s]: 10 µs (100 kHz) to 0.1 s.
@@ -174,6 +176,7 @@ impl StudyConfig {
             substeps: 4,
             trace_points: 1500,
             velocity_filter: 2e-3,
+            tuning: flexjoint_runtime::tune::Grid::FULL,
         }
     }
 
@@ -189,6 +192,15 @@ impl StudyConfig {
             axis2_targets: vec![1.5],
             trace_points: 600,
             ..Self::thesis()
+        }
+    }
+
+    /// `flexjoint study --quick`: [`quick`](Self::quick)'s runs with the coarse tuning grid,
+    /// a smoke run of a few seconds (its loops may miss specs the full grid meets).
+    pub fn smoke() -> Self {
+        StudyConfig {
+            tuning: flexjoint_runtime::tune::Grid::COARSE,
+            ..Self::quick()
         }
     }
 

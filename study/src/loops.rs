@@ -9,8 +9,8 @@ use crate::{OUTPUTS, StudyConfig, StudyError};
 use flexjoint_runtime::decouple::Decoupler;
 use flexjoint_runtime::lti::{Margins, Output, Poly, Rational, Tf2, margins, open_loop, times_s};
 use flexjoint_runtime::pid::AxisLoop;
+use flexjoint_runtime::tune::{Grid, Spec, Tuned, TunedCascade, best_of, candidates, discrete_step, tune_cascade};
 pub use flexjoint_runtime::tune::{SETPOINT_WEIGHTS, SHAPES};
-use flexjoint_runtime::tune::{Spec, Tuned, TunedCascade, best_of, candidates, discrete_step, tune_cascade};
 
 /// The position output whose transfer matrix a velocity output's decoupler is designed on.
 pub fn base_output(out: Output) -> Output {
@@ -103,11 +103,11 @@ struct Cache {
 }
 
 impl Cache {
-    fn candidates(&mut self, g: &Rational, spec: Spec, cap: f64) -> &[(Tuned, bool)] {
+    fn candidates(&mut self, g: &Rational, spec: Spec, cap: f64, grid: Grid) -> &[(Tuned, bool)] {
         let k = match self.pid.iter().position(|(r, sp, _)| r == g && *sp == spec) {
             Some(k) => k,
             None => {
-                let (all, _) = candidates(g, spec, cap, &SHAPES, &SETPOINT_WEIGHTS);
+                let (all, _) = candidates(g, spec, cap, grid);
                 self.pid.push((*g, spec, all));
                 self.pid.len() - 1
             }
@@ -168,7 +168,7 @@ fn design_one(
         let d = &with_sampling_delay(&diagonal[i], period);
         let raw = &diagonal[i];
         let mut pid = |spec: Spec| -> Result<TuningRow, StudyError> {
-            let all = cache.candidates(d, spec, cap);
+            let all = cache.candidates(d, spec, cap, cfg.tuning);
             let (achieved, meets) = best_discrete_pid(raw, all, spec, period).ok_or(StudyError::NoStableDesign {
                 system,
                 output: out,
@@ -215,14 +215,14 @@ fn design_one(
                                     specs.motor_velocity,
                                 )
                         };
-                        let c = tune_cascade(d, specs.motor_velocity, specs.motor, cap, runs).map_err(|source| {
-                            StudyError::Tuning {
+                        let c = tune_cascade(d, specs.motor_velocity, specs.motor, cap, cfg.tuning, runs).map_err(
+                            |source| StudyError::Tuning {
                                 system,
                                 output: out,
                                 axis: i + 1,
                                 source,
-                            }
-                        })?;
+                            },
+                        )?;
                         cache.cascade.push((*d, c));
                         c
                     }
@@ -260,7 +260,7 @@ fn design_one(
     };
     let mut rows = [tune_axis(0)?, tune_axis(1)?];
     if system == System::Svd && out != Output::Theta {
-        equal_bandwidth(&mut rows, &diagonal, cfg.period);
+        equal_bandwidth(&mut rows, &diagonal, cfg.period, cfg.tuning);
     }
     Ok(Design {
         output: out,
@@ -280,7 +280,7 @@ fn design_one(
 /// that meets its spec, else is re-tuned at the same crossover ω_c (the PID shape of the
 /// grid that meets its spec and settles first). PID outputs only; the θ cascade keeps its
 /// per-channel design.
-fn equal_bandwidth(rows: &mut [TuningRow; 2], diagonal: &[Rational; 2], period: f64) {
+fn equal_bandwidth(rows: &mut [TuningRow; 2], diagonal: &[Rational; 2], period: f64, grid: Grid) {
     let (AxisLoop::Pid(_), AxisLoop::Pid(_)) = (rows[0].design, rows[1].design) else {
         return;
     };
@@ -298,7 +298,7 @@ fn equal_bandwidth(rows: &mut [TuningRow; 2], diagonal: &[Rational; 2], period: 
     );
     let spec = rows[slow].spec;
     // First choice: the slower channel's own PID at the faster one's crossover, meeting its spec.
-    let (all, _) = flexjoint_runtime::tune::candidates(&ds, spec, reference.crossover, &SHAPES, &SETPOINT_WEIGHTS);
+    let (all, _) = flexjoint_runtime::tune::candidates(&ds, spec, reference.crossover, grid);
     let same_crossover = all
         .into_iter()
         .filter(|(t, meets)| *meets && t.crossover == reference.crossover)

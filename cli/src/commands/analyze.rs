@@ -1,10 +1,11 @@
 //! `flexjoint analyze`: interaction metrics (RGA, RGA-number, Gershgorin) of G·D over a
 //! frequency grid.
 
-use super::tf::{cplx, transfer};
+use super::tf::{cplx, output_unit, pair_inputs, transfer};
+use crate::CliError;
 use crate::args::RobotArg;
+use crate::format::{Format, FormatArgs, choice, emit};
 use crate::robot::BackendChoice;
-use crate::{CliError, console};
 use clap::Args;
 use flexjoint_runtime::decouple::{Decoupler, Kind};
 use flexjoint_runtime::lti::{C64, Output, Tf2};
@@ -39,15 +40,15 @@ pub struct AnalyzeArgs {
     /// Points of the log-spaced frequency grid, 2 to 100 000.
     #[arg(long, default_value_t = 61, allow_hyphen_values = true, value_parser = crate::numbers::grid_points)]
     pub points: usize,
-    /// CSV instead of JSON (the RGA entries as magnitudes |λ_ij|, the JSON has them complex).
-    #[arg(long)]
-    pub csv: bool,
     /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+    #[command(flatten)]
+    pub format: FormatArgs,
 }
 
-pub fn run(a: &AnalyzeArgs, pretty: bool) -> Result<(), CliError> {
+pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
+    let format = a.format.resolve(Format::Json)?;
     if a.omega_max <= a.omega_min {
         return Err(CliError::Usage(format!(
             "--omega-max {} rad/s must be above --omega-min {} rad/s",
@@ -55,30 +56,25 @@ pub fn run(a: &AnalyzeArgs, pretty: bool) -> Result<(), CliError> {
         )));
     }
     let model = a.robot.load()?;
-    let (tf, _) = transfer(&model, a.backend, &a.q0, a.pair.as_deref(), a.output)?;
-    let (mut v, text) = analyze(&tf, a.decoupler, a.omega_min, a.omega_max, a.points)?;
-    if a.csv {
-        return console::print(&text);
-    }
-    v["inputs"] = json!({
-        "robot": model.name, "q": a.q0, "pair": a.pair, "output": format!("{:?}", a.output),
-        "decoupler": a.decoupler.map_or("none", Kind::name), "omega_min": a.omega_min, "omega_max": a.omega_max, "points": a.points,
-    });
+    let (tf, used) = transfer(&model, a.backend, &a.q0, a.pair.as_deref(), a.output)?;
+    let mut v = analyze(&tf, a.decoupler, a.omega_min, a.omega_max, a.points)?;
+    v["backend"] = used.as_str().into();
+    let mut inputs = pair_inputs(&model, &a.q0, a.pair.as_deref(), a.output)?;
+    inputs["decoupler"] = a.decoupler.as_ref().map_or("none".into(), choice);
+    inputs["omega_min"] = a.omega_min.into();
+    inputs["omega_max"] = a.omega_max.into();
+    inputs["points"] = a.points.into();
+    v["inputs"] = inputs;
     v["units"] = json!({
-        "omega": "rad/s", "rga": "complex {re, im}, dimensionless",
-        "rga_number": "‖Λ − I‖_sum (Skogestad), dimensionless", "radii": "output unit per N m", "ratios": "dimensionless",
+        "q": "rad (m for prismatic)", "pair": "1 (joint numbers)", "omega_min": "rad/s", "omega_max": "rad/s", "points": "1",
+        "points.omega": "rad/s", "points.rga": "1 (complex)", "points.rga_number": "1 (‖Λ − I‖_sum, Skogestad)",
+        "points.gershgorin_radius": output_unit(a.output), "points.gershgorin_ratio": "1",
     });
-    console::json(&v, pretty)
+    emit(&v, format, a.format.pretty)
 }
 
-/// Metrics of G·D (Uᵀ G V for SVD) over a log grid: the JSON value and the CSV text.
-pub fn analyze(
-    tf: &Tf2,
-    decoupler: Option<Kind>,
-    min: f64,
-    max: f64,
-    points: usize,
-) -> Result<(Value, String), CliError> {
+/// Metrics of G·D (Uᵀ G V for SVD) over a log grid.
+pub fn analyze(tf: &Tf2, decoupler: Option<Kind>, min: f64, max: f64, points: usize) -> Result<Value, CliError> {
     let design = match decoupler {
         None => Decoupler::None,
         Some(kind) => Decoupler::design(kind, tf).map_err(|source| CliError::Decoupler {
@@ -88,7 +84,6 @@ pub fn analyze(
     };
     let grid = log_grid(min, max, points)?;
     let mut rows = Vec::new();
-    let mut csv_rows = Vec::new();
     for w in grid {
         let m = design.decoupled(tf, C64::new(0.0, w));
         let g = DMatrix::from_fn(2, 2, |i, j| m[i][j]);
@@ -96,7 +91,7 @@ pub fn analyze(
         let (radii, ratios) = gershgorin(&g);
         let num = rga_number(&l);
         // A decoupled entry of exactly zero makes a Gershgorin ratio infinite; anything
-        // non-finite is refused, in the CSV as in the JSON, naming the frequency.
+        // non-finite is refused, naming the frequency.
         let finite = g.iter().all(|c| c.re.is_finite() && c.im.is_finite())
             && l.iter().all(|c| c.re.is_finite() && c.im.is_finite())
             && radii.iter().chain(&ratios).all(|x: &f64| x.is_finite())
@@ -107,22 +102,6 @@ pub fn analyze(
                 g: g.iter().map(|c| [c.re, c.im]).collect(),
             });
         }
-        csv_rows.push(
-            [
-                w,
-                l[(0, 0)].norm(),
-                l[(0, 1)].norm(),
-                l[(1, 0)].norm(),
-                l[(1, 1)].norm(),
-                num,
-                radii[0],
-                radii[1],
-                ratios[0],
-                ratios[1],
-            ]
-            .map(flexjoint_runtime::csv::Cell::Num)
-            .to_vec(),
-        );
         rows.push(json!({
             "omega": w,
             "rga": (0..2).map(|i| (0..2).map(|j| cplx(l[(i, j)])).collect::<Vec<_>>()).collect::<Vec<_>>(),
@@ -131,23 +110,5 @@ pub fn analyze(
             "gershgorin_ratio": ratios,
         }));
     }
-    let text = flexjoint_runtime::csv::to_string(
-        &[
-            "omega",
-            "rga11_abs",
-            "rga12_abs",
-            "rga21_abs",
-            "rga22_abs",
-            "rga_number",
-            "radius1",
-            "radius2",
-            "ratio1",
-            "ratio2",
-        ],
-        csv_rows,
-    );
-    Ok((
-        json!({"decoupler": decoupler.map_or("none", Kind::name), "points": rows}),
-        text,
-    ))
+    Ok(json!({"decoupler": decoupler.map_or("none", Kind::name), "points": rows}))
 }

@@ -4,6 +4,7 @@
 use crate::CliError;
 use crate::args::RobotArg;
 use crate::console::{self, note};
+use crate::format::{Format, FormatArgs, choice, emit, units_under};
 use crate::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use clap::Args;
 use flexjoint_codegen::RobotModel;
@@ -24,28 +25,39 @@ use std::time::Instant;
 pub struct BenchArgs {
     #[command(flatten)]
     pub robot: RobotArg,
-    /// Print one JSON object instead of a table.
-    #[arg(long)]
-    pub json: bool,
     /// Total time budget [s], in (0, 3600].
     #[arg(long, default_value_t = 10.0, allow_hyphen_values = true, value_parser = crate::numbers::bench_seconds)]
     pub seconds: f64,
     /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+    #[command(flatten)]
+    pub format: FormatArgs,
 }
 
-pub fn run(a: &BenchArgs, pretty: bool) -> Result<(), CliError> {
+pub fn run(a: &BenchArgs) -> Result<(), CliError> {
+    let format = a.format.resolve(Format::Table)?;
     let model = a.robot.load()?;
     if cfg!(debug_assertions) {
         note("warning: a debug build; time with `cargo run --release -p flexjoint-cli -- bench ...`");
     }
-    let v = bench(&model, a.backend, a.seconds)?;
-    if a.json {
-        console::json(&v, pretty)
-    } else {
-        console::print(&table(&v))
+    let mut v = bench(&model, a.backend, a.seconds)?;
+    if format == Format::Table {
+        return console::print(&table(&v));
     }
+    v["inputs"] = json!({"robot": model.name, "seconds": a.seconds, "backend": choice(&a.backend)});
+    v["units"] = json!({"seconds": "s", "dof": "1", "states": "1", "repetitions": "1", "rounds": "1"});
+    for (field, unit) in [
+        ("functions", "ns per call"),
+        ("runtime", "ns per call"),
+        ("decouplers", "ns per call"),
+        ("numeric", "ns per call"),
+        ("runtime_ratio", "1 (run-time / compiled)"),
+        ("runtime_operations", "1 (operations per call)"),
+    ] {
+        units_under(&mut v, field, unit);
+    }
+    emit(&v, format, a.format.pretty)
 }
 
 const STATES: usize = 64;
@@ -320,44 +332,41 @@ pub fn bench(model: &RobotModel, backend: BackendChoice, seconds: f64) -> Result
     dispatch(model, backend, BenchCommand { model, seconds })
 }
 
-/// A short human-readable table.
+/// The timings as Markdown: one row per timed function, then the tape's operation counts.
 pub fn table(v: &Value) -> String {
     let mut s = format!(
-        "robot {} ({} joints), ns per call (median [min, max] of {} repetitions)\n",
+        "robot {} ({} joints), ns per call: median [min, max] of {} repetitions\n\n| section | function | median [ns] | min [ns] | max [ns] |\n|---|---|---|---|---|\n",
         v["robot"].as_str().unwrap_or("?"),
         v["dof"],
         v["repetitions"]
     );
+    let f = |e: &Value, k: &str| e[k].as_f64().map_or("-".to_string(), |x| format!("{x:.1}"));
     for section in ["functions", "runtime", "decouplers", "numeric"] {
         if let Some(m) = v[section].as_object() {
             for (k, e) in m {
                 s += &format!(
-                    "  {section:10} {k:22} {:10.1} [{:.1}, {:.1}]\n",
-                    e["ns_median"].as_f64().unwrap_or(f64::NAN),
-                    e["ns_min"].as_f64().unwrap_or(f64::NAN),
-                    e["ns_max"].as_f64().unwrap_or(f64::NAN)
+                    "| {section} | {k} | {} | {} | {} |\n",
+                    f(e, "ns_median"),
+                    f(e, "ns_min"),
+                    f(e, "ns_max")
                 );
             }
         }
     }
+    if let Some(m) = v["runtime_ratio"].as_object() {
+        s += "\nrun-time / compiled, same run, interleaved: median [min, max] of the rounds' ratios\n\n| function | median | min | max |\n|---|---|---|---|\n";
+        for (k, e) in m {
+            let r = |key: &str| e[key].as_f64().map_or("-".to_string(), |x| format!("{x:.2}"));
+            s += &format!("| {k} | {} | {} | {} |\n", r("median"), r("min"), r("max"));
+        }
+    }
     if let Some(m) = v["runtime_operations"].as_object() {
-        s += "  run-time tape operations per call:";
+        s += "\nrun-time tape operations per call:";
         for (k, n) in m {
             s += &format!(" {k} {n},");
         }
         s.pop();
         s += "\n";
-    }
-    if let Some(m) = v["runtime_ratio"].as_object() {
-        s += "  runtime / compiled, same run, interleaved (median [min, max] of the rounds' ratios):\n";
-        for (k, e) in m {
-            s += &format!(
-                "  ratio      {k:22} {:10.2} [{:.2}, {:.2}]\n",
-                e["median"].as_f64().unwrap_or(f64::NAN),
-                e["min"].as_f64().unwrap_or(f64::NAN),
-                e["max"].as_f64().unwrap_or(f64::NAN)
-            );
-        }
     }
     s
 }

@@ -1,91 +1,97 @@
-//! `flexjoint check`: a human-readable summary of a validated model.
+//! `flexjoint check`: a validated model's summary (joints, bodies, transmissions), in the
+//! output convention of `crate::format` (default a Markdown table).
 
+use crate::CliError;
 use crate::args::RobotArg;
-use crate::{CliError, console};
+use crate::format::{Format, FormatArgs, emit};
 use clap::Args;
 use flexjoint_codegen::RobotModel;
-use std::fmt::Write;
+use serde_json::{Value, json};
 
 /// The flags of `check`.
 #[derive(Args, Debug, Clone)]
 pub struct CheckArgs {
     #[command(flatten)]
     pub robot: RobotArg,
+    #[command(flatten)]
+    pub format: FormatArgs,
 }
 
 pub fn run(a: &CheckArgs) -> Result<(), CliError> {
-    console::print(&summary(&a.robot.load()?))
+    let format = a.format.resolve(Format::Table)?;
+    emit(&summary(&a.robot.load()?), format, a.format.pretty)
 }
 
-/// A name in a Markdown table cell: `|` would end the cell.
-fn cell(name: &str) -> String {
-    name.replace('|', "\\|")
-}
-
-pub fn summary(m: &RobotModel) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "robot {} ({} joints) — {}", m.name, m.dof(), m.urdf_path.display());
-    if let Some(t) = &m.table_path {
-        let _ = writeln!(s, "transmission table: {}", t.display());
-    } else {
-        let _ = writeln!(s, "transmission table: none (rigid model)");
-    }
+/// The model as a document: files, gravity, one record per joint (with its body) and per
+/// transmission.
+pub fn summary(m: &RobotModel) -> Value {
     let g = m.gravity;
-    let _ = writeln!(s, "gravity: [{}, {}, {}] m/s²", g.x, g.y, g.z);
-    if !m.ground_links.is_empty() {
-        let _ = writeln!(s, "fixed to the base: {}", m.ground_links.join(", "));
-    }
-    let _ = writeln!(
-        s,
-        "\n| # | joint | type | parent | axis | limits | mass [kg] | COM [m] | links |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
-    for (i, j) in m.joints.iter().enumerate() {
-        let parent = j.parent.map_or("base".to_string(), |p| cell(&m.joints[p].name));
-        let limits = j.limits.map_or("-".to_string(), |(lo, hi)| format!("[{lo}, {hi}]"));
-        let a = j.axis;
-        let c = j.body.com;
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | [{:.4}, {:.4}, {:.4}] | {} | {:.6} | [{:.6}, {:.6}, {:.6}] | {} |",
-            i + 1,
-            cell(&j.name),
-            j.kind.as_str(),
-            parent,
-            a.x,
-            a.y,
-            a.z,
-            limits,
-            j.body.mass,
-            c.x,
-            c.y,
-            c.z,
-            cell(&j.links.join(", "))
-        );
+    let joints: Vec<Value> = m
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            let mut r = json!({
+                "number": i + 1, "name": j.name, "type": j.kind.as_str(),
+                "parent": j.parent.map_or("base", |p| m.joints[p].name.as_str()),
+                "axis": [j.axis.x, j.axis.y, j.axis.z], "mass": j.body.mass,
+                "com": [j.body.com.x, j.body.com.y, j.body.com.z], "links": j.links,
+            });
+            if let Some((lo, hi)) = j.limits {
+                r["limits"] = json!([lo, hi]);
+            }
+            r
+        })
+        .collect();
+    let mut doc = json!({
+        "inputs": {"robot": m.name},
+        "urdf": m.urdf_path.display().to_string(),
+        "joint_count": m.dof(),
+        "gravity": [g.x, g.y, g.z],
+        "fixed_to_base": m.ground_links,
+        "joints": joints,
+        "units": {
+            "joint_count": "1", "gravity": "m/s²", "joints.number": "1", "joints.axis": "1 (unit vector)",
+            "joints.mass": "kg", "joints.com": "m", "joints.limits": "rad (m for prismatic)",
+        },
+    });
+    if let Some(t) = &m.table_path {
+        doc["table"] = t.display().to_string().into();
     }
     if let Some(ts) = &m.transmissions {
-        let _ = writeln!(
-            s,
-            "\n| joint | k_r | I_m | K | D_ml | D_l | d_m | K_t | f_max | ω_f | B = I_m k_r² |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
-        for (j, t) in m.joints.iter().zip(ts) {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {:e} | {:e} | {} | {} | {:e} | {} | {} | {} | {:.6} |",
-                cell(&j.name),
-                t.gear_ratio,
-                t.rotor_inertia,
-                t.stiffness,
-                t.transmission_damping,
-                t.link_damping,
-                t.motor_damping,
-                t.torque_constant,
-                t.friction_max,
-                t.friction_speed,
-                t.reflected_rotor_inertia()
-            );
+        doc["transmissions"] = m
+            .joints
+            .iter()
+            .zip(ts)
+            .map(|(j, t)| {
+                let mut r = json!({
+                    "joint": j.name, "gear_ratio": t.gear_ratio, "rotor_inertia": t.rotor_inertia,
+                    "stiffness": t.stiffness, "transmission_damping": t.transmission_damping,
+                    "link_damping": t.link_damping, "motor_damping": t.motor_damping,
+                    "torque_constant": t.torque_constant, "friction_max": t.friction_max,
+                    "friction_speed": t.friction_speed, "reflected_rotor_inertia": t.reflected_rotor_inertia(),
+                });
+                if let Some(tm) = t.torque_max {
+                    r["torque_max"] = tm.into();
+                }
+                r
+            })
+            .collect();
+        for (field, unit) in [
+            ("gear_ratio", "1"),
+            ("rotor_inertia", "kg m²"),
+            ("stiffness", "N m/rad"),
+            ("transmission_damping", "N m s/rad"),
+            ("link_damping", "N m s/rad"),
+            ("motor_damping", "N m s/rad"),
+            ("torque_constant", "N m/A"),
+            ("friction_max", "N m"),
+            ("friction_speed", "rad/s"),
+            ("reflected_rotor_inertia", "kg m²"),
+            ("torque_max", "N m"),
+        ] {
+            doc["units"][format!("transmissions.{field}")] = unit.into();
         }
     }
-    s
+    doc
 }

@@ -1,9 +1,10 @@
-//! `flexjoint eval`: every rigid quantity of the table at one state, as JSON, from one of
-//! four backends.
+//! `flexjoint eval`: every rigid quantity of the table at one state, from one of four
+//! backends, in the output convention of `crate::format`.
 
 use crate::args::RobotArg;
+use crate::format::{Format, FormatArgs, emit};
 use crate::robot::{Backend, BackendChoice, RobotCommand, dispatch};
-use crate::{CliError, console, numbers};
+use crate::{CliError, numbers};
 use clap::Args;
 use flexjoint_codegen::RobotModel;
 use flexjoint_codegen::dynamics::{Layout, QuantityKind, RigidDynamics as Symbolic, joint_env};
@@ -48,12 +49,29 @@ pub struct EvalArgs {
     pub v: Option<String>,
     /// auto (compiled code for an unchanged built-in robot, else runtime), compiled (alias
     /// generated), runtime (the derived programs, any description), symbolic (the expression
-    /// interpreter, slow) or numeric (RNEA/CRBA: M, g, n and U only; no joint limit).
+    /// interpreter, slow) or numeric (RNEA/CRBA: M, g, n and U only, the other quantities
+    /// are left out of the output; no joint limit).
     #[arg(long, value_enum, default_value_t = EvalBackend::Auto)]
     pub backend: EvalBackend,
+    #[command(flatten)]
+    pub format: FormatArgs,
 }
 
-pub fn run(a: &EvalArgs, pretty: bool) -> Result<(), CliError> {
+/// The unit of a joint-space input of order `k` (0: position).
+fn joint_unit(k: usize) -> String {
+    match k {
+        0 => "rad (m for prismatic)".into(),
+        1 => "rad/s (m/s for prismatic)".into(),
+        k => format!("rad/s{} (m/s{} for prismatic)", power(k), power(k)),
+    }
+}
+
+fn power(k: usize) -> &'static str {
+    ["", "", "²", "³", "⁴"].get(k).copied().unwrap_or("ⁿ")
+}
+
+pub fn run(a: &EvalArgs) -> Result<(), CliError> {
+    let format = a.format.resolve(Format::Json)?;
     let model = a.robot.load()?;
     let n = model.dof();
     let vec = |name: &str, v: &Option<String>| match v {
@@ -88,12 +106,18 @@ pub fn run(a: &EvalArgs, pretty: bool) -> Result<(), CliError> {
         "robot": model.name, "q": state.q, "qd": state.qd, "qdd": state.qdd, "q3": state.q3,
         "q4": state.q4, "v": state.v,
     });
-    v["units"] = json!({
-        "q": "rad or m", "qd": "rad/s or m/s", "M": "kg m² (kg for prismatic)", "g": "N m or N",
-        "n": "N m or N", "U": "J", "christoffel": "kg m²", "dg_dq": "N m/rad (N/m for prismatic)",
-        "C_v": "N m or N", "time derivatives": "per second of each order",
-    });
-    console::json(&v, pretty)
+    let mut units = serde_json::Map::new();
+    for (k, name) in ["q", "qd", "qdd", "q3", "q4"].into_iter().enumerate() {
+        units.insert(name.into(), joint_unit(k).into());
+    }
+    units.insert("v".into(), joint_unit(1).into());
+    for kind in QuantityKind::ALL {
+        if v.get(kind.symbol()).is_some() {
+            units.insert(kind.symbol().into(), kind.unit().into());
+        }
+    }
+    v["units"] = Value::Object(units);
+    emit(&v, format, a.format.pretty)
 }
 
 /// The state of an evaluation; missing orders are zero.
@@ -136,8 +160,8 @@ fn shaped(kind: QuantityKind, n: usize, values: &[f64]) -> Value {
     }
 }
 
-/// Every quantity of the table the state determines, keyed by its symbol: from `evaluate`,
-/// null where the backend does not compute it.
+/// Every quantity of the table the state determines, keyed by its symbol: from `evaluate`;
+/// a quantity the backend does not compute is left out.
 fn table(
     n: usize,
     s: &State,
@@ -147,11 +171,9 @@ fn table(
     for kind in QuantityKind::ALL {
         let Some(args) = s.arguments(kind) else { continue };
         let mut out = vec![0.0; kind.outputs(n)];
-        let value = match evaluate(kind, &args, &mut out) {
-            Ok(()) => shaped(kind, n, &out),
-            Err(_) => Value::Null,
-        };
-        v.insert(kind.symbol().into(), value);
+        if evaluate(kind, &args, &mut out).is_ok() {
+            v.insert(kind.symbol().into(), shaped(kind, n, &out));
+        }
     }
     Value::Object(v)
 }
@@ -199,7 +221,7 @@ pub fn evaluate(model: &RobotModel, backend: EvalBackend, s: &State) -> Result<V
         EvalBackend::Compiled => (dispatch(model, BackendChoice::Compiled, EvalCommand(s))?.0, "compiled"),
         EvalBackend::Runtime => (dispatch(model, BackendChoice::Runtime, EvalCommand(s))?.0, "runtime"),
         EvalBackend::Symbolic => (symbolic(model, s)?, "symbolic"),
-        // The numeric reference computes M (CRBA), g and n (RNEA) and U; the rest is null.
+        // The numeric reference computes M (CRBA), g and n (RNEA) and U; the rest is left out.
         EvalBackend::Numeric => {
             let numeric = Numeric::new(model.clone());
             (

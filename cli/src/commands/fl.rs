@@ -1,15 +1,16 @@
 //! `flexjoint fl`: one feedback-linearization law evaluated at a measured state.
 
 use crate::args::RobotArg;
+use crate::format::{Format, FormatArgs, choice, emit};
 use crate::numbers::FlagError;
 use crate::robot::{Backend, BackendChoice, RobotCommand, dispatch};
-use crate::{CliError, console, numbers};
+use crate::{CliError, numbers};
 use clap::Args;
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::plant::State;
-use serde_json::json;
+use serde_json::{Value, json};
 
 /// The flags of `fl`.
 #[derive(Args, Debug, Clone)]
@@ -37,6 +38,8 @@ pub struct FlArgs {
     /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+    #[command(flatten)]
+    pub format: FormatArgs,
 }
 
 pub(super) fn vector<const N: usize>(flag: &str, v: &Option<String>, default: [f64; N]) -> Result<[f64; N], FlagError> {
@@ -101,17 +104,33 @@ pub fn fl(model: &RobotModel, backend: BackendChoice, a: &FlArgs) -> Result<serd
     dispatch(model, backend, FlCommand(a))
 }
 
-pub fn run(a: &FlArgs, pretty: bool) -> Result<(), CliError> {
+pub fn run(a: &FlArgs) -> Result<(), CliError> {
+    let format = a.format.resolve(Format::Json)?;
     let model = a.robot.load()?;
-    if let Ok(values) = numbers::list("--q", &a.q, model.dof()) {
-        crate::warn_outside_limits(&model, "--q", &values);
-    }
+    let n = model.dof();
+    let q = numbers::list("--q", &a.q, n)?;
+    crate::warn_outside_limits(&model, "--q", &q);
     let mut out = fl(&model, a.backend, a)?;
+    let given = |flag: &str, v: &Option<String>, default: &[f64]| -> Result<Value, CliError> {
+        Ok(match v {
+            Some(t) => numbers::list(flag, t, n)?,
+            None => default.to_vec(),
+        }
+        .into())
+    };
     out["inputs"] = json!({
-        "robot": model.name, "law": format!("{:?}", a.law), "q": a.q, "qd": a.qd, "theta": a.theta, "thetad": a.thetad, "v": a.v,
+        "robot": model.name, "law": choice(&a.law), "q": q, "qd": given("--qd", &a.qd, &vec![0.0; n])?,
+        "theta": given("--theta", &a.theta, &q)?, "thetad": given("--thetad", &a.thetad, &vec![0.0; n])?,
+        "v": numbers::list("--v", &a.v, n)?,
     });
+    let v_unit = match a.law.relative_degree() {
+        4 => "rad/s⁴ (m/s⁴ for prismatic)",
+        _ => "rad/s³ (m/s³ for prismatic)",
+    };
     out["units"] = json!({
-        "tau": "N m or N, link side", "qdd": "rad/s² or m/s²", "q3": "rad/s³ or m/s³",
+        "tau": "N m (N for prismatic), link side", "qdd": "rad/s² (m/s² for prismatic)",
+        "q3": "rad/s³ (m/s³ for prismatic)", "q": "rad (m for prismatic)", "qd": "rad/s (m/s for prismatic)",
+        "theta": "rad, link side", "thetad": "rad/s, link side", "v": v_unit,
     });
-    console::json(&out, pretty)
+    emit(&out, format, a.format.pretty)
 }

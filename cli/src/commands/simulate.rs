@@ -1,19 +1,25 @@
-//! `flexjoint simulate`: a closed loop from rest, its log written as CSV.
+//! `flexjoint simulate`: a closed loop from rest, its log written as CSV (or JSON, Markdown),
+//! the torques clamped to the actuators' limits as in the study.
 
 use super::fl::{no_table, vector};
 use crate::args::RobotArg;
 use crate::choices::{ControllerChoice, IntegratorChoice, ReferenceChoice};
 use crate::console::note;
+use crate::format::{Format, FormatArgs, choice, short, with_unit};
 use crate::numbers::FlagError;
 use crate::output::AtomicFile;
 use crate::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use crate::{CliError, numbers};
 use clap::Args;
 use flexjoint_codegen::RobotModel;
+use flexjoint_codegen::model::JointKind;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
 use flexjoint_runtime::control::{FeedbackLinearization, Law, MotorPd};
 use flexjoint_runtime::plant::{Model, Plant, State};
-use flexjoint_runtime::sim::{ControlError, CsvRecorder, Integrator, RunError, SimConfig, simulate_into};
+use flexjoint_runtime::sim::{
+    ControlError, Controller, CsvRecorder, Integrator, Limited, Recorder, RunError, SimConfig, log_columns,
+    simulate_into,
+};
 use flexjoint_runtime::trajectory::{PointToPoint, Reference, Step, SumOfSines};
 use std::path::PathBuf;
 
@@ -65,9 +71,19 @@ pub struct SimulateArgs {
     /// The integrator.
     #[arg(long, value_enum, default_value_t = IntegratorChoice::Rk4)]
     pub integrator: IntegratorChoice,
-    /// The CSV log [t, q, q̇, θ, θ̇, τ per joint, SI units]; `-` writes it to stdout.
+    /// The log [t, q, q̇, θ, θ̇, τ per joint, SI units, τ link side]; `-` writes it to stdout.
+    /// As CSV its header carries the units (`t_s`, `q1_rad`, `qd1_rad_s`, `tau1_Nm`; m, m_s
+    /// and N for a prismatic joint).
     #[arg(long)]
     pub out: PathBuf,
+    /// Apply no torque limits (default: each link-side torque clamped to k_r times the
+    /// drive's motor torque limit, the URDF's effort or the table's torque_max, as the
+    /// study's limited actuators).
+    #[arg(long)]
+    pub no_limits: bool,
+    /// The log's format: csv (default), json (`samples`, one record per sample) or table.
+    #[command(flatten)]
+    pub format: FormatArgs,
     /// Replace an existing --out file.
     #[arg(long)]
     pub force: bool,
@@ -91,6 +107,141 @@ pub struct SimArgs {
     pub kd: Option<String>,
     pub torque: Option<String>,
     pub integrator: IntegratorChoice,
+    /// Clamp the torques to the actuators' limits.
+    pub limits: bool,
+    pub format: Format,
+}
+
+/// The log's columns with their units, for a robot whose joints are `kinds`.
+pub fn columns(kinds: &[JointKind]) -> Vec<(String, &'static str)> {
+    let names = log_columns(kinds.len());
+    let units = |revolute: bool| -> [&'static str; 5] {
+        if revolute {
+            ["rad", "rad/s", "rad", "rad/s", "N m"]
+        } else {
+            ["m", "m/s", "m", "m/s", "N"]
+        }
+    };
+    let mut unit = vec!["s"];
+    for k in 0..5 {
+        unit.extend(kinds.iter().map(|j| units(j.is_revolute())[k]));
+    }
+    names.into_iter().zip(unit).collect()
+}
+
+/// A unit as a CSV header suffix: `N m` → `Nm`, `rad/s` → `rad_s`.
+fn suffix(unit: &str) -> String {
+    unit.replace(' ', "").replace('/', "_")
+}
+
+/// Streams the log in the chosen format.
+enum LogWriter<'w> {
+    Csv(Box<CsvRecorder<&'w mut dyn std::io::Write>>),
+    Records {
+        out: &'w mut dyn std::io::Write,
+        names: Vec<(String, &'static str)>,
+        format: Format,
+        rows: usize,
+    },
+}
+
+impl<'w> LogWriter<'w> {
+    fn new(
+        out: &'w mut dyn std::io::Write,
+        a: &SimArgs,
+        names: Vec<(String, &'static str)>,
+        inputs: &serde_json::Value,
+    ) -> std::io::Result<Self> {
+        match a.format {
+            Format::Csv => {
+                let header: Vec<String> = names.iter().map(|(n, u)| format!("{n}_{}", suffix(u))).collect();
+                let header: Vec<&str> = header.iter().map(String::as_str).collect();
+                Ok(LogWriter::Csv(Box::new(CsvRecorder::new(out, &header)?)))
+            }
+            Format::Json => {
+                let mut units: serde_json::Map<String, serde_json::Value> = names
+                    .iter()
+                    .map(|(n, u)| (format!("samples.{n}"), (*u).into()))
+                    .collect();
+                for (input, unit) in [
+                    ("target", "rad (m for prismatic)"),
+                    ("duration", "s"),
+                    ("t_end", "s"),
+                    ("period", "s"),
+                ] {
+                    units.insert(input.into(), unit.into());
+                }
+                let head = serde_json::json!({"inputs": inputs, "units": units});
+                let text = crate::console::json_text(&head, false).map_err(|e| std::io::Error::other(e.to_string()))?;
+                // The head's closing brace is replaced by the samples, streamed.
+                write!(out, "{},\"samples\":[", &text[..text.len() - 1])?;
+                Ok(LogWriter::Records {
+                    out,
+                    names,
+                    format: a.format,
+                    rows: 0,
+                })
+            }
+            Format::Table => {
+                let header: Vec<String> = names.iter().map(|(n, u)| with_unit(n, u)).collect();
+                writeln!(out, "| {} |\n|{}", header.join(" | "), "---|".repeat(names.len()))?;
+                Ok(LogWriter::Records {
+                    out,
+                    names,
+                    format: a.format,
+                    rows: 0,
+                })
+            }
+        }
+    }
+
+    fn rows(&self) -> usize {
+        match self {
+            LogWriter::Csv(c) => c.rows,
+            LogWriter::Records { rows, .. } => *rows,
+        }
+    }
+
+    fn finish(self) -> std::io::Result<()> {
+        match self {
+            LogWriter::Records {
+                out,
+                format: Format::Json,
+                ..
+            } => writeln!(out, "]}}"),
+            _ => Ok(()),
+        }
+    }
+}
+
+impl<const N: usize> Recorder<N> for LogWriter<'_> {
+    type Error = std::io::Error;
+    fn record(&mut self, t: f64, x: &State<N>, tau: &[f64; N]) -> std::io::Result<()> {
+        let (out, names, format, rows) = match self {
+            LogWriter::Csv(c) => return c.record(t, x, tau),
+            LogWriter::Records {
+                out,
+                names,
+                format,
+                rows,
+            } => (out, names, format, rows),
+        };
+        let values = std::iter::once(t).chain([&x.q, &x.qd, &x.theta, &x.thetad, tau].into_iter().flatten().copied());
+        if *format == Format::Json {
+            let record: serde_json::Map<String, serde_json::Value> = names
+                .iter()
+                .zip(values)
+                .map(|((n, _), v)| (n.clone(), v.into()))
+                .collect();
+            let sep = if *rows == 0 { "" } else { "," };
+            write!(out, "{sep}{}", serde_json::Value::Object(record))?;
+        } else {
+            let cells: Vec<String> = values.map(short).collect();
+            writeln!(out, "| {} |", cells.join(" | "))?;
+        }
+        *rows += 1;
+        Ok(())
+    }
 }
 
 fn reference<const N: usize>(a: &SimArgs, start: [f64; N]) -> Result<Box<dyn Reference<N>>, FlagError> {
@@ -123,7 +274,12 @@ impl<const N: usize> Reference<N> for Boxed<N> {
 
 fn sim_run<R: ElasticDynamics<N>, const N: usize>(
     robot: &R,
-    (a, out): (&SimArgs, &mut dyn std::io::Write),
+    (a, out, names, inputs): (
+        &SimArgs,
+        &mut dyn std::io::Write,
+        Vec<(String, &'static str)>,
+        &serde_json::Value,
+    ),
 ) -> Result<usize, CliError> {
     let model = a.plant;
     let plant = Plant::new(robot, *robot.drive(), model);
@@ -152,8 +308,14 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
         integrator,
         ..SimConfig::default()
     };
-    let mut rec = CsvRecorder::new::<N>(out).map_err(CliError::Log)?;
-    let run = match a.controller {
+    let mut rec = LogWriter::new(out, a, names, inputs).map_err(CliError::Log)?;
+    let d = robot.drive();
+    let limit: [f64; N] = if a.limits {
+        std::array::from_fn(|i| d.gear_ratio[i] * d.motor_torque_limit[i])
+    } else {
+        [f64::INFINITY; N]
+    };
+    let (run, clamped) = match a.controller {
         ControllerChoice::Fl => {
             let law = match a.law {
                 Some(l) => l,
@@ -179,8 +341,8 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
                 )?,
                 None => vec![-30.0; r],
             };
-            let mut c = FeedbackLinearization::<_, _, N>::new(robot, law, &poles, refr)?;
-            simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
+            let c = FeedbackLinearization::<_, _, N>::new(robot, law, &poles, refr)?;
+            limited(&plant, c, limit, &cfg, &mut rec)
         }
         ControllerChoice::Pd => {
             let kp = vector::<N>("--kp", &a.kp, robot.drive().stiffness.map(|k| 0.05 * k))?;
@@ -193,47 +355,109 @@ fn sim_run<R: ElasticDynamics<N>, const N: usize>(
             )?;
             gains("--kp", &kp)?;
             gains("--kd", &kd)?;
-            let mut c = MotorPd {
+            let c = MotorPd {
                 kp,
                 kd,
                 reference: refr,
             };
-            simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
+            limited(&plant, c, limit, &cfg, &mut rec)
         }
         ControllerChoice::OpenLoop => {
             let tau = vector::<N>("--torque", &a.torque, [0.0; N])?;
-            let mut c = |_: f64, _: &State<N>| -> Result<[f64; N], ControlError> { Ok(tau) };
-            simulate_into(&plant, x0, &mut c, &cfg, &mut rec)
+            let c = |_: f64, _: &State<N>| -> Result<[f64; N], ControlError> { Ok(tau) };
+            limited(&plant, c, limit, &cfg, &mut rec)
         }
     };
+    if clamped > 0 {
+        note(&format!(
+            "torques clamped to the actuators' limits in {clamped} control periods (--no-limits to disable)"
+        ));
+    }
     match run {
-        Ok(()) => Ok(rec.rows),
+        Ok(()) => {
+            let rows = rec.rows();
+            rec.finish().map_err(CliError::Log)?;
+            Ok(rows)
+        }
         Err(RunError::Sim(e)) => Err(e.into()),
         Err(RunError::Record(e)) => Err(CliError::Log(e)),
     }
 }
 
+/// Runs `c` from rest with its torques clamped to ±`limit`; the run and the periods clamped.
+fn limited<D: RigidDynamics<N>, C: Controller<N>, const N: usize>(
+    plant: &Plant<D, N>,
+    c: C,
+    limit: [f64; N],
+    cfg: &SimConfig,
+    rec: &mut LogWriter,
+) -> (Result<(), RunError<std::io::Error>>, usize) {
+    let mut l = Limited {
+        inner: c,
+        limit,
+        clamped: 0,
+    };
+    let run = simulate_into(plant, State::zeros(), &mut l, cfg, rec);
+    (run, l.clamped)
+}
+
 /// `simulate` on whatever backend runs the robot; the log streams into the writer.
-struct SimCommand<'a>(&'a SimArgs, &'a mut dyn std::io::Write);
+struct SimCommand<'a> {
+    args: &'a SimArgs,
+    out: &'a mut dyn std::io::Write,
+    names: Vec<(String, &'static str)>,
+    inputs: serde_json::Value,
+}
 
 impl RobotCommand for SimCommand<'_> {
     type Output = usize;
-    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Self::Output, CliError> {
-        sim_run(robot, (self.0, self.1))
+    fn elastic<R: ElasticDynamics<N>, const N: usize>(self, robot: &R, b: Backend) -> Result<Self::Output, CliError> {
+        let mut inputs = self.inputs;
+        inputs["backend"] = b.as_str().into();
+        sim_run(robot, (self.args, self.out, self.names, &inputs))
     }
     fn rigid<R: RigidDynamics<N>, const N: usize>(self, robot: &R, _: Backend) -> Result<Self::Output, CliError> {
         Err(no_table(robot.name()))
     }
 }
 
-/// Runs the closed loop and streams its log as CSV into `out`; returns the number of samples.
+/// Runs the closed loop and streams its log in `a.format` into `out`; returns the number of
+/// samples.
 pub fn sim(
     model: &RobotModel,
     backend: BackendChoice,
     a: &SimArgs,
     out: &mut dyn std::io::Write,
 ) -> Result<usize, CliError> {
-    dispatch(model, backend, SimCommand(a, out))
+    let kinds: Vec<JointKind> = model.joints.iter().map(|j| j.kind).collect();
+    let target = a
+        .target
+        .as_deref()
+        .map(|t| numbers::list("--target", t, model.dof()))
+        .transpose()?;
+    let inputs = crate::format::inputs([
+        ("robot", Some(model.name.clone().into())),
+        ("plant", Some(choice(&a.plant))),
+        ("controller", Some(choice(&a.controller))),
+        ("law", a.law.as_ref().map(choice)),
+        ("reference", Some(choice(&a.reference))),
+        ("target", target.map(Into::into)),
+        ("duration", Some(a.duration.into())),
+        ("t_end", Some(a.t_end.into())),
+        ("period", Some((1.0 / a.rate).into())),
+        ("integrator", Some(choice(&a.integrator))),
+        ("limits", Some(a.limits.into())),
+    ]);
+    dispatch(
+        model,
+        backend,
+        SimCommand {
+            args: a,
+            out,
+            names: columns(&kinds),
+            inputs,
+        },
+    )
 }
 
 pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
@@ -256,7 +480,10 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
             flexjoint_runtime::sim::MAX_STEPS
         )));
     }
+    let format = a.format.resolve(Format::Csv)?;
     let args = SimArgs {
+        limits: !a.no_limits,
+        format,
         plant: a.plant,
         controller: a.controller,
         law: a.law,

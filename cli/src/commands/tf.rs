@@ -1,8 +1,9 @@
 //! `flexjoint tf`: the closed-form 2×2 transfer functions of a joint pair at q₀.
 
 use crate::args::RobotArg;
+use crate::format::{Format, FormatArgs, choice, emit};
 use crate::robot::{Backend, BackendChoice, RobotCommand, dispatch};
-use crate::{CliError, console, numbers};
+use crate::{CliError, numbers};
 use clap::Args;
 use flexjoint_codegen::RobotModel;
 use flexjoint_generated::{ElasticDynamics, RigidDynamics};
@@ -32,9 +33,12 @@ pub struct TfArgs {
     /// Which backend: auto (compiled code for an unchanged built-in robot, else runtime), compiled, runtime.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+    #[command(flatten)]
+    pub format: FormatArgs,
 }
 
-pub fn run(a: &TfArgs, pretty: bool) -> Result<(), CliError> {
+pub fn run(a: &TfArgs) -> Result<(), CliError> {
+    let format = a.format.resolve(Format::Json)?;
     let model = a.robot.load()?;
     let (tf, used) = transfer(&model, a.backend, &a.q0, a.pair.as_deref(), a.output)?;
     let omegas = match &a.omega {
@@ -47,14 +51,35 @@ pub fn run(a: &TfArgs, pretty: bool) -> Result<(), CliError> {
         &v,
         &format!("--q {} --omega {}", a.q0, a.omega.as_deref().unwrap_or("")),
     )?;
-    v["inputs"] = json!({
-        "robot": model.name, "q": a.q0, "pair": a.pair, "output": format!("{:?}", a.output), "omega": omegas,
-    });
+    v["inputs"] = pair_inputs(&model, &a.q0, a.pair.as_deref(), a.output)?;
+    v["inputs"]["omega"] = omegas.into();
+    let g = output_unit(a.output);
     v["units"] = json!({
-        "den": "coefficients, highest power of s first", "num": "coefficients, highest power first",
-        "omega": "rad/s", "G": "complex {re, im}: output unit (rad, rad/s) per N m of motor torque",
+        "q": "rad (m for prismatic)", "pair": "1 (joint numbers)", "omega": "rad/s", "den": "1 (coefficients of s, highest power first)",
+        "num": format!("{g} (coefficients of s, highest power first, over den)"),
+        "freq.omega": "rad/s", "freq.G": g,
     });
-    console::json(&v, pretty)
+    emit(&v, format, a.format.pretty)
+}
+
+/// The unit of G(s) for `output`: the output's unit per N m of motor torque.
+pub(super) fn output_unit(output: Output) -> &'static str {
+    match output {
+        Output::Q | Output::Theta => "rad/(N m)",
+        Output::Qd | Output::Thetad => "rad/(s N m)",
+    }
+}
+
+/// The inputs `tf` and `analyze` share, typed: q, the 1-based pair, the output.
+pub(super) fn pair_inputs(model: &RobotModel, q: &str, pair: Option<&str>, output: Output) -> Result<Value, CliError> {
+    let n = model.dof();
+    let (i, j) = match pair {
+        None => (0, 1),
+        Some(p) => numbers::pair(p, n)?,
+    };
+    Ok(json!({
+        "robot": model.name, "q": numbers::list("--q", q, n)?, "pair": [i + 1, j + 1], "output": choice(&output),
+    }))
 }
 
 /// `tf` and `analyze`: the closed form of one pair at one configuration.

@@ -4,6 +4,7 @@
 mod axes;
 mod figures;
 mod plots;
+mod progress;
 mod report;
 pub mod robust;
 mod tables;
@@ -12,6 +13,7 @@ use crate::CliError;
 use crate::args::RobotArg;
 use crate::choices::ActuatorChoice;
 use crate::console;
+use crate::format::{Format, FormatArgs, choice};
 use crate::output::OutputDir;
 use crate::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use clap::Args;
@@ -22,10 +24,10 @@ use flexjoint_study::axes::{AxesConfig, AxesResult};
 use flexjoint_study::robustness::{Distribution, Parameter, RobustnessConfig};
 use flexjoint_study::session::{self, Session, SessionConfig};
 use flexjoint_study::{Actuators, StudyConfig};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use progress::Stages;
+use serde_json::{Value, json};
 use std::path::Path;
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// The flags of `study` and `robustness`.
 #[derive(Args, Debug, Clone)]
@@ -39,7 +41,9 @@ pub struct StudyArgs {
     /// Write into a non-empty output folder (files of the same name are replaced).
     #[arg(long)]
     pub force: bool,
-    /// A shortened study: unit steps, shorter runs and fewer robustness samples (seconds, for a quick look).
+    /// A smoke run of a few seconds: unit steps, shorter runs, a coarse tuning grid (16
+    /// crossovers × 5 PID shapes × 2 weights: loops may miss specs the full grid meets) and 4
+    /// robustness samples.
     #[arg(long)]
     pub quick: bool,
     /// Control period [s], 1e-5 to 0.1 (default 0.001: 1 kHz).
@@ -66,6 +70,11 @@ pub struct StudyArgs {
     pub backend: BackendChoice,
     #[command(flatten)]
     pub robustness: RobustnessFlags,
+    /// The summary on stdout: table (the tables and findings as Markdown), json or csv
+    /// (inputs, the files written, the verdicts and findings); without --format nothing is
+    /// printed but the last line on stderr (the results are the files in --out).
+    #[command(flatten)]
+    pub format: FormatArgs,
 }
 
 /// The robustness study's flags (`study` and `robustness`).
@@ -172,7 +181,12 @@ pub fn run(a: &StudyArgs, experiments: bool) -> Result<(), CliError> {
     let m = a.robot.load_or(Some("scara2"))?;
     let default = if experiments { "study-out" } else { "robustness-out" };
     let out = a.out.clone().unwrap_or_else(|| std::path::PathBuf::from(default));
-    study(&m, &a.run(&out, experiments))
+    let format = match a.format.format {
+        None if a.format.pretty => Some(a.format.resolve(Format::Json)?),
+        None => None,
+        Some(_) => Some(a.format.resolve(Format::Table)?),
+    };
+    study(&m, &a.run(&out, experiments), format, a.format.pretty)
 }
 
 impl StudyArgs {
@@ -292,7 +306,7 @@ pub struct Prepared {
 pub fn prepare(model: &RobotModel, a: &StudyRun<'_>) -> Result<Prepared, CliError> {
     let selection = selection(model, a.pair, a.q0)?;
     let mut cfg = if a.quick {
-        StudyConfig::quick()
+        StudyConfig::smoke()
     } else {
         StudyConfig::thesis()
     };
@@ -311,7 +325,44 @@ pub fn prepare(model: &RobotModel, a: &StudyRun<'_>) -> Result<Prepared, CliErro
     })
 }
 
-pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
+/// The summary in `format` (none: the last line only, on stderr).
+fn summary(format: Option<Format>, pretty: bool, markdown: &str, doc: &Value, last: &str) -> Result<(), CliError> {
+    match format {
+        None => {}
+        Some(Format::Table) => console::print(markdown)?,
+        Some(f) => crate::format::emit(doc, f, pretty)?,
+    }
+    console::note(last);
+    Ok(())
+}
+
+/// The inputs of a study run, typed, and their units.
+fn inputs_doc(model: &RobotModel, a: &StudyRun<'_>) -> Result<Value, CliError> {
+    let n = model.dof();
+    let q = match a.q0 {
+        Some(t) => crate::numbers::list("--q", t, n)?,
+        None => vec![0.0; n],
+    };
+    let mut v = json!({
+        "robot": model.name, "q": q, "quick": a.quick, "backend": choice(&a.backend),
+        "actuators": a.actuators.iter().map(|s| s.name()).collect::<Vec<_>>(),
+        "samples": a.robustness.samples, "seed": a.robustness.seed,
+    });
+    if let Some(p) = a.pair {
+        let (i, j) = crate::numbers::pair(p, n)?;
+        v["pair"] = json!([i + 1, j + 1]);
+    }
+    if let Some(p) = a.period {
+        v["period"] = p.into();
+    }
+    Ok(json!({
+        "inputs": v,
+        "out": a.out.display().to_string(),
+        "units": {"q": "rad (m for prismatic)", "samples": "1", "seed": "1", "pair": "1", "period": "s", "seconds": "s"},
+    }))
+}
+
+pub fn study(model: &RobotModel, a: &StudyRun<'_>, format: Option<Format>, pretty: bool) -> Result<(), CliError> {
     let (out, force) = (a.out, a.force);
     if !a.experiments && a.robustness.samples == 0 {
         return Err(CliError::Usage(
@@ -319,7 +370,7 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
         ));
     }
     if a.experiments && a.pair.is_none() && model.dof() > 2 {
-        return study_axes(model, a);
+        return study_axes(model, a, format, pretty);
     }
     let Prepared {
         cfg,
@@ -336,30 +387,8 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
         .filter_map(|p| p.parent())
         .collect();
     let mut dir = OutputDir::create(out, force, &protect)?;
-    let start = Instant::now();
-    let target = if crate::console::capturing() {
-        ProgressDrawTarget::hidden()
-    } else {
-        ProgressDrawTarget::stderr()
-    };
-    let bar = ProgressBar::with_draw_target(Some(1), target);
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} {msg:24} [{bar:30}] {pos}/{len} {elapsed}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    // On a terminal a bar; elsewhere (a CI log, a pipe) one plain line per stage.
-    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr()) && !crate::console::capturing();
-    let mut stage_shown = String::new();
-    let mut progress = |stage: &str, done: usize, total: usize| {
-        if !terminal && stage != stage_shown {
-            crate::console::note(&format!("{stage} ({:.1} s)", start.elapsed().as_secs_f64()));
-            stage_shown = stage.to_string();
-        }
-        bar.set_message(stage.to_string());
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    };
+    let mut stages = Stages::new();
+    let mut progress = |stage: &str, done: usize, total: usize| stages.update(stage, done, total);
     progress("loading", 0, 1);
     let results = dispatch(
         run_model,
@@ -375,7 +404,8 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
             progress: &mut progress,
         },
     )?;
-    let compute = start.elapsed().as_secs_f64();
+    let compute = stages.start.elapsed().as_secs_f64();
+    let mut doc = inputs_doc(model, a)?;
     let robust_figures = results.robustness.as_ref().map(robust::figures).unwrap_or_default();
     let robust_findings = &results.robustness_findings;
     if let Some(r) = &results.robustness {
@@ -386,39 +416,38 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     let Some(report) = &results.study else {
         // `flexjoint robustness`: its tables, figures and findings only.
         let Some(r) = &results.robustness else {
-            bar.finish_and_clear();
             return Err(CliError::Usage(
                 "--samples 0: the robustness study has no sample to run (give --samples N, N ≥ 1)".into(),
             ));
         };
-        write_figures(&mut dir, &bar, robust_figures.iter().map(|f| ("robustness", f)))?;
-        bar.finish_and_clear();
+        write_figures(&mut dir, &mut stages, robust_figures.iter().map(|f| ("robustness", f)))?;
+        let seconds = stages.finish();
         dir.commit()?;
         let mut text = String::from("**Robustness**\n\n");
         for f in robust_findings {
             text += &format!("- {}\n", report::finding_text(f));
         }
-        text += &format!(
-            "\nwrote {} (robustness.csv, robustness_samples.csv, robustness_sensitivity.csv, {} figures; {} samples) in {:.1} s\n",
+        doc["robustness"] = robust_findings.iter().map(report::finding_text).collect();
+        doc["seconds"] = seconds.into();
+        let last = format!(
+            "wrote {} (robustness.csv, robustness_samples.csv, robustness_sensitivity.csv, {} figures; {} samples) in {seconds:.1} s",
             out.display(),
             robust_figures.len(),
             r.config.samples,
-            start.elapsed().as_secs_f64()
         );
-        return console::print(&text);
+        return summary(format, pretty, &text, &doc, &last);
     };
     let result = &report.result;
     let tables = tables::all(result, &cfg);
     let figures = figures::all(result, &cfg);
     let svgs = write_figures(
         &mut dir,
-        &bar,
+        &mut stages,
         figures
             .iter()
             .map(|(s, f)| (*s, f))
             .chain(robust_figures.iter().map(|f| ("robustness", f))),
     )?;
-    bar.finish_and_clear();
     let (comparison, thesis_findings) = (&report.comparison, &report.thesis_findings);
     dir.write(
         "tables/thesis_comparison.csv",
@@ -443,7 +472,8 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     };
     dir.write("metrics.csv", tables::metrics_csv(&result.rows, &robot).as_bytes())?;
     let (findings, key) = (&report.findings, &report.key_numbers);
-    let total = start.elapsed().as_secs_f64();
+    stages.update("report", 0, 1);
+    let total = stages.start.elapsed().as_secs_f64();
     let html = report::html(&report::Report {
         model,
         cfg: &cfg,
@@ -460,6 +490,7 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     })
     .map_err(|e| CliError::Report(e.to_string()))?;
     dir.write("report.html", html.as_bytes())?;
+    let total = stages.finish();
     dir.commit()?;
     let mut text = String::new();
     for t in &tables {
@@ -490,30 +521,75 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
             text += &format!("- {}\n", report::finding_text(f));
         }
     }
-    text += &format!(
-        "\nwrote {} ({} tables, {} figures as SVG and PNG, metrics.csv, report.html) in {total:.1} s\n",
+    doc["thesis_findings"] = thesis_findings
+        .iter()
+        .map(|t| {
+            json!({
+                "finding": t.finding, "verdict_ideal": t.ideal.name(), "verdict_limited": t.limited.name(),
+                "measured": t.measured, "cause": t.measured_cause,
+            })
+        })
+        .collect();
+    doc["findings"] = findings
+        .checks
+        .iter()
+        .chain(&findings.items)
+        .map(report::finding_text)
+        .collect();
+    doc["robustness"] = robust_findings.iter().map(report::finding_text).collect();
+    doc["seconds"] = total.into();
+    let last = format!(
+        "wrote {} ({} tables, {} figures as SVG and PNG, metrics.csv, report.html) in {total:.1} s",
         out.display(),
         tables.len() + 2,
         svgs.len()
     );
-    console::print(&text)
+    summary(format, pretty, &text, &doc, &last)
 }
 
 /// Writes each figure as SVG and PNG; the SVGs with their section, name and title, for the report.
 fn write_figures<'f>(
     dir: &mut OutputDir,
-    bar: &ProgressBar,
+    stages: &mut Stages,
     figures: impl Iterator<Item = (&'static str, &'f plots::Figure)>,
 ) -> Result<Vec<(&'static str, String, String, String)>, CliError> {
     let figures: Vec<_> = figures.collect();
-    bar.set_message("figures");
-    bar.set_length(figures.len() as u64);
-    let mut svgs = Vec::with_capacity(figures.len());
-    for (k, (section, f)) in figures.into_iter().enumerate() {
-        bar.set_position(k as u64);
-        let svg = plots::svg(f)?;
+    let total = figures.len();
+    stages.update("figures", 0, total);
+    // Rendered on every core (each figure on its own), written in order.
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(total.max(1));
+    let chunk = total.div_ceil(threads.max(1)).max(1);
+    let rendered: Vec<Result<(String, Vec<u8>), CliError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = figures
+            .chunks(chunk)
+            .map(|part| {
+                scope.spawn(move || {
+                    part.iter()
+                        .map(|(_, f)| {
+                            let svg = plots::svg(f)?;
+                            let png = plots::png(f, &svg)?;
+                            Ok((svg, png))
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| vec![Err(CliError::Report("a figure's renderer panicked".into()))])
+            })
+            .collect()
+    });
+    let mut svgs = Vec::with_capacity(total);
+    for (k, ((section, f), r)) in figures.into_iter().zip(rendered).enumerate() {
+        stages.update("figures", k, total);
+        let (svg, png) = r?;
         dir.write(&format!("figures/{}.svg", f.name), svg.as_bytes())?;
-        dir.write(&format!("figures/{}.png", f.name), &plots::png(f, &svg)?)?;
+        dir.write(&format!("figures/{}.png", f.name), &png)?;
         svgs.push((section, f.name.clone(), f.title.clone(), svg));
     }
     Ok(svgs)
@@ -547,7 +623,7 @@ impl RobotCommand for AxesCommand<'_> {
 
 /// `study` without `--pair` on an arm of more than two joints: every axis at once
 /// (docs/study.md, "All n axes"). The robustness study stays with `--pair`.
-fn study_axes(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
+fn study_axes(model: &RobotModel, a: &StudyRun<'_>, format: Option<Format>, pretty: bool) -> Result<(), CliError> {
     let n = model.dof();
     let q0 = match a.q0 {
         Some(t) => crate::numbers::list("--q", t, n)?,
@@ -555,7 +631,7 @@ fn study_axes(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
     };
     crate::warn_outside_limits(model, "--q", &q0);
     let mut base = if a.quick {
-        StudyConfig::quick()
+        StudyConfig::smoke()
     } else {
         StudyConfig::thesis()
     };
@@ -570,20 +646,8 @@ fn study_axes(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
         .filter_map(|p| p.parent())
         .collect();
     let mut dir = OutputDir::create(a.out, a.force, &protect)?;
-    let start = Instant::now();
-    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr()) && !crate::console::capturing();
-    let mut shown = String::new();
-    let mut progress = |stage: &str, done: usize, total: usize| {
-        if stage != shown {
-            if !terminal || done == 0 {
-                crate::console::note(&format!(
-                    "{stage} ({:.1} s, {done}/{total})",
-                    start.elapsed().as_secs_f64()
-                ));
-            }
-            shown = stage.to_string();
-        }
-    };
+    let mut stages = Stages::new();
+    let mut progress = |stage: &str, done: usize, total: usize| stages.update(stage, done, total);
     let result = dispatch(
         model,
         a.backend,
@@ -593,13 +657,17 @@ fn study_axes(model: &RobotModel, a: &StudyRun<'_>) -> Result<(), CliError> {
             progress: &mut progress,
         },
     )?;
-    let seconds = start.elapsed().as_secs_f64();
-    let mut text = axes::write(&mut dir, model, &result, seconds)?;
+    stages.update("figures and report", 0, 1);
+    let mut text = axes::write(&mut dir, model, &result, stages.start.elapsed().as_secs_f64())?;
+    let seconds = stages.finish();
     dir.commit()?;
-    text += &format!(
-        "\nwrote {} (5 tables, {} heat maps and the interaction figure, metrics.csv, report.html) in {seconds:.1} s; the robustness study runs on a pair (--pair I,J)\n",
+    let mut doc = inputs_doc(model, a)?;
+    doc["seconds"] = seconds.into();
+    text += "\n";
+    let last = format!(
+        "wrote {} (5 tables, {} heat maps and the interaction figure, metrics.csv, report.html) in {seconds:.1} s; the robustness study runs on a pair (--pair I,J)",
         a.out.display(),
         2 * cfg.actuators.len()
     );
-    console::print(&text)
+    summary(format, pretty, &text, &doc, &last)
 }
