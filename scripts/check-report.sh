@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
-# Renders report.html of a quick study in headless Chromium at 1280 and 800 px: fails on
-# console errors, horizontal overflow, or key numbers below the first screen; saves the
-# screenshots. Needs Debian's chromium and chromium-driver (apt-get install chromium chromium-driver).
+# Renders a study's report (report.html and every detail page it links) in headless Chromium
+# at 1280 and 800 px and fails on what a reader trips over: console errors, horizontal
+# overflow, key numbers below the first screen, a summary page over 15 screens, figure text
+# under 11 px as shown at 800 px, duplicate tick labels, numbered categorical axes (the
+# bounds and the measured figures are printed; scripts/check_report.py). Saves a screenshot
+# of each page. Needs Debian's chromium and chromium-driver (apt-get install chromium
+# chromium-driver).
 # usage: scripts/check-report.sh [REPORT_HTML] [SCREENSHOT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -240,6 +240,13 @@ fn simulate_logs_in_every_format_within_the_actuator_limits() {
         .map(|x| x.parse().unwrap())
         .collect();
     assert!(first[9] > 300.0 && first[10] > 150.0, "--no-limits: {first:?}");
+    let (ok, _, err) = flexjoint(
+        &with(&base, &["--format", "json", "--pretty"])
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    assert!(!ok && err.contains("--pretty: simulate streams its log"), "{err}");
     let table = run_owned(&with(&base, &["--format", "table"]));
     assert!(table.starts_with("| t [s] | q1 [rad] |"), "{table}");
     assert_eq!(table.lines().count(), 2 + 6);

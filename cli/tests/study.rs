@@ -23,7 +23,7 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     assert!(ok, "{stderr}");
     assert!(
         stdout.contains(
-            "| actuators | axis n | target [rad] | Original | Static | SVD | Ideal | Simplified | Inverted |"
+            "| actuators | axis n | target [rad] | Original [rad] | Static [rad] | SVD [rad] | Ideal [rad] | Simplified [rad] | Inverted [rad] |"
         ),
         "{stdout}"
     );
@@ -176,18 +176,47 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
             }
         }
     }
+    // The summary page: key numbers, the thesis, the findings, then the detail pages' links;
+    // figures live on the detail pages as linked files, none inline.
     let report = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert!(report.contains("<svg") && report.contains("<table>") && report.contains("Findings"));
-    let (key, toc, thesis, findings) = (
+    assert!(report.contains("<table") && report.contains("Findings") && !report.contains("<svg"));
+    let (key, thesis, findings, pages) = (
         report.find("id=\"key\"").unwrap(),
-        report.find("<nav>").unwrap(),
         report.find("id=\"thesis\"").unwrap(),
         report.find("id=\"findings\"").unwrap(),
+        report.find("id=\"pages\"").unwrap(),
     );
-    assert!(key < toc && toc < thesis && thesis < findings);
+    assert!(key < thesis && thesis < findings && findings < pages);
     assert!(report.contains("Against the thesis") && report.contains("href=\"tables/thesis_comparison.csv\""));
     assert!(report.contains("[holds]") && report.contains("href=\"metrics.csv\""));
-    assert!(!report.contains("src=\"http"), "the report is self-contained");
+    assert!(report.contains("A smoke run"), "--quick says so");
+    let mut figures_linked = 0;
+    for page in [
+        "report-loops.html",
+        "report-lti.html",
+        "report-frequency.html",
+        "report-lpv.html",
+        "report-nonlinear.html",
+        "report-tracking.html",
+        "report-robustness.html",
+    ] {
+        assert!(report.contains(&format!("href=\"{page}\"")), "{page} linked");
+        let html = std::fs::read_to_string(out.join(page)).unwrap();
+        assert!(
+            !html.contains("<svg") && !html.contains("src=\"http"),
+            "{page}: self-contained, figures as files"
+        );
+        for src in html.split("<img src=\"").skip(1) {
+            let file = &src[..src.find('"').unwrap()];
+            assert!(out.join(file).is_file(), "{page}: {file} exists");
+            figures_linked += 1;
+        }
+    }
+    let on_disk = std::fs::read_dir(out.join("figures"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "svg"))
+        .count();
+    assert_eq!(figures_linked, on_disk, "every figure on one page");
     for name in [
         "step_lti_q_axis1_ideal",
         "step_lti_q_axis1_limited",
@@ -248,7 +277,7 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     let (header, _) = read_csv(&out.join("tables/nonlinear_rmse.csv"));
     assert_eq!(
         header.join(","),
-        "actuators,axis n,target [rad],Decentralized,LPV Simplified,LPV Inverted,Feedback linearization,Frozen Simplified,Frozen Inverted"
+        "actuators,axis n,target [rad],Decentralized [rad],LPV Simplified [rad],LPV Inverted [rad],Feedback linearization [rad],Frozen Simplified [rad],Frozen Inverted [rad]"
     );
     let (_, axis2) = read_csv(&out.join("tables/nonlinear_axis2_rmse.csv"));
     assert_eq!(axis2.len(), 2 * 2);

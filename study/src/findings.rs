@@ -137,6 +137,7 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Findings {
         f.items.extend(scheduling(r, a));
         f.items.extend(tracking(r, cfg, a));
     }
+    f.items.extend(scheduling_cause(r));
     f.items.extend(variants(r));
     f.items.push(margins(r));
     f.items.push(specifications(r));
@@ -433,6 +434,28 @@ fn ideal_cut(r: &StudyResult, c: Scheme, t1: f64) -> Option<String> {
     ))
 }
 
+/// Why scheduling wins on M(q) alone and not on the full model, said once for every run where
+/// it does (frozen / LPV ≥ 2 on M(q) alone, < 2 on the full model).
+fn scheduling_cause(r: &StudyResult) -> Option<Finding> {
+    let runs: Vec<String> = r
+        .settings()
+        .into_iter()
+        .flat_map(|a| r.scheduling(a).into_iter().map(move |s| (a, s)))
+        .filter(|(_, s)| s.gain_mass_matrix_only().is_some_and(|g| g >= 2.0) && s.gain() < 2.0)
+        .map(|(a, s)| format!("{} at {} rad, {}", s.system.title(), num(s.target), a.name()))
+        .collect();
+    (!runs.is_empty()).then(|| Finding {
+        topic: Topic::Scheduling,
+        actuators: None,
+        statement: format!(
+            "Where scheduling wins on M(q) alone but not on the full model ({}), the two runs differ only by the velocity and gravity torques: what the scheduled decoupler cannot handle is that coupling, which the linearized model it is designed from does not have.",
+            runs.join("; ")
+        ),
+        numbers: Vec::new(),
+        verdict: None,
+    })
+}
+
 /// "k× lower" for a cut, "k× higher" for an increase.
 pub fn ratio_text(k: f64) -> String {
     if k >= 1.0 {
@@ -447,17 +470,11 @@ fn scheduling(r: &StudyResult, a: Actuators) -> Vec<Finding> {
         .into_iter()
         .map(|s| {
             let only = s.gain_mass_matrix_only();
-            let why = match only {
-                Some(g) if g >= 2.0 && s.gain() < 2.0 => {
-                    " The runs on M(q) alone differ only by the velocity and gravity torques: what the scheduled decoupler cannot handle is that coupling, which the linearized model it is designed from does not have."
-                }
-                _ => "",
-            };
             Finding {
                 topic: Topic::Scheduling,
                 actuators: Some(a),
                 statement: format!(
-                    "Nonlinear, step of axis 2 to {} rad (M(q) changes along the run), {}, {}: stationary-axis RMSE {} rad re-designed every cycle, {} rad frozen at q = 0 (frozen / LPV = {}: scheduling {}){}.{why}",
+                    "Nonlinear, step of axis 2 to {} rad (M(q) changes along the run), {}, {}: stationary-axis RMSE {} rad re-designed every cycle, {} rad frozen at q = 0 (frozen / LPV = {}: scheduling {}){}.",
                     num(s.target),
                     s.system.title(),
                     a.title(),
@@ -518,7 +535,7 @@ fn tracking(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<Finding> {
                 topic: Topic::Tracking,
                 actuators: Some(a),
                 statement: format!(
-                    "{} tracking, {}, {} of {} rad on axis 1: tracking-error RMSE [rad] {}; axis 2 (held at 0) {}. Every controller gets the reference's positions only.",
+                    "{} tracking, {}, {} of {} rad on axis 1: tracking-error RMSE [rad] {}; axis 2 (held at 0) {}.",
                     experiment.title(),
                     a.title(),
                     profile_name(profile),

@@ -481,6 +481,11 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
         )));
     }
     let format = a.format.resolve(Format::Csv)?;
+    if a.format.pretty {
+        return Err(CliError::Usage(
+            "--pretty: simulate streams its log, one compact record per sample".into(),
+        ));
+    }
     let args = SimArgs {
         limits: !a.no_limits,
         format,

@@ -9,33 +9,31 @@ use flexjoint_study::{
     Actuators, Experiment, OUTPUTS, Scheme, StudyConfig, StudyResult, Subject, System, Trace, num, output_name,
 };
 
-/// Magnitudes more than `span` dB under the figure's peak (all panels) are drawn at that
-/// floor: an exactly cancelled entry is round-off, which would otherwise fill its panel with noise.
+/// Magnitudes more than `span` dB under the figure's peak (all panels) are not drawn (an
+/// exactly cancelled entry is round-off, which would otherwise fill its panel with noise); the
+/// floor is drawn as a grey dashed line over the frequencies where a curve went under it, and
+/// a panel left without data is dropped by [`Figure::new`], which says so in the caption.
 fn clamp_floor(panels: &mut [Panel], span: f64) {
     let peak = panels
         .iter()
         .flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1)))
         .filter(|v| v.is_finite())
         .fold(f64::NEG_INFINITY, f64::max);
+    let floor = peak - span;
     for p in panels.iter_mut() {
-        let (mut all_under, mut any_under) = (true, false);
+        let (mut under, mut kept) = ((f64::INFINITY, f64::NEG_INFINITY), false);
         for q in p.series.iter_mut().flat_map(|s| s.points.iter_mut()) {
-            all_under &= q.1 < peak - span;
-            any_under |= q.1 < peak - span;
-            q.1 = q.1.max(peak - span);
+            if q.1 < floor {
+                under = (under.0.min(q.0), under.1.max(q.0));
+                q.1 = f64::NAN;
+            } else if q.1.is_finite() {
+                kept = true;
+            }
         }
-        if all_under {
-            p.title = format!("{}: cancelled (under the floor)", p.title);
-        }
-        if any_under {
-            // The floor as a grey dashed line of its own, so it is not read as data.
-            let xs: Vec<f64> = p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)).collect();
-            let (lo, hi) = xs
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+        if kept && under.0 <= under.1 {
             p.series.push(Series {
                 name: format!("floor: peak − {span} dB"),
-                points: vec![(lo, peak - span), (hi, peak - span)],
+                points: vec![(under.0, floor), (under.1, floor)],
                 color: 7,
                 dashed: true,
             });
@@ -43,7 +41,14 @@ fn clamp_floor(panels: &mut [Panel], span: f64) {
     }
 }
 
-fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usize, bool)], magnitude: bool) -> Figure {
+fn bode(
+    name: &str,
+    title: &str,
+    caption: &str,
+    omegas: &[f64],
+    curves: &[(String, &[Mat2], usize, bool)],
+    magnitude: bool,
+) -> Figure {
     let mut panels = Vec::new();
     let data: Vec<_> = curves.iter().map(|(_, m, _, _)| frequency::bode(m)).collect();
     for i in 0..2 {
@@ -83,22 +88,17 @@ fn bode(name: &str, title: &str, omegas: &[f64], curves: &[(String, &[Mat2], usi
                     "phase [deg]".into()
                 },
                 log_x: true,
+                categories: Vec::new(),
                 series,
             });
         }
     }
-    let mut title = title.to_string();
+    let mut caption = caption.to_string();
     if magnitude {
         clamp_floor(&mut panels, 200.0);
-        title.push_str(" (floor: peak − 200 dB)");
+        caption.push_str(" Magnitudes more than 200 dB under the peak (round-off of a cancelled entry) are not drawn; the grey dashed line marks that floor where a curve reaches it.");
     }
-    Figure {
-        name: name.into(),
-        title,
-        rows: 2,
-        cols: 2,
-        panels,
-    }
+    Figure::new(name, title, caption, panels)
 }
 
 /// (label, points, palette index).
@@ -108,6 +108,7 @@ fn step_panel_series(title: &str, y_label: &str, series: Vec<Series>) -> Panel {
         x_label: "t [s]".into(),
         y_label: y_label.into(),
         log_x: false,
+        categories: Vec::new(),
         series,
     }
 }
@@ -116,6 +117,7 @@ fn step_panel_series(title: &str, y_label: &str, series: Vec<Series>) -> Panel {
 fn step_figure<'a>(
     name: String,
     title: String,
+    caption: &str,
     y_label: &str,
     subjects: &[Subject],
     pick: impl Fn(Subject) -> Option<&'a Trace>,
@@ -167,13 +169,7 @@ fn step_figure<'a>(
             .collect();
         panels.extend(zoomed);
     }
-    Figure {
-        name,
-        title,
-        rows: panels.len() / 2,
-        cols: 2,
-        panels,
-    }
+    Figure::new(name, title, caption, panels)
 }
 
 /// An output's axis label, with its unit.
@@ -216,6 +212,9 @@ fn time_figures(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<(&'stat
                         "LTI, {setting}: unit step of axis {moved}'s {} reference, the other held at 0",
                         output_name(out)
                     ),
+                    &format!(
+                        "Each system's response, the moved axis {moved} in the first panel, the held axis in the other, then the first quarter of the run zoomed. The held axis is the coupling: a flat line at 0 is perfect decoupling (ideal, inverted and simplified reach round-off while no torque limit acts); static and SVD decouple near their design frequency only."
+                    ),
                     output_label(out),
                     &systems,
                     pick,
@@ -238,6 +237,7 @@ fn time_figures(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<(&'stat
         step_figure(
             format!("step_lpv_{suffix}"),
             format!("LPV model, {setting}: axis 1 and then axis 2 step"),
+            "Axis 1 steps at the start and axis 2 later, on the linear model with M(q) re-evaluated along the move; every decoupler is re-designed each cycle. Look at each axis while the other moves: the LPV decouplers keep it near its target, the original loops let it swing.",
             "q [rad]",
             &systems,
             pick(Experiment::Lpv, 0),
@@ -263,21 +263,19 @@ fn time_figures(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<(&'stat
                     x_label: "t [s]".into(),
                     y_label: "q [rad]".into(),
                     log_x: false,
+                    categories: Vec::new(),
                     series: vec![curve(lpv, "LPV", 0, false), curve(lti, "LTI at q = 0", 1, true)],
                 });
             }
         }
         v.push((
             "lpv",
-            Figure {
-                name: format!("step_lpv_vs_lti_{suffix}"),
-                title: format!(
-                    "LPV model vs the LTI model at q = 0, {setting}, the same steps and controllers (fig. 5.33)"
-                ),
-                rows: panels.len() / 2,
-                cols: 2,
+            Figure::new(
+                format!("step_lpv_vs_lti_{suffix}"),
+                format!("LPV model vs the LTI model at q = 0, {setting} (fig. 5.33)"),
+                "The same steps and controllers on the LPV model (solid) and on the model frozen at q = 0 (dashed), per system and axis: where they part, the configuration's change of M(q) matters.",
                 panels,
-            },
+            ),
         ));
     }
     let tracking: Vec<_> = r.tracking_traces.iter().filter(|x| x.trace.actuators == a).collect();
@@ -319,9 +317,9 @@ fn time_figures(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<(&'stat
             })
             .collect();
         v.push((
-            "nonlinear",
-            Figure {
-                name: format!(
+            "tracking",
+            Figure::new(
+                format!(
                     "tracking_nonlinear_{}_{suffix}",
                     match profile {
                         Profile::Step => "step",
@@ -329,11 +327,10 @@ fn time_figures(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<(&'stat
                         Profile::Sine { .. } => "sine",
                     }
                 ),
-                title: format!("Nonlinear model, {setting}: {} on axis 1", profile_name(profile)),
-                rows: 1,
-                cols: 2,
+                format!("Nonlinear model, {setting}: {} on axis 1", profile_name(profile)),
+                "Axis 1 follows the reference (grey dashed) while axis 2 is held at 0: the lag of axis 1 is the loops' tracking error, the motion of axis 2 the coupling that remains.",
                 panels,
-            },
+            ),
         ));
     }
     let controllers: Vec<Subject> = Scheme::ALL.map(Subject::from).to_vec();
@@ -342,6 +339,7 @@ fn time_figures(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<(&'stat
         step_figure(
             format!("step_nonlinear_{suffix}"),
             format!("Nonlinear industrial model with friction, {setting}: unit step on axis 1"),
+            "The full model with gravity, Coriolis terms and motor friction: axis 1 steps, axis 2 is held; the second row zooms on the transient. The held axis's excursion is what decoupling removes; feedback linearization cancels the model exactly.",
             "q [rad]",
             &controllers,
             pick(Experiment::Nonlinear, 1),
@@ -360,6 +358,7 @@ fn time_figures(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<(&'stat
                     "Nonlinear industrial model with friction, {setting}: step of axis 2 to {} rad (M(q) changes along the run)",
                     t.target
                 ),
+                "Axis 2's step changes M(q) along the run, so a decoupler frozen at q = 0 (dashed) drifts from its LPV twin: the gap is what scheduling buys.",
                 "q [rad]",
                 &controllers,
                 pick(Experiment::Nonlinear, 2),
@@ -386,6 +385,7 @@ fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                     bode(
                         &format!("bode_original_{}", if mag { "magnitude" } else { "phase" }),
                         &format!("G_q(jω) at q = 0: {}", if mag { "magnitude" } else { "phase" }),
+                        "The four entries of the pair's transfer matrix from motor torque to link position: the off-diagonal entries (1, 2) and (2, 1) are the coupling the decouplers remove; the resonance is the joints' elasticity.",
                         &f.omegas,
                         &[("G".into(), g, 0, false)],
                         mag,
@@ -408,6 +408,7 @@ fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                                 s.title(),
                                 if mag { "magnitude" } else { "phase" }
                             ),
+                            "G (dashed) against the decoupled system G·D (solid), entry by entry: the off-diagonal entries of G·D show how much coupling is left at each frequency.",
                             &f.omegas,
                             &[
                                 ("G".into(), g, 0, true),
@@ -419,18 +420,23 @@ fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                 }
             }
         }
-        let metric_fig =
-            |name: &str, title: &str, data: &[(System, Vec<[f64; 2]>)], labels: [&str; 2], log_y: bool| Figure {
-                name: name.into(),
-                title: title.into(),
-                rows: 1,
-                cols: 2,
-                panels: (0..2)
+        let metric_fig = |name: &str,
+                          title: &str,
+                          caption: &str,
+                          data: &[(System, Vec<[f64; 2]>)],
+                          labels: [&str; 2],
+                          log_y: bool| {
+            Figure::new(
+                name,
+                title,
+                caption,
+                (0..2)
                     .map(|e| Panel {
                         title: labels[e].into(),
                         x_label: "ω [rad/s]".into(),
                         y_label: if log_y { "log10 ζ".into() } else { "|λ|".into() },
                         log_x: true,
+                        categories: Vec::new(),
                         series: data
                             .iter()
                             .enumerate()
@@ -448,12 +454,14 @@ fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                             .collect(),
                     })
                     .collect(),
-            };
+            )
+        };
         v.push((
             "frequency",
             metric_fig(
                 "rga",
                 "RGA of each system's matrix at q = 0",
+                "|λ11| = 1 and |λ12| = 0 mean no interaction at that frequency; the original system's RGA departs from that around the resonance, where one loop's action reaches the other axis.",
                 &f.rga,
                 ["|λ11|", "|λ12|"],
                 false,
@@ -461,16 +469,16 @@ fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
         ));
         v.push((
             "frequency",
-            Figure {
-                name: "rga_number".into(),
-                title: "RGA-number (5.29) at q = 0".into(),
-                rows: 1,
-                cols: 1,
-                panels: vec![Panel {
+            Figure::new(
+                "rga_number",
+                "RGA-number (5.29) at q = 0",
+                "One number per frequency for the interaction left: 0 (drawn at the 1e-6 clip) is none. Compare each system with the original (blue).",
+                vec![Panel {
                     title: "‖Λ − I‖_sum (Skogestad; twice (5.29)), clipped at 1e-6".into(),
                     x_label: "ω [rad/s]".into(),
                     y_label: "log10 ‖Λ − I‖_sum".into(),
                     log_x: true,
+                    categories: Vec::new(),
                     series: f
                         .rga_number
                         .iter()
@@ -488,7 +496,7 @@ fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                         })
                         .collect(),
                 }],
-            },
+            ),
         ));
         let variants: Vec<(String, &[Mat2], usize, bool)> = f
             .variants
@@ -502,6 +510,7 @@ fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                 bode(
                     "bode_simplified_variants",
                     "Simplified decoupler variants (4.43)–(4.45) at q = 0: G D",
+                    "The decoupled system of each variant of the simplified decoupler; an entry a variant cancels exactly is not drawn for it.",
                     &f.omegas,
                     &variants,
                     true,
@@ -513,6 +522,7 @@ fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
             metric_fig(
                 "gershgorin",
                 "Gershgorin ratios ζ_i (row i's off-diagonal magnitude over its diagonal) at q = 0",
+                "Below 0 (ζ < 1) a row's diagonal dominates and its loop can be designed alone; the lower the curve, the weaker the coupling.",
                 &f.gershgorin,
                 ["log10 ζ1 (clipped at 1e-6)", "log10 ζ2 (clipped at 1e-6)"],
                 true,
@@ -540,6 +550,7 @@ fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                 bode(
                     name,
                     &format!("{what}: magnitude along the LPV trajectory"),
+                    "One curve per configuration along the LPV run: where the curves spread, the transfer matrix depends on q and a decoupler designed at one configuration mismatches the others.",
                     &l.omegas,
                     &curves,
                     true,

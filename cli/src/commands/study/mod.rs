@@ -474,12 +474,12 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>, format: Option<Format>, prett
     let (findings, key) = (&report.findings, &report.key_numbers);
     stages.update("report", 0, 1);
     let total = stages.start.elapsed().as_secs_f64();
-    let html = report::html(&report::Report {
+    let pages = report::html(&report::Report {
         model,
         cfg: &cfg,
         result,
         tables: &tables,
-        svgs: &svgs,
+        figures: &svgs,
         findings,
         key,
         thesis: thesis_findings,
@@ -487,9 +487,12 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>, format: Option<Format>, prett
         robustness: robust_findings,
         compute,
         total,
+        smoke: a.quick,
     })
     .map_err(|e| CliError::Report(e.to_string()))?;
-    dir.write("report.html", html.as_bytes())?;
+    for (file, html) in &pages {
+        dir.write(file, html.as_bytes())?;
+    }
     let total = stages.finish();
     dir.commit()?;
     let mut text = String::new();
@@ -539,10 +542,11 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>, format: Option<Format>, prett
     doc["robustness"] = robust_findings.iter().map(report::finding_text).collect();
     doc["seconds"] = total.into();
     let last = format!(
-        "wrote {} ({} tables, {} figures as SVG and PNG, metrics.csv, report.html) in {total:.1} s",
+        "wrote {} ({} tables, {} figures as SVG and PNG, metrics.csv, report.html and {} detail pages) in {total:.1} s",
         out.display(),
         tables.len() + 2,
-        svgs.len()
+        svgs.len(),
+        pages.len() - 1
     );
     summary(format, pretty, &text, &doc, &last)
 }
@@ -552,7 +556,7 @@ fn write_figures<'f>(
     dir: &mut OutputDir,
     stages: &mut Stages,
     figures: impl Iterator<Item = (&'static str, &'f plots::Figure)>,
-) -> Result<Vec<(&'static str, String, String, String)>, CliError> {
+) -> Result<Vec<report::Drawn>, CliError> {
     let figures: Vec<_> = figures.collect();
     let total = figures.len();
     stages.update("figures", 0, total);
@@ -590,7 +594,13 @@ fn write_figures<'f>(
         let (svg, png) = r?;
         dir.write(&format!("figures/{}.svg", f.name), svg.as_bytes())?;
         dir.write(&format!("figures/{}.png", f.name), &png)?;
-        svgs.push((section, f.name.clone(), f.title.clone(), svg));
+        svgs.push(report::Drawn {
+            section,
+            name: f.name.clone(),
+            title: f.title.clone(),
+            caption: f.caption.clone(),
+            size: plots::size(f),
+        });
     }
     Ok(svgs)
 }

@@ -3,6 +3,7 @@
 
 use crate::CliError;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// One curve.
@@ -15,23 +16,57 @@ pub struct Series {
     pub dashed: bool,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Panel {
     pub title: String,
     pub x_label: String,
     pub y_label: String,
     pub log_x: bool,
+    /// A categorical y axis: category k (1-based) at y = k, labelled by its name.
+    pub categories: Vec<String>,
     pub series: Vec<Series>,
 }
 
+impl Panel {
+    fn has_data(&self) -> bool {
+        self.series
+            .iter()
+            .any(|s| s.points.iter().any(|q| q.0.is_finite() && q.1.is_finite()))
+    }
+}
+
+/// A figure: panels stacked in one column (legible at a phone's or an 800 px window's width).
 #[derive(Debug, Clone)]
 pub struct Figure {
     /// File stem.
     pub name: String,
     pub title: String,
-    pub rows: usize,
-    pub cols: usize,
+    /// What the figure shows and what to look at (the report's caption).
+    pub caption: String,
     pub panels: Vec<Panel>,
+}
+
+impl Figure {
+    /// A figure of the panels that have data; the caption names the ones left out.
+    pub fn new(
+        name: impl Into<String>,
+        title: impl Into<String>,
+        caption: impl Into<String>,
+        panels: Vec<Panel>,
+    ) -> Self {
+        let (panels, empty): (Vec<Panel>, Vec<Panel>) = panels.into_iter().partition(Panel::has_data);
+        let mut caption = caption.into();
+        if !empty.is_empty() {
+            let names: Vec<&str> = empty.iter().map(|p| p.title.as_str()).collect();
+            caption = format!("{caption} Not drawn (no data to show): {}.", names.join(", "));
+        }
+        Figure {
+            name: name.into(),
+            title: title.into(),
+            caption,
+            panels,
+        }
+    }
 }
 
 /// Okabe–Ito: distinguishable with every common colour-vision deficiency.
@@ -47,18 +82,133 @@ const PALETTE: [RGBColor; 8] = [
 ];
 
 /// Width [px] of the legend column beside each panel.
-const LEGEND_WIDTH: u32 = 190;
+const LEGEND_WIDTH: u32 = 230;
+/// Width [px] of one panel with its legend: shown unscaled in an 800 px window, so the
+/// smallest text ([`SMALL_TEXT`]) stays that size on screen.
+const WIDTH: u32 = 740;
+/// Height [px] of one panel.
+const PANEL_HEIGHT: u32 = 340;
+/// The smallest text of a figure: tick labels and legend entries (plotters writes 0.806 of
+/// it as the SVG font size: 12.1 px).
+const SMALL_TEXT: u32 = 15;
 
-/// A tick label: no trailing `.0`, no `-0`.
-fn tick(v: &f64) -> String {
-    let v = if v.abs() < 1e-12 { 0.0 } else { *v };
-    let text = if v.abs() >= 1e4 || (v != 0.0 && v.abs() < 1e-3) {
-        format!("{v:.0e}")
+/// The ticks of one axis: where (chosen here, not by the plotting library) and how they
+/// read: one notation per axis, and just enough digits that neighbouring ticks differ.
+#[derive(Debug, Clone)]
+struct Ticks {
+    points: Vec<f64>,
+    log: bool,
+    sci: bool,
+    digits: usize,
+}
+
+impl Ticks {
+    /// At most about seven ticks at multiples of a 1-2-5 step inside [lo, hi].
+    fn linear(lo: f64, hi: f64) -> Self {
+        let raw = ((hi - lo) / 7.0).abs().max(f64::MIN_POSITIVE);
+        let p = 10f64.powf(raw.log10().floor());
+        let step = [1.0, 2.0, 5.0, 10.0]
+            .into_iter()
+            .map(|m| m * p)
+            .find(|s| *s >= raw)
+            .unwrap_or(10.0 * p);
+        let first = (lo / step).ceil() as i64;
+        let last = (hi / step).floor() as i64;
+        let points: Vec<f64> = (first..=last).map(|k| k as f64 * step).collect();
+        let scale = lo.abs().max(hi.abs());
+        let sci = !(1e-3..1e4).contains(&scale);
+        let digits = if sci {
+            (scale / step).log10().ceil().clamp(0.0, 8.0) as usize
+        } else {
+            (-step.log10()).ceil().clamp(0.0, 10.0) as usize
+        };
+        Ticks {
+            points,
+            log: false,
+            sci,
+            digits,
+        }
+    }
+
+    /// Every decade of [lo, hi] (both ends are decades, see [`range`]).
+    fn decades(lo: f64, hi: f64) -> Self {
+        let (a, b) = (lo.log10().round() as i32, hi.log10().round() as i32);
+        Ticks {
+            points: (a..=b).map(|k| 10f64.powi(k)).collect(),
+            log: true,
+            sci: lo < 1e-3 || hi >= 1e5,
+            digits: 0,
+        }
+    }
+
+    /// At the whole positions 1..=n of n categories.
+    fn categories(n: usize) -> Self {
+        Ticks {
+            points: (1..=n).map(|k| k as f64).collect(),
+            log: false,
+            sci: false,
+            digits: 0,
+        }
+    }
+
+    fn label(&self, v: f64) -> String {
+        let trim = |t: String| -> String {
+            match t.split_once('e') {
+                Some((m, e)) if m.contains('.') => {
+                    format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+                }
+                Some(_) => t,
+                None if t.contains('.') => t.trim_end_matches('0').trim_end_matches('.').to_string(),
+                None => t,
+            }
+        };
+        let text = match (self.log, self.sci) {
+            (true, true) => format!("{:e}", 10f64.powi(v.log10().round() as i32)),
+            (true, false) => format!("{}", 10f64.powi(v.log10().round() as i32)),
+            (false, true) => trim(format!("{v:.*e}", self.digits)),
+            (false, false) => trim(format!("{v:.*}", self.digits)),
+        };
+        if v == 0.0 || matches!(text.as_str(), "-0" | "0e0" | "-0e0") {
+            "0".into()
+        } else {
+            text
+        }
+    }
+}
+
+/// An axis whose ticks are the given points (the library's own choice can repeat a label or
+/// leave an end without one).
+struct Fixed<R> {
+    inner: R,
+    points: Vec<f64>,
+}
+
+impl<R: Ranged<ValueType = f64>> Ranged for Fixed<R> {
+    type ValueType = f64;
+    type FormatOption = plotters::coord::ranged1d::DefaultFormatting;
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
+    }
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(v, limit)
+    }
+    fn key_points<H: plotters::coord::ranged1d::KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            Vec::new()
+        } else {
+            self.points.clone()
+        }
+    }
+}
+
+/// A categorical axis label: the name at a whole position in 1..=n, nothing elsewhere.
+fn category(names: &[String], v: f64) -> String {
+    let k = v.round();
+    if (v - k).abs() < 1e-6 && k >= 1.0 {
+        names.get(k as usize - 1).cloned().unwrap_or_default()
     } else {
-        let t = format!("{v:.3}");
-        t.trim_end_matches('0').trim_end_matches('.').to_string()
-    };
-    if text == "-0" { "0".into() } else { text }
+        String::new()
+    }
 }
 
 static FONT: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
@@ -85,7 +235,10 @@ fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
         return if log { (1.0, 10.0) } else { (-1.0, 1.0) };
     }
     if log {
-        return (lo, hi.max(lo * 10.0));
+        // Whole decades, so that both ends carry a tick label.
+        let lo = 10f64.powf(lo.log10().floor());
+        let hi = 10f64.powf(hi.max(lo * 10.0).log10().ceil());
+        return (lo, hi);
     }
     // A flat curve gets a visible band around it, not a sliver of round-off.
     let pad = if hi - lo <= 1e-6 * hi.abs().max(1.0) {
@@ -105,22 +258,53 @@ where
     let xs = p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0));
     let ys = p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1));
     let (x0, x1) = range(xs, p.log_x);
-    let (y0, y1) = range(ys, false);
+    let (y0, y1) = if p.categories.is_empty() {
+        range(ys, false)
+    } else {
+        (0.5, p.categories.len() as f64 + 0.5)
+    };
+    let x_ticks = if p.log_x {
+        Ticks::decades(x0, x1)
+    } else {
+        Ticks::linear(x0, x1)
+    };
+    let y_ticks = if p.categories.is_empty() {
+        Ticks::linear(y0, y1)
+    } else {
+        Ticks::categories(p.categories.len())
+    };
     // The legend beside the plot, never over the data.
     let named: Vec<&Series> = p.series.iter().filter(|s| !s.name.is_empty()).collect();
-    let (plot_area, legend_area) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(LEGEND_WIDTH));
+    let legend = if named.is_empty() { 0 } else { LEGEND_WIDTH };
+    let (plot_area, legend_area) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(legend));
     let mut b = ChartBuilder::on(&plot_area);
-    b.caption(&p.title, ("sans-serif", 15))
+    let y_area = if p.categories.is_empty() {
+        70
+    } else {
+        // The longest name at about 0.6 em per character.
+        let longest = p.categories.iter().map(|c| c.chars().count()).max().unwrap_or(0) as u32;
+        (longest * SMALL_TEXT * 6 / 10 + 16).clamp(70, 200)
+    };
+    b.caption(&p.title, ("sans-serif", 18))
         .margin(10)
-        .x_label_area_size(38)
-        .y_label_area_size(62);
-    let lines = |s: &Series| -> Vec<(f64, f64)> {
+        .x_label_area_size(42)
+        .y_label_area_size(y_area);
+    // A line breaks where a point is missing (not finite): it never bridges a gap.
+    let lines = |s: &Series| -> Vec<Vec<(f64, f64)>> {
         s.points
-            .iter()
-            .copied()
-            .filter(|q| q.0.is_finite() && q.1.is_finite())
+            .split(|q| !(q.0.is_finite() && q.1.is_finite()))
+            .filter(|run| !run.is_empty())
+            .map(<[(f64, f64)]>::to_vec)
             .collect()
     };
+    let y_label = |v: &f64| {
+        if p.categories.is_empty() {
+            y_ticks.label(*v)
+        } else {
+            category(&p.categories, *v)
+        }
+    };
+
     // The same drawing on a logarithmic or a linear x axis (different coordinate types).
     macro_rules! fill {
         ($chart:expr, $xfmt:expr) => {{
@@ -130,29 +314,43 @@ where
                 .x_desc(&p.x_label)
                 .y_desc(&p.y_label)
                 .x_label_formatter(&$xfmt)
-                .y_label_formatter(&tick)
-                .label_style(("sans-serif", 12))
-                .axis_desc_style(("sans-serif", 13))
+                .y_label_formatter(&y_label)
+                .label_style(("sans-serif", SMALL_TEXT))
+                .axis_desc_style(("sans-serif", 16))
                 .light_line_style(WHITE.mix(0.0))
                 .draw()?;
             for s in &p.series {
                 let style = PALETTE[s.color % PALETTE.len()].stroke_width(2);
-                if s.dashed {
-                    chart.draw_series(DashedLineSeries::new(lines(s), 7, 5, style))?;
-                } else {
-                    chart.draw_series(LineSeries::new(lines(s), style))?;
+                for run in lines(s) {
+                    if s.dashed {
+                        chart.draw_series(DashedLineSeries::new(run, 7, 5, style))?;
+                    } else {
+                        chart.draw_series(LineSeries::new(run, style))?;
+                    }
                 }
             }
         }};
     }
+    let x_label = |v: &f64| x_ticks.label(*v);
+    let y_range = Fixed {
+        inner: RangedCoordf64::from(y0..y1),
+        points: y_ticks.points.clone(),
+    };
     if p.log_x {
-        let decade = |v: &f64| tick(v);
-        fill!(b.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?, decade);
+        let x = Fixed {
+            inner: LogCoord::from((x0..x1).log_scale()),
+            points: x_ticks.points.clone(),
+        };
+        fill!(b.build_cartesian_2d(x, y_range)?, x_label);
     } else {
-        fill!(b.build_cartesian_2d(x0..x1, y0..y1)?, tick);
+        let x = Fixed {
+            inner: RangedCoordf64::from(x0..x1),
+            points: x_ticks.points.clone(),
+        };
+        fill!(b.build_cartesian_2d(x, y_range)?, x_label);
     }
     for (k, s) in named.iter().enumerate() {
-        let y = 40 + 18 * k as i32;
+        let y = 40 + 22 * k as i32;
         let color = PALETTE[s.color % PALETTE.len()];
         let style = color.stroke_width(2);
         if s.dashed {
@@ -162,7 +360,7 @@ where
         } else {
             legend_area.draw(&PathElement::new(vec![(4, y), (28, y)], style))?;
         }
-        legend_area.draw(&Text::new(s.name.clone(), (34, y - 7), ("sans-serif", 12)))?;
+        legend_area.draw(&Text::new(s.name.clone(), (34, y - 7), ("sans-serif", SMALL_TEXT)))?;
     }
     Ok(())
 }
@@ -172,8 +370,8 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let root = root.titled(&f.title, ("sans-serif", 18))?;
-    let areas = root.split_evenly((f.rows, f.cols));
+    let root = root.titled(&f.title, ("sans-serif", 20))?;
+    let areas = root.split_evenly((f.panels.len().max(1), 1));
     for (area, p) in areas.iter().zip(&f.panels) {
         draw_panel(area, p)?;
     }
@@ -183,7 +381,7 @@ where
 
 /// Pixel size of a figure.
 pub fn size(f: &Figure) -> (u32, u32) {
-    ((520 + LEGEND_WIDTH) * f.cols as u32, 380 * f.rows as u32 + 40)
+    (WIDTH, PANEL_HEIGHT * f.panels.len().max(1) as u32 + 40)
 }
 
 /// The figure as an SVG document.
@@ -222,24 +420,23 @@ mod tests {
 
     #[test]
     fn the_png_is_the_svg_rendered_anti_aliased_with_text() {
-        let f = Figure {
-            name: "t".into(),
-            title: "a title".into(),
-            rows: 1,
-            cols: 1,
-            panels: vec![Panel {
+        let f = Figure::new(
+            "t",
+            "a title",
+            "a caption",
+            vec![Panel {
                 title: "panel".into(),
                 x_label: "t [s]".into(),
                 y_label: "q [rad]".into(),
-                log_x: false,
                 series: vec![Series {
                     name: "a diagonal".into(),
                     points: vec![(0.0, 0.0), (1.0, 1.0)],
                     color: 0,
                     dashed: false,
                 }],
+                ..Panel::default()
             }],
-        };
+        );
         let svg = svg(&f).unwrap();
         let png = png(&f, &svg).unwrap();
         let image = resvg::tiny_skia::Pixmap::decode_png(&png).unwrap();
@@ -262,12 +459,48 @@ mod tests {
     }
 
     #[test]
-    fn tick_labels_have_no_trailing_zero_nor_negative_zero() {
-        assert_eq!(tick(&1.0), "1");
-        assert_eq!(tick(&-0.0), "0");
-        assert_eq!(tick(&-1e-15), "0");
-        assert_eq!(tick(&0.25), "0.25");
-        assert_eq!(tick(&10000.0), "1e4");
-        assert_eq!(tick(&-0.01), "-0.01");
+    fn tick_labels_differ_in_one_notation_without_trailing_zeros() {
+        let labels = |t: &Ticks| t.points.iter().map(|v| t.label(*v)).collect::<Vec<_>>();
+        // The range that read "0.003, 0.003, 0.002, 0.002".
+        assert_eq!(
+            labels(&Ticks::linear(0.0019, 0.0031)),
+            ["0.002", "0.0022", "0.0024", "0.0026", "0.0028", "0.003"]
+        );
+        let l = labels(&Ticks::linear(-1.0, 1.0));
+        assert!(
+            l.contains(&"0".to_string()) && l.contains(&"-1".to_string()) && l.contains(&"0.5".to_string()),
+            "{l:?}"
+        );
+        assert_eq!(
+            labels(&Ticks::linear(0.0, 3e4)),
+            ["0", "5e3", "1e4", "1.5e4", "2e4", "2.5e4", "3e4"]
+        );
+        // A log axis over 0.01…1e4: every decade, positional, both ends labelled.
+        assert_eq!(
+            labels(&Ticks::decades(0.01, 1e4)),
+            ["0.01", "0.1", "1", "10", "100", "1000", "10000"]
+        );
+        assert_eq!(
+            labels(&Ticks::decades(1e-4, 1.0)),
+            ["1e-4", "1e-3", "1e-2", "1e-1", "1e0"]
+        );
+        for (lo, hi) in [
+            (0.0, 1.0),
+            (-3.3e-7, 1.2e-6),
+            (12.0, 13.0),
+            (-200.0, 50.0),
+            (0.0011, 0.0012),
+        ] {
+            let l = labels(&Ticks::linear(lo, hi));
+            let mut d = l.clone();
+            d.dedup();
+            assert_eq!(d, l, "distinct ticks on [{lo}, {hi}]");
+            assert!(l.len() >= 3, "{l:?}");
+        }
+        let names = ["a".to_string(), "b".to_string()];
+        assert_eq!(
+            (category(&names, 2.0), category(&names, 1.5), category(&names, 3.0)),
+            ("b".into(), "".into(), "".into())
+        );
     }
 }

@@ -91,30 +91,28 @@ pub fn sensitivity_csv(r: &RobustnessResult) -> String {
     )
 }
 
-/// A box (quartiles, named for the legend), its median and whiskers (5 % and 95 %) at x = k.
-fn box_series(name: &str, k: usize, b: Option<BoxPlot>) -> Vec<Series> {
+/// A horizontal box (quartiles) on category row k (its name on the y axis), its median and
+/// whiskers (5 % and 95 %).
+fn box_series(k: usize, b: Option<BoxPlot>) -> Vec<Series> {
     let Some(b) = b else { return Vec::new() };
-    let (x, w) = (k as f64, 0.3);
-    let line = |name: &str, points: Vec<(f64, f64)>| Series {
-        name: name.to_string(),
+    let (y, w) = (k as f64, 0.3);
+    let line = |points: Vec<(f64, f64)>| Series {
+        name: String::new(),
         points,
         color: k - 1,
         dashed: false,
     };
     vec![
-        line(
-            name,
-            vec![
-                (x - w, b.p25),
-                (x + w, b.p25),
-                (x + w, b.p75),
-                (x - w, b.p75),
-                (x - w, b.p25),
-            ],
-        ),
-        line("", vec![(x - w, b.p50), (x + w, b.p50)]),
-        line("", vec![(x, b.p05), (x, b.p25)]),
-        line("", vec![(x, b.p75), (x, b.p95)]),
+        line(vec![
+            (b.p25, y - w),
+            (b.p25, y + w),
+            (b.p75, y + w),
+            (b.p75, y - w),
+            (b.p25, y - w),
+        ]),
+        line(vec![(b.p50, y - w), (b.p50, y + w)]),
+        line(vec![(b.p05, y), (b.p25, y)]),
+        line(vec![(b.p75, y), (b.p95, y)]),
     ]
 }
 
@@ -149,28 +147,29 @@ pub fn figures(r: &RobustnessResult) -> Vec<Figure> {
                         e.title(),
                         if e == Experiment::Lti { ", q" } else { "" }
                     ),
-                    x_label: "system (1 = first in the legend)".into(),
-                    y_label: if degradation {
+                    x_label: if degradation {
                         "log10 degradation (RMSE / nominal)".into()
                     } else {
                         "moved-axis overshoot [rad]".into()
                     },
+                    y_label: String::new(),
                     log_x: false,
+                    categories: subjects(e).iter().map(|s| s.title().to_string()).collect(),
                     series: subjects(e)
                         .iter()
                         .enumerate()
-                        .flat_map(|(k, s)| box_series(s.title(), k + 1, boxes(r, *a, e, *s, degradation)))
+                        .flat_map(|(k, s)| box_series(k + 1, boxes(r, *a, e, *s, degradation)))
                         .collect(),
                 })
                 .collect();
-            out.push(Figure {
-                name: format!(
+            out.push(Figure::new(
+                format!(
                     "robustness_{}_{}",
                     if degradation { "degradation" } else { "overshoot" },
                     a.name()
                 ),
-                title: format!(
-                    "{} over {n} perturbed plants, {} (box: quartiles, whiskers: 5–95 %)",
+                format!(
+                    "{} over {n} perturbed plants, {}",
                     if degradation {
                         "Stationary-axis degradation"
                     } else {
@@ -178,49 +177,61 @@ pub fn figures(r: &RobustnessResult) -> Vec<Figure> {
                     },
                     a.title()
                 ),
-                rows: 1,
-                cols: 2,
+                if degradation {
+                    "Per system, how much the stationary axis's RMSE grows on the perturbed plants against the same controller on the nominal one (log10: 0 is no change, 1 is ten times); box: quartiles, whiskers: 5 % and 95 %. A box right of 0 is a controller that model error hurts."
+                } else {
+                    "Per system, the moved axis's overshoot on the perturbed plants; box: quartiles, whiskers: 5 % and 95 %. A wide box is a response that model error changes."
+                },
                 panels,
-            });
+            ));
         }
+        // Runs that missed their spec or diverged, as bars; none at all is said in the
+        // report's findings (and robustness.csv), not drawn as an empty panel.
+        let not_ok = |x: &&flexjoint_study::robustness::SubjectSummary| {
+            x.count(Outcome::MissedSpec) + x.count(Outcome::Diverged)
+        };
+        let any_not_ok = r.summary.iter().filter(|x| x.actuators == *a).any(|x| not_ok(&x) > 0);
         let panels = [Experiment::Lti, Experiment::Nonlinear]
             .into_iter()
-            .map(|e| Panel {
-                title: e.title().into(),
-                x_label: "system (1 = first in the legend)".into(),
-                y_label: "runs not ok [%]".into(),
-                log_x: false,
-                series: r
+            .map(|e| {
+                let rows: Vec<_> = r
                     .summary
                     .iter()
                     .filter(|x| x.actuators == *a && x.experiment == e)
-                    .enumerate()
-                    .map(|(k, x)| Series {
-                        name: x.subject.title().into(),
-                        points: vec![
-                            ((k + 1) as f64, 0.0),
-                            (
-                                (k + 1) as f64,
-                                100.0 * (x.count(Outcome::MissedSpec) + x.count(Outcome::Diverged)) as f64
-                                    / x.runs.max(1) as f64,
-                            ),
-                        ],
-                        color: k,
-                        dashed: false,
-                    })
-                    .collect(),
+                    .collect();
+                Panel {
+                    title: e.title().into(),
+                    x_label: "runs not ok [%]".into(),
+                    y_label: String::new(),
+                    log_x: false,
+                    categories: rows.iter().map(|x| x.subject.title().to_string()).collect(),
+                    series: rows
+                        .iter()
+                        .enumerate()
+                        .map(|(k, x)| Series {
+                            name: String::new(),
+                            points: vec![
+                                (0.0, (k + 1) as f64),
+                                (100.0 * not_ok(x) as f64 / x.runs.max(1) as f64, (k + 1) as f64),
+                            ],
+                            color: k,
+                            dashed: false,
+                        })
+                        .collect(),
+                }
             })
             .collect();
-        out.push(Figure {
-            name: format!("robustness_outcomes_{}", a.name()),
-            title: format!(
-                "Runs that missed their specification or diverged over {n} plants, {}",
-                a.title()
-            ),
-            rows: 1,
-            cols: 2,
-            panels,
-        });
+        if any_not_ok {
+            out.push(Figure::new(
+                format!("robustness_outcomes_{}", a.name()),
+                format!(
+                    "Runs that missed their specification or diverged over {n} plants, {}",
+                    a.title()
+                ),
+                "Per system, the share of perturbed plants on which the run missed its specification or diverged (bar length).",
+                panels,
+            ));
+        }
         for e in [Experiment::Lti, Experiment::Nonlinear] {
             let groups: Vec<Parameter> = Parameter::ALL
                 .into_iter()
@@ -236,6 +247,7 @@ pub fn figures(r: &RobustnessResult) -> Vec<Figure> {
                     x_label: "deviation [%]".into(),
                     y_label: "log10 stationary RMSE [rad]".into(),
                     log_x: false,
+                    categories: Vec::new(),
                     series: subjects(e)
                         .iter()
                         .enumerate()
@@ -255,18 +267,12 @@ pub fn figures(r: &RobustnessResult) -> Vec<Figure> {
                         .collect(),
                 })
                 .collect::<Vec<_>>();
-            let cols = 2;
-            out.push(Figure {
-                name: format!("robustness_sensitivity_{}_{}", e.name(), a.name()),
-                title: format!(
-                    "Sensitivity, {}, {}: each parameter group alone, unit step on axis 1",
-                    e.title(),
-                    a.title()
-                ),
-                rows: panels.len().div_ceil(cols),
-                cols,
+            out.push(Figure::new(
+                format!("robustness_sensitivity_{}_{}", e.name(), a.name()),
+                format!("Sensitivity, {}, {}: each parameter group alone", e.title(), a.title()),
+                "One parameter group varied at a time over its range, unit step on axis 1: the stationary axis's RMSE per system. A steep curve is a parameter the controller depends on.",
                 panels,
-            });
+            ));
         }
     }
     out

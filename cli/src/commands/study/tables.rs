@@ -138,10 +138,20 @@ impl Metric {
             Metric::Settling => "settling time [s]".into(),
         }
     }
+    /// The unit of its values for an output of unit `unit`.
+    fn unit(self, unit: &'static str) -> &'static str {
+        match self {
+            Metric::Settling => "s",
+            _ => unit,
+        }
+    }
     fn of(self, m: &StepMetrics) -> (String, Cell) {
         match self {
             Metric::Rmse => small(m.rmse),
-            Metric::Overshoot => small(m.overshoot),
+            // Below 1e-9 (a held axis at round-off, or a moved axis that stays under its
+            // target: negative) there is no overshoot to show; the CSV keeps the value.
+            Metric::Overshoot if m.overshoot < 1e-9 => ("< 1e-9".into(), Cell::Num(m.overshoot)),
+            Metric::Overshoot => cell(m.overshoot),
             Metric::Settling => settling(m),
         }
     }
@@ -429,7 +439,11 @@ fn lti(r: &StudyResult, targets: &[f64], out: Output, m: Metric) -> Table {
         "axis n".into(),
         format!("target [{}]", unit(out)),
     ];
-    header.extend(System::ALL.iter().map(|s| s.title().to_string()));
+    header.extend(
+        System::ALL
+            .iter()
+            .map(|s| format!("{} [{}]", s.title(), m.unit(unit(out)))),
+    );
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut t = Table::new(
         &format!("lti_{}_{}", output_name(out), m.name()),
@@ -461,8 +475,18 @@ fn lti(r: &StudyResult, targets: &[f64], out: Output, m: Metric) -> Table {
 }
 
 fn lpv(r: &StudyResult) -> Table {
-    let mut header = vec!["actuators", "metric", "axis n", "target [rad]"];
-    header.extend(System::ALL.iter().map(|s| s.title()));
+    let mut header = vec![
+        "actuators".to_string(),
+        "metric".into(),
+        "axis n".into(),
+        "target [rad]".into(),
+    ];
+    header.extend(
+        System::ALL
+            .iter()
+            .map(|s| format!("{} [rad; s for settling]", s.title())),
+    );
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut t = Table::new(
         "lpv",
         "LPV model q response (Table 5.7): RMSE [rad], absolute overshoot [rad] and settling time [s] (axis 1 steps first, then axis 2; each axis measured from its own step)",
@@ -476,7 +500,12 @@ fn lpv(r: &StudyResult) -> Table {
                     .iter()
                     .find(|x| x.actuators == a && x.experiment == Experiment::Lpv && x.axis == axis);
                 let target = row0.map_or(0.0, |x| x.target);
-                let mut cells = vec![setting(a), txt(m.name()), (axis.to_string(), axis.into()), cell(target)];
+                let mut cells = vec![
+                    (m.title("rad"), m.name().into()),
+                    (axis.to_string(), axis.into()),
+                    cell(target),
+                ];
+                cells.insert(0, setting(a));
                 for s in System::ALL {
                     cells.push(match r.find(a, Experiment::Lpv, Output::Q, s, axis, target, axis) {
                         Some(row) => m.of(&row.metrics),
@@ -494,7 +523,7 @@ fn lpv(r: &StudyResult) -> Table {
 /// same for axis 2 (`nonlinear_axis2_*`), where M(q) changes along the run.
 fn nonlinear(r: &StudyResult, moved: usize, targets: &[f64], m: Metric) -> Table {
     let mut header = vec!["actuators".to_string(), "axis n".into(), "target [rad]".into()];
-    header.extend(Scheme::ALL.iter().map(|c| c.title().to_string()));
+    header.extend(Scheme::ALL.iter().map(|c| format!("{} [{}]", c.title(), m.unit("rad"))));
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut t = Table::new(
         &if moved == 1 {
@@ -533,7 +562,7 @@ fn costs(r: &StudyResult) -> Table {
     let mut t = Table::new(
         "controller_cost",
         "Controller cost per control cycle (measured: each controller, sensor included, replayed on its own nonlinear run, best of 3)",
-        &["controller", "ns per cycle"],
+        &["controller", "cost per cycle [ns]"],
     );
     for (scheme, ns) in &r.costs {
         t.push(vec![
