@@ -227,8 +227,8 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
         "step_lpv_limited",
         "step_nonlinear_ideal",
     ] {
-        let png = std::fs::read(out.join("figures").join(format!("{name}.png"))).unwrap();
-        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png");
+        // A smoke run writes SVG only (the PNG renderer is tested in plots.rs).
+        assert!(!out.join("figures").join(format!("{name}.png")).exists(), "{name}.png");
         let svg = std::fs::read_to_string(out.join("figures").join(format!("{name}.svg"))).unwrap();
         assert!(
             svg.contains("<svg") && svg.contains("<text"),

@@ -420,7 +420,12 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>, format: Option<Format>, prett
                 "--samples 0: the robustness study has no sample to run (give --samples N, N ≥ 1)".into(),
             ));
         };
-        write_figures(&mut dir, &mut stages, robust_figures.iter().map(|f| ("robustness", f)))?;
+        write_figures(
+            &mut dir,
+            &mut stages,
+            a.quick,
+            robust_figures.iter().map(|f| ("robustness", f)),
+        )?;
         let seconds = stages.finish();
         dir.commit()?;
         let mut text = String::from("**Robustness**\n\n");
@@ -443,6 +448,7 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>, format: Option<Format>, prett
     let svgs = write_figures(
         &mut dir,
         &mut stages,
+        a.quick,
         figures
             .iter()
             .map(|(s, f)| (*s, f))
@@ -542,19 +548,25 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>, format: Option<Format>, prett
     doc["robustness"] = robust_findings.iter().map(report::finding_text).collect();
     doc["seconds"] = total.into();
     let last = format!(
-        "wrote {} ({} tables, {} figures as SVG and PNG, metrics.csv, report.html and {} detail pages) in {total:.1} s",
+        "wrote {} ({} tables, {} figures as SVG{}, metrics.csv, report.html and {} detail pages) in {total:.1} s",
         out.display(),
         tables.len() + 2,
         svgs.len(),
+        if a.quick { "" } else { " and PNG" },
         pages.len() - 1
     );
     summary(format, pretty, &text, &doc, &last)
 }
 
-/// Writes each figure as SVG and PNG; the SVGs with their section, name and title, for the report.
+/// A figure's SVG text and, unless the run is SVG only, its PNG.
+type Rendered = (String, Option<Vec<u8>>);
+
+/// Writes each figure as SVG and, unless `svg_only` (the `--quick` smoke run: PNGs cost a
+/// fifth of it), PNG; returns what the report links.
 fn write_figures<'f>(
     dir: &mut OutputDir,
     stages: &mut Stages,
+    svg_only: bool,
     figures: impl Iterator<Item = (&'static str, &'f plots::Figure)>,
 ) -> Result<Vec<report::Drawn>, CliError> {
     let figures: Vec<_> = figures.collect();
@@ -565,7 +577,7 @@ fn write_figures<'f>(
         .map_or(1, |n| n.get())
         .min(total.max(1));
     let chunk = total.div_ceil(threads.max(1)).max(1);
-    let rendered: Vec<Result<(String, Vec<u8>), CliError>> = std::thread::scope(|scope| {
+    let rendered: Vec<Result<Rendered, CliError>> = std::thread::scope(|scope| {
         let handles: Vec<_> = figures
             .chunks(chunk)
             .map(|part| {
@@ -573,7 +585,7 @@ fn write_figures<'f>(
                     part.iter()
                         .map(|(_, f)| {
                             let svg = plots::svg(f)?;
-                            let png = plots::png(f, &svg)?;
+                            let png = if svg_only { None } else { Some(plots::png(f, &svg)?) };
                             Ok((svg, png))
                         })
                         .collect::<Vec<_>>()
@@ -593,13 +605,16 @@ fn write_figures<'f>(
         stages.update("figures", k, total);
         let (svg, png) = r?;
         dir.write(&format!("figures/{}.svg", f.name), svg.as_bytes())?;
-        dir.write(&format!("figures/{}.png", f.name), &png)?;
+        if let Some(png) = &png {
+            dir.write(&format!("figures/{}.png", f.name), png)?;
+        }
         svgs.push(report::Drawn {
             section,
             name: f.name.clone(),
             title: f.title.clone(),
             caption: f.caption.clone(),
             size: plots::size(f),
+            png: png.is_some(),
         });
     }
     Ok(svgs)

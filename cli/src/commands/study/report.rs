@@ -27,6 +27,8 @@ pub struct Drawn {
     pub title: String,
     pub caption: String,
     pub size: (u32, u32),
+    /// Whether a PNG was written beside the SVG.
+    pub png: bool,
 }
 
 /// What the report is made from.
@@ -82,7 +84,7 @@ fn figures_of(figures: &[Drawn], section: &str) -> Vec<serde_json::Value> {
     figures
         .iter()
         .filter(|f| f.section == section)
-        .map(|f| json!({"name": f.name, "title": f.title, "caption": f.caption, "width": f.size.0, "height": f.size.1}))
+        .map(|f| json!({"name": f.name, "title": f.title, "caption": f.caption, "width": f.size.0, "height": f.size.1, "png": f.png}))
         .collect()
 }
 
