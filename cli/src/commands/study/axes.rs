@@ -220,7 +220,7 @@ pub fn heat_map(r: &AxesResult, setting: Actuators, experiment: Experiment) -> S
     let (w, h) = (panel_w * cols as f64, panel_h * rows as f64 + 40.0);
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {w} {h}\" width=\"100%\" role=\"img\" \
-         font-family=\"sans-serif\" font-size=\"11\"><title>Stationary-axis RMSE over the moved axis's, {}, {}</title>",
+         font-family=\"sans-serif\" font-size=\"13\"><title>Stationary-axis RMSE over the moved axis's, {}, {}</title>",
         esc(experiment.title()),
         esc(setting.title())
     );
@@ -276,22 +276,23 @@ pub fn heat_map(r: &AxesResult, setting: Actuators, experiment: Experiment) -> S
     s
 }
 
-/// RGA-number (left) and largest Gershgorin ratio (right) against ω, log-log, per system.
+/// RGA-number (top) and largest Gershgorin ratio (below) against ω, log-log, per system:
+/// one column 700 units wide, so that its 13-unit text stays ≥ 12 px in an 800 px window.
 pub fn interaction_plot(r: &AxesResult) -> String {
     const COLOURS: [&str; 6] = ["#0072b2", "#d55e00", "#009e73", "#e69f00", "#cc79a7", "#56b4e9"];
-    let (pw, ph, left, top) = (420.0, 260.0, 50.0, 30.0);
+    let (pw, ph, left, top0, gap) = (440.0, 240.0, 56.0, 30.0, 90.0);
+    let width = left + pw + 200.0;
     let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {} {}\" width=\"100%\" role=\"img\" font-family=\"sans-serif\" \
-         font-size=\"11\"><title>RGA-number and Gershgorin ratio of each system at q₀</title>",
-        2.0 * (pw + left) + 160.0,
-        ph + top + 50.0
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {width} {}\" width=\"{width}\" style=\"max-width:100%;height:auto\" role=\"img\" font-family=\"sans-serif\" \
+         font-size=\"13\"><title>RGA-number and Gershgorin ratio of each system at q₀</title>",
+        2.0 * (ph + gap) + top0
     );
     let decade = |v: f64| v.max(1e-12).log10();
     for (p, (title, pick)) in [("RGA-number ‖Λ − I‖_sum", 0usize), ("largest Gershgorin ratio", 1usize)]
         .into_iter()
         .enumerate()
     {
-        let x0 = left + p as f64 * (pw + left);
+        let (x0, top) = (left, top0 + p as f64 * (ph + gap));
         let series = |i: &flexjoint_study::axes::Interaction| -> Vec<f64> {
             if pick == 0 {
                 i.rga_number.clone()
@@ -327,7 +328,9 @@ pub fn interaction_plot(r: &AxesResult) -> String {
         );
         let wx = |w: f64| x0 + (w.log10() + 1.0) / 4.0 * pw;
         let vy = |v: f64| top + ph - (decade(v) - lo) / (hi - lo) * ph;
-        for d in (lo as i32)..=(hi as i32) {
+        // At most about eight labelled decades.
+        let every = ((hi - lo) / 8.0).ceil().max(1.0) as usize;
+        for d in ((lo as i32)..=(hi as i32)).step_by(every) {
             let y = top + ph - (d as f64 - lo) / (hi - lo) * ph;
             let _ = write!(
                 s,
@@ -341,14 +344,14 @@ pub fn interaction_plot(r: &AxesResult) -> String {
                 s,
                 "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">1e{d}</text>",
                 wx(10f64.powi(d)),
-                top + ph + 14.0
+                top + ph + 16.0
             );
         }
         let _ = write!(
             s,
             "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">ω [rad/s]</text>",
             x0 + pw / 2.0,
-            top + ph + 30.0
+            top + ph + 34.0
         );
         for (k, i) in r.interaction.iter().enumerate() {
             let pts: Vec<String> = i
@@ -367,7 +370,7 @@ pub fn interaction_plot(r: &AxesResult) -> String {
         }
     }
     for (k, i) in r.interaction.iter().enumerate() {
-        let (x, y) = (2.0 * (pw + left) + 10.0, top + 16.0 * k as f64 + 10.0);
+        let (x, y) = (left + pw + 14.0, top0 + 18.0 * k as f64 + 10.0);
         let _ = write!(
             s,
             "<line x1=\"{x}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"{}\" stroke-width=\"2\"/><text x=\"{}\" y=\"{}\">{}</text>",
