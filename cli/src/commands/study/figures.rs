@@ -93,12 +93,14 @@ fn bode(
             });
         }
     }
-    let mut caption = caption.to_string();
     if magnitude {
         clamp_floor(&mut panels, 200.0);
-        caption.push_str(" Magnitudes more than 200 dB under the peak (round-off of a cancelled entry) are not drawn; the grey dashed line marks that floor where a curve reaches it.");
     }
-    Figure::new(name, title, caption, panels)
+    let mut f = Figure::new(name, title, caption, panels);
+    if magnitude {
+        f.guide.push("Bode magnitudes more than 200 dB under the figure's peak (round-off of a cancelled entry) are not drawn; the grey dashed line marks that floor where a curve reaches it.".into());
+    }
+    f
 }
 
 /// (label, points, palette index).
@@ -212,9 +214,7 @@ fn time_figures(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<(&'stat
                         "LTI, {setting}: unit step of axis {moved}'s {} reference, the other held at 0",
                         output_name(out)
                     ),
-                    &format!(
-                        "Each system's response, the moved axis {moved} in the first panel, the held axis in the other, then the first quarter of the run zoomed. The held axis is the coupling: a flat line at 0 is perfect decoupling (ideal, inverted and simplified reach round-off while no torque limit acts); static and SVD decouple near their design frequency only."
-                    ),
+                    "Each system's response to a unit step of one axis: both axes over the run, then the first quarter zoomed. The held axis is the coupling: a flat line at 0 is perfect decoupling (ideal, inverted and simplified reach round-off while no torque limit acts); static and SVD decouple near their design frequency only.",
                     output_label(out),
                     &systems,
                     pick,

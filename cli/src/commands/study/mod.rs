@@ -612,6 +612,7 @@ fn write_figures<'f>(
             section,
             name: f.name.clone(),
             title: f.title.clone(),
+            guide: f.guide.clone(),
             caption: f.caption.clone(),
             size: plots::size(f),
             png: png.is_some(),

@@ -41,7 +41,10 @@ pub struct Figure {
     /// File stem.
     pub name: String,
     pub title: String,
-    /// What the figure shows and what to look at (the report's caption).
+    /// How to read figures of this kind and what to look at: each sentence said once per
+    /// report page for all the figures that share it.
+    pub guide: Vec<String>,
+    /// What only this figure needs said (the panels left out), or nothing.
     pub caption: String,
     pub panels: Vec<Panel>,
 }
@@ -51,18 +54,20 @@ impl Figure {
     pub fn new(
         name: impl Into<String>,
         title: impl Into<String>,
-        caption: impl Into<String>,
+        guide: impl Into<String>,
         panels: Vec<Panel>,
     ) -> Self {
         let (panels, empty): (Vec<Panel>, Vec<Panel>) = panels.into_iter().partition(Panel::has_data);
-        let mut caption = caption.into();
-        if !empty.is_empty() {
+        let caption = if empty.is_empty() {
+            String::new()
+        } else {
             let names: Vec<&str> = empty.iter().map(|p| p.title.as_str()).collect();
-            caption = format!("{caption} Not drawn (no data to show): {}.", names.join(", "));
-        }
+            format!("Not drawn (no data to show): {}.", names.join(", "))
+        };
         Figure {
             name: name.into(),
             title: title.into(),
+            guide: vec![guide.into()],
             caption,
             panels,
         }

@@ -25,6 +25,7 @@ pub struct Drawn {
     pub section: &'static str,
     pub name: String,
     pub title: String,
+    pub guide: Vec<String>,
     pub caption: String,
     pub size: (u32, u32),
     /// Whether a PNG was written beside the SVG.
@@ -337,6 +338,19 @@ pub fn html(rep: &Report<'_>) -> Result<Vec<(String, String)>, tera::Error> {
         c.insert("folded_summary", p.folded.0);
         c.insert("folded", &p.folded.1);
         c.insert("figures", &figures_of(rep.figures, p.section));
+        // Each kind of figure is explained once, before the figures.
+        let mut guides: Vec<&str> = Vec::new();
+        for g in rep
+            .figures
+            .iter()
+            .filter(|f| f.section == p.section)
+            .flat_map(|f| &f.guide)
+        {
+            if !g.is_empty() && !guides.contains(&g.as_str()) {
+                guides.push(g);
+            }
+        }
+        c.insert("guides", &guides);
         out.push((p.file.to_string(), t.render("report.html", &c)?));
     }
     Ok(out)
