@@ -270,33 +270,6 @@ pub fn table(doc: &Value) -> String {
     s
 }
 
-/// The numeric leaves of `doc`'s results and inputs whose field has no `units` entry (the
-/// convention's check, used by the tests).
-pub fn missing_units(doc: &Value) -> Vec<String> {
-    let mut all = Vec::new();
-    if let Some(o) = doc.as_object() {
-        for (name, v) in o.iter().filter(|(k, _)| k.as_str() != "units") {
-            let prefix = if name == "inputs" { None } else { Some(name.as_str()) };
-            match (prefix, v) {
-                (None, Value::Object(inputs)) => {
-                    for (k, v) in inputs {
-                        leaves(k, &mut Vec::new(), v, &mut all);
-                    }
-                }
-                _ => leaves(name, &mut Vec::new(), v, &mut all),
-            }
-        }
-    }
-    let mut missing: Vec<String> = all
-        .into_iter()
-        .filter(|(path, _, v)| v.is_number() && unit_of(doc, path).is_empty())
-        .map(|(path, _, _)| path)
-        .collect();
-    missing.sort();
-    missing.dedup();
-    missing
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -331,14 +304,6 @@ mod tests {
         assert!(text.contains("| M | [[1, 0.5], [0.5, 2]] | kg m² |"), "{text}");
         assert!(text.contains("| omega [rad/s] | G [rad/(N m)] |"), "{text}");
         assert!(text.contains("| 0.01 | [1-2j] |"), "{text}");
-    }
-
-    #[test]
-    fn missing_units_names_the_field() {
-        let mut d = doc();
-        assert!(missing_units(&d).is_empty());
-        d["units"].as_object_mut().unwrap().remove("freq.G");
-        assert_eq!(missing_units(&d), vec!["freq.G.im", "freq.G.re"]);
         assert_eq!(short(0.96403994670), "0.96404");
     }
 

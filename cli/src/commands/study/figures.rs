@@ -44,7 +44,7 @@ fn clamp_floor(panels: &mut [Panel], span: f64) {
 fn bode(
     name: &str,
     title: &str,
-    caption: &str,
+    guide: &str,
     omegas: &[f64],
     curves: &[(String, &[Mat2], usize, bool)],
     magnitude: bool,
@@ -96,7 +96,7 @@ fn bode(
     if magnitude {
         clamp_floor(&mut panels, 200.0);
     }
-    let mut f = Figure::new(name, title, caption, panels);
+    let mut f = Figure::new(name, title, guide, panels);
     if magnitude {
         f.guide.push("Bode magnitudes more than 200 dB under the figure's peak (round-off of a cancelled entry) are not drawn; the grey dashed line marks that floor where a curve reaches it.".into());
     }
@@ -119,7 +119,7 @@ fn step_panel_series(title: &str, y_label: &str, series: Vec<Series>) -> Panel {
 fn step_figure<'a>(
     name: String,
     title: String,
-    caption: &str,
+    guide: &str,
     y_label: &str,
     subjects: &[Subject],
     pick: impl Fn(Subject) -> Option<&'a Trace>,
@@ -171,7 +171,7 @@ fn step_figure<'a>(
             .collect();
         panels.extend(zoomed);
     }
-    Figure::new(name, title, caption, panels)
+    Figure::new(name, title, guide, panels)
 }
 
 /// An output's axis label, with its unit.
@@ -420,42 +420,38 @@ fn frequency_figures(r: &StudyResult) -> Vec<(&'static str, Figure)> {
                 }
             }
         }
-        let metric_fig = |name: &str,
-                          title: &str,
-                          caption: &str,
-                          data: &[(System, Vec<[f64; 2]>)],
-                          labels: [&str; 2],
-                          log_y: bool| {
-            Figure::new(
-                name,
-                title,
-                caption,
-                (0..2)
-                    .map(|e| Panel {
-                        title: labels[e].into(),
-                        x_label: "ω [rad/s]".into(),
-                        y_label: if log_y { "log10 ζ".into() } else { "|λ|".into() },
-                        log_x: true,
-                        categories: Vec::new(),
-                        series: data
-                            .iter()
-                            .enumerate()
-                            .map(|(k, (s, vals))| Series {
-                                name: s.title().into(),
-                                points: f
-                                    .omegas
-                                    .iter()
-                                    .zip(vals)
-                                    .map(|(w, x)| (*w, if log_y { x[e].max(1e-6).log10() } else { x[e] }))
-                                    .collect(),
-                                color: k,
-                                dashed: false,
-                            })
-                            .collect(),
-                    })
-                    .collect(),
-            )
-        };
+        let metric_fig =
+            |name: &str, title: &str, guide: &str, data: &[(System, Vec<[f64; 2]>)], labels: [&str; 2], log_y: bool| {
+                Figure::new(
+                    name,
+                    title,
+                    guide,
+                    (0..2)
+                        .map(|e| Panel {
+                            title: labels[e].into(),
+                            x_label: "ω [rad/s]".into(),
+                            y_label: if log_y { "log10 ζ".into() } else { "|λ|".into() },
+                            log_x: true,
+                            categories: Vec::new(),
+                            series: data
+                                .iter()
+                                .enumerate()
+                                .map(|(k, (s, vals))| Series {
+                                    name: s.title().into(),
+                                    points: f
+                                        .omegas
+                                        .iter()
+                                        .zip(vals)
+                                        .map(|(w, x)| (*w, if log_y { x[e].max(1e-6).log10() } else { x[e] }))
+                                        .collect(),
+                                    color: k,
+                                    dashed: false,
+                                })
+                                .collect(),
+                        })
+                        .collect(),
+                )
+            };
         v.push((
             "frequency",
             metric_fig(

@@ -501,11 +501,11 @@ fn lpv(r: &StudyResult) -> Table {
                     .find(|x| x.actuators == a && x.experiment == Experiment::Lpv && x.axis == axis);
                 let target = row0.map_or(0.0, |x| x.target);
                 let mut cells = vec![
+                    setting(a),
                     (m.title("rad"), m.name().into()),
                     (axis.to_string(), axis.into()),
                     cell(target),
                 ];
-                cells.insert(0, setting(a));
                 for s in System::ALL {
                     cells.push(match r.find(a, Experiment::Lpv, Output::Q, s, axis, target, axis) {
                         Some(row) => m.of(&row.metrics),
