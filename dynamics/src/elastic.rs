@@ -126,6 +126,10 @@ pub struct Drive<const N: usize> {
     pub friction_speed: [f64; N],
     /// The largest motor torque [N m] at the motor shaft (∞: none).
     pub motor_torque_limit: [f64; N],
+    /// ω_c [rad/s]: the current loop's bandwidth (the industrial loop's torque lag).
+    pub current_bandwidth: [f64; N],
+    /// Motor encoder counts per motor revolution.
+    pub encoder_counts: [f64; N],
 }
 
 /// Elastic-joint robot: its drive constants, its closed-form transfer functions, and the laws.

@@ -135,6 +135,8 @@ fn arm_of<const N: usize>(model: &RobotModel, plant: Model) -> Result<Box<dyn Ar
             friction_max: [0.0; N],
             friction_speed: [1.0; N],
             motor_torque_limit: [f64::INFINITY; N],
+            current_bandwidth: [f64::INFINITY; N],
+            encoder_counts: [flexjoint_model::table::DEFAULT_ENCODER_COUNTS; N],
         },
         _ => drive_of_model::<N>(model)?,
     };

@@ -32,9 +32,30 @@ pub struct Transmission {
     /// The largest motor torque [N m] at the motor shaft, when the table gives it (it
     /// overrides the URDF's effort / k_r; see [`crate::RobotModel::motor_torque_limits`]).
     pub torque_max: Option<f64>,
+    /// The current loop's bandwidth [Hz], when the table gives it (the industrial loop's
+    /// first-order torque lag; default [`DEFAULT_CURRENT_BANDWIDTH_HZ`]).
+    pub current_bandwidth_hz: Option<f64>,
+    /// Motor encoder counts per motor revolution, when the table gives it (default
+    /// [`DEFAULT_ENCODER_COUNTS`]).
+    pub encoder_counts: Option<f64>,
 }
 
+/// The current-loop bandwidth [Hz] of a joint whose table entry gives none (docs/loop.md).
+pub const DEFAULT_CURRENT_BANDWIDTH_HZ: f64 = 1500.0;
+/// The encoder counts per motor revolution of a joint whose table entry gives none: 2²⁰.
+pub const DEFAULT_ENCODER_COUNTS: f64 = 1_048_576.0;
+
 impl Transmission {
+    /// ω_c = 2π × the current-loop bandwidth [rad/s].
+    pub fn current_bandwidth(&self) -> f64 {
+        2.0 * std::f64::consts::PI * self.current_bandwidth_hz.unwrap_or(DEFAULT_CURRENT_BANDWIDTH_HZ)
+    }
+
+    /// Encoder counts per motor revolution.
+    pub fn encoder_resolution(&self) -> f64 {
+        self.encoder_counts.unwrap_or(DEFAULT_ENCODER_COUNTS)
+    }
+
     /// B = I_m k_r² (2.29): rotor inertia reflected to the link side.
     pub fn reflected_rotor_inertia(&self) -> f64 {
         self.rotor_inertia * self.gear_ratio * self.gear_ratio
@@ -66,6 +87,8 @@ struct RawEntry {
     friction_max: Spanned<f64>,
     friction_speed: Spanned<f64>,
     torque_max: Option<Spanned<f64>>,
+    current_bandwidth_hz: Option<Spanned<f64>>,
+    encoder_counts: Option<Spanned<f64>>,
 }
 
 /// A parsed, value-checked table; joint names are matched against the URDF in [`crate::model`].
@@ -87,9 +110,14 @@ impl Rule {
     /// The rule of a table field (`torque_max` included), `None` for an unknown name.
     pub fn of_field(field: &str) -> Option<Rule> {
         Some(match field {
-            "gear_ratio" | "rotor_inertia" | "stiffness" | "torque_constant" | "friction_speed" | "torque_max" => {
-                Rule::Positive
-            }
+            "gear_ratio"
+            | "rotor_inertia"
+            | "stiffness"
+            | "torque_constant"
+            | "friction_speed"
+            | "torque_max"
+            | "current_bandwidth_hz"
+            | "encoder_counts" => Rule::Positive,
             "transmission_damping" | "link_damping" | "motor_damping" | "friction_max" => Rule::NonNegative,
             _ => return None,
         })
@@ -182,10 +210,15 @@ pub fn parse(file: &Path, text: &str) -> Result<Table, ModelError> {
             torque_constant: check("torque_constant", &e.torque_constant)?,
             friction_max: check("friction_max", &e.friction_max)?,
             friction_speed: check("friction_speed", &e.friction_speed)?,
-            torque_max: match &e.torque_max {
-                None => None,
-                Some(v) => Some(check("torque_max", v)?),
-            },
+            torque_max: e.torque_max.as_ref().map(|v| check("torque_max", v)).transpose()?,
+            current_bandwidth_hz: (e.current_bandwidth_hz.as_ref())
+                .map(|v| check("current_bandwidth_hz", v))
+                .transpose()?,
+            encoder_counts: e
+                .encoder_counts
+                .as_ref()
+                .map(|v| check("encoder_counts", v))
+                .transpose()?,
         };
         let line = line_of(name.span().start);
         entries.push((name.into_inner(), line, t));
@@ -199,9 +232,9 @@ mod tests {
 
     #[test]
     fn every_table_field_has_its_rule() {
-        let text = "[joints.j]\ngear_ratio = 1.0\nrotor_inertia = 1.0\nstiffness = 1.0\ntransmission_damping = 0.0\nlink_damping = 0.0\nmotor_damping = 0.0\ntorque_constant = 1.0\nfriction_max = 0.0\nfriction_speed = 1.0\ntorque_max = 1.0\n";
+        let text = "[joints.j]\ngear_ratio = 1.0\nrotor_inertia = 1.0\nstiffness = 1.0\ntransmission_damping = 0.0\nlink_damping = 0.0\nmotor_damping = 0.0\ntorque_constant = 1.0\nfriction_max = 0.0\nfriction_speed = 1.0\ntorque_max = 1.0\ncurrent_bandwidth_hz = 1.0\nencoder_counts = 1.0\n";
         let keys: Vec<&str> = text.lines().skip(1).filter_map(|l| l.split(" = ").next()).collect();
-        assert_eq!(keys.len(), 10);
+        assert_eq!(keys.len(), 12);
         assert!(parse(Path::new("t.toml"), text).is_ok());
         for key in keys {
             let rule = Rule::of_field(key).unwrap_or_else(|| panic!("{key} has no rule"));

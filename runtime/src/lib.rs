@@ -1,6 +1,7 @@
 //! flexjoint's runtime: numeric reference algorithms, plants, integrators, simulation and
 //! control on top of the generated dynamics.
 
+pub mod cabinet;
 pub mod control;
 pub mod crba;
 pub mod csv;
@@ -8,6 +9,7 @@ pub mod decouple;
 pub mod dynamics;
 pub mod experiment;
 pub mod failure;
+pub mod feedforward;
 pub mod integrate;
 pub mod kinematics;
 pub mod lti;

@@ -25,6 +25,8 @@ pub fn pair_drive<const N: usize>(d: &Drive<N>, pair: [usize; 2]) -> Drive<2> {
         friction_max: pick(&d.friction_max),
         friction_speed: pick(&d.friction_speed),
         motor_torque_limit: pick(&d.motor_torque_limit),
+        current_bandwidth: pick(&d.current_bandwidth),
+        encoder_counts: pick(&d.encoder_counts),
     }
 }
 

@@ -196,6 +196,17 @@ impl AxisController {
         }
     }
 
+    /// The output when the reference's velocity ṙ is known (a planned move, with model
+    /// feedforward): a cascade's velocity loop gets ṙ + kp (r − y); a PID acts on the
+    /// tracking error r − y, its derivative on ṙ − ẏ (no setpoint weight: nothing is left
+    /// for it to soften once the reference is smooth).
+    pub fn tracking_output(&mut self, r: f64, rd: f64, y: f64, yd: f64) -> f64 {
+        match self.design {
+            AxisLoop::Pid(_) => self.pid.output(0.0, y - r),
+            AxisLoop::Cascade { kp, .. } => self.pid.output(kp * (r - y) + rd, yd),
+        }
+    }
+
     /// What the actuators realized of the last output (see [`Pid::condition`]; a cascade's
     /// outer proportional loop has no state, its velocity PID is conditioned).
     pub fn condition(&mut self, realized: f64) {

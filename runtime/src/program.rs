@@ -43,6 +43,8 @@ pub fn drive_of_model<const N: usize>(model: &RobotModel) -> Result<Drive<N>, Ba
             .motor_torque_limits()
             .and_then(|v| v.try_into().ok())
             .unwrap_or([f64::INFINITY; N]),
+        current_bandwidth: f(&|t| t.current_bandwidth()),
+        encoder_counts: f(&|t| t.encoder_resolution()),
     })
 }
 

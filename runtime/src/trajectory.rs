@@ -111,6 +111,8 @@ pub enum Profile {
     Ramp { duration: f64 },
     /// r = a sin(2π (t − t₀) / period) from t₀ on.
     Sine { period: f64 },
+    /// r = a s((t − t₀) / duration): the rest-to-rest 7th-order move of [`PointToPoint`].
+    PointToPoint { duration: f64 },
 }
 
 /// Per joint a step, ramp or sine of amplitude `to[i]` from `at[i]` on (never for ∞); 0
@@ -153,6 +155,12 @@ impl<const N: usize> Reference<N> for Profiled<N> {
                     out[1][i] = a / duration;
                 }
                 Profile::Ramp { .. } => out[0][i] = a,
+                Profile::PointToPoint { duration } => {
+                    let s = PointToPoint::<1>::profile(dt / duration);
+                    for (k, sk) in s.iter().enumerate() {
+                        out[k][i] = a * sk * duration.powi(-(k as i32));
+                    }
+                }
                 Profile::Sine { period } => {
                     let w = 2.0 * std::f64::consts::PI / period;
                     let (s, c) = (w * dt).sin_cos();

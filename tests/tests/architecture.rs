@@ -407,6 +407,7 @@ fn the_cli_study_module_calls_no_computation() {
         "axes::ROUND_OFF",
         "axes::Undecided",
         "Actuators",
+        "LoopSetting",
         "Experiment",
         "OUTPUTS",
         "Scheme",

@@ -24,6 +24,8 @@ pub(super) fn elastic_impl(model: &RobotModel, support: &TokenStream) -> TokenSt
     let kt = arr(&|t| t.torque_constant);
     let fmax = arr(&|t| t.friction_max);
     let wf = arr(&|t| t.friction_speed);
+    let wc = arr(&|t| t.current_bandwidth());
+    let counts = arr(&|t| t.encoder_resolution());
     let limit = {
         let v = model
             .motor_torque_limits()
@@ -54,6 +56,10 @@ pub(super) fn elastic_impl(model: &RobotModel, support: &TokenStream) -> TokenSt
         /// The largest motor torque [N m] at the motor shaft: the table's `torque_max`, else
         /// the URDF's effort / k_r; ∞ for none.
         pub const MOTOR_TORQUE_LIMIT: [f64; #n] = #limit;
+        /// ω_c [rad/s]: the current loop's bandwidth.
+        pub const CURRENT_BANDWIDTH: [f64; #n] = #wc;
+        /// Motor encoder counts per motor revolution.
+        pub const ENCODER_COUNTS: [f64; #n] = #counts;
         /// The table as the laws read it.
         pub const DRIVE: #support::Drive<#n> = #support::Drive {
             gear_ratio: GEAR_RATIO,
@@ -66,6 +72,8 @@ pub(super) fn elastic_impl(model: &RobotModel, support: &TokenStream) -> TokenSt
             friction_max: FRICTION_MAX,
             friction_speed: FRICTION_SPEED,
             motor_torque_limit: MOTOR_TORQUE_LIMIT,
+            current_bandwidth: CURRENT_BANDWIDTH,
+            encoder_counts: ENCODER_COUNTS,
         };
         impl #support::ElasticDynamics<#n> for Robot {
             #[inline]
