@@ -49,6 +49,29 @@ pub enum ActuatorChoice {
     Both,
 }
 
+/// Which loops the study's loop comparison runs in (`--loop`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
+pub enum LoopChoice {
+    /// Exact link states, no delay, instant torque: the thesis's loop.
+    Thesis,
+    /// Motor encoders and an observer, one period of delay, the current loop, encoder noise.
+    Industrial,
+    /// Both (one metrics.csv with a `loop` column).
+    #[default]
+    Both,
+}
+
+impl LoopChoice {
+    pub fn settings(self) -> Vec<flexjoint_study::LoopSetting> {
+        use flexjoint_study::LoopSetting;
+        match self {
+            LoopChoice::Thesis => vec![LoopSetting::Thesis],
+            LoopChoice::Industrial => vec![LoopSetting::Industrial],
+            LoopChoice::Both => LoopSetting::ALL.to_vec(),
+        }
+    }
+}
+
 impl ActuatorChoice {
     pub fn settings(self) -> Vec<flexjoint_study::Actuators> {
         use flexjoint_study::Actuators;

@@ -78,11 +78,13 @@ fn metrics(dir: &std::path::Path) -> Vec<(String, Vec<f64>)> {
         .unwrap()
         .lines()
         .skip(1)
-        .map(|l| {
-            let cells: Vec<&str> = l.split(',').collect();
+        .map(|l| l.split(',').collect::<Vec<&str>>())
+        // The thesis's loop (the industrial one repeats some nonlinear keys).
+        .filter(|cells| cells[1] == "thesis")
+        .map(|cells| {
             // actuators, experiment, output, system, moved_axis, target, axis, reference.
-            let key = cells[..8].join(",");
-            let vals = cells[8..]
+            let key = [&cells[..1], &cells[2..9]].concat().join(",");
+            let vals = cells[9..]
                 .iter()
                 .map(|c| c.parse::<f64>().unwrap_or(f64::NAN))
                 .collect();

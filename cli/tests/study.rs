@@ -14,6 +14,28 @@ fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
+/// `metrics.csv`'s thesis-loop rows in the columns without the loop and estimation ones
+/// (actuators, experiment, output, system, moved_axis, target, axis, reference, rmse, …,
+/// t_window, robot), and its industrial-loop rows as written.
+fn thesis_rows(path: &std::path::Path) -> (Vec<Vec<String>>, Vec<Vec<String>>) {
+    let (header, rows) = read_csv(path);
+    assert_eq!(
+        header.join(","),
+        "actuators,loop,experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction,overshoot_pct,rise_time,peak_time,t_window,estimation_rmse_q,estimation_rmse_qd,robot"
+    );
+    assert!(
+        rows.iter()
+            .all(|r| r.len() == 22 && ["thesis", "industrial"].contains(&r[1].as_str()))
+    );
+    let thesis = rows
+        .iter()
+        .filter(|r| r[1] == "thesis")
+        .map(|r| [&r[..1], &r[2..19], &r[21..]].concat())
+        .collect();
+    let industrial = rows.into_iter().filter(|r| r[1] == "industrial").collect();
+    (thesis, industrial)
+}
+
 #[test]
 fn quick_study_writes_tables_figures_metrics_and_report() {
     let dir = tempfile::tempdir().unwrap();
@@ -29,17 +51,32 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     );
     assert!(stdout.contains("goal ≥ 5× and ≥ 10×: met"), "{stdout}");
 
-    let (header, rows) = read_csv(&out.join("metrics.csv"));
-    assert_eq!(
-        header.join(","),
-        "actuators,experiment,output,system,moved_axis,target,axis,reference,rmse,overshoot,settling_time,peak_motor_torque,motor_torque_limit,saturated_fraction,overshoot_pct,rise_time,peak_time,t_window,robot"
-    );
+    let (rows, industrial) = thesis_rows(&out.join("metrics.csv"));
     // Quick study, per setting: LTI 4 outputs × 6 systems × 2 moved axes × 1 target × 2 axes;
-    // LPV 6 × 2; nonlinear 6 controllers × (a step on axis 1, a step on axis 2) × 2 axes.
-    assert_eq!(rows.len(), 2 * (96 + 12 + 24));
+    // LPV 6 × 2; nonlinear 9 controllers × (a step on axis 1, a step on axis 2) × 2 axes.
+    assert_eq!(rows.len(), 2 * (96 + 12 + 36));
     assert!(rows.iter().all(|r| r.len() == 19 && r[18] == "scara2"));
     for a in ["ideal", "limited"] {
-        assert_eq!(rows.iter().filter(|r| r[0] == a).count(), 96 + 12 + 24, "{a}");
+        assert_eq!(rows.iter().filter(|r| r[0] == a).count(), 96 + 12 + 36, "{a}");
+    }
+    // The industrial loop: the loop comparison's 7 controllers, the same two steps, every
+    // estimation error measured; feedback linearization diverges there without torque
+    // limits (the report's ranking says so), every other controller runs.
+    for a in ["ideal", "limited"] {
+        let of: Vec<_> = industrial.iter().filter(|r| r[0] == a).collect();
+        assert!(of.len() >= 6 * 4 && of.len() <= 7 * 4, "{a}: {}", of.len());
+        for s in [
+            "decentralized",
+            "decentralized_ff",
+            "lpv_simplified_ff",
+            "lpv_inverted_ff",
+        ] {
+            assert_eq!(of.iter().filter(|r| r[4] == s).count(), 4, "{a} {s}");
+        }
+        assert!(
+            of.iter()
+                .all(|r| r[19].parse::<f64>().unwrap() > 0.0 && r[20].parse::<f64>().is_ok())
+        );
     }
     // The stepinfo overshoot is ≥ 0 where there is a step, empty on a stationary axis.
     for r in &rows {
@@ -170,7 +207,7 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     ] {
         let (_, rows) = read_csv(&out.join(format!("tables/{name}.csv")));
         for r in rows {
-            let numeric = if name == "tracking" { &r[4..] } else { &r[1..] };
+            let numeric = if name == "tracking" { &r[5..] } else { &r[1..] };
             for c in numeric {
                 assert!(c.is_empty() || c.parse::<f64>().is_ok(), "{name}: {r:?}");
             }
@@ -277,7 +314,7 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     let (header, _) = read_csv(&out.join("tables/nonlinear_rmse.csv"));
     assert_eq!(
         header.join(","),
-        "actuators,axis n,target [rad],Decentralized [rad],LPV Simplified [rad],LPV Inverted [rad],Feedback linearization [rad],Frozen Simplified [rad],Frozen Inverted [rad]"
+        "actuators,axis n,target [rad],Decentralized [rad],LPV Simplified [rad],LPV Inverted [rad],Feedback linearization [rad],Frozen Simplified [rad],Frozen Inverted [rad],Decentralized + FF [rad],LPV Simplified + FF [rad],LPV Inverted + FF [rad]"
     );
     let (_, axis2) = read_csv(&out.join("tables/nonlinear_axis2_rmse.csv"));
     assert_eq!(axis2.len(), 2 * 2);
@@ -305,8 +342,8 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
         one.to_str().unwrap(),
     ]);
     assert!(ok, "{stderr}");
-    let (_, rows) = read_csv(&one.join("metrics.csv"));
-    assert!(rows.iter().all(|r| r[0] == "limited") && rows.len() == 96 + 12 + 24);
+    let (rows, industrial) = thesis_rows(&one.join("metrics.csv"));
+    assert!(rows.iter().chain(&industrial).all(|r| r[0] == "limited") && rows.len() == 96 + 12 + 36);
 }
 
 #[test]

@@ -301,6 +301,8 @@ pub fn run<R: ElasticDynamics<N>, const N: usize>(
                         let metrics = axis_metrics(&t, &dy, axis, reference, cfg.step, 0.0);
                         rmse[axis] = metrics.rmse;
                         out.rows.push(Row {
+                            loop_setting: crate::LoopSetting::Thesis,
+                            estimation_rmse: None,
                             actuators: setting,
                             experiment,
                             output: Output::Q,

@@ -73,6 +73,44 @@ impl Actuators {
     }
 }
 
+/// The loop between controller and arm a run is in (docs/loop.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum LoopSetting {
+    /// Exact link states, no delay, instant torque: the thesis's loop.
+    Thesis,
+    /// Motor encoders and an observer, one period of delay, the current loop, encoder noise.
+    Industrial,
+}
+
+impl LoopSetting {
+    pub const ALL: [LoopSetting; 2] = [LoopSetting::Thesis, LoopSetting::Industrial];
+
+    /// The name in the CSV files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            LoopSetting::Thesis => "thesis",
+            LoopSetting::Industrial => "industrial",
+        }
+    }
+
+    /// In prose.
+    pub fn title(self) -> &'static str {
+        match self {
+            LoopSetting::Thesis => "thesis loop",
+            LoopSetting::Industrial => "industrial loop",
+        }
+    }
+
+    /// The runtime's loop model of this setting.
+    pub fn model(self, cfg: &StudyConfig) -> flexjoint_runtime::cabinet::LoopModel {
+        use flexjoint_runtime::cabinet::LoopModel;
+        match self {
+            LoopSetting::Thesis => LoopModel::thesis(cfg.velocity_filter),
+            LoopSetting::Industrial => cfg.industrial_loop,
+        }
+    }
+}
+
 /// Settings of the whole study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudyConfig {
@@ -99,7 +137,8 @@ pub struct StudyConfig {
     pub axis2_targets: Vec<f64>,
     /// Poles of the feedback-linearization error dynamics (three: the EJM law has relative degree 3).
     pub fl_poles: [f64; 3],
-    /// Ramp and sine references run on the LTI and nonlinear models (axis 1 tracks).
+    /// Ramp, sine and 7th-order move references run on the LTI and nonlinear models (axis 1
+    /// tracks).
     pub tracking: Vec<flexjoint_runtime::trajectory::Profile>,
     /// Their amplitude [rad].
     pub tracking_amplitude: f64,
@@ -112,6 +151,10 @@ pub struct StudyConfig {
     pub velocity_filter: f64,
     /// The tuner's grid (the full one; `smoke`: a coarse one).
     pub tuning: flexjoint_runtime::tune::Grid,
+    /// The loops the nonlinear runs are in (the thesis's, the industrial one, or both).
+    pub loops: Vec<LoopSetting>,
+    /// The industrial loop's settings.
+    pub industrial_loop: flexjoint_runtime::cabinet::LoopModel,
 }
 
 /// The control periods a study accepts [s]: 10 µs (100 kHz) to 0.1 s.
@@ -149,6 +192,9 @@ impl StudyConfig {
         if self.actuators.is_empty() {
             return Err(StudyError::NoActuatorSetting);
         }
+        if self.loops.is_empty() {
+            return Err(StudyError::NoLoopSetting);
+        }
         Ok(())
     }
 
@@ -171,12 +217,15 @@ impl StudyConfig {
             tracking: vec![
                 flexjoint_runtime::trajectory::Profile::Ramp { duration: 2.0 },
                 flexjoint_runtime::trajectory::Profile::Sine { period: 4.0 },
+                flexjoint_runtime::trajectory::Profile::PointToPoint { duration: 1.0 },
             ],
             tracking_amplitude: 1.0,
             substeps: 4,
             trace_points: 1500,
             velocity_filter: 2e-3,
             tuning: flexjoint_runtime::tune::Grid::FULL,
+            loops: LoopSetting::ALL.to_vec(),
+            industrial_loop: flexjoint_runtime::cabinet::LoopModel::industrial(2e-3),
         }
     }
 

@@ -58,6 +58,10 @@ pub enum StudyError {
     },
     #[error("the study was given no actuator setting (ideal, limited or both)")]
     NoActuatorSetting,
+    #[error("the study was given no loop setting (thesis, industrial or both)")]
+    NoLoopSetting,
+    #[error(transparent)]
+    Loop(#[from] flexjoint_runtime::cabinet::LoopError),
 }
 
 /// A run of the study that failed: listed under the findings, its cells `n/a`.

@@ -9,7 +9,7 @@ use crate::robustness::{Outcome, RobustnessResult};
 use crate::systems::{Scheme, Subject, System};
 use crate::thesis::{self, Metric};
 use crate::verdict::Verdict;
-use crate::{Actuators, GRAVITY_PROBE, StudyConfig, StudyResult, output_name};
+use crate::{Actuators, GRAVITY_PROBE, LoopSetting, StudyConfig, StudyResult, output_name};
 use flexjoint_runtime::lti::Output;
 
 /// A number as shown: four significant figures without trailing zeros (3, 1.875, 0.0019,
@@ -63,6 +63,7 @@ pub enum Topic {
     Margins,
     Specifications,
     Robustness,
+    IndustrialLoop,
 }
 
 impl Topic {
@@ -79,6 +80,7 @@ impl Topic {
             Topic::Margins => "margins",
             Topic::Specifications => "specifications",
             Topic::Robustness => "robustness",
+            Topic::IndustrialLoop => "industrial_loop",
         }
     }
 }
@@ -136,6 +138,7 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Findings {
         f.items.extend(nonlinear_goal(r, a, t1));
         f.items.extend(scheduling(r, a));
         f.items.extend(tracking(r, cfg, a));
+        f.items.extend(industrial_loop(r, cfg, a));
     }
     f.items.extend(scheduling_cause(r));
     f.items.extend(variants(r));
@@ -508,7 +511,7 @@ fn tracking(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<Finding> {
         for x in r
             .tracking
             .iter()
-            .filter(|x| x.actuators == a && x.experiment == experiment)
+            .filter(|x| x.actuators == a && x.experiment == experiment && x.loop_setting == LoopSetting::Thesis)
         {
             if !profiles.contains(&x.profile) {
                 profiles.push(x.profile);
@@ -519,7 +522,11 @@ fn tracking(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<Finding> {
                 r.tracking
                     .iter()
                     .filter(|x| {
-                        x.actuators == a && x.experiment == experiment && x.profile == profile && x.axis == axis
+                        x.actuators == a
+                            && x.experiment == experiment
+                            && x.profile == profile
+                            && x.axis == axis
+                            && x.loop_setting == LoopSetting::Thesis
                     })
                     .map(|x| (x.system, x.rmse))
                     .collect::<Vec<_>>()
@@ -555,6 +562,193 @@ fn tracking(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<Finding> {
     v
 }
 
+/// Two figures closer than this factor are a tie in a ranking (as the n-axis study's).
+pub const TIE: f64 = 1.1;
+
+/// On the industrial loop (docs/loop.md), the 7th-order move of axis 1 on the nonlinear
+/// model: the controllers ranked there, whether decoupling adds to feedforward, and what
+/// changed from the thesis's loop with the part of the loop that causes it.
+fn industrial_loop(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<Finding> {
+    use crate::tracking::Part;
+    use flexjoint_runtime::trajectory::Profile;
+    let is_move = |p: Profile| matches!(p, Profile::PointToPoint { .. });
+    let Some(profile) = r.tracking.iter().map(|x| x.profile).find(|p| is_move(*p)) else {
+        return Vec::new();
+    };
+    let rmse = |l: LoopSetting, s: Scheme, axis: usize| {
+        r.tracking
+            .iter()
+            .find(|x| {
+                x.actuators == a
+                    && x.experiment == Experiment::Nonlinear
+                    && x.profile == profile
+                    && x.loop_setting == l
+                    && x.system == Subject::Scheme(s)
+                    && x.axis == axis
+            })
+            .map(|x| x.rmse)
+    };
+    if rmse(LoopSetting::Industrial, Scheme::DecentralizedFf, 1).is_none() {
+        return Vec::new();
+    }
+    let what = format!(
+        "{}, {} of {} rad on axis 1 (axis 2 held)",
+        a.title(),
+        profile_name(profile),
+        num(cfg.tracking_amplitude)
+    );
+    let mut v = Vec::new();
+    // The ranking in the industrial loop, by the held axis's RMSE (the coupling left).
+    let mut ranked: Vec<(Scheme, f64, f64)> = Scheme::LOOP_COMPARISON
+        .iter()
+        .filter_map(|&s| {
+            Some((
+                s,
+                rmse(LoopSetting::Industrial, s, 2)?,
+                rmse(LoopSetting::Industrial, s, 1)?,
+            ))
+        })
+        .collect();
+    ranked.sort_by(|x, y| x.1.total_cmp(&y.1));
+    let missing: Vec<&str> = Scheme::LOOP_COMPARISON
+        .iter()
+        .filter(|s| !ranked.iter().any(|x| x.0 == **s))
+        .map(|s| s.title())
+        .collect();
+    let order = ranked
+        .windows(2)
+        .map(|w| if w[1].1 <= TIE * w[0].1 { " ≈ " } else { " < " })
+        .zip(ranked.iter().skip(1))
+        .fold(
+            ranked.first().map(|x| x.0.title().to_string()).unwrap_or_default(),
+            |acc, (sep, x)| acc + sep + x.0.title(),
+        );
+    let list = ranked
+        .iter()
+        .map(|(s, c, t)| format!("{} {} (axis 1: {})", s.title(), num(*c), num(*t)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    v.push(Finding {
+        topic: Topic::IndustrialLoop,
+        actuators: Some(a),
+        statement: format!(
+            "Industrial loop, {what}: the held axis's RMSE [rad] ranks {order} (ties within ×{}): {list}.{}",
+            num(TIE),
+            if missing.is_empty() {
+                String::new()
+            } else {
+                format!(" No result (the run failed): {}.", missing.join(", "))
+            }
+        ),
+        numbers: ranked
+            .iter()
+            .flat_map(|(s, c, t)| {
+                [
+                    n(format!("{} axis 2", s.title()), *c, "rad"),
+                    n(format!("{} axis 1", s.title()), *t, "rad"),
+                ]
+            })
+            .collect(),
+        verdict: None,
+    });
+    // Does decoupling add to feedforward? The held axis's RMSE with an LPV decoupler on top
+    // of the feedforward against the feedforward alone, in each loop.
+    for l in [LoopSetting::Thesis, LoopSetting::Industrial] {
+        let Some(base) = rmse(l, Scheme::DecentralizedFf, 2) else {
+            continue;
+        };
+        let on_top: Vec<(Scheme, f64)> = [Scheme::LpvSimplifiedFf, Scheme::LpvInvertedFf]
+            .into_iter()
+            .filter_map(|s| Some((s, rmse(l, s, 2)?)))
+            .collect();
+        let Some(best) = on_top.iter().copied().min_by(|x, y| x.1.total_cmp(&y.1)) else {
+            continue;
+        };
+        let gain = base / best.1;
+        let verdict = if gain > TIE {
+            Verdict::Holds
+        } else if gain < 1.0 / TIE {
+            Verdict::Fails
+        } else {
+            Verdict::Inconclusive
+        };
+        v.push(Finding {
+            topic: Topic::IndustrialLoop,
+            actuators: Some(a),
+            statement: format!(
+                "Decoupling adds to feedforward in the {}, {what}: the held axis's RMSE is {} rad with the feedforward alone, {} rad with {} on top (×{} lower{}).",
+                l.title(),
+                num(base),
+                num(best.1),
+                best.0.title(),
+                num(gain),
+                if verdict == Verdict::Inconclusive {
+                    format!("; within the tie factor {}, so inconclusive", num(TIE))
+                } else {
+                    String::new()
+                }
+            ),
+            numbers: std::iter::once(n("Decentralized + FF axis 2", base, "rad"))
+                .chain(on_top.iter().map(|(s, e)| n(format!("{} axis 2", s.title()), *e, "rad")))
+                .collect(),
+            verdict: Some(verdict),
+        });
+    }
+    // What changed from the thesis's loop, and the part of the loop that causes it: each part
+    // alone on the thesis's loop, on the feedforward baseline's two axes.
+    for axis in [1, 2] {
+        let (Some(thesis), Some(industrial)) = (
+            rmse(LoopSetting::Thesis, Scheme::DecentralizedFf, axis),
+            rmse(LoopSetting::Industrial, Scheme::DecentralizedFf, axis),
+        ) else {
+            continue;
+        };
+        let parts: Vec<(Part, f64)> = Part::ALL
+            .into_iter()
+            .filter_map(|p| {
+                r.loop_parts
+                    .iter()
+                    .find(|x| {
+                        x.actuators == a
+                            && x.part == p
+                            && x.system == Subject::Scheme(Scheme::DecentralizedFf)
+                            && x.axis == axis
+                    })
+                    .map(|x| (p, x.rmse))
+            })
+            .collect();
+        let Some(cause) = parts.iter().copied().max_by(|x, y| x.1.total_cmp(&y.1)) else {
+            continue;
+        };
+        v.push(Finding {
+            topic: Topic::IndustrialLoop,
+            actuators: Some(a),
+            statement: format!(
+                "From the thesis's loop to the industrial one, {what}: Decentralized + FF axis {axis} RMSE {} → {} rad (×{}). Each part of the loop alone on the thesis's loop gives {}: the {} accounts for {} % of the industrial loop's RMSE.",
+                num(thesis),
+                num(industrial),
+                num(industrial / thesis),
+                parts
+                    .iter()
+                    .map(|(p, e)| format!("{} {} rad", p.title(), num(*e)))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                cause.0.title(),
+                num((100.0 * cause.1 / industrial).round()),
+            ),
+            numbers: [
+                n(format!("thesis loop axis {axis}"), thesis, "rad"),
+                n(format!("industrial loop axis {axis}"), industrial, "rad"),
+            ]
+            .into_iter()
+            .chain(parts.iter().map(|(p, e)| n(format!("{} alone axis {axis}", p.title()), *e, "rad")))
+            .collect(),
+            verdict: None,
+        });
+    }
+    v
+}
+
 /// The name of a reference profile in prose.
 pub fn profile_name(p: flexjoint_runtime::trajectory::Profile) -> String {
     use flexjoint_runtime::trajectory::Profile;
@@ -562,6 +756,7 @@ pub fn profile_name(p: flexjoint_runtime::trajectory::Profile) -> String {
         Profile::Step => "step".into(),
         Profile::Ramp { duration } => format!("ramp over {} s", num(duration)),
         Profile::Sine { period } => format!("sine of period {} s", num(period)),
+        Profile::PointToPoint { duration } => format!("7th-order move over {} s", num(duration)),
     }
 }
 

@@ -21,7 +21,7 @@ pub mod thesis;
 pub mod tracking;
 pub mod verdict;
 
-pub use config::{Actuators, MAX_PERIOD, MAX_RUN_PERIODS, MIN_PERIOD, Specs, StudyConfig};
+pub use config::{Actuators, LoopSetting, MAX_PERIOD, MAX_RUN_PERIODS, MIN_PERIOD, Specs, StudyConfig};
 pub use error::{RunCause, RunFailure, StudyError};
 pub use findings::num;
 use flexjoint_runtime::lti::Output;

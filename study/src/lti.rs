@@ -134,6 +134,8 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
                     for (axis, &lim) in limit.iter().enumerate() {
                         let reference = if axis == moved { target } else { 0.0 };
                         out.rows.push(Row {
+                            loop_setting: crate::LoopSetting::Thesis,
+                            estimation_rmse: None,
                             actuators: setting,
                             experiment: Experiment::Lti,
                             output,

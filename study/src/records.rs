@@ -1,7 +1,7 @@
 //! What the study measured, as tidy records: one [`Row`] per axis of every run, the traces
 //! the figures draw, and the whole [`StudyResult`]. Every record carries its actuator setting.
 
-use crate::config::Actuators;
+use crate::config::{Actuators, LoopSetting};
 use crate::systems::{Scheme, Subject, System};
 use crate::{RunFailure, frequency, loops, tracking};
 use flexjoint_runtime::lti::Output;
@@ -38,6 +38,11 @@ impl Experiment {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
     pub actuators: Actuators,
+    /// The loop the run was in (LTI runs: the thesis's).
+    pub loop_setting: LoopSetting,
+    /// RMS error of the estimated q [rad] and q̇ [rad/s] of this axis over the run, for the
+    /// sampled runs (the controller's estimate against the plant's state).
+    pub estimation_rmse: Option<[f64; 2]>,
     pub experiment: Experiment,
     pub output: Output,
     /// System (LTI, LPV) or controller (nonlinear) name.
@@ -179,6 +184,12 @@ pub struct StudyResult {
     /// Ramp and sine tracking runs, and the nonlinear ones' responses.
     pub tracking: Vec<tracking::TrackingRow>,
     pub tracking_traces: Vec<tracking::TrackingTrace>,
+    /// The nonlinear steps (unit step of axis 1, the largest of axis 2) of the loop
+    /// comparison's controllers in the industrial loop (docs/loop.md).
+    pub industrial: Vec<Row>,
+    /// The industrial loop taken apart on the decentralized loops with feedforward: the
+    /// tracking error of the 7th-order move with one part of the loop at a time.
+    pub loop_parts: Vec<tracking::LoopPart>,
 }
 
 /// What scheduling a decoupler buys on the nonlinear step of axis 2 (its largest target),

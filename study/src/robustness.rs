@@ -8,7 +8,7 @@
 //! and switching one factor off leaves the others' draws unchanged.
 
 use crate::loops::Designs;
-use crate::sampled::{NonlinearController, Sensed, Sensor, sim_config, split};
+use crate::sampled::{NonlinearController, in_loop, sim_config, split};
 use crate::stats::{Interval, quantile, quantile_interval};
 use crate::systems::{Scheme, Subject, System, Transfers};
 use crate::verdict::Verdict;
@@ -16,6 +16,7 @@ use crate::{Actuators, Experiment, StudyConfig, StudyError, axis_metrics, lti};
 use flexjoint_generated::Drive;
 use flexjoint_model::RobotModel;
 use flexjoint_runtime::RigidDynamics;
+use flexjoint_runtime::cabinet::{LoopModel, Sensing};
 use flexjoint_runtime::lti::{Output, StateSpace};
 use flexjoint_runtime::metrics::StepMetrics;
 use flexjoint_runtime::pair::JointPair;
@@ -592,10 +593,11 @@ fn nonlinear_runs<D: RigidDynamics<2>, R: flexjoint_runtime::ElasticDynamics<2>>
         let inner = NonlinearController::new(cx.nominal, scheme, 1, 1.0, cx.designs, &transfers, cfg, setting)?;
         plant.input = inner.input();
         let rng = noise_rng(cx.rcfg.seed, sample, 100 + k as u64, setting);
-        let mut c = Sensed {
-            inner,
-            sensor: Sensor::new(cx.rcfg.noise, rng, cfg.velocity_filter, cfg.period),
+        let noisy = LoopModel {
+            sensing: Sensing::Link { noise: cx.rcfg.noise },
+            ..LoopModel::thesis(cfg.velocity_filter)
         };
+        let mut c = in_loop(inner, noisy, cx.nominal, plant.input, cfg)?.with_rng(rng);
         let log = simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.nonlinear_duration)).ok();
         let yt = log.as_ref().map(|l| split(l, Output::Q));
         let metrics: Vec<Option<StepMetrics>> = (0..2)

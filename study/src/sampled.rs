@@ -2,96 +2,51 @@
 //! nonlinear industrial model with friction (section 5.7, tables 5.8–5.10), each under a
 //! digital controller at the control rate: decentralized loops, optionally behind a decoupler
 //! re-designed from G(s, q) at every cycle; and feedback linearization (section 6.2). Every
-//! controller reads the plant through the same [`Sensor`] and gets the same reference
+//! controller reads the plant through the same loop ([`in_loop`]) and gets the same reference
 //! information (the reference's positions, [`PositionOnly`]).
 
 use crate::loops::Designs;
 use crate::systems::{Scheme, System, Transfers};
 use crate::{
-    Actuators, Experiment, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult, actuation,
-    axis_metrics,
+    Actuators, Experiment, LoopSetting, Progress, Row, RunCause, RunFailure, StudyConfig, StudyError, StudyResult,
+    actuation, axis_metrics,
 };
+use flexjoint_runtime::cabinet::{Cabinet, LoopModel};
 use flexjoint_runtime::control::{FeedbackLinearization, Law};
 use flexjoint_runtime::decouple::{Decoupler, Kind, Realization};
 use flexjoint_runtime::dynamics::Drive;
+use flexjoint_runtime::feedforward::inverse_dynamics;
 use flexjoint_runtime::lti::Output;
 use flexjoint_runtime::pid::{AxisController, AxisLoop};
 use flexjoint_runtime::plant::{Input, Model, Plant, State};
 use flexjoint_runtime::sim::{ControlError, Controller, Integrator, Log, SimConfig, simulate};
-use flexjoint_runtime::trajectory::{PositionOnly, Profiled};
+use flexjoint_runtime::trajectory::{PositionOnly, Profiled, Reference as _};
 use flexjoint_runtime::{EvalError, QuantityKind, RigidDynamics, check_shape, not_evaluated};
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution as _, Normal};
+use std::rc::Rc;
 use std::time::Instant;
 
-/// What every controller of the sampled experiments reads: the positions q and θ as measured
-/// (with white noise of standard deviation σ when set), and the velocities q̇, θ̇ as the
-/// filtered difference of those measurements, τ v̇ + v = ẏ discretized by backward Euler,
-/// v_k = (τ v_{k−1} + (y_k − y_{k−1})) / (τ + h), starting at rest. No controller reads the
-/// plant's velocities.
-#[derive(Debug, Clone)]
-pub struct Sensor {
-    noise: Option<(Normal<f64>, ChaCha8Rng)>,
-    tau: f64,
-    period: f64,
-    last: Option<State<2>>,
-    velocity: ([f64; 2], [f64; 2]),
-}
-
-impl Sensor {
-    /// Exact positions (σ = 0) or noisy ones (σ > 0, drawn from `rng`), velocities filtered
-    /// with time constant `tau` at the control `period`.
-    pub fn new(noise: f64, rng: ChaCha8Rng, tau: f64, period: f64) -> Self {
-        Sensor {
-            noise: (noise > 0.0)
-                .then(|| Normal::new(0.0, noise).ok().map(|n| (n, rng)))
-                .flatten(),
-            tau,
-            period,
-            last: None,
-            velocity: ([0.0; 2], [0.0; 2]),
-        }
-    }
-
-    /// Noise-free positions, the study's default.
-    pub fn exact(cfg: &StudyConfig) -> Self {
-        use rand_chacha::rand_core::SeedableRng;
-        Sensor::new(0.0, ChaCha8Rng::seed_from_u64(0), cfg.velocity_filter, cfg.period)
-    }
-
-    /// The measured state of the true state `x`.
-    pub fn measure(&mut self, x: &State<2>) -> State<2> {
-        let mut m = *x;
-        if let Some((n, rng)) = &mut self.noise {
-            for v in m.q.iter_mut().chain(m.theta.iter_mut()) {
-                *v += n.sample(rng);
-            }
-        }
-        if let Some(prev) = self.last {
-            let (tau, h) = (self.tau, self.period);
-            for i in 0..2 {
-                self.velocity.0[i] = (tau * self.velocity.0[i] + (m.q[i] - prev.q[i])) / (tau + h);
-                self.velocity.1[i] = (tau * self.velocity.1[i] + (m.theta[i] - prev.theta[i])) / (tau + h);
-            }
-        }
-        self.last = Some(m);
-        m.qd = self.velocity.0;
-        m.thetad = self.velocity.1;
-        m
-    }
-}
-
-/// A controller behind a [`Sensor`].
-pub struct Sensed<C> {
-    pub inner: C,
-    pub sensor: Sensor,
-}
-
-impl<C: Controller<2>> Controller<2> for Sensed<C> {
-    fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], ControlError> {
-        let m = self.sensor.measure(x);
-        self.inner.control(t, &m)
-    }
+/// Every controller of the sampled experiments runs in a loop of the runtime
+/// ([`Cabinet`]): in the thesis's loop it reads the positions q and θ (with white noise when
+/// set) and the velocities as their filtered difference; in the industrial loop the motor
+/// encoders through the observer, one period late, through the current loop. No controller
+/// reads the plant's velocities.
+pub fn in_loop<C: Controller<2>, R: flexjoint_runtime::ElasticDynamics<2>>(
+    inner: C,
+    model: LoopModel,
+    robot: &R,
+    input: Input,
+    cfg: &StudyConfig,
+) -> Result<Cabinet<C, 2>, StudyError> {
+    let m = robot.mass_matrix(&[0.0; 2]);
+    Ok(Cabinet::new(
+        inner,
+        model,
+        robot.drive(),
+        input,
+        cfg.period,
+        [m[0][0], m[1][1]],
+        &State::zeros(),
+    )?)
 }
 
 /// The diagnostic plants: what a plant integrates (M, n, U) for a reduced model of the robot.
@@ -182,7 +137,13 @@ pub struct DecoupledController<'a> {
     /// The motor torque limits [N m]: the output is clamped to them, and a clamp conditions
     /// the loops and the decoupler (see [`Realization::realizable`]).
     pub limit: [f64; 2],
+    /// The motor torques [N m] added to the decoupler's output at t: the model's feedforward
+    /// of the reference (`decentralized_ff` and the decouplers on top of it).
+    pub feedforward: Option<Feedforward<'a>>,
 }
+
+/// The feedforward motor torques τ_m,ff(t) of a reference.
+pub type Feedforward<'a> = Rc<dyn Fn(f64) -> [f64; 2] + 'a>;
 
 impl<'a> DecoupledController<'a> {
     pub fn new(
@@ -202,6 +163,7 @@ impl<'a> DecoupledController<'a> {
             reference,
             period,
             limit,
+            feedforward: None,
         }
     }
 }
@@ -217,15 +179,48 @@ impl Controller<2> for DecoupledController<'_> {
             self.realization.refresh(d);
         }
         let real = &self.realization;
-        let (r, y, yd) = (
-            real.map_reference(self.reference.value(t)),
-            real.map_output(x.q),
-            real.map_output(x.qd),
-        );
-        let c = [
-            self.loops[0].output(r[0], y[0], yd[0]),
-            self.loops[1].output(r[1], y[1], yd[1]),
-        ];
+        let (y, yd) = (real.map_output(x.q), real.map_output(x.qd));
+        // A planned reference's velocity goes to the loops with the feedforward; a step's
+        // reference is not planned (its derivative would kick the loops).
+        let planned_move = !matches!(self.reference.profile, flexjoint_runtime::trajectory::Profile::Step);
+        let c = if self.feedforward.is_some() && planned_move {
+            let planned = self.reference.eval(t);
+            let (r, rd) = (real.map_reference(planned[0]), real.map_reference(planned[1]));
+            [
+                self.loops[0].tracking_output(r[0], rd[0], y[0], yd[0]),
+                self.loops[1].tracking_output(r[1], rd[1], y[1], yd[1]),
+            ]
+        } else {
+            let r = real.map_reference(self.reference.value(t));
+            [
+                self.loops[0].output(r[0], y[0], yd[0]),
+                self.loops[1].output(r[1], y[1], yd[1]),
+            ]
+        };
+        if let Some(ff) = &self.feedforward {
+            // The feedforward adds to the decoupler's output; a clamp conditions the loops on
+            // the outputs that realize the feedback part of the torques applied.
+            // Held over the period: the torque of its middle (the hold's half-period lag).
+            let (f, u) = (ff(t + 0.5 * self.period), self.realization.output(c));
+            let total = [u[0] + f[0], u[1] + f[1]];
+            let applied: [f64; 2] = std::array::from_fn(|i| total[i].clamp(-self.limit[i], self.limit[i]));
+            let feedback = [applied[0] - f[0], applied[1] - f[1]];
+            let realized = if applied == total {
+                Some(c)
+            } else {
+                self.realization.realizable(feedback)
+            };
+            match realized {
+                Some(cr) => {
+                    self.loops[0].condition(cr[0]);
+                    self.loops[1].condition(cr[1]);
+                }
+                None => self.loops.iter_mut().for_each(AxisController::hold),
+            }
+            self.realization
+                .advance_applied(realized.unwrap_or(c), feedback, self.period);
+            return Ok(applied);
+        }
         // Saturation conditions the decoupler's filters and the PIDs' integrals on the
         // outputs that realize the applied torques (unchanged while no limit acts).
         let flexjoint_runtime::decouple::Saturated { applied, realized } = self.realization.saturate(c, self.limit);
@@ -334,10 +329,13 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
             check_lpv_grid(kind, transfers, 9)?;
         }
         let limit = setting.limits(robot.drive());
-        let mut frozen = Sensed {
-            inner: DecoupledController::new(d.loops, d.decoupler, None, transfers, reference, cfg.period, limit),
-            sensor: Sensor::exact(cfg),
-        };
+        let mut frozen = in_loop(
+            DecoupledController::new(d.loops, d.decoupler, None, transfers, reference, cfg.period, limit),
+            LoopSetting::Thesis.model(cfg),
+            robot,
+            Input::MotorTorque,
+            cfg,
+        )?;
         if let Ok(log) = simulate(
             &lti_plant,
             State::zeros(),
@@ -357,10 +355,13 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
                 y,
             });
         }
-        let mut c = Sensed {
-            inner: DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period, limit),
-            sensor: Sensor::exact(cfg),
-        };
+        let mut c = in_loop(
+            DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period, limit),
+            LoopSetting::Thesis.model(cfg),
+            robot,
+            Input::MotorTorque,
+            cfg,
+        )?;
         let log = match simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.lpv_duration)) {
             Ok(log) => log,
             Err(e) => {
@@ -378,10 +379,13 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
         };
         let (t, y) = split(&log, Output::Q);
         let u = motor_torques(&log, robot.drive());
+        let estimation = c.estimation_rmse();
         for (axis, &lim) in limit.iter().enumerate() {
             let target = reference.to[axis];
             out.rows.push(Row {
                 actuators: setting,
+                loop_setting: LoopSetting::Thesis,
+                estimation_rmse: Some([estimation.0[axis], estimation.1[axis]]),
                 experiment: Experiment::Lpv,
                 output: Output::Q,
                 system: system.into(),
@@ -431,7 +435,7 @@ pub enum NonlinearController<'a, R> {
     Fl(FeedbackLinearization<R, PositionOnly<Profiled<2>>, 2>, [f64; 2]),
 }
 
-impl<'a, R: flexjoint_runtime::ElasticDynamics<2>> NonlinearController<'a, R> {
+impl<'a, R: flexjoint_runtime::ElasticDynamics<2> + 'a> NonlinearController<'a, R> {
     /// The controller of `scheme` for a step of axis `moved` (1 or 2) to `target`, with the
     /// study's designs, in `setting`.
     #[allow(clippy::too_many_arguments)]
@@ -468,15 +472,14 @@ impl<'a, R: flexjoint_runtime::ElasticDynamics<2>> NonlinearController<'a, R> {
             return Ok(NonlinearController::Fl(fl, link_limit));
         };
         let d = designs.get(Output::Q, system);
-        Ok(NonlinearController::Decoupled(DecoupledController::new(
-            d.loops,
-            d.decoupler,
-            lpv,
-            transfers,
-            reference,
-            cfg.period,
-            limit,
-        )))
+        let mut c = DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period, limit);
+        if scheme.feedforward() {
+            c.feedforward = Some(Rc::new(move |t| {
+                let tau = inverse_dynamics(&robot, Model::Industrial, &reference.eval(t));
+                [tau[0] / drive.gear_ratio[0], tau[1] / drive.gear_ratio[1]]
+            }));
+        }
+        Ok(NonlinearController::Decoupled(c))
     }
 
     /// What the plant's input is for this controller's output.
@@ -528,6 +531,7 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
     progress: Progress<'_>,
 ) -> Result<(), StudyError> {
     let run = Runs {
+        loop_setting: LoopSetting::Thesis,
         robot,
         transfers,
         cfg,
@@ -555,6 +559,24 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
         progress,
     )?;
     let unit = [cfg.unit_step()];
+    if cfg.loops.contains(&LoopSetting::Industrial) {
+        let axis2 = cfg.axis2_targets.last().map(|t| vec![*t]).unwrap_or_default();
+        let mut rows = Vec::new();
+        Runs {
+            loop_setting: LoopSetting::Industrial,
+            ..run
+        }
+        .on(
+            robot,
+            &Scheme::LOOP_COMPARISON,
+            &[(1, &unit[..]), (2, &axis2[..])],
+            &mut rows,
+            None,
+            true,
+            &mut |_, _, _| {},
+        )?;
+        out.industrial.extend(rows);
+    }
     // The controllers built from the linearized model (feedback linearization has its own).
     let linear = [Scheme::Decentralized, Scheme::LpvSimplified, Scheme::LpvInverted];
     if out.gravity_coupling.iter().any(|g| *g > 1e-9) {
@@ -616,6 +638,7 @@ struct Parts<'o> {
 
 /// What every nonlinear run of one setting shares.
 struct Runs<'a, 't, R> {
+    loop_setting: LoopSetting,
     robot: &'a R,
     transfers: &'a Transfers<'t>,
     cfg: &'a StudyConfig,
@@ -679,19 +702,18 @@ impl<R: flexjoint_runtime::ElasticDynamics<2>> Runs<'_, '_, R> {
         let reference = nonlinear_reference(cfg, moved, target);
         let sc = sim_config(cfg, cfg.nonlinear_duration);
         let make = || {
-            Ok(Sensed {
-                inner: NonlinearController::new(
-                    self.robot,
-                    scheme,
-                    moved,
-                    target,
-                    self.designs,
-                    self.transfers,
-                    cfg,
-                    self.setting,
-                )?,
-                sensor: Sensor::exact(cfg),
-            })
+            let inner = NonlinearController::new(
+                self.robot,
+                scheme,
+                moved,
+                target,
+                self.designs,
+                self.transfers,
+                cfg,
+                self.setting,
+            )?;
+            let input = inner.input();
+            in_loop(inner, self.loop_setting.model(cfg), self.robot, input, cfg)
         };
         let mut c = make()?;
         plant.input = c.inner.input();
@@ -714,11 +736,14 @@ impl<R: flexjoint_runtime::ElasticDynamics<2>> Runs<'_, '_, R> {
         };
         let (t, y) = split(&log, Output::Q);
         let u = motor_torques(&log, self.robot.drive());
+        let estimation = c.estimation_rmse();
         let limit = self.setting.limits(self.robot.drive());
         for (axis, &lim) in limit.iter().enumerate() {
             let r = reference.to[axis];
             rows.push(Row {
                 actuators: self.setting,
+                loop_setting: self.loop_setting,
+                estimation_rmse: Some([estimation.0[axis], estimation.1[axis]]),
                 experiment: Experiment::Nonlinear,
                 output: Output::Q,
                 system: scheme.into(),

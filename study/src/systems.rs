@@ -66,16 +66,48 @@ pub enum Scheme {
     FrozenSimplified,
     /// The inverted decoupler designed at q₀ = 0 and never re-designed.
     FrozenInverted,
+    /// The decentralized PIDs plus the model's inverse-dynamics feedforward of the reference
+    /// (docs/loop.md, "Feedforward"): the production baseline.
+    DecentralizedFf,
+    /// LPV simplified on top of the feedforward.
+    LpvSimplifiedFf,
+    /// LPV inverted on top of the feedforward.
+    LpvInvertedFf,
 }
 
 impl Scheme {
-    pub const ALL: [Scheme; 6] = [
+    pub const ALL: [Scheme; 9] = [
         Scheme::Decentralized,
         Scheme::LpvSimplified,
         Scheme::LpvInverted,
         Scheme::FeedbackLinearization,
         Scheme::FrozenSimplified,
         Scheme::FrozenInverted,
+        Scheme::DecentralizedFf,
+        Scheme::LpvSimplifiedFf,
+        Scheme::LpvInvertedFf,
+    ];
+
+    /// The six controllers without feedforward (the thesis's and the frozen decouplers).
+    pub const WITHOUT_FEEDFORWARD: [Scheme; 6] = [
+        Scheme::Decentralized,
+        Scheme::LpvSimplified,
+        Scheme::LpvInverted,
+        Scheme::FeedbackLinearization,
+        Scheme::FrozenSimplified,
+        Scheme::FrozenInverted,
+    ];
+
+    /// The controllers the two loops are compared on: the thesis's, and the decentralized
+    /// and LPV ones on top of feedforward.
+    pub const LOOP_COMPARISON: [Scheme; 7] = [
+        Scheme::Decentralized,
+        Scheme::LpvSimplified,
+        Scheme::LpvInverted,
+        Scheme::FeedbackLinearization,
+        Scheme::DecentralizedFf,
+        Scheme::LpvSimplifiedFf,
+        Scheme::LpvInvertedFf,
     ];
 
     /// The thesis's controllers (tables 5.8–5.10) and feedback linearization.
@@ -95,6 +127,9 @@ impl Scheme {
             Scheme::FeedbackLinearization => "fl",
             Scheme::FrozenSimplified => "frozen_simplified",
             Scheme::FrozenInverted => "frozen_inverted",
+            Scheme::DecentralizedFf => "decentralized_ff",
+            Scheme::LpvSimplifiedFf => "lpv_simplified_ff",
+            Scheme::LpvInvertedFf => "lpv_inverted_ff",
         }
     }
 
@@ -107,6 +142,9 @@ impl Scheme {
             Scheme::FeedbackLinearization => "Feedback linearization",
             Scheme::FrozenSimplified => "Frozen Simplified",
             Scheme::FrozenInverted => "Frozen Inverted",
+            Scheme::DecentralizedFf => "Decentralized + FF",
+            Scheme::LpvSimplifiedFf => "LPV Simplified + FF",
+            Scheme::LpvInvertedFf => "LPV Inverted + FF",
         }
     }
 
@@ -120,7 +158,18 @@ impl Scheme {
             Scheme::FeedbackLinearization => None,
             Scheme::FrozenSimplified => Some((System::Simplified, None)),
             Scheme::FrozenInverted => Some((System::Inverted, None)),
+            Scheme::DecentralizedFf => Scheme::Decentralized.decoupled(),
+            Scheme::LpvSimplifiedFf => Scheme::LpvSimplified.decoupled(),
+            Scheme::LpvInvertedFf => Scheme::LpvInverted.decoupled(),
         }
+    }
+
+    /// The scheme adds the model's feedforward of the reference.
+    pub fn feedforward(self) -> bool {
+        matches!(
+            self,
+            Scheme::DecentralizedFf | Scheme::LpvSimplifiedFf | Scheme::LpvInvertedFf
+        )
     }
 }
 

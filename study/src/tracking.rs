@@ -2,9 +2,10 @@
 //! on the LTI model (every system, output q) and the nonlinear model (the thesis's schemes).
 
 use crate::loops::Designs;
-use crate::sampled::{NonlinearController, Sensed, Sensor, motor_torques, sim_config, split};
+use crate::sampled::{NonlinearController, in_loop, motor_torques, sim_config, split};
 use crate::systems::{Scheme, Subject, System, Transfers};
-use crate::{Actuators, Experiment, StudyConfig, StudyError, StudyResult, Trace, decimate};
+use crate::{Actuators, Experiment, LoopSetting, StudyConfig, StudyError, StudyResult, Trace, decimate};
+use flexjoint_runtime::cabinet::LoopModel;
 use flexjoint_runtime::lti::{Output, StateSpace};
 use flexjoint_runtime::plant::{Model, Plant, State};
 use flexjoint_runtime::sim::simulate;
@@ -14,6 +15,10 @@ use flexjoint_runtime::trajectory::{Profile, Profiled};
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingRow {
     pub actuators: Actuators,
+    /// The loop the run was in (LTI runs: the thesis's).
+    pub loop_setting: LoopSetting,
+    /// RMS error of the estimated q [rad] and q̇ [rad/s] of this axis (sampled runs).
+    pub estimation_rmse: Option<[f64; 2]>,
     pub experiment: Experiment,
     pub system: Subject,
     pub profile: Profile,
@@ -27,16 +32,86 @@ pub struct TrackingRow {
     pub peak_motor_torque: f64,
 }
 
+/// One part of the industrial loop (docs/loop.md), alone on the thesis's loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Part {
+    /// Motor encoders (with their noise) and the observer instead of the link states.
+    Sensing,
+    /// One control period of computation delay.
+    Delay,
+    /// The first-order current loop.
+    CurrentLoop,
+}
+
+impl Part {
+    pub const ALL: [Part; 3] = [Part::Sensing, Part::Delay, Part::CurrentLoop];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Part::Sensing => "encoders_observer",
+            Part::Delay => "delay",
+            Part::CurrentLoop => "current_loop",
+        }
+    }
+
+    pub fn title(self) -> &'static str {
+        match self {
+            Part::Sensing => "motor encoders and observer",
+            Part::Delay => "computation delay",
+            Part::CurrentLoop => "current loop",
+        }
+    }
+
+    /// The thesis's loop with this part of `industrial`.
+    pub fn model(self, thesis: LoopModel, industrial: LoopModel) -> LoopModel {
+        match self {
+            Part::Sensing => LoopModel {
+                sensing: industrial.sensing,
+                observer_bandwidth: industrial.observer_bandwidth,
+                ..thesis
+            },
+            Part::Delay => LoopModel {
+                delay: industrial.delay,
+                ..thesis
+            },
+            Part::CurrentLoop => LoopModel {
+                current_loop: industrial.current_loop,
+                ..thesis
+            },
+        }
+    }
+}
+
+/// One axis of a 7th-order move with one part of the industrial loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopPart {
+    pub actuators: Actuators,
+    pub part: Part,
+    pub system: Subject,
+    /// 1-based; axis 1 moves.
+    pub axis: usize,
+    pub rmse: f64,
+    pub max_error: f64,
+}
+
+/// The RMS estimation errors of q and q̇ per axis of a run ([`Cabinet::estimation_rmse`]).
+///
+/// [`Cabinet::estimation_rmse`]: flexjoint_runtime::cabinet::Cabinet::estimation_rmse
+type Estimation = ([f64; 2], [f64; 2]);
+
 /// A tracking run's response, for the figures.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingTrace {
+    pub loop_setting: LoopSetting,
     pub profile: Profile,
     pub reference: Profiled<2>,
     pub trace: Trace,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn rows(
     actuators: Actuators,
+    (loop_setting, estimation): (LoopSetting, Option<Estimation>),
     experiment: Experiment,
     system: Subject,
     reference: &Profiled<2>,
@@ -53,6 +128,8 @@ fn rows(
         let n = errors.len().max(1) as f64;
         out.push(TrackingRow {
             actuators,
+            loop_setting,
+            estimation_rmse: estimation.map(|(q, qd)| [q[axis], qd[axis]]),
             experiment,
             system,
             profile: reference.profile,
@@ -92,6 +169,7 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
             if let Ok(r) = crate::lti::tracking_run(&sampled, d, post, &reference, t_end, limit) {
                 rows(
                     setting,
+                    (LoopSetting::Thesis, None),
                     Experiment::Lti,
                     system.into(),
                     &reference,
@@ -100,45 +178,83 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
                 );
             }
         }
-        // Nonlinear: from the step time, the thesis's schemes.
+        // Nonlinear: from the step time, the thesis's schemes and those on top of the
+        // feedforward, in every loop setting.
         let reference = Profiled {
             at: [cfg.nonlinear_step, f64::INFINITY],
             ..reference
         };
-        for scheme in Scheme::THESIS {
-            let mut c = Sensed {
-                inner: NonlinearController::tracking(robot, scheme, reference, designs, transfers, cfg, setting)?,
-                sensor: Sensor::exact(cfg),
-            };
-            plant.input = c.inner.input();
-            let Ok(log) = simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.nonlinear_duration)) else {
-                continue;
-            };
-            let (t, y) = split(&log, Output::Q);
-            let u = motor_torques(&log, robot.drive());
-            rows(
-                setting,
-                Experiment::Nonlinear,
-                scheme.into(),
-                &reference,
-                (&t, &y, &u),
-                &mut out.tracking,
-            );
-            let (t, y) = decimate(&t, &y, cfg.trace_points);
-            out.tracking_traces.push(TrackingTrace {
-                profile,
-                reference,
-                trace: Trace {
-                    actuators: setting,
-                    experiment: Experiment::Nonlinear,
-                    output: Output::Q,
-                    system: scheme.into(),
-                    moved_axis: 1,
-                    target: cfg.tracking_amplitude,
-                    t,
-                    y,
-                },
-            });
+        for &loop_setting in &cfg.loops {
+            for scheme in Scheme::LOOP_COMPARISON {
+                let inner = NonlinearController::tracking(robot, scheme, reference, designs, transfers, cfg, setting)?;
+                plant.input = inner.input();
+                let mut c = in_loop(inner, loop_setting.model(cfg), robot, plant.input, cfg)?;
+                let Ok(log) = simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.nonlinear_duration)) else {
+                    continue;
+                };
+                let (t, y) = split(&log, Output::Q);
+                let u = motor_torques(&log, robot.drive());
+                rows(
+                    setting,
+                    (loop_setting, Some(c.estimation_rmse())),
+                    Experiment::Nonlinear,
+                    scheme.into(),
+                    &reference,
+                    (&t, &y, &u),
+                    &mut out.tracking,
+                );
+                let (t, y) = decimate(&t, &y, cfg.trace_points);
+                out.tracking_traces.push(TrackingTrace {
+                    loop_setting,
+                    profile,
+                    reference,
+                    trace: Trace {
+                        actuators: setting,
+                        experiment: Experiment::Nonlinear,
+                        output: Output::Q,
+                        system: scheme.into(),
+                        moved_axis: 1,
+                        target: cfg.tracking_amplitude,
+                        t,
+                        y,
+                    },
+                });
+            }
+        }
+        if matches!(profile, Profile::PointToPoint { .. }) && cfg.loops.contains(&LoopSetting::Industrial) {
+            for part in Part::ALL {
+                let model = part.model(LoopSetting::Thesis.model(cfg), LoopSetting::Industrial.model(cfg));
+                for scheme in Scheme::LOOP_COMPARISON {
+                    let inner =
+                        NonlinearController::tracking(robot, scheme, reference, designs, transfers, cfg, setting)?;
+                    plant.input = inner.input();
+                    let mut c = in_loop(inner, model, robot, plant.input, cfg)?;
+                    let Ok(log) = simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.nonlinear_duration))
+                    else {
+                        continue;
+                    };
+                    let (t, y) = split(&log, Output::Q);
+                    let u = motor_torques(&log, robot.drive());
+                    let mut one = Vec::new();
+                    rows(
+                        setting,
+                        (LoopSetting::Industrial, None),
+                        Experiment::Nonlinear,
+                        scheme.into(),
+                        &reference,
+                        (&t, &y, &u),
+                        &mut one,
+                    );
+                    out.loop_parts.extend(one.into_iter().map(|r| LoopPart {
+                        actuators: setting,
+                        part,
+                        system: r.system,
+                        axis: r.axis,
+                        rmse: r.rmse,
+                        max_error: r.max_error,
+                    }));
+                }
+            }
         }
     }
     Ok(())

@@ -728,11 +728,18 @@ fn with_limited_actuators_no_dynamic_decoupler_leaves_the_stationary_axis_worse_
 
 #[test]
 fn every_sampled_controller_reads_the_sensor_not_the_plants_velocities() {
+    use flexjoint_runtime::cabinet::{Cabinet, LoopModel};
     use flexjoint_runtime::plant::State;
     use flexjoint_runtime::trajectory::{PositionOnly, Profile, Profiled, Reference};
-    use flexjoint_study::sampled::Sensor;
     let cfg = StudyConfig::quick();
-    let mut s = Sensor::exact(&cfg);
+    let thesis = || {
+        let idle = |_t: f64, _x: &State<2>| Ok([0.0; 2]);
+        let drive = *R::default().drive();
+        let input = flexjoint_runtime::plant::Input::MotorTorque;
+        let model = LoopModel::thesis(cfg.velocity_filter);
+        Cabinet::new(idle, model, &drive, input, cfg.period, [1.0; 2], &State::zeros()).unwrap()
+    };
+    let mut s = thesis();
     // The plant moves fast but its positions do not change: the measured velocities are 0.
     let x = State {
         q: [0.3, -0.2],
@@ -741,16 +748,16 @@ fn every_sampled_controller_reads_the_sensor_not_the_plants_velocities() {
         thetad: [60.0, 10.0],
     };
     for _ in 0..3 {
-        let m = s.measure(&x);
+        let m = s.estimate(&x).0;
         assert_eq!((m.q, m.theta), (x.q, x.theta));
         assert_eq!((m.qd, m.thetad), ([0.0; 2], [0.0; 2]));
     }
     // A position ramp of 2 rad/s reaches 2 rad/s through the first-order filter.
-    let mut s = Sensor::exact(&cfg);
+    let mut s = thesis();
     let mut v = 0.0;
     for k in 0..200 {
         let t = k as f64 * cfg.period;
-        let m = s.measure(&State::at_rest([2.0 * t, 0.0]));
+        let m = s.estimate(&State::at_rest([2.0 * t, 0.0])).0;
         v = m.qd[0];
     }
     assert!((v - 2.0).abs() < 1e-9, "{v}");

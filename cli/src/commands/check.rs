@@ -70,6 +70,9 @@ pub fn summary(m: &RobotModel) -> Value {
                     "link_damping": t.link_damping, "motor_damping": t.motor_damping,
                     "torque_constant": t.torque_constant, "friction_max": t.friction_max,
                     "friction_speed": t.friction_speed, "reflected_rotor_inertia": t.reflected_rotor_inertia(),
+                    // The values the industrial loop uses: the table's, or the defaults.
+                    "current_bandwidth_hz": t.current_bandwidth_hz.unwrap_or(flexjoint_codegen::table::DEFAULT_CURRENT_BANDWIDTH_HZ),
+                    "encoder_counts": t.encoder_resolution(),
                 });
                 if let Some(tm) = t.torque_max {
                     r["torque_max"] = tm.into();
@@ -89,6 +92,8 @@ pub fn summary(m: &RobotModel) -> Value {
             ("friction_speed", "rad/s"),
             ("reflected_rotor_inertia", "kg m²"),
             ("torque_max", "N m"),
+            ("current_bandwidth_hz", "Hz"),
+            ("encoder_counts", "1/rev"),
         ] {
             doc["units"][format!("transmissions.{field}")] = unit.into();
         }

@@ -325,6 +325,7 @@ fn time_figures(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<(&'stat
                         Profile::Step => "step",
                         Profile::Ramp { .. } => "ramp",
                         Profile::Sine { .. } => "sine",
+                        Profile::PointToPoint { .. } => "move",
                     }
                 ),
                 format!("Nonlinear model, {setting}: {} on axis 1", profile_name(profile)),

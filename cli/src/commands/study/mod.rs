@@ -11,7 +11,7 @@ mod tables;
 
 use crate::CliError;
 use crate::args::RobotArg;
-use crate::choices::ActuatorChoice;
+use crate::choices::{ActuatorChoice, LoopChoice};
 use crate::console;
 use crate::format::{Format, FormatArgs, choice};
 use crate::output::OutputDir;
@@ -57,6 +57,12 @@ pub struct StudyArgs {
     /// The same as --actuators ideal.
     #[arg(long, conflicts_with = "actuators")]
     pub no_limits: bool,
+    /// The loops the tracking runs and the loop comparison run in: thesis (exact link
+    /// states, no delay, instant torque), industrial (motor encoders and an observer, one
+    /// period of delay, the current loop; docs/loop.md) or both. The thesis's own tables are
+    /// always in its loop.
+    #[arg(long = "loop", value_enum, default_value_t = LoopChoice::Both)]
+    pub loops: LoopChoice,
     /// The two joints studied, 1-based (default 1,2); the others are locked at --q0.
     #[arg(long)]
     pub pair: Option<String>,
@@ -203,6 +209,7 @@ impl StudyArgs {
             } else {
                 a.actuators.settings()
             },
+            loops: a.loops.settings(),
             pair: a.pair.as_deref(),
             q0: a.q0.as_deref(),
             backend: a.backend,
@@ -286,6 +293,7 @@ pub struct StudyRun<'a> {
     pub quick: bool,
     pub period: Option<f64>,
     pub actuators: Vec<Actuators>,
+    pub loops: Vec<flexjoint_study::LoopSetting>,
     pub pair: Option<&'a str>,
     pub q0: Option<&'a str>,
     pub backend: BackendChoice,
@@ -311,6 +319,7 @@ pub fn prepare(model: &RobotModel, a: &StudyRun<'_>) -> Result<Prepared, CliErro
         StudyConfig::thesis()
     };
     cfg.actuators = a.actuators.clone();
+    cfg.loops = a.loops.clone();
     if let Some(p) = a.period {
         cfg.period = p;
     }
@@ -346,6 +355,7 @@ fn inputs_doc(model: &RobotModel, a: &StudyRun<'_>) -> Result<Value, CliError> {
     let mut v = json!({
         "robot": model.name, "q": q, "quick": a.quick, "backend": choice(&a.backend),
         "actuators": a.actuators.iter().map(|s| s.name()).collect::<Vec<_>>(),
+        "loops": a.loops.iter().map(|s| s.name()).collect::<Vec<_>>(),
         "samples": a.robustness.samples, "seed": a.robustness.seed,
     });
     if let Some(p) = a.pair {
@@ -476,7 +486,8 @@ pub fn study(model: &RobotModel, a: &StudyRun<'_>, format: Option<Format>, prett
     } else {
         model.name.clone()
     };
-    dir.write("metrics.csv", tables::metrics_csv(&result.rows, &robot).as_bytes())?;
+    let every_row: Vec<_> = result.rows.iter().chain(&result.industrial).cloned().collect();
+    dir.write("metrics.csv", tables::metrics_csv(&every_row, &robot).as_bytes())?;
     let (findings, key) = (&report.findings, &report.key_numbers);
     stages.update("report", 0, 1);
     let total = stages.start.elapsed().as_secs_f64();

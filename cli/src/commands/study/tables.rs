@@ -192,15 +192,83 @@ pub fn all(r: &StudyResult, cfg: &StudyConfig) -> Vec<Table> {
     if !r.tracking.is_empty() {
         v.push(tracking(r));
     }
+    if !r.loop_parts.is_empty() {
+        v.push(loop_parts(r));
+    }
+    if !r.industrial.is_empty() {
+        v.push(industrial_steps(r));
+    }
     v
+}
+
+/// `loop_parts`: the 7th-order move with one part of the industrial loop at a time.
+fn loop_parts(r: &StudyResult) -> Table {
+    let mut t = Table::new(
+        "loop_parts",
+        "The industrial loop taken apart (docs/loop.md): the 7th-order move of axis 1 on the nonlinear model, each part of the industrial loop alone on the thesis's loop; the tracking error r − q of each axis",
+        &[
+            "actuators",
+            "part",
+            "controller",
+            "axis",
+            "rmse [rad]",
+            "max |error| [rad]",
+        ],
+    );
+    for x in &r.loop_parts {
+        t.push(vec![
+            setting(x.actuators),
+            (x.part.title().into(), x.part.name().into()),
+            (x.system.title().into(), x.system.name().into()),
+            (x.axis.to_string(), x.axis.into()),
+            small(x.rmse),
+            small(x.max_error),
+        ]);
+    }
+    t
+}
+
+/// `industrial_steps`: the nonlinear steps of the loop comparison in the industrial loop.
+fn industrial_steps(r: &StudyResult) -> Table {
+    let mut t = Table::new(
+        "industrial_steps",
+        "Nonlinear steps in the industrial loop (motor encoders and observer, one period of delay, current loop): RMSE, overshoot and settling of each axis, and the estimation error of q",
+        &[
+            "actuators",
+            "controller",
+            "moved axis",
+            "target [rad]",
+            "axis",
+            "rmse [rad]",
+            "overshoot [rad]",
+            "settling [s]",
+            "estimation rmse q [rad]",
+        ],
+    );
+    for x in &r.industrial {
+        let m = &x.metrics;
+        t.push(vec![
+            setting(x.actuators),
+            (x.system.title().into(), x.system.name().into()),
+            (x.moved_axis.to_string(), x.moved_axis.into()),
+            cell(x.target),
+            (x.axis.to_string(), x.axis.into()),
+            small(m.rmse),
+            small(m.overshoot),
+            m.settling_time.map_or_else(|| txt("-"), cell),
+            x.estimation_rmse.map_or_else(|| txt(""), |e| small(e[0])),
+        ]);
+    }
+    t
 }
 
 fn tracking(r: &StudyResult) -> Table {
     let mut t = Table::new(
         "tracking",
-        "Ramp and sine references on axis 1 (axis 2 held at 0): the tracking error r − q of each axis from the start of the reference, and the largest motor torque",
+        "Ramp, sine and 7th-order move references on axis 1 (axis 2 held at 0): the tracking error r − q of each axis from the start of the reference, the largest motor torque, and the controller's estimation error of q and q̇ (docs/loop.md)",
         &[
             "actuators",
+            "loop",
             "experiment",
             "system",
             "reference",
@@ -208,11 +276,18 @@ fn tracking(r: &StudyResult) -> Table {
             "rmse [rad]",
             "max |error| [rad]",
             "peak motor torque [N m]",
+            "estimation rmse q [rad]",
+            "estimation rmse q̇ [rad/s]",
         ],
     );
     for x in &r.tracking {
+        let est = |k: usize| match x.estimation_rmse {
+            Some(e) => small(e[k]),
+            None => txt(""),
+        };
         t.push(vec![
             setting(x.actuators),
+            (x.loop_setting.title().into(), x.loop_setting.name().into()),
             (x.experiment.title().into(), x.experiment.name().into()),
             (x.system.title().into(), x.system.name().into()),
             txt(&profile_name(x.profile)),
@@ -220,6 +295,8 @@ fn tracking(r: &StudyResult) -> Table {
             small(x.rmse),
             small(x.max_error),
             cell(x.peak_motor_torque),
+            est(0),
+            est(1),
         ]);
     }
     t
@@ -578,6 +655,7 @@ fn costs(r: &StudyResult) -> Table {
 pub fn metrics_csv(rows: &[flexjoint_study::records::Row], robot: &str) -> String {
     let header = [
         "actuators",
+        "loop",
         "experiment",
         "output",
         "system",
@@ -595,12 +673,15 @@ pub fn metrics_csv(rows: &[flexjoint_study::records::Row], robot: &str) -> Strin
         "rise_time",
         "peak_time",
         "t_window",
+        "estimation_rmse_q",
+        "estimation_rmse_qd",
         "robot",
     ];
     let rows = rows.iter().map(|row| {
         let (a, m) = (&row.actuation, &row.metrics);
         vec![
             row.actuators.name().into(),
+            row.loop_setting.name().into(),
             row.experiment.name().into(),
             output_name(row.output).into(),
             row.system.name().into(),
@@ -619,6 +700,8 @@ pub fn metrics_csv(rows: &[flexjoint_study::records::Row], robot: &str) -> Strin
             m.rise_time.into(),
             m.peak_time.into(),
             m.window.into(),
+            row.estimation_rmse.map(|e| e[0]).into(),
+            row.estimation_rmse.map(|e| e[1]).into(),
             robot.into(),
         ]
     });
