@@ -296,7 +296,13 @@ fn quick_study_writes_tables_figures_metrics_and_report() {
     let (header, tuning) = read_csv(&out.join("tables/tuning.csv"));
     assert_eq!(
         header.join(","),
-        "actuators,output,system,axis,structure,kp,ki,kd,tau,b,position_kp,spec_overshoot_pct,spec_settling_s,design_overshoot_pct,design_settling_s,discrete_overshoot_pct,discrete_settling_s,phase_margin_deg,gain_margin_db,meets_linear,run_overshoot_pct,run_settling_s,meets_run"
+        "actuators,output,system,axis,structure,kp,ki,kd,tau,b,position_kp,spec_overshoot_pct,spec_settling_s,design_overshoot_pct,design_settling_s,discrete_overshoot_pct,discrete_settling_s,phase_margin_deg,gain_margin_db,meets_linear,run_overshoot_pct,run_settling_s,meets_run,industrial_phase_margin_deg,industrial_gain_margin_db,phase_margin_lost_deg"
+    );
+    // Every loop's margins in the industrial loop, and what the delay took.
+    assert!(
+        tuning
+            .iter()
+            .all(|r| r[23].parse::<f64>().is_ok() && r[25].parse::<f64>().is_ok())
     );
     // Per setting: 48 loops and the 12 cascades' inner velocity loops.
     assert_eq!(tuning.len(), 2 * 60);

@@ -187,6 +187,15 @@ impl AxisController {
         }
     }
 
+    /// New gains, the state kept (a gain-scheduled loop): the integral of the error and the
+    /// derivative filter carry over.
+    pub fn retune(&mut self, design: AxisLoop) {
+        self.design = design;
+        self.pid.gains = match design {
+            AxisLoop::Pid(g) | AxisLoop::Cascade { velocity: g, .. } => g,
+        };
+    }
+
     /// The command for reference r, measurement y and its velocity yd (unused by a PID),
     /// unclamped; the integral waits for [`AxisController::condition`].
     pub fn output(&mut self, r: f64, y: f64, yd: f64) -> f64 {

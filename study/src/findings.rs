@@ -128,6 +128,15 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Findings {
             verdict: None,
         });
     }
+    for x in &r.industrial_failures {
+        f.items.push(Finding {
+            topic: Topic::IndustrialLoop,
+            actuators: Some(x.actuators),
+            statement: format!("Failed run in the industrial loop: {x}."),
+            numbers: Vec::new(),
+            verdict: None,
+        });
+    }
     for a in r.settings() {
         f.checks.extend(lti_structure(r, a, t1));
     }
@@ -140,6 +149,7 @@ pub fn findings(r: &StudyResult, cfg: &StudyConfig) -> Findings {
         f.items.extend(tracking(r, cfg, a));
         f.items.extend(industrial_loop(r, cfg, a));
     }
+    f.items.extend(delay_margins(r, cfg));
     f.items.extend(scheduling_cause(r));
     f.items.extend(variants(r));
     f.items.push(margins(r));
@@ -747,6 +757,50 @@ fn industrial_loop(r: &StudyResult, cfg: &StudyConfig, a: Actuators) -> Vec<Find
         });
     }
     v
+}
+
+/// The phase margin the industrial loop's delay and current loop take from each tuned loop
+/// (tables/tuning.csv): the range over every loop, and the q loops the nonlinear runs use.
+fn delay_margins(r: &StudyResult, cfg: &StudyConfig) -> Option<Finding> {
+    let lost: Vec<(&crate::loops::TuningRow, f64, f64)> = r
+        .tuning
+        .iter()
+        .filter_map(|row| {
+            let (m, _) = row.industrial_margins?;
+            let lost = row.margins.phase_deg - m.phase_deg;
+            lost.is_finite().then_some((row, lost, m.phase_deg))
+        })
+        .collect();
+    let (lo, hi) = lost
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x.1), b.max(x.1)));
+    let q_loops: Vec<String> = lost
+        .iter()
+        .filter(|(row, ..)| row.output == Output::Q && row.system == System::Original)
+        .map(|(row, l, m)| format!("axis {} {}° (left {}°)", row.axis, num(*l), num(*m)))
+        .collect();
+    if lost.is_empty() {
+        return None;
+    }
+    let lm = cfg.industrial_loop;
+    Some(Finding {
+        topic: Topic::IndustrialLoop,
+        actuators: None,
+        statement: format!(
+            "The industrial loop's {} period{} of computation delay and its current loop take {}° to {}° of phase margin from the {} tuned loops (tables/tuning.csv, phase_margin_lost_deg); the original system's q loops lose {}.",
+            lm.delay,
+            if lm.delay == 1 { "" } else { "s" },
+            num(lo),
+            num(hi),
+            lost.len(),
+            q_loops.join(", ")
+        ),
+        numbers: vec![
+            n("least phase margin lost", lo, "deg"),
+            n("most phase margin lost", hi, "deg"),
+        ],
+        verdict: None,
+    })
 }
 
 /// The name of a reference profile in prose.

@@ -74,9 +74,24 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
         (robot.gravity_torque(&q)[i] - g0[i]).abs()
     });
     progress("tuning the loops", 0, 1);
-    let designs = loops::design_all(&transfers, cfg)?;
+    let mut designs = loops::design_all(&transfers, cfg)?;
+    designs.schedules = loops::schedules(&transfers, cfg)?;
     progress("tuning the loops", 1, 1);
     out.tuning = designs.tuning_rows();
+    // The margins each loop keeps in the industrial loop (its delay and current loop).
+    let lm = cfg.industrial_loop;
+    for row in &mut out.tuning {
+        if let Some(d) = designs
+            .all()
+            .iter()
+            .find(|d| d.output == row.output && d.system == row.system)
+        {
+            let i = row.axis - 1;
+            let wc = lm.current_loop.then_some(robot.drive().current_bandwidth[i]);
+            let factor = loops::industrial_factor(lm.delay as f64 * cfg.period, wc);
+            row.industrial_margins = Some(loops::industrial_margins(d, i, &factor, cfg.period));
+        }
+    }
     out.frequency = Some(frequency::at_rest(&transfers, &designs)?);
     for &setting in &cfg.actuators {
         lti::run(robot, cfg, setting, &designs, &mut out, progress)?;

@@ -44,6 +44,40 @@ pub struct TuningRow {
     pub discrete: Option<(f64, f64)>,
     /// The same for a cascade's inner velocity loop.
     pub velocity_discrete: Option<(f64, f64)>,
+    /// The margins in the industrial loop ([`industrial_margins`]): the loop (a cascade: its
+    /// outer loop) and a cascade's inner velocity loop; `None` until computed.
+    pub industrial_margins: Option<(Margins, Option<Margins>)>,
+}
+
+/// What the industrial loop adds to a loop's open loop (docs/loop.md): the computation delay
+/// of `delay` seconds as its first-order Padé factor (1 − sT/2)/(1 + sT/2), and the current
+/// loop ω_c/(s + ω_c) (nothing for ω_c = ∞).
+pub fn industrial_factor(delay: f64, current_bandwidth: Option<f64>) -> Rational {
+    let t = delay / 2.0;
+    let pade = Rational::new(Poly::new(&[-t, 1.0]), Poly::new(&[t, 1.0]));
+    match current_bandwidth.filter(|w| w.is_finite()) {
+        Some(w) => open_loop(&pade, &Rational::new(Poly::new(&[w]), Poly::new(&[1.0, w]))),
+        None => pade,
+    }
+}
+
+/// The margins of axis `i`'s loop of `design` with `factor` in its open loop, computed as the
+/// design's own are (the sampling delay included): (the loop or a cascade's outer loop, a
+/// cascade's inner velocity loop).
+pub fn industrial_margins(design: &Design, i: usize, factor: &Rational, period: f64) -> (Margins, Option<Margins>) {
+    let d = open_loop(&with_sampling_delay(&design.diagonal[i], period), factor);
+    match design.loops[i] {
+        AxisLoop::Pid(g) => (margins(&open_loop(&g.transfer(), &d)), None),
+        AxisLoop::Cascade { kp, velocity } => {
+            let gv = times_s(&d);
+            let inner = velocity.closed_loop(&gv);
+            let outer = Rational::new(inner.num, inner.den.times_s());
+            (
+                margins(&open_loop(&Rational::constant(kp), &outer)),
+                Some(margins(&open_loop(&velocity.transfer(), &gv))),
+            )
+        }
+    }
 }
 
 /// Whether a discrete loop's figures meet `spec`.
@@ -73,6 +107,78 @@ pub struct Design {
 pub struct Designs {
     /// In the order of [`OUTPUTS`] × [`System::ALL`].
     all: Vec<Design>,
+    /// The q loops of the original and simplified systems tuned at every pose of
+    /// [`schedule_poses`] (the production baseline's gain scheduling): filled by the study
+    /// ([`schedules`]) for the controllers with feedforward; without them those run on the
+    /// loops tuned at q₀.
+    pub schedules: Vec<Schedule>,
+}
+
+/// How many poses the production baseline's loops are scheduled over.
+pub const SCHEDULE_POSES: usize = 7;
+
+/// The poses of the gain schedule: q₂ at [`SCHEDULE_POSES`] equal steps over [−π, π], q₁ = 0
+/// (the inertia of the pair depends on q₂ alone; six distinct poses, as the source's
+/// appendix says of Comau's "tuned on 6 different poses").
+pub fn schedule_poses() -> Vec<f64> {
+    let pi = std::f64::consts::PI;
+    (0..SCHEDULE_POSES)
+        .map(|k| -pi + 2.0 * pi * k as f64 / (SCHEDULE_POSES - 1) as f64)
+        .collect()
+}
+
+/// One system's q loops tuned at each pose of the schedule (docs/loop.md, "Gain scheduling").
+#[derive(Debug, Clone)]
+pub struct Schedule {
+    pub system: System,
+    /// (q₂, the tuning rows of the two axes there).
+    pub poses: Vec<(f64, [TuningRow; 2])>,
+}
+
+impl Schedule {
+    /// The (q₂, loops) table a controller interpolates.
+    pub fn table(&self) -> Vec<(f64, [AxisLoop; 2])> {
+        self.poses
+            .iter()
+            .map(|(q2, rows)| (*q2, [rows[0].design, rows[1].design]))
+            .collect()
+    }
+}
+
+/// The loops of a schedule `table` at q: each PID gain interpolated linearly in q₂ (wrapped
+/// into [−π, π]) between the two poses around it; a cascade takes the nearer pose's.
+pub fn scheduled_loops(table: &[(f64, [AxisLoop; 2])], q: &[f64; 2]) -> Option<[AxisLoop; 2]> {
+    let pi = std::f64::consts::PI;
+    let q2 = (q[1] + pi).rem_euclid(2.0 * pi) - pi;
+    let k = table
+        .windows(2)
+        .position(|w| q2 <= w[1].0)
+        .unwrap_or(table.len().checked_sub(2)?);
+    let (a, b) = (table.get(k)?, table.get(k + 1).unwrap_or(table.get(k)?));
+    let s = if b.0 > a.0 {
+        ((q2 - a.0) / (b.0 - a.0)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    Some(std::array::from_fn(|i| match (a.1[i], b.1[i]) {
+        (AxisLoop::Pid(x), AxisLoop::Pid(y)) => {
+            let l = |u: f64, v: f64| u + s * (v - u);
+            AxisLoop::Pid(flexjoint_runtime::pid::PidGains {
+                kp: l(x.kp, y.kp),
+                ki: l(x.ki, y.ki),
+                kd: l(x.kd, y.kd),
+                tau: l(x.tau, y.tau),
+                b: l(x.b, y.b),
+            })
+        }
+        (x, y) => {
+            if s < 0.5 {
+                x
+            } else {
+                y
+            }
+        }
+    }))
 }
 
 impl Designs {
@@ -84,6 +190,16 @@ impl Designs {
 
     pub fn all(&self) -> &[Design] {
         &self.all
+    }
+
+    /// The gain schedule of `system`'s q loops: the original's for the original and the
+    /// inverted system (both are tuned on G_ii), the simplified's own.
+    pub fn schedule(&self, system: System) -> Option<&Schedule> {
+        let own = match system {
+            System::Inverted => System::Original,
+            s => s,
+        };
+        self.schedules.iter().find(|s| s.system == own)
     }
 
     pub fn tuning_rows(&self) -> Vec<TuningRow> {
@@ -143,7 +259,33 @@ pub fn design_all(transfers: &Transfers, cfg: &StudyConfig) -> Result<Designs, S
             all.push(design_one(out, system, &g, cfg, &mut cache)?);
         }
     }
-    Ok(Designs { all })
+    Ok(Designs {
+        all,
+        schedules: Vec::new(),
+    })
+}
+
+/// The gain schedules of the original and simplified systems' q loops (see [`Schedule`]);
+/// the pose q₂ = π is q₂ = −π's, tuned once.
+pub fn schedules(transfers: &Transfers, cfg: &StudyConfig) -> Result<Vec<Schedule>, StudyError> {
+    use rayon::prelude::*;
+    let poses = schedule_poses();
+    // Distinct poses (π is −π), each tuned on its own thread.
+    let distinct = &poses[..poses.len() - 1];
+    let mut out = Vec::new();
+    for system in [System::Original, System::Simplified] {
+        let gs: Vec<Tf2> = distinct.iter().map(|&q2| transfers.of(Output::Q, &[0.0, q2])).collect();
+        let tuned: Vec<[TuningRow; 2]> = gs
+            .par_iter()
+            .map(|g| Ok(design_one(Output::Q, system, g, cfg, &mut Cache::default())?.rows))
+            .collect::<Result<_, StudyError>>()?;
+        let mut at: Vec<(f64, [TuningRow; 2])> = distinct.iter().copied().zip(tuned).collect();
+        if let (Some(&last), Some(first)) = (poses.last(), at.first().cloned()) {
+            at.push((last, first.1));
+        }
+        out.push(Schedule { system, poses: at });
+    }
+    Ok(out)
 }
 
 fn design_one(
@@ -188,6 +330,7 @@ fn design_one(
                 velocity_margins: None,
                 discrete,
                 velocity_discrete: None,
+                industrial_margins: None,
             })
         };
         match out {
@@ -254,6 +397,7 @@ fn design_one(
                     velocity_discrete,
                     margins: margins(&open_loop(&Rational::constant(c.position.gains.kp), &outer)),
                     velocity_margins: Some(margins(&open_loop(&c.velocity.gains.transfer(), &gv))),
+                    industrial_margins: None,
                 })
             }
         }

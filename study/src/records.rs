@@ -187,6 +187,8 @@ pub struct StudyResult {
     /// The nonlinear steps (unit step of axis 1, the largest of axis 2) of the loop
     /// comparison's controllers in the industrial loop (docs/loop.md).
     pub industrial: Vec<Row>,
+    /// The runs of `industrial` that failed.
+    pub industrial_failures: Vec<RunFailure>,
     /// The industrial loop taken apart on the decentralized loops with feedforward: the
     /// tracking error of the 7th-order move with one part of the loop at a time.
     pub loop_parts: Vec<tracking::LoopPart>,

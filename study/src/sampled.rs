@@ -140,6 +140,9 @@ pub struct DecoupledController<'a> {
     /// The motor torques [N m] added to the decoupler's output at t: the model's feedforward
     /// of the reference (`decentralized_ff` and the decouplers on top of it).
     pub feedforward: Option<Feedforward<'a>>,
+    /// The loops' gain schedule over q₂ ([`crate::loops::scheduled_loops`]): re-tuned at
+    /// the measured q every cycle.
+    pub schedule: Option<Vec<(f64, [AxisLoop; 2])>>,
 }
 
 /// The feedforward motor torques τ_m,ff(t) of a reference.
@@ -164,6 +167,7 @@ impl<'a> DecoupledController<'a> {
             period,
             limit,
             feedforward: None,
+            schedule: None,
         }
     }
 }
@@ -177,6 +181,14 @@ impl Controller<2> for DecoupledController<'_> {
                 source,
             })?;
             self.realization.refresh(d);
+        }
+        if let Some(loops) = self
+            .schedule
+            .as_deref()
+            .and_then(|t| crate::loops::scheduled_loops(t, &x.q))
+        {
+            self.loops[0].retune(loops[0]);
+            self.loops[1].retune(loops[1]);
         }
         let real = &self.realization;
         let (y, yd) = (real.map_output(x.q), real.map_output(x.qd));
@@ -474,6 +486,7 @@ impl<'a, R: flexjoint_runtime::ElasticDynamics<2> + 'a> NonlinearController<'a, 
         let d = designs.get(Output::Q, system);
         let mut c = DecoupledController::new(d.loops, d.decoupler, lpv, transfers, reference, cfg.period, limit);
         if scheme.feedforward() {
+            c.schedule = designs.schedule(system).map(crate::loops::Schedule::table);
             c.feedforward = Some(Rc::new(move |t| {
                 let tau = inverse_dynamics(&robot, Model::Industrial, &reference.eval(t));
                 [tau[0] / drive.gear_ratio[0], tau[1] / drive.gear_ratio[1]]
@@ -561,7 +574,7 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
     let unit = [cfg.unit_step()];
     if cfg.loops.contains(&LoopSetting::Industrial) {
         let axis2 = cfg.axis2_targets.last().map(|t| vec![*t]).unwrap_or_default();
-        let mut rows = Vec::new();
+        let (mut rows, mut traces, mut costs) = (Vec::new(), Vec::new(), Vec::new());
         Runs {
             loop_setting: LoopSetting::Industrial,
             ..run
@@ -571,7 +584,12 @@ pub fn run_nonlinear<R: flexjoint_runtime::ElasticDynamics<2>>(
             &Scheme::LOOP_COMPARISON,
             &[(1, &unit[..]), (2, &axis2[..])],
             &mut rows,
-            None,
+            // Its failures are kept; its traces and costs are the thesis loop's business.
+            Some(Parts {
+                traces: &mut traces,
+                costs: &mut costs,
+                failures: &mut out.industrial_failures,
+            }),
             true,
             &mut |_, _, _| {},
         )?;

@@ -420,6 +420,7 @@ fn the_cli_study_module_calls_no_computation() {
         "output_name",
         "Progress",
         "findings::Finding",
+        "findings::Topic",
         "findings::KeyNumber",
         "findings::ThesisFinding",
         "findings::Findings",

@@ -443,3 +443,78 @@ fn feedforward_alone_tracks_a_planned_move_on_the_exact_model() {
         );
     }
 }
+
+#[test]
+fn the_gain_schedule_returns_each_poses_loops_and_interpolates_between_them() {
+    use flexjoint_runtime::pid::AxisLoop;
+    use flexjoint_study::loops::{schedule_poses, scheduled_loops, schedules};
+    let robot = Scara::default();
+    let cfg = StudyConfig::smoke();
+    let transfers = Transfers::new(&robot).unwrap();
+    let all = schedules(&transfers, &cfg).unwrap();
+    assert_eq!(all.len(), 2);
+    let poses = schedule_poses();
+    for s in &all {
+        let table = s.table();
+        assert_eq!(table.iter().map(|p| p.0).collect::<Vec<_>>(), poses);
+        // Each pose's own loops, also 2π away.
+        for (q2, loops) in &table[..table.len() - 1] {
+            assert_eq!(scheduled_loops(&table, &[0.3, *q2]), Some(*loops));
+            let again = scheduled_loops(&table, &[0.0, q2 + 2.0 * std::f64::consts::PI]).unwrap();
+            for (a, b) in again.iter().zip(loops) {
+                let (AxisLoop::Pid(a), AxisLoop::Pid(b)) = (a, b) else {
+                    panic!("q loops are PIDs")
+                };
+                assert!((a.kp - b.kp).abs() <= 1e-9 * b.kp.abs());
+            }
+        }
+        // Halfway between two poses: the mean of their gains.
+        let (a, b) = (&table[2], &table[3]);
+        let mid = scheduled_loops(&table, &[0.0, 0.5 * (a.0 + b.0)]).unwrap();
+        for ((m, x), y) in mid.iter().zip(&a.1).zip(&b.1) {
+            let (AxisLoop::Pid(m), AxisLoop::Pid(x), AxisLoop::Pid(y)) = (m, x, y) else {
+                panic!("q loops are PIDs")
+            };
+            assert!((m.kp - 0.5 * (x.kp + y.kp)).abs() <= 1e-12 * x.kp.abs().max(y.kp.abs()));
+            assert!((m.ki - 0.5 * (x.ki + y.ki)).abs() <= 1e-12 * x.ki.abs().max(y.ki.abs()));
+        }
+        // Each pose's loops are the study's tuner on G(s, q) at that pose: they differ where
+        // the inertia does (scara2's M depends on q₂).
+        let at = |k: usize| match table[k].1[0] {
+            AxisLoop::Pid(g) => g.kp,
+            AxisLoop::Cascade { kp, .. } => kp,
+        };
+        assert!(
+            (0..table.len()).any(|k| (at(k) - at(3)).abs() > 1e-3 * at(3).abs()),
+            "{:?}",
+            s.system
+        );
+    }
+}
+
+#[test]
+fn the_phase_margin_a_delay_takes_is_its_phase_at_the_crossover() {
+    // A pure delay T and a current loop ω_c leave |L| nearly as it was, so at the crossover
+    // ω_gc they take ω_gc T + atan(ω_gc / ω_c) of phase: the identity the computed margins
+    // must meet.
+    use flexjoint_study::loops::{design_all, industrial_factor, industrial_margins};
+    let robot = Scara::default();
+    let cfg = StudyConfig::smoke();
+    let designs = design_all(&Transfers::new(&robot).unwrap(), &cfg).unwrap();
+    let d = designs.get(flexjoint_runtime::lti::Output::Q, flexjoint_study::System::Original);
+    for (delay, wc) in [(1usize, None), (3, None), (1, Some(2.0 * std::f64::consts::PI * 200.0))] {
+        let t = delay as f64 * cfg.period;
+        let factor = industrial_factor(t, wc);
+        for (i, row) in d.rows.iter().enumerate() {
+            let (m, _) = industrial_margins(d, i, &factor, cfg.period);
+            let lost = row.margins.phase_deg - m.phase_deg;
+            let w = row.achieved.crossover;
+            let want = (w * t + wc.map_or(0.0, |c| (w / c).atan())).to_degrees();
+            assert!(
+                (lost - want).abs() <= 0.02 * want + 0.01,
+                "axis {}: lost {lost}°, ω_gc T = {want}°",
+                i + 1
+            );
+        }
+    }
+}

@@ -262,7 +262,7 @@ pub fn html(rep: &Report<'_>) -> Result<Vec<(String, String)>, tera::Error> {
                 on_loop.len()
             ),
             format!(
-                "The controller cabinet's loop (docs/loop.md): the controllers read the motor encoders only ({} counts per motor revolution by default, half a count of noise) through a per-joint observer on the linearized elastic joint (poles from {} rad/s), act one control period late, and their torque passes a first-order current loop ({} Hz by default). The baseline a production controller runs is the decentralized loops with the model's inverse-dynamics feedforward of the planned move (Decentralized + FF); the LPV decouplers run on top of it. Every run is in tables/tracking.csv (column loop); each part of the loop alone in tables/loop_parts.csv.",
+                "The controller cabinet's loop (docs/loop.md): the controllers read the motor encoders only ({} counts per motor revolution by default, half a count of noise) through a per-joint observer on the linearized elastic joint (poles from {} rad/s), act one control period late, and their torque passes a first-order current loop ({} Hz by default). The baseline a production controller runs is the decentralized loops, gain-scheduled over seven poses of q₂, with the model's inverse-dynamics feedforward of the planned move (Decentralized + FF); the LPV decouplers run on top of it. Every run is in tables/tracking.csv (column loop); each part of the loop alone in tables/loop_parts.csv.",
                 num(flexjoint_codegen::table::DEFAULT_ENCODER_COUNTS),
                 num(cfg.industrial_loop.observer_bandwidth),
                 num(flexjoint_codegen::table::DEFAULT_CURRENT_BANDWIDTH_HZ)
@@ -271,6 +271,7 @@ pub fn html(rep: &Report<'_>) -> Result<Vec<(String, String)>, tera::Error> {
         industrial.findings = on_loop.into_iter().map(finding_json).collect();
         industrial.tables = html_of("loop_parts");
         industrial.tables.extend(html_of("industrial_steps"));
+        industrial.tables.extend(html_of("schedule"));
         pages.push(industrial);
     }
     if !rep.robustness.is_empty() {

@@ -195,10 +195,57 @@ pub fn all(r: &StudyResult, cfg: &StudyConfig) -> Vec<Table> {
     if !r.loop_parts.is_empty() {
         v.push(loop_parts(r));
     }
+    v.extend(schedule(r));
     if !r.industrial.is_empty() {
         v.push(industrial_steps(r));
     }
     v
+}
+
+/// `schedule`: the production baseline's q loops tuned at every pose of the gain schedule.
+fn schedule(r: &StudyResult) -> Option<Table> {
+    let schedules = &r.designs.as_ref()?.schedules;
+    let mut t = Table::new(
+        "schedule",
+        "Gain schedule of the q loops (docs/loop.md): each system's PIDs tuned on G(s, q) at q₁ = 0 and each q₂, interpolated linearly in q₂ by the _ff controllers",
+        &[
+            "system",
+            "q2 [rad]",
+            "axis",
+            "kp",
+            "ki",
+            "kd",
+            "tau [s]",
+            "b",
+            "discrete overshoot [%]",
+            "discrete settling [s]",
+            "phase margin [deg]",
+            "meets",
+        ],
+    );
+    for s in schedules {
+        for (q2, rows) in &s.poses {
+            for row in rows {
+                let AxisLoop::Pid(g) = row.design else { continue };
+                let empty = || (String::new(), Cell::Empty);
+                t.push(vec![
+                    txt(s.system.name()),
+                    cell(*q2),
+                    (row.axis.to_string(), row.axis.into()),
+                    cell(g.kp),
+                    cell(g.ki),
+                    cell(g.kd),
+                    cell(g.tau),
+                    cell(g.b),
+                    row.discrete.map_or_else(empty, |d| cell(d.0)),
+                    row.discrete.map_or_else(empty, |d| cell(d.1)),
+                    cell(row.margins.phase_deg),
+                    (row.meets.to_string(), Cell::Bool(row.meets)),
+                ]);
+            }
+        }
+    }
+    Some(t)
 }
 
 /// `loop_parts`: the 7th-order move with one part of the industrial loop at a time.
@@ -403,6 +450,9 @@ fn tuning(r: &StudyResult, cfg: &StudyConfig) -> Table {
             "run_overshoot_pct",
             "run_settling_s",
             "meets_run",
+            "industrial_phase_margin_deg",
+            "industrial_gain_margin_db",
+            "phase_margin_lost_deg",
         ],
     );
     let empty = || (String::new(), Cell::Empty);
@@ -423,6 +473,7 @@ fn tuning(r: &StudyResult, cfg: &StudyConfig) -> Table {
                 Option<flexjoint_runtime::lti::Margins>,
                 bool,
                 bool,
+                Option<flexjoint_runtime::lti::Margins>,
             )> = match row.design {
                 AxisLoop::Pid(g) => vec![(
                     "PID",
@@ -434,6 +485,7 @@ fn tuning(r: &StudyResult, cfg: &StudyConfig) -> Table {
                     Some(row.margins),
                     row.meets,
                     true,
+                    row.industrial_margins.map(|m| m.0),
                 )],
                 AxisLoop::Cascade { kp, velocity } => {
                     let outer = PidGains {
@@ -453,6 +505,7 @@ fn tuning(r: &StudyResult, cfg: &StudyConfig) -> Table {
                         Some(row.margins),
                         row.meets,
                         true,
+                        row.industrial_margins.map(|m| m.0),
                     )];
                     if let Some((spec, achieved, meets)) = row.velocity {
                         v.push((
@@ -465,12 +518,14 @@ fn tuning(r: &StudyResult, cfg: &StudyConfig) -> Table {
                             row.velocity_margins,
                             meets,
                             false,
+                            row.industrial_margins.and_then(|m| m.1),
                         ));
                     }
                     v
                 }
             };
-            for (structure, g, position_kp, spec, design, discrete, margins, meets, outer) in lines {
+            for (structure, g, position_kp, spec, design, discrete, margins, meets, outer, industrial) in lines {
+                let lost = margins.zip(industrial).map(|(m, i)| m.phase_deg - i.phase_deg);
                 t.push(vec![
                     setting(a),
                     txt(output_name(row.output)),
@@ -495,6 +550,9 @@ fn tuning(r: &StudyResult, cfg: &StudyConfig) -> Table {
                     run.filter(|_| outer).map_or_else(empty, |d| cell(d.0)),
                     run.filter(|_| outer).map_or_else(empty, |d| cell(d.1)),
                     meets_run.filter(|_| outer).map_or_else(empty, flag),
+                    industrial.map_or_else(empty, |m| cell(m.phase_deg)),
+                    industrial.map_or_else(empty, |m| cell(m.gain_db)),
+                    lost.map_or_else(empty, cell),
                 ]);
             }
         }
