@@ -518,3 +518,58 @@ fn the_phase_margin_a_delay_takes_is_its_phase_at_the_crossover() {
         }
     }
 }
+
+#[test]
+fn the_studys_industrial_path_with_every_part_off_reproduces_its_thesis_loop_bit_for_bit() {
+    // The whole study with the industrial loop set to link sensing, no delay and instant
+    // torque: every industrial-loop row (steps and tracking) equals its thesis-loop row.
+    let robot = Scara::default();
+    let cfg = StudyConfig {
+        actuators: vec![Actuators::Ideal],
+        industrial_loop: LoopModel {
+            sensing: Sensing::Link { noise: 0.0 },
+            delay: 0,
+            current_loop: false,
+            ..LoopModel::industrial(2e-3)
+        },
+        ..StudyConfig::smoke()
+    };
+    let r = flexjoint_study::run(&robot, &cfg, &mut |_, _, _| {}).unwrap();
+    assert!(r.industrial.len() >= 7 * 4, "{}", r.industrial.len());
+    for x in &r.industrial {
+        let twin = r
+            .rows
+            .iter()
+            .find(|t| {
+                t.experiment == x.experiment
+                    && t.system == x.system
+                    && t.moved_axis == x.moved_axis
+                    && t.target == x.target
+                    && t.axis == x.axis
+                    && t.actuators == x.actuators
+            })
+            .unwrap_or_else(|| panic!("no thesis-loop row for {x:?}"));
+        assert_eq!(x.metrics, twin.metrics, "{:?}", x.system);
+        assert_eq!(x.estimation_rmse, twin.estimation_rmse);
+    }
+    let industrial: Vec<_> = r
+        .tracking
+        .iter()
+        .filter(|x| x.loop_setting == LoopSetting::Industrial)
+        .collect();
+    assert!(industrial.len() >= 3 * 7 * 2);
+    for x in industrial {
+        let twin = r
+            .tracking
+            .iter()
+            .find(|t| {
+                t.loop_setting == LoopSetting::Thesis
+                    && t.experiment == x.experiment
+                    && t.system == x.system
+                    && t.profile == x.profile
+                    && t.axis == x.axis
+            })
+            .unwrap();
+        assert_eq!((x.rmse, x.max_error), (twin.rmse, twin.max_error), "{:?}", x.system);
+    }
+}
