@@ -114,37 +114,14 @@ pub fn joint_observer<const N: usize>(
         drive.link_damping[i],
         drive.motor_damping[i],
     );
-    let a = DMatrix::from_row_slice(
-        5,
-        5,
-        &[
-            0.0,
-            1.0,
-            0.0,
-            0.0,
-            0.0, //
-            -k / m,
-            -(dml + dl) / m,
-            k / m,
-            dml / m,
-            1.0 / m, //
-            0.0,
-            0.0,
-            0.0,
-            1.0,
-            0.0, //
-            k / b,
-            dml / b,
-            -k / b,
-            -(dml + dm) / b,
-            0.0, //
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ],
-    );
+    let rows = [
+        [0.0, 1.0, 0.0, 0.0, 0.0],
+        [-k / m, -(dml + dl) / m, k / m, dml / m, 1.0 / m],
+        [0.0, 0.0, 0.0, 1.0, 0.0],
+        [k / b, dml / b, -k / b, -(dml + dm) / b, 0.0],
+        [0.0; 5],
+    ];
+    let a = DMatrix::from_fn(5, 5, |r, c| rows[r][c]);
     let bu = DMatrix::from_column_slice(5, 1, &[0.0, 0.0, 0.0, 1.0 / b, 0.0]);
     let (phi, gamma) = zoh(&a, &bu, period);
     let phi = Mat5::from_fn(|r, c| phi[(r, c)]);
