@@ -209,10 +209,12 @@ impl Controller<2> for DecoupledController<'_> {
                 self.loops[1].output(r[1], y[1], yd[1]),
             ]
         };
-        if let Some(ff) = &self.feedforward {
+        // The torques applied, the controller outputs that realize them (`None`: none do) and
+        // what the decoupler itself delivered of them.
+        let (applied, realized, delivered) = if let Some(ff) = &self.feedforward {
             // The feedforward adds to the decoupler's output; a clamp conditions the loops on
-            // the outputs that realize the feedback part of the torques applied.
-            // Held over the period: the torque of its middle (the hold's half-period lag).
+            // the outputs that realize the feedback part of the torques applied. Held over
+            // the period: the torque of its middle (the hold's half-period lag).
             let (f, u) = (ff(t + 0.5 * self.period), self.realization.output(c));
             let total = [u[0] + f[0], u[1] + f[1]];
             let applied: [f64; 2] = std::array::from_fn(|i| total[i].clamp(-self.limit[i], self.limit[i]));
@@ -222,20 +224,13 @@ impl Controller<2> for DecoupledController<'_> {
             } else {
                 self.realization.realizable(feedback)
             };
-            match realized {
-                Some(cr) => {
-                    self.loops[0].condition(cr[0]);
-                    self.loops[1].condition(cr[1]);
-                }
-                None => self.loops.iter_mut().for_each(AxisController::hold),
-            }
-            self.realization
-                .advance_applied(realized.unwrap_or(c), feedback, self.period);
-            return Ok(applied);
-        }
-        // Saturation conditions the decoupler's filters and the PIDs' integrals on the
-        // outputs that realize the applied torques (unchanged while no limit acts).
-        let flexjoint_runtime::decouple::Saturated { applied, realized } = self.realization.saturate(c, self.limit);
+            (applied, realized, feedback)
+        } else {
+            // Saturation conditions the decoupler's filters and the PIDs' integrals on the
+            // outputs that realize the applied torques (unchanged while no limit acts).
+            let flexjoint_runtime::decouple::Saturated { applied, realized } = self.realization.saturate(c, self.limit);
+            (applied, realized, applied)
+        };
         match realized {
             Some(cr) => {
                 self.loops[0].condition(cr[0]);
@@ -244,7 +239,7 @@ impl Controller<2> for DecoupledController<'_> {
             None => self.loops.iter_mut().for_each(AxisController::hold),
         }
         self.realization
-            .advance_applied(realized.unwrap_or(c), applied, self.period);
+            .advance_applied(realized.unwrap_or(c), delivered, self.period);
         Ok(applied)
     }
 }

@@ -88,16 +88,6 @@ impl Scheme {
         Scheme::LpvInvertedFf,
     ];
 
-    /// The six controllers without feedforward (the thesis's and the frozen decouplers).
-    pub const WITHOUT_FEEDFORWARD: [Scheme; 6] = [
-        Scheme::Decentralized,
-        Scheme::LpvSimplified,
-        Scheme::LpvInverted,
-        Scheme::FeedbackLinearization,
-        Scheme::FrozenSimplified,
-        Scheme::FrozenInverted,
-    ];
-
     /// The controllers the two loops are compared on: the thesis's, and the decentralized
     /// and LPV ones on top of feedforward.
     pub const LOOP_COMPARISON: [Scheme; 7] = [
