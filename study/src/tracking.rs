@@ -99,6 +99,9 @@ pub struct LoopPart {
 /// [`Cabinet::estimation_rmse`]: flexjoint_runtime::cabinet::Cabinet::estimation_rmse
 type Estimation = ([f64; 2], [f64; 2]);
 
+/// A nonlinear run's times, q, motor torques and estimation errors.
+type Run = (Vec<f64>, Vec<[f64; 2]>, Vec<[f64; 2]>, Estimation);
+
 /// A tracking run's response, for the figures.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingTrace {
@@ -184,19 +187,26 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
             at: [cfg.nonlinear_step, f64::INFINITY],
             ..reference
         };
+        // One nonlinear run of `scheme` on this reference in `model`'s loop: its q, motor
+        // torques and estimation errors, `None` when the simulation failed.
+        let mut run = |scheme: Scheme, model: LoopModel| -> Result<Option<Run>, StudyError> {
+            let inner = NonlinearController::tracking(robot, scheme, reference, designs, transfers, cfg, setting)?;
+            plant.input = inner.input();
+            let mut c = in_loop(inner, model, robot, plant.input, cfg)?;
+            let Ok(log) = simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.nonlinear_duration)) else {
+                return Ok(None);
+            };
+            let (t, y) = split(&log, Output::Q);
+            Ok(Some((t, y, motor_torques(&log, robot.drive()), c.estimation_rmse())))
+        };
         for &loop_setting in &cfg.loops {
             for scheme in Scheme::LOOP_COMPARISON {
-                let inner = NonlinearController::tracking(robot, scheme, reference, designs, transfers, cfg, setting)?;
-                plant.input = inner.input();
-                let mut c = in_loop(inner, loop_setting.model(cfg), robot, plant.input, cfg)?;
-                let Ok(log) = simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.nonlinear_duration)) else {
+                let Some((t, y, u, estimation)) = run(scheme, loop_setting.model(cfg))? else {
                     continue;
                 };
-                let (t, y) = split(&log, Output::Q);
-                let u = motor_torques(&log, robot.drive());
                 rows(
                     setting,
-                    (loop_setting, Some(c.estimation_rmse())),
+                    (loop_setting, Some(estimation)),
                     Experiment::Nonlinear,
                     scheme.into(),
                     &reference,
@@ -225,16 +235,9 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
             for part in Part::ALL {
                 let model = part.model(LoopSetting::Thesis.model(cfg), LoopSetting::Industrial.model(cfg));
                 for scheme in Scheme::LOOP_COMPARISON {
-                    let inner =
-                        NonlinearController::tracking(robot, scheme, reference, designs, transfers, cfg, setting)?;
-                    plant.input = inner.input();
-                    let mut c = in_loop(inner, model, robot, plant.input, cfg)?;
-                    let Ok(log) = simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.nonlinear_duration))
-                    else {
+                    let Some((t, y, u, _)) = run(scheme, model)? else {
                         continue;
                     };
-                    let (t, y) = split(&log, Output::Q);
-                    let u = motor_torques(&log, robot.drive());
                     let mut one = Vec::new();
                     rows(
                         setting,
