@@ -80,7 +80,31 @@ impl<const D: usize, const K: usize> From<PairTransfer<D, K>> for TransferCoeffi
                 }
             }
         }
+        out.cancel_common_s();
         out
+    }
+}
+
+impl TransferCoefficients {
+    /// Cancels the power of s that divides the denominator and every non-zero numerator
+    /// exactly. A gravity-loaded pair's closed form keeps such a factor where its gravity
+    /// stiffness vanishes (det P(0) = det K · det K_g = 0, docs/model.md §4); the other
+    /// forms have none left, so they are unchanged.
+    pub fn cancel_common_s(&mut self) {
+        let trailing = |c: &[f64]| c.iter().rev().take_while(|x| **x == 0.0).count();
+        let den = self.den.get(..self.den_len).unwrap_or(&self.den);
+        let mut k = trailing(den).min(den.len().saturating_sub(1));
+        for row in &self.num {
+            for n in row {
+                let n = n.get(..self.num_len).unwrap_or(n);
+                if n.iter().any(|x| *x != 0.0) {
+                    k = k.min(trailing(n));
+                }
+            }
+        }
+        k = k.min(self.num_len.saturating_sub(1));
+        self.den_len -= k;
+        self.num_len -= k;
     }
 }
 

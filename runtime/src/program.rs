@@ -9,9 +9,9 @@ use flexjoint_generated::{
 };
 use flexjoint_model::RobotModel;
 use flexjoint_symbolic::dynamics::DeriveError;
-use flexjoint_symbolic::lower::Program;
+use flexjoint_symbolic::lower::{Leaf, Program};
 use flexjoint_symbolic::tape::Tape;
-use flexjoint_symbolic::transfer::PairTransfer;
+use flexjoint_symbolic::transfer::{PairTransfer, gravity_loads_pair};
 use std::cell::RefCell;
 
 /// Most joints the run-time backend is compiled for (each joint count is its own
@@ -84,6 +84,8 @@ pub struct Interpreted<const N: usize> {
     joint_names: Vec<String>,
     tapes: Vec<(QuantityKind, Tape)>,
     regs: RefCell<Vec<f64>>,
+    /// The outputs of the lowered ∂g/∂q: which entries are identically zero.
+    gravity_stiffness: Vec<Leaf>,
 }
 
 impl<const N: usize> Interpreted<N> {
@@ -96,8 +98,12 @@ impl<const N: usize> Interpreted<N> {
                 expected: N,
             });
         }
-        let tapes: Vec<(QuantityKind, Tape)> = flexjoint_symbolic::dynamics::lowered_quantities(model)?
-            .into_iter()
+        let lowered = flexjoint_symbolic::dynamics::lowered_quantities(model)?;
+        let gravity_stiffness = (lowered.iter())
+            .find(|l| l.kind == QuantityKind::GravityStiffness)
+            .map(|l| l.program.outputs.clone())
+            .unwrap_or_default();
+        let tapes: Vec<(QuantityKind, Tape)> = (lowered.into_iter())
             .map(|l| (l.kind, Tape::new(&l.program, N, l.kind.orders() as usize, 0)))
             .collect();
         let registers = tapes.iter().map(|(_, t)| t.registers()).max().unwrap_or(0);
@@ -106,6 +112,7 @@ impl<const N: usize> Interpreted<N> {
             joint_names: model.joints.iter().map(|j| j.name.clone()).collect(),
             tapes,
             regs: RefCell::new(vec![0.0; registers]),
+            gravity_stiffness,
         })
     }
 
@@ -145,6 +152,8 @@ impl<const N: usize> RigidDynamics<N> for Interpreted<N> {
 struct PairTapes {
     i: usize,
     j: usize,
+    /// Gravity loads the pair: the tapes read its block of ∂g/∂q after that of M.
+    gravity: bool,
     /// (tape, den length, numerator length) for q and for θ.
     forms: [(Tape, usize, usize); 2],
 }
@@ -194,7 +203,8 @@ impl<const N: usize> InterpretedElastic<N> {
         let mut longest = 0;
         for i in 0..N {
             for j in (i + 1)..N {
-                let pt = PairTransfer::derive([&ts[i], &ts[j]]).map_err(|source| BackendError::Transfer {
+                let gravity = gravity_loads_pair(&rigid.gravity_stiffness, N, i, j);
+                let pt = PairTransfer::derive([&ts[i], &ts[j]], gravity).map_err(|source| BackendError::Transfer {
                     robot: model.name.clone(),
                     i,
                     j,
@@ -202,7 +212,7 @@ impl<const N: usize> InterpretedElastic<N> {
                 })?;
                 let form = |f: &flexjoint_symbolic::transfer::TransferForm| {
                     let (roots, d, k) = f.flat();
-                    let tape = Tape::new(&Program::lower(&pt.pool, &roots), N, 0, 3);
+                    let tape = Tape::new(&Program::lower(&pt.pool, &roots), N, 0, pt.params.len());
                     (tape, d, k)
                 };
                 let forms = [form(&pt.q), form(&pt.theta)];
@@ -218,7 +228,7 @@ impl<const N: usize> InterpretedElastic<N> {
                     registers = registers.max(t.registers());
                     longest = longest.max(t.outputs());
                 }
-                pairs.push(PairTapes { i, j, forms });
+                pairs.push(PairTapes { i, j, gravity, forms });
             }
         }
         rigid.regs.replace(vec![0.0; registers]);
@@ -258,12 +268,17 @@ impl<const N: usize> ElasticDynamics<N> for InterpretedElastic<N> {
     fn transfer_pair(&self, q: &[f64; N], i: usize, j: usize, theta: bool) -> Option<TransferCoefficients> {
         let pair = self.pairs.iter().find(|p| p.i == i && p.j == j)?;
         let (tape, d, k) = &pair.forms[usize::from(theta)];
-        let m = self.mass_matrix(q);
-        let params = [*m.get(i)?.get(i)?, *m.get(i)?.get(j)?, *m.get(j)?.get(j)?];
+        let block = |m: &[[f64; N]; N]| Some([*m.get(i)?.get(i)?, *m.get(i)?.get(j)?, *m.get(j)?.get(j)?]);
+        let mut params = [0.0; 6];
+        params[..3].copy_from_slice(&block(&self.mass_matrix(q))?);
+        if pair.gravity {
+            params[3..].copy_from_slice(&block(&self.gravity_stiffness(q))?);
+        }
+        let params = &params[..if pair.gravity { 6 } else { 3 }];
         let mut regs = self.rigid.regs.try_borrow_mut().ok()?;
         let mut flat = self.coefficients.try_borrow_mut().ok()?;
         let out = flat.get_mut(..tape.outputs())?;
-        if !tape.run(&[], &params, &mut regs, out) {
+        if !tape.run(&[], params, &mut regs, out) {
             return None;
         }
         let mut c = TransferCoefficients {
@@ -281,6 +296,7 @@ impl<const N: usize> ElasticDynamics<N> for InterpretedElastic<N> {
                 .get_mut(..*k)?
                 .copy_from_slice(src);
         }
+        c.cancel_common_s();
         Some(c)
     }
 }

@@ -1,9 +1,10 @@
 //! Closed-form 2×2 transfer functions of the linearized elastic-joint model (docs/model.md §4).
 //!
 //! With Z_l = M s² + (D_l+D_ml) s + K, Z_m = B s² + (D_m+D_ml) s + K, E = D_ml s + K
-//! (Z_m, E diagonal) and P = Z_m Z_l − E²: G_q = P⁻¹ E K_r (from the link row Z_l Q = E Θ
-//! and the motor row Z_m Θ − E Q = K_r τ_m), G_θ = Z_m⁻¹ (K_r + E G_q). The configuration
-//! enters through m₁₁, m₁₂, m₂₂ only; they are parameters here, the table constants numbers.
+//! (Z_m, E diagonal), S = Z_l + K_g and P = Z_m S − E²: G_q = P⁻¹ E K_r (from the link row
+//! S Q = E Θ and the motor row Z_m Θ − E Q = K_r τ_m), G_θ = (Z_m − E S⁻¹ E)⁻¹ K_r. The
+//! configuration enters through m₁₁, m₁₂, m₂₂ and, where gravity loads the pair, the gravity
+//! stiffness k_g,11, k_g,12, k_g,22; they are parameters here, the table constants numbers.
 
 use crate::sym::{Id, Pool};
 use flexjoint_model::Transmission;
@@ -71,26 +72,6 @@ fn drop_s(a: &Poly, k: usize) -> Poly {
     a[..a.len() - k].to_vec()
 }
 
-/// a / d for a numeric divisor d (descending); the remainder coefficients are returned too.
-pub fn pdiv_numeric(p: &mut Pool, a: &Poly, d: &[f64]) -> (Poly, Poly) {
-    let mut r = a.clone();
-    let dn = d.len() - 1;
-    if r.len() <= dn {
-        return (vec![p.zero()], r);
-    }
-    let mut q = vec![p.zero(); r.len() - dn];
-    for k in 0..q.len() {
-        let c = p.scale(r[k], 1.0 / d[0]);
-        q[k] = c;
-        for (j, dj) in d.iter().enumerate() {
-            let t = p.scale(c, *dj);
-            r[k + j] = p.sub(r[k + j], t);
-        }
-    }
-    let rem = r[r.len() - dn..].to_vec();
-    (q, rem)
-}
-
 /// The closed form of one output (q or θ): G_ij = num[i][j] / den, den monic.
 #[derive(Debug, Clone)]
 pub struct TransferForm {
@@ -117,8 +98,9 @@ impl TransferForm {
 #[derive(Debug, Clone)]
 pub struct PairTransfer {
     pub pool: Pool,
-    /// Parameters m₁₁, m₁₂, m₂₂ (ids of `Symbol::Param`).
-    pub params: [u32; 3],
+    /// Parameters (ids of `Symbol::Param`): m₁₁, m₁₂, m₂₂, then, for a pair that gravity
+    /// loads, k_g,11, k_g,12, k_g,22 (the pair's block of ∂g/∂q).
+    pub params: Vec<u32>,
     pub q: TransferForm,
     pub theta: TransferForm,
 }
@@ -133,103 +115,104 @@ fn pad(p: &Pool, mut a: Poly, len: usize) -> Poly {
 /// Why a pair's closed form could not be derived.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TransferError {
-    #[error("G_theta[{}][{}]: the division by z_m left a remainder {remainder:?} (relative {relative:e})", entry.0, entry.1)]
-    InexactDivision {
-        entry: (usize, usize),
-        remainder: Vec<f64>,
-        relative: f64,
-    },
     #[error("a coefficient of the closed form overflows f64 (±∞ or NaN)")]
     NonFinite,
 }
 
+/// Whether gravity loads a pair: the pair's block of ∂g/∂q (the outputs of the lowered
+/// `gravity_stiffness` of an `n`-joint robot, row-major) is not identically zero. The one
+/// rule by which the generator and the run-time backend choose the pair's form.
+pub fn gravity_loads_pair(gravity_stiffness: &[crate::lower::Leaf], n: usize, i: usize, j: usize) -> bool {
+    let zero = |r: usize, c: usize| matches!(gravity_stiffness.get(r * n + c), Some(crate::lower::Leaf::Const(x)) if *x == 0.0);
+    !(zero(i, i) && zero(i, j) && zero(j, j))
+}
+
 impl PairTransfer {
-    /// Derives the closed form for two joints with transmissions `t`.
-    pub fn derive(t: [&Transmission; 2]) -> Result<Self, TransferError> {
+    /// Derives the closed form for two joints with transmissions `t`; with `gravity`, the
+    /// link impedance gains the pair's gravity stiffness as three more parameters.
+    pub fn derive(t: [&Transmission; 2], gravity: bool) -> Result<Self, TransferError> {
         let mut p = Pool::new();
-        p.expand_limit = 1 << 16; // polynomials in three symbols: expand to normal form
-        let m11 = p.param("m11");
-        let m12 = p.param("m12");
-        let m22 = p.param("m22");
-        let params = [0, 1, 2];
+        p.expand_limit = 1 << 16; // polynomials in three (six) symbols: expand to normal form
+        let mut params = Vec::new();
+        let mut param = |p: &mut Pool, name: &str| {
+            params.push(params.len() as u32);
+            p.param(name)
+        };
+        let m11 = param(&mut p, "m11");
+        let m12 = param(&mut p, "m12");
+        let m22 = param(&mut p, "m22");
+        let zero = p.zero();
+        let kg = if gravity {
+            let kg11 = param(&mut p, "kg11");
+            let kg12 = param(&mut p, "kg12");
+            let kg22 = param(&mut p, "kg22");
+            [[kg11, kg12], [kg12, kg22]]
+        } else {
+            [[zero; 2]; 2]
+        };
         let b: Vec<f64> = t.iter().map(|t| t.reflected_rotor_inertia()).collect();
         let k: Vec<f64> = t.iter().map(|t| t.stiffness).collect();
         let dml: Vec<f64> = t.iter().map(|t| t.transmission_damping).collect();
         let dl: Vec<f64> = t.iter().map(|t| t.link_damping).collect();
         let dm: Vec<f64> = t.iter().map(|t| t.reflected_motor_damping()).collect();
         let kr: Vec<f64> = t.iter().map(|t| t.gear_ratio).collect();
-        let zero = p.zero();
         let mlink = [[m11, m12], [m12, m22]];
+        // S = Z_l + K_g: M s² + (D_l + D_ml) s + K + K_g.
         let mut zl: Vec<Vec<Poly>> = vec![vec![Vec::new(); 2]; 2];
         for i in 0..2 {
             for j in 0..2 {
-                zl[i][j] = if i == j {
-                    let c1 = p.constant(dl[i] + dml[i]);
-                    let c0 = p.constant(k[i]);
-                    vec![mlink[i][j], c1, c0]
+                let (c1, c0) = if i == j {
+                    let k0 = p.constant(k[i]);
+                    (p.constant(dl[i] + dml[i]), p.add(k0, kg[i][j]))
                 } else {
-                    vec![mlink[i][j], zero, zero]
+                    (zero, kg[i][j])
                 };
+                zl[i][j] = trim(&p, vec![mlink[i][j], c1, c0]);
             }
         }
-        let zm: Vec<[f64; 3]> = (0..2).map(|i| [b[i], dm[i] + dml[i], k[i]]).collect();
-        let e: Vec<[f64; 2]> = (0..2).map(|i| [dml[i], k[i]]).collect();
+        let zm: Vec<Poly> = (0..2)
+            .map(|i| constant_poly(&mut p, &[b[i], dm[i] + dml[i], k[i]]))
+            .collect();
+        let e: Vec<Poly> = (0..2).map(|i| constant_poly(&mut p, &[dml[i], k[i]])).collect();
+        let e2: Vec<Poly> = (0..2).map(|i| pmul(&mut p, &e[i], &e[i])).collect();
+        // P = Z_m S − E².
         let mut pm: Vec<Vec<Poly>> = vec![vec![Vec::new(); 2]; 2];
         for i in 0..2 {
-            let zmi = constant_poly(&mut p, &zm[i]);
             for j in 0..2 {
-                let mut v = pmul(&mut p, &zmi, &zl[i][j]);
+                let mut v = pmul(&mut p, &zm[i], &zl[i][j]);
                 if i == j {
-                    let ei = constant_poly(&mut p, &e[i]);
-                    let e2 = pmul(&mut p, &ei, &ei);
-                    let ne2 = pscale(&mut p, &e2, -1.0);
+                    let ne2 = pscale(&mut p, &e2[i], -1.0);
                     v = padd(&mut p, &v, &ne2);
                 }
                 pm[i][j] = v;
             }
         }
-        let a = pmul(&mut p, &pm[0][0], &pm[1][1]);
-        let bb = pmul(&mut p, &pm[0][1], &pm[1][0]);
-        let nbb = pscale(&mut p, &bb, -1.0);
-        let det = padd(&mut p, &a, &nbb);
-        // adj(P) E K_r.
-        let ek: Vec<Poly> = (0..2)
-            .map(|j| constant_poly(&mut p, &[e[j][0] * kr[j], e[j][1] * kr[j]]))
-            .collect();
-        let adj = [
-            [pm[1][1].clone(), pscale(&mut p, &pm[0][1], -1.0)],
-            [pscale(&mut p, &pm[1][0], -1.0), pm[0][0].clone()],
-        ];
-        let mut nq: [[Poly; 2]; 2] = Default::default();
+        let det = det2(&mut p, &pm);
+        // G_q = adj(P) E K_r / det P.
+        let ek: Vec<Poly> = (0..2).map(|j| pscale(&mut p, &e[j], kr[j])).collect();
+        let adj_p = adj2(&mut p, &pm);
+        let nq: [[Poly; 2]; 2] = std::array::from_fn(|i| std::array::from_fn(|j| pmul(&mut p, &adj_p[i][j], &ek[j])));
+        // G_θ = (Z_m − E S⁻¹ E)⁻¹ K_r = adj(R) K_r / det P with R = det S · Z_m − E adj(S) E
+        // (det R = det S · det P): no division, so a factor s that the algebra predicts is
+        // an exact zero of the normal form, not round-off of a quotient.
+        let det_s = det2(&mut p, &zl);
+        let adj_s = adj2(&mut p, &zl);
+        let mut r: Vec<Vec<Poly>> = vec![vec![Vec::new(); 2]; 2];
         for i in 0..2 {
             for j in 0..2 {
-                nq[i][j] = pmul(&mut p, &adj[i][j], &ek[j]);
+                let ee = pmul(&mut p, &e[i], &e[j]);
+                let eae = pmul(&mut p, &ee, &adj_s[i][j]);
+                let neae = pscale(&mut p, &eae, -1.0);
+                r[i][j] = if i == j {
+                    let dz = pmul(&mut p, &det_s, &zm[i]);
+                    padd(&mut p, &dz, &neae)
+                } else {
+                    neae
+                };
             }
         }
-        // θ: (K_r δ_ij det + e_i N_q,ij) / z_m,i, exact division (z_m,i are not poles).
-        let mut nth: [[Poly; 2]; 2] = Default::default();
-        for i in 0..2 {
-            let ei = constant_poly(&mut p, &e[i]);
-            for j in 0..2 {
-                let en = pmul(&mut p, &ei, &nq[i][j]);
-                let mut v = en.clone();
-                let mut parts = vec![en];
-                if i == j {
-                    let kd = pscale(&mut p, &det, kr[i]);
-                    v = padd(&mut p, &v, &kd);
-                    parts.push(kd);
-                }
-                let (quot, rem) = pdiv_numeric(&mut p, &v, &zm[i]);
-                check_zero(&p, &rem, &parts, params).map_err(|(remainder, relative)| {
-                    TransferError::InexactDivision {
-                        entry: (i, j),
-                        remainder,
-                        relative,
-                    }
-                })?;
-                nth[i][j] = zero_roundoff(&mut p, quot, params);
-            }
-        }
+        let adj_r = adj2(&mut p, &r);
+        let nth: [[Poly; 2]; 2] = std::array::from_fn(|i| std::array::from_fn(|j| pscale(&mut p, &adj_r[i][j], kr[j])));
         let q = finish(&mut p, det.clone(), nq);
         let theta = finish(&mut p, det, nth);
         if p.non_finite() {
@@ -244,57 +227,20 @@ impl PairTransfer {
     }
 }
 
-/// The remainder of an exact division must vanish, to the round-off of the summands of
-/// the dividend (K_r det P and E N_q, whose coefficients cancel heavily): checked at
-/// sample values of the m's. A failure gives the remainder and its relative size.
-fn check_zero(p: &Pool, rem: &Poly, parts: &[Poly], params: [u32; 3]) -> Result<(), (Vec<f64>, f64)> {
-    for sample in [[2.3, 0.4, 0.38], [0.9, -0.2, 0.7], [5.0, 1.5, 1.1]] {
-        let env = |s: crate::sym::Symbol| match s {
-            crate::sym::Symbol::Param(k) => params.iter().position(|&x| x == k).map_or(f64::NAN, |i| sample[i]),
-            _ => f64::NAN,
-        };
-        let vals = p.eval(rem, &env);
-        let scale = parts
-            .iter()
-            .flat_map(|q| p.eval(q, &env))
-            .fold(0.0f64, |m, v| m.max(v.abs()));
-        let worst = vals.iter().fold(0.0f64, |m, v| m.max(v.abs())) / scale;
-        // Measured on the built-in robots: at most 5e-10 (scara4's ball screw, K = 2e6 N/m).
-        if worst > 1e-7 {
-            return Err((vals, worst));
-        }
-    }
-    Ok(())
+/// det of a 2×2 polynomial matrix.
+fn det2(p: &mut Pool, a: &[Vec<Poly>]) -> Poly {
+    let d = pmul(p, &a[0][0], &a[1][1]);
+    let o = pmul(p, &a[0][1], &a[1][0]);
+    let no = pscale(p, &o, -1.0);
+    padd(p, &d, &no)
 }
 
-/// Trailing coefficients of a quotient (the powers of s the algebra predicts, such as θ's
-/// factor s) that vanish to round-off, 1e-10 of the quotient's largest coefficient, at three
-/// generic points of (m₁₁, m₁₂, m₂₂) are exact zeros lost to floating point: a polynomial
-/// in the m's that small at generic points is taken as identically zero.
-fn zero_roundoff(p: &mut Pool, poly: Poly, params: [u32; 3]) -> Poly {
-    let samples = [[2.3, 0.4, 0.38], [0.9, -0.2, 0.7], [5.0, 1.5, 1.1]];
-    let vals: Vec<Vec<f64>> = samples
-        .iter()
-        .map(|sample| {
-            let env = |s: crate::sym::Symbol| match s {
-                crate::sym::Symbol::Param(q) => params.iter().position(|&x| x == q).map_or(f64::NAN, |i| sample[i]),
-                _ => f64::NAN,
-            };
-            p.eval(&poly, &env)
-        })
-        .collect();
-    let mut out = poly.clone();
-    for k in (1..poly.len()).rev() {
-        let negligible = vals.iter().all(|v| {
-            let scale = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            v[k].abs() <= 1e-10 * scale
-        });
-        if !negligible {
-            break;
-        }
-        out[k] = p.zero();
-    }
-    out
+/// The adjugate of a 2×2 polynomial matrix.
+fn adj2(p: &mut Pool, a: &[Vec<Poly>]) -> [[Poly; 2]; 2] {
+    [
+        [a[1][1].clone(), pscale(p, &a[0][1], -1.0)],
+        [pscale(p, &a[1][0], -1.0), a[0][0].clone()],
+    ]
 }
 
 /// Cancels the common power of s, makes the denominator monic, pads numerators.

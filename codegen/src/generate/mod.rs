@@ -57,6 +57,9 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
     // Each quantity in the form with the fewest operations: expanded normal forms are short
     // for small robots, the recursions' DAG for large ones.
     let lowered = crate::dynamics::lowered_quantities(model)?;
+    let gravity_stiffness = (lowered.iter())
+        .find(|l| l.kind == QuantityKind::GravityStiffness)
+        .map(|l| l.program.clone());
     let n = emit::int(model.dof());
     let support = &opts.support;
     let mut fns = Vec::new();
@@ -124,7 +127,7 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
         fn solve_mass_matrix(&self, m: &[[f64; #n]; #n], b: &[f64; #n]) -> Option<[f64; #n]> { solve_mass_matrix(m, b) }
     });
     let elastic = elastic::elastic_impl(model, support);
-    let transfer = transfer::transfer_items(model, opts)?;
+    let transfer = transfer::transfer_items(model, gravity_stiffness.as_ref(), opts)?;
     let robot_name = &model.name;
     let fingerprint = proc_macro2::Literal::u64_unsuffixed(model_fingerprint(model));
     let joint_names = model.joint_names();

@@ -7,8 +7,13 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 /// Closed-form 2×2 transfer functions (docs/model.md §4) for every pair of joints of a robot
-/// with a table, as functions of q (the other joints locked) and of (m_ii, m_ij, m_jj).
-pub(super) fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<TokenStream, crate::GenerateError> {
+/// with a table, as functions of q (the other joints locked) and of (m_ii, m_ij, m_jj) — and
+/// of the pair's block of ∂g/∂q where gravity loads the pair.
+pub(super) fn transfer_items(
+    model: &RobotModel,
+    gravity_stiffness: Option<&Program>,
+    opts: &EmitOptions,
+) -> Result<TokenStream, crate::GenerateError> {
     let Some(ts) = &model.transmissions else {
         return Ok(TokenStream::new());
     };
@@ -25,7 +30,8 @@ pub(super) fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<T
             );
             let (iu, ju) = (emit::int(i), emit::int(j));
             arms.push(quote!((#iu, #ju, false) => Some(#fq(q).into()), (#iu, #ju, true) => Some(#ft(q).into()),));
-            let pt = crate::transfer::PairTransfer::derive([&ts[i], &ts[j]]).map_err(|source| {
+            let gravity = gravity_stiffness.is_some_and(|g| crate::transfer::gravity_loads_pair(&g.outputs, n, i, j));
+            let pt = crate::transfer::PairTransfer::derive([&ts[i], &ts[j]], gravity).map_err(|source| {
                 crate::GenerateError::Transfer {
                     robot: model.name.clone(),
                     i,
@@ -40,12 +46,21 @@ pub(super) fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<T
                 let spec = FnSpec {
                     name: coeff_name.clone(),
                     doc: format!(
-                        "Flat [den; num₁₁; num₁₂; num₂₁; num₂₂] of G_{label} for joints ({i}, {j}) from m = (m_ii, m_ij, m_jj)."
+                        "Flat [den; num₁₁; num₁₂; num₂₁; num₂₂] of G_{label} for joints ({i}, {j}) from m = (m_ii, m_ij, m_jj){}.",
+                        if gravity {
+                            " and kg = (∂g_i/∂q_i, ∂g_i/∂q_j, ∂g_j/∂q_j)"
+                        } else {
+                            ""
+                        }
                     ),
-                    args: vec![Arg::Params {
-                        name: "m".into(),
-                        params: pt.params.to_vec(),
-                    }],
+                    args: [("m", &pt.params[..3]), ("kg", &pt.params[3..])]
+                        .into_iter()
+                        .filter(|(_, ps)| !ps.is_empty())
+                        .map(|(name, ps)| Arg::Params {
+                            name: name.into(),
+                            params: ps.to_vec(),
+                        })
+                        .collect(),
                     shape: Shape::Vector(roots.len()),
                     program,
                 };
@@ -58,32 +73,49 @@ pub(super) fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<T
                 let den_ids = &flat[..d];
                 let num_ids: Vec<_> = (0..4).map(|e| &flat[d + e * k..d + (e + 1) * k]).collect();
                 let (n11, n12, n21, n22) = (num_ids[0], num_ids[1], num_ids[2], num_ids[3]);
-                let pattern = (0..n).map(|r| {
-                    let cells = (0..n).map(|c| match (r, c) {
-                        (a, b) if a == i && b == i => quote!(mii),
-                        (a, b) if a == i && b == j => quote!(mij),
-                        (a, b) if a == j && b == j => quote!(mjj),
-                        _ => quote!(_),
-                    });
-                    quote!([#(#cells),*])
-                });
+                let pattern = block_pattern(n, i, j, quote!(mii), quote!(mij), quote!(mjj));
                 let what = if label == "q" {
                     "link positions q"
                 } else {
                     "motor positions θ (link side)"
                 };
+                let (given, cancelled) = if gravity {
+                    (
+                        "m_ii, m_ij, m_jj and the gravity stiffness kg = (∂g_i/∂q_i, ∂g_i/∂q_j, ∂g_j/∂q_j)",
+                        "a factor s common to all entries where kg makes det P vanish at 0 is left in (`TransferCoefficients` cancels it)",
+                    )
+                } else {
+                    ("m_ii, m_ij, m_jj", "common factors cancelled")
+                };
                 let doc_mass = format!(
-                    " G(s) from motor torques τ_m to {what} of joints ({i}, {j}), the others locked, given m_ii, m_ij, m_jj: descending powers, den monic, common factors cancelled."
+                    " G(s) from motor torques τ_m to {what} of joints ({i}, {j}), the others locked, given {given}: descending powers, den monic, {cancelled}."
                 );
                 let doc_q = format!(
                     " G(s) from motor torques τ_m to {what} of joints ({i}, {j}) at configuration q (the others locked)."
                 );
+                let (mass_args, mass_call, blocks) = if gravity {
+                    let kg_pattern = block_pattern(n, i, j, quote!(gii), quote!(gij), quote!(gjj));
+                    (
+                        quote!(m: &[f64; 3], kg: &[f64; 3]),
+                        quote!(#coeff_ident(m, kg)),
+                        quote! {
+                            let [#(#kg_pattern),*] = gravity_stiffness(q);
+                            #from_mass(&[mii, mij, mjj], &[gii, gij, gjj])
+                        },
+                    )
+                } else {
+                    (
+                        quote!(m: &[f64; 3]),
+                        quote!(#coeff_ident(m)),
+                        quote!(#from_mass(&[mii, mij, mjj])),
+                    )
+                };
                 items.push(quote! {
                     #coeff_fn
                     #[doc = #doc_mass]
                     #[inline]
-                    pub fn #from_mass(m: &[f64; 3]) -> #support::PairTransfer<#dl, #kl> {
-                        let [#(#flat),*] = #coeff_ident(m);
+                    pub fn #from_mass(#mass_args) -> #support::PairTransfer<#dl, #kl> {
+                        let [#(#flat),*] = #mass_call;
                         #support::PairTransfer {
                             den: [#(#den_ids),*],
                             num: [[[#(#n11),*], [#(#n12),*]], [[#(#n21),*], [#(#n22),*]]],
@@ -93,7 +125,7 @@ pub(super) fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<T
                     #[inline]
                     pub fn #from_q(q: &[f64; #nn]) -> #support::PairTransfer<#dl, #kl> {
                         let [#(#pattern),*] = mass_matrix(q);
-                        #from_mass(&[mii, mij, mjj])
+                        #blocks
                     }
                 });
                 if n == 2 {
@@ -119,4 +151,19 @@ pub(super) fn transfer_items(model: &RobotModel, opts: &EmitOptions) -> Result<T
             }
         }
     })
+}
+
+/// The destructuring pattern of an n×n matrix that binds its (i, i), (i, j), (j, j) entries.
+fn block_pattern(n: usize, i: usize, j: usize, ii: TokenStream, ij: TokenStream, jj: TokenStream) -> Vec<TokenStream> {
+    (0..n)
+        .map(|r| {
+            let cells = (0..n).map(|c| match (r, c) {
+                (a, b) if a == i && b == i => ii.clone(),
+                (a, b) if a == i && b == j => ij.clone(),
+                (a, b) if a == j && b == j => jj.clone(),
+                _ => quote!(_),
+            });
+            quote!([#(#cells),*])
+        })
+        .collect()
 }
