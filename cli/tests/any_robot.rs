@@ -188,3 +188,45 @@ fn a_six_axis_robot_is_studied_by_joint_pair() {
     }
     assert!(checked >= 12, "only {checked} stationary rows");
 }
+
+/// A vertical arm's pair study runs on its gravity stiffness: the LPV decouplers that divide
+/// by G_ii (simplified, inverted, ideal) have a right-half-plane pole where a link stands
+/// above its joint, so their runs are listed as not run, the study goes on, and the gain
+/// schedule lists the poses without a stable design.
+#[test]
+fn a_vertical_arm_is_studied_on_its_gravity_stiffness() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("rr");
+    let (ok, _, err) = flexjoint(&[
+        "study",
+        "--robot",
+        "rr_vertical",
+        "--quick",
+        "--actuators",
+        "ideal",
+        "--loop",
+        "thesis",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for kind in ["Simplified(V1)", "Inverted"] {
+        let line = format!("not run: the LPV {kind} decoupler is not realizable at q = [");
+        assert!(report.contains(&line), "{line}");
+    }
+    let schedule = std::fs::read_to_string(out.join("tables/schedule.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = schedule.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let without: Vec<_> = rows.iter().filter(|r| r[3].is_empty()).collect();
+    let with: Vec<_> = rows.iter().filter(|r| !r[3].is_empty()).collect();
+    assert!(!without.is_empty() && !with.is_empty(), "{schedule}");
+    assert!(without.iter().all(|r| r.last() == Some(&"false")), "{schedule}");
+    // The pose the loops were designed at (q₂ = 0, ∂g/∂q = 0 there) has its gains.
+    assert!(with.iter().any(|r| r[0] == "original" && r[1] == "0"), "{schedule}");
+    // The LTI experiment on the model with ∂g/∂q: the decentralized and decoupled runs exist.
+    let m = metrics(&out);
+    assert!(
+        m.iter().any(|(k, _)| k.contains(",lti,q,simplified,")),
+        "no LTI simplified rows"
+    );
+}

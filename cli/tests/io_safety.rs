@@ -598,7 +598,7 @@ fn a_joint_pair_of_a_robot_beyond_the_run_time_backend_is_studied() {
             "--robot",
             "arm14",
             "--pair",
-            "1,2",
+            "1,4",
             "--quick",
             "--samples",
             "1",
@@ -607,6 +607,30 @@ fn a_joint_pair_of_a_robot_beyond_the_run_time_backend_is_studied() {
         ],
     );
     assert!(out.status.success(), "{}", stderr(&out));
+    // The arm stands upright at q = 0: with joint 1 open, joint 2 (its whole arm above it)
+    // falls, so the thesis's tuning on G_11 has no stable loop, and the error says why.
+    let up = flexjoint_in(
+        tmp.path(),
+        &[
+            "robustness",
+            "--robot",
+            "arm14",
+            "--pair",
+            "1,2",
+            "--quick",
+            "--samples",
+            "1",
+            "--out",
+            "r2",
+        ],
+    );
+    assert!(!up.status.success());
+    assert!(
+        stderr(&up).contains("with the other axis open the pair is unstable here")
+            && stderr(&up).contains("study the robot without --pair"),
+        "{}",
+        stderr(&up)
+    );
     assert!(tmp.path().join("r/robustness.csv").is_file());
     // Without --pair, the message says how.
     let out = flexjoint_in(

@@ -35,14 +35,16 @@ pub enum StudyError {
         output: Output,
         axis: usize,
     },
+    #[error("tuning axis {axis} of the {} system on {}: with the other axis open the pair is unstable here (G_{axis}{axis} has the pole {pole:.4} rad/s: gravity stiffness with a negative eigenvalue, a link above its joint), and the thesis's decentralized tuning needs a stable G_ii — study the robot without --pair (every axis, gravity compensated)", system.title(), output_name(*output))]
+    OpenLoopUnstable {
+        system: System,
+        output: Output,
+        axis: usize,
+        /// The right-half-plane pole of G_ii with the largest real part.
+        pole: f64,
+    },
     #[error("tuning axis {axis} of the arm on the axis alone: no stable design on the frequency grid")]
     NoStableAxisDesign { axis: usize },
-    #[error("the LPV {kind:?} decoupler is not realizable at q = {q:?}: {source}")]
-    LpvDecoupler {
-        kind: Kind,
-        q: [f64; 2],
-        source: DesignError,
-    },
     #[error("the feedback-linearization controller: {0}")]
     Poles(#[from] PoleError),
     #[error(transparent)]
@@ -95,4 +97,12 @@ pub enum RunCause {
     /// An output of the exactly discretized LTI loop left ±1e6.
     #[error("diverged at t = {time:.3} s (y = {y:?})")]
     Diverged { time: f64, y: Vec<f64> },
+    /// The LPV decoupler the run re-designs every cycle is not realizable somewhere in the
+    /// workspace (a right-half-plane zero of G where gravity destabilizes a link): not run.
+    #[error("not run: the LPV {kind:?} decoupler is not realizable at q = {q:?}: {source}")]
+    NotRealizable {
+        kind: Kind,
+        q: [f64; 2],
+        source: DesignError,
+    },
 }

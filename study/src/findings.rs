@@ -394,7 +394,7 @@ fn nonlinear_goal(r: &StudyResult, a: Actuators, t1: f64) -> Vec<Finding> {
                 };
                 if let (Some(x), Some(y)) = (free(Scheme::Decentralized), free(c)) {
                     cause = format!(
-                        " Gravity couples the axes (axis 2's gravity torque changes by {} N m when axis 1 moves {GRAVITY_PROBE} rad) and the linearized model has no gravity term: on the same robot without gravity the RMSE cut is {}×.",
+                        " Gravity couples the axes (axis 2's gravity torque changes by {} N m when axis 1 moves {GRAVITY_PROBE} rad) and the linearized model carries gravity only as its stiffness ∂g/∂q at the design pose, not the torque the loops' integrators hold: on the same robot without gravity the RMSE cut is {}×.",
                         num(r.gravity_coupling[1]),
                         num(x / y)
                     );
@@ -461,7 +461,7 @@ fn scheduling_cause(r: &StudyResult) -> Option<Finding> {
         topic: Topic::Scheduling,
         actuators: None,
         statement: format!(
-            "Where scheduling wins on M(q) alone but not on the full model ({}), the two runs differ only by the velocity and gravity torques: what the scheduled decoupler cannot handle is that coupling, which the linearized model it is designed from does not have.",
+            "Where scheduling wins on M(q) alone but not on the full model ({}), the two runs differ only by the velocity and gravity torques: what the scheduled decoupler cannot handle is that coupling, which the linearized model it is designed from has no term for (the velocity torques) or only as its slope ∂g/∂q at each pose (gravity).",
             runs.join("; ")
         ),
         numbers: Vec::new(),

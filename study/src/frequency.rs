@@ -112,10 +112,13 @@ pub fn along(
             let Some(kind) = system.kind(static_omega, svd_omega) else {
                 continue;
             };
-            let d = Decoupler::design(kind, &tf).map_err(|source| StudyError::LpvDecoupler { kind, q: *q, source })?;
-            along.push(omegas.iter().map(|&w| d.decoupled(&tf, C64::new(0.0, w))).collect());
+            // Not realizable here (its LPV runs are listed as not run): left out of the figure.
+            if let Ok(d) = Decoupler::design(kind, &tf) {
+                along.push(omegas.iter().map(|&w| d.decoupled(&tf, C64::new(0.0, w))).collect());
+            }
         }
     }
+    systems.retain(|(_, along)| along.len() == configurations.len());
     Ok(LpvFrequency {
         omegas,
         configurations: configurations.to_vec(),

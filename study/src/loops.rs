@@ -133,6 +133,10 @@ pub struct Schedule {
     pub system: System,
     /// (q₂, the tuning rows of the two axes there).
     pub poses: Vec<(f64, [TuningRow; 2])>,
+    /// The q₂ of the poses without a design — the decoupler not realizable there or no PID
+    /// of the grid stabilizing an axis (a link above its joint: negative gravity stiffness,
+    /// docs/model.md §4): the schedule interpolates between the poses around them.
+    pub without_design: Vec<f64>,
 }
 
 impl Schedule {
@@ -275,15 +279,44 @@ pub fn schedules(transfers: &Transfers, cfg: &StudyConfig) -> Result<Vec<Schedul
     let mut out = Vec::new();
     for system in [System::Original, System::Simplified] {
         let gs: Vec<Tf2> = distinct.iter().map(|&q2| transfers.of(Output::Q, &[0.0, q2])).collect();
-        let tuned: Vec<[TuningRow; 2]> = gs
+        let tuned: Vec<Result<[TuningRow; 2], StudyError>> = gs
             .par_iter()
             .map(|g| Ok(design_one(Output::Q, system, g, cfg, &mut Cache::default())?.rows))
-            .collect::<Result<_, StudyError>>()?;
-        let mut at: Vec<(f64, [TuningRow; 2])> = distinct.iter().copied().zip(tuned).collect();
-        if let (Some(&last), Some(first)) = (poses.last(), at.first().cloned()) {
-            at.push((last, first.1));
+            .collect();
+        let (mut at, mut without_design) = (Vec::new(), Vec::new());
+        let mut unstable = None;
+        for (&q2, rows) in distinct.iter().zip(tuned) {
+            match rows {
+                Ok(rows) => at.push((q2, rows)),
+                Err(
+                    e @ (StudyError::NoStableDesign { .. }
+                    | StudyError::OpenLoopUnstable { .. }
+                    | StudyError::Decoupler { .. }),
+                ) => {
+                    without_design.push(q2);
+                    unstable.get_or_insert(e);
+                }
+                Err(e) => return Err(e),
+            }
         }
-        out.push(Schedule { system, poses: at });
+        if at.is_empty() {
+            return Err(unstable.unwrap_or(StudyError::NoTransferMatrix));
+        }
+        // π is −π: the first pose again, when it has a design.
+        if let (Some(&last), Some(first)) = (poses.last(), at.first().cloned())
+            && first.0 == poses[0]
+        {
+            at.push((last, first.1));
+        } else if let Some(&last) = poses.last()
+            && without_design.first() == Some(&poses[0])
+        {
+            without_design.push(last);
+        }
+        out.push(Schedule {
+            system,
+            poses: at,
+            without_design,
+        });
     }
     Ok(out)
 }
@@ -311,10 +344,28 @@ fn design_one(
         let raw = &diagonal[i];
         let mut pid = |spec: Spec| -> Result<TuningRow, StudyError> {
             let all = cache.candidates(d, spec, cap, cfg.tuning);
-            let (achieved, meets) = best_discrete_pid(raw, all, spec, period).ok_or(StudyError::NoStableDesign {
-                system,
-                output: out,
-                axis: i + 1,
+            let (achieved, meets) = best_discrete_pid(raw, all, spec, period).ok_or_else(|| {
+                // Say why when the axis's open loop is unstable (a gravity-loaded pair).
+                let roots = raw.den.roots();
+                let scale = roots.iter().map(|r| r.norm()).fold(1.0, f64::max);
+                match roots
+                    .iter()
+                    .map(|r| r.re)
+                    .filter(|re| *re > 1e-9 * scale)
+                    .reduce(f64::max)
+                {
+                    Some(pole) => StudyError::OpenLoopUnstable {
+                        system,
+                        output: out,
+                        axis: i + 1,
+                        pole,
+                    },
+                    None => StudyError::NoStableDesign {
+                        system,
+                        output: out,
+                        axis: i + 1,
+                    },
+                }
             })?;
             let discrete = discrete_step(raw, AxisLoop::Pid(achieved.gains), period, 3.0 * spec.settling_time);
             Ok(TuningRow {

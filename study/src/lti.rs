@@ -102,7 +102,7 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
     progress: Progress<'_>,
 ) -> Result<(), StudyError> {
     let q0 = [0.0, 0.0];
-    let ss = StateSpace::of_drive(&robot.mass_matrix(&q0), robot.drive())?;
+    let ss = StateSpace::of_robot(robot, &q0)?;
     let limit = setting.limits(robot.drive());
     let stage = format!("LTI experiments ({})", setting.name());
     let total = OUTPUTS.len() * System::ALL.len();

@@ -514,7 +514,7 @@ fn lti_runs<D: RigidDynamics<2>>(
     moved_axes: &[usize],
     out: &mut Vec<RobustRow>,
 ) {
-    let ss = StateSpace::of_drive(&dynamics.mass_matrix(&[0.0, 0.0]), drive);
+    let ss = StateSpace::of_dynamics(dynamics, drive, &[0.0, 0.0]);
     for (k, &system) in systems.iter().enumerate() {
         let d = cx.designs.get(Output::Q, system);
         let looped = ss

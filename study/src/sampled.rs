@@ -244,17 +244,17 @@ impl Controller<2> for DecoupledController<'_> {
     }
 }
 
-/// Checks the LPV decoupler of `kind` is realizable (proper, stable, well posed) on a grid of
-/// configurations, since the per-cycle refresh does not check. Errors name the configuration.
-pub fn check_lpv_grid(kind: Kind, transfers: &Transfers, points: usize) -> Result<(), StudyError> {
+/// Whether the LPV decoupler of `kind` is realizable (proper, stable, well posed) on a 9×9
+/// grid of configurations over [−π, π]², since the per-cycle refresh does not check: a run
+/// of it fails as [`RunCause::NotRealizable`], naming the first configuration that is not.
+pub(crate) fn lpv_realizable(kind: Kind, transfers: &Transfers) -> Result<(), RunCause> {
+    const POINTS: usize = 9;
     let pi = std::f64::consts::PI;
-    for a in 0..points {
-        for b in 0..points {
-            let q = [
-                -pi + 2.0 * pi * a as f64 / (points - 1) as f64,
-                -pi + 2.0 * pi * b as f64 / (points - 1) as f64,
-            ];
-            Decoupler::design(kind, &transfers.of(Output::Q, &q)).map_err(|source| StudyError::LpvDecoupler {
+    let at = |k: usize| -pi + 2.0 * pi * k as f64 / (POINTS - 1) as f64;
+    for a in 0..POINTS {
+        for b in 0..POINTS {
+            let q = [at(a), at(b)];
+            Decoupler::design(kind, &transfers.of(Output::Q, &q)).map_err(|source| RunCause::NotRealizable {
                 kind,
                 q,
                 source,
@@ -332,8 +332,20 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
         progress(&stage, k, System::ALL.len());
         let d = designs.get(Output::Q, system);
         let lpv = system.kind(cfg.static_omega, cfg.svd_omega);
-        if let Some(kind) = lpv {
-            check_lpv_grid(kind, transfers, 9)?;
+        let failure = |cause: RunCause| RunFailure {
+            actuators: setting,
+            experiment: Experiment::Lpv,
+            output: Output::Q,
+            subject: system.into(),
+            moved_axis: 0,
+            target: 0.0,
+            cause,
+        };
+        if let Some(kind) = lpv
+            && let Err(cause) = lpv_realizable(kind, transfers)
+        {
+            out.failures.push(failure(cause));
+            continue;
         }
         let limit = setting.limits(robot.drive());
         let mut frozen = in_loop(
@@ -372,15 +384,7 @@ pub fn run_lpv<R: flexjoint_runtime::ElasticDynamics<2>>(
         let log = match simulate(&plant, State::zeros(), &mut c, &sim_config(cfg, cfg.lpv_duration)) {
             Ok(log) => log,
             Err(e) => {
-                out.failures.push(RunFailure {
-                    actuators: setting,
-                    experiment: Experiment::Lpv,
-                    output: Output::Q,
-                    subject: system.into(),
-                    moved_axis: 0,
-                    target: 0.0,
-                    cause: e.into(),
-                });
+                out.failures.push(failure(e.into()));
                 continue;
             }
         };
@@ -676,19 +680,32 @@ impl<R: flexjoint_runtime::ElasticDynamics<2>> Runs<'_, '_, R> {
     ) -> Result<(), StudyError> {
         let mut plant = Plant::new(dynamics, *self.robot.drive(), Model::Industrial);
         plant.motor_friction = friction;
-        for scheme in controllers {
-            if let Some((_, Some(kind))) = scheme.decoupled() {
-                check_lpv_grid(kind, self.transfers, 9)?;
-            }
-        }
         let stage = format!("nonlinear experiment ({})", self.setting.name());
         let total = controllers.len() * steps.iter().map(|(_, t)| t.len()).sum::<usize>();
         let mut done = 0;
         for &scheme in controllers {
+            let realizable = match scheme.decoupled() {
+                Some((_, Some(kind))) => lpv_realizable(kind, self.transfers),
+                _ => Ok(()),
+            };
             for &(moved, targets) in steps {
                 for (k, &target) in targets.iter().enumerate() {
                     progress(&stage, done, total);
                     done += 1;
+                    if let Err(cause) = &realizable {
+                        if let Some(p) = parts.as_mut() {
+                            p.failures.push(RunFailure {
+                                actuators: self.setting,
+                                experiment: Experiment::Nonlinear,
+                                output: Output::Q,
+                                subject: scheme.into(),
+                                moved_axis: moved,
+                                target,
+                                cause: cause.clone(),
+                            });
+                        }
+                        continue;
+                    }
                     self.one(&mut plant, scheme, moved, target, k == 0, rows, parts.as_mut())?;
                 }
             }

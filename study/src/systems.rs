@@ -310,11 +310,27 @@ fn cancel_den(det: &Poly, g: &Tf2, njj: Poly) -> Rational {
     let c = g.den.coeffs();
     let k = c.iter().rev().take_while(|v| **v == 0.0).count().min(c.len() - 1);
     let den0 = Poly::new(&c[..c.len() - k]);
-    let (quot, _rem) = det.div_rem(&den0);
+    let (mut quot, _rem) = det.div_rem(&den0);
     let mut rest = njj;
     for _ in 0..k {
         rest = rest.times_s();
     }
+    // The quotient's zeros at s = 0 that pair with den's: round-off of the division when
+    // det K_g = 0 puts them within 1e-9 of the nearest other root (ur5's (2, 3) at q = 0: a
+    // zero at 1e-16 rad/s against a pole at 0); they are exact zeros of the model.
+    let nearest = den0.roots().iter().map(|r| r.norm()).fold(f64::INFINITY, f64::min);
+    let mut v = quot.coeffs().to_vec();
+    for z in 0..k {
+        let n = v.len();
+        let (Some(&c0), Some(&c1)) = (v.get(n.wrapping_sub(1 + z)), v.get(n.wrapping_sub(2 + z))) else {
+            break;
+        };
+        if c0 != 0.0 && (c0 / c1).abs() > 1e-9 * nearest {
+            break;
+        }
+        v[n - 1 - z] = 0.0;
+    }
+    quot = Poly::new(&v);
     let cancelled = Rational::new(quot, rest);
     let agrees = [0.3, 3.0, 30.0, 300.0].iter().all(|&w| {
         let s = C64::new(0.0, w);

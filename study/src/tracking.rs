@@ -155,7 +155,7 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
     out: &mut StudyResult,
 ) -> Result<(), StudyError> {
     let limit = setting.limits(robot.drive());
-    let ss = StateSpace::of_drive(&robot.mass_matrix(&[0.0, 0.0]), robot.drive())?;
+    let ss = StateSpace::of_robot(robot, &[0.0, 0.0])?;
     let mut plant = Plant::new(robot, *robot.drive(), Model::Industrial);
     plant.motor_friction = true;
     for &profile in &cfg.tracking {
@@ -190,6 +190,12 @@ pub fn run<R: flexjoint_runtime::ElasticDynamics<2>>(
         // One nonlinear run of `scheme` on this reference in `model`'s loop: its q, motor
         // torques and estimation errors, `None` when the simulation failed.
         let mut run = |scheme: Scheme, model: LoopModel| -> Result<Option<Run>, StudyError> {
+            // An LPV decoupler not realizable in the workspace is not run (as in the steps).
+            if let Some((_, Some(kind))) = scheme.decoupled()
+                && crate::sampled::lpv_realizable(kind, transfers).is_err()
+            {
+                return Ok(None);
+            }
             let inner = NonlinearController::tracking(robot, scheme, reference, designs, transfers, cfg, setting)?;
             plant.input = inner.input();
             let mut c = in_loop(inner, model, robot, plant.input, cfg)?;

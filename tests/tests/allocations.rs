@@ -202,7 +202,9 @@ fn hot_paths_do_not_allocate() {
     };
     let mut real = Realization::new(Decoupler::design(Kind::Inverted, &g0).unwrap());
     let g6 = {
-        let t = flexjoint_generated::ur5::transfer_q_1_2(&[0.1, -0.4, 0.8, 0.3, -1.2, 0.5]);
+        // A pose where the pair hangs (∂g/∂q block positive definite): the inverted decoupler
+        // is realizable (with a link above its joint it divides by a right-half-plane zero).
+        let t = flexjoint_generated::ur5::transfer_q_1_2(&[0.1, 1.2, 0.8, 0.3, -1.2, 0.5]);
         Tf2::from_arrays(&t.den, &t.num)
     };
     let mut real6 = Realization::new(Decoupler::design(Kind::Inverted, &g6).unwrap());

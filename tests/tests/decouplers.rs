@@ -36,9 +36,27 @@ fn check_diagonal(name: &str, g: &Tf2, d: &Decoupler) -> f64 {
     worst
 }
 
+/// Every design makes G·D diagonal. rr_vertical's G carries its gravity stiffness: a link
+/// above its joint gives G_ii a right-half-plane zero, and where m₁₂ ω² = k_g,12 the
+/// off-diagonal entries vanish on the imaginary axis; a design that would cancel such a zero
+/// (or inherit G's unstable pole) is refused — only on rr_vertical, and only where G has it.
 #[test]
 fn ideal_simplified_inverted_make_g_d_diagonal() {
+    use flexjoint_generated::RigidDynamics;
+    let kg_min = |robot: &str, q: &[f64; 2]| {
+        let k = match robot {
+            "rr_vertical" => flexjoint_generated::rr_vertical::Robot.gravity_stiffness(q),
+            _ => flexjoint_generated::scara2::Robot.gravity_stiffness(q),
+        };
+        // The smaller eigenvalue of the symmetric 2×2 block.
+        let (m, d) = (
+            0.5 * (k[0][0] + k[1][1]),
+            (0.25 * (k[0][0] - k[1][1]).powi(2) + k[0][1] * k[1][0]).sqrt(),
+        );
+        m - d
+    };
     for (robot, gf) in [("scara2", scara2_g as fn(&[f64; 2]) -> Tf2), ("rr_vertical", rr_g)] {
+        let (mut designed, mut refused) = (0, 0);
         for q in configs() {
             let g = gf(&q);
             for kind in [
@@ -49,10 +67,35 @@ fn ideal_simplified_inverted_make_g_d_diagonal() {
                 Kind::Simplified(Variant::V4),
                 Kind::Inverted,
             ] {
-                let d = Decoupler::design(kind, &g).unwrap_or_else(|e| panic!("{robot} {kind:?} at {q:?}: {e}"));
-                check_diagonal(&format!("{robot} {kind:?} at {q:?}"), &g, &d);
+                match Decoupler::design(kind, &g) {
+                    Ok(d) => {
+                        check_diagonal(&format!("{robot} {kind:?} at {q:?}"), &g, &d);
+                        designed += 1;
+                    }
+                    Err(e) => {
+                        // Refused only for gravity, and only at a true closed-right-half-plane
+                        // zero or pole of G: an entry's numerator or the denominator vanishes.
+                        let flexjoint_runtime::decouple::DesignError::UnstableCancellation { pole, .. } = e else {
+                            panic!("{robot} {kind:?} at {q:?}: {e}");
+                        };
+                        let vanishes = g.num.iter().flatten().chain([&g.den]).any(|n| {
+                            let scale = n.coeffs().iter().enumerate().fold(0.0f64, |m, (k, c)| {
+                                m.max((c * pole.norm().powi((n.coeffs().len() - 1 - k) as i32)).abs())
+                            });
+                            n.eval(pole).norm() <= 1e-6 * scale
+                        });
+                        assert!(
+                            robot == "rr_vertical" && pole.re >= -1e-9 && vanishes,
+                            "{robot} {kind:?} at {q:?}: {e} (smallest ∂g/∂q eigenvalue {})",
+                            kg_min(robot, &q)
+                        );
+                        refused += 1;
+                    }
+                }
             }
         }
+        assert!(designed >= 6, "{robot}: {designed} designs, {refused} refused");
+        eprintln!("{robot}: {designed} designed, {refused} refused");
     }
 }
 

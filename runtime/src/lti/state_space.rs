@@ -156,12 +156,18 @@ impl StateSpace {
 
     /// The whole arm linearized at `q0`: M(q₀), the drives and ∂g/∂q(q₀), every axis.
     pub fn of_robot<R: crate::ElasticDynamics<N>, const N: usize>(robot: &R, q0: &[f64; N]) -> Result<Self, LtiError> {
-        let kg = robot.gravity_stiffness(q0);
-        Self::of_drive(&robot.mass_matrix(q0), robot.drive())?.with_gravity_stiffness(&DMatrix::from_fn(
-            N,
-            N,
-            |i, j| kg[i][j],
-        ))
+        Self::of_dynamics(robot, robot.drive(), q0)
+    }
+
+    /// The same for rigid dynamics and a drive given apart (a perturbed plant).
+    pub fn of_dynamics<R: crate::RigidDynamics<N>, const N: usize>(
+        dynamics: &R,
+        drive: &Drive<N>,
+        q0: &[f64; N],
+    ) -> Result<Self, LtiError> {
+        let kg = dynamics.gravity_stiffness(q0);
+        Self::of_drive(&dynamics.mass_matrix(q0), drive)?
+            .with_gravity_stiffness(&DMatrix::from_fn(N, N, |i, j| kg[i][j]))
     }
 
     /// The pair (i, j) with the other joints locked: the 2×2 block of M and the two drives.

@@ -224,13 +224,27 @@ fn schedule(r: &StudyResult) -> Option<Table> {
         ],
     );
     for s in schedules {
-        for (q2, rows) in &s.poses {
+        // Every pose in q₂ order; one without a stable design says so with empty gains.
+        let mut poses: Vec<(f64, Option<&[TuningRow; 2]>)> = (s.poses.iter().map(|(q2, rows)| (*q2, Some(rows))))
+            .chain(s.without_design.iter().map(|q2| (*q2, None)))
+            .collect();
+        poses.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (q2, rows) in poses {
+            let Some(rows) = rows else {
+                for axis in 1..=2usize {
+                    let mut row = vec![txt(s.system.name()), cell(q2), (axis.to_string(), axis.into())];
+                    row.extend((0..8).map(|_| (String::new(), Cell::Empty)));
+                    row.push(("false".into(), Cell::Bool(false)));
+                    t.push(row);
+                }
+                continue;
+            };
             for row in rows {
                 let AxisLoop::Pid(g) = row.design else { continue };
                 let empty = || (String::new(), Cell::Empty);
                 t.push(vec![
                     txt(s.system.name()),
-                    cell(*q2),
+                    cell(q2),
                     (row.axis.to_string(), row.axis.into()),
                     cell(g.kp),
                     cell(g.ki),
