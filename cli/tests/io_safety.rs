@@ -626,7 +626,7 @@ fn a_joint_pair_of_a_robot_beyond_the_run_time_backend_is_studied() {
     );
     assert!(!up.status.success());
     assert!(
-        stderr(&up).contains("with the other axis open the pair is unstable here")
+        stderr(&up).contains("the loop's plant is unstable here")
             && stderr(&up).contains("study the robot without --pair"),
         "{}",
         stderr(&up)

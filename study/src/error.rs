@@ -35,12 +35,12 @@ pub enum StudyError {
         output: Output,
         axis: usize,
     },
-    #[error("tuning axis {axis} of the {} system on {}: with the other axis open the pair is unstable here (G_{axis}{axis} has the pole {pole:.4} rad/s: gravity stiffness with a negative eigenvalue, a link above its joint), and the thesis's decentralized tuning needs a stable G_ii — study the robot without --pair (every axis, gravity compensated)", system.title(), output_name(*output))]
+    #[error("tuning axis {axis} of the {} system on {}: the loop's plant is unstable here (pole at {pole:.4} rad/s: gravity stiffness with a negative eigenvalue, a link above its joint; for the original system, the other axis open falls) and the thesis's tuning needs a stable one — study the robot without --pair (every axis, gravity compensated)", system.title(), output_name(*output))]
     OpenLoopUnstable {
         system: System,
         output: Output,
         axis: usize,
-        /// The right-half-plane pole of G_ii with the largest real part.
+        /// The right-half-plane pole of the loop's plant with the largest real part.
         pole: f64,
     },
     #[error("tuning axis {axis} of the arm on the axis alone: no stable design on the frequency grid")]

@@ -320,7 +320,7 @@ fn cancel_den(det: &Poly, g: &Tf2, njj: Poly) -> Rational {
     // zero at 1e-16 rad/s against a pole at 0); they are exact zeros of the model.
     let nearest = den0.roots().iter().map(|r| r.norm()).fold(f64::INFINITY, f64::min);
     let mut v = quot.coeffs().to_vec();
-    for z in 0..k {
+    for z in 0..if nearest.is_finite() { k } else { 0 } {
         let n = v.len();
         let (Some(&c0), Some(&c1)) = (v.get(n.wrapping_sub(1 + z)), v.get(n.wrapping_sub(2 + z))) else {
             break;
