@@ -37,6 +37,8 @@ pub enum Shape {
     Vector(usize),
     Matrix(usize, usize),
     Tensor3(usize),
+    /// An n×n matrix and an n-vector, returned as a pair (M and n together).
+    MatrixAndVector(usize),
 }
 
 impl Shape {
@@ -46,6 +48,7 @@ impl Shape {
             Shape::Vector(n) => n,
             Shape::Matrix(r, c) => r * c,
             Shape::Tensor3(n) => n * n * n,
+            Shape::MatrixAndVector(n) => n * n + n,
         }
     }
 
@@ -68,6 +71,10 @@ impl Shape {
                 let n = int(n);
                 quote!([[[f64; #n]; #n]; #n])
             }
+            Shape::MatrixAndVector(n) => {
+                let n = int(n);
+                quote!(([[f64; #n]; #n], [f64; #n]))
+            }
         }
     }
 
@@ -85,6 +92,11 @@ impl Shape {
                     quote!([#(#rows),*])
                 });
                 quote!([#(#planes),*])
+            }
+            Shape::MatrixAndVector(n) => {
+                let (m, v) = items.split_at(n * n);
+                let rows = m.chunks(n).map(|r| quote!([#(#r),*]));
+                quote!(([#(#rows),*], [#(#v),*]))
             }
         }
     }

@@ -155,8 +155,7 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
     /// Elastic joint (2.36), law (3.8): τ = B K⁻¹[M v + M̈ q̈ + 2 Ṁ q⁽³⁾ + n̈] + (M + B) q̈ + n
     /// gives q⁽⁴⁾ = v. From the linearizing coordinates (q, q̇, q̈, q⁽³⁾).
     fn elastic_law(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], q3: &[f64; N], v: &[f64; N]) -> [f64; N] {
-        let m = self.mass_matrix(q);
-        let n = self.nonlinear_effects(q, qd);
+        let (m, n) = self.mass_matrix_and_bias(q, qd);
         elastic_core::<Self, N>(self, &m, &n, q, qd, qdd, q3, v, None)
     }
 
@@ -177,8 +176,7 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
     /// τ = B K⁻¹[M v + M̈ q̈ + 2 Ṁ q⁽³⁾ + n̈ + D_l q⁽³⁾] + (M + B) q̈ + n + D_l q̇ + D_m θ̇
     /// gives q⁽⁴⁾ = v. From (q, q̇, q̈, q⁽³⁾), with θ̇ = q̇ + K⁻¹(Ṁ q̈ + M q⁽³⁾ + ṅ + D_l q̈).
     fn direct_damped_law(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], q3: &[f64; N], v: &[f64; N]) -> [f64; N] {
-        let m = self.mass_matrix(q);
-        let n = self.nonlinear_effects(q, qd);
+        let (m, n) = self.mass_matrix_and_bias(q, qd);
         let dl = self.drive().link_damping;
         let s = add([&self.inverse_dynamics_dot(q, qd, qdd, q3), &lin([(&dl, qdd)])]);
         let thetad = add([qd, &div(&s, &self.drive().stiffness)]);
@@ -287,8 +285,7 @@ fn degree4_state<R: ElasticDynamics<N> + ?Sized, const N: usize>(
     damped: bool,
 ) -> Result<LawOutput<N>, LawError> {
     let k = r.drive().stiffness;
-    let m = r.mass_matrix(q);
-    let n = r.nonlinear_effects(q, qd);
+    let (m, n) = r.mass_matrix_and_bias(q, qd);
     let rhs = sub(&sub(&lin([(&k, &sub(theta, q))]), &n), &lin([(dl, qd)]));
     let qdd = r
         .solve_mass_matrix(&m, &rhs)
@@ -355,8 +352,7 @@ fn degree3_coords<R: ElasticDynamics<N> + ?Sized, const N: usize>(
 ) -> Result<[f64; N], LawError> {
     let d = r.drive().transmission_damping;
     nonzero(&d)?;
-    let m = r.mass_matrix(q);
-    let n = r.nonlinear_effects(q, qd);
+    let (m, n) = r.mass_matrix_and_bias(q, qd);
     let s = add([
         &mat_vec(&m, qdd),
         &n,
@@ -383,8 +379,7 @@ fn degree3_state<R: ElasticDynamics<N> + ?Sized, const N: usize>(
 ) -> Result<LawOutput<N>, LawError> {
     let d = r.drive().transmission_damping;
     nonzero(&d)?;
-    let m = r.mass_matrix(q);
-    let n = r.nonlinear_effects(q, qd);
+    let (m, n) = r.mass_matrix_and_bias(q, qd);
     let rhs = sub(
         &sub(
             &add([

@@ -8,7 +8,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
 pub mod quantity;
-pub use quantity::{ARG_NAMES, Layout, QuantityKind};
+pub use quantity::{ARG_NAMES, Combined, Layout, QuantityKind};
 
 /// sin/cos for generated code: libm's, with and without `std` (its `sincos` reduces the
 /// argument once for both, and is faster here than the platform's; the run-time backend
@@ -199,6 +199,12 @@ pub trait RigidDynamics<const N: usize> {
         read(self, QuantityKind::MassMatrix, &[q], m.as_flattened_mut());
         m
     }
+    /// M(q) and n(q, q̇) in one pass ([`Combined::MassMatrixAndBias`]): generated code and the
+    /// run-time backend share the kinematics of the two; elsewhere the two calls.
+    #[inline(always)]
+    fn mass_matrix_and_bias(&self, q: &[f64; N], qd: &[f64; N]) -> ([[f64; N]; N], [f64; N]) {
+        (self.mass_matrix(q), self.nonlinear_effects(q, qd))
+    }
     /// c_ijk (2.22), `[i][j][k]`.
     #[inline(always)]
     fn christoffel(&self, q: &[f64; N]) -> [[[f64; N]; N]; N] {
@@ -336,6 +342,10 @@ impl<T: RigidDynamics<N> + ?Sized, const N: usize> RigidDynamics<N> for &T {
     }
     fn solve_mass_matrix(&self, m: &[[f64; N]; N], b: &[f64; N]) -> Option<[f64; N]> {
         (**self).solve_mass_matrix(m, b)
+    }
+    #[inline(always)]
+    fn mass_matrix_and_bias(&self, q: &[f64; N], qd: &[f64; N]) -> ([[f64; N]; N], [f64; N]) {
+        (**self).mass_matrix_and_bias(q, qd)
     }
 }
 

@@ -228,3 +228,42 @@ impl QuantityKind {
         }
     }
 }
+
+/// An entry point that computes several quantities of the table in one pass, sharing their
+/// kinematics and trigonometry (what a controller or a simulator needs every cycle). Its
+/// outputs are its parts' outputs in order; each equals the part's own function to round-off
+/// (one program over the same derived expressions, the cheapest form for the whole).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Combined {
+    /// M(q) and n(q, q̇): the forward dynamics' and every law's first stage.
+    MassMatrixAndBias,
+}
+
+impl Combined {
+    /// Every combined entry point.
+    pub const ALL: [Combined; 1] = [Combined::MassMatrixAndBias];
+
+    /// The quantities it computes, in output order.
+    pub fn parts(self) -> &'static [QuantityKind] {
+        match self {
+            Combined::MassMatrixAndBias => &[QuantityKind::MassMatrix, QuantityKind::NonlinearEffects],
+        }
+    }
+
+    /// The emitted function's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Combined::MassMatrixAndBias => "mass_matrix_and_bias",
+        }
+    }
+
+    /// Joint vectors it takes (q, q̇, …): the most of its parts'.
+    pub fn orders(self) -> u8 {
+        self.parts().iter().map(|k| k.orders()).max().unwrap_or(1)
+    }
+
+    /// Numbers it writes for an `n`-joint robot.
+    pub fn outputs(self, n: usize) -> usize {
+        self.parts().iter().map(|k| k.outputs(n)).sum()
+    }
+}

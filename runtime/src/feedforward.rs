@@ -20,8 +20,7 @@ pub fn inverse_dynamics<R: ElasticDynamics<N> + ?Sized, const N: usize>(
     r: &[[f64; N]; 5],
 ) -> [f64; N] {
     let [q, qd, qdd, q3, q4] = r;
-    let m = robot.mass_matrix(q);
-    let n = robot.nonlinear_effects(q, qd);
+    let (m, n) = robot.mass_matrix_and_bias(q, qd);
     let mv = |a: &[[f64; N]; N], v: &[f64; N]| -> [f64; N] {
         std::array::from_fn(|i| a[i].iter().zip(v).map(|(x, y)| x * y).sum())
     };

@@ -194,8 +194,7 @@ impl<D: RigidDynamics<N>, const N: usize> Plant<D, N> {
     fn derivative_with(&self, x: &State<N>, u: &[f64; N], external: &[f64; N]) -> Result<State<N>, PlantError> {
         let d = &self.drive;
         let tau = self.link_torque(u);
-        let m = self.dynamics.mass_matrix(&x.q);
-        let n = self.dynamics.nonlinear_effects(&x.q, &x.qd);
+        let (m, n) = self.dynamics.mass_matrix_and_bias(&x.q, &x.qd);
         let zero = [0.0; N];
         let (dml, dl, dm) = match self.model {
             Model::Rigid | Model::Elastic => (zero, zero, zero),

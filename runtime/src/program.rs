@@ -4,8 +4,8 @@
 //! code, so a built-in robot gives the compiled code's numbers; nothing is allocated per call.
 
 use flexjoint_generated::{
-    ARG_NAMES, Drive, ElasticDynamics, EvalError, QuantityKind, RigidDynamics, TRANSFER_CAPACITY, TransferCoefficients,
-    check_shape,
+    ARG_NAMES, Combined, Drive, ElasticDynamics, EvalError, QuantityKind, RigidDynamics, TRANSFER_CAPACITY,
+    TransferCoefficients, check_shape,
 };
 use flexjoint_model::RobotModel;
 use flexjoint_symbolic::dynamics::DeriveError;
@@ -86,6 +86,9 @@ pub struct Interpreted<const N: usize> {
     regs: RefCell<Vec<f64>>,
     /// The outputs of the lowered ∂g/∂q: which entries are identically zero.
     gravity_stiffness: Vec<Leaf>,
+    /// M(q) and n(q, q̇) in one program, and the room its outputs are written to.
+    mass_and_bias: Option<Tape>,
+    combined_out: RefCell<Vec<f64>>,
 }
 
 impl<const N: usize> Interpreted<N> {
@@ -98,7 +101,10 @@ impl<const N: usize> Interpreted<N> {
                 expected: N,
             });
         }
-        let lowered = flexjoint_symbolic::dynamics::lowered_quantities(model)?;
+        let (lowered, combined) = flexjoint_symbolic::dynamics::lowered_entry_points(model)?;
+        let mass_and_bias = (combined.iter())
+            .find(|c| c.combined == Combined::MassMatrixAndBias)
+            .map(|c| Tape::new(&c.program, N, c.combined.orders() as usize, 0));
         let gravity_stiffness = (lowered.iter())
             .find(|l| l.kind == QuantityKind::GravityStiffness)
             .map(|l| l.program.outputs.clone())
@@ -106,19 +112,30 @@ impl<const N: usize> Interpreted<N> {
         let tapes: Vec<(QuantityKind, Tape)> = (lowered.into_iter())
             .map(|l| (l.kind, Tape::new(&l.program, N, l.kind.orders() as usize, 0)))
             .collect();
-        let registers = tapes.iter().map(|(_, t)| t.registers()).max().unwrap_or(0);
+        let registers = (tapes.iter().map(|(_, t)| t.registers()))
+            .chain(mass_and_bias.iter().map(Tape::registers))
+            .max()
+            .unwrap_or(0);
         Ok(Interpreted {
             name: model.name.clone(),
             joint_names: model.joints.iter().map(|j| j.name.clone()).collect(),
             tapes,
             regs: RefCell::new(vec![0.0; registers]),
             gravity_stiffness,
+            combined_out: RefCell::new(vec![0.0; Combined::MassMatrixAndBias.outputs(N)]),
+            mass_and_bias,
         })
     }
 
     /// Operations per quantity (a size measure, for the bench).
     pub fn operations(&self) -> Vec<(&'static str, usize)> {
-        self.tapes.iter().map(|(k, t)| (k.name(), t.len())).collect()
+        (self.tapes.iter().map(|(k, t)| (k.name(), t.len())))
+            .chain(
+                self.mass_and_bias
+                    .iter()
+                    .map(|t| (Combined::MassMatrixAndBias.name(), t.len())),
+            )
+            .collect()
     }
 }
 
@@ -128,6 +145,23 @@ impl<const N: usize> RigidDynamics<N> for Interpreted<N> {
     }
     fn joint_names(&self) -> [&str; N] {
         std::array::from_fn(|i| self.joint_names.get(i).map_or("", String::as_str))
+    }
+    /// The combined program's tape, as the generated `mass_matrix_and_bias` computes it
+    /// (NaN, which every consumer refuses, if the register file were in use).
+    fn mass_matrix_and_bias(&self, q: &[f64; N], qd: &[f64; N]) -> ([[f64; N]; N], [f64; N]) {
+        let mut m = [[f64::NAN; N]; N];
+        let mut n = [f64::NAN; N];
+        let Some(tape) = &self.mass_and_bias else {
+            return (self.mass_matrix(q), self.nonlinear_effects(q, qd));
+        };
+        if let (Ok(mut regs), Ok(mut out)) = (self.regs.try_borrow_mut(), self.combined_out.try_borrow_mut())
+            && tape.run(&[q.as_slice(), qd.as_slice()], &[], &mut regs, &mut out)
+        {
+            let (mo, no) = out.split_at(N * N);
+            m.as_flattened_mut().copy_from_slice(mo);
+            n.copy_from_slice(no);
+        }
+        (m, n)
     }
     /// Runs the quantity's tape. Every quantity is derived and the register file is never
     /// borrowed twice (nothing calls back), so this runs; were it not to, the error says so.
@@ -257,6 +291,9 @@ impl<const N: usize> RigidDynamics<N> for InterpretedElastic<N> {
     }
     fn evaluate(&self, quantity: QuantityKind, args: &[&[f64; N]], out: &mut [f64]) -> Result<(), EvalError> {
         self.rigid.evaluate(quantity, args, out)
+    }
+    fn mass_matrix_and_bias(&self, q: &[f64; N], qd: &[f64; N]) -> ([[f64; N]; N], [f64; N]) {
+        self.rigid.mass_matrix_and_bias(q, qd)
     }
 }
 

@@ -47,6 +47,8 @@ fn every_function<R: ElasticDynamics<N>, const N: usize>(robot: &R) -> f64 {
     acc += robot.nonlinear_effects_dot(&q, &q, &q)[0] + robot.nonlinear_effects_ddot(&q, &q, &q, &q)[0];
     acc += robot.coriolis_product(&q, &q, &q)[0] + robot.inverse_dynamics_dot(&q, &q, &q, &q)[0];
     acc += robot.inverse_dynamics_ddot(&q, &q, &q, &q, &q)[0];
+    let (m, n) = robot.mass_matrix_and_bias(&q, &q);
+    acc += m[0][0] + n[0];
     acc += robot
         .solve_mass_matrix(&robot.mass_matrix(&q), &q)
         .map_or(0.0, |v| v[0]);

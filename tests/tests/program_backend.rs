@@ -114,6 +114,12 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
             &compiled.inverse_dynamics_ddot(&q, &qd, &qdd, &q3, &q4),
             0.0,
         );
+        let (a, b) = (
+            run.mass_matrix_and_bias(&q, &qd),
+            compiled.mass_matrix_and_bias(&q, &qd),
+        );
+        check("mass_matrix_and_bias M", a.0.as_flattened(), b.0.as_flattened(), 0.0);
+        check("mass_matrix_and_bias n", &a.1, &b.1, 0.0);
         // The loop LDLᵀ performs the unrolled one's operations in its order: identical.
         let m = compiled.mass_matrix(&q);
         assert_eq!(solve_ldlt(&m, &qdd), compiled.solve_mass_matrix(&m, &qdd), "{name}");

@@ -40,6 +40,9 @@ fn three_way<R: RigidDynamics<N> + Default, const N: usize>(name: &str, seed: u6
         let gen_m = flat(&R::default().mass_matrix(&q));
         let gen_g = R::default().gravity_torque(&q).to_vec();
         let gen_n = R::default().nonlinear_effects(&q, &qd).to_vec();
+        // The one-pass entry point (shared kinematics) computes the same M and n.
+        let (both_m, both_n) = R::default().mass_matrix_and_bias(&q, &qd);
+        let (both_m, both_n) = (flat(&both_m), both_n.to_vec());
 
         let orders: [&[f64]; 2] = [&q, &qd];
         let env = joint_env(&orders);
@@ -57,11 +60,15 @@ fn three_way<R: RigidDynamics<N> + Default, const N: usize>(name: &str, seed: u6
         let num_n = rnea(&m, &mut rd, &q, &qd, &[0.0; N]).to_vec();
 
         let errs = [
-            rel_err(&gen_m, &num_m).max(rel_err(&sym_m, &num_m)),
+            rel_err(&gen_m, &num_m)
+                .max(rel_err(&sym_m, &num_m))
+                .max(rel_err(&both_m, &num_m)),
             rel_err(&sym_m_jac, &num_m),
             rel_err(&gen_g, &num_g).max(rel_err(&sym_g, &num_g)),
             rel_err(&sym_g_jac, &num_g),
-            rel_err(&gen_n, &num_n).max(rel_err(&sym_n, &num_n)),
+            rel_err(&gen_n, &num_n)
+                .max(rel_err(&sym_n, &num_n))
+                .max(rel_err(&both_n, &num_n)),
             rel_err(&sym_n_chr, &num_n),
         ];
         for (w, e) in worst.iter_mut().zip(errs) {

@@ -161,6 +161,25 @@ fn functions<'a, R: ElasticDynamics<N>, const N: usize>(
             }),
         ));
     }
+    // M and n in one pass (shared kinematics) against the two calls a simulator would make.
+    fns.push((
+        "M_and_n",
+        Box::new(move |k| {
+            sink(black_box(
+                robot.mass_matrix_and_bias(black_box(&s[k][0]), black_box(&s[k][1])),
+            ))
+        }),
+    ));
+    fns.push((
+        "M_then_n",
+        Box::new(move |k| {
+            let q = black_box(&s[k][0]);
+            sink(black_box((
+                robot.mass_matrix(q),
+                robot.nonlinear_effects(q, black_box(&s[k][1])),
+            )));
+        }),
+    ));
     // The floor every q-dependent function pays: sin and cos of every joint (libm's sincos,
     // as the generated code calls it).
     fns.push((

@@ -56,7 +56,7 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
     let module = module_ident(&model.name)?;
     // Each quantity in the form with the fewest operations: expanded normal forms are short
     // for small robots, the recursions' DAG for large ones.
-    let lowered = crate::dynamics::lowered_quantities(model)?;
+    let (lowered, combined) = crate::dynamics::lowered_entry_points(model)?;
     let gravity_stiffness = (lowered.iter())
         .find(|l| l.kind == QuantityKind::GravityStiffness)
         .map(|l| l.program.clone());
@@ -121,6 +121,47 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
             }
         }
     });
+    // Entry points computing several quantities in one pass (shared kinematics).
+    for lc in combined {
+        let c = lc.combined;
+        stats.functions.push(FunctionStats {
+            name: c.name(),
+            statements: lc.program.stmts.len(),
+            flops: lc.program.flops(),
+            form: lc.form,
+            flops_by_form: lc.flops_by_form,
+        });
+        let args: Vec<Arg> = (0..c.orders())
+            .map(|order| Arg::Joints {
+                order,
+                dof: model.dof(),
+                name: crate::dynamics::ARG_NAMES[order as usize],
+            })
+            .collect();
+        let parts: Vec<&str> = c.parts().iter().map(|k| k.name()).collect();
+        let spec = FnSpec {
+            name: c.name().to_string(),
+            doc: format!(
+                "{} in one pass: one program over their expressions, sharing the kinematics, sin and cos.",
+                parts.join(" and ")
+            ),
+            args,
+            shape: match c {
+                crate::dynamics::Combined::MassMatrixAndBias => Shape::MatrixAndVector(model.dof()),
+            },
+            program: lc.program,
+        };
+        fns.push(emit::function(&spec, opts));
+        let name = format_ident!("{}", c.name());
+        let params: Vec<_> = (0..c.orders())
+            .map(|o| format_ident!("{}", crate::dynamics::ARG_NAMES[o as usize]))
+            .collect();
+        let ret = spec.shape.ty();
+        trait_fns.push(quote! {
+            #[inline]
+            fn #name(&self, #(#params: &[f64; #n]),*) -> #ret { #name(#(#params),*) }
+        });
+    }
     let solve = crate::solve::solve_mass_matrix(model.dof());
     trait_fns.push(quote! {
         #[inline]

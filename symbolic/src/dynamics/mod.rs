@@ -22,7 +22,7 @@ mod rnea;
 mod thesis;
 
 pub use algebra::{M3, V3};
-pub use flexjoint_dynamics::quantity::{ARG_NAMES, Layout, QuantityKind};
+pub use flexjoint_dynamics::quantity::{ARG_NAMES, Combined, Layout, QuantityKind};
 
 /// Every rigid quantity of docs/model.md §2, symbolically.
 #[derive(Debug, Clone)]
@@ -344,14 +344,61 @@ pub struct LoweredQuantity {
     pub flops_by_form: Vec<(Form, usize)>,
 }
 
+/// A [`Combined`] entry point lowered as one program over its parts' expressions.
+#[derive(Debug, Clone)]
+pub struct LoweredCombined {
+    pub combined: Combined,
+    pub form: Form,
+    pub program: crate::lower::Program,
+    /// Operations of every form, in [`Form::ALL`] order.
+    pub flops_by_form: Vec<(Form, usize)>,
+}
+
 /// Every quantity of `model`, derived in each [`Form`] and lowered; per quantity the form
 /// with the fewest operations is kept (the first of equals, so the choice is deterministic).
 /// What the generator emits and the run-time backend runs.
 pub fn lowered_quantities(model: &RobotModel) -> Result<Vec<LoweredQuantity>, DeriveError> {
+    Ok(lowered_entry_points(model)?.0)
+}
+
+/// [`lowered_quantities`] and the [`Combined`] entry points worth a program of their own: the
+/// parts' expressions lowered into one program, so their shared subexpressions — the
+/// kinematics, sin and cos — are computed once; per entry point the cheapest form, kept
+/// when it costs no more operations than the parts do apart.
+pub fn lowered_entry_points(model: &RobotModel) -> Result<(Vec<LoweredQuantity>, Vec<LoweredCombined>), DeriveError> {
     let mut out: Vec<LoweredQuantity> = Vec::new();
+    let mut combined: Vec<LoweredCombined> = Vec::new();
     for form in Form::ALL {
         let d = RigidDynamics::derive_with(model, form.options())?;
-        for (k, q) in d.quantities().into_iter().enumerate() {
+        let quantities = d.quantities();
+        for (k, c) in Combined::ALL.into_iter().enumerate() {
+            let roots: Vec<Id> = (c.parts().iter())
+                .flat_map(|part| {
+                    quantities
+                        .iter()
+                        .filter(|q| q.kind == *part)
+                        .flat_map(|q| q.roots.iter().copied())
+                })
+                .collect();
+            let program = crate::lower::Program::lower(&d.pool, &roots);
+            let flops = program.flops();
+            match combined.get_mut(k) {
+                None => combined.push(LoweredCombined {
+                    combined: c,
+                    form,
+                    program,
+                    flops_by_form: vec![(form, flops)],
+                }),
+                Some(best) => {
+                    best.flops_by_form.push((form, flops));
+                    if flops < best.program.flops() {
+                        best.form = form;
+                        best.program = program;
+                    }
+                }
+            }
+        }
+        for (k, q) in quantities.into_iter().enumerate() {
             // The cheapest of its derivations (the first of equals).
             let mut program = crate::lower::Program::lower(&d.pool, &q.roots);
             for roots in &q.alternatives {
@@ -379,7 +426,15 @@ pub fn lowered_quantities(model: &RobotModel) -> Result<Vec<LoweredQuantity>, De
             }
         }
     }
-    Ok(out)
+    // Kept only where one pass costs no more than its parts in their own cheapest forms (it
+    // then also computes sin and cos once); elsewhere the entry point is the separate calls.
+    let parts_flops = |c: &LoweredCombined| -> usize {
+        (c.combined.parts().iter())
+            .filter_map(|k| out.iter().find(|q| q.kind == *k).map(|q| q.program.flops()))
+            .sum()
+    };
+    combined.retain(|c| c.program.flops() <= parts_flops(c));
+    Ok((out, combined))
 }
 
 // The symbolic side of the quantity table (`QuantityKind`, in flexjoint-dynamics): each
