@@ -694,15 +694,7 @@ impl<R: flexjoint_runtime::ElasticDynamics<2>> Runs<'_, '_, R> {
                     done += 1;
                     if let Err(cause) = &realizable {
                         if let Some(p) = parts.as_mut() {
-                            p.failures.push(RunFailure {
-                                actuators: self.setting,
-                                experiment: Experiment::Nonlinear,
-                                output: Output::Q,
-                                subject: scheme.into(),
-                                moved_axis: moved,
-                                target,
-                                cause: cause.clone(),
-                            });
+                            p.failures.push(self.failure(scheme, moved, target, cause.clone()));
                         }
                         continue;
                     }
@@ -712,6 +704,19 @@ impl<R: flexjoint_runtime::ElasticDynamics<2>> Runs<'_, '_, R> {
         }
         progress(&stage, total, total);
         Ok(())
+    }
+
+    /// The failed (or not run) nonlinear run of `scheme` for a step of axis `moved` to `target`.
+    fn failure(&self, scheme: Scheme, moved: usize, target: f64, cause: RunCause) -> RunFailure {
+        RunFailure {
+            actuators: self.setting,
+            experiment: Experiment::Nonlinear,
+            output: Output::Q,
+            subject: scheme.into(),
+            moved_axis: moved,
+            target,
+            cause,
+        }
     }
 
     /// One nonlinear run: `scheme` for a step of axis `moved` to `target`; its rows, and with
@@ -751,15 +756,8 @@ impl<R: flexjoint_runtime::ElasticDynamics<2>> Runs<'_, '_, R> {
             Ok(log) => log,
             Err(e) => {
                 if let Some(p) = parts {
-                    p.failures.push(RunFailure {
-                        actuators: self.setting,
-                        experiment: Experiment::Nonlinear,
-                        output: Output::Q,
-                        subject: scheme.into(),
-                        moved_axis: moved,
-                        target,
-                        cause: RunCause::Simulation(e),
-                    });
+                    p.failures
+                        .push(self.failure(scheme, moved, target, RunCause::Simulation(e)));
                 }
                 return Ok(());
             }
