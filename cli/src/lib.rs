@@ -164,7 +164,7 @@ pub fn reject_non_finite(v: &serde_json::Value, inputs: &str) -> Result<(), CliE
 /// Warns on stderr for each entry of `q` (the flag `flag`) outside its joint's URDF limits:
 /// the dynamics hold there, but the robot cannot go.
 pub fn warn_outside_limits(model: &flexjoint_codegen::RobotModel, flag: &str, q: &[f64]) {
-    for (j, v) in model.joints.iter().zip(q) {
+    for (j, v) in model.driven_joints().zip(q) {
         if let Some((lo, hi)) = j.limits
             && !(lo..=hi).contains(v)
         {

@@ -16,6 +16,6 @@ pub mod solve;
 pub use flexjoint_symbolic::{dynamics, lower, sym, transfer};
 
 pub use flexjoint_model::{
-    Body, ErrorKind, Joint, JointKind, ModelError, ModelWarning, Pose, RobotModel, Transmission, error, model, table,
-    text, urdf,
+    Body, Coordinate, ErrorKind, Joint, JointKind, ModelError, ModelWarning, Pose, RobotModel, Transmission, error,
+    model, table, text, urdf,
 };

@@ -197,8 +197,9 @@ impl Variable {
 /// start values `q1_start…` (rigid: q and q̇ only, θ ≡ q), the plant's table fields
 /// `stiffness1…` with the table's values, and `step_size`.
 pub fn variables(model: &RobotModel, plant: Model, step_size: f64) -> Vec<Variable> {
-    let revolute: Vec<bool> = model.joints.iter().map(|j| j.kind.is_revolute()).collect();
-    let joint_name = |i: usize| model.joints[i].name.as_str();
+    let driven: Vec<&flexjoint_model::Joint> = model.driven_joints().collect();
+    let revolute: Vec<bool> = driven.iter().map(|j| j.kind.is_revolute()).collect();
+    let joint_name = |i: usize| driven[i].name.as_str();
     let mut out = Vec::new();
     let mut push = |name: String, role, joint, unit, description: String, start| {
         let vr = out.len() as u32;

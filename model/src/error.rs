@@ -28,8 +28,14 @@ pub enum ErrorKind {
         "unsupported joint type `{0}` (flexjoint supports fixed-base trees of revolute, continuous, prismatic and fixed joints)"
     )]
     UnsupportedJointType(String),
-    #[error("mimic joints are not supported (joint mimics `{0}`)")]
-    Mimic(String),
+    #[error("<mimic joint={0:?}>: no joint of that name")]
+    MimicUnknownJoint(String),
+    #[error(
+        "<mimic joint={0:?}>: that joint is fixed; a joint can mimic only a revolute, continuous or prismatic joint"
+    )]
+    MimicOfFixed(String),
+    #[error("<mimic>: the mimic joints form a cycle ({0}); a chain of mimics must end at a joint that mimics none")]
+    MimicCycle(String),
     #[error(
         "link `{link}` is the child of two joints (`{first}` and `{second}`): closed kinematic loops are not supported"
     )]
@@ -60,6 +66,10 @@ pub enum ErrorKind {
     BadParameter { field: String, value: f64, reason: String },
     #[error("the table has an entry for joint `{0}`, which is not a movable joint of the URDF")]
     UnknownTableJoint(String),
+    #[error(
+        "joint `{joint}` mimics `{master}`: its motion is `{master}`'s, so is its drive; the table takes entries for driven joints only"
+    )]
+    TableEntryForMimic { joint: String, master: String },
     #[error("movable joint `{0}` has no entry in the transmission table")]
     MissingTableJoint(String),
     #[error("the URDF has no movable joint")]
@@ -148,6 +158,8 @@ pub enum WarningKind {
         "inertia tensor violates the triangle inequality by {excess:.2e} of the largest moment (principal moments {moments:?}); kept as given"
     )]
     InertiaTriangle { moments: [f64; 3], excess: f64 },
+    #[error("a fixed joint carries <mimic joint={0:?}>: ignored (a fixed joint has no position to follow)")]
+    MimicOnFixed(String),
 }
 
 /// A warning located like a [`ModelError`]: file, line, item.

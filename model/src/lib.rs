@@ -13,5 +13,5 @@ pub mod urdf;
 pub mod xml_limits;
 
 pub use error::{ErrorKind, ModelError, ModelWarning};
-pub use model::{Body, Joint, JointKind, Pose, RobotModel};
+pub use model::{Body, Coordinate, Joint, JointKind, Pose, RobotModel};
 pub use table::Transmission;

@@ -165,11 +165,46 @@ impl JointKind {
     }
 }
 
+/// Where a movable joint's position comes from (docs/model.md §1, mimic joints).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Coordinate {
+    /// An independent coordinate of the robot: `q[k]`, `k` counting the driven joints in
+    /// joint order. Its motor, transmission, limits and laws are the robot's.
+    Driven(usize),
+    /// A URDF `<mimic>`: `multiplier · q[master] + offset`, `master` a driven coordinate
+    /// (chains of mimics are composed at loading).
+    Mimic {
+        master: usize,
+        multiplier: f64,
+        offset: f64,
+    },
+}
+
+impl Coordinate {
+    /// `(k, a, b)` with the joint's position `a · q[k] + b`.
+    pub fn affine(self) -> (usize, f64, f64) {
+        match self {
+            Coordinate::Driven(k) => (k, 1.0, 0.0),
+            Coordinate::Mimic {
+                master,
+                multiplier,
+                offset,
+            } => (master, multiplier, offset),
+        }
+    }
+
+    pub fn is_driven(self) -> bool {
+        matches!(self, Coordinate::Driven(_))
+    }
+}
+
 /// A movable joint and the body it moves.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
     pub name: String,
     pub kind: JointKind,
+    /// An independent coordinate, or a mimic of one.
+    pub coordinate: Coordinate,
     /// Index of the joint whose body carries this joint; `None`: the fixed base.
     pub parent: Option<usize>,
     /// Joint frame relative to the parent body frame at q = 0 (fixed joints folded in).
@@ -192,6 +227,8 @@ pub struct RobotModel {
     pub name: String,
     pub urdf_path: PathBuf,
     pub table_path: Option<PathBuf>,
+    /// Every movable joint in tree order (body `i` is moved by joint `i`), mimic joints
+    /// included; [`RobotModel::driven_joints`] are the robot's coordinates.
     pub joints: Vec<Joint>,
     /// Gravity acceleration g₀ in the base frame.
     pub gravity: Vector3<f64>,
@@ -308,19 +345,31 @@ impl RobotModel {
 
     fn attach_table(&mut self, file: &Path, t: table::Table) -> Result<(), ModelError> {
         let mut by_name: HashMap<&str, Transmission> = HashMap::new();
+        let driven: Vec<&str> = self.joint_names();
         for (name, line, tr) in &t.entries {
-            if !self.joints.iter().any(|j| &j.name == name) {
-                return Err(ModelError::new(
+            let at = |kind| {
+                Err(ModelError::new(
                     file,
                     Some(*line),
                     format!("table entry '{name}'"),
-                    ErrorKind::UnknownTableJoint(name.clone()),
-                ));
+                    kind,
+                ))
+            };
+            match self.joints.iter().find(|j| &j.name == name) {
+                None => return at(ErrorKind::UnknownTableJoint(name.clone())),
+                Some(j) => {
+                    if let Coordinate::Mimic { master, .. } = j.coordinate {
+                        return at(ErrorKind::TableEntryForMimic {
+                            joint: name.clone(),
+                            master: driven.get(master).copied().unwrap_or("?").to_string(),
+                        });
+                    }
+                }
             }
             by_name.insert(name, *tr);
         }
-        let mut list = Vec::with_capacity(self.joints.len());
-        for j in &self.joints {
+        let mut list = Vec::with_capacity(self.dof());
+        for j in self.driven_joints() {
             match by_name.get(j.name.as_str()) {
                 Some(tr) => list.push(*tr),
                 None => {
@@ -341,12 +390,35 @@ impl RobotModel {
         Ok(())
     }
 
+    /// Number of independent coordinates: the driven joints (mimic joints follow them).
     pub fn dof(&self) -> usize {
-        self.joints.len()
+        self.joints.iter().filter(|j| j.coordinate.is_driven()).count()
     }
 
+    /// The driven joints in coordinate order: `q[k]` is the position of the k-th.
+    pub fn driven_joints(&self) -> impl Iterator<Item = &Joint> + '_ {
+        self.joints.iter().filter(|j| j.coordinate.is_driven())
+    }
+
+    /// Whether some joint mimics another (the dynamics are then projected, docs/model.md §1).
+    pub fn has_mimic_joints(&self) -> bool {
+        self.joints.iter().any(|j| !j.coordinate.is_driven())
+    }
+
+    /// Names of the driven joints, in coordinate order.
     pub fn joint_names(&self) -> Vec<&str> {
-        self.joints.iter().map(|j| j.name.as_str()).collect()
+        self.driven_joints().map(|j| j.name.as_str()).collect()
+    }
+
+    /// Every joint's position from the coordinates: `out[i] = a_i q[k_i] + b_i` (with
+    /// `with_offset`; without it the rates, `a_i q̇[k_i]`). `q` has [`RobotModel::dof`]
+    /// entries, `out` one per joint.
+    pub fn joint_values(&self, q: &[f64], with_offset: bool, out: &mut [f64]) {
+        for (o, j) in out.iter_mut().zip(&self.joints) {
+            let (k, a, b) = j.coordinate.affine();
+            let x = q.get(k).copied().unwrap_or(f64::NAN);
+            *o = if with_offset { a * x + b } else { a * x };
+        }
     }
 
     /// The largest motor torque of each joint [N m] at the motor shaft: the table's
@@ -354,8 +426,7 @@ impl RobotModel {
     pub fn motor_torque_limits(&self) -> Option<Vec<f64>> {
         let ts = self.transmissions.as_ref()?;
         Some(
-            self.joints
-                .iter()
+            self.driven_joints()
                 .zip(ts)
                 .map(|(j, t)| {
                     t.torque_max
@@ -368,12 +439,12 @@ impl RobotModel {
 }
 
 impl RobotModel {
-    /// The robot with every movable joint but `keep` locked at its value in `q` (one per
-    /// joint): a locked joint becomes a fixed one, its body merged into the body that carries
+    /// The robot with every coordinate but `keep` locked at its value in `q` (one per
+    /// coordinate; a mimic joint is kept or locked with its master): a locked joint becomes a fixed one, its body merged into the body that carries
     /// it (parallel-axis theorem), its motion folded into its children's origins. The kept
     /// joints' M, C, g and the whole elastic model with the others held are those of the
     /// full robot at `q` (the study's joint pair, on any number of joints). `keep` must be
-    /// increasing indices and `q` have one finite entry per joint (else `None`).
+    /// increasing indices and `q` have one finite entry per coordinate (else `None`).
     pub fn with_joints_locked(&self, keep: &[usize], q: &[f64]) -> Option<RobotModel> {
         let n = self.dof();
         if q.len() != n
@@ -385,29 +456,40 @@ impl RobotModel {
             return None;
         }
         // Where each original joint's body now is: (new joint or the base, pose in its frame).
-        let mut host: Vec<(Option<usize>, Pose)> = Vec::with_capacity(n);
+        let mut host: Vec<(Option<usize>, Pose)> = Vec::with_capacity(self.joints.len());
         let mut joints: Vec<Joint> = Vec::with_capacity(keep.len());
         let mut ground_links = self.ground_links.clone();
-        for (i, j) in self.joints.iter().enumerate() {
+        for j in &self.joints {
             let (parent, at) = match j.parent {
                 None => (None, Pose::identity()),
                 Some(p) => host[p],
             };
             let origin = at.then(&j.origin);
-            if keep.contains(&i) {
+            // A mimic joint is kept with its master and locked with it.
+            let (k, a, b) = j.coordinate.affine();
+            if let Ok(new_k) = keep.binary_search(&k) {
                 let mut kept = j.clone();
                 kept.parent = parent;
                 kept.origin = origin;
+                kept.coordinate = match j.coordinate {
+                    Coordinate::Driven(_) => Coordinate::Driven(new_k),
+                    Coordinate::Mimic { multiplier, offset, .. } => Coordinate::Mimic {
+                        master: new_k,
+                        multiplier,
+                        offset,
+                    },
+                };
                 joints.push(kept);
                 host.push((Some(joints.len() - 1), Pose::identity()));
             } else {
+                let value = a * q[k] + b;
                 let motion = match j.kind {
                     JointKind::Prismatic => Pose {
                         rotation: Matrix3::identity(),
-                        translation: j.axis * q[i],
+                        translation: j.axis * value,
                     },
                     JointKind::Revolute | JointKind::Continuous => Pose {
-                        rotation: *nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(j.axis), q[i])
+                        rotation: *nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(j.axis), value)
                             .matrix(),
                         translation: Vector3::zeros(),
                     },
@@ -468,8 +550,13 @@ fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
             "revolute" | "continuous" | "prismatic" | "fixed" => {}
             other => return Err(err(ErrorKind::UnsupportedJointType(other.to_string()))),
         }
-        if let Some(m) = &j.mimic {
-            return Err(err(ErrorKind::Mimic(m.clone())));
+        if let (Some(m), "fixed") = (&j.mimic, j.kind.as_str()) {
+            warnings.push(ModelWarning {
+                file: file.to_path_buf(),
+                line: Some(m.line),
+                item: item.clone(),
+                kind: WarningKind::MimicOnFixed(m.joint.clone()),
+            });
         }
         if !link_index.contains_key(j.parent.as_str()) {
             return Err(err(ErrorKind::UnknownLink(j.parent.clone())));
@@ -538,6 +625,7 @@ fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
             model.joints.push(Joint {
                 name: j.name.clone(),
                 kind,
+                coordinate: Coordinate::Driven(model.joints.len()),
                 parent: body,
                 origin: pose,
                 axis: j.axis.normalize(),
@@ -586,7 +674,88 @@ fn build_tree(file: &Path, raw: &RawRobot) -> Result<RobotModel, ModelError> {
     if model.joints.is_empty() {
         return Err(ModelError::new(file, None, "", ErrorKind::NoMovableJoint));
     }
+    resolve_mimics(file, raw, &mut model)?;
     Ok(model)
+}
+
+/// Gives each `<mimic>` joint its driven master (chains composed: q = a₁(a₂ q_m + b₂) + b₁),
+/// then numbers the driven joints' coordinates in joint order. A master that is unknown,
+/// fixed, or part of a cycle of mimics is an error at the `<mimic>`'s line.
+fn resolve_mimics(file: &Path, raw: &RawRobot, model: &mut RobotModel) -> Result<(), ModelError> {
+    let raw_of: HashMap<&str, &urdf::RawJoint> = raw.joints.iter().map(|j| (j.name.as_str(), j)).collect();
+    let tree_index: HashMap<&str, usize> = (model.joints.iter().enumerate())
+        .map(|(i, j)| (j.name.as_str(), i))
+        .collect();
+    let mimic_of = |name: &str| {
+        raw_of
+            .get(name)
+            .and_then(|j| j.mimic.as_ref().filter(|_| j.kind != "fixed"))
+    };
+    // (tree index of the driven master, multiplier, offset) per joint; each joint is
+    // resolved once (the chains are memoized), so loading stays linear in the file.
+    let mut affine: Vec<Option<(usize, f64, f64)>> = vec![None; model.joints.len()];
+    let mut on_path = vec![false; model.joints.len()];
+    for start in 0..model.joints.len() {
+        // Walk to a driven or already resolved joint, then compose back along the path.
+        let mut path: Vec<(usize, f64, f64)> = Vec::new();
+        let mut at = start;
+        let resolved = loop {
+            if let Some(r) = affine[at] {
+                break r;
+            }
+            let name = model.joints[at].name.as_str();
+            let Some(m) = mimic_of(name) else { break (at, 1.0, 0.0) };
+            let err = |kind| Err(ModelError::new(file, Some(m.line), format!("joint '{name}'"), kind));
+            let Some(&next) = tree_index.get(m.joint.as_str()) else {
+                return match raw_of.get(m.joint.as_str()) {
+                    Some(_) => err(ErrorKind::MimicOfFixed(m.joint.clone())),
+                    None => err(ErrorKind::MimicUnknownJoint(m.joint.clone())),
+                };
+            };
+            on_path[at] = true;
+            path.push((at, m.multiplier, m.offset));
+            if on_path[next] {
+                let from = path.iter().position(|p| p.0 == next).unwrap_or(0);
+                let mut names: Vec<&str> = path[from..].iter().map(|p| model.joints[p.0].name.as_str()).collect();
+                names.push(model.joints[next].name.as_str());
+                return err(ErrorKind::MimicCycle(names.join(" → ")));
+            }
+            at = next;
+        };
+        affine[at] = Some(resolved);
+        let (master, mut a, mut b) = resolved;
+        // q_j = m_a · q_next + m_b with q_next = a · q_master + b.
+        for &(j, ma, mb) in path.iter().rev() {
+            (a, b) = (ma * a, ma * b + mb);
+            affine[j] = Some((master, a, b));
+            on_path[j] = false;
+        }
+    }
+    let affine: Vec<(usize, f64, f64)> = affine
+        .into_iter()
+        .map(|r| r.unwrap_or((usize::MAX, 1.0, 0.0)))
+        .collect();
+    let mut coordinate_of_tree = vec![usize::MAX; model.joints.len()];
+    let mut k = 0;
+    for (i, &(master, _, _)) in affine.iter().enumerate() {
+        if master == i {
+            coordinate_of_tree[i] = k;
+            k += 1;
+        }
+    }
+    for (j, &(master, a, b)) in model.joints.iter_mut().zip(&affine) {
+        let master = coordinate_of_tree[master];
+        j.coordinate = if mimic_of(&j.name).is_none() {
+            Coordinate::Driven(master)
+        } else {
+            Coordinate::Mimic {
+                master,
+                multiplier: a,
+                offset: b,
+            }
+        };
+    }
+    Ok(())
 }
 
 /// The bytes of the file at `p`, at most `max` of them: the size is checked before the file

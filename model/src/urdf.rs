@@ -58,7 +58,16 @@ pub struct RawJoint {
     /// `<limit effort>` [N m or N]: the largest joint (link-side) effort; `None` when absent or 0
     /// (exporters write 0 for "unknown").
     pub effort: Option<f64>,
-    pub mimic: Option<String>,
+    pub mimic: Option<RawMimic>,
+}
+
+/// A `<mimic joint multiplier offset>`: this joint's position is `multiplier · q_joint + offset`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawMimic {
+    pub joint: String,
+    pub multiplier: f64,
+    pub offset: f64,
+    pub line: u32,
 }
 
 #[derive(Debug, Clone)]
@@ -296,9 +305,16 @@ impl<'a> Reader<'a> {
                 Some((lower, upper))
             }
         };
-        let mimic = self
-            .child(node, "mimic", &item)?
-            .map(|m| m.attribute("joint").unwrap_or("?").to_string());
+        let mimic = match self.child(node, "mimic", &item)? {
+            None => None,
+            Some(m) => Some(RawMimic {
+                joint: self.required_attr(m, "joint", &item)?.to_string(),
+                // The URDF defaults (urdfdom): multiplier 1, offset 0.
+                multiplier: self.optional_number_attr(m, "multiplier", &item, 1.0)?,
+                offset: self.optional_number_attr(m, "offset", &item, 0.0)?,
+                line: self.line(m),
+            }),
+        };
         Ok(RawJoint {
             name,
             line: self.line(node),

@@ -311,3 +311,120 @@ fn a_twenty_thousand_joint_chain_loads_in_order() {
     let e = err(&bad);
     assert!(e.starts_with("r.urdf:40001: link 'l20000'"), "{e}");
 }
+
+/// ROBOT with a third joint `j3` (child `c`) carrying `mimic`, and optionally j2 made fixed.
+fn with_mimic(mimic: &str) -> String {
+    ROBOT.replace(
+        "</robot>",
+        &format!(
+            r#"  <joint name="j3" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 1 0"/><limit lower="-1" upper="1"/>
+    {mimic}</joint>
+  <link name="c"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+</robot>"#
+        ),
+    )
+}
+
+#[test]
+fn mimic_joints_follow_their_master_and_bad_ones_are_located() {
+    use flexjoint_model::Coordinate;
+    let m = load(&with_mimic(r#"<mimic joint="j1" multiplier="-2" offset="0.5"/>"#)).unwrap();
+    assert_eq!((m.dof(), m.joints.len()), (2, 3));
+    assert_eq!(m.joint_names(), ["j1", "j2"]);
+    assert_eq!(
+        m.joints[2].coordinate,
+        Coordinate::Mimic {
+            master: 0,
+            multiplier: -2.0,
+            offset: 0.5
+        }
+    );
+    // The URDF's defaults: multiplier 1, offset 0.
+    let m = load(&with_mimic(r#"<mimic joint="j2"/>"#)).unwrap();
+    assert_eq!(m.joints[2].coordinate.affine(), (1, 1.0, 0.0));
+
+    let e = err(&with_mimic(r#"<mimic joint="nope"/>"#));
+    assert!(
+        e.contains(r#"r.urdf:8: joint 'j3': <mimic joint="nope">: no joint of that name"#),
+        "{e}"
+    );
+    let e = err(&with_mimic("<mimic/>"));
+    assert!(
+        e.contains("r.urdf:8: joint 'j3': missing attribute `joint` on <mimic>"),
+        "{e}"
+    );
+    let e = err(&with_mimic(r#"<mimic joint="j1" multiplier="nan"/>"#));
+    assert!(
+        e.contains("r.urdf:8: joint 'j3': attribute `multiplier` = \"nan\": `nan` is not finite"),
+        "{e}"
+    );
+    let e = err(&with_mimic(r#"<mimic joint="j3"/>"#));
+    assert!(e.contains("the mimic joints form a cycle (j3 → j3)"), "{e}");
+    // j2 mimics j3 and j3 mimics j2: a cycle of two, reported at the <mimic> that closes it.
+    let two = with_mimic(r#"<mimic joint="j2"/>"#).replace(
+        r#"<origin xyz="1 0 0"/><axis xyz="0 0 1"/></joint>"#,
+        r#"<origin xyz="1 0 0"/><axis xyz="0 0 1"/><mimic joint="j3"/></joint>"#,
+    );
+    let e = err(&two);
+    assert!(
+        e.contains("r.urdf:8: joint 'j3'") && e.contains("cycle (j2 → j3 → j2)"),
+        "{e}"
+    );
+    // A mimic of a fixed joint is an error; a fixed joint's own <mimic> is ignored with a warning.
+    let fixed =
+        with_mimic(r#"<mimic joint="j2"/>"#).replace(r#"name="j2" type="continuous""#, r#"name="j2" type="fixed""#);
+    let e = err(&fixed);
+    assert!(
+        e.contains(r#"joint 'j3': <mimic joint="j2">: that joint is fixed"#),
+        "{e}"
+    );
+    let on_fixed = ROBOT.replace(
+        r#"name="j2" type="continuous"><parent link="a"/><child link="b"/><origin xyz="1 0 0"/><axis xyz="0 0 1"/>"#,
+        r#"name="j2" type="fixed"><parent link="a"/><child link="b"/><origin xyz="1 0 0"/><axis xyz="0 0 1"/><mimic joint="j1"/>"#,
+    );
+    let m = load(&on_fixed).unwrap();
+    assert_eq!(m.dof(), 1);
+    assert!(
+        matches!(&m.warnings[..], [w] if matches!(&w.kind, WarningKind::MimicOnFixed(j) if j == "j1")),
+        "{:?}",
+        m.warnings
+    );
+}
+
+#[test]
+fn a_mimic_joint_takes_no_table_entry() {
+    let urdf = with_mimic(r#"<mimic joint="j1"/>"#);
+    let table = |t: &str| RobotModel::from_sources(Path::new("r.urdf"), &urdf, Some((Path::new("t.toml"), t)));
+    let m = table(&two_entries()).unwrap();
+    assert_eq!(m.transmissions.as_ref().map(Vec::len), Some(2));
+    let e = table(&format!("{}\n[joints.j3]\n{ENTRY}", two_entries()))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("t.toml:") && e.contains("table entry 'j3': joint `j3` mimics `j1`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_twenty_thousand_joint_mimic_chain_loads_in_linear_time() {
+    // Every joint mimics the one before: one coordinate, composed multipliers 1.
+    let mut s = String::from("<robot name=\"chain\">\n<link name=\"l0\"/>\n");
+    for i in 1..=20_000 {
+        let mimic = if i > 1 {
+            format!("<mimic joint=\"j{}\"/>", i - 1)
+        } else {
+            String::new()
+        };
+        s += &format!(
+            "<joint name=\"j{i}\" type=\"revolute\"><parent link=\"l{}\"/><child link=\"l{i}\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\"/>{mimic}</joint>\n<link name=\"l{i}\"/>\n",
+            i - 1
+        );
+    }
+    s += "</robot>\n";
+    let t = std::time::Instant::now();
+    let m = load(&s).unwrap();
+    assert_eq!((m.dof(), m.joints.len()), (1, 20_000));
+    assert_eq!(m.joints[19_999].coordinate.affine(), (0, 1.0, 0.0));
+    assert!(t.elapsed().as_secs_f64() < 5.0, "{:?}", t.elapsed());
+}

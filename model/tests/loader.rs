@@ -214,8 +214,8 @@ fn urdf_errors_name_file_item_and_value() {
             "unsupported joint type `planar`",
         ),
         (
-            replace(r#"<axis xyz="0 0 2"/>"#, r#"<axis xyz="0 0 2"/><mimic joint="j1"/>"#),
-            "joint 'j2': mimic joints are not supported",
+            replace(r#"<axis xyz="0 0 2"/>"#, r#"<axis xyz="0 0 2"/><mimic joint="j9"/>"#),
+            "joint 'j2': <mimic joint=\"j9\">: no joint of that name",
         ),
         (
             replace(r#"<parent link="a"/>"#, r#"<parent link="nowhere"/>"#),

@@ -16,13 +16,13 @@ pub struct CrbaData {
 
 impl CrbaData {
     pub fn new(model: &RobotModel) -> Self {
-        let n = model.dof();
+        let n = model.joints.len();
         CrbaData {
             kin: KinematicsData::new(model),
             mass: vec![0.0; n],
             com: vec![Vector3::zeros(); n],
             inertia: vec![Matrix3::zeros(); n],
-            m: DMatrix::zeros(n, n),
+            m: DMatrix::zeros(model.dof(), model.dof()),
         }
     }
 }
@@ -31,10 +31,12 @@ fn shift(inertia: &Matrix3<f64>, mass: f64, d: &Vector3<f64>) -> Matrix3<f64> {
     inertia + (Matrix3::identity() * d.dot(d) - d * d.transpose()) * mass
 }
 
-/// M(q) into `data.m`.
+/// M(q) into `data.m`, in the coordinates: with mimic joints M = Gᵀ M_joints G, G the
+/// constant ∂q_joints/∂q (docs/model.md §1).
 pub fn crba<'a>(model: &RobotModel, data: &'a mut CrbaData, q: &[f64]) -> &'a DMatrix<f64> {
     forward_kinematics(model, &mut data.kin, q);
-    let n = model.dof();
+    let n = model.joints.len();
+    data.m.fill(0.0);
     let k = &data.kin;
     for i in 0..n {
         data.mass[i] = model.joints[i].body.mass;
@@ -69,6 +71,7 @@ pub fn crba<'a>(model: &RobotModel, data: &'a mut CrbaData, q: &[f64]) -> &'a DM
                 (f, data.inertia[i] * z + (c - o).cross(&f))
             }
         };
+        let (ci, gi, _) = model.joints[i].coordinate.affine();
         let mut j = Some(i);
         while let Some(a) = j {
             let za = k.axis[a];
@@ -76,8 +79,13 @@ pub fn crba<'a>(model: &RobotModel, data: &'a mut CrbaData, q: &[f64]) -> &'a DM
                 JointKind::Prismatic => za.dot(&f),
                 _ => za.dot(&(mo + (o - k.origin[a]).cross(&f))),
             };
-            data.m[(a, i)] = v;
-            data.m[(i, a)] = v;
+            // M_joints[a][i] (and [i][a]) projected: G[a][ca] G[i][ci] into M[ca][ci] and [ci][ca].
+            let (ca, ga, _) = model.joints[a].coordinate.affine();
+            let w = ga * gi * v;
+            data.m[(ca, ci)] += w;
+            if a != i {
+                data.m[(ci, ca)] += w;
+            }
             j = model.joints[a].parent;
         }
     }

@@ -85,7 +85,8 @@ impl<const N: usize> RigidDynamics<N> for Numeric {
         &self.model.name
     }
     fn joint_names(&self) -> [&str; N] {
-        std::array::from_fn(|i| self.model.joints.get(i).map_or("", |j| j.name.as_str()))
+        let mut driven = self.model.driven_joints();
+        std::array::from_fn(|_| driven.next().map_or("", |j| j.name.as_str()))
     }
     fn provides(&self, quantity: QuantityKind) -> bool {
         PROVIDED.contains(&quantity)

@@ -19,8 +19,9 @@ pub struct KinematicsData {
 }
 
 impl KinematicsData {
+    /// One entry per body (per movable joint, mimic joints included).
     pub fn new(model: &RobotModel) -> Self {
-        let n = model.dof();
+        let n = model.joints.len();
         KinematicsData {
             rotation: vec![Matrix3::identity(); n],
             origin: vec![Vector3::zeros(); n],
@@ -31,9 +32,12 @@ impl KinematicsData {
     }
 }
 
-/// Fills `data` for configuration `q`.
+/// Fills `data` for configuration `q` (one value per coordinate; a mimic joint's position
+/// is `a q[k] + b`).
 pub fn forward_kinematics(model: &RobotModel, data: &mut KinematicsData, q: &[f64]) {
     for (i, j) in model.joints.iter().enumerate() {
+        let (k, a, b) = j.coordinate.affine();
+        let qi = a * q[k] + b;
         let (r_p, o_p) = match j.parent {
             None => (Matrix3::identity(), Vector3::zeros()),
             Some(p) => (data.rotation[p], data.origin[p]),
@@ -42,9 +46,9 @@ pub fn forward_kinematics(model: &RobotModel, data: &mut KinematicsData, q: &[f6
         let o_joint = o_p + r_p * j.origin.translation;
         let axis_w = r_joint * j.axis;
         let (r, o) = match j.kind {
-            JointKind::Prismatic => (r_joint, o_joint + axis_w * q[i]),
+            JointKind::Prismatic => (r_joint, o_joint + axis_w * qi),
             JointKind::Revolute | JointKind::Continuous => {
-                let rot = Rotation3::from_axis_angle(&Unit::new_normalize(j.axis), q[i]);
+                let rot = Rotation3::from_axis_angle(&Unit::new_normalize(j.axis), qi);
                 (r_joint * rot.matrix(), o_joint)
             }
         };

@@ -118,7 +118,7 @@ impl<const N: usize> Interpreted<N> {
             .unwrap_or(0);
         Ok(Interpreted {
             name: model.name.clone(),
-            joint_names: model.joints.iter().map(|j| j.name.clone()).collect(),
+            joint_names: model.driven_joints().map(|j| j.name.clone()).collect(),
             tapes,
             regs: RefCell::new(vec![0.0; registers]),
             gravity_stiffness,

@@ -18,7 +18,7 @@ pub struct RneaData {
 
 impl RneaData {
     pub fn new(model: &RobotModel) -> Self {
-        let n = model.dof();
+        let n = model.joints.len();
         RneaData {
             kin: KinematicsData::new(model),
             omega: vec![Vector3::zeros(); n],
@@ -26,18 +26,22 @@ impl RneaData {
             acc: vec![Vector3::zeros(); n],
             force: vec![Vector3::zeros(); n],
             moment: vec![Vector3::zeros(); n],
-            tau: vec![0.0; n],
+            tau: vec![0.0; model.dof()],
         }
     }
 }
 
 /// Joint forces for motion (q, q̇, q̈) under the model's gravity; the result is `data.tau`.
+/// All in the coordinates: a mimic joint moves at `a q̇[k]`, and its force adds `a τ` to
+/// coordinate `k` (τ = Gᵀ τ_joints, docs/model.md §1).
 pub fn rnea<'a>(model: &RobotModel, data: &'a mut RneaData, q: &[f64], qd: &[f64], qdd: &[f64]) -> &'a [f64] {
     forward_kinematics(model, &mut data.kin, q);
     let k = &data.kin;
-    let n = model.dof();
+    let n = model.joints.len();
     for (i, j) in model.joints.iter().enumerate() {
         let z = k.axis[i];
+        let (c, g, _) = j.coordinate.affine();
+        let (qd_i, qdd_i) = (g * qd[c], g * qdd[c]);
         let (w_p, wd_p, a_p, o_p) = match j.parent {
             // Gravity as an upward acceleration of the base.
             None => (Vector3::zeros(), Vector3::zeros(), -model.gravity, Vector3::zeros()),
@@ -47,12 +51,10 @@ pub fn rnea<'a>(model: &RobotModel, data: &'a mut RneaData, q: &[f64], qd: &[f64
         let mut a = a_p + wd_p.cross(&r) + w_p.cross(&w_p.cross(&r));
         let (w, wd) = match j.kind {
             JointKind::Prismatic => {
-                a += z * qdd[i] + w_p.cross(&(z * qd[i])) * 2.0;
+                a += z * qdd_i + w_p.cross(&(z * qd_i)) * 2.0;
                 (w_p, wd_p)
             }
-            JointKind::Revolute | JointKind::Continuous => {
-                (w_p + z * qd[i], wd_p + z * qdd[i] + w_p.cross(&(z * qd[i])))
-            }
+            JointKind::Revolute | JointKind::Continuous => (w_p + z * qd_i, wd_p + z * qdd_i + w_p.cross(&(z * qd_i))),
         };
         let rc = k.com[i] - k.origin[i];
         let a_c = a + wd.cross(&rc) + w.cross(&w.cross(&rc));
@@ -64,9 +66,11 @@ pub fn rnea<'a>(model: &RobotModel, data: &'a mut RneaData, q: &[f64], qd: &[f64
         data.force[i] = f;
         data.moment[i] = inertia * wd + w.cross(&(inertia * w)) + rc.cross(&f);
     }
+    data.tau.fill(0.0);
     for i in (0..n).rev() {
         let z = k.axis[i];
-        data.tau[i] = match model.joints[i].kind {
+        let (c, g, _) = model.joints[i].coordinate.affine();
+        data.tau[c] += g * match model.joints[i].kind {
             JointKind::Prismatic => z.dot(&data.force[i]),
             _ => z.dot(&data.moment[i]),
         };

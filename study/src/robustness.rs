@@ -454,7 +454,7 @@ fn perturb(
             b.inertia *= f;
         }
     }
-    let names: Vec<String> = m.joints.iter().map(|j| j.name.clone()).collect();
+    let names: Vec<String> = m.driven_joints().map(|j| j.name.clone()).collect();
     if let Some(ts) = m.transmissions.as_mut() {
         for (t, name) in ts.iter_mut().zip(&names) {
             let entries: [(Parameter, &str, &mut f64); 7] = [

@@ -94,6 +94,7 @@ impl Program {
             pool,
             uses,
             temps: HashMap::new(),
+            angles: HashMap::new(),
             stmts: Vec::new(),
         };
         for &id in &order {
@@ -102,11 +103,31 @@ impl Program {
                 Node::Sin(_) | Node::Cos(_) => true,
                 _ => lw.uses.get(&id).copied().unwrap_or(0) >= 2,
             };
+            // A mimic joint's angle a q_m + b, computed once before its sin and cos.
+            if let Node::Sin(Symbol::Angle(k)) | Node::Cos(Symbol::Angle(k)) = *pool.node(id)
+                && !lw.angles.contains_key(&k)
+            {
+                let a = pool.angle_of(k);
+                let master = Leaf::Input {
+                    joint: a.master,
+                    order: 0,
+                };
+                lw.angles.insert(k, lw.stmts.len());
+                lw.stmts.push(Stmt {
+                    name: format!("qm{k}"),
+                    expr: Expr::Sum {
+                        terms: vec![(Expr::Leaf(master), a.multiplier)],
+                        constant: a.offset,
+                    },
+                });
+            }
             if named {
                 let expr = lw.expr(id);
                 let name = match pool.node(id) {
                     Node::Sin(Symbol::Joint { joint, .. }) => format!("s{joint}"),
                     Node::Cos(Symbol::Joint { joint, .. }) => format!("c{joint}"),
+                    Node::Sin(Symbol::Angle(k)) => format!("sm{k}"),
+                    Node::Cos(Symbol::Angle(k)) => format!("cm{k}"),
                     _ => format!("t{}", lw.stmts.len()),
                 };
                 lw.temps.insert(id, lw.stmts.len());
@@ -150,6 +171,8 @@ struct Lowering<'a> {
     pool: &'a Pool,
     uses: HashMap<Id, usize>,
     temps: HashMap<Id, usize>,
+    /// The statement of each mimic angle ([`Symbol::Angle`]).
+    angles: HashMap<u32, usize>,
     stmts: Vec<Stmt>,
 }
 
@@ -179,6 +202,7 @@ impl Lowering<'_> {
                 order,
             },
             Symbol::Param(k) => Leaf::Param(k),
+            Symbol::Angle(k) => Leaf::Temp(self.angles.get(&k).copied().unwrap_or(usize::MAX)),
         };
         match self.pool.node(id) {
             Node::Sin(s) => Expr::Sin(arg(s)),

@@ -25,6 +25,16 @@ pub enum Symbol {
     Joint { joint: u16, order: u8 },
     /// A named parameter, constant in time (see [`Pool::param`]).
     Param(u32),
+    /// A mimic joint's angle `a · q_master + b` ([`Pool::angle`]); only inside sin and cos.
+    Angle(u32),
+}
+
+/// The affine angle behind a [`Symbol::Angle`]: `multiplier · q_master + offset`.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct Angle {
+    pub master: usize,
+    pub multiplier: f64,
+    pub offset: f64,
 }
 
 impl Symbol {
@@ -67,6 +77,7 @@ pub struct Pool {
     nodes: Vec<Node>,
     index: HashMap<Node, Id>,
     params: Vec<String>,
+    angles: Vec<Angle>,
     diff_memo: HashMap<(Id, Symbol), Id>,
     dt_memo: HashMap<Id, Id>,
     /// Largest term count a product of sums is expanded into.
@@ -97,6 +108,7 @@ impl Pool {
             nodes: Vec::new(),
             index: HashMap::new(),
             params: Vec::new(),
+            angles: Vec::new(),
             diff_memo: HashMap::new(),
             dt_memo: HashMap::new(),
             expand_limit: 64,
@@ -205,6 +217,32 @@ impl Pool {
             }
         };
         self.var(Symbol::Param(k as u32))
+    }
+
+    /// The symbol of the angle `multiplier · q_master + offset` (same angle, same symbol).
+    pub fn angle(&mut self, master: usize, multiplier: f64, offset: f64) -> Symbol {
+        let a = Angle {
+            master,
+            multiplier,
+            offset,
+        };
+        let k = match self.angles.iter().position(|x| {
+            x.master == master
+                && x.multiplier.to_bits() == multiplier.to_bits()
+                && x.offset.to_bits() == offset.to_bits()
+        }) {
+            Some(k) => k,
+            None => {
+                self.angles.push(a);
+                self.angles.len() - 1
+            }
+        };
+        Symbol::Angle(k as u32)
+    }
+
+    /// The angle behind [`Symbol::Angle`]`(k)`.
+    pub fn angle_of(&self, k: u32) -> Angle {
+        self.angles[k as usize]
     }
 
     pub fn sin(&mut self, s: Symbol) -> Id {
@@ -442,6 +480,15 @@ impl Pool {
                 let sn = self.sin(v);
                 self.neg(sn)
             }
+            // d sin(a q_m + b)/dq_m = a cos(a q_m + b).
+            Node::Sin(Symbol::Angle(k)) if self.angle_master(k) == s => {
+                let c = self.cos(Symbol::Angle(k));
+                self.scale(c, self.angle_of(k).multiplier)
+            }
+            Node::Cos(Symbol::Angle(k)) if self.angle_master(k) == s => {
+                let sn = self.sin(Symbol::Angle(k));
+                self.scale(sn, -self.angle_of(k).multiplier)
+            }
             Node::Sin(_) | Node::Cos(_) => self.zero(),
             Node::Sum { terms, .. } => {
                 let parts: Vec<(Id, f64)> = terms.iter().map(|&(t, k)| (self.diff(t, s), val(k))).collect();
@@ -461,7 +508,7 @@ impl Pool {
                 joint,
                 order: order + 1,
             }),
-            Symbol::Param(_) => None,
+            Symbol::Param(_) | Symbol::Angle(_) => None,
         };
         let mut memo = std::mem::take(&mut self.dt_memo);
         let d = self.derivative_along(e, &seed, &mut memo);
@@ -487,18 +534,19 @@ impl Pool {
                 Some(t) => self.var(t),
                 None => self.zero(),
             },
-            Node::Sin(s) => match seed(s) {
-                Some(t) => {
+            Node::Sin(s) => match self.seed_rate(s, seed) {
+                Some((t, a)) => {
                     let (c, rate) = (self.cos(s), self.var(t));
-                    self.mul(c, rate)
+                    let m = self.mul(c, rate);
+                    self.scale(m, a)
                 }
                 None => self.zero(),
             },
-            Node::Cos(s) => match seed(s) {
-                Some(t) => {
+            Node::Cos(s) => match self.seed_rate(s, seed) {
+                Some((t, a)) => {
                     let (sn, rate) = (self.sin(s), self.var(t));
                     let m = self.mul(sn, rate);
-                    self.neg(m)
+                    self.scale(m, -a)
                 }
                 None => self.zero(),
             },
@@ -513,6 +561,20 @@ impl Pool {
         };
         memo.insert(e, d);
         d
+    }
+
+    /// The symbol `q_master`'s order-0 coordinate of an angle.
+    fn angle_master(&self, k: u32) -> Symbol {
+        Symbol::q(self.angle_of(k).master, 0)
+    }
+
+    /// The direction of the argument of sin/cos of `s` under `seed` and its factor: `s`'s own
+    /// (factor 1), or for an angle `a q_m + b` the direction of `q_m` (factor `a`).
+    fn seed_rate(&self, s: Symbol, seed: &dyn Fn(Symbol) -> Option<Symbol>) -> Option<(Symbol, f64)> {
+        match s {
+            Symbol::Angle(k) => seed(self.angle_master(k)).map(|t| (t, self.angle_of(k).multiplier)),
+            _ => seed(s).map(|t| (t, 1.0)),
+        }
     }
 
     /// Σᵢ pᵢ fᵢ^(pᵢ−1) fᵢ' Π_{j≠i} f_jᵖʲ.
@@ -560,8 +622,8 @@ impl Pool {
             let x = match self.node(id) {
                 Node::Const(b) => val(*b),
                 Node::Var(s) => env(*s),
-                Node::Sin(s) => env(*s).sin(),
-                Node::Cos(s) => env(*s).cos(),
+                Node::Sin(s) => self.argument(*s, env).sin(),
+                Node::Cos(s) => self.argument(*s, env).cos(),
                 Node::Sum { terms, constant } => terms
                     .iter()
                     .fold(val(*constant), |acc, &(t, k)| acc + val(k) * v[t.0 as usize]),
@@ -570,6 +632,17 @@ impl Pool {
             v[id.0 as usize] = x;
         }
         roots.iter().map(|r| v[r.0 as usize]).collect()
+    }
+
+    /// The value of sin/cos's argument `s`: its own, or an angle's `a q_m + b`.
+    fn argument(&self, s: Symbol, env: &dyn Fn(Symbol) -> f64) -> f64 {
+        match s {
+            Symbol::Angle(k) => {
+                let a = self.angle_of(k);
+                a.multiplier * env(Symbol::q(a.master, 0)) + a.offset
+            }
+            _ => env(s),
+        }
     }
 
     /// Number of distinct nodes reachable from `roots` (a size measure).
@@ -586,6 +659,7 @@ mod tests {
         move |s| match s {
             Symbol::Joint { joint, order } => q[joint as usize] + order as f64,
             Symbol::Param(_) => 0.5,
+            Symbol::Angle(_) => f64::NAN,
         }
     }
 

@@ -12,6 +12,9 @@ enum Ast {
     Q(usize, u8),
     Sin(usize),
     Cos(usize),
+    /// sin / cos of a mimic angle a·q_j + b ([`Symbol::Angle`]).
+    SinAngle(usize, f64, f64),
+    CosAngle(usize, f64, f64),
     Add(Box<Ast>, Box<Ast>),
     Sub(Box<Ast>, Box<Ast>),
     Mul(Box<Ast>, Box<Ast>),
@@ -24,6 +27,8 @@ fn ast() -> impl Strategy<Value = Ast> {
         (0..3usize, 0..2u8).prop_map(|(j, o)| Ast::Q(j, o)),
         (0..3usize).prop_map(Ast::Sin),
         (0..3usize).prop_map(Ast::Cos),
+        (0..3usize, -2.0..2.0f64, -1.0..1.0f64).prop_map(|(j, a, b)| Ast::SinAngle(j, a, b)),
+        (0..3usize, -2.0..2.0f64, -1.0..1.0f64).prop_map(|(j, a, b)| Ast::CosAngle(j, a, b)),
     ];
     leaf.prop_recursive(5, 48, 2, |inner| {
         prop_oneof![
@@ -41,6 +46,8 @@ fn value(a: &Ast, x: &[[f64; 3]; 3]) -> f64 {
         Ast::Q(j, o) => x[*o as usize][*j],
         Ast::Sin(j) => x[0][*j].sin(),
         Ast::Cos(j) => x[0][*j].cos(),
+        Ast::SinAngle(j, a, b) => (a * x[0][*j] + b).sin(),
+        Ast::CosAngle(j, a, b) => (a * x[0][*j] + b).cos(),
         Ast::Add(a, b) => value(a, x) + value(b, x),
         Ast::Sub(a, b) => value(a, x) - value(b, x),
         Ast::Mul(a, b) => value(a, x) * value(b, x),
@@ -54,6 +61,14 @@ fn build(p: &mut Pool, a: &Ast) -> Id {
         Ast::Q(j, o) => p.q(*j, *o),
         Ast::Sin(j) => p.sin(Symbol::q(*j, 0)),
         Ast::Cos(j) => p.cos(Symbol::q(*j, 0)),
+        Ast::SinAngle(j, a, b) => {
+            let s = p.angle(*j, *a, *b);
+            p.sin(s)
+        }
+        Ast::CosAngle(j, a, b) => {
+            let s = p.angle(*j, *a, *b);
+            p.cos(s)
+        }
         Ast::Add(a, b) => {
             let (x, y) = (build(p, a), build(p, b));
             p.add(x, y)
@@ -76,7 +91,7 @@ fn build(p: &mut Pool, a: &Ast) -> Id {
 fn env(x: &[[f64; 3]; 3]) -> impl Fn(Symbol) -> f64 + '_ {
     move |s| match s {
         Symbol::Joint { joint, order } => x.get(order as usize).map_or(0.0, |v| v[joint as usize]),
-        Symbol::Param(_) => f64::NAN,
+        Symbol::Param(_) | Symbol::Angle(_) => f64::NAN,
     }
 }
 

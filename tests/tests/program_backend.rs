@@ -15,8 +15,9 @@ fn model(name: &str) -> RobotModel {
     RobotModel::load_dir(&builtin_descriptions_dir().join(name)).unwrap()
 }
 
-fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed: u64) {
-    let run = InterpretedElastic::<N>::new(&model(name)).unwrap();
+fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, model: &RobotModel, seed: u64) {
+    let name = model.name.as_str();
+    let run = InterpretedElastic::<N>::new(model).unwrap();
     assert_eq!(run.name(), name);
     assert_eq!(run.joint_names(), compiled.joint_names());
     // Generated code prints each constant as the shortest decimal within 4 ulps (0.96, not
@@ -162,10 +163,20 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, name: &str, seed
 
 #[test]
 fn the_run_time_backend_computes_what_the_generated_code_computes() {
-    compare(&flexjoint_generated::scara2::Robot, "scara2", 1);
-    compare(&flexjoint_generated::rr_vertical::Robot, "rr_vertical", 2);
-    compare(&flexjoint_generated::scara4::Robot, "scara4", 3);
-    compare(&flexjoint_generated::ur5::Robot, "ur5", 4);
+    compare(&flexjoint_generated::scara2::Robot, &model("scara2"), 1);
+    compare(&flexjoint_generated::rr_vertical::Robot, &model("rr_vertical"), 2);
+    compare(&flexjoint_generated::scara4::Robot, &model("scara4"), 3);
+    compare(&flexjoint_generated::ur5::Robot, &model("ur5"), 4);
+}
+
+// A robot with mimic joints (tests/robots/mimic_gripper: multipliers ±1, −1.3, a chain, a
+// prismatic follower), compiled by the macro.
+flexjoint_macros::robot!("robots/mimic_gripper");
+
+#[test]
+fn with_mimic_joints_too() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/mimic_gripper");
+    compare(&mimic_gripper::Robot, &RobotModel::load_dir(&dir).unwrap(), 5);
 }
 
 #[test]

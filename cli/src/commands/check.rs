@@ -5,6 +5,7 @@ use crate::CliError;
 use crate::args::RobotArg;
 use crate::format::{Format, FormatArgs, emit};
 use clap::Args;
+use flexjoint_codegen::Coordinate;
 use flexjoint_codegen::RobotModel;
 use serde_json::{Value, json};
 
@@ -26,13 +27,28 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
 /// transmission.
 pub fn summary(m: &RobotModel) -> Value {
     let g = m.gravity;
+    let driven = m.joint_names();
     let joints: Vec<Value> = m
         .joints
         .iter()
-        .enumerate()
-        .map(|(i, j)| {
+        .map(|j| {
+            // The coordinate's number (the order of --q), or how a mimic joint follows one.
+            let (number, follows) = match j.coordinate {
+                Coordinate::Driven(k) => (json!(k + 1), json!("driven")),
+                Coordinate::Mimic {
+                    master,
+                    multiplier,
+                    offset,
+                } => (
+                    Value::Null,
+                    json!(format!(
+                        "{multiplier} · {} + {offset}",
+                        driven.get(master).copied().unwrap_or("?")
+                    )),
+                ),
+            };
             let mut r = json!({
-                "number": i + 1, "name": j.name, "type": j.kind.as_str(),
+                "number": number, "name": j.name, "type": j.kind.as_str(), "position": follows,
                 "parent": j.parent.map_or("base", |p| m.joints[p].name.as_str()),
                 "axis": [j.axis.x, j.axis.y, j.axis.z], "mass": j.body.mass,
                 "com": [j.body.com.x, j.body.com.y, j.body.com.z], "links": j.links,
@@ -47,11 +63,12 @@ pub fn summary(m: &RobotModel) -> Value {
         "inputs": {"robot": m.name},
         "urdf": m.urdf_path.display().to_string(),
         "joint_count": m.dof(),
+        "mimic_joint_count": m.joints.len() - m.dof(),
         "gravity": [g.x, g.y, g.z],
         "fixed_to_base": m.ground_links,
         "joints": joints,
         "units": {
-            "joint_count": "1", "gravity": "m/s²", "joints.number": "1", "joints.axis": "1 (unit vector)",
+            "joint_count": "1", "mimic_joint_count": "1", "gravity": "m/s²", "joints.number": "1", "joints.axis": "1 (unit vector)",
             "joints.mass": "kg", "joints.com": "m", "joints.limits": "rad (m for prismatic)",
         },
     });
@@ -60,8 +77,7 @@ pub fn summary(m: &RobotModel) -> Value {
     }
     if let Some(ts) = &m.transmissions {
         doc["transmissions"] = m
-            .joints
-            .iter()
+            .driven_joints()
             .zip(ts)
             .map(|(j, t)| {
                 let mut r = json!({

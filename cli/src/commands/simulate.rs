@@ -429,7 +429,7 @@ pub fn sim(
     a: &SimArgs,
     out: &mut dyn std::io::Write,
 ) -> Result<usize, CliError> {
-    let kinds: Vec<JointKind> = model.joints.iter().map(|j| j.kind).collect();
+    let kinds: Vec<JointKind> = model.driven_joints().map(|j| j.kind).collect();
     let target = a
         .target
         .as_deref()

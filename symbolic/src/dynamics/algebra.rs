@@ -1,6 +1,6 @@
 //! Vector algebra on symbolic 3-vectors and 3×3 matrices, shared by the recursions.
 
-use crate::sym::{Id, Pool, Symbol};
+use crate::sym::{Id, Pool};
 use flexjoint_model::RobotModel;
 
 pub type V3 = [Id; 3];
@@ -59,11 +59,9 @@ pub(super) fn cross(p: &mut Pool, a: &V3, b: &V3) -> V3 {
 }
 
 /// Rotation by q about a unit axis (Rodrigues): I + sin q [a]× + (1 − cos q)[a]×².
-pub(super) fn axis_rotation(p: &mut Pool, a: nalgebra::Vector3<f64>, q: Symbol) -> M3 {
+pub(super) fn axis_rotation(p: &mut Pool, a: nalgebra::Vector3<f64>, s: Id, c: Id) -> M3 {
     let k = nalgebra::Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0);
     let k2 = k * k;
-    let s = p.sin(q);
-    let c = p.cos(q);
     let one_minus_c = p.sum_of(vec![(c, -1.0)], 1.0);
     let mut out = [[p.zero(); 3]; 3];
     for (r, row) in out.iter_mut().enumerate() {
@@ -107,7 +105,7 @@ pub(super) fn vmul(p: &mut Pool, a: &V3, k: Id) -> V3 {
 }
 
 pub(super) fn children(model: &RobotModel) -> Vec<Vec<usize>> {
-    let mut ch = vec![Vec::new(); model.dof()];
+    let mut ch = vec![Vec::new(); model.joints.len()];
     for (i, j) in model.joints.iter().enumerate() {
         if let Some(par) = j.parent {
             ch[par].push(i);

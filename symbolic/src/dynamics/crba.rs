@@ -10,7 +10,7 @@ use flexjoint_model::{JointKind, RobotModel};
 /// moved into the parent frame by x ↦ R x + t: h' = R h + m t,
 /// J' = R J Rᵀ − ([t]×[Rh]× + [Rh]×[t]×) − m [t]×².
 pub(super) fn crba(p: &mut Pool, model: &RobotModel, r_rel: &[M3], t_rel: &[V3]) -> Vec<Vec<Id>> {
-    let n = model.dof();
+    let n = model.joints.len();
     let zero = p.zero();
     let mut mass: Vec<f64> = model.joints.iter().map(|j| j.body.mass).collect();
     let mut h: Vec<V3> = model.joints.iter().map(|j| cv(p, j.body.first_moment())).collect();

@@ -2,7 +2,8 @@
 
 use super::algebra::*;
 use crate::sym::{Id, Pool, Symbol};
-use flexjoint_model::{JointKind, RobotModel};
+use flexjoint_model::model::exact_cos_sin;
+use flexjoint_model::{Coordinate, JointKind, RobotModel};
 
 /// Each body's motion relative to its parent (x_parent = r_rel · x_body + t_rel), its world
 /// pose and centre of mass, gravity, and the potential energy.
@@ -17,23 +18,24 @@ pub(super) struct Kinematics {
 }
 
 pub(super) fn forward(p: &mut Pool, model: &RobotModel) -> Kinematics {
-    let n = model.dof();
+    let n = model.joints.len();
     // Relative motion of each body: x_parent = r_rel · x_body + t_rel.
     let mut r_rel: Vec<M3> = Vec::with_capacity(n);
     let mut t_rel: Vec<V3> = Vec::with_capacity(n);
-    for (i, j) in model.joints.iter().enumerate() {
+    for j in &model.joints {
         let r0 = cm(p, &j.origin.rotation);
         let p0 = cv(p, j.origin.translation);
         match j.kind {
             JointKind::Prismatic => {
-                let q = p.q(i, 0);
+                let q = joint_position(p, j.coordinate);
                 let a = cv(p, j.origin.rotation * j.axis);
                 let aq = [p.mul(a[0], q), p.mul(a[1], q), p.mul(a[2], q)];
                 t_rel.push(vadd(p, &p0, &aq));
                 r_rel.push(r0);
             }
             JointKind::Revolute | JointKind::Continuous => {
-                let rq = axis_rotation(p, j.axis, Symbol::q(i, 0));
+                let (s, c) = joint_sin_cos(p, j.coordinate);
+                let rq = axis_rotation(p, j.axis, s, c);
                 r_rel.push(mat_mat(p, &r0, &rq));
                 t_rel.push(p0);
             }
@@ -77,5 +79,38 @@ pub(super) fn forward(p: &mut Pool, model: &RobotModel) -> Kinematics {
         com_position,
         g0,
         potential_energy,
+    }
+}
+
+/// A joint's position `a q_k + b` (docs/model.md §1, mimic joints).
+fn joint_position(p: &mut Pool, coordinate: Coordinate) -> Id {
+    let (k, a, b) = coordinate.affine();
+    let q = p.q(k, 0);
+    if coordinate.is_driven() {
+        q
+    } else {
+        p.sum_of(vec![(q, a)], b)
+    }
+}
+
+/// sin and cos of a revolute joint's angle `a q_k + b`: of `q_k` itself when driven; for a
+/// mimic with a = ±1, sin(±q_k + b) = ±cos b sin q_k + sin b cos q_k and its cosine, so the
+/// joint shares its master's sin and cos; otherwise sin and cos of the angle [`Symbol::Angle`].
+fn joint_sin_cos(p: &mut Pool, coordinate: Coordinate) -> (Id, Id) {
+    let (k, a, b) = coordinate.affine();
+    let q = Symbol::q(k, 0);
+    match coordinate {
+        Coordinate::Driven(_) => (p.sin(q), p.cos(q)),
+        Coordinate::Mimic { .. } if a.abs() == 1.0 => {
+            let (sk, ck) = (p.sin(q), p.cos(q));
+            let (cb, sb) = exact_cos_sin(b);
+            let s = p.sum_of(vec![(sk, a * cb), (ck, sb)], 0.0);
+            let c = p.sum_of(vec![(ck, cb), (sk, -a * sb)], 0.0);
+            (s, c)
+        }
+        Coordinate::Mimic { .. } => {
+            let angle = p.angle(k, a, b);
+            (p.sin(angle), p.cos(angle))
+        }
     }
 }

@@ -18,6 +18,7 @@ mod algebra;
 mod christoffel;
 mod crba;
 mod kinematics;
+mod mimic;
 mod rnea;
 mod thesis;
 
@@ -186,11 +187,18 @@ impl RigidDynamics {
         let zero = p.zero();
 
         let kin = kinematics::forward(&mut p, model);
+        // The recursions run over every joint; mimic joints are projected onto the driven
+        // coordinates (mimic.rs), so every quantity below is in q, q̇ of the driven joints.
+        let joints = model.joints.len();
         let mass_matrix = crba::crba(&mut p, model, &kin.r_rel, &kin.t_rel);
+        let mass_matrix = mimic::project_matrix(&mut p, model, &mass_matrix);
         let qd: Vec<Id> = (0..n).map(|k| p.q(k, 1)).collect();
-        let qdd_zero = vec![zero; n];
-        let nonlinear_effects = rnea::rnea(&mut p, model, &kin.r_rel, &kin.t_rel, &qd, &qdd_zero, &kin.g0);
+        let joint_qd = mimic::joint_rates(&mut p, model, &qd);
+        let qdd_zero = vec![zero; joints];
+        let nonlinear_effects = rnea::rnea(&mut p, model, &kin.r_rel, &kin.t_rel, &joint_qd, &qdd_zero, &kin.g0);
+        let nonlinear_effects = mimic::project_vector(&mut p, model, &nonlinear_effects);
         let gravity_torque = rnea::rnea(&mut p, model, &kin.r_rel, &kin.t_rel, &qdd_zero, &qdd_zero, &kin.g0);
+        let gravity_torque = mimic::project_vector(&mut p, model, &gravity_torque);
 
         // ∂g_i/∂q_j for j ≥ i, mirrored (the Hessian of U).
         let mut upper: Vec<Vec<Id>> = Vec::with_capacity(n);
@@ -270,7 +278,17 @@ impl RigidDynamics {
                 .map(|&e| out.pool.time_derivative(e))
                 .collect();
             let qdd: Vec<Id> = (0..n).map(|k| out.pool.q(k, 2)).collect();
-            let tau = rnea::rnea(&mut out.pool, model, &kin.r_rel, &kin.t_rel, &qd, &qdd, &kin.g0);
+            let joint_qdd = mimic::joint_rates(&mut out.pool, model, &qdd);
+            let tau = rnea::rnea(
+                &mut out.pool,
+                model,
+                &kin.r_rel,
+                &kin.t_rel,
+                &joint_qd,
+                &joint_qdd,
+                &kin.g0,
+            );
+            let tau = mimic::project_vector(&mut out.pool, model, &tau);
             out.inverse_dynamics_dot = tau.iter().map(|&e| out.pool.time_derivative(e)).collect();
             out.inverse_dynamics_ddot = out
                 .inverse_dynamics_dot
@@ -300,6 +318,8 @@ impl RigidDynamics {
         // Interned: the same kinematics ids as the derivation's.
         let kin = kinematics::forward(p, model);
         let (mass_matrix, gravity_torque) = thesis::jacobian_forms(p, model, &kin);
+        let mass_matrix = mimic::project_matrix(p, model, &mass_matrix);
+        let gravity_torque = mimic::project_vector(p, model, &gravity_torque);
         let qd: Vec<Id> = (0..self.dof).map(|k| p.q(k, 1)).collect();
         let nonlinear_effects = thesis::christoffel_form(p, &self.coriolis_matrix, &qd, &gravity_torque);
         ThesisForms {
@@ -330,7 +350,8 @@ pub fn joint_env<'a>(orders: &'a [&'a [f64]]) -> impl Fn(Symbol) -> f64 + 'a {
             .and_then(|v| v.get(joint as usize))
             .copied()
             .unwrap_or(0.0),
-        Symbol::Param(_) => f64::NAN,
+        // Angles are computed from their master by the interpreter; parameters have no value here.
+        Symbol::Param(_) | Symbol::Angle(_) => f64::NAN,
     }
 }
 

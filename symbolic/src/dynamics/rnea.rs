@@ -14,7 +14,7 @@ pub(super) fn rnea(
     qdd: &[Id],
     g0: &V3,
 ) -> Vec<Id> {
-    let n = model.dof();
+    let n = model.joints.len();
     let zero = p.zero();
     let mut omega: Vec<V3> = Vec::with_capacity(n);
     let mut omega_dot: Vec<V3> = Vec::with_capacity(n);

@@ -9,7 +9,7 @@ use flexjoint_model::{JointKind, RobotModel};
 
 /// M (2.10) and g from body-frame Jacobians.
 pub(super) fn jacobian_forms(p: &mut Pool, model: &RobotModel, k: &Kinematics) -> (Vec<Vec<Id>>, Vec<Id>) {
-    let n = model.dof();
+    let n = model.joints.len();
     let zero = p.zero();
     let (r_rel, t_rel, g0) = (&k.r_rel, &k.t_rel, k.g0);
     // Body-frame Jacobian columns: per body, (joint, axis w, joint origin o) along its chain.
