@@ -36,6 +36,45 @@ pub mod math {
 pub mod elastic;
 pub use elastic::{Drive, ElasticDynamics, LawError, LawOutput};
 
+/// The Christoffel symbols (2.22) from N calls of `mass_matrix_dot`: Ṁ is linear in q̇, so
+/// Ṁ(q, e_m) = ∂M/∂q_m, and c_ijk = ½(∂m_ij/∂q_k + ∂m_ik/∂q_j − ∂m_jk/∂q_i). Generated code
+/// calls it above `CHRISTOFFEL_TABLE_MAX_JOINTS` joints, where the table is not emitted
+/// (docs/scaling.md). One N×N temporary beside the result.
+pub fn christoffel_from_mass_matrix_dot<const N: usize>(
+    q: &[f64; N],
+    mass_matrix_dot: impl Fn(&[f64; N], &[f64; N]) -> [[f64; N]; N],
+) -> [[[f64; N]; N]; N] {
+    let mut c = [[[0.0; N]; N]; N];
+    for m in 0..N {
+        let mut e = [0.0; N];
+        if let Some(x) = e.get_mut(m) {
+            *x = 1.0;
+        }
+        let d = mass_matrix_dot(q, &e);
+        // ∂M/∂q_m enters c_ijm (as ∂m_ij/∂q_k), c_imk (as ∂m_ik/∂q_j) and c_mjk (as −∂m_jk/∂q_i).
+        for (ci, di) in c.iter_mut().zip(&d) {
+            for (cij, &dij) in ci.iter_mut().zip(di) {
+                if let Some(x) = cij.get_mut(m) {
+                    *x += 0.5 * dij;
+                }
+            }
+            if let Some(cim) = ci.get_mut(m) {
+                for (x, &dik) in cim.iter_mut().zip(di) {
+                    *x += 0.5 * dik;
+                }
+            }
+        }
+        if let Some(cm) = c.get_mut(m) {
+            for (cmj, dj) in cm.iter_mut().zip(&d) {
+                for (x, &djk) in cmj.iter_mut().zip(dj) {
+                    *x -= 0.5 * djk;
+                }
+            }
+        }
+    }
+    c
+}
+
 /// A closed-form 2×2 transfer matrix G_ij(s) = num[i][j](s) / den(s): descending powers
 /// of s, den monic, numerators padded to one length (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq)]

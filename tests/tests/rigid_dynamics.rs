@@ -516,3 +516,57 @@ fn every_form_computes_the_same_quantities_and_the_cheapest_is_emitted() {
         }
     }
 }
+
+/// Above `CHRISTOFFEL_TABLE_MAX_JOINTS` the generated `christoffel` assembles c_ijk from N calls
+/// of `mass_matrix_dot`; the assembly equals the closed-form tables (another derivation: ∂M/∂q
+/// by symbolic differentiation) of the built-in robots.
+#[test]
+fn christoffel_from_mass_matrix_dot_equals_the_table() {
+    fn check<R: RigidDynamics<N> + Default, const N: usize>(name: &str) {
+        let r = R::default();
+        let mut rng = Rng::new(91);
+        for _ in 0..10 {
+            let q: [f64; N] = rng.array(-2.5, 2.5);
+            let table = r.christoffel(&q);
+            let assembled = flexjoint_generated::christoffel_from_mass_matrix_dot(&q, |q, qd| r.mass_matrix_dot(q, qd));
+            let (a, b): (Vec<f64>, Vec<f64>) = (
+                assembled.iter().flat_map(flat).collect(),
+                table.iter().flat_map(flat).collect(),
+            );
+            assert!(rel_err(&a, &b) < 1e-13, "{name}: {:e}", rel_err(&a, &b));
+        }
+    }
+    check::<flexjoint_generated::ur5::Robot, 6>("ur5");
+    check::<flexjoint_generated::panda::Robot, 7>("panda");
+    check::<flexjoint_generated::scara4::Robot, 4>("scara4");
+}
+
+/// A 13-joint arm (one above the table's limit): no Christoffel table and one form derived,
+/// the emitted `christoffel` assembled on demand, and C from the Newton–Euler recursion.
+#[test]
+fn above_twelve_joints_the_christoffel_table_is_assembled_on_demand() {
+    use flexjoint_codegen::dynamics::{CHRISTOFFEL_TABLE_MAX_JOINTS, Form, QuantityKind, lowered_quantities};
+    let n = CHRISTOFFEL_TABLE_MAX_JOINTS + 1;
+    let mut urdf = String::from("<robot name=\"arm13\"><link name=\"l0\"/>");
+    for i in 1..=n {
+        let axis = if i % 2 == 0 { "0 1 0" } else { "0 0 1" };
+        urdf += &format!(
+            "<joint name=\"j{i}\" type=\"revolute\"><parent link=\"l{}\"/><child link=\"l{i}\"/><origin xyz=\"0.1 0.02 0.05\" rpy=\"0.1 0 0.2\"/><axis xyz=\"{axis}\"/><limit lower=\"-3\" upper=\"3\"/></joint><link name=\"l{i}\"><inertial><origin xyz=\"0.05 0 0\"/><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.02\" iyz=\"0\" izz=\"0.02\"/></inertial></link>",
+            i - 1
+        );
+    }
+    urdf += "</robot>";
+    let m = RobotModel::from_sources(std::path::Path::new("arm13.urdf"), &urdf, None).unwrap();
+    assert_eq!(m.dof(), n);
+    assert_eq!(Form::tried(n), &[Form::Recursive]);
+    let lowered = lowered_quantities(&m).unwrap();
+    assert!(lowered.iter().all(|l| l.kind != QuantityKind::Christoffel));
+    assert!(lowered.iter().any(|l| l.kind == QuantityKind::CoriolisMatrix));
+    let (tokens, _) = flexjoint_codegen::generate::robot_module(&m, &Default::default()).unwrap();
+    let text = tokens.to_string();
+    assert!(
+        text.contains("christoffel_from_mass_matrix_dot (q , mass_matrix_dot)"),
+        "on-demand christoffel emitted"
+    );
+    assert!(text.contains("K :: Christoffel"), "and evaluated");
+}

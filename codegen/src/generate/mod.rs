@@ -67,6 +67,7 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
     let mut trait_fns = Vec::new();
     let mut eval_arms = Vec::new();
     let mut provided = Vec::new();
+    let provided_kinds: Vec<QuantityKind> = lowered.iter().map(|l| l.kind).collect();
     for lq in lowered {
         let (kind, program) = (lq.kind, lq.program);
         stats.functions.push(FunctionStats {
@@ -111,6 +112,32 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
             (K::#variant, [#(#params),*]) => #support::write_outputs(quantity, out, #values),
         });
         provided.push(quote!(K::#variant));
+    }
+    // Above CHRISTOFFEL_TABLE_MAX_JOINTS the table is not derived: c_ijk on demand from Ṁ.
+    let derived = |k: QuantityKind| provided_kinds.contains(&k);
+    if !derived(QuantityKind::Christoffel) && derived(QuantityKind::MassMatrixDot) {
+        let kind = QuantityKind::Christoffel;
+        let doc = format!(
+            "{} Assembled on demand from {n_joints} calls of `mass_matrix_dot` (∂M/∂q_k = Ṁ(q, e_k)): above {} joints the table is not emitted.",
+            kind.doc(),
+            crate::dynamics::CHRISTOFFEL_TABLE_MAX_JOINTS,
+            n_joints = model.dof(),
+        );
+        let ret = shape(kind, model.dof()).ty();
+        fns.push(quote! {
+            #[doc = #doc]
+            pub fn christoffel(q: &[f64; #n]) -> #ret {
+                #support::christoffel_from_mass_matrix_dot(q, mass_matrix_dot)
+            }
+        });
+        trait_fns.push(quote! {
+            #[inline]
+            fn christoffel(&self, q: &[f64; #n]) -> #ret { christoffel(q) }
+        });
+        eval_arms.push(quote! {
+            (K::Christoffel, [q]) => #support::write_outputs(quantity, out, christoffel(q).as_flattened().as_flattened()),
+        });
+        provided.push(quote!(K::Christoffel));
     }
     // Only a robot derived without some quantities (no time derivatives) says which it has.
     let provides = (provided.len() < QuantityKind::ALL.len()).then(|| {

@@ -43,7 +43,8 @@ pub struct RigidDynamics {
     pub gravity_torque: Vec<Id>,
     /// ∂g/∂q, the gravity stiffness (symmetric, the Hessian of U; both halves share ids).
     pub gravity_stiffness: Vec<Vec<Id>>,
-    /// c_ijk (2.22), indexed `[i][j][k]`; c_ijk = c_ikj share ids.
+    /// c_ijk (2.22), indexed `[i][j][k]`; c_ijk = c_ikj share ids. Empty above
+    /// [`CHRISTOFFEL_TABLE_MAX_JOINTS`] joints.
     pub christoffel: Vec<Vec<Vec<Id>>>,
     /// C(q, q̇), C_ij = Σ_k c_ijk q̇_k.
     pub coriolis_matrix: Vec<Vec<Id>>,
@@ -104,6 +105,17 @@ impl Form {
         }
     }
 
+    /// The forms tried for a robot of `n` joints: all of them up to [`ALL_FORMS_MAX_JOINTS`],
+    /// above it the recursive one only (from 8 joints on it has the fewest operations for
+    /// every quantity of the synthetic arms, by 10× at 14; docs/scaling.md).
+    pub fn tried(n: usize) -> &'static [Form] {
+        if n <= ALL_FORMS_MAX_JOINTS {
+            &Form::ALL
+        } else {
+            &[Form::Recursive]
+        }
+    }
+
     /// The derivation settings of this form.
     pub fn options(self) -> DeriveOptions {
         let (expand_limit, flatten_limit) = match self {
@@ -121,6 +133,15 @@ impl Form {
 
 /// Most joints the symbolic derivation accepts (the numeric backend has no such limit).
 pub const MAX_SYMBOLIC_JOINTS: usize = 24;
+
+/// Most joints for which every [`Form`] is derived (see [`Form::tried`]).
+pub const ALL_FORMS_MAX_JOINTS: usize = 12;
+
+/// Most joints for which the Christoffel symbols are derived and emitted as a table (N³/2
+/// entries: at 24 joints 30 % of the generated lines and of the derivation). Above it the
+/// generated `christoffel(q)` assembles them from N calls of `mass_matrix_dot`
+/// (∂M/∂q_k = Ṁ(q, e_k), `flexjoint_dynamics::christoffel_from_mass_matrix_dot`).
+pub const CHRISTOFFEL_TABLE_MAX_JOINTS: usize = 12;
 
 /// Default [`DeriveOptions::max_terms`]: about 3 GB of expression store, far above what a
 /// 7-axis arm needs, far below what exhausts this 24 GB machine.
@@ -212,8 +233,16 @@ impl RigidDynamics {
                     .collect()
             })
             .collect();
-        let (christoffel, coriolis_matrix) = christoffel::christoffel(&mut p, &mass_matrix, &qd);
         let v: Vec<Id> = (0..n).map(|k| p.q(k, 2)).collect();
+        // The N³/2-entry table only up to CHRISTOFFEL_TABLE_MAX_JOINTS (above it C comes from
+        // the Newton–Euler recursion and c_ijk is assembled on demand from Ṁ).
+        let (christoffel, coriolis_matrix, coriolis_product_from_christoffel) = if n <= CHRISTOFFEL_TABLE_MAX_JOINTS {
+            let (c, cm) = christoffel::christoffel(&mut p, &mass_matrix, &qd);
+            let cv: Vec<Id> = cm.iter().map(|row| p.dot(row, &v)).collect();
+            (c, cm, cv)
+        } else {
+            (Vec::new(), Vec::new(), Vec::new())
+        };
         let mut memo = std::collections::HashMap::new();
         let seed = |s: Symbol| match s {
             Symbol::Joint { joint, order: 1 } => Some(Symbol::q(joint as usize, 2)),
@@ -226,7 +255,6 @@ impl RigidDynamics {
                 p.scale(d, 0.5)
             })
             .collect();
-        let coriolis_product_from_christoffel: Vec<Id> = coriolis_matrix.iter().map(|row| p.dot(row, &v)).collect();
         let coriolis_matrix_from_rnea: Vec<Vec<Id>> = nonlinear_effects
             .iter()
             .map(|&e| {
@@ -239,6 +267,12 @@ impl RigidDynamics {
             })
             .collect();
 
+        // Without the table, C is the recursion's (the only derivation).
+        let (coriolis_matrix, coriolis_matrix_from_rnea) = if coriolis_matrix.is_empty() {
+            (coriolis_matrix_from_rnea, Vec::new())
+        } else {
+            (coriolis_matrix, coriolis_matrix_from_rnea)
+        };
         let mut out = RigidDynamics {
             pool: p,
             dof: n,
@@ -361,7 +395,7 @@ pub struct LoweredQuantity {
     pub kind: QuantityKind,
     pub form: Form,
     pub program: crate::lower::Program,
-    /// Operations ([`crate::lower::Program::flops`]) of every form, in [`Form::ALL`] order.
+    /// Operations ([`crate::lower::Program::flops`]) of every form tried, in [`Form::ALL`] order.
     pub flops_by_form: Vec<(Form, usize)>,
 }
 
@@ -371,7 +405,7 @@ pub struct LoweredCombined {
     pub combined: Combined,
     pub form: Form,
     pub program: crate::lower::Program,
-    /// Operations of every form, in [`Form::ALL`] order.
+    /// Operations of every form tried, in [`Form::ALL`] order.
     pub flops_by_form: Vec<(Form, usize)>,
 }
 
@@ -389,7 +423,7 @@ pub fn lowered_quantities(model: &RobotModel) -> Result<Vec<LoweredQuantity>, De
 pub fn lowered_entry_points(model: &RobotModel) -> Result<(Vec<LoweredQuantity>, Vec<LoweredCombined>), DeriveError> {
     let mut out: Vec<LoweredQuantity> = Vec::new();
     let mut combined: Vec<LoweredCombined> = Vec::new();
-    for form in Form::ALL {
+    for &form in Form::tried(model.dof()) {
         let d = RigidDynamics::derive_with(model, form.options())?;
         let quantities = d.quantities();
         for (k, c) in Combined::ALL.into_iter().enumerate() {
@@ -480,6 +514,7 @@ impl RigidDynamics {
         QuantityKind::ALL
             .iter()
             .filter(|k| !k.is_time_derivative() || !self.mass_matrix_dot.is_empty())
+            .filter(|k| **k != QuantityKind::Christoffel || !self.christoffel.is_empty())
             .map(|&kind| Quantity {
                 kind,
                 roots: match kind {
@@ -499,8 +534,12 @@ impl RigidDynamics {
                     QuantityKind::CoriolisProduct => self.coriolis_product.clone(),
                 },
                 alternatives: match kind {
-                    QuantityKind::CoriolisProduct => vec![self.coriolis_product_from_christoffel.clone()],
-                    QuantityKind::CoriolisMatrix => vec![flat(&self.coriolis_matrix_from_rnea)],
+                    QuantityKind::CoriolisProduct if !self.coriolis_product_from_christoffel.is_empty() => {
+                        vec![self.coriolis_product_from_christoffel.clone()]
+                    }
+                    QuantityKind::CoriolisMatrix if !self.coriolis_matrix_from_rnea.is_empty() => {
+                        vec![flat(&self.coriolis_matrix_from_rnea)]
+                    }
                     _ => Vec::new(),
                 },
             })
