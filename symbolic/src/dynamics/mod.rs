@@ -8,8 +8,9 @@
 //!   (`JᵀJ` and `J_Aᵀ I J_A` do not depend on the frame) and n = C q̇ + g.
 //!
 //! One file per step: `kinematics.rs` (relative motions, world poses, U), `crba.rs` (M),
-//! `rnea.rs` (n, g), `christoffel.rs` (c_ijk, C), `thesis.rs` (the cross-check forms),
-//! `algebra.rs` (3-vector helpers).
+//! `rnea.rs` (n, g), `mimic.rs` (mimic joints projected onto the driven coordinates),
+//! `christoffel.rs` (c_ijk, C), `thesis.rs` (the cross-check forms), `algebra.rs` (3-vector
+//! helpers).
 
 use crate::sym::{Id, Pool, Symbol};
 use flexjoint_model::RobotModel;
