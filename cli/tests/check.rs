@@ -9,7 +9,7 @@ fn check_builtin_robot_prints_summary() {
     assert!(ok, "{err}");
     assert!(out.starts_with("inputs: robot scara2\n"), "{out}");
     assert!(out.contains("| joint_count | 2 | 1 |"), "{out}");
-    assert!(out.contains("| 2 | joint2 | revolute | joint1 |"), "{out}");
+    assert!(out.contains("| 2 | joint2 | revolute | driven | joint1 |"), "{out}");
     assert!(out.contains("link2, payload"), "{out}");
 }
 
