@@ -28,8 +28,8 @@ pub enum ErrorKind {
         "unsupported joint type `{0}` (flexjoint supports fixed-base trees of revolute, continuous, prismatic and fixed joints)"
     )]
     UnsupportedJointType(String),
-    #[error("<mimic joint={0:?}>: no joint of that name")]
-    MimicUnknownJoint(String),
+    #[error("<mimic joint={name:?}>: no joint of that name{}", near_names(near))]
+    MimicUnknownJoint { name: String, near: Vec<String> },
     #[error(
         "<mimic joint={0:?}>: that joint is fixed; a joint can mimic only a revolute, continuous or prismatic joint"
     )]
@@ -80,6 +80,15 @@ pub enum ErrorKind {
     EntityExpansion { bytes: u64, max: u64 },
     #[error("{bytes} bytes: larger than the {max} bytes flexjoint reads for this file")]
     TooLarge { bytes: u64, max: u64 },
+}
+
+/// ` (joints whose name ends in it: a, b)` when there are some (a renamed prefix is the usual cause).
+fn near_names(near: &[String]) -> String {
+    if near.is_empty() {
+        String::new()
+    } else {
+        format!(" (joints whose name ends in it: {})", near.join(", "))
+    }
 }
 
 /// A number as a person writes it: plain when moderate, in exponent form when huge or tiny

@@ -709,7 +709,14 @@ fn resolve_mimics(file: &Path, raw: &RawRobot, model: &mut RobotModel) -> Result
             let Some(&next) = tree_index.get(m.joint.as_str()) else {
                 return match raw_of.get(m.joint.as_str()) {
                     Some(_) => err(ErrorKind::MimicOfFixed(m.joint.clone())),
-                    None => err(ErrorKind::MimicUnknownJoint(m.joint.clone())),
+                    None => err(ErrorKind::MimicUnknownJoint {
+                        name: m.joint.clone(),
+                        near: (raw.joints.iter())
+                            .filter(|j| !m.joint.is_empty() && j.name.ends_with(m.joint.as_str()))
+                            .take(3)
+                            .map(|j| j.name.clone())
+                            .collect(),
+                    }),
                 };
             };
             on_path[at] = true;

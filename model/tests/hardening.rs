@@ -348,6 +348,12 @@ fn mimic_joints_follow_their_master_and_bad_ones_are_located() {
         e.contains(r#"r.urdf:8: joint 'j3': <mimic joint="nope">: no joint of that name"#),
         "{e}"
     );
+    // A prefix renamed in the joints but not in the <mimic> (as alex_psyonic_hands has it).
+    let e = err(&with_mimic(r#"<mimic joint="1"/>"#));
+    assert!(
+        e.contains(r#"<mimic joint="1">: no joint of that name (joints whose name ends in it: j1)"#),
+        "{e}"
+    );
     let e = err(&with_mimic("<mimic/>"));
     assert!(
         e.contains("r.urdf:8: joint 'j3': missing attribute `joint` on <mimic>"),
