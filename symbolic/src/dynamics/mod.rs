@@ -234,16 +234,15 @@ impl RigidDynamics {
                     .collect()
             })
             .collect();
-        let v: Vec<Id> = (0..n).map(|k| p.q(k, 2)).collect();
         // The N³/2-entry table only up to CHRISTOFFEL_TABLE_MAX_JOINTS (above it C comes from
-        // the Newton–Euler recursion and c_ijk is assembled on demand from Ṁ).
-        let (christoffel, coriolis_matrix, coriolis_product_from_christoffel) = if n <= CHRISTOFFEL_TABLE_MAX_JOINTS {
-            let (c, cm) = christoffel::christoffel(&mut p, &mass_matrix, &qd);
-            let cv: Vec<Id> = cm.iter().map(|row| p.dot(row, &v)).collect();
-            (c, cm, cv)
+        // the Newton–Euler recursion and c_ijk is assembled on demand from Ṁ). The order of
+        // the steps is the order of the pool's ids, hence of the emitted terms: kept.
+        let (christoffel, coriolis_matrix) = if n <= CHRISTOFFEL_TABLE_MAX_JOINTS {
+            christoffel::christoffel(&mut p, &mass_matrix, &qd)
         } else {
-            (Vec::new(), Vec::new(), Vec::new())
+            (Vec::new(), Vec::new())
         };
+        let v: Vec<Id> = (0..n).map(|k| p.q(k, 2)).collect();
         let mut memo = std::collections::HashMap::new();
         let seed = |s: Symbol| match s {
             Symbol::Joint { joint, order: 1 } => Some(Symbol::q(joint as usize, 2)),
@@ -256,6 +255,7 @@ impl RigidDynamics {
                 p.scale(d, 0.5)
             })
             .collect();
+        let coriolis_product_from_christoffel: Vec<Id> = coriolis_matrix.iter().map(|row| p.dot(row, &v)).collect();
         let coriolis_matrix_from_rnea: Vec<Vec<Id>> = nonlinear_effects
             .iter()
             .map(|&e| {
