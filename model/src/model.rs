@@ -410,17 +410,6 @@ impl RobotModel {
         self.driven_joints().map(|j| j.name.as_str()).collect()
     }
 
-    /// Every joint's position from the coordinates: `out[i] = a_i q[k_i] + b_i` (with
-    /// `with_offset`; without it the rates, `a_i q̇[k_i]`). `q` has [`RobotModel::dof`]
-    /// entries, `out` one per joint.
-    pub fn joint_values(&self, q: &[f64], with_offset: bool, out: &mut [f64]) {
-        for (o, j) in out.iter_mut().zip(&self.joints) {
-            let (k, a, b) = j.coordinate.affine();
-            let x = q.get(k).copied().unwrap_or(f64::NAN);
-            *o = if with_offset { a * x + b } else { a * x };
-        }
-    }
-
     /// The largest motor torque of each joint [N m] at the motor shaft: the table's
     /// `torque_max`, else the URDF's effort / k_r, else ∞ (no limit); `None` without a table.
     pub fn motor_torque_limits(&self) -> Option<Vec<f64>> {
