@@ -116,11 +116,21 @@ def pin_rate_vector(model, rates):
     return v
 
 
-def references(path, mimics, names, values, rates):
-    """(M, g, n, C) in flexjoint's joint order: Pinocchio with mimic=True where it loads mimic
-    joints, and the full model projected by hand (the only one without mimic joints)."""
+def mimic_model(path):
+    """Pinocchio's mimic=True model of the file (built once), or None where it refuses it."""
+    if path not in mimic_models:
+        try:
+            mimic_models[path] = pin.buildModelFromUrdf(str(path), mimic=True)
+        except (TypeError, ValueError) as e:  # a Pinocchio without mimic support, or one that refuses the file
+            refused[path] = str(e).splitlines()[0][:80]
+            mimic_models[path] = None
+    return mimic_models[path]
+
+
+def references(path, full, mimics, names, values, rates):
+    """(M, g, n, C) in flexjoint's joint order: the full model `full` projected by hand (the
+    only one without mimic joints), and Pinocchio with mimic=True where it loads the file."""
     out = []
-    full = pin.buildModelFromUrdf(str(path))
     data = full.createData()
     all_values = dict(values)
     all_rates = dict(rates)
@@ -146,12 +156,8 @@ def references(path, mimics, names, values, rates):
     n = pin.rnea(full, data, q, v, np.zeros(full.nv))
     C = pin.computeCoriolisMatrix(full, data, q, v)
     out.append(("by hand" if mimics else "pinocchio", G.T @ M @ G, G.T @ g, G.T @ n, G.T @ C @ G))
-    if mimics:
-        try:
-            mm = pin.buildModelFromUrdf(str(path), mimic=True)
-        except (TypeError, ValueError) as e:  # a Pinocchio without mimic support, or one that refuses the file
-            refused[path] = str(e).splitlines()[0][:80]
-            return out
+    mm = mimic_model(path) if mimics else None
+    if mm is not None:
         d = mm.createData()
         idx = [mm.joints[mm.getJointId(n)].idx_v for n in names]
         q, v = pin_vector(mm, values), pin_rate_vector(mm, rates)
@@ -172,6 +178,7 @@ def rel(a, b):
 
 rows, failures = [], 0
 refused = {}  # files Pinocchio's mimic=True loader refuses: checked against the projection by hand only
+mimic_models = {}
 for path in urdfs:
     rel_path = path.relative_to(root) if path.is_relative_to(root) else path
     why = eligibility(path)
@@ -203,7 +210,7 @@ for path in urdfs:
     for _ in range(samples):
         values = random_values(full, mimics)
         rates = {n: rng.uniform(-1.0, 1.0) for n in names}
-        refs = references(path, mimics, names, values, rates)
+        refs = references(path, full, mimics, names, values, rates)
         for backend in backends:
             out = subprocess.run([flexjoint, "eval", "--urdf", str(path), "--backend", backend, "--format", "json",
                                   "--q=" + ",".join(repr(float(values[n])) for n in names),
