@@ -217,7 +217,8 @@ impl Ctx<'_> {
                 for (t, k) in terms {
                     let x = self.operand(t);
                     let mag = k.abs();
-                    let body = if mag == 1.0 {
+                    // A coefficient within round-off of 1 is emitted as 1: no `1.0 *`.
+                    let body = if crate::lower::emitted_value(mag) == 1.0 {
                         x
                     } else {
                         let m = float(mag);

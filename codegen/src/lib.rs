@@ -13,7 +13,7 @@ pub mod inline;
 pub mod scaffold;
 pub mod solve;
 
-pub use flexjoint_symbolic::{dynamics, lower, sym, transfer};
+pub use flexjoint_symbolic::{decoupler, dynamics, lower, sym, transfer};
 
 pub use flexjoint_model::{
     Body, Coordinate, ErrorKind, Joint, JointKind, ModelError, ModelWarning, Pose, RobotModel, Transmission, error,

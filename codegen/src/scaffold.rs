@@ -86,13 +86,17 @@ pub fn package_name(model: &RobotModel, name: Option<&str>) -> Result<String, Ge
 }
 
 /// The interface as `flexjoint-dynamics` has it, vendored into a generated crate.
-const SUPPORT: [(&str, &str); 3] = [
+const SUPPORT: [(&str, &str); 4] = [
     ("src/support/mod.rs", include_str!("../../dynamics/src/lib.rs")),
     (
         "src/support/quantity.rs",
         include_str!("../../dynamics/src/quantity.rs"),
     ),
     ("src/support/elastic.rs", include_str!("../../dynamics/src/elastic.rs")),
+    (
+        "src/support/decoupler.rs",
+        include_str!("../../dynamics/src/decoupler.rs"),
+    ),
 ];
 
 /// A vendored file: the crate-level `no_std` left to the crate root, `crate::` paths made

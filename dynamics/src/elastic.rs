@@ -141,6 +141,19 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
     /// others locked), from motor torques to q, or to θ with `theta`; `None` for another pair.
     fn transfer_pair(&self, q: &[f64; N], i: usize, j: usize, theta: bool) -> Option<crate::TransferCoefficients>;
 
+    /// The closed-form coefficients of the dynamic decoupler `structure` designed on G_q of
+    /// joints `i < j` at `q` (docs/decouplers.md, LPV decouplers); `None` for another pair, or
+    /// where no closed form exists (robots above `LPV_CLOSED_FORM_MAX_JOINTS` joints, or a
+    /// structure that is improper for this pair): then the decoupler is re-designed from
+    /// [`ElasticDynamics::transfer_pair`].
+    fn decoupler_pair(
+        &self,
+        q: &[f64; N],
+        i: usize,
+        j: usize,
+        structure: crate::DecouplerStructure,
+    ) -> Option<crate::DecouplerCoefficients>;
+
     /// Link-side torque of the saturated motor friction (5.2), K_r f(K_r θ̇).
     fn friction_torque(&self, thetad: &[f64; N]) -> [f64; N] {
         let mut out = [0.0; N];

@@ -33,6 +33,8 @@ pub mod math {
     }
 }
 
+pub mod decoupler;
+pub use decoupler::{DecouplerCoefficients, DecouplerStructure, ProperFraction, SimplifiedVariant};
 pub mod elastic;
 pub use elastic::{Drive, ElasticDynamics, LawError, LawOutput};
 
@@ -394,6 +396,15 @@ impl<T: ElasticDynamics<N> + ?Sized, const N: usize> ElasticDynamics<N> for &T {
     }
     fn transfer_pair(&self, q: &[f64; N], i: usize, j: usize, theta: bool) -> Option<TransferCoefficients> {
         (**self).transfer_pair(q, i, j, theta)
+    }
+    fn decoupler_pair(
+        &self,
+        q: &[f64; N],
+        i: usize,
+        j: usize,
+        structure: DecouplerStructure,
+    ) -> Option<DecouplerCoefficients> {
+        (**self).decoupler_pair(q, i, j, structure)
     }
 }
 

@@ -52,7 +52,7 @@ pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, 
     // The plant input u = Ux x + Uc c.
     let mut ux = DMatrix::<f64>::zeros(2, n);
     let mut uc = DMatrix::<f64>::zeros(2, 2);
-    match &real.design {
+    match &real.design() {
         Decoupler::None => uc = DMatrix::identity(2, 2),
         Decoupler::Constant(d) | Decoupler::Svd { pre: d, .. } => uc = DMatrix::from_fn(2, 2, |i, j| d[i][j]),
         Decoupler::Dynamic(_) => {
@@ -122,7 +122,7 @@ pub fn join(ss: &StateSpace, real: &Realization, out: Output) -> Result<Joined, 
         uc,
         c: widen(ss.c(out)),
         cv,
-        decoupled: !matches!(real.design, Decoupler::None),
+        decoupled: real.decouples(),
     })
 }
 

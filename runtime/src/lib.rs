@@ -26,5 +26,6 @@ pub mod trajectory;
 pub mod tune;
 
 pub use flexjoint_generated::{
-    ElasticDynamics, EvalError, Layout, QuantityKind, RigidDynamics, check_shape, not_evaluated, write_outputs,
+    DecouplerCoefficients, DecouplerStructure, ElasticDynamics, EvalError, Layout, ProperFraction, QuantityKind,
+    RigidDynamics, check_shape, not_evaluated, write_outputs,
 };

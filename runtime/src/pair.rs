@@ -229,4 +229,17 @@ impl<R: ElasticDynamics<N>, const N: usize> ElasticDynamics<2> for PairRobot<'_,
         let [a, b] = self.pair.joints();
         self.robot.transfer_pair(&self.pair.full(q), a, b, theta)
     }
+    fn decoupler_pair(
+        &self,
+        q: &[f64; 2],
+        i: usize,
+        j: usize,
+        structure: flexjoint_generated::DecouplerStructure,
+    ) -> Option<flexjoint_generated::DecouplerCoefficients> {
+        if (i, j) != (0, 1) {
+            return None;
+        }
+        let [a, b] = self.pair.joints();
+        self.robot.decoupler_pair(&self.pair.full(q), a, b, structure)
+    }
 }

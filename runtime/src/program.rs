@@ -4,10 +4,11 @@
 //! code, so a built-in robot gives the compiled code's numbers; nothing is allocated per call.
 
 use flexjoint_generated::{
-    ARG_NAMES, Combined, Drive, ElasticDynamics, EvalError, QuantityKind, RigidDynamics, TRANSFER_CAPACITY,
-    TransferCoefficients, check_shape,
+    ARG_NAMES, Combined, DecouplerCoefficients, DecouplerStructure, Drive, ElasticDynamics, EvalError, ProperFraction,
+    QuantityKind, RigidDynamics, TRANSFER_CAPACITY, TransferCoefficients, check_shape,
 };
 use flexjoint_model::RobotModel;
+use flexjoint_symbolic::decoupler::LPV_CLOSED_FORM_MAX_JOINTS;
 use flexjoint_symbolic::dynamics::DeriveError;
 use flexjoint_symbolic::lower::{Leaf, Program};
 use flexjoint_symbolic::tape::Tape;
@@ -190,6 +191,8 @@ struct PairTapes {
     gravity: bool,
     /// (tape, den length, numerator length) for q and for θ.
     forms: [(Tape, usize, usize); 2],
+    /// The decouplers' closed forms: (structure, tape, each entry's order).
+    decouplers: Vec<(DecouplerStructure, Tape, [[usize; 2]; 2])>,
 }
 
 /// The table as the generated code has it (constants printed as shortest decimals, then
@@ -238,12 +241,13 @@ impl<const N: usize> InterpretedElastic<N> {
         for i in 0..N {
             for j in (i + 1)..N {
                 let gravity = gravity_loads_pair(&rigid.gravity_stiffness, N, i, j);
-                let pt = PairTransfer::derive([&ts[i], &ts[j]], gravity).map_err(|source| BackendError::Transfer {
-                    robot: model.name.clone(),
-                    i,
-                    j,
-                    source,
-                })?;
+                let mut pt =
+                    PairTransfer::derive([&ts[i], &ts[j]], gravity).map_err(|source| BackendError::Transfer {
+                        robot: model.name.clone(),
+                        i,
+                        j,
+                        source,
+                    })?;
                 let form = |f: &flexjoint_symbolic::transfer::TransferForm| {
                     let (roots, d, k) = f.flat();
                     let tape = Tape::new(&Program::lower(&pt.pool, &roots), N, 0, pt.params.len());
@@ -262,7 +266,28 @@ impl<const N: usize> InterpretedElastic<N> {
                     registers = registers.max(t.registers());
                     longest = longest.max(t.outputs());
                 }
-                pairs.push(PairTapes { i, j, gravity, forms });
+                // The generator's rule: every structure that has a closed form for the pair.
+                let mut decouplers = Vec::new();
+                for structure in DecouplerStructure::ALL {
+                    if N > LPV_CLOSED_FORM_MAX_JOINTS {
+                        break;
+                    }
+                    let Ok(form) = flexjoint_symbolic::decoupler::derive(&mut pt, structure) else {
+                        continue;
+                    };
+                    let (roots, orders) = form.flat();
+                    let tape = Tape::new(&Program::lower(&pt.pool, &roots), N, 0, pt.params.len());
+                    registers = registers.max(tape.registers());
+                    longest = longest.max(tape.outputs());
+                    decouplers.push((structure, tape, orders));
+                }
+                pairs.push(PairTapes {
+                    i,
+                    j,
+                    gravity,
+                    forms,
+                    decouplers,
+                });
             }
         }
         rigid.regs.replace(vec![0.0; registers]);
@@ -305,19 +330,8 @@ impl<const N: usize> ElasticDynamics<N> for InterpretedElastic<N> {
     fn transfer_pair(&self, q: &[f64; N], i: usize, j: usize, theta: bool) -> Option<TransferCoefficients> {
         let pair = self.pairs.iter().find(|p| p.i == i && p.j == j)?;
         let (tape, d, k) = &pair.forms[usize::from(theta)];
-        let block = |m: &[[f64; N]; N]| Some([*m.get(i)?.get(i)?, *m.get(i)?.get(j)?, *m.get(j)?.get(j)?]);
-        let mut params = [0.0; 6];
-        params[..3].copy_from_slice(&block(&self.mass_matrix(q))?);
-        if pair.gravity {
-            params[3..].copy_from_slice(&block(&self.gravity_stiffness(q))?);
-        }
-        let params = &params[..if pair.gravity { 6 } else { 3 }];
-        let mut regs = self.rigid.regs.try_borrow_mut().ok()?;
         let mut flat = self.coefficients.try_borrow_mut().ok()?;
-        let out = flat.get_mut(..tape.outputs())?;
-        if !tape.run(&[], params, &mut regs, out) {
-            return None;
-        }
+        let out = self.run_pair_tape(pair, tape, q, &mut flat)?;
         let mut c = TransferCoefficients {
             den: [0.0; TRANSFER_CAPACITY],
             den_len: *d,
@@ -335,5 +349,52 @@ impl<const N: usize> ElasticDynamics<N> for InterpretedElastic<N> {
         }
         c.cancel_common_s();
         Some(c)
+    }
+
+    fn decoupler_pair(
+        &self,
+        q: &[f64; N],
+        i: usize,
+        j: usize,
+        structure: DecouplerStructure,
+    ) -> Option<DecouplerCoefficients> {
+        let pair = self.pairs.iter().find(|p| p.i == i && p.j == j)?;
+        let (_, tape, orders) = pair.decouplers.iter().find(|d| d.0 == structure)?;
+        let mut flat = self.coefficients.try_borrow_mut().ok()?;
+        let out = self.run_pair_tape(pair, tape, q, &mut flat)?;
+        let mut at = 0;
+        let mut entry = |k: usize| {
+            let f = ProperFraction::new(
+                out.get(at..at + k)?,
+                out.get(at + k..at + 2 * k)?,
+                *out.get(at + 2 * k)?,
+            );
+            at += 2 * k + 1;
+            Some(f)
+        };
+        let entries = [
+            [entry(orders[0][0])?, entry(orders[0][1])?],
+            [entry(orders[1][0])?, entry(orders[1][1])?],
+        ];
+        Some(DecouplerCoefficients { structure, entries })
+    }
+}
+
+impl<const N: usize> InterpretedElastic<N> {
+    /// Runs one of a pair's tapes on its parameters at q (the pair's block of M and, where
+    /// gravity loads it, of ∂g/∂q) into `flat`: the outputs, or `None` when the register
+    /// file is in use or the tape did not run.
+    fn run_pair_tape<'f>(&self, pair: &PairTapes, tape: &Tape, q: &[f64; N], flat: &'f mut [f64]) -> Option<&'f [f64]> {
+        let (i, j) = (pair.i, pair.j);
+        let block = |m: &[[f64; N]; N]| Some([*m.get(i)?.get(i)?, *m.get(i)?.get(j)?, *m.get(j)?.get(j)?]);
+        let mut params = [0.0; 6];
+        params[..3].copy_from_slice(&block(&self.mass_matrix(q))?);
+        if pair.gravity {
+            params[3..].copy_from_slice(&block(&self.gravity_stiffness(q))?);
+        }
+        let params = &params[..if pair.gravity { 6 } else { 3 }];
+        let mut regs = self.rigid.regs.try_borrow_mut().ok()?;
+        let out = flat.get_mut(..tape.outputs())?;
+        tape.run(&[], params, &mut regs, out).then_some(&*out)
     }
 }

@@ -175,12 +175,12 @@ impl<'a> DecoupledController<'a> {
 impl Controller<2> for DecoupledController<'_> {
     fn control(&mut self, t: f64, x: &State<2>) -> Result<[f64; 2], ControlError> {
         if let Some(kind) = self.lpv {
-            let g = self.transfers.of(Output::Q, &x.q);
-            let d = Decoupler::formulas(kind, &g).map_err(|source| ControlError::Redesign {
-                q: x.q.to_vec(),
-                source,
-            })?;
-            self.realization.refresh(d);
+            self.transfers
+                .refresh_lpv(kind, &x.q, &mut self.realization)
+                .map_err(|source| ControlError::Redesign {
+                    q: x.q.to_vec(),
+                    source,
+                })?;
         }
         if let Some(loops) = self
             .schedule

@@ -2,7 +2,7 @@
 //! controller is tuned on (thesis section 5.4).
 
 use crate::StudyError;
-use flexjoint_runtime::decouple::{Decoupler, DesignError, Kind, Variant};
+use flexjoint_runtime::decouple::{Decoupler, DesignError, Kind, Realization, Variant};
 use flexjoint_runtime::lti::{C64, Output, Poly, Rational, Tf2};
 
 /// One of the six closed-loop systems of tables 5.1–5.7.
@@ -228,11 +228,25 @@ pub struct Transfers<'a> {
 pub trait TransferSource {
     /// G_q (motor torque τ_m → joint position q) or, with `theta`, G_θ (→ motor position θ).
     fn closed_form(&self, q: &[f64; 2], theta: bool) -> Option<Tf2>;
+    /// The closed-form coefficients of a dynamic decoupler designed on G_q at q, where the
+    /// robot has them.
+    fn closed_form_decoupler(
+        &self,
+        q: &[f64; 2],
+        structure: flexjoint_runtime::DecouplerStructure,
+    ) -> Option<flexjoint_runtime::DecouplerCoefficients>;
 }
 
 impl<R: flexjoint_runtime::ElasticDynamics<2>> TransferSource for R {
     fn closed_form(&self, q: &[f64; 2], theta: bool) -> Option<Tf2> {
         self.transfer_pair(q, 0, 1, theta).map(|c| Tf2::from_coefficients(&c))
+    }
+    fn closed_form_decoupler(
+        &self,
+        q: &[f64; 2],
+        structure: flexjoint_runtime::DecouplerStructure,
+    ) -> Option<flexjoint_runtime::DecouplerCoefficients> {
+        self.decoupler_pair(q, 0, 1, structure)
     }
 }
 
@@ -259,6 +273,21 @@ impl<'a> Transfers<'a> {
             g.derivative()
         } else {
             g
+        }
+    }
+}
+
+impl Transfers<'_> {
+    /// The LPV refresh of `kind` at q (5.38)–(5.40) into `real`: from the robot's closed-form
+    /// decoupler coefficients where it has them, else [`Decoupler::formulas`] on G_q(q) — the
+    /// same decoupler to round-off (`tests/tests/decouplers.rs`).
+    pub fn refresh_lpv(&self, kind: Kind, q: &[f64; 2], real: &mut Realization) -> Result<(), DesignError> {
+        match kind.structure().and_then(|s| self.source.closed_form_decoupler(q, s)) {
+            Some(c) => real.refresh_closed_form(&c),
+            None => {
+                real.refresh(&Decoupler::formulas(kind, &self.of(Output::Q, q))?);
+                Ok(())
+            }
         }
     }
 }

@@ -4,6 +4,7 @@
 //! [`transfer`]), the lowering of expressions to straight-line programs ([`lower`]) and
 //! their allocation-free execution at run time ([`tape`]).
 
+pub mod decoupler;
 pub mod dynamics;
 pub mod lower;
 pub mod sym;

@@ -554,7 +554,7 @@ impl Builder {
                 }
                 for (t, k) in terms {
                     let mag = k.abs();
-                    let src = if mag == 1.0 {
+                    let src = if emitted_value(mag) == 1.0 {
                         self.operand(t, scratch)
                     } else {
                         self.scaled(t, emitted_value(mag), scratch as u32, scratch + 1);

@@ -12,7 +12,7 @@ use flexjoint_model::Transmission;
 /// A polynomial in s, descending powers, coefficients in a pool.
 pub type Poly = Vec<Id>;
 
-fn trim(p: &Pool, mut a: Poly) -> Poly {
+pub fn trim(p: &Pool, mut a: Poly) -> Poly {
     while a.len() > 1 && p.is_zero(a[0]) {
         a.remove(0);
     }
@@ -103,6 +103,9 @@ pub struct PairTransfer {
     pub params: Vec<u32>,
     pub q: TransferForm,
     pub theta: TransferForm,
+    /// G_q's numerators before the common power of s and det P's leading coefficient are
+    /// divided out, adj(P) E K_r: the ratios of the decouplers take them as they are.
+    pub q_numerators: [[Poly; 2]; 2],
 }
 
 fn pad(p: &Pool, mut a: Poly, len: usize) -> Poly {
@@ -213,6 +216,7 @@ impl PairTransfer {
         }
         let adj_r = adj2(&mut p, &r);
         let nth: [[Poly; 2]; 2] = std::array::from_fn(|i| std::array::from_fn(|j| pscale(&mut p, &adj_r[i][j], kr[j])));
+        let q_numerators = nq.clone();
         let q = finish(&mut p, det.clone(), nq);
         let theta = finish(&mut p, det, nth);
         if p.non_finite() {
@@ -223,6 +227,7 @@ impl PairTransfer {
             params,
             q,
             theta,
+            q_numerators,
         })
     }
 }

@@ -71,6 +71,11 @@ fn every_function<R: ElasticDynamics<N>, const N: usize>(robot: &R) -> f64 {
     for i in 0..N {
         for j in (i + 1)..N {
             acc += robot.transfer_pair(&q, i, j, true).map_or(0.0, |c| c.den[0]);
+            for s in flexjoint_generated::DecouplerStructure::ALL {
+                acc += robot
+                    .decoupler_pair(&q, i, j, s)
+                    .map_or(0.0, |c| c.entries[0][1].feedthrough);
+            }
         }
     }
     acc
@@ -99,21 +104,16 @@ fn control_and_plant_step<R: ElasticDynamics<N> + Default, const N: usize>(plant
 }
 
 /// One decoupled cycle on a ur5 axis pair (joints 2 and 3, the others locked): LPV refresh
-/// from the closed form at the current q, decoupler output and state update, plant RK4 step.
+/// from the closed-form decoupler at the current q, decoupler output and state update, plant
+/// RK4 step.
 fn decoupled_cycle_ur5(plant: &Plant<flexjoint_generated::ur5::Robot, 6>, real: &mut Realization) -> f64 {
-    use flexjoint_runtime::lti::Rational;
     let x = State {
         q: [0.1, -0.4, 0.8, 0.3, -1.2, 0.5],
         qd: [0.0; 6],
         theta: [0.1, -0.39, 0.79, 0.3, -1.2, 0.5],
         thetad: [0.0; 6],
     };
-    let t = flexjoint_generated::ur5::transfer_q_1_2(&x.q);
-    let g = Tf2::from_arrays(&t.den, &t.num);
-    real.refresh(Decoupler::Inverted {
-        d12: Rational::new(g.num[0][1], g.num[0][0]),
-        d21: Rational::new(g.num[1][0], g.num[1][1]),
-    });
+    real.refresh(&Decoupler::from_closed_form(&flexjoint_generated::ur5::lpv_inverted_1_2(&x.q)).unwrap());
     let c = [0.5 * (-0.3 - x.q[1]), 0.4 * (0.9 - x.q[2])];
     let u = real.output(c);
     real.advance(c, 1e-3);
@@ -122,10 +122,10 @@ fn decoupled_cycle_ur5(plant: &Plant<flexjoint_generated::ur5::Robot, 6>, real: 
     rk4_step(&mut f, &x, 2.5e-4).unwrap().q[0]
 }
 
-/// One full decoupled control cycle on scara2: LPV refresh from the current q (closed-form
-/// coefficients and redesign of the ratios), decoupler output and state update, plant RK4 step.
+/// One full decoupled control cycle on scara2 by the numeric re-design (the path of robots
+/// without closed-form decouplers): the transfer closed form at the current q, the inverted
+/// decoupler's formulas, decoupler output and state update, plant RK4 step.
 fn decoupled_cycle(plant: &Plant<flexjoint_generated::scara2::Robot, 2>, real: &mut Realization) -> f64 {
-    use flexjoint_runtime::lti::Rational;
     let x = State {
         q: [0.3, -0.6],
         qd: [0.2, 0.1],
@@ -134,9 +134,7 @@ fn decoupled_cycle(plant: &Plant<flexjoint_generated::scara2::Robot, 2>, real: &
     };
     let t = flexjoint_generated::scara2::transfer_q(&x.q);
     let g = Tf2::from_arrays(&t.den, &t.num);
-    let d12 = Rational::new(g.num[0][1], g.num[0][0]);
-    let d21 = Rational::new(g.num[1][0], g.num[1][1]);
-    real.refresh(Decoupler::Inverted { d12, d21 });
+    real.refresh(&Decoupler::formulas(Kind::Inverted, &g).unwrap());
     let c = [0.5 * (1.0 - x.q[0]), 0.4 * (0.0 - x.q[1])];
     let u = real.output(c);
     real.advance(c, 1e-3);
@@ -210,7 +208,7 @@ fn hot_paths_do_not_allocate() {
         Tf2::from_arrays(&t.den, &t.num)
     };
     let mut real6 = Realization::new(Decoupler::design(Kind::Inverted, &g6).unwrap());
-    // A fixed design: its step map is built once the coefficients settle, then reused.
+    // A fixed design.
     let mut fixed = Realization::new(Decoupler::design(Kind::Simplified(Variant::V1), &g0).unwrap());
     // The run-time backend (derived outside the count) runs from its preallocated registers.
     let load = |name: &str| {

@@ -227,7 +227,7 @@ fn lpv_with_frozen_q_reproduces_lti_exactly() {
         let mut lpv = Realization::new(d);
         for k in 0..500 {
             let c = [(k as f64 * 0.01).sin(), 0.5 * (k as f64 * 0.013).cos()];
-            lpv.refresh(Decoupler::design(kind, &scara2_g(&q0)).unwrap());
+            lpv.refresh(&Decoupler::design(kind, &scara2_g(&q0)).unwrap());
             assert_eq!(lti.output(c), lpv.output(c), "{kind:?} step {k}");
             lti.advance(c, 1e-3);
             lpv.advance(c, 1e-3);
@@ -343,4 +343,111 @@ fn unrealizable_designs_are_clear_errors() {
     };
     let e = Decoupler::design(Kind::Static { omega0: 1.0 }, &g4).unwrap_err();
     assert!(e.to_string().contains("singular"), "{e}");
+}
+
+/// The closed-form LPV coefficients (`decoupler_pair`, generated) equal the numeric re-design
+/// ([`Decoupler::formulas`] on the transfer closed form) along a trajectory, for every
+/// dynamic structure and pair: scara2 (no gravity), rr_vertical and ur5 (gravity-loaded
+/// pairs, 15 of them). Each coefficient of a_k sᵏ-scale is compared relative to its natural
+/// size w^k (w the entry's pole scale), so that a coefficient that cancels to nearly 0 is
+/// held to the precision of the terms it cancels.
+#[test]
+fn lpv_closed_form_coefficients_equal_the_numeric_redesign() {
+    use flexjoint_generated::{DecouplerStructure, ElasticDynamics, ProperFraction};
+    fn fractions(d: &Decoupler) -> Vec<ProperFraction> {
+        match d {
+            Decoupler::Dynamic(e) => e.iter().flatten().copied().collect(),
+            Decoupler::Inverted { d12, d21 } => vec![*d12, *d21],
+            _ => unreachable!(),
+        }
+    }
+    fn worst<R: ElasticDynamics<N>, const N: usize>(robot: &R, name: &str) -> (f64, usize) {
+        let mut rng = Rng::new(7);
+        let (mut worst, mut compared) = (0.0f64, 0);
+        let (a, b): ([f64; N], [f64; N]) = (rng.array(-2.0, 2.0), rng.array(-2.0, 2.0));
+        for i in 0..N {
+            for j in (i + 1)..N {
+                for step in 0..20 {
+                    // A straight path through configuration space.
+                    let t = step as f64 / 19.0;
+                    let q: [f64; N] = std::array::from_fn(|k| a[k] + t * (b[k] - a[k]));
+                    let g = Tf2::from_coefficients(&robot.transfer_pair(&q, i, j, false).unwrap());
+                    for s in DecouplerStructure::ALL {
+                        let kind = Kind::ALL.into_iter().find(|k| k.structure() == Some(s)).unwrap();
+                        let closed = robot
+                            .decoupler_pair(&q, i, j, s)
+                            .map(|c| Decoupler::from_closed_form(&c));
+                        let numeric = Decoupler::formulas(kind, &g);
+                        let (closed, numeric) = match (closed, numeric) {
+                            (Some(Ok(c)), Ok(n)) => (c, n),
+                            // Both refuse (an ill-posed loop, a vanishing divisor): agreed.
+                            (Some(Err(_)), Err(_)) => continue,
+                            (c, n) => {
+                                panic!("{name} ({i}, {j}) at {q:?}, {s:?}: closed form {c:?} but re-design {n:?}")
+                            }
+                        };
+                        for (x, y) in fractions(&closed).iter().zip(&fractions(&numeric)) {
+                            assert_eq!(x.order, y.order, "{name} ({i}, {j}) {s:?}");
+                            // a_k ~ wᵏ; c_k ~ γ wᵏ with γ the numerator's own scale.
+                            let w = y
+                                .den()
+                                .iter()
+                                .enumerate()
+                                .fold(1e-300f64, |m, (k, v)| m.max(v.abs().powf(1.0 / (k + 1) as f64)));
+                            let gamma = y
+                                .num()
+                                .iter()
+                                .enumerate()
+                                .fold(y.feedthrough.abs(), |m, (k, v)| m.max(v.abs() / w.powi(k as i32 + 1)));
+                            let rel = |u: f64, v: f64, size: f64| (u - v).abs() / (v.abs() + 1e-3 * size).max(1e-300);
+                            for k in 0..y.order {
+                                worst = worst.max(rel(x.den[k], y.den[k], w.powi(k as i32 + 1)));
+                                worst = worst.max(rel(x.num[k], y.num[k], gamma * w.powi(k as i32 + 1)));
+                            }
+                            worst = worst.max(rel(x.feedthrough, y.feedthrough, gamma));
+                            compared += 1;
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("{name}: {compared} entries, worst relative difference {worst:e}");
+        (worst, compared)
+    }
+    for (name, (w, n)) in [
+        ("scara2", worst(&flexjoint_generated::scara2::Robot, "scara2")),
+        (
+            "rr_vertical",
+            worst(&flexjoint_generated::rr_vertical::Robot, "rr_vertical"),
+        ),
+        ("ur5", worst(&flexjoint_generated::ur5::Robot, "ur5")),
+    ] {
+        assert!(n > 0 && w <= 1e-10, "{name}: {w:e}");
+    }
+}
+
+/// The ideal decoupler's entries share one denominator, so each column's two entries have
+/// the same chain: the realization steps it once for both. Its outputs equal those of the
+/// four blocks stepped each on its own, exactly.
+#[test]
+fn ideal_columns_share_one_step_exactly() {
+    let d = Decoupler::design(Kind::Ideal, &scara2_g(&[0.3, -0.6])).unwrap();
+    let mut real = Realization::new(d);
+    let mut b = real.blocks();
+    assert!(
+        b[0].same_chain(&b[2]) && b[1].same_chain(&b[3]),
+        "the columns share a chain"
+    );
+    for k in 0..300 {
+        let c = [(k as f64 * 0.02).sin(), 0.3 * (k as f64 * 0.05).cos()];
+        let alone = [
+            b[0].output(c[0]) + b[1].output(c[1]),
+            b[2].output(c[0]) + b[3].output(c[1]),
+        ];
+        assert_eq!(real.output(c), alone, "step {k}");
+        real.advance(c, 1e-3);
+        for (e, s) in b.iter_mut().enumerate() {
+            s.advance(c[e % 2], 1e-3);
+        }
+    }
 }

@@ -52,6 +52,15 @@ macro_rules! variant {
             ) -> Option<flexjoint_generated::TransferCoefficients> {
                 S2.transfer_pair(q, i, j, theta)
             }
+            fn decoupler_pair(
+                &self,
+                q: &[f64; 2],
+                i: usize,
+                j: usize,
+                structure: flexjoint_generated::DecouplerStructure,
+            ) -> Option<flexjoint_generated::DecouplerCoefficients> {
+                S2.decoupler_pair(q, i, j, structure)
+            }
         }
     };
 }

@@ -154,6 +154,20 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, model: &RobotMod
                         }
                     }
                 }
+                for s in flexjoint_generated::DecouplerStructure::ALL {
+                    let (a, b) = (run.decoupler_pair(&q, i, j, s), compiled.decoupler_pair(&q, i, j, s));
+                    assert_eq!(a.is_some(), b.is_some(), "{name} ({i}, {j}) {s:?}");
+                    for (ra, rb) in a
+                        .iter()
+                        .flat_map(|a| a.entries.iter().flatten())
+                        .zip(b.iter().flat_map(|b| b.entries.iter().flatten()))
+                    {
+                        assert_eq!(ra.order, rb.order, "{name} ({i}, {j}) {s:?}");
+                        check("decoupler den", ra.den(), rb.den(), 0.0);
+                        check("decoupler num", ra.num(), rb.num(), 0.0);
+                        check("decoupler feedthrough", &[ra.feedthrough], &[rb.feedthrough], 0.0);
+                    }
+                }
             }
         }
     }

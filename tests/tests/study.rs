@@ -629,7 +629,7 @@ fn lpv_static_and_svd_are_re_designed_along_q() {
         );
         c.control(0.0, &State::at_rest(q)).unwrap();
         let expected = Decoupler::formulas(kind, &tr.of(Output::Q, &q)).unwrap();
-        assert_eq!(c.realization.design, expected, "{system:?}");
+        assert_eq!(c.realization.design(), expected, "{system:?}");
         assert_ne!(expected, d.decoupler, "{system:?}: D(q) differs from D(0)");
     }
     // The LPV Bode data has every decoupled system along the trajectory, and the dynamic

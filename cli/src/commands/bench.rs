@@ -264,17 +264,35 @@ fn time_all<R: ElasticDynamics<N>, const N: usize>(
                         sink(black_box(u));
                     });
                     decouplers.insert(format!("{kind_name}_step"), entry(t));
-                    // The LPV cycle: G(s, q) from the closed form, D re-designed along q, the
-                    // realization refreshed and stepped; and the re-design alone.
-                    let redesign = |k: usize| {
+                    // The LPV cycle: D(q) from its closed form (the dynamic decouplers; static
+                    // and SVD: re-designed from G(s, q)'s), the realization refreshed and
+                    // stepped; the closed form alone; and the numeric re-design alone.
+                    let numeric = |k: usize| {
                         let g = robot.transfer_pair(black_box(&s[k][0]), 0, 1, false)?;
                         Decoupler::formulas(kind, &Tf2::from_coefficients(&g)).ok()
                     };
-                    let t = time(budget / 5.0, |k| sink(black_box(redesign(k))));
+                    let closed = |k: usize| {
+                        let c = robot.decoupler_pair(black_box(&s[k][0]), 0, 1, kind.structure()?)?;
+                        Decoupler::from_closed_form(&c).ok()
+                    };
+                    let has_closed_form = closed(0).is_some();
+                    let t = time(budget / 5.0, |k| sink(black_box(numeric(k))));
                     decouplers.insert(format!("lpv_{kind_name}_redesign"), entry(t));
+                    if has_closed_form {
+                        let t = time(budget / 5.0, |k| sink(black_box(closed(k))));
+                        decouplers.insert(format!("lpv_{kind_name}_closed_form"), entry(t));
+                    }
                     let t = time(budget / 5.0, |k| {
-                        if let Some(d) = redesign(k) {
-                            r.refresh(d);
+                        let coefficients = kind
+                            .structure()
+                            .and_then(|st| robot.decoupler_pair(black_box(&s[k][0]), 0, 1, st));
+                        match coefficients {
+                            Some(c) => sink(f64::from(u8::from(r.refresh_closed_form(&c).is_ok()))),
+                            None => {
+                                if let Some(d) = numeric(k) {
+                                    r.refresh(&d);
+                                }
+                            }
                         }
                         let c = [s[k][1][0], s[k][1][1]];
                         let u = r.output(black_box(c));

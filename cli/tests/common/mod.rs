@@ -61,13 +61,14 @@ pub fn tree(dir: &std::path::Path) -> Vec<String> {
 
 /// What `flexjoint generate` writes into its folder (its manifest included), as `tree` lists it.
 #[allow(dead_code)]
-pub const GENERATED_CRATE: [&str; 9] = [
+pub const GENERATED_CRATE: [&str; 10] = [
     ".flexjoint-manifest",
     "Cargo.toml",
     "README.md",
     "src",
     "src/lib.rs",
     "src/support",
+    "src/support/decoupler.rs",
     "src/support/elastic.rs",
     "src/support/mod.rs",
     "src/support/quantity.rs",

@@ -82,6 +82,10 @@ pub(super) fn elastic_impl(model: &RobotModel, support: &TokenStream) -> TokenSt
             fn transfer_pair(&self, q: &[f64; #n], i: usize, j: usize, theta: bool) -> Option<#support::TransferCoefficients> {
                 transfer_pair(q, i, j, theta)
             }
+            #[inline]
+            fn decoupler_pair(&self, q: &[f64; #n], i: usize, j: usize, structure: #support::DecouplerStructure) -> Option<#support::DecouplerCoefficients> {
+                decoupler_pair(q, i, j, structure)
+            }
         }
     }
 }

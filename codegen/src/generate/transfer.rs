@@ -1,8 +1,10 @@
 //! The closed-form 2×2 transfer functions of every joint pair, emitted.
 
+use crate::decoupler::{self, LPV_CLOSED_FORM_MAX_JOINTS};
 use crate::emit::{self, Arg, EmitOptions, FnSpec, Shape};
 use crate::lower::Program;
 use crate::model::RobotModel;
+use flexjoint_dynamics::DecouplerStructure;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
@@ -22,6 +24,7 @@ pub(super) fn transfer_items(
     let nn = emit::int(n);
     let mut items = Vec::new();
     let mut arms = Vec::new();
+    let mut lpv_arms = Vec::new();
     for i in 0..n {
         for j in (i + 1)..n {
             let (fq, ft) = (
@@ -31,7 +34,7 @@ pub(super) fn transfer_items(
             let (iu, ju) = (emit::int(i), emit::int(j));
             arms.push(quote!((#iu, #ju, false) => Some(#fq(q).into()), (#iu, #ju, true) => Some(#ft(q).into()),));
             let gravity = gravity_stiffness.is_some_and(|g| crate::transfer::gravity_loads_pair(&g.outputs, n, i, j));
-            let pt = crate::transfer::PairTransfer::derive([&ts[i], &ts[j]], gravity).map_err(|source| {
+            let mut pt = crate::transfer::PairTransfer::derive([&ts[i], &ts[j]], gravity).map_err(|source| {
                 crate::GenerateError::Transfer {
                     robot: model.name.clone(),
                     i,
@@ -138,9 +141,44 @@ pub(super) fn transfer_items(
                     });
                 }
             }
+            if n <= LPV_CLOSED_FORM_MAX_JOINTS {
+                let mass = block_pattern(n, i, j, quote!(mii), quote!(mij), quote!(mjj));
+                let kg = gravity.then(|| block_pattern(n, i, j, quote!(gii), quote!(gij), quote!(gjj)));
+                for structure in DecouplerStructure::ALL {
+                    // A structure improper for this pair has no closed form (the run-time
+                    // re-design refuses it with the same cause).
+                    let Ok(form) = decoupler::derive(&mut pt, structure) else {
+                        continue;
+                    };
+                    let (item, arm) = lpv_items(&pt, &form, (i, j), &mass, kg.as_deref(), opts);
+                    items.push(item);
+                    lpv_arms.push(arm);
+                }
+            }
         }
     }
     let doc = " The closed form for joints (i, j) (0-based, i < j; the others locked): G_q, or G_θ with `theta`. `None` for another pair.";
+    let lpv_doc = format!(
+        " The closed-form coefficients of the dynamic decoupler `structure` designed on G_q of joints (i, j) at q (0-based, i < j; the others locked). `None` for another pair or structure{}.",
+        if n > LPV_CLOSED_FORM_MAX_JOINTS {
+            format!(" (none are emitted above {LPV_CLOSED_FORM_MAX_JOINTS} joints)")
+        } else {
+            String::new()
+        }
+    );
+    let lpv_body = if lpv_arms.is_empty() {
+        quote! {
+            let _ = (q, i, j, structure);
+            None
+        }
+    } else {
+        quote! {
+            match (i, j, structure) {
+                #(#lpv_arms)*
+                _ => None,
+            }
+        }
+    };
     Ok(quote! {
         #(#items)*
         #[doc = #doc]
@@ -150,7 +188,106 @@ pub(super) fn transfer_items(
                 _ => None,
             }
         }
+        #[doc = #lpv_doc]
+        pub fn decoupler_pair(q: &[f64; #nn], i: usize, j: usize, structure: #support::DecouplerStructure) -> Option<#support::DecouplerCoefficients> {
+            #lpv_body
+        }
     })
+}
+
+/// The path of a structure in the support crate.
+fn structure_path(s: DecouplerStructure, support: &TokenStream) -> TokenStream {
+    match s {
+        DecouplerStructure::Ideal => quote!(#support::DecouplerStructure::Ideal),
+        DecouplerStructure::Inverted => quote!(#support::DecouplerStructure::Inverted),
+        DecouplerStructure::Simplified(v) => {
+            let v = format_ident!("{}", format!("{v:?}"));
+            quote!(#support::DecouplerStructure::Simplified(#support::SimplifiedVariant::#v))
+        }
+    }
+}
+
+/// One structure's closed form of one pair: the coefficient function of (m, kg), the
+/// function of q, and the dispatch arm.
+fn lpv_items(
+    pt: &crate::transfer::PairTransfer,
+    form: &decoupler::DecouplerForm,
+    (i, j): (usize, usize),
+    mass: &[TokenStream],
+    kg: Option<&[TokenStream]>,
+    opts: &EmitOptions,
+) -> (TokenStream, TokenStream) {
+    let support = &opts.support;
+    let name = form.structure.name();
+    let (roots, orders) = form.flat();
+    let coeff_name = format!("lpv_{name}_coefficients_{i}_{j}");
+    let spec = FnSpec {
+        name: coeff_name.clone(),
+        doc: format!(
+            "Flat [a; c; D] of each entry (row order) of the {name} decoupler of G_q for joints ({i}, {j}) from m = (m_ii, m_ij, m_jj){}.",
+            if kg.is_some() {
+                " and kg = (∂g_i/∂q_i, ∂g_i/∂q_j, ∂g_j/∂q_j)"
+            } else {
+                ""
+            }
+        ),
+        args: [("m", &pt.params[..3]), ("kg", &pt.params[3..])]
+            .into_iter()
+            .filter(|(_, ps)| !ps.is_empty())
+            .map(|(name, ps)| Arg::Params {
+                name: name.into(),
+                params: ps.to_vec(),
+            })
+            .collect(),
+        shape: Shape::Vector(roots.len()),
+        program: Program::lower(&pt.pool, &roots),
+    };
+    let coeff_fn = emit::function(&spec, opts);
+    let coeff_ident = format_ident!("{}", coeff_name);
+    let from_q = format_ident!("lpv_{}_{}_{}", name, i, j);
+    let flat: Vec<_> = (0..roots.len()).map(|c| format_ident!("c{}", c)).collect();
+    let mut at = 0;
+    let entries: Vec<TokenStream> = orders
+        .iter()
+        .flatten()
+        .map(|&k| {
+            let (a, c, d) = (&flat[at..at + k], &flat[at + k..at + 2 * k], &flat[at + 2 * k]);
+            at += 2 * k + 1;
+            quote!(#support::ProperFraction::new(&[#(#a),*], &[#(#c),*], #d))
+        })
+        .collect();
+    let (e00, e01, e10, e11) = (&entries[0], &entries[1], &entries[2], &entries[3]);
+    let (call, kg_binding) = match kg {
+        Some(kg) => (
+            quote!(#coeff_ident(&[mii, mij, mjj], &[gii, gij, gjj])),
+            quote!(let [#(#kg),*] = gravity_stiffness(q);),
+        ),
+        None => (quote!(#coeff_ident(&[mii, mij, mjj])), TokenStream::new()),
+    };
+    let pattern = structure_path(form.structure, support);
+    let nn = emit::int(mass.len());
+    let doc = format!(
+        " The {name} decoupler designed on G_q of joints ({i}, {j}) at configuration q (the others locked), realization-ready (docs/decouplers.md)."
+    );
+    let item = quote! {
+        #coeff_fn
+        #[doc = #doc]
+        // Not inlined into `decoupler_pair`: its arms would each build the ~1 KB result
+        // in a frame of their own and copy it out.
+        #[inline(never)]
+        pub fn #from_q(q: &[f64; #nn]) -> #support::DecouplerCoefficients {
+            let [#(#mass),*] = mass_matrix(q);
+            #kg_binding
+            let [#(#flat),*] = #call;
+            #support::DecouplerCoefficients {
+                structure: #pattern,
+                entries: [[#e00, #e01], [#e10, #e11]],
+            }
+        }
+    };
+    let (iu, ju) = (emit::int(i), emit::int(j));
+    let arm = quote!((#iu, #ju, #pattern) => Some(#from_q(q)),);
+    (item, arm)
 }
 
 /// The destructuring pattern of an n×n matrix that binds its (i, i), (i, j), (j, j) entries.

@@ -4,7 +4,8 @@
 //! Dynamic decouplers are built from the numerators N only: common denominators of G_ij
 //! and G_ii cancel (5.38)–(5.40).
 
-use crate::lti::{C64, Poly, Rational, Siso, Tf2};
+use crate::lti::{C64, Poly, Rational, Siso, Tf2, proper_fraction};
+use flexjoint_generated::{DecouplerCoefficients, DecouplerStructure, ProperFraction};
 use nalgebra::{Matrix2, SVD};
 
 pub mod axes;
@@ -30,17 +31,7 @@ pub enum Kind {
 }
 
 /// Simplified-decoupler variants (docs/decouplers.md): every one makes G D diagonal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Variant {
-    /// [[1, −G₁₂/G₁₁], [−G₂₁/G₂₂, 1]] (4.41).
-    V1,
-    /// [[−G₂₂/G₂₁, 1], [1, −G₁₁/G₁₂]].
-    V2,
-    /// [[−G₂₂/G₂₁, −G₁₂/G₁₁], [1, 1]].
-    V3,
-    /// [[1, 1], [−G₂₁/G₂₂, −G₁₁/G₁₂]].
-    V4,
-}
+pub use flexjoint_generated::SimplifiedVariant as Variant;
 
 impl Kind {
     /// Every decoupler of the library, at the source's design frequencies: the list the
@@ -67,6 +58,17 @@ impl Kind {
             Kind::Simplified(Variant::V3) => "simplified3",
             Kind::Simplified(Variant::V4) => "simplified4",
             Kind::Inverted => "inverted",
+        }
+    }
+
+    /// The structure whose coefficients have closed forms in q (the dynamic decouplers);
+    /// `None` for static and SVD, designed at jω₀.
+    pub fn structure(self) -> Option<DecouplerStructure> {
+        match self {
+            Kind::Static { .. } | Kind::Svd { .. } => None,
+            Kind::Ideal => Some(DecouplerStructure::Ideal),
+            Kind::Simplified(v) => Some(DecouplerStructure::Simplified(v)),
+            Kind::Inverted => Some(DecouplerStructure::Inverted),
         }
     }
 
@@ -135,6 +137,9 @@ pub enum DesignError {
     PairOnly { kind: Kind },
     /// The eigenvalue iteration on the decoupler's realization did not converge.
     PolesNotConverged,
+    /// A closed-form coefficient is not finite at this configuration (the entry's
+    /// denominator loses its leading term: a numerator of G divided by vanishes there).
+    NonFinite { entry: (usize, usize) },
 }
 
 impl std::fmt::Display for DesignError {
@@ -173,6 +178,12 @@ impl std::fmt::Display for DesignError {
             DesignError::PositionOutputOnly => write!(f, "n-axis dynamic decouplers are designed for q or θ"),
             DesignError::PolesNotConverged => write!(f, "the decoupler's poles could not be computed (no convergence)"),
             DesignError::PairOnly { kind } => write!(f, "the {} decoupler exists for a joint pair only", kind.name()),
+            DesignError::NonFinite { entry } => write!(
+                f,
+                "entry D{}{} is not finite at this configuration (the numerator of G it divides by loses its leading term)",
+                entry.0 + 1,
+                entry.1 + 1
+            ),
             DesignError::ZeroEntry { entry } => write!(
                 f,
                 "G{}{} is identically zero and is divided by",
@@ -197,9 +208,9 @@ pub enum Decoupler {
     /// SVD: the system seen by the controller is post · G · pre; references map through post.
     Svd { pre: [[f64; 2]; 2], post: [[f64; 2]; 2] },
     /// Ideal or simplified: D(s) entries.
-    Dynamic([[Rational; 2]; 2]),
-    /// Inverted: the two ratios in the feedback structure.
-    Inverted { d12: Rational, d21: Rational },
+    Dynamic([[ProperFraction; 2]; 2]),
+    /// Inverted: the two ratios in the feedback structure, d₁₂ = G₁₂/G₁₁ and d₂₁ = G₂₁/G₂₂.
+    Inverted { d12: ProperFraction, d21: ProperFraction },
 }
 
 fn cmat(g: [[C64; 2]; 2]) -> nalgebra::Matrix2<C64> {
@@ -235,11 +246,41 @@ fn ratio(num: Poly, den: Poly, denom_entry: (usize, usize)) -> Result<Rational, 
     Ok(Rational::new(num, den))
 }
 
-fn check(r: &Rational, entry: (usize, usize)) -> Result<(), DesignError> {
-    if !r.is_proper() {
-        return Err(DesignError::Improper { entry });
+/// The realization-ready form of a designed entry; an improper one is refused.
+fn fraction(r: Result<Rational, DesignError>, entry: (usize, usize)) -> Result<ProperFraction, DesignError> {
+    let r = r?;
+    proper_fraction(r.num.coeffs(), r.den.coeffs()).ok_or(DesignError::Improper { entry })
+}
+
+/// 1 − d₁₂(∞) d₂₁(∞) away from 0: the inverted structure's algebraic loop has a solution.
+fn well_posed_loop(d12: &ProperFraction, d21: &ProperFraction) -> Result<(), DesignError> {
+    let value = 1.0 - d12.feedthrough * d21.feedthrough;
+    if value.abs() < 1e-9 {
+        return Err(DesignError::IllPosedLoop { value });
     }
-    if let Some(p) = r.unstable_poles().first() {
+    Ok(())
+}
+
+/// What [`Decoupler::formulas`] would refuse of a closed form: non-finite coefficients (an
+/// entry whose divisor loses its leading term) and an ill-posed loop.
+fn check_closed_form(c: &DecouplerCoefficients) -> Result<(), DesignError> {
+    for (i, row) in c.entries.iter().enumerate() {
+        for (j, e) in row.iter().enumerate() {
+            // A sum is non-finite when any term is (NaN and ±∞ propagate).
+            let sum = e.den().iter().chain(e.num()).fold(e.feedthrough, |acc, v| acc + v);
+            if !sum.is_finite() {
+                return Err(DesignError::NonFinite { entry: (i, j) });
+            }
+        }
+    }
+    if c.structure == DecouplerStructure::Inverted {
+        well_posed_loop(&c.entries[0][1], &c.entries[1][0])?;
+    }
+    Ok(())
+}
+
+fn check(f: &ProperFraction, entry: (usize, usize)) -> Result<(), DesignError> {
+    if let Some(p) = crate::lti::fraction_rational(f).unstable_poles().first() {
         return Err(DesignError::UnstableCancellation { entry, pole: *p });
     }
     Ok(())
@@ -272,7 +313,7 @@ impl Decoupler {
     /// grid at design time). Zero entries and an ill-posed loop are still refused.
     pub fn formulas(kind: Kind, g: &Tf2) -> Result<Self, DesignError> {
         let n = &g.num;
-        let one = Rational::constant(1.0);
+        let one = ProperFraction::constant(1.0);
         let neg = |p: &Poly| p.scale(-1.0);
         match kind {
             Kind::Static { omega0 } => {
@@ -303,40 +344,58 @@ impl Decoupler {
                 if delta.is_zero() {
                     return Err(DesignError::Singular { omega: 0.0 });
                 }
+                let diag = fraction(Ok(Rational::new(n[0][0].mul(&n[1][1]), delta)), (0, 0))?;
                 let d = [
                     [
-                        Rational::new(n[0][0].mul(&n[1][1]), delta),
-                        Rational::new(neg(&n[0][1].mul(&n[1][1])), delta),
+                        diag,
+                        fraction(Ok(Rational::new(neg(&n[0][1].mul(&n[1][1])), delta)), (0, 1))?,
                     ],
                     [
-                        Rational::new(neg(&n[1][0].mul(&n[0][0])), delta),
-                        Rational::new(n[0][0].mul(&n[1][1]), delta),
+                        fraction(Ok(Rational::new(neg(&n[1][0].mul(&n[0][0])), delta)), (1, 0))?,
+                        diag,
                     ],
                 ];
                 Ok(Decoupler::Dynamic(d))
             }
             Kind::Simplified(v) => {
-                let r12_11 = || ratio(neg(&n[0][1]), n[0][0], (0, 0));
-                let r21_22 = || ratio(neg(&n[1][0]), n[1][1], (1, 1));
-                let r22_21 = |_e: (usize, usize)| ratio(neg(&n[1][1]), n[1][0], (1, 0));
-                let r11_12 = |_e: (usize, usize)| ratio(neg(&n[0][0]), n[0][1], (0, 1));
+                let r12_11 = |e| fraction(ratio(neg(&n[0][1]), n[0][0], (0, 0)), e);
+                let r21_22 = |e| fraction(ratio(neg(&n[1][0]), n[1][1], (1, 1)), e);
+                let r22_21 = |e| fraction(ratio(neg(&n[1][1]), n[1][0], (1, 0)), e);
+                let r11_12 = |e| fraction(ratio(neg(&n[0][0]), n[0][1], (0, 1)), e);
                 let d = match v {
-                    Variant::V1 => [[one, r12_11()?], [r21_22()?, one]],
+                    Variant::V1 => [[one, r12_11((0, 1))?], [r21_22((1, 0))?, one]],
                     Variant::V2 => [[r22_21((0, 0))?, one], [one, r11_12((1, 1))?]],
-                    Variant::V3 => [[r22_21((0, 0))?, r12_11()?], [one, one]],
-                    Variant::V4 => [[one, one], [r21_22()?, r11_12((1, 1))?]],
+                    Variant::V3 => [[r22_21((0, 0))?, r12_11((0, 1))?], [one, one]],
+                    Variant::V4 => [[one, one], [r21_22((1, 0))?, r11_12((1, 1))?]],
                 };
                 Ok(Decoupler::Dynamic(d))
             }
             Kind::Inverted => {
-                let d12 = ratio(n[0][1], n[0][0], (0, 0))?;
-                let d21 = ratio(n[1][0], n[1][1], (1, 1))?;
-                let value = 1.0 - d12.at_infinity() * d21.at_infinity();
-                if value.abs() < 1e-9 {
-                    return Err(DesignError::IllPosedLoop { value });
-                }
-                Ok(Decoupler::Inverted { d12, d21 })
+                let d12 = fraction(ratio(n[0][1], n[0][0], (0, 0)), (0, 1))?;
+                let d21 = fraction(ratio(n[1][0], n[1][1], (1, 1)), (1, 0))?;
+                Self::inverted(d12, d21)
             }
+        }
+    }
+
+    /// The inverted structure, refused where its algebraic loop is ill-posed.
+    fn inverted(d12: ProperFraction, d21: ProperFraction) -> Result<Self, DesignError> {
+        well_posed_loop(&d12, &d21)?;
+        Ok(Decoupler::Inverted { d12, d21 })
+    }
+
+    /// The LPV refresh from the generated closed form
+    /// ([`flexjoint_generated::ElasticDynamics::decoupler_pair`]): the same decoupler as
+    /// [`Decoupler::formulas`] on the transfer matrix at that q, to round-off, without
+    /// forming it. Non-finite coefficients and an ill-posed loop are refused.
+    pub fn from_closed_form(c: &DecouplerCoefficients) -> Result<Self, DesignError> {
+        check_closed_form(c)?;
+        match c.structure {
+            DecouplerStructure::Inverted => Ok(Decoupler::Inverted {
+                d12: c.entries[0][1],
+                d21: c.entries[1][0],
+            }),
+            DecouplerStructure::Ideal | DecouplerStructure::Simplified(_) => Ok(Decoupler::Dynamic(c.entries)),
         }
     }
 
@@ -347,9 +406,12 @@ impl Decoupler {
             Decoupler::None => c(&[[1.0, 0.0], [0.0, 1.0]]),
             Decoupler::Constant(d) => c(d),
             Decoupler::Svd { pre, .. } => c(pre),
-            Decoupler::Dynamic(d) => d.map(|r| r.map(|e| e.eval(s))),
+            Decoupler::Dynamic(d) => d.map(|r| r.map(|e| crate::lti::fraction_rational(&e).eval(s))),
             Decoupler::Inverted { d12, d21 } => {
-                let (a, b) = (d12.eval(s), d21.eval(s));
+                let (a, b) = (
+                    crate::lti::fraction_rational(d12).eval(s),
+                    crate::lti::fraction_rational(d21).eval(s),
+                );
                 let k = C64::new(1.0, 0.0) / (C64::new(1.0, 0.0) - a * b);
                 [[k, -a * k], [-b * k, k]]
             }
@@ -399,63 +461,121 @@ pub struct Saturated {
 /// refreshed at a new configuration (LPV).
 #[derive(Debug, Clone)]
 pub struct Realization {
-    pub design: Decoupler,
+    structure: Structure,
     entries: Option<[[Siso; 2]; 2]>,
     loops: Option<(Siso, Siso)>,
+}
+
+/// What a realization runs: the static matrices themselves, or which SISO blocks (their
+/// coefficients live in the blocks only).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Structure {
+    None,
+    Constant([[f64; 2]; 2]),
+    Svd { pre: [[f64; 2]; 2], post: [[f64; 2]; 2] },
+    Dynamic,
+    Inverted,
 }
 
 impl Realization {
     pub fn new(design: Decoupler) -> Self {
         let mut r = Realization {
-            design,
+            structure: Structure::None,
             entries: None,
             loops: None,
         };
-        r.install(design);
+        r.install(&design);
         r
     }
 
-    fn install(&mut self, d: Decoupler) {
-        match d {
-            Decoupler::Dynamic(e) => match &mut self.entries {
-                Some(s) => {
-                    for (i, row) in e.iter().enumerate() {
-                        for (j, r) in row.iter().enumerate() {
-                            s[i][j].set(r);
+    fn install(&mut self, d: &Decoupler) {
+        self.structure = match d {
+            Decoupler::None => Structure::None,
+            Decoupler::Constant(m) => Structure::Constant(*m),
+            Decoupler::Svd { pre, post } => Structure::Svd { pre: *pre, post: *post },
+            Decoupler::Dynamic(e) => {
+                match &mut self.entries {
+                    Some(s) => {
+                        for (i, row) in e.iter().enumerate() {
+                            for (j, r) in row.iter().enumerate() {
+                                s[i][j].set_fraction(r);
+                            }
                         }
                     }
+                    None => self.entries = Some(e.map(|r| r.map(|x| Siso::from_fraction(&x)))),
                 }
-                None => self.entries = Some(e.map(|r| r.map(|x| Siso::new(&x)))),
-            },
-            Decoupler::Inverted { d12, d21 } => match &mut self.loops {
-                Some((a, b)) => {
-                    a.set(&d12);
-                    b.set(&d21);
+                Structure::Dynamic
+            }
+            Decoupler::Inverted { d12, d21 } => {
+                match &mut self.loops {
+                    Some((a, b)) => {
+                        a.set_fraction(d12);
+                        b.set_fraction(d21);
+                    }
+                    None => self.loops = Some((Siso::from_fraction(d12), Siso::from_fraction(d21))),
                 }
-                None => self.loops = Some((Siso::new(&d12), Siso::new(&d21))),
-            },
-            _ => {}
-        }
-        self.design = d;
+                Structure::Inverted
+            }
+        };
     }
 
     /// Replaces the coefficients (LPV refresh), keeping the states.
-    pub fn refresh(&mut self, d: Decoupler) {
+    pub fn refresh(&mut self, d: &Decoupler) {
         self.install(d);
+    }
+
+    /// The LPV refresh from the generated closed form: what
+    /// `refresh(&Decoupler::from_closed_form(c)?)` does, without building the design.
+    pub fn refresh_closed_form(&mut self, c: &DecouplerCoefficients) -> Result<(), DesignError> {
+        check_closed_form(c)?;
+        match (c.structure, self.structure, &mut self.entries, &mut self.loops) {
+            (DecouplerStructure::Inverted, Structure::Inverted, _, Some((a, b))) => {
+                a.set_fraction(&c.entries[0][1]);
+                b.set_fraction(&c.entries[1][0]);
+            }
+            (DecouplerStructure::Ideal | DecouplerStructure::Simplified(_), Structure::Dynamic, Some(e), _) => {
+                for (row, new) in e.iter_mut().zip(&c.entries) {
+                    for (s, f) in row.iter_mut().zip(new) {
+                        s.set_fraction(f);
+                    }
+                }
+            }
+            _ => self.install(&Decoupler::from_closed_form(c)?),
+        }
+        Ok(())
+    }
+
+    /// The design it runs now (after LPV refreshes: the last one).
+    pub fn design(&self) -> Decoupler {
+        match (self.structure, &self.entries, &self.loops) {
+            (Structure::Constant(m), _, _) => Decoupler::Constant(m),
+            (Structure::Svd { pre, post }, _, _) => Decoupler::Svd { pre, post },
+            (Structure::Dynamic, Some(e), _) => Decoupler::Dynamic(e.map(|r| r.map(|s| *s.fraction()))),
+            (Structure::Inverted, _, Some((a, b))) => Decoupler::Inverted {
+                d12: *a.fraction(),
+                d21: *b.fraction(),
+            },
+            _ => Decoupler::None,
+        }
+    }
+
+    /// Whether it decouples at all (not [`Decoupler::None`]).
+    pub fn decouples(&self) -> bool {
+        self.structure != Structure::None
     }
 
     /// u = D c at the current state (the inverted structure's algebraic loop solved).
     pub fn output(&self, c: [f64; 2]) -> [f64; 2] {
-        match (&self.design, &self.entries, &self.loops) {
-            (Decoupler::None, _, _) => c,
-            (Decoupler::Constant(d), _, _) | (Decoupler::Svd { pre: d, .. }, _, _) => {
+        match (&self.structure, &self.entries, &self.loops) {
+            (Structure::None, _, _) => c,
+            (Structure::Constant(d), _, _) | (Structure::Svd { pre: d, .. }, _, _) => {
                 [d[0][0] * c[0] + d[0][1] * c[1], d[1][0] * c[0] + d[1][1] * c[1]]
             }
-            (Decoupler::Dynamic(_), Some(e), _) => [
+            (Structure::Dynamic, Some(e), _) => [
                 e[0][0].output(c[0]) + e[0][1].output(c[1]),
                 e[1][0].output(c[0]) + e[1][1].output(c[1]),
             ],
-            (Decoupler::Inverted { .. }, _, Some((a, b))) => {
+            (Structure::Inverted, _, Some((a, b))) => {
                 // u1 = c1 − (y12 + d12 u2), u2 = c2 − (y21 + d21 u1).
                 let (d12, d21) = (a.feedthrough(), b.feedthrough());
                 let r1 = c[0] - a.state_output();
@@ -477,9 +597,17 @@ impl Realization {
     /// structure's loop filters see what the actuators deliver.
     pub fn advance_applied(&mut self, c: [f64; 2], u: [f64; 2], h: f64) {
         if let Some(e) = &mut self.entries {
-            for row in e.iter_mut() {
-                row[0].advance(c[0], h);
-                row[1].advance(c[1], h);
+            // The two entries of a column take the same input: where they also have the same
+            // chain and state (the ideal decoupler: one denominator), one step serves both.
+            let [top, bottom] = e;
+            for j in 0..2 {
+                let shared = bottom[j].same_chain(&top[j]);
+                top[j].advance(c[j], h);
+                if shared {
+                    bottom[j].x = top[j].x;
+                } else {
+                    bottom[j].advance(c[j], h);
+                }
             }
         }
         if let Some((a, b)) = &mut self.loops {
@@ -513,7 +641,7 @@ impl Realization {
             };
         }
         let clamp = |u: [f64; 2]| std::array::from_fn(|i| u[i].clamp(-limit[i], limit[i]));
-        if matches!(self.design, Decoupler::None) {
+        if !self.decouples() {
             let applied = clamp(u);
             return Saturated {
                 applied,
@@ -553,10 +681,10 @@ impl Realization {
                 ]
             })
         };
-        match (&self.design, &self.entries, &self.loops) {
-            (Decoupler::None, _, _) => Some(applied),
-            (Decoupler::Constant(d), _, _) | (Decoupler::Svd { pre: d, .. }, _, _) => solve(*d, applied),
-            (Decoupler::Dynamic(_), Some(e), _) => {
+        match (&self.structure, &self.entries, &self.loops) {
+            (Structure::None, _, _) => Some(applied),
+            (Structure::Constant(d), _, _) | (Structure::Svd { pre: d, .. }, _, _) => solve(*d, applied),
+            (Structure::Dynamic, Some(e), _) => {
                 let f = [
                     [e[0][0].feedthrough(), e[0][1].feedthrough()],
                     [e[1][0].feedthrough(), e[1][1].feedthrough()],
@@ -567,7 +695,7 @@ impl Realization {
                 ];
                 solve(f, [applied[0] - s[0], applied[1] - s[1]])
             }
-            (Decoupler::Inverted { .. }, _, Some((a, b))) => Some([
+            (Structure::Inverted, _, Some((a, b))) => Some([
                 applied[0] + a.state_output() + a.feedthrough() * applied[1],
                 applied[1] + b.state_output() + b.feedthrough() * applied[0],
             ]),
@@ -577,8 +705,8 @@ impl Realization {
 
     /// Maps a reference into the coordinates the controller works in (Uᵀ r for SVD).
     pub fn map_reference(&self, r: [f64; 2]) -> [f64; 2] {
-        match &self.design {
-            Decoupler::Svd { post, .. } => [
+        match &self.structure {
+            Structure::Svd { post, .. } => [
                 post[0][0] * r[0] + post[0][1] * r[1],
                 post[1][0] * r[0] + post[1][1] * r[1],
             ],

@@ -2,8 +2,8 @@
 //! 2×2 transfer matrix, the linearized state space (docs/model.md §4) with its frequency
 //! response, time-domain realization, exact discretization and stability margins.
 //!
-//! One implementation each: [`zoh`] is the one discretization, [`unwrap_degrees`] the one
-//! phase unwrapping, [`crate::integrate::rk4_step`] the one integrator the realizations use.
+//! One implementation each: [`zoh`] is the one exact discretization, [`unwrap_degrees`] the
+//! one phase unwrapping, [`Siso::advance`]'s Radau IIA step the one time step of a realization.
 
 mod discretize;
 mod frequency;
@@ -18,8 +18,8 @@ pub use discretize::zoh;
 pub use frequency::{smith_div, unwrap_degrees};
 pub use margins::{MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, Margins, margins, robust};
 pub use poly::{POLY_CAP, Poly};
-pub use rational::{Rational, feedback, open_loop, times_s};
-pub use realization::Siso;
+pub use rational::{Rational, feedback, fraction_rational, open_loop, times_s};
+pub use realization::{Siso, proper_fraction};
 pub use state_space::{Output, StateSpace};
 pub use tf2::Tf2;
 

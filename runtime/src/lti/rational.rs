@@ -72,3 +72,21 @@ pub fn times_s(g: &Rational) -> Rational {
 pub fn open_loop(c: &Rational, g: &Rational) -> Rational {
     Rational::new(c.num.mul(&g.num), c.den.mul(&g.den))
 }
+
+/// D + c(s)/a(s) as one fraction (D a(s) + c(s)) / a(s).
+pub fn fraction_rational(f: &flexjoint_generated::ProperFraction) -> Rational {
+    let n = f.order;
+    let mut den = [0.0; super::POLY_CAP];
+    let mut num = [0.0; super::POLY_CAP];
+    let len = (n + 1).min(super::POLY_CAP);
+    den[0] = 1.0;
+    num[0] = f.feedthrough;
+    for k in 1..len {
+        den[k] = f.den[k - 1];
+        num[k] = f.feedthrough * den[k] + f.num[k - 1];
+    }
+    Rational {
+        num: Poly::new(&num[..len]),
+        den: Poly::new(&den[..len]),
+    }
+}
