@@ -8,8 +8,10 @@ use crate::transfer::{PairTransfer, Poly, padd, pmul, pscale, s_power, trim};
 use flexjoint_dynamics::{DecouplerStructure, SimplifiedVariant};
 
 /// The largest robot whose decouplers get closed forms (6 structures for each of its
-/// N(N−1)/2 pairs); above it the LPV refresh re-designs from the transfer closed form.
-pub const LPV_CLOSED_FORM_MAX_JOINTS: usize = 12;
+/// N(N−1)/2 pairs: every 6- and 7-axis arm); above it the LPV refresh re-designs from the
+/// transfer closed form (the same decoupler to round-off). Measured on the 12-joint synthetic
+/// arm: with them 132.6 k generated lines and 5.0 s to generate, without 69.0 k and 2.2 s.
+pub const LPV_CLOSED_FORM_MAX_JOINTS: usize = 7;
 
 /// One entry D + c(s)/a(s): a₁…aₙ, c₁…cₙ and D as expressions.
 #[derive(Debug, Clone)]
