@@ -51,6 +51,8 @@ pub enum DecouplerFormError {
     ZeroDivisor { entry: (usize, usize) },
     #[error("entry D{}{} is improper (more zeros than poles)", .entry.0 + 1, .entry.1 + 1)]
     Improper { entry: (usize, usize) },
+    #[error("a coefficient of the closed form overflows f64 (±∞ or NaN)")]
+    NonFinite,
 }
 
 /// num/den with the common power of s cancelled, den made monic and the feedthrough split.
@@ -155,5 +157,8 @@ pub fn derive(pt: &mut PairTransfer, structure: DecouplerStructure) -> Result<De
             [[unit(p), d12], [d21, unit(p)]]
         }
     };
+    if p.non_finite() {
+        return Err(DecouplerFormError::NonFinite);
+    }
     Ok(DecouplerForm { structure, entries })
 }

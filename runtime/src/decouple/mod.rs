@@ -310,7 +310,7 @@ impl Decoupler {
 
     /// The LPV refresh (5.38)–(5.40): the formulas of [`Decoupler::design`] at a new G(s, q),
     /// without the pole checks (they find roots and allocate; run them over a configuration
-    /// grid at design time). Zero entries and an ill-posed loop are still refused.
+    /// grid at design time). Zero and improper entries and an ill-posed loop are still refused.
     pub fn formulas(kind: Kind, g: &Tf2) -> Result<Self, DesignError> {
         let n = &g.num;
         let one = ProperFraction::constant(1.0);

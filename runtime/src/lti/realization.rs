@@ -14,7 +14,7 @@ use flexjoint_generated::{ProperFraction, TRANSFER_CAPACITY};
 /// A step over h with u held is one step of the 3-stage Radau IIA method (docs/decouplers.md,
 /// "Time steps"): x ↦ R(hÃ) x̃ on the state augmented with the held input, R the (2, 3) Padé
 /// approximant of exp — 5th order, L-stable, so no substeps however fast the poles — applied
-/// as its partial fractions, three O(n) solves with the companion structure.
+/// as its partial fractions: one real and one complex O(n) solve with the companion structure.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Siso {
     /// The coefficients, a_k and c_k as [`ProperFraction`] holds them.
