@@ -49,21 +49,10 @@ pub(super) fn transfer_items(
                 let spec = FnSpec {
                     name: coeff_name.clone(),
                     doc: format!(
-                        "Flat [den; num₁₁; num₁₂; num₂₁; num₂₂] of G_{label} for joints ({i}, {j}) from m = (m_ii, m_ij, m_jj){}.",
-                        if gravity {
-                            " and kg = (∂g_i/∂q_i, ∂g_i/∂q_j, ∂g_j/∂q_j)"
-                        } else {
-                            ""
-                        }
+                        "Flat [den; num₁₁; num₁₂; num₂₁; num₂₂] of G_{label} for joints ({i}, {j}) from {}.",
+                        parameters_doc(gravity)
                     ),
-                    args: [("m", &pt.params[..3]), ("kg", &pt.params[3..])]
-                        .into_iter()
-                        .filter(|(_, ps)| !ps.is_empty())
-                        .map(|(name, ps)| Arg::Params {
-                            name: name.into(),
-                            params: ps.to_vec(),
-                        })
-                        .collect(),
+                    args: parameter_args(&pt),
                     shape: Shape::Vector(roots.len()),
                     program,
                 };
@@ -195,6 +184,28 @@ pub(super) fn transfer_items(
     })
 }
 
+/// What a pair's coefficient functions take: m = (m_ii, m_ij, m_jj) and, for a pair that
+/// gravity loads, kg (the pair's block of ∂g/∂q).
+fn parameter_args(pt: &crate::transfer::PairTransfer) -> Vec<Arg> {
+    [("m", &pt.params[..3]), ("kg", &pt.params[3..])]
+        .into_iter()
+        .filter(|(_, ps)| !ps.is_empty())
+        .map(|(name, ps)| Arg::Params {
+            name: name.into(),
+            params: ps.to_vec(),
+        })
+        .collect()
+}
+
+/// The parameters in a coefficient function's doc.
+fn parameters_doc(gravity: bool) -> &'static str {
+    if gravity {
+        "m = (m_ii, m_ij, m_jj) and kg = (∂g_i/∂q_i, ∂g_i/∂q_j, ∂g_j/∂q_j)"
+    } else {
+        "m = (m_ii, m_ij, m_jj)"
+    }
+}
+
 /// The path of a structure in the support crate.
 fn structure_path(s: DecouplerStructure, support: &TokenStream) -> TokenStream {
     match s {
@@ -224,21 +235,10 @@ fn lpv_items(
     let spec = FnSpec {
         name: coeff_name.clone(),
         doc: format!(
-            "Flat [a; c; D] of each entry (row order) of the {name} decoupler of G_q for joints ({i}, {j}) from m = (m_ii, m_ij, m_jj){}.",
-            if kg.is_some() {
-                " and kg = (∂g_i/∂q_i, ∂g_i/∂q_j, ∂g_j/∂q_j)"
-            } else {
-                ""
-            }
+            "Flat [a; c; D] of each entry (row order) of the {name} decoupler of G_q for joints ({i}, {j}) from {}.",
+            parameters_doc(kg.is_some())
         ),
-        args: [("m", &pt.params[..3]), ("kg", &pt.params[3..])]
-            .into_iter()
-            .filter(|(_, ps)| !ps.is_empty())
-            .map(|(name, ps)| Arg::Params {
-                name: name.into(),
-                params: ps.to_vec(),
-            })
-            .collect(),
+        args: parameter_args(pt),
         shape: Shape::Vector(roots.len()),
         program: Program::lower(&pt.pool, &roots),
     };

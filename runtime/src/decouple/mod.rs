@@ -47,17 +47,13 @@ impl Kind {
         Kind::Inverted,
     ];
 
-    /// The name on the command line and in `metrics.csv`.
+    /// The name on the command line and in `metrics.csv` (the dynamic decouplers': their
+    /// structure's, as the generated functions carry it).
     pub fn name(self) -> &'static str {
-        match self {
-            Kind::Static { .. } => "static",
-            Kind::Svd { .. } => "svd",
-            Kind::Ideal => "ideal",
-            Kind::Simplified(Variant::V1) => "simplified",
-            Kind::Simplified(Variant::V2) => "simplified2",
-            Kind::Simplified(Variant::V3) => "simplified3",
-            Kind::Simplified(Variant::V4) => "simplified4",
-            Kind::Inverted => "inverted",
+        match (self, self.structure()) {
+            (_, Some(s)) => s.name(),
+            (Kind::Svd { .. }, None) => "svd",
+            (_, None) => "static",
         }
     }
 
