@@ -36,15 +36,6 @@ impl Rational {
         self.num.is_zero() || self.num.degree() <= self.den.degree()
     }
 
-    /// Value at s → ∞ (proper functions).
-    pub fn at_infinity(&self) -> f64 {
-        if self.num.is_zero() || self.num.degree() < self.den.degree() {
-            0.0
-        } else {
-            self.num.coeffs()[0] / self.den.coeffs()[0]
-        }
-    }
-
     /// Poles with a positive real part, or on the imaginary axis away from s = 0 (an undamped
     /// resonance: a zero of G on the axis); a pole at s = 0 is allowed (an integrator).
     pub fn unstable_poles(&self) -> Vec<C64> {

@@ -167,13 +167,6 @@ impl Siso {
         s
     }
 
-    /// New coefficients, same state (the order and the scale stay as first set).
-    pub fn set(&mut self, r: &Rational) {
-        if let Some(f) = proper_fraction(r.num.coeffs(), r.den.coeffs()) {
-            self.set_fraction(&f);
-        }
-    }
-
     /// New coefficients D + c(s)/a(s), same state; a new order resets the state and sets
     /// the scale w from the coefficients.
     pub fn set_fraction(&mut self, f: &ProperFraction) {
