@@ -384,6 +384,16 @@ fn bench_follows_the_convention() {
         &[("backend", "auto")],
     );
     assert!(v["functions"]["M"]["ns_median"].as_f64().unwrap() > 0.0, "{v}");
+    // Each one-pass entry point against its parts apart, interleaved: a finite ratio.
+    for pair in ["M_and_n / M_then_n", "law_stages / law_stages_apart"] {
+        let r = &v["shared_ratio"][pair];
+        let (lo, mid, hi) = (
+            r["min"].as_f64().unwrap(),
+            r["median"].as_f64().unwrap(),
+            r["max"].as_f64().unwrap(),
+        );
+        assert!(lo > 0.0 && lo <= mid && mid <= hi && hi.is_finite(), "{pair}: {r}");
+    }
 }
 
 #[test]

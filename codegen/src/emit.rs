@@ -120,6 +120,19 @@ pub struct FnSpec {
     pub args: Vec<Arg>,
     pub shape: Shape,
     pub program: Program,
+    /// A stage of a staged program ([`crate::lower::Staged`]): the last parameter is
+    /// `carry: &mut [f64; len]`, its `Leaf::Param(k)` reads `carry[k]`, and `stores` are
+    /// written to it.
+    pub carry: Option<Carry>,
+}
+
+/// The carry array of a stage function: its length, the values the stage writes, and the
+/// name each slot's value is read under.
+#[derive(Debug, Clone)]
+pub struct Carry {
+    pub len: usize,
+    pub stores: Vec<(usize, Leaf)>,
+    pub names: Vec<String>,
 }
 
 /// An unsuffixed integer literal (`2`, not `2usize`).
@@ -163,6 +176,8 @@ struct Ctx<'a> {
     /// Where a temp is read from in the current function.
     temp_ref: &'a dyn Fn(usize) -> TokenStream,
     param_ident: HashMap<u32, Ident>,
+    /// The function writes the carry's stores (not a part of a split function).
+    writes_carry: bool,
 }
 
 impl Ctx<'_> {
@@ -185,6 +200,10 @@ impl Ctx<'_> {
             Leaf::Const(x) => float(x),
             Leaf::Input { joint, order } => {
                 let id = self.input_ident(joint, order);
+                quote!(#id)
+            }
+            Leaf::Param(k) if let Some(c) = &self.spec.carry => {
+                let id = format_ident!("{}", c.names[k as usize]);
                 quote!(#id)
             }
             Leaf::Param(k) => {
@@ -385,7 +404,40 @@ impl Ctx<'_> {
                 }
             }
         }
+        if let Some(c) = &self.spec.carry {
+            let len = int(c.len);
+            // The earlier stages' values this function reads, under their own names.
+            let mut slots: Vec<u32> = (leaves.iter())
+                .filter_map(|l| if let Leaf::Param(k) = l { Some(*k) } else { None })
+                .collect();
+            slots.sort_unstable();
+            slots.dedup();
+            for k in &slots {
+                let (id, slot) = (format_ident!("{}", c.names[*k as usize]), int(*k as usize));
+                prelude.push(quote!(let #id = carry[#slot];));
+            }
+            let reads = !slots.is_empty();
+            let pname = if reads || all_named || (self.writes_carry && !c.stores.is_empty()) {
+                format_ident!("carry")
+            } else {
+                format_ident!("_carry")
+            };
+            params.push(quote!(#pname: &mut [f64; #len]));
+        }
         (params, prelude)
+    }
+
+    /// `carry[slot] = value;` for each value the stage hands on.
+    fn stores(&self) -> Vec<TokenStream> {
+        let Some(c) = &self.spec.carry else {
+            return Vec::new();
+        };
+        (c.stores.iter())
+            .map(|(slot, l)| {
+                let (slot, x) = (int(*slot), self.leaf(l));
+                quote!(carry[#slot] = #x;)
+            })
+            .collect()
     }
 }
 
@@ -415,14 +467,19 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
             support: &opts.support,
             temp_ref: &temp_ref,
             param_ident,
+            writes_carry: true,
         };
         let mut leaves = Vec::new();
         prog.stmts
             .iter()
             .for_each(|s| Ctx::collect_leaves(&s.expr, &mut leaves));
         leaves.extend(prog.outputs.iter().copied());
+        if let Some(c) = &spec.carry {
+            leaves.extend(c.stores.iter().map(|(_, l)| *l));
+        }
         let (params, prelude) = ctx.signature_and_prelude(&leaves, false);
         let stmts = ctx.statements(&names, 0..prog.stmts.len(), |_| None);
+        let stores = ctx.stores();
         let outs: Vec<TokenStream> = prog.outputs.iter().map(|l| ctx.leaf(l)).collect();
         let body = spec.shape.literal(&outs);
         return quote! {
@@ -431,6 +488,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
             pub fn #name(#(#params),*) -> #ret {
                 #(#prelude)*
                 #(#stmts)*
+                #(#stores)*
                 #body
             }
         };
@@ -451,7 +509,8 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
             }
         }
     }
-    for l in &prog.outputs {
+    let stored = spec.carry.iter().flat_map(|c| c.stores.iter().map(|(_, l)| l));
+    for l in prog.outputs.iter().chain(stored) {
         if let Leaf::Temp(t) = l {
             last_use[*t] = n_chunks; // read by the assembling function
         }
@@ -499,6 +558,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
             support,
             temp_ref: &temp_ref,
             param_ident: param_ident.clone(),
+            writes_carry: false,
         };
         let range = (c * chunk)..((c + 1) * chunk).min(n);
         let mut leaves = Vec::new();
@@ -517,10 +577,12 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
                 #(#stmts)*
             }
         });
-        let arg_names = spec.args.iter().map(|a| match a {
-            Arg::Joints { name, .. } => format_ident!("{}", name),
-            Arg::Params { name, .. } => format_ident!("{}", name),
-        });
+        let arg_names = (spec.args.iter())
+            .map(|a| match a {
+                Arg::Joints { name, .. } => format_ident!("{}", name),
+                Arg::Params { name, .. } => format_ident!("{}", name),
+            })
+            .chain(spec.carry.as_ref().map(|_| format_ident!("carry")));
         calls.push(quote!(#part(#(#arg_names,)* &mut w);));
     }
     let temp_ref = |k: usize| {
@@ -532,8 +594,12 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
         support,
         temp_ref: &temp_ref,
         param_ident,
+        writes_carry: true,
     };
-    let (params, prelude) = ctx.signature_and_prelude(&prog.outputs, true);
+    let mut read = prog.outputs.clone();
+    read.extend(spec.carry.iter().flat_map(|c| c.stores.iter().map(|(_, l)| *l)));
+    let (params, prelude) = ctx.signature_and_prelude(&read, true);
+    let stores = ctx.stores();
     let outs: Vec<TokenStream> = prog.outputs.iter().map(|l| ctx.leaf(l)).collect();
     let body = spec.shape.literal(&outs);
     quote! {
@@ -542,6 +608,7 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
             let mut w = [0.0f64; #w_len];
             #(#calls)*
             #(#prelude)*
+            #(#stores)*
             #body
         }
         #(#parts)*

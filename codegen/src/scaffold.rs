@@ -86,7 +86,7 @@ pub fn package_name(model: &RobotModel, name: Option<&str>) -> Result<String, Ge
 }
 
 /// The interface as `flexjoint-dynamics` has it, vendored into a generated crate.
-const SUPPORT: [(&str, &str); 4] = [
+const SUPPORT: [(&str, &str); 5] = [
     ("src/support/mod.rs", include_str!("../../dynamics/src/lib.rs")),
     (
         "src/support/quantity.rs",
@@ -97,6 +97,7 @@ const SUPPORT: [(&str, &str); 4] = [
         "src/support/decoupler.rs",
         include_str!("../../dynamics/src/decoupler.rs"),
     ),
+    ("src/support/stages.rs", include_str!("../../dynamics/src/stages.rs")),
 ];
 
 /// A vendored file: the crate-level `no_std` left to the crate root, `crate::` paths made

@@ -169,7 +169,8 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
     /// gives q⁽⁴⁾ = v. From the linearizing coordinates (q, q̇, q̈, q⁽³⁾).
     fn elastic_law(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], q3: &[f64; N], v: &[f64; N]) -> [f64; N] {
         let (m, n) = self.mass_matrix_and_bias(q, qd);
-        elastic_core::<Self, N>(self, &m, &n, q, qd, qdd, q3, v, None)
+        let a = self.inverse_dynamics_ddot(q, qd, qdd, q3, v);
+        elastic_core::<Self, N>(self, &m, &n, qdd, q3, &a, None)
     }
 
     /// (3.8) from the measured state: q̈ = M⁻¹[K(θ−q) − n] (3.11),
@@ -193,7 +194,8 @@ pub trait ElasticDynamics<const N: usize>: RigidDynamics<N> {
         let dl = self.drive().link_damping;
         let s = add([&self.inverse_dynamics_dot(q, qd, qdd, q3), &lin([(&dl, qdd)])]);
         let thetad = add([qd, &div(&s, &self.drive().stiffness)]);
-        elastic_core::<Self, N>(self, &m, &n, q, qd, qdd, q3, v, Some(&thetad))
+        let a = self.inverse_dynamics_ddot(q, qd, qdd, q3, v);
+        elastic_core::<Self, N>(self, &m, &n, qdd, q3, &a, Some((qd, &thetad)))
     }
 
     /// (3.24) corrected, from the measured state: q̈ = M⁻¹[K(θ−q) − n − D_l q̇],
@@ -298,41 +300,52 @@ fn degree4_state<R: ElasticDynamics<N> + ?Sized, const N: usize>(
     damped: bool,
 ) -> Result<LawOutput<N>, LawError> {
     let k = r.drive().stiffness;
-    let (m, n) = r.mass_matrix_and_bias(q, qd);
-    let rhs = sub(&sub(&lin([(&k, &sub(theta, q))]), &n), &lin([(dl, qd)]));
-    let qdd = r
-        .solve_mass_matrix(&m, &rhs)
-        .ok_or(LawError::MassMatrixNotPositiveDefinite)?;
-    // Ṁ q̈ + ṅ = d/dt [M q̈ + n] at q⁽³⁾ = 0.
-    let md_qdd_nd = r.inverse_dynamics_dot(q, qd, &qdd, &[0.0; N]);
-    let rhs = sub(&sub(&lin([(&k, &sub(thetad, qd))]), &md_qdd_nd), &lin([(dl, &qdd)]));
-    let q3 = r
-        .solve_mass_matrix(&m, &rhs)
-        .ok_or(LawError::MassMatrixNotPositiveDefinite)?;
-    let v = outer(&qdd, &q3);
-    let tau = elastic_core::<R, N>(r, &m, &n, q, qd, &qdd, &q3, &v, damped.then_some(thetad));
+    // The three stages in one pass: q̈ from M and n, q⁽³⁾ from Ṁ q̈ + ṅ (= d/dt [M q̈ + n]
+    // at q⁽³⁾ = 0), then d²/dt² τ at the outer loop's v.
+    let st = r.law_stages(
+        q,
+        qd,
+        |m, n| {
+            let rhs = sub(&sub(&lin([(&k, &sub(theta, q))]), n), &lin([(dl, qd)]));
+            r.solve_mass_matrix(m, &rhs)
+                .ok_or(LawError::MassMatrixNotPositiveDefinite)
+        },
+        |m, qdd, rate| {
+            let rhs = sub(&sub(&lin([(&k, &sub(thetad, qd))]), rate), &lin([(dl, qdd)]));
+            let q3 = r
+                .solve_mass_matrix(m, &rhs)
+                .ok_or(LawError::MassMatrixNotPositiveDefinite)?;
+            Ok((q3, outer(qdd, &q3)))
+        },
+    )?;
+    let (m, n, qdd, q3) = (&st.rate.mass_matrix, &st.rate.nonlinear_effects, st.rate.qdd, st.qddd);
+    let tau = elastic_core::<R, N>(
+        r,
+        m,
+        n,
+        &qdd,
+        &q3,
+        &st.torque_acceleration,
+        damped.then_some((qd, thetad)),
+    );
     Ok(LawOutput { tau, qdd, q3 })
 }
 
-/// The relative-degree-4 laws' common part; `thetad` (direct-damped only) adds D_l q⁽³⁾,
-/// D_l q̇ and D_m θ̇.
-#[allow(clippy::too_many_arguments)]
+/// The relative-degree-4 laws' common part from `a` = d²/dt² [M q̈ + n] = M v + M̈ q̈ + 2 Ṁ q⁽³⁾
+/// + n̈; `damped` (q̇, θ̇) (direct-damped only) adds D_l q⁽³⁾, D_l q̇ and D_m θ̇.
 fn elastic_core<R: ElasticDynamics<N> + ?Sized, const N: usize>(
     r: &R,
     m: &[[f64; N]; N],
     n: &[f64; N],
-    q: &[f64; N],
-    qd: &[f64; N],
     qdd: &[f64; N],
     q3: &[f64; N],
-    v: &[f64; N],
-    damped_thetad: Option<&[f64; N]>,
+    a: &[f64; N],
+    damped: Option<(&[f64; N], &[f64; N])>,
 ) -> [f64; N] {
-    // M v + M̈ q̈ + 2 Ṁ q⁽³⁾ + n̈ = d²/dt² [M q̈ + n] with q⁽⁴⁾ = v.
-    let mut a = r.inverse_dynamics_ddot(q, qd, qdd, q3, v);
-    if damped_thetad.is_some() {
-        a = add([&a, &lin([(&r.drive().link_damping, q3)])]);
-    }
+    let a = match damped {
+        Some(_) => add([a, &lin([(&r.drive().link_damping, q3)])]),
+        None => *a,
+    };
     let b_over_k = div(&r.drive().rotor_inertia, &r.drive().stiffness);
     let mut tau = add([
         &lin([(&b_over_k, &a)]),
@@ -340,7 +353,7 @@ fn elastic_core<R: ElasticDynamics<N> + ?Sized, const N: usize>(
         &lin([(&r.drive().rotor_inertia, qdd)]),
         n,
     ]);
-    if let Some(thetad) = damped_thetad {
+    if let Some((qd, thetad)) = damped {
         tau = add([
             &tau,
             &lin([(&r.drive().link_damping, qd)]),
@@ -373,7 +386,9 @@ fn degree3_coords<R: ElasticDynamics<N> + ?Sized, const N: usize>(
         &lin([(&r.drive().stiffness, &sub(q, theta))]),
     ]);
     let thetad = add([qd, &div(&s, &d)]);
-    Ok(degree3_core::<R, N>(r, &m, q, qd, qdd, theta, &thetad, v, &d, dl, dm))
+    // M v + Ṁ q̈ + ṅ = d/dt [M q̈ + n] with q⁽³⁾ = v.
+    let rate = r.inverse_dynamics_dot(q, qd, qdd, v);
+    Ok(degree3_core::<R, N>(r, q, qd, qdd, theta, &thetad, &rate, &d, dl, dm))
 }
 
 /// The relative-degree-3 laws from the measured state: q̈ = M⁻¹[K(θ−q) + D(θ̇−q̇) − n − D_l q̇];
@@ -392,55 +407,50 @@ fn degree3_state<R: ElasticDynamics<N> + ?Sized, const N: usize>(
 ) -> Result<LawOutput<N>, LawError> {
     let d = r.drive().transmission_damping;
     nonzero(&d)?;
-    let (m, n) = r.mass_matrix_and_bias(q, qd);
-    let rhs = sub(
-        &sub(
-            &add([
-                &lin([(&r.drive().stiffness, &sub(theta, q))]),
-                &lin([(&d, &sub(thetad, qd))]),
-            ]),
-            &n,
-        ),
-        &lin([(dl, qd)]),
-    );
-    let qdd = r
-        .solve_mass_matrix(&m, &rhs)
-        .ok_or(LawError::MassMatrixNotPositiveDefinite)?;
+    // Two stages in one pass: q̈ from M and n, then Ṁ q̈ + ṅ.
+    let st = r.law_stages_rate(q, qd, |m, n| {
+        let rhs = sub(
+            &sub(
+                &add([
+                    &lin([(&r.drive().stiffness, &sub(theta, q))]),
+                    &lin([(&d, &sub(thetad, qd))]),
+                ]),
+                n,
+            ),
+            &lin([(dl, qd)]),
+        );
+        r.solve_mass_matrix(m, &rhs)
+            .ok_or(LawError::MassMatrixNotPositiveDefinite)
+    })?;
+    let qdd = st.qdd;
     let v = outer(&qdd, &[0.0; N]);
-    let mut tau = degree3_core::<R, N>(r, &m, q, qd, &qdd, theta, thetad, &v, &d, dl, dm);
+    let rate = add([&mat_vec(&st.mass_matrix, &v), &st.torque_rate]);
+    let mut tau = degree3_core::<R, N>(r, q, qd, &qdd, theta, thetad, &rate, &d, dl, dm);
     if friction_feedforward {
         tau = add([&tau, &r.friction_torque(thetad)]);
     }
     Ok(LawOutput { tau, qdd, q3: v })
 }
 
-/// The relative-degree-3 laws' common part, with transmission damping `d`, link damping
-/// `dl` and motor damping `dm` (zero for the relative elastic-damped model).
+/// The relative-degree-3 laws' common part, from `rate` = M v + Ṁ q̈ + ṅ, with transmission
+/// damping `d`, link damping `dl` and motor damping `dm` (zero for the relative
+/// elastic-damped model).
 #[allow(clippy::too_many_arguments)]
 fn degree3_core<R: ElasticDynamics<N> + ?Sized, const N: usize>(
     r: &R,
-    m: &[[f64; N]; N],
     q: &[f64; N],
     qd: &[f64; N],
     qdd: &[f64; N],
     theta: &[f64; N],
     thetad: &[f64; N],
-    v: &[f64; N],
+    rate: &[f64; N],
     d: &[f64; N],
     dl: &[f64; N],
     dm: &[f64; N],
 ) -> [f64; N] {
     let k = r.drive().stiffness;
-    let md = r.mass_matrix_dot(q, qd);
-    let nd = r.nonlinear_effects_dot(q, qd, qdd);
     let d_total = add([dl, d]);
-    let a = add([
-        &mat_vec(m, v),
-        &mat_vec(&md, qdd),
-        &nd,
-        &lin([(&d_total, qdd)]),
-        &lin([(&k, &sub(qd, thetad))]),
-    ]);
+    let a = add([rate, &lin([(&d_total, qdd)]), &lin([(&k, &sub(qd, thetad))])]);
     let b_over_d = div(&r.drive().rotor_inertia, d);
     add([
         &lin([(&b_over_d, &a)]),

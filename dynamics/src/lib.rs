@@ -37,6 +37,8 @@ pub mod decoupler;
 pub use decoupler::{DecouplerCoefficients, DecouplerStructure, ProperFraction, SimplifiedVariant};
 pub mod elastic;
 pub use elastic::{Drive, ElasticDynamics, LawError, LawOutput};
+pub mod stages;
+pub use stages::{LawStages, RateStages};
 
 /// The Christoffel symbols (2.22) from N calls of `mass_matrix_dot`: Ṁ is linear in q̇, so
 /// Ṁ(q, e_m) = ∂M/∂q_m, and c_ijk = ½(∂m_ij/∂q_k + ∂m_ik/∂q_j − ∂m_jk/∂q_i). Generated code
@@ -246,6 +248,47 @@ pub trait RigidDynamics<const N: usize> {
     fn mass_matrix_and_bias(&self, q: &[f64; N], qd: &[f64; N]) -> ([[f64; N]; N], [f64; N]) {
         (self.mass_matrix(q), self.nonlinear_effects(q, qd))
     }
+    /// The relative-degree-3 laws' stages ([`stages::rate_stages`]): M and n at (q, q̇),
+    /// q̈ = `accel(M, n)`, then Ṁ q̈ + ṅ. Generated code and the run-time backend run them as
+    /// one staged program sharing the kinematics, sin and cos; elsewhere the quantities apart.
+    #[inline(always)]
+    fn law_stages_rate(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
+    ) -> Result<RateStages<N>, LawError> {
+        stages::rate_stages(
+            q,
+            qd,
+            accel,
+            &mut (),
+            |q, qd, _| self.mass_matrix_and_bias(q, qd),
+            |q, qd, qdd, _| self.inverse_dynamics_dot(q, qd, qdd, &[0.0; N]),
+        )
+    }
+    /// The relative-degree-4 laws' stages ([`stages::law_stages`]): those of
+    /// [`RigidDynamics::law_stages_rate`], then (q⁽³⁾, q⁽⁴⁾) = `jerk(M, q̈, Ṁ q̈ + ṅ)` and
+    /// d²/dt² τ, in one staged program where generated.
+    #[inline(always)]
+    fn law_stages(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
+        jerk: impl FnOnce(&[[f64; N]; N], &[f64; N], &[f64; N]) -> Result<([f64; N], [f64; N]), LawError>,
+    ) -> Result<LawStages<N>, LawError> {
+        stages::law_stages(
+            q,
+            qd,
+            accel,
+            jerk,
+            &mut (),
+            |q, qd, _| self.mass_matrix_and_bias(q, qd),
+            |q, qd, qdd, _| self.inverse_dynamics_dot(q, qd, qdd, &[0.0; N]),
+            |q, qd, qdd, q3, q4, _| self.inverse_dynamics_ddot(q, qd, qdd, q3, q4),
+        )
+    }
     /// c_ijk (2.22), `[i][j][k]`.
     #[inline(always)]
     fn christoffel(&self, q: &[f64; N]) -> [[[f64; N]; N]; N] {
@@ -387,6 +430,25 @@ impl<T: RigidDynamics<N> + ?Sized, const N: usize> RigidDynamics<N> for &T {
     #[inline(always)]
     fn mass_matrix_and_bias(&self, q: &[f64; N], qd: &[f64; N]) -> ([[f64; N]; N], [f64; N]) {
         (**self).mass_matrix_and_bias(q, qd)
+    }
+    #[inline(always)]
+    fn law_stages_rate(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
+    ) -> Result<RateStages<N>, LawError> {
+        (**self).law_stages_rate(q, qd, accel)
+    }
+    #[inline(always)]
+    fn law_stages(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
+        jerk: impl FnOnce(&[[f64; N]; N], &[f64; N], &[f64; N]) -> Result<([f64; N], [f64; N]), LawError>,
+    ) -> Result<LawStages<N>, LawError> {
+        (**self).law_stages(q, qd, accel, jerk)
     }
 }
 

@@ -4,12 +4,14 @@
 //! code, so a built-in robot gives the compiled code's numbers; nothing is allocated per call.
 
 use flexjoint_generated::{
-    ARG_NAMES, Combined, DecouplerCoefficients, DecouplerStructure, Drive, ElasticDynamics, EvalError, ProperFraction,
-    QuantityKind, RigidDynamics, TRANSFER_CAPACITY, TransferCoefficients, check_shape,
+    ARG_NAMES, Combined, DecouplerCoefficients, DecouplerStructure, Drive, ElasticDynamics, EvalError, LawError,
+    LawStages, ProperFraction, QuantityKind, RateStages, RigidDynamics, TRANSFER_CAPACITY, TransferCoefficients,
+    check_shape,
 };
 use flexjoint_model::RobotModel;
 use flexjoint_symbolic::decoupler::LPV_CLOSED_FORM_MAX_JOINTS;
 use flexjoint_symbolic::dynamics::DeriveError;
+use flexjoint_symbolic::dynamics::LAW_STAGE_ORDERS;
 use flexjoint_symbolic::lower::{Leaf, Program};
 use flexjoint_symbolic::tape::Tape;
 use flexjoint_symbolic::transfer::{PairTransfer, gravity_loads_pair};
@@ -90,6 +92,17 @@ pub struct Interpreted<const N: usize> {
     /// M(q) and n(q, q̇) in one program, and the room its outputs are written to.
     mass_and_bias: Option<Tape>,
     combined_out: RefCell<Vec<f64>>,
+    /// The laws' stages, as the generated `law_stage_*` compute them.
+    law_stages: Option<LawStageTapes>,
+}
+
+/// The laws' three stages: each tape computes its stage's outputs and then the values it
+/// hands on (written to `carry` at its slots).
+#[derive(Debug)]
+struct LawStageTapes {
+    stages: Vec<(Tape, Vec<usize>)>,
+    carry: RefCell<Vec<f64>>,
+    out: RefCell<Vec<f64>>,
 }
 
 impl<const N: usize> Interpreted<N> {
@@ -102,7 +115,29 @@ impl<const N: usize> Interpreted<N> {
                 expected: N,
             });
         }
-        let (lowered, combined) = flexjoint_symbolic::dynamics::lowered_entry_points(model)?;
+        let flexjoint_symbolic::dynamics::EntryPoints {
+            quantities: lowered,
+            combined,
+            law_stages,
+        } = flexjoint_symbolic::dynamics::lowered_entry_points(model)?;
+        let law_stages = law_stages.map(|ls| {
+            let stages: Vec<(Tape, Vec<usize>)> = (ls.staged.stages.iter())
+                .enumerate()
+                .map(|(k, st)| {
+                    let mut program = st.program.clone();
+                    program.outputs.extend(st.stores.iter().map(|(_, l)| *l));
+                    let orders = LAW_STAGE_ORDERS.get(k).map_or(0, |o| *o as usize);
+                    let tape = Tape::new(&program, N, orders, ls.staged.carried);
+                    (tape, st.stores.iter().map(|(slot, _)| *slot).collect())
+                })
+                .collect();
+            let longest = stages.iter().map(|(t, _)| t.outputs()).max().unwrap_or(0);
+            LawStageTapes {
+                stages,
+                carry: RefCell::new(vec![0.0; ls.staged.carried]),
+                out: RefCell::new(vec![0.0; longest]),
+            }
+        });
         let mass_and_bias = (combined.iter())
             .find(|c| c.combined == Combined::MassMatrixAndBias)
             .map(|c| Tape::new(&c.program, N, c.combined.orders() as usize, 0));
@@ -115,6 +150,11 @@ impl<const N: usize> Interpreted<N> {
             .collect();
         let registers = (tapes.iter().map(|(_, t)| t.registers()))
             .chain(mass_and_bias.iter().map(Tape::registers))
+            .chain(
+                law_stages
+                    .iter()
+                    .flat_map(|ls| ls.stages.iter().map(|(t, _)| t.registers())),
+            )
             .max()
             .unwrap_or(0);
         Ok(Interpreted {
@@ -125,7 +165,68 @@ impl<const N: usize> Interpreted<N> {
             gravity_stiffness,
             combined_out: RefCell::new(vec![0.0; Combined::MassMatrixAndBias.outputs(N)]),
             mass_and_bias,
+            law_stages,
         })
+    }
+
+    /// Runs law stage `stage` on the joint vectors `orders`: `read` gets its outputs, and
+    /// the values it hands on are written to `carry`. Does nothing (the caller's outputs stay
+    /// NaN, which every consumer refuses) when there is no staged program or the register
+    /// file is in use.
+    fn law_stage(&self, stage: usize, orders: &[&[f64]], carry: &mut [f64], read: impl FnOnce(&[f64])) {
+        let Some(ls) = &self.law_stages else {
+            return;
+        };
+        let (Some((tape, slots)), Ok(mut regs), Ok(mut out)) = (
+            ls.stages.get(stage),
+            self.regs.try_borrow_mut(),
+            ls.out.try_borrow_mut(),
+        ) else {
+            return;
+        };
+        let Some(out) = out.get_mut(..tape.outputs()) else {
+            return;
+        };
+        if tape.run(orders, carry, &mut regs, out) {
+            let (own, handed) = out.split_at(out.len() - slots.len());
+            for (&slot, &x) in slots.iter().zip(handed) {
+                if let Some(c) = carry.get_mut(slot) {
+                    *c = x;
+                }
+            }
+            read(own);
+        }
+    }
+
+    /// The three stage functions over `carry`, as the generated `law_stage_*`.
+    #[allow(clippy::type_complexity)]
+    fn stage_functions(
+        &self,
+    ) -> (
+        impl FnOnce(&[f64; N], &[f64; N], &mut [f64]) -> ([[f64; N]; N], [f64; N]) + '_,
+        impl FnOnce(&[f64; N], &[f64; N], &[f64; N], &mut [f64]) -> [f64; N] + '_,
+        impl FnOnce(&[f64; N], &[f64; N], &[f64; N], &[f64; N], &[f64; N], &mut [f64]) -> [f64; N] + '_,
+    ) {
+        let first = |q: &[f64; N], qd: &[f64; N], carry: &mut [f64]| {
+            let (mut m, mut n) = ([[f64::NAN; N]; N], [f64::NAN; N]);
+            self.law_stage(0, &[q, qd], carry, |o| {
+                let (mo, no) = o.split_at(N * N);
+                m.as_flattened_mut().copy_from_slice(mo);
+                n.copy_from_slice(no);
+            });
+            (m, n)
+        };
+        let second = |q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], carry: &mut [f64]| {
+            let mut r = [f64::NAN; N];
+            self.law_stage(1, &[q, qd, qdd], carry, |o| r.copy_from_slice(o));
+            r
+        };
+        let third = |q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], q3: &[f64; N], q4: &[f64; N], carry: &mut [f64]| {
+            let mut r = [f64::NAN; N];
+            self.law_stage(2, &[q, qd, qdd, q3, q4], carry, |o| r.copy_from_slice(o));
+            r
+        };
+        (first, second, third)
     }
 
     /// Operations per quantity (a size measure, for the bench).
@@ -163,6 +264,33 @@ impl<const N: usize> RigidDynamics<N> for Interpreted<N> {
             n.copy_from_slice(no);
         }
         (m, n)
+    }
+    /// The staged program's tapes, as the generated `law_stages_rate`. The carry array is
+    /// borrowed for the whole call: a nested call (from `accel`) finds it in use and
+    /// computes NaN, which the laws refuse.
+    fn law_stages_rate(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
+    ) -> Result<RateStages<N>, LawError> {
+        let mut carry = self.law_stages.as_ref().and_then(|ls| ls.carry.try_borrow_mut().ok());
+        let carry: &mut [f64] = carry.as_deref_mut().map_or(&mut [], |c| c.as_mut_slice());
+        let (first, second, _) = self.stage_functions();
+        flexjoint_generated::stages::rate_stages(q, qd, accel, carry, first, second)
+    }
+    /// The staged program's tapes, as the generated `law_stages` (see `law_stages_rate`).
+    fn law_stages(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
+        jerk: impl FnOnce(&[[f64; N]; N], &[f64; N], &[f64; N]) -> Result<([f64; N], [f64; N]), LawError>,
+    ) -> Result<LawStages<N>, LawError> {
+        let mut carry = self.law_stages.as_ref().and_then(|ls| ls.carry.try_borrow_mut().ok());
+        let carry: &mut [f64] = carry.as_deref_mut().map_or(&mut [], |c| c.as_mut_slice());
+        let (first, second, third) = self.stage_functions();
+        flexjoint_generated::stages::law_stages(q, qd, accel, jerk, carry, first, second, third)
     }
     /// Runs the quantity's tape. Every quantity is derived and the register file is never
     /// borrowed twice (nothing calls back), so this runs; were it not to, the error says so.
@@ -319,6 +447,23 @@ impl<const N: usize> RigidDynamics<N> for InterpretedElastic<N> {
     }
     fn mass_matrix_and_bias(&self, q: &[f64; N], qd: &[f64; N]) -> ([[f64; N]; N], [f64; N]) {
         self.rigid.mass_matrix_and_bias(q, qd)
+    }
+    fn law_stages_rate(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
+    ) -> Result<RateStages<N>, LawError> {
+        self.rigid.law_stages_rate(q, qd, accel)
+    }
+    fn law_stages(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
+        jerk: impl FnOnce(&[[f64; N]; N], &[f64; N], &[f64; N]) -> Result<([f64; N], [f64; N]), LawError>,
+    ) -> Result<LawStages<N>, LawError> {
+        self.rigid.law_stages(q, qd, accel, jerk)
     }
 }
 

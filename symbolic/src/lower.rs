@@ -167,6 +167,150 @@ impl Program {
     }
 }
 
+/// One stage of a [`Program`] cut by [`Program::stages`]: its own statements, reading the
+/// earlier stages' values as parameters (`Leaf::Param(slot)` of one carry array), and the
+/// values it hands on (`carry[slot] = leaf`).
+#[derive(Debug, Clone)]
+pub struct Stage {
+    pub program: Program,
+    pub stores: Vec<(usize, Leaf)>,
+}
+
+/// A program run in stages whose inputs arrive in between (the laws' q̈ depends on the first
+/// stage's M and n): each statement runs once, in the first stage whose outputs need it.
+#[derive(Debug, Clone)]
+pub struct Staged {
+    pub stages: Vec<Stage>,
+    /// Length of the carry array.
+    pub carried: usize,
+    /// The statement name of each carried value, by slot.
+    pub names: Vec<String>,
+}
+
+impl Staged {
+    /// Operations of every stage together (the copies through the carry array not counted).
+    pub fn flops(&self) -> usize {
+        self.stages.iter().map(|s| s.program.flops()).sum()
+    }
+}
+
+impl Program {
+    /// Cuts the program into stages: stage `s` computes the next `counts[s]` outputs. `None`
+    /// when the counts do not add up to the outputs or the program reads parameters (their
+    /// slots would collide with the carried values').
+    pub fn stages(&self, counts: &[usize]) -> Option<Staged> {
+        if counts.iter().sum::<usize>() != self.outputs.len() || self.reads_params() {
+            return None;
+        }
+        let n = self.stmts.len();
+        let mut stage_of_output = Vec::with_capacity(self.outputs.len());
+        for (s, &c) in counts.iter().enumerate() {
+            stage_of_output.extend(std::iter::repeat_n(s, c));
+        }
+        // The first stage that needs each statement: outputs, then users before their reads.
+        let mut stage = vec![usize::MAX; n];
+        for (l, &s) in self.outputs.iter().zip(&stage_of_output) {
+            if let Leaf::Temp(k) = *l {
+                stage[k] = stage[k].min(s);
+            }
+        }
+        for k in (0..n).rev() {
+            let mut reads = Vec::new();
+            collect_temps(&self.stmts[k].expr, &mut reads);
+            for t in reads {
+                stage[t] = stage[t].min(stage[k]);
+            }
+        }
+        // A value is carried when a later stage reads it.
+        let mut slot = vec![usize::MAX; n];
+        let mut carried = 0;
+        let mut carry = |t: usize, reader: usize, slot: &mut Vec<usize>| {
+            if stage[t] < reader && slot[t] == usize::MAX {
+                slot[t] = carried;
+                carried += 1;
+            }
+        };
+        for (st, &reader) in self.stmts.iter().zip(&stage) {
+            let mut reads = Vec::new();
+            collect_temps(&st.expr, &mut reads);
+            for t in reads {
+                carry(t, reader, &mut slot);
+            }
+        }
+        for (l, &s) in self.outputs.iter().zip(&stage_of_output) {
+            if let Leaf::Temp(t) = *l {
+                carry(t, s, &mut slot);
+            }
+        }
+        let mut names = vec![String::new(); carried];
+        for k in (0..n).filter(|&k| slot[k] != usize::MAX) {
+            names[slot[k]] = self.stmts[k].name.clone();
+        }
+        let mut stages = Vec::with_capacity(counts.len());
+        let mut first_output = 0;
+        for (s, &c) in counts.iter().enumerate() {
+            // Statement k of the whole program is statement local[k] of its stage.
+            let mut local = vec![usize::MAX; n];
+            let mut stmts = Vec::new();
+            for k in (0..n).filter(|&k| stage[k] == s) {
+                local[k] = stmts.len();
+                stmts.push(self.stmts[k].clone());
+            }
+            let remap = |l: Leaf| match l {
+                Leaf::Temp(t) if stage[t] == s => Leaf::Temp(local[t]),
+                Leaf::Temp(t) => Leaf::Param(slot[t] as u32),
+                other => other,
+            };
+            for st in &mut stmts {
+                map_leaves(&mut st.expr, &remap);
+            }
+            let outputs = self.outputs[first_output..first_output + c]
+                .iter()
+                .map(|&l| remap(l))
+                .collect();
+            first_output += c;
+            let stores = (0..n)
+                .filter(|&k| stage[k] == s && slot[k] != usize::MAX)
+                .map(|k| (slot[k], Leaf::Temp(local[k])))
+                .collect();
+            stages.push(Stage {
+                program: Program { stmts, outputs },
+                stores,
+            });
+        }
+        Some(Staged { stages, carried, names })
+    }
+
+    fn reads_params(&self) -> bool {
+        fn reads(e: &Expr) -> bool {
+            match e {
+                Expr::Leaf(l) | Expr::Sin(l) | Expr::Cos(l) => matches!(l, Leaf::Param(_)),
+                Expr::Sum { terms, .. } => terms.iter().any(|(t, _)| reads(t)),
+                Expr::Prod(f) => f.iter().any(|(t, _)| reads(t)),
+            }
+        }
+        self.stmts.iter().any(|s| reads(&s.expr)) || self.outputs.iter().any(|l| matches!(l, Leaf::Param(_)))
+    }
+}
+
+/// The statements an expression reads.
+fn collect_temps(e: &Expr, out: &mut Vec<usize>) {
+    match e {
+        Expr::Leaf(Leaf::Temp(t)) | Expr::Sin(Leaf::Temp(t)) | Expr::Cos(Leaf::Temp(t)) => out.push(*t),
+        Expr::Leaf(_) | Expr::Sin(_) | Expr::Cos(_) => {}
+        Expr::Sum { terms, .. } => terms.iter().for_each(|(t, _)| collect_temps(t, out)),
+        Expr::Prod(f) => f.iter().for_each(|(t, _)| collect_temps(t, out)),
+    }
+}
+
+fn map_leaves(e: &mut Expr, f: &impl Fn(Leaf) -> Leaf) {
+    match e {
+        Expr::Leaf(l) | Expr::Sin(l) | Expr::Cos(l) => *l = f(*l),
+        Expr::Sum { terms, .. } => terms.iter_mut().for_each(|(t, _)| map_leaves(t, f)),
+        Expr::Prod(fs) => fs.iter_mut().for_each(|(t, _)| map_leaves(t, f)),
+    }
+}
+
 struct Lowering<'a> {
     pool: &'a Pool,
     uses: HashMap<Id, usize>,

@@ -49,6 +49,8 @@ fn every_function<R: ElasticDynamics<N>, const N: usize>(robot: &R) -> f64 {
     acc += robot.inverse_dynamics_ddot(&q, &q, &q, &q, &q)[0];
     let (m, n) = robot.mass_matrix_and_bias(&q, &q);
     acc += m[0][0] + n[0];
+    let st = robot.law_stages(&q, &q, |_, _| Ok(q), |_, _, _| Ok((q, q))).unwrap();
+    acc += st.torque_acceleration[0] + robot.law_stages_rate(&q, &q, |_, _| Ok(q)).unwrap().torque_rate[0];
     acc += robot
         .solve_mass_matrix(&robot.mass_matrix(&q), &q)
         .map_or(0.0, |v| v[0]);

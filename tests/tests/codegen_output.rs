@@ -92,13 +92,18 @@ fn emitted_code_has_no_panicking_constructs() {
         ] {
             assert!(!src.contains(bad), "{name}: generated code contains `{bad}`");
         }
-        // The only indexing is into the fixed scratch array of split functions.
+        // The only indexing is into the fixed scratch array of split functions (`w`) and the
+        // laws' stages' fixed carry array, with constant indices.
         for (k, line) in src.lines().enumerate() {
             if let Some(pos) = line.find('[') {
                 let before = &line[..pos];
-                let ok =
-                    before.ends_with("w") || !before.chars().last().is_some_and(|c| c.is_alphanumeric() || c == '_');
-                assert!(ok, "{name}:{}: indexing other than into `w`: {line}", k + 1);
+                let into_fixed = (before.ends_with("w") || before.ends_with("carry"))
+                    && line[pos + 1..]
+                        .split(']')
+                        .next()
+                        .is_some_and(|i| i.chars().all(|c| c.is_ascii_digit()));
+                let ok = into_fixed || !before.chars().last().is_some_and(|c| c.is_alphanumeric() || c == '_');
+                assert!(ok, "{name}:{}: indexing other than into `w` or `carry`: {line}", k + 1);
             }
         }
     }

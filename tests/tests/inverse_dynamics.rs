@@ -2,7 +2,7 @@
 //! laws use: derived in one recursion by the generator, checked against (1) the numeric
 //! Newton–Euler algorithm differentiated by finite differences along a polynomial
 //! trajectory (an independent algorithm) and (2) their composition from the separately
-//! derived M, Ṁ, M̈, ṅ, n̈ (composed here). And C(q, q̇) v without the C table, against
+//! derived M, Ṁ, M̈, ṅ, n̈ (composed here); the same for the laws' staged program. And C(q, q̇) v without the C table, against
 //! the numeric recursion's polarization (n(q̇ + v) − n(q̇ − v)) / 4 and C v.
 
 use flexjoint_cli::robot::builtin_descriptions_dir;
@@ -87,6 +87,38 @@ fn check<R: RigidDynamics<N>, const N: usize>(robot: &R, name: &str) {
             rel_err(&d2, &c2) < 1e-12,
             "{name}: d²/dt² τ vs M̈ q̈ + 2Ṁ q⁽³⁾ + M q⁽⁴⁾ + n̈: {:e}",
             rel_err(&d2, &c2)
+        );
+        // The laws' staged program computes the same from its own derivation (Ṁ q̈ + ṅ as
+        // the derivative of τ with q⁽³⁾ held at zero), sharing its stages' values.
+        let st = robot
+            .law_stages(&q, &qd, |_, _| Ok(qdd), |_, _, _| Ok((q3, q4)))
+            .unwrap();
+        let mq3 = compose([(&m, &q3), (&zero, &q3), (&zero, &q3)], st.rate.torque_rate);
+        let (m_err, n_err) = (
+            rel_err(st.rate.mass_matrix.as_flattened(), m.as_flattened()),
+            rel_err(&st.rate.nonlinear_effects, &robot.nonlinear_effects(&q, &qd)),
+        );
+        let (r_fd, r_c) = (rel_err(&mq3, &fd1), rel_err(&mq3, &c1));
+        let (a_fd, a_c) = (
+            rel_err(&st.torque_acceleration, &fd2),
+            rel_err(&st.torque_acceleration, &c2),
+        );
+        assert!(
+            m_err < 1e-12 && n_err < 1e-12,
+            "{name}: staged M {m_err:e}, n {n_err:e}"
+        );
+        assert!(
+            r_fd < 1e-7 && r_c < 1e-12,
+            "{name}: staged Ṁ q̈ + ṅ (+ M q⁽³⁾) vs finite differences {r_fd:e}, composed {r_c:e}"
+        );
+        assert!(
+            a_fd < 1e-5 && a_c < 1e-12,
+            "{name}: staged d²/dt² τ vs finite differences {a_fd:e}, composed {a_c:e}"
+        );
+        assert_eq!(
+            (st.rate.qdd, st.qddd, st.qdddd),
+            (qdd, q3, q4),
+            "{name}: the stages keep the closures' choices"
         );
     }
 }

@@ -121,6 +121,36 @@ fn compare<C: ElasticDynamics<N>, const N: usize>(compiled: &C, model: &RobotMod
         );
         check("mass_matrix_and_bias M", a.0.as_flattened(), b.0.as_flattened(), 0.0);
         check("mass_matrix_and_bias n", &a.1, &b.1, 0.0);
+        // The laws' staged program: tape = compiled to the bit, with the caller's closures
+        // choosing q̈, q⁽³⁾ and q⁽⁴⁾ in between.
+        let q4: [f64; N] = rng.array(-20.0, 20.0);
+        let (a, b) = (
+            run.law_stages(&q, &qd, |_, _| Ok(qdd), |_, _, _| Ok((q3, q4))).unwrap(),
+            compiled
+                .law_stages(&q, &qd, |_, _| Ok(qdd), |_, _, _| Ok((q3, q4)))
+                .unwrap(),
+        );
+        check(
+            "law_stages M",
+            a.rate.mass_matrix.as_flattened(),
+            b.rate.mass_matrix.as_flattened(),
+            0.0,
+        );
+        check(
+            "law_stages n",
+            &a.rate.nonlinear_effects,
+            &b.rate.nonlinear_effects,
+            0.0,
+        );
+        check("law_stages Ṁq̈ + ṅ", &a.rate.torque_rate, &b.rate.torque_rate, 0.0);
+        check(
+            "law_stages d²τ/dt²",
+            &a.torque_acceleration,
+            &b.torque_acceleration,
+            0.0,
+        );
+        let rate = run.law_stages_rate(&q, &qd, |_, _| Ok(qdd)).unwrap();
+        check("law_stages_rate", &rate.torque_rate, &b.rate.torque_rate, 0.0);
         // The loop LDLᵀ performs the unrolled one's operations in its order: identical.
         let m = compiled.mass_matrix(&q);
         assert_eq!(solve_ldlt(&m, &qdd), compiled.solve_mass_matrix(&m, &qdd), "{name}");

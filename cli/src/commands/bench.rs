@@ -53,6 +53,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         ("decouplers", "ns per call"),
         ("numeric", "ns per call"),
         ("runtime_ratio", "1 (run-time / compiled)"),
+        ("shared_ratio", "1 (one pass / apart)"),
         ("runtime_operations", "1 (operations per call)"),
     ] {
         units_under(&mut v, field, unit);
@@ -180,6 +181,38 @@ fn functions<'a, R: ElasticDynamics<N>, const N: usize>(
             )));
         }),
     ));
+    // The laws' three stages in one staged program against the three calls apart (the
+    // trait's default), at fixed q̈, q⁽³⁾, q⁽⁴⁾: what sharing the stages saves.
+    fns.push((
+        "law_stages",
+        Box::new(move |k| {
+            let v = black_box(&s[k]);
+            sink(black_box(
+                robot
+                    .law_stages(&v[0], &v[1], |_, _| Ok(v[2]), |_, _, _| Ok((v[3], v[4])))
+                    .ok(),
+            ))
+        }),
+    ));
+    fns.push((
+        "law_stages_apart",
+        Box::new(move |k| {
+            let v = black_box(&s[k]);
+            sink(black_box(
+                flexjoint_generated::stages::law_stages(
+                    &v[0],
+                    &v[1],
+                    |_, _| Ok(v[2]),
+                    |_, _, _| Ok((v[3], v[4])),
+                    &mut (),
+                    |q, qd, _| robot.mass_matrix_and_bias(q, qd),
+                    |q, qd, qdd, _| robot.inverse_dynamics_dot(q, qd, qdd, &[0.0; N]),
+                    |q, qd, qdd, q3, q4, _| robot.inverse_dynamics_ddot(q, qd, qdd, q3, q4),
+                )
+                .ok(),
+            ))
+        }),
+    ));
     // The floor every q-dependent function pays: sin and cos of every joint (libm's sincos,
     // as the generated code calls it).
     fns.push((
@@ -207,6 +240,12 @@ fn law_states<const N: usize>(s: &[[[f64; N]; 5]]) -> Vec<State<N>> {
 /// Median of three timing rounds.
 const ROUNDS: usize = 3;
 
+/// Entry points sharing work, each against its parts apart (names in [`functions`]).
+const SHARED: [(&str, &str); 2] = [("M_and_n", "M_then_n"), ("law_stages", "law_stages_apart")];
+
+/// Interleaved rounds of each [`SHARED`] pair.
+const PAIR_ROUNDS: usize = 9;
+
 fn time_all<R: ElasticDynamics<N>, const N: usize>(
     robot: &R,
     runtime: Option<&InterpretedElastic<N>>,
@@ -217,7 +256,7 @@ fn time_all<R: ElasticDynamics<N>, const N: usize>(
     let xs = law_states(&s);
     let mut main = functions(robot, &s, &xs);
     let mut alt = runtime.map(|rt| functions(rt, &s, &xs));
-    let slots = main.len() * if alt.is_some() { 2 } else { 1 } + 9;
+    let slots = main.len() * if alt.is_some() { 2 } else { 1 } + 9 + 2 * SHARED.len();
     let budget = seconds / slots as f64;
     let mut out = Map::new();
     let mut rt_out = Map::new();
@@ -242,6 +281,32 @@ fn time_all<R: ElasticDynamics<N>, const N: usize>(
                 json!({"median": q[q.len() / 2], "min": q[0], "max": q[q.len() - 1]}),
             );
         }
+    }
+    // One pass against its parts apart, interleaved round by round (alternating which goes
+    // first): the ratio a change of sharing rests on, free of the machine's drift.
+    let mut shared = Map::new();
+    for (one, apart) in SHARED {
+        let find = |n: &str| main.iter().position(|(name, _)| *name == n);
+        let (Some(a), Some(b)) = (find(one), find(apart)) else {
+            continue;
+        };
+        let mut q = Vec::with_capacity(PAIR_ROUNDS);
+        for round in 0..PAIR_ROUNDS {
+            let per = 2.0 * budget / PAIR_ROUNDS as f64;
+            let (ta, tb) = if round % 2 == 0 {
+                let ta = time(per / 2.0, &mut main[a].1);
+                (ta, time(per / 2.0, &mut main[b].1))
+            } else {
+                let tb = time(per / 2.0, &mut main[b].1);
+                (time(per / 2.0, &mut main[a].1), tb)
+            };
+            q.push(ta.0 / tb.0);
+        }
+        q.sort_by(f64::total_cmp);
+        shared.insert(
+            format!("{one} / {apart}"),
+            json!({"median": q[q.len() / 2], "min": q[0], "max": q[q.len() - 1]}),
+        );
     }
     let mut decouplers = Map::new();
     if N == 2
@@ -313,7 +378,7 @@ fn time_all<R: ElasticDynamics<N>, const N: usize>(
         "rnea_nle": entry(time(budget, |k| sink(black_box(rnea::rnea(model, &mut rd, black_box(&s[k][0]), &s[k][1], &zero)[0])))),
         "rnea_gravity": entry(time(budget, |k| sink(black_box(rnea::rnea(model, &mut rd, black_box(&s[k][0]), &zero, &zero)[0])))),
     });
-    let mut v = json!({"robot": model.name, "dof": N, "states": STATES, "repetitions": REPS, "rounds": ROUNDS, "functions": out, "decouplers": decouplers, "numeric": numeric});
+    let mut v = json!({"robot": model.name, "dof": N, "states": STATES, "repetitions": REPS, "rounds": ROUNDS, "functions": out, "shared_ratio": shared, "decouplers": decouplers, "numeric": numeric});
     if runtime.is_some() {
         v["runtime"] = Value::Object(rt_out);
         v["runtime_ratio"] = Value::Object(ratios);
@@ -388,6 +453,15 @@ pub fn table(v: &Value) -> String {
                     f(e, "ns_max")
                 );
             }
+        }
+    }
+    if let Some(m) = v["shared_ratio"].as_object().filter(|m| !m.is_empty()) {
+        s += &format!(
+            "\none pass / apart, same run, {PAIR_ROUNDS} interleaved rounds: median [min, max] of the rounds' ratios\n\n| functions | median | min | max |\n|---|---|---|---|\n"
+        );
+        for (k, e) in m {
+            let r = |key: &str| e[key].as_f64().map_or("-".to_string(), |x| format!("{x:.2}"));
+            s += &format!("| {k} | {} | {} | {} |\n", r("median"), r("min"), r("max"));
         }
     }
     if let Some(m) = v["runtime_ratio"].as_object() {

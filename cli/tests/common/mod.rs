@@ -61,7 +61,7 @@ pub fn tree(dir: &std::path::Path) -> Vec<String> {
 
 /// What `flexjoint generate` writes into its folder (its manifest included), as `tree` lists it.
 #[allow(dead_code)]
-pub const GENERATED_CRATE: [&str; 10] = [
+pub const GENERATED_CRATE: [&str; 11] = [
     ".flexjoint-manifest",
     "Cargo.toml",
     "README.md",
@@ -72,6 +72,7 @@ pub const GENERATED_CRATE: [&str; 10] = [
     "src/support/elastic.rs",
     "src/support/mod.rs",
     "src/support/quantity.rs",
+    "src/support/stages.rs",
 ];
 
 /// A Python interpreter that imports `module`: `$FLEXJOINT_TEST_PYTHON`, else `python3`.

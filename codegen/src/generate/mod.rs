@@ -24,6 +24,15 @@ fn shape(kind: QuantityKind, n: usize) -> Shape {
     }
 }
 
+/// A law stage: emitted name, output shape, what it computes.
+type LawStage = (&'static str, fn(usize) -> Shape, &'static str);
+
+const LAW_STAGES: [LawStage; 3] = [
+    ("law_stage_1", Shape::MatrixAndVector, "M(q) and n(q, q̇)"),
+    ("law_stage_2", Shape::Vector, "Ṁ q̈ + ṅ, d/dt τ at q⁽³⁾ = 0"),
+    ("law_stage_3", Shape::Vector, "d²/dt² τ = M q⁽⁴⁾ + 2 Ṁ q⁽³⁾ + M̈ q̈ + n̈"),
+];
+
 /// Statistics of one generated function.
 #[derive(Debug, Clone)]
 pub struct FunctionStats {
@@ -56,7 +65,11 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
     let module = module_ident(&model.name)?;
     // Each quantity in the form with the fewest operations: expanded normal forms are short
     // for small robots, the recursions' DAG for large ones.
-    let (lowered, combined) = crate::dynamics::lowered_entry_points(model)?;
+    let crate::dynamics::EntryPoints {
+        quantities: lowered,
+        combined,
+        law_stages,
+    } = crate::dynamics::lowered_entry_points(model)?;
     let gravity_stiffness = (lowered.iter())
         .find(|l| l.kind == QuantityKind::GravityStiffness)
         .map(|l| l.program.clone());
@@ -90,6 +103,7 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
             args,
             shape: shape(kind, model.dof()),
             program,
+            carry: None,
         };
         fns.push(emit::function(&spec, opts));
         let name = format_ident!("{}", kind.name());
@@ -177,6 +191,7 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
                 crate::dynamics::Combined::MassMatrixAndBias => Shape::MatrixAndVector(model.dof()),
             },
             program: lc.program,
+            carry: None,
         };
         fns.push(emit::function(&spec, opts));
         let name = format_ident!("{}", c.name());
@@ -187,6 +202,76 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
         trait_fns.push(quote! {
             #[inline]
             fn #name(&self, #(#params: &[f64; #n]),*) -> #ret { #name(#(#params),*) }
+        });
+    }
+    // The laws' three stages, handing their shared values on through one carry array.
+    let mut law_stage_items = TokenStream::new();
+    if let Some(ls) = law_stages {
+        let carried = ls.staged.carried;
+        let carried_names = ls.staged.names.clone();
+        let k = emit::int(carried);
+        for (s, stage) in ls.staged.stages.into_iter().enumerate() {
+            let (name, shape, what) = LAW_STAGES[s];
+            let orders = crate::dynamics::LAW_STAGE_ORDERS[s];
+            stats.functions.push(FunctionStats {
+                name,
+                statements: stage.program.stmts.len(),
+                flops: stage.program.flops(),
+                form: ls.form,
+                flops_by_form: ls.flops_by_form.clone(),
+            });
+            let spec = FnSpec {
+                name: name.to_string(),
+                doc: format!(
+                    "Stage {} of the feedback-linearization laws (docs/model.md §3, Stages): {what}. Reads the earlier stages' shared values from `carry`{}.",
+                    s + 1,
+                    if stage.stores.is_empty() {
+                        ""
+                    } else {
+                        " and writes its own for the next"
+                    }
+                ),
+                args: (0..orders)
+                    .map(|order| Arg::Joints {
+                        order,
+                        dof: model.dof(),
+                        name: crate::dynamics::ARG_NAMES[order as usize],
+                    })
+                    .collect(),
+                shape: shape(model.dof()),
+                program: stage.program,
+                carry: Some(emit::Carry {
+                    len: carried,
+                    stores: stage.stores,
+                    names: carried_names.clone(),
+                }),
+            };
+            law_stage_items.extend(emit::function(&spec, opts));
+        }
+        law_stage_items.extend(quote! {
+            /// Values the laws' stages hand on (the length of their `carry` array).
+            pub const LAW_STAGES_CARRIED: usize = #k;
+        });
+        trait_fns.push(quote! {
+            #[inline]
+            fn law_stages_rate(
+                &self,
+                q: &[f64; #n],
+                qd: &[f64; #n],
+                accel: impl FnOnce(&[[f64; #n]; #n], &[f64; #n]) -> Result<[f64; #n], #support::LawError>,
+            ) -> Result<#support::RateStages<#n>, #support::LawError> {
+                #support::stages::rate_stages(q, qd, accel, &mut [0.0; #k], law_stage_1, law_stage_2)
+            }
+            #[inline]
+            fn law_stages(
+                &self,
+                q: &[f64; #n],
+                qd: &[f64; #n],
+                accel: impl FnOnce(&[[f64; #n]; #n], &[f64; #n]) -> Result<[f64; #n], #support::LawError>,
+                jerk: impl FnOnce(&[[f64; #n]; #n], &[f64; #n], &[f64; #n]) -> Result<([f64; #n], [f64; #n]), #support::LawError>,
+            ) -> Result<#support::LawStages<#n>, #support::LawError> {
+                #support::stages::law_stages(q, qd, accel, jerk, &mut [0.0; #k], law_stage_1, law_stage_2, law_stage_3)
+            }
         });
     }
     let solve = crate::solve::solve_mass_matrix(model.dof());
@@ -235,6 +320,7 @@ pub fn robot_module(model: &RobotModel, opts: &EmitOptions) -> Result<(TokenStre
                 #(#trait_fns)*
             }
             #(#fns)*
+            #law_stage_items
             #solve
             #elastic
             #transfer

@@ -55,6 +55,7 @@ pub(super) fn transfer_items(
                     args: parameter_args(&pt),
                     shape: Shape::Vector(roots.len()),
                     program,
+                    carry: None,
                 };
                 let coeff_fn = emit::function(&spec, opts);
                 let coeff_ident = format_ident!("{}", coeff_name);
@@ -241,6 +242,7 @@ fn lpv_items(
         args: parameter_args(pt),
         shape: Shape::Vector(roots.len()),
         program: Program::lower(&pt.pool, &roots),
+        carry: None,
     };
     let coeff_fn = emit::function(&spec, opts);
     let coeff_ident = format_ident!("{}", coeff_name);

@@ -12,6 +12,7 @@
 //! `christoffel.rs` (c_ijk, C), `thesis.rs` (the cross-check forms), `algebra.rs` (3-vector
 //! helpers).
 
+use crate::lower::Staged;
 use crate::sym::{Id, Pool, Symbol};
 use flexjoint_model::RobotModel;
 
@@ -66,6 +67,8 @@ pub struct RigidDynamics {
     /// d/dt and d²/dt² of τ = M q̈ + n, the Newton–Euler recursion with q̈ symbolic.
     pub inverse_dynamics_dot: Vec<Id>,
     pub inverse_dynamics_ddot: Vec<Id>,
+    /// Ṁ q̈ + ṅ: d/dt τ at q⁽³⁾ = 0 (the laws' second stage).
+    pub inverse_dynamics_dot_zero_jerk: Vec<Id>,
 }
 
 /// The thesis's formulas, derived by [`RigidDynamics::thesis_forms`] to cross-check the recursions.
@@ -143,6 +146,12 @@ pub const ALL_FORMS_MAX_JOINTS: usize = 12;
 /// generated `christoffel(q)` assembles them from N calls of `mass_matrix_dot`
 /// (∂M/∂q_k = Ṁ(q, e_k), `flexjoint_dynamics::christoffel_from_mass_matrix_dot`).
 pub const CHRISTOFFEL_TABLE_MAX_JOINTS: usize = 12;
+
+/// Most joints for which the laws' staged program ([`LoweredLawStages`]) is emitted: it
+/// repeats M, n and the derivatives of τ in one program (+13 % lines at 12 joints, +10 % at
+/// 24, where the compile already exceeds its budget); above, the laws call the quantities
+/// apart.
+pub const LAW_STAGES_MAX_JOINTS: usize = 12;
 
 /// Default [`DeriveOptions::max_terms`]: about 3 GB of expression store, far above what a
 /// 7-axis arm needs, far below what exhausts this 24 GB machine.
@@ -296,6 +305,7 @@ impl RigidDynamics {
             nonlinear_effects_ddot: Vec::new(),
             inverse_dynamics_dot: Vec::new(),
             inverse_dynamics_ddot: Vec::new(),
+            inverse_dynamics_dot_zero_jerk: Vec::new(),
         };
         if opts.time_derivatives {
             out.mass_matrix_dot = out.symmetric_time_derivative(&out.mass_matrix.clone());
@@ -325,6 +335,17 @@ impl RigidDynamics {
             );
             let tau = mimic::project_vector(&mut out.pool, model, &tau);
             out.inverse_dynamics_dot = tau.iter().map(|&e| out.pool.time_derivative(e)).collect();
+            let held = |s: Symbol| match s {
+                Symbol::Joint { joint, order } if order < 2 => Some(Symbol::Joint {
+                    joint,
+                    order: order + 1,
+                }),
+                _ => None,
+            };
+            let mut memo = std::collections::HashMap::new();
+            out.inverse_dynamics_dot_zero_jerk = (tau.iter())
+                .map(|&e| out.pool.derivative_along(e, &held, &mut memo))
+                .collect();
             out.inverse_dynamics_ddot = out
                 .inverse_dynamics_dot
                 .clone()
@@ -410,23 +431,48 @@ pub struct LoweredCombined {
     pub flops_by_form: Vec<(Form, usize)>,
 }
 
+/// The feedback-linearization laws' three stages lowered as one [`Staged`] program
+/// (docs/model.md §3): (M, n) from (q, q̇); Ṁ q̈ + ṅ once q̈ is known; d²/dt² τ = M q⁽⁴⁾ +
+/// 2 Ṁ q⁽³⁾ + M̈ q̈ + n̈ once q⁽³⁾ and q⁽⁴⁾ are. Every kinematic term, sin and cos is
+/// computed once, in the first stage that needs it, and handed on.
+#[derive(Debug, Clone)]
+pub struct LoweredLawStages {
+    pub form: Form,
+    pub staged: Staged,
+    /// Operations of every form tried, in [`Form::ALL`] order.
+    pub flops_by_form: Vec<(Form, usize)>,
+}
+
+/// Joint vectors each law stage reads: (q, q̇), then q̈, then q⁽³⁾ and q⁽⁴⁾.
+pub const LAW_STAGE_ORDERS: [u8; 3] = [2, 3, 5];
+
+/// Outputs of each law stage for `n` joints: M and n, Ṁ q̈ + ṅ, d²/dt² τ.
+pub fn law_stage_outputs(n: usize) -> [usize; 3] {
+    [n * n + n, n, n]
+}
+
 /// Every quantity of `model`, derived in each [`Form`] and lowered; per quantity the form
 /// with the fewest operations is kept (the first of equals, so the choice is deterministic).
 /// What the generator emits and the run-time backend runs.
 pub fn lowered_quantities(model: &RobotModel) -> Result<Vec<LoweredQuantity>, DeriveError> {
-    Ok(lowered_entry_points(model)?.0)
+    Ok(lowered_entry_points(model)?.quantities)
 }
 
 /// [`lowered_quantities`] and the [`Combined`] entry points worth a program of their own: the
 /// parts' expressions lowered into one program, so their shared subexpressions — the
 /// kinematics, sin and cos — are computed once; per entry point the cheapest form, kept
 /// when it costs no more operations than the parts do apart.
-pub fn lowered_entry_points(model: &RobotModel) -> Result<(Vec<LoweredQuantity>, Vec<LoweredCombined>), DeriveError> {
-    let mut out: Vec<LoweredQuantity> = Vec::new();
-    let mut combined: Vec<LoweredCombined> = Vec::new();
+pub fn lowered_entry_points(model: &RobotModel) -> Result<EntryPoints, DeriveError> {
+    let mut quantities_by_form: Vec<Option<Cheapest<(QuantityKind, crate::lower::Program)>>> = Vec::new();
+    let mut combined_by_form: Vec<Option<Cheapest<crate::lower::Program>>> = Vec::new();
+    let mut law_stages: Option<Cheapest<Staged>> = None;
     for &form in Form::tried(model.dof()) {
         let d = RigidDynamics::derive_with(model, form.options())?;
         let quantities = d.quantities();
+        if let Some(staged) = (model.dof() <= LAW_STAGES_MAX_JOINTS).then(|| d.law_stages()).flatten() {
+            let flops = staged.flops();
+            Cheapest::offer(&mut law_stages, form, staged, flops);
+        }
         for (k, c) in Combined::ALL.into_iter().enumerate() {
             let roots: Vec<Id> = (c.parts().iter())
                 .flat_map(|part| {
@@ -438,22 +484,10 @@ pub fn lowered_entry_points(model: &RobotModel) -> Result<(Vec<LoweredQuantity>,
                 .collect();
             let program = crate::lower::Program::lower(&d.pool, &roots);
             let flops = program.flops();
-            match combined.get_mut(k) {
-                None => combined.push(LoweredCombined {
-                    combined: c,
-                    form,
-                    program,
-                    flops_by_form: vec![(form, flops)],
-                }),
-                Some(best) => {
-                    best.flops_by_form.push((form, flops));
-                    if flops < best.program.flops() {
-                        best.form = form;
-                        best.program = program;
-                    }
-                }
-            }
+            combined_by_form.resize_with(Combined::ALL.len(), || None);
+            Cheapest::offer(&mut combined_by_form[k], form, program, flops);
         }
+        quantities_by_form.resize_with(quantities.len().max(quantities_by_form.len()), || None);
         for (k, q) in quantities.into_iter().enumerate() {
             // The cheapest of its derivations (the first of equals).
             let mut program = crate::lower::Program::lower(&d.pool, &q.roots);
@@ -464,24 +498,33 @@ pub fn lowered_entry_points(model: &RobotModel) -> Result<(Vec<LoweredQuantity>,
                 }
             }
             let flops = program.flops();
-            match out.get_mut(k) {
-                None => out.push(LoweredQuantity {
-                    kind: q.kind,
-                    form,
-                    program,
-                    flops_by_form: vec![(form, flops)],
-                }),
-                Some(best) => {
-                    debug_assert_eq!(best.kind, q.kind);
-                    best.flops_by_form.push((form, flops));
-                    if flops < best.program.flops() {
-                        best.form = form;
-                        best.program = program;
-                    }
-                }
-            }
+            debug_assert!(quantities_by_form[k].as_ref().is_none_or(|b| b.value.0 == q.kind));
+            Cheapest::offer(&mut quantities_by_form[k], form, (q.kind, program), flops);
         }
     }
+    let out: Vec<LoweredQuantity> = (quantities_by_form.into_iter().flatten())
+        .map(|c| LoweredQuantity {
+            kind: c.value.0,
+            form: c.form,
+            program: c.value.1,
+            flops_by_form: c.flops_by_form,
+        })
+        .collect();
+    let mut combined: Vec<LoweredCombined> = (Combined::ALL.into_iter().zip(combined_by_form))
+        .filter_map(|(combined, c)| {
+            c.map(|c| LoweredCombined {
+                combined,
+                form: c.form,
+                program: c.value,
+                flops_by_form: c.flops_by_form,
+            })
+        })
+        .collect();
+    let law_stages = law_stages.map(|c| LoweredLawStages {
+        form: c.form,
+        staged: c.value,
+        flops_by_form: c.flops_by_form,
+    });
     // Kept only where one pass costs no more than its parts in their own cheapest forms (it
     // then also computes sin and cos once); elsewhere the entry point is the separate calls.
     let parts_flops = |c: &LoweredCombined| -> usize {
@@ -490,7 +533,52 @@ pub fn lowered_entry_points(model: &RobotModel) -> Result<(Vec<LoweredQuantity>,
             .sum()
     };
     combined.retain(|c| c.program.flops() <= parts_flops(c));
-    Ok((out, combined))
+    Ok(EntryPoints {
+        quantities: out,
+        combined,
+        law_stages,
+    })
+}
+
+/// The cheapest of a value's forms (the first of equals, so the choice is deterministic),
+/// with every form's operations in the order tried.
+struct Cheapest<T> {
+    form: Form,
+    value: T,
+    flops: usize,
+    flops_by_form: Vec<(Form, usize)>,
+}
+
+impl<T> Cheapest<T> {
+    fn offer(slot: &mut Option<Self>, form: Form, value: T, flops: usize) {
+        match slot {
+            None => {
+                *slot = Some(Cheapest {
+                    form,
+                    value,
+                    flops,
+                    flops_by_form: vec![(form, flops)],
+                })
+            }
+            Some(best) => {
+                best.flops_by_form.push((form, flops));
+                if flops < best.flops {
+                    (best.form, best.value, best.flops) = (form, value, flops);
+                }
+            }
+        }
+    }
+}
+
+/// What the generator emits and the run-time backend runs for a robot.
+#[derive(Debug, Clone)]
+pub struct EntryPoints {
+    /// Every quantity, in its cheapest form.
+    pub quantities: Vec<LoweredQuantity>,
+    /// The [`Combined`] entry points worth a program of their own.
+    pub combined: Vec<LoweredCombined>,
+    /// The laws' stages (derived with the time derivatives only).
+    pub law_stages: Option<LoweredLawStages>,
 }
 
 // The symbolic side of the quantity table (`QuantityKind`, in flexjoint-dynamics): each
@@ -510,6 +598,20 @@ fn flat(m: &[Vec<Id>]) -> Vec<Id> {
 }
 
 impl RigidDynamics {
+    /// The laws' stages as one staged program ([`LoweredLawStages`]); `None` without the
+    /// time derivatives.
+    pub fn law_stages(&self) -> Option<Staged> {
+        if self.inverse_dynamics_ddot.is_empty() {
+            return None;
+        }
+        let roots: Vec<Id> = (flat(&self.mass_matrix).into_iter())
+            .chain(self.nonlinear_effects.iter().copied())
+            .chain(self.inverse_dynamics_dot_zero_jerk.iter().copied())
+            .chain(self.inverse_dynamics_ddot.iter().copied())
+            .collect();
+        crate::lower::Program::lower(&self.pool, &roots).stages(&law_stage_outputs(self.dof))
+    }
+
     /// Every quantity derived (the time derivatives only when they were).
     pub fn quantities(&self) -> Vec<Quantity> {
         QuantityKind::ALL
