@@ -188,7 +188,7 @@ impl<const N: usize> Interpreted<N> {
             return;
         };
         if tape.run(orders, carry, &mut regs, out) {
-            let (own, handed) = out.split_at(out.len() - slots.len());
+            let (own, handed) = out.split_at(out.len().saturating_sub(slots.len()));
             for (&slot, &x) in slots.iter().zip(handed) {
                 if let Some(c) = carry.get_mut(slot) {
                     *c = x;
