@@ -34,14 +34,16 @@ fn main() {
     println!("{s}");
 }
 RS
-  (cd "$dir" && CARGO_TARGET_DIR="$work/target" cargo build --release -q --offline -p flexjoint-generated 2>/dev/null \
-    || CARGO_TARGET_DIR="$work/target" cargo build --release -q -p flexjoint-generated)
+  # The crate vendors its support; its one dependency (libm) is built first.
+  (cd "$dir" && { CARGO_TARGET_DIR="$work/target" cargo build --release -q --offline -p libm 2>/dev/null \
+    || CARGO_TARGET_DIR="$work/target" cargo build --release -q -p libm; })
   /usr/bin/time -f "%e %M" -o "$work/time" sh -c "cd '$dir' && CARGO_TARGET_DIR='$work/target' cargo build --release -q --offline --example all"
   cat "$work/time"
 }
 builtin=()
 for robot in ${ROBOTS:-scara2 rr_vertical scara4 ur5 panda}; do
-  dof=$($bin check --robot "$robot" | sed -n 's/.*(\([0-9]*\) joints).*/\1/p' | head -1)
+  dof=$($bin check --robot "$robot" --format json \
+    | python3 -c 'import json, sys; d = json.load(sys.stdin); print(d["joint_count"] - d["mimic_joint_count"])')
   gen=$($bin generate --robot "$robot" --out "$work/$robot" 2>&1 | sed -n 's/.*generated in \([0-9.]*\) s, src\/lib.rs \([0-9]*\) lines.*/\1 \2/p')
   comp=$(compile "$work/$robot" "$dof")
   json=$($bin bench --robot "$robot" --format json --seconds "$secs")
