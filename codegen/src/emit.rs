@@ -121,8 +121,8 @@ pub struct FnSpec {
     pub shape: Shape,
     pub program: Program,
     /// A stage of a staged program ([`crate::lower::Staged`]): the last parameter is
-    /// `carry: &mut [f64; len]`, its `Leaf::Param(k)` reads `carry[k]`, and `stores` are
-    /// written to it.
+    /// `carry: &mut [f64; len]`, each `Leaf::Param(k)` read is a `let` of slot k's name from
+    /// `carry[k]`, and `stores` are written to it.
     pub carry: Option<Carry>,
 }
 
