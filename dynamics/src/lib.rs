@@ -258,14 +258,7 @@ pub trait RigidDynamics<const N: usize> {
         qd: &[f64; N],
         accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
     ) -> Result<RateStages<N>, LawError> {
-        stages::rate_stages(
-            q,
-            qd,
-            accel,
-            &mut (),
-            |q, qd, _| self.mass_matrix_and_bias(q, qd),
-            |q, qd, qdd, _| self.inverse_dynamics_dot(q, qd, qdd, &[0.0; N]),
-        )
+        stages::rate_stages_apart(self, q, qd, accel)
     }
     /// The relative-degree-4 laws' stages ([`stages::law_stages`]): those of
     /// [`RigidDynamics::law_stages_rate`], then (q⁽³⁾, q⁽⁴⁾) = `jerk(M, q̈, Ṁ q̈ + ṅ)` and
@@ -278,16 +271,7 @@ pub trait RigidDynamics<const N: usize> {
         accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
         jerk: impl FnOnce(&[[f64; N]; N], &[f64; N], &[f64; N]) -> Result<([f64; N], [f64; N]), LawError>,
     ) -> Result<LawStages<N>, LawError> {
-        stages::law_stages(
-            q,
-            qd,
-            accel,
-            jerk,
-            &mut (),
-            |q, qd, _| self.mass_matrix_and_bias(q, qd),
-            |q, qd, qdd, _| self.inverse_dynamics_dot(q, qd, qdd, &[0.0; N]),
-            |q, qd, qdd, q3, q4, _| self.inverse_dynamics_ddot(q, qd, qdd, q3, q4),
-        )
+        stages::law_stages_apart(self, q, qd, accel, jerk)
     }
     /// c_ijk (2.22), `[i][j][k]`.
     #[inline(always)]

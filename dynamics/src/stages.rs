@@ -6,6 +6,7 @@
 //! staged program whose stages hand their shared values on through a carry array, the
 //! caller's closures (the solves, the outer loop) running in between.
 
+use crate::RigidDynamics;
 use crate::elastic::LawError;
 
 /// The first two stages: M, n, the q̈ chosen from them and Ṁ q̈ + ṅ.
@@ -79,4 +80,47 @@ pub fn law_stages<C: ?Sized, const N: usize>(
         qdddd,
         torque_acceleration,
     })
+}
+
+/// [`rate_stages`] from `robot`'s quantities apart (M and n in one pass, then d/dt τ at
+/// q⁽³⁾ = 0): the trait's default, and the baseline `flexjoint bench` times the staged
+/// program against.
+#[inline(always)]
+pub fn rate_stages_apart<R: RigidDynamics<N> + ?Sized, const N: usize>(
+    robot: &R,
+    q: &[f64; N],
+    qd: &[f64; N],
+    accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
+) -> Result<RateStages<N>, LawError> {
+    rate_stages(
+        q,
+        qd,
+        accel,
+        &mut (),
+        |q, qd, _| robot.mass_matrix_and_bias(q, qd),
+        |q, qd, qdd, _| robot.inverse_dynamics_dot(q, qd, qdd, &[0.0; N]),
+    )
+}
+
+/// [`law_stages`] from `robot`'s quantities apart (see [`rate_stages_apart`], then
+/// d²/dt² τ).
+#[allow(clippy::type_complexity)]
+#[inline(always)]
+pub fn law_stages_apart<R: RigidDynamics<N> + ?Sized, const N: usize>(
+    robot: &R,
+    q: &[f64; N],
+    qd: &[f64; N],
+    accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
+    jerk: impl FnOnce(&[[f64; N]; N], &[f64; N], &[f64; N]) -> Result<([f64; N], [f64; N]), LawError>,
+) -> Result<LawStages<N>, LawError> {
+    law_stages(
+        q,
+        qd,
+        accel,
+        jerk,
+        &mut (),
+        |q, qd, _| robot.mass_matrix_and_bias(q, qd),
+        |q, qd, qdd, _| robot.inverse_dynamics_dot(q, qd, qdd, &[0.0; N]),
+        |q, qd, qdd, q3, q4, _| robot.inverse_dynamics_ddot(q, qd, qdd, q3, q4),
+    )
 }

@@ -265,8 +265,9 @@ impl<const N: usize> RigidDynamics<N> for Interpreted<N> {
         }
         (m, n)
     }
-    /// The staged program's tapes, as the generated `law_stages_rate`. The carry array is
-    /// borrowed for the whole call: a nested call (from `accel`) finds it in use and
+    /// The staged program's tapes, as the generated `law_stages_rate` (without one, the
+    /// quantities apart, as generated code above `LAW_STAGES_MAX_JOINTS`). The carry array
+    /// is borrowed for the whole call: a nested call (from `accel`) finds it in use and
     /// computes NaN, which the laws refuse.
     fn law_stages_rate(
         &self,
@@ -274,7 +275,11 @@ impl<const N: usize> RigidDynamics<N> for Interpreted<N> {
         qd: &[f64; N],
         accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
     ) -> Result<RateStages<N>, LawError> {
-        let mut carry = self.law_stages.as_ref().and_then(|ls| ls.carry.try_borrow_mut().ok());
+        // Without a staged program, the quantities apart: the generated code's default too.
+        let Some(ls) = &self.law_stages else {
+            return flexjoint_generated::stages::rate_stages_apart(self, q, qd, accel);
+        };
+        let mut carry = ls.carry.try_borrow_mut().ok();
         let carry: &mut [f64] = carry.as_deref_mut().map_or(&mut [], |c| c.as_mut_slice());
         let (first, second, _) = self.stage_functions();
         flexjoint_generated::stages::rate_stages(q, qd, accel, carry, first, second)
@@ -287,7 +292,10 @@ impl<const N: usize> RigidDynamics<N> for Interpreted<N> {
         accel: impl FnOnce(&[[f64; N]; N], &[f64; N]) -> Result<[f64; N], LawError>,
         jerk: impl FnOnce(&[[f64; N]; N], &[f64; N], &[f64; N]) -> Result<([f64; N], [f64; N]), LawError>,
     ) -> Result<LawStages<N>, LawError> {
-        let mut carry = self.law_stages.as_ref().and_then(|ls| ls.carry.try_borrow_mut().ok());
+        let Some(ls) = &self.law_stages else {
+            return flexjoint_generated::stages::law_stages_apart(self, q, qd, accel, jerk);
+        };
+        let mut carry = ls.carry.try_borrow_mut().ok();
         let carry: &mut [f64] = carry.as_deref_mut().map_or(&mut [], |c| c.as_mut_slice());
         let (first, second, third) = self.stage_functions();
         flexjoint_generated::stages::law_stages(q, qd, accel, jerk, carry, first, second, third)

@@ -199,15 +199,12 @@ fn functions<'a, R: ElasticDynamics<N>, const N: usize>(
         Box::new(move |k| {
             let v = black_box(&s[k]);
             sink(black_box(
-                flexjoint_generated::stages::law_stages(
+                flexjoint_generated::stages::law_stages_apart(
+                    robot,
                     &v[0],
                     &v[1],
                     |_, _| Ok(v[2]),
                     |_, _, _| Ok((v[3], v[4])),
-                    &mut (),
-                    |q, qd, _| robot.mass_matrix_and_bias(q, qd),
-                    |q, qd, qdd, _| robot.inverse_dynamics_dot(q, qd, qdd, &[0.0; N]),
-                    |q, qd, qdd, q3, q4, _| robot.inverse_dynamics_ddot(q, qd, qdd, q3, q4),
                 )
                 .ok(),
             ))

@@ -181,8 +181,6 @@ impl Siso {
             }
             self.w_last = if n > 0 { self.w_pow[n - 1] } else { 1.0 };
             self.step = Step::NONE;
-        }
-        if n != self.fraction.order {
             self.fraction = *f;
             self.fraction.order = n;
         } else {
