@@ -4,7 +4,8 @@
 # (scripts/synthetic_arm.py), generation time and peak memory, emitted lines, release
 # compile time and peak memory of the generated crate, and the operations of each function
 # in each form tried. Usage: scripts/scaling.sh [seconds-per-robot] [largest-arm]
-# (ROBOTS="scara2 ur5" limits the built-in robots; TRACE=1 traces the commands.)
+# (ROBOTS="scara2 ur5" limits the built-in robots; ARMS="6 12 24" chooses the arms' joint
+# counts instead of 6, 8, … largest-arm; TRACE=1 traces the commands.)
 set -euo pipefail
 if [ -n "${TRACE:-}" ]; then set -x; fi
 cd "$(dirname "$0")/.."
@@ -50,7 +51,7 @@ for robot in ${ROBOTS:-scara2 rr_vertical scara4 ur5 panda}; do
   builtin+=("$robot|$dof|$gen|$comp|$json")
 done
 arms=()
-for n in $(seq 6 2 "$largest"); do
+for n in ${ARMS:-$(seq 6 2 "$largest")}; do
   # The folder names the robot (and its module): desc/armN; the crate goes to armN.
   python3 scripts/synthetic_arm.py "$n" "$work/desc/arm$n"
   /usr/bin/time -f "%e %M" -o "$work/gtime" $bin generate --robot "$work/desc/arm$n" --out "$work/arm$n" > "$work/gen.log" 2>&1
@@ -78,7 +79,8 @@ print("(C = ½ ∂n/∂q̇, C·v = ½ the derivative of n along q̇ → v) next 
 print("and the cheaper kept. Operations are those of the lowered program (`Program::flops`,")
 print("sin/cos one each; `cargo run --release -p flexjoint-codegen --example sizes -- ROBOT`).")
 print("Bodies longer than 400 statements are split into `#[inline(never)]` parts passing values")
-print("through a scratch array, so no function or expression is giant; the generated crate uses")
+print("through a scratch array (each part binds an earlier part's value once, under its name),")
+print("so no function or expression is giant; the generated crate uses")
 print("the release profile's defaults (`opt-level = 3`); sin and cos of a joint are one `sincos`.\n")
 print("## Synthetic arms with a table\n")
 print("`scripts/synthetic_arm.py N`: alternating axes, random small rpy offsets on every joint, full")

@@ -3,7 +3,8 @@
 //! Arguments are fixed-size arrays, destructured (no indexing); results are array
 //! literals. A body longer than [`EmitOptions::max_statements`] is split into parts
 //! that pass values through a fixed-size scratch array, so rustc stays fast and
-//! debug builds keep small stack frames.
+//! debug builds keep small stack frames; a part binds each value of an earlier part once,
+//! under its own name (`let t12 = w[3];`), which also keeps rustc's MIR small.
 
 use crate::lower::{Expr, Leaf, Program};
 use proc_macro2::{Ident, Span, TokenStream};
@@ -544,14 +545,11 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
     let mut parts = Vec::new();
     let mut calls = Vec::new();
     for c in 0..n_chunks {
+        // Every temp is read under its own name; one of an earlier part is bound once from
+        // its slot (`let t12 = w[3];`) before the part's statements.
         let temp_ref = |k: usize| {
-            if chunk_of(k) == c {
-                let id = &names[k];
-                quote!(#id)
-            } else {
-                let s = int(slot[k]);
-                quote!(w[#s])
-            }
+            let id = &names[k];
+            quote!(#id)
         };
         let ctx = Ctx {
             spec,
@@ -565,7 +563,19 @@ pub fn function(spec: &FnSpec, opts: &EmitOptions) -> TokenStream {
         prog.stmts[range.clone()]
             .iter()
             .for_each(|s| Ctx::collect_leaves(&s.expr, &mut leaves));
-        let (params, prelude) = ctx.signature_and_prelude(&leaves, false);
+        let (params, mut prelude) = ctx.signature_and_prelude(&leaves, false);
+        let mut earlier: Vec<usize> = (leaves.iter())
+            .filter_map(|l| match *l {
+                Leaf::Temp(t) if chunk_of(t) < c => Some(t),
+                _ => None,
+            })
+            .collect();
+        earlier.sort_unstable();
+        earlier.dedup();
+        prelude.extend(earlier.into_iter().map(|t| {
+            let (id, s) = (&names[t], int(slot[t]));
+            quote!(let #id = w[#s];)
+        }));
         let stmts = ctx.statements(&names, range.clone(), |k| (last_use[k] > c).then(|| slot[k]));
         let part = format_ident!("{}_part{}", spec.name, c);
         let part_doc = format!("Part {} of {} of [`{}`].", c + 1, n_chunks, spec.name);

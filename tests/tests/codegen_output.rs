@@ -92,18 +92,30 @@ fn emitted_code_has_no_panicking_constructs() {
         ] {
             assert!(!src.contains(bad), "{name}: generated code contains `{bad}`");
         }
-        // The only indexing is into the fixed scratch array of split functions (`w`) and the
-        // laws' stages' fixed carry array, with constant indices.
+        // Indexing only with constant indices (into the scratch array of split functions,
+        // the laws' stages' carry, the matrices a pair's transfer reads its block from):
+        // every `[` after a name, `)` or `]` holds digits only.
         for (k, line) in src.lines().enumerate() {
-            if let Some(pos) = line.find('[') {
-                let before = &line[..pos];
-                let into_fixed = (before.ends_with("w") || before.ends_with("carry"))
-                    && line[pos + 1..]
-                        .split(']')
-                        .next()
-                        .is_some_and(|i| i.chars().all(|c| c.is_ascii_digit()));
-                let ok = into_fixed || !before.chars().last().is_some_and(|c| c.is_alphanumeric() || c == '_');
-                assert!(ok, "{name}:{}: indexing other than into `w` or `carry`: {line}", k + 1);
+            // Code only: not a comment, nor the text of a string literal.
+            let code: String = if line.trim_start().starts_with("//") {
+                String::new()
+            } else {
+                line.split('"').step_by(2).collect::<Vec<_>>().join("\"\"")
+            };
+            for (pos, _) in code.match_indices('[') {
+                let indexes = code[..pos]
+                    .chars()
+                    .last()
+                    .is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ')' || c == ']');
+                let constant = code[pos + 1..]
+                    .split(']')
+                    .next()
+                    .is_some_and(|i| !i.is_empty() && i.chars().all(|c| c.is_ascii_digit()));
+                assert!(
+                    !indexes || constant,
+                    "{name}:{}: indexing with a non-constant index: {line}",
+                    k + 1
+                );
             }
         }
     }

@@ -66,7 +66,7 @@ pub(super) fn transfer_items(
                 let den_ids = &flat[..d];
                 let num_ids: Vec<_> = (0..4).map(|e| &flat[d + e * k..d + (e + 1) * k]).collect();
                 let (n11, n12, n21, n22) = (num_ids[0], num_ids[1], num_ids[2], num_ids[3]);
-                let pattern = block_pattern(n, i, j, quote!(mii), quote!(mij), quote!(mjj));
+                let mass = block(quote!(m), i, j);
                 let what = if label == "q" {
                     "link positions q"
                 } else {
@@ -87,20 +87,20 @@ pub(super) fn transfer_items(
                     " G(s) from motor torques τ_m to {what} of joints ({i}, {j}) at configuration q (the others locked)."
                 );
                 let (mass_args, mass_call, blocks) = if gravity {
-                    let kg_pattern = block_pattern(n, i, j, quote!(gii), quote!(gij), quote!(gjj));
+                    let kg = block(quote!(kg), i, j);
                     (
                         quote!(m: &[f64; 3], kg: &[f64; 3]),
                         quote!(#coeff_ident(m, kg)),
                         quote! {
-                            let [#(#kg_pattern),*] = gravity_stiffness(q);
-                            #from_mass(&[mii, mij, mjj], &[gii, gij, gjj])
+                            let kg = gravity_stiffness(q);
+                            #from_mass(&#mass, &#kg)
                         },
                     )
                 } else {
                     (
                         quote!(m: &[f64; 3]),
                         quote!(#coeff_ident(m)),
-                        quote!(#from_mass(&[mii, mij, mjj])),
+                        quote!(#from_mass(&#mass)),
                     )
                 };
                 items.push(quote! {
@@ -117,7 +117,7 @@ pub(super) fn transfer_items(
                     #[doc = #doc_q]
                     #[inline]
                     pub fn #from_q(q: &[f64; #nn]) -> #support::PairTransfer<#dl, #kl> {
-                        let [#(#pattern),*] = mass_matrix(q);
+                        let m = mass_matrix(q);
                         #blocks
                     }
                 });
@@ -132,15 +132,13 @@ pub(super) fn transfer_items(
                 }
             }
             if n <= LPV_CLOSED_FORM_MAX_JOINTS {
-                let mass = block_pattern(n, i, j, quote!(mii), quote!(mij), quote!(mjj));
-                let kg = gravity.then(|| block_pattern(n, i, j, quote!(gii), quote!(gij), quote!(gjj)));
                 for structure in DecouplerStructure::ALL {
                     // A structure improper for this pair has no closed form (the run-time
                     // re-design refuses it with the same cause).
                     let Ok(form) = decoupler::derive(&mut pt, structure) else {
                         continue;
                     };
-                    let (item, arm) = lpv_items(&pt, &form, (i, j), &mass, kg.as_deref(), opts);
+                    let (item, arm) = lpv_items(&pt, &form, n, (i, j), gravity, opts);
                     items.push(item);
                     lpv_arms.push(arm);
                 }
@@ -224,9 +222,9 @@ fn structure_path(s: DecouplerStructure, support: &TokenStream) -> TokenStream {
 fn lpv_items(
     pt: &crate::transfer::PairTransfer,
     form: &decoupler::DecouplerForm,
+    n: usize,
     (i, j): (usize, usize),
-    mass: &[TokenStream],
-    kg: Option<&[TokenStream]>,
+    gravity: bool,
     opts: &EmitOptions,
 ) -> (TokenStream, TokenStream) {
     let support = &opts.support;
@@ -237,7 +235,7 @@ fn lpv_items(
         name: coeff_name.clone(),
         doc: format!(
             "Flat [a; c; D] of each entry (row order) of the {name} decoupler of G_q for joints ({i}, {j}) from {}.",
-            parameters_doc(kg.is_some())
+            parameters_doc(gravity)
         ),
         args: parameter_args(pt),
         shape: Shape::Vector(roots.len()),
@@ -259,15 +257,18 @@ fn lpv_items(
         })
         .collect();
     let (e00, e01, e10, e11) = (&entries[0], &entries[1], &entries[2], &entries[3]);
-    let (call, kg_binding) = match kg {
-        Some(kg) => (
-            quote!(#coeff_ident(&[mii, mij, mjj], &[gii, gij, gjj])),
-            quote!(let [#(#kg),*] = gravity_stiffness(q);),
-        ),
-        None => (quote!(#coeff_ident(&[mii, mij, mjj])), TokenStream::new()),
+    let mass = block(quote!(m), i, j);
+    let (call, kg_binding) = if gravity {
+        let kg = block(quote!(kg), i, j);
+        (
+            quote!(#coeff_ident(&#mass, &#kg)),
+            quote!(let kg = gravity_stiffness(q);),
+        )
+    } else {
+        (quote!(#coeff_ident(&#mass)), TokenStream::new())
     };
     let pattern = structure_path(form.structure, support);
-    let nn = emit::int(mass.len());
+    let nn = emit::int(n);
     let doc = format!(
         " The {name} decoupler designed on G_q of joints ({i}, {j}) at configuration q (the others locked), realization-ready (docs/decouplers.md)."
     );
@@ -278,7 +279,7 @@ fn lpv_items(
         // in a frame of their own and copy it out.
         #[inline(never)]
         pub fn #from_q(q: &[f64; #nn]) -> #support::DecouplerCoefficients {
-            let [#(#mass),*] = mass_matrix(q);
+            let m = mass_matrix(q);
             #kg_binding
             let [#(#flat),*] = #call;
             #support::DecouplerCoefficients {
@@ -292,17 +293,8 @@ fn lpv_items(
     (item, arm)
 }
 
-/// The destructuring pattern of an n×n matrix that binds its (i, i), (i, j), (j, j) entries.
-fn block_pattern(n: usize, i: usize, j: usize, ii: TokenStream, ij: TokenStream, jj: TokenStream) -> Vec<TokenStream> {
-    (0..n)
-        .map(|r| {
-            let cells = (0..n).map(|c| match (r, c) {
-                (a, b) if a == i && b == i => ii.clone(),
-                (a, b) if a == i && b == j => ij.clone(),
-                (a, b) if a == j && b == j => jj.clone(),
-                _ => quote!(_),
-            });
-            quote!([#(#cells),*])
-        })
-        .collect()
+/// The (i, i), (i, j), (j, j) entries of the symmetric matrix `matrix`, as an array.
+fn block(matrix: TokenStream, i: usize, j: usize) -> TokenStream {
+    let (i, j) = (emit::int(i), emit::int(j));
+    quote!([#matrix[#i][#i], #matrix[#i][#j], #matrix[#j][#j]])
 }
