@@ -94,6 +94,22 @@ impl ProperFraction {
         f
     }
 
+    /// [`ProperFraction::new`] with n = K known where it is called (the generated closed
+    /// forms): the copies unroll into stores.
+    #[inline(always)]
+    pub fn from_arrays<const K: usize>(den: [f64; K], num: [f64; K], feedthrough: f64) -> Self {
+        let mut f = ProperFraction::constant(feedthrough);
+        f.order = K.min(TRANSFER_CAPACITY);
+        for (o, v) in f.den.iter_mut().zip(den) {
+            *o = v;
+        }
+        for (o, v) in f.num.iter_mut().zip(num) {
+            *o = v;
+        }
+        f.cancel_common_s();
+        f
+    }
+
     /// Cancels the power of s that divides both a(s) and D a(s) + c(s) exactly (a_n = c_n = 0):
     /// a pair whose gravity block has exact zeros (a joint that gravity does not load) keeps
     /// such a factor in the closed form, derived for a generic block.

@@ -451,3 +451,20 @@ fn ideal_columns_share_one_step_exactly() {
         }
     }
 }
+
+/// The generated closed forms build their entries with `ProperFraction::from_arrays`, the
+/// run-time tapes with `ProperFraction::new`: the two agree, common powers of s cancelled.
+#[test]
+fn proper_fraction_from_arrays_is_new() {
+    use flexjoint_generated::ProperFraction;
+    let cases: [([f64; 4], [f64; 4], f64); 2] = [
+        ([3.0, -2.5, 1e-3, 7.0], [0.5, 0.0, -4.0, 2.0], 1.5),
+        ([3.0, -2.5, 0.0, 0.0], [0.5, 9.0, 0.0, 0.0], -0.25),
+    ];
+    for (den, num, d) in cases {
+        let a = ProperFraction::from_arrays(den, num, d);
+        assert_eq!(a, ProperFraction::new(&den, &num, d));
+        assert_eq!(a.order, if den[3] == 0.0 { 2 } else { 4 });
+        assert_eq!((a.den(), a.num()), (&den[..a.order], &num[..a.order]));
+    }
+}

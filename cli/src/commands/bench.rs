@@ -321,8 +321,9 @@ fn time_all<R: ElasticDynamics<N>, const N: usize>(
                     let mut r = Realization::new(d);
                     let t = time(budget / 5.0, |k| {
                         let c = [s[k][0][0], s[k][0][1]];
+                        // As a controller runs it (the study's sampled loop): u once.
                         let u = r.output(black_box(c));
-                        r.advance(c, 1e-3);
+                        r.advance_applied(c, u, 1e-3);
                         sink(black_box(u));
                     });
                     decouplers.insert(format!("{kind_name}_step"), entry(t));
@@ -357,8 +358,9 @@ fn time_all<R: ElasticDynamics<N>, const N: usize>(
                             }
                         }
                         let c = [s[k][1][0], s[k][1][1]];
+                        // As a controller runs it (the study's sampled loop): u once.
                         let u = r.output(black_box(c));
-                        r.advance(c, 1e-3);
+                        r.advance_applied(c, u, 1e-3);
                         sink(black_box(u));
                     });
                     decouplers.insert(format!("lpv_{kind_name}_cycle"), entry(t));

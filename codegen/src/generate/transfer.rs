@@ -253,7 +253,7 @@ fn lpv_items(
         .map(|&k| {
             let (a, c, d) = (&flat[at..at + k], &flat[at + k..at + 2 * k], &flat[at + 2 * k]);
             at += 2 * k + 1;
-            quote!(#support::ProperFraction::new(&[#(#a),*], &[#(#c),*], #d))
+            quote!(#support::ProperFraction::from_arrays([#(#a),*], [#(#c),*], #d))
         })
         .collect();
     let (e00, e01, e10, e11) = (&entries[0], &entries[1], &entries[2], &entries[3]);

@@ -585,7 +585,8 @@ impl Realization {
 
     /// Advances the states by h with c held (the entries' own inputs held too).
     pub fn advance(&mut self, c: [f64; 2], h: f64) {
-        let u = self.output(c);
+        // Only the inverted structure's loop filters read u.
+        let u = if self.loops.is_some() { self.output(c) } else { c };
         self.advance_applied(c, u, h);
     }
 

@@ -184,14 +184,16 @@ impl Siso {
             self.fraction = *f;
             self.fraction.order = n;
         } else {
-            // Same order: the entries past n are those of the first set.
-            self.fraction.den[..n].copy_from_slice(&f.den[..n]);
-            self.fraction.num[..n].copy_from_slice(&f.num[..n]);
+            // Same order: the entries past n are those of the first set (copied in the loop
+            // below, which a call to memmove would cost more than for n ≤ 16).
             self.fraction.feedthrough = f.feedthrough;
         }
         for k in 0..n {
-            self.a_z[k] = f.den[n - 1 - k] * self.w_inv_pow[n - 1 - k];
-            self.c_z[k] = f.num[n - 1 - k] * self.w_pow[k];
+            let r = n - 1 - k;
+            self.fraction.den[r] = f.den[r];
+            self.fraction.num[r] = f.num[r];
+            self.a_z[k] = f.den[r] * self.w_inv_pow[r];
+            self.c_z[k] = f.num[r] * self.w_pow[k];
         }
     }
 
