@@ -184,8 +184,8 @@ impl Siso {
             self.fraction = *f;
             self.fraction.order = n;
         } else {
-            // Same order: the entries past n are those of the first set (copied in the loop
-            // below, which a call to memmove would cost more than for n ≤ 16).
+            // Same order: the entries past n are those of the first set; the first n are
+            // copied in the loop below (cheaper than a memmove call per array).
             self.fraction.feedthrough = f.feedthrough;
         }
         for k in 0..n {
