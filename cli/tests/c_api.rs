@@ -1,8 +1,9 @@
 //! `generate --c-api` checked by a real C client: the crate builds as a static and a shared
 //! library, a C99 program compiled with `cc -std=c99 -Wall -Werror` against its header calls
 //! M(q), g(q), n(q, q̇), two laws and the transfer coefficients, and every number equals
-//! `flexjoint eval`, `fl` and `tf` to 1e-15 relative; NULL pointers and a pair without closed
-//! forms are status codes.
+//! `flexjoint eval`, `fl` and `tf` to 1e-15 relative; the closed-form decouplers it reads
+//! satisfy their defining identities with `tf`'s G_q at several jω; NULL pointers, an unknown
+//! structure and a pair without closed forms are status codes.
 
 mod common;
 use common::flexjoint;
@@ -74,6 +75,28 @@ int main(int argc, char **argv) {{
     print("num00", num, num_len);
     print("num01", num + FLEXJOINT_TRANSFER_CAPACITY, num_len);
     print("num11", num + 3 * FLEXJOINT_TRANSFER_CAPACITY, num_len);
+    {{
+        static const int structures[2] = {{FLEXJOINT_DECOUPLER_SIMPLIFIED, FLEXJOINT_DECOUPLER_INVERTED}};
+        static const char *names[2] = {{"simplified", "inverted"}};
+        double dden[4 * FLEXJOINT_TRANSFER_CAPACITY], dnum[4 * FLEXJOINT_TRANSFER_CAPACITY], dff[4];
+        size_t order[4], k;
+        char name[32];
+        int s;
+        for (s = 0; s < 2; s++) {{
+            if ({p}_decoupler_pair(q, 0, 1, structures[s], order, dden, dnum, dff) != FLEXJOINT_OK) return 6;
+            for (k = 0; k < 4; k++) {{
+                sprintf(name, "%s_den%u", names[s], (unsigned)k);
+                print(name, dden + k * FLEXJOINT_TRANSFER_CAPACITY, order[k]);
+                sprintf(name, "%s_num%u", names[s], (unsigned)k);
+                print(name, dnum + k * FLEXJOINT_TRANSFER_CAPACITY, order[k]);
+            }}
+            sprintf(name, "%s_d", names[s]);
+            print(name, dff, 4);
+        }}
+        printf("bad_structure: %d\n", {p}_decoupler_pair(q, 0, 1, 99, order, dden, dnum, dff));
+        printf("no_decoupler_pair: %d\n", {p}_decoupler_pair(q, 1, 0, FLEXJOINT_DECOUPLER_IDEAL, order, dden, dnum, dff));
+        printf("null_decoupler: %d\n", {p}_decoupler_pair(q, 0, 1, FLEXJOINT_DECOUPLER_IDEAL, NULL, dden, dnum, dff));
+    }}
     printf("null: %d\n", {p}_mass_matrix(NULL, m));
     printf("no_pair: %d\n", {p}_transfer_pair(q, 1, 0, 0, den, &den_len, num, &num_len));
     for (i = 0; i < N * N; i++) m[i] = 0.0;
@@ -117,6 +140,65 @@ fn worst(a: &[f64], b: &[f64], what: &str) -> f64 {
             w.max((x - y).abs() / y.abs())
         }
     })
+}
+
+/// p(s) at s = jω, p in descending powers; (re, im).
+fn at_jw(p: &[f64], w: f64) -> (f64, f64) {
+    p.iter().fold((0.0, 0.0), |(re, im), c| (-im * w + c, re * w))
+}
+
+fn mul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+fn div(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let d = b.0 * b.0 + b.1 * b.1;
+    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+}
+
+fn abs(a: (f64, f64)) -> f64 {
+    a.0.hypot(a.1)
+}
+
+/// The decoupler `name` the C client printed, checked against G_q from `tf` by the identities
+/// that define it at several jω: G D diagonal (simplified), d12 = G12/G11 and d21 = G21/G22
+/// with a unit diagonal (inverted). Returns the worst relative residual.
+fn decoupler_identities(out: &str, name: &str, tf: &Value) -> f64 {
+    let entry = |k: usize, w: f64| {
+        let (a, c) = (
+            values(out, &format!("{name}_den{k}")),
+            values(out, &format!("{name}_num{k}")),
+        );
+        let d = values(out, &format!("{name}_d"))[k];
+        let a: Vec<f64> = std::iter::once(1.0).chain(a).collect();
+        let f = div(at_jw(&c, w), at_jw(&a, w));
+        (f.0 + d, f.1)
+    };
+    let g = |r: usize, c: usize, w: f64| at_jw(&flat(&tf["num"][r][c]), w);
+    let mut worst: f64 = 0.0;
+    for w in [0.3, 2.0, 17.0, 140.0, 900.0] {
+        // The common denominator of G cancels from every identity: numerators suffice.
+        let (g00, g01, g10, g11) = (g(0, 0, w), g(0, 1, w), g(1, 0, w), g(1, 1, w));
+        let (d00, d01, d10, d11) = (entry(0, w), entry(1, w), entry(2, w), entry(3, w));
+        let residuals = if name == "inverted" {
+            let (x, y) = (mul(g00, d01), mul(g11, d10));
+            [
+                abs((x.0 - g01.0, x.1 - g01.1)) / abs(g01),
+                abs((y.0 - g10.0, y.1 - g10.1)) / abs(g10),
+                abs((d00.0 - 1.0, d00.1)) + abs((d11.0 - 1.0, d11.1)),
+            ]
+        } else {
+            let (x, y) = (mul(g00, d01), mul(g01, d11));
+            let (u, v) = (mul(g10, d00), mul(g11, d10));
+            [
+                abs((x.0 + y.0, x.1 + y.1)) / (abs(x) + abs(y)),
+                abs((u.0 + v.0, u.1 + v.1)) / (abs(u) + abs(v)),
+                0.0,
+            ]
+        };
+        worst = residuals.into_iter().fold(worst, f64::max);
+    }
+    worst
 }
 
 /// Generates the crate with `--c-api` into `dir/crate` (rustfmt-clean) and builds it without
@@ -240,6 +322,14 @@ fn check(robot: &str, state: [&str; 5], shared_too: bool) {
             let e = worst(&values(&out, name), &reference, name);
             assert!(e <= 1e-15, "{robot} {name}: {e:e}");
         }
+        for name in ["simplified", "inverted"] {
+            let e = decoupler_identities(&out, name, &tf);
+            assert!(e <= 1e-12, "{robot} {name} decoupler: residual {e:e}");
+            eprintln!("{robot}: {name} decoupler identities hold to {e:.1e}");
+        }
+        assert!(out.contains("bad_structure: 6\n"), "{out}");
+        assert!(out.contains("no_decoupler_pair: 5\n"), "{out}");
+        assert!(out.contains("null_decoupler: 1\n"), "{out}");
         assert!(out.contains("null: 1\n"), "{out}");
         assert!(out.contains("no_pair: 5\n"), "{out}");
         assert!(out.contains("not_pd: 1\n"), "{out}");
@@ -279,7 +369,7 @@ fn a_rigid_robot_gets_the_quantities_without_the_laws() {
     assert!(header.contains("int ur5_mass_matrix(const double *q, double *out);"));
     assert!(header.contains("int ur5_gravity_stiffness(const double *q, double *out);"));
     assert!(
-        !header.contains("_law") && !header.contains("transfer_pair"),
+        !header.contains("_law") && !header.contains("transfer_pair") && !header.contains("decoupler_pair"),
         "{header}"
     );
 }

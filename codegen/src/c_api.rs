@@ -212,6 +212,34 @@ fn functions(model: &RobotModel, provided: &[&str], prefix: &str) -> Vec<Functio
         ],
         body: "unsafe { transfer(q, i, j, theta, den, den_len, num, num_len) }".into(),
     });
+    fs.push(Function {
+        name: format!("{prefix}_decoupler_pair"),
+        doc: vec![
+            "The closed-form coefficients of the dynamic decoupler `structure` (FLEXJOINT_DECOUPLER_*)".into(),
+            "designed on G_q of joints i < j (0-based) at q, the others locked (docs/decouplers.md of".into(),
+            "flexjoint): entry k = 2 r + c of D is D_k + c_k(s)/a_k(s), a_k(s) = s^n + a_1 s^(n-1) + … + a_n.".into(),
+            "order: 4 sizes n; den: 4 × FLEXJOINT_TRANSFER_CAPACITY numbers, a_1…a_n of entry k from".into(),
+            "k × FLEXJOINT_TRANSFER_CAPACITY; num: the same for c_1…c_n; feedthrough: 4 numbers D_k.".into(),
+            "Inverted: entries 1 and 2 hold the loop's d12 = G12/G11 and d21 = G21/G22, the diagonal 1.".into(),
+            "Returns FLEXJOINT_NO_SUCH_PAIR for a pair or structure without closed forms (the robot".into(),
+            format!(
+                "has more than {} joints, or the structure is improper there), FLEXJOINT_INVALID_ARGUMENT",
+                crate::decoupler::LPV_CLOSED_FORM_MAX_JOINTS
+            ),
+            "for an unknown structure.".into(),
+        ],
+        params: vec![
+            joint_in("q"),
+            scalar("size_t", "i", "usize"),
+            scalar("size_t", "j", "usize"),
+            scalar("int", "structure", "c_int"),
+            scalar("size_t *", "order", "*mut usize"),
+            out("den"),
+            out("num"),
+            out("feedthrough"),
+        ],
+        body: "unsafe { decoupler(q, i, j, structure, order, den, num, feedthrough) }".into(),
+    });
     fs
 }
 
@@ -226,8 +254,10 @@ pub const FLEXJOINT_NOT_POSITIVE_DEFINITE: c_int = 2;
 pub const FLEXJOINT_ZERO_DAMPING: c_int = 3;
 /// The quantity could not be evaluated (the arguments do not fit it).
 pub const FLEXJOINT_EVALUATION_FAILED: c_int = 4;
-/// No closed-form transfer matrix for the joint pair.
+/// No closed-form transfer matrix (or decoupler) for the joint pair.
 pub const FLEXJOINT_NO_SUCH_PAIR: c_int = 5;
+/// An argument outside its range (an unknown decoupler structure).
+pub const FLEXJOINT_INVALID_ARGUMENT: c_int = 6;
 
 static ZERO: [f64; N] = [0.0; N];
 
@@ -395,6 +425,54 @@ unsafe fn transfer(
     }
     FLEXJOINT_OK
 }
+
+/// The pair's closed-form decoupler into capacity-sized arrays.
+unsafe fn decoupler(
+    q: *const f64,
+    i: usize,
+    j: usize,
+    structure: c_int,
+    order: *mut usize,
+    den: *mut f64,
+    num: *mut f64,
+    feedthrough: *mut f64,
+) -> c_int {
+    let Some(q) = (unsafe { vector(q) }) else {
+        return FLEXJOINT_NULL_ARGUMENT;
+    };
+    if order.is_null() || den.is_null() || num.is_null() || feedthrough.is_null() {
+        return FLEXJOINT_NULL_ARGUMENT;
+    }
+    let structure = usize::try_from(structure)
+        .ok()
+        .and_then(|k| DecouplerStructure::ALL.get(k));
+    let Some(structure) = structure else {
+        return FLEXJOINT_INVALID_ARGUMENT;
+    };
+    let Some(d) = Robot.decoupler_pair(q, i, j, *structure) else {
+        return FLEXJOINT_NO_SUCH_PAIR;
+    };
+    const CAP: usize = TRANSFER_CAPACITY;
+    // SAFETY: order and feedthrough hold 4, den and num 4 × the capacity (the header's contract).
+    let (order, den, num, feedthrough) = unsafe {
+        (
+            core::slice::from_raw_parts_mut(order, 4),
+            core::slice::from_raw_parts_mut(den, 4 * CAP),
+            core::slice::from_raw_parts_mut(num, 4 * CAP),
+            core::slice::from_raw_parts_mut(feedthrough, 4),
+        )
+    };
+    let entries = d.entries.iter().flatten();
+    let outs = order.iter_mut().zip(feedthrough.iter_mut());
+    let arrays = den.chunks_exact_mut(CAP).zip(num.chunks_exact_mut(CAP));
+    for ((e, (n, f)), (a, c)) in entries.zip(outs).zip(arrays) {
+        *n = e.order;
+        *f = e.feedthrough;
+        a.copy_from_slice(&e.den);
+        c.copy_from_slice(&e.num);
+    }
+    FLEXJOINT_OK
+}
 "#;
 
 /// A function's Rust text as rustfmt lays it out: the signature on one line when it fits
@@ -439,7 +517,7 @@ pub fn rust_source(model: &RobotModel, provided: &[&str]) -> Result<String, Gene
     let prefix = &model.name;
     let elastic = model.transmissions.is_some();
     let uses = if elastic {
-        "use crate::{ElasticDynamics, LawError, LawOutput, QuantityKind, RigidDynamics, Robot};\nuse core::ffi::{c_int, c_void};\n"
+        "use crate::support::TRANSFER_CAPACITY;\nuse crate::{\n    DecouplerStructure, ElasticDynamics, LawError, LawOutput, QuantityKind, RigidDynamics, Robot,\n};\nuse core::ffi::{c_int, c_void};\n"
     } else {
         "use crate::{QuantityKind, RigidDynamics, Robot};\nuse core::ffi::c_int;\n"
     };
@@ -470,7 +548,7 @@ pub fn header(model: &RobotModel, provided: &[&str], library: &str) -> String {
         .map(|j| one_line(j).replace("*/", "* /"))
         .collect();
     let mut h = format!(
-        "/* The C interface of the dynamics of `{prefix}` ({} joints, in this order: {}),\n * generated by flexjoint (`flexjoint generate --c-api`); do not edit.\n * Arrays are `double`s in joint order, SI units, link side; matrices row-major.\n * Link with the crate's static library (lib{lib}.a, plus -lm -lpthread -ldl) or its shared library.\n */\n#ifndef {upper}_DYNAMICS_H\n#define {upper}_DYNAMICS_H\n\n#include <stddef.h>\n\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n#define {upper}_JOINTS {}\n\n#ifndef FLEXJOINT_STATUS\n#define FLEXJOINT_STATUS\n/* What every function returns. */\n#define FLEXJOINT_OK 0\n#define FLEXJOINT_NULL_ARGUMENT 1        /* a pointer argument was NULL */\n#define FLEXJOINT_NOT_POSITIVE_DEFINITE 2 /* M(q) is not positive definite (or not finite) */\n#define FLEXJOINT_ZERO_DAMPING 3         /* a damping the law divides by is zero */\n#define FLEXJOINT_EVALUATION_FAILED 4\n#define FLEXJOINT_NO_SUCH_PAIR 5         /* no closed-form transfer matrix for the pair */\n#define FLEXJOINT_TRANSFER_CAPACITY {capacity}\n#endif\n\n",
+        "/* The C interface of the dynamics of `{prefix}` ({} joints, in this order: {}),\n * generated by flexjoint (`flexjoint generate --c-api`); do not edit.\n * Arrays are `double`s in joint order, SI units, link side; matrices row-major.\n * Link with the crate's static library (lib{lib}.a, plus -lm -lpthread -ldl) or its shared library.\n */\n#ifndef {upper}_DYNAMICS_H\n#define {upper}_DYNAMICS_H\n\n#include <stddef.h>\n\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n#define {upper}_JOINTS {}\n\n#ifndef FLEXJOINT_STATUS\n#define FLEXJOINT_STATUS\n/* What every function returns. */\n#define FLEXJOINT_OK 0\n#define FLEXJOINT_NULL_ARGUMENT 1        /* a pointer argument was NULL */\n#define FLEXJOINT_NOT_POSITIVE_DEFINITE 2 /* M(q) is not positive definite (or not finite) */\n#define FLEXJOINT_ZERO_DAMPING 3         /* a damping the law divides by is zero */\n#define FLEXJOINT_EVALUATION_FAILED 4\n#define FLEXJOINT_NO_SUCH_PAIR 5         /* no closed form (transfer matrix, decoupler) for the pair */\n#define FLEXJOINT_INVALID_ARGUMENT 6     /* an argument outside its range */\n#define FLEXJOINT_TRANSFER_CAPACITY {capacity}\n#endif\n\n",
         model.dof(),
         joints.join(", "),
         model.dof(),
@@ -478,6 +556,14 @@ pub fn header(model: &RobotModel, provided: &[&str], library: &str) -> String {
         capacity = flexjoint_dynamics::TRANSFER_CAPACITY,
     );
     if model.transmissions.is_some() {
+        h.push_str("#ifndef FLEXJOINT_DECOUPLER\n#define FLEXJOINT_DECOUPLER\n/* The structures of `decoupler_pair` (docs/decouplers.md of flexjoint). */\n");
+        for (k, s) in flexjoint_dynamics::DecouplerStructure::ALL.iter().enumerate() {
+            h.push_str(&format!(
+                "#define FLEXJOINT_DECOUPLER_{} {k}\n",
+                s.name().to_ascii_uppercase()
+            ));
+        }
+        h.push_str("#endif\n\n");
         h.push_str(&format!(
             "/* The outer loop a law calls: given q̈ and q⁽³⁾ of the state, write v. */\ntypedef void (*{prefix}_outer_loop)(void *context, const double *qdd, const double *q3, double *v);\n\n"
         ));
