@@ -26,6 +26,7 @@ from ._flexjoint import __version__, robustness_header, robustness_sample
 __all__ = [
     "Robot",
     "Transfer",
+    "ClosedFormDecoupler",
     "Simulation",
     "Study",
     "study",
@@ -136,6 +137,16 @@ class Robot(_flexjoint.Robot):
         z = lambda a: _np.asarray(a)[..., 0] + 1j * _np.asarray(a)[..., 1]  # noqa: E731
         return {"D": z(d), "GD": z(gd), "omega": _np.asarray(omega)}
 
+    def closed_form_decoupler(self, q0, kind, pair=None):
+        """The closed form of the dynamic decoupler ``kind`` (``"ideal"``, ``"simplified"``…
+        ``"simplified4"``, ``"inverted"``) designed on G_q of joints ``pair`` (1-based, default
+        (1, 2)) at q0, as the LPV refresh evaluates it every cycle: a
+        :class:`ClosedFormDecoupler` (robots of up to 7 joints with a table)."""
+        i, j = (1, 2) if pair is None else pair
+        q0 = [float(x) for x in _np.asarray(q0, dtype=float).ravel()]
+        entries = self.decoupler_coefficients(q0, kind, i - 1, j - 1)
+        return ClosedFormDecoupler(kind, entries, (i, j))
+
     def simulate(self, plant, **options):
         """``flexjoint simulate`` (same options, same defaults; lists for per-joint values;
         ``limits=False`` for ``--no-limits``): a :class:`Simulation`, the log's columns as
@@ -171,6 +182,42 @@ class Transfer:
 
     def __repr__(self):
         return f"Transfer(pair={self.pair}, output={self.output!r}, order={len(self.den) - 1})"
+
+
+class ClosedFormDecoupler:
+    """A decoupler's entries D_rc(s) = num[r][c](s) / den[r][c](s), descending powers of s
+    (den monic), from its closed form D + c(s)/a(s). For ``"inverted"`` the off-diagonal
+    entries are the loop's ratios d12 = G12/G11 and d21 = G21/G22 (u1 = c1 − d12 u2,
+    u2 = c2 − d21 u1), not a matrix D."""
+
+    def __init__(self, kind, entries, pair):
+        self.kind = kind
+        self.pair = pair
+        self.num, self.den = [[None, None], [None, None]], [[None, None], [None, None]]
+        for k, (a, c, d) in enumerate(entries):
+            a, c = _np.asarray(a, dtype=float), _np.asarray(c, dtype=float)
+            den = _np.concatenate(([1.0], a))
+            # D a(s) + c(s): c has one power fewer.
+            num = d * den + _np.concatenate(([0.0], c))
+            self.num[k // 2][k % 2], self.den[k // 2][k % 2] = num, den
+
+    def freq(self, omega):
+        """D(jω) for each ω [rad/s]: an array of shape (len(omega), 2, 2), complex."""
+        s = 1j * _np.atleast_1d(_np.asarray(omega, dtype=float))
+        return _np.stack(
+            [[_np.polyval(n, s) / _np.polyval(d, s) for n, d in zip(nr, dr)] for nr, dr in zip(self.num, self.den)]
+        ).transpose(2, 0, 1)
+
+    def to_control(self):
+        """The 2×2 ``control.TransferFunction`` (python-control, MIMO, one denominator per entry)."""
+        import control
+
+        return control.TransferFunction(
+            [[list(e) for e in row] for row in self.num], [[list(e) for e in row] for row in self.den]
+        )
+
+    def __repr__(self):
+        return f"ClosedFormDecoupler({self.kind!r}, pair={self.pair})"
 
 
 class Simulation(dict):

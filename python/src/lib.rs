@@ -7,7 +7,10 @@
 use flexjoint_cli::CliError;
 use flexjoint_cli::robot::{Backend, BackendChoice, RobotCommand, dispatch};
 use flexjoint_codegen::RobotModel;
-use flexjoint_generated::{ElasticDynamics, LawError, QuantityKind, RigidDynamics, TransferCoefficients};
+use flexjoint_generated::{
+    DecouplerCoefficients, DecouplerStructure, ElasticDynamics, LawError, QuantityKind, RigidDynamics,
+    TransferCoefficients,
+};
 use flexjoint_runtime::control::Law;
 use flexjoint_runtime::plant::State;
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -76,6 +79,7 @@ trait Arm: Send + Sync {
     fn evaluate(&self, kind: QuantityKind, args: &[&[f64]], count: usize, out: &mut [f64]) -> Result<(), BatchError>;
     fn law(&self, law: Law, x: [&[f64]; 5], ff: bool, count: usize, out: [&mut [f64]; 3]) -> Result<(), BatchError>;
     fn transfer(&self, q: &[f64], i: usize, j: usize, theta: bool) -> Option<TransferCoefficients>;
+    fn decoupler(&self, q: &[f64], i: usize, j: usize, structure: DecouplerStructure) -> Option<DecouplerCoefficients>;
 }
 
 /// The samples' N-vectors of a flat slice.
@@ -127,6 +131,9 @@ impl<R: RigidDynamics<N> + Send, const N: usize> Arm for Rigid<R, N> {
     fn transfer(&self, _: &[f64], _: usize, _: usize, _: bool) -> Option<TransferCoefficients> {
         None
     }
+    fn decoupler(&self, _: &[f64], _: usize, _: usize, _: DecouplerStructure) -> Option<DecouplerCoefficients> {
+        None
+    }
 }
 
 impl<R: ElasticDynamics<N> + Send, const N: usize> Arm for Elastic<R, N> {
@@ -165,6 +172,13 @@ impl<R: ElasticDynamics<N> + Send, const N: usize> Arm for Elastic<R, N> {
             .lock()
             .unwrap_or_else(|p| p.into_inner())
             .transfer_pair(q, i, j, theta)
+    }
+    fn decoupler(&self, q: &[f64], i: usize, j: usize, structure: DecouplerStructure) -> Option<DecouplerCoefficients> {
+        let q: &[f64; N] = q.try_into().ok()?;
+        self.0
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .decoupler_pair(q, i, j, structure)
     }
 }
 
@@ -529,6 +543,46 @@ impl Robot {
         })?
         .map_err(py_err)?;
         Ok(v.to_string())
+    }
+
+    /// The closed-form coefficients of the dynamic decoupler `kind` (ideal, simplified…,
+    /// inverted) designed on G_q of joints i < j (0-based) at q0, the others locked, as the
+    /// LPV refresh reads them: entries in row order, each (a₁…aₙ, c₁…cₙ, D) of
+    /// D + c(s)/a(s) with a(s) = sⁿ + a₁sⁿ⁻¹ + … + aₙ.
+    #[allow(clippy::type_complexity)]
+    fn decoupler_coefficients(
+        &self,
+        q0: Vec<f64>,
+        kind: &str,
+        i: usize,
+        j: usize,
+    ) -> PyResult<Vec<(Vec<f64>, Vec<f64>, f64)>> {
+        use flexjoint_runtime::decouple::Kind;
+        if q0.len() != self.n() {
+            return Err(PyValueError::new_err(format!(
+                "q0: {} values for {} joints",
+                q0.len(),
+                self.n()
+            )));
+        }
+        let k: Kind = choice("decoupler", kind)?;
+        let structure = k.structure().ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "decoupler '{kind}': no closed form (static and SVD are designed from G(jω₀)); one of ideal, simplified, simplified2, simplified3, simplified4, inverted"
+            ))
+        })?;
+        let d = self.arm.decoupler(&q0, i, j, structure).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "robot '{}': no closed-form {kind} decoupler for joints ({i}, {j}) (0-based, i < j; a table and at most {} joints are needed, and the structure must be proper there)",
+                self.model.name,
+                flexjoint_codegen::decoupler::LPV_CLOSED_FORM_MAX_JOINTS
+            ))
+        })?;
+        Ok(d.entries
+            .iter()
+            .flatten()
+            .map(|e| (e.den().to_vec(), e.num().to_vec(), e.feedthrough))
+            .collect())
     }
 
     /// The decoupler `kind` designed on the pair's closed forms at q0 (as `analyze` and the

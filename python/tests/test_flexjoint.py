@@ -232,6 +232,31 @@ def test_interaction_metrics_are_flexjoint_analyze_s():
         arm.interaction([0.1, 0.5], decoupler="magic")
 
 
+def test_the_closed_form_decoupler_is_the_numeric_design_and_python_control_agrees():
+    need("control")
+    omega = [0.3, 3.0, 30.0, 300.0]
+    for robot, q0, pair in [("scara2", [0.1, 0.5], None), ("ur5", [0.1, -0.4, 0.8, 0.3, -1.2, 0.5], (1, 3))]:
+        arm = flexjoint.Robot(robot)
+        for kind in ["ideal", "simplified", "simplified3", "inverted"]:
+            closed = arm.closed_form_decoupler(q0, kind, pair)
+            d = closed.freq(omega)
+            # The run-time design from G(s, q0) (Decoupler::design), a separate path.
+            numeric = arm.decoupler(q0, kind, omega, pair)["D"]
+            if kind == "inverted":
+                # Its closed form holds the loop ratios: u = [[1, d12], [d21, 1]]^-1 c per ω.
+                one = np.ones(len(omega))
+                loop = np.stack([[one, d[:, 0, 1]], [d[:, 1, 0], one]]).transpose(2, 0, 1)
+                d = np.linalg.inv(loop)
+            assert np.allclose(d, numeric, rtol=1e-9, atol=1e-12 * np.abs(numeric).max()), (robot, kind)
+            tf = closed.to_control()
+            for w in omega:
+                assert np.allclose(tf(1j * w), closed.freq([w])[0], rtol=1e-12), (robot, kind, w)
+    with pytest.raises(ValueError, match="no closed form"):
+        flexjoint.Robot("scara2").closed_form_decoupler([0.1, 0.5], "static")
+    with pytest.raises(ValueError, match="no closed-form"):
+        flexjoint.Robot("scara2").decoupler_coefficients([0.1, 0.5], "ideal", 1, 0)
+
+
 def test_a_decoupler_times_g_is_the_decoupled_system():
     arm = flexjoint.Robot("scara2")
     q0, omega = [0.1, 0.5], [0.3, 3.0, 30.0, 300.0]
