@@ -141,7 +141,9 @@ class Robot(_flexjoint.Robot):
         """The closed form of the dynamic decoupler ``kind`` (``"ideal"``, ``"simplified"``…
         ``"simplified4"``, ``"inverted"``) designed on G_q of joints ``pair`` (1-based, default
         (1, 2)) at q0, as the LPV refresh evaluates it every cycle: a
-        :class:`ClosedFormDecoupler` (robots of up to 7 joints with a table)."""
+        :class:`ClosedFormDecoupler` (robots of up to 7 joints with a table). Not checked
+        for realizability: :meth:`decoupler` refuses a design that would cancel a
+        right-half-plane zero."""
         i, j = (1, 2) if pair is None else pair
         q0 = [float(x) for x in _np.asarray(q0, dtype=float).ravel()]
         entries = self.decoupler_coefficients(q0, kind, i - 1, j - 1)
