@@ -82,6 +82,11 @@ trait Arm: Send + Sync {
     fn decoupler(&self, q: &[f64], i: usize, j: usize, structure: DecouplerStructure) -> Option<DecouplerCoefficients>;
 }
 
+/// The value behind a lock, poisoned or not.
+fn locked<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
 /// The samples' N-vectors of a flat slice.
 fn rows<const N: usize>(flat: &[f64]) -> impl Iterator<Item = &[f64; N]> {
     flat.chunks_exact(N).filter_map(|c| c.try_into().ok())
@@ -122,7 +127,7 @@ fn evaluate_rows<R: RigidDynamics<N>, const N: usize>(
 
 impl<R: RigidDynamics<N> + Send, const N: usize> Arm for Rigid<R, N> {
     fn evaluate(&self, kind: QuantityKind, args: &[&[f64]], count: usize, out: &mut [f64]) -> Result<(), BatchError> {
-        let r = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let r = locked(&self.0);
         evaluate_rows(&*r, kind, args, count, out)
     }
     fn law(&self, _: Law, _: [&[f64]; 5], _: bool, _: usize, _: [&mut [f64]; 3]) -> Result<(), BatchError> {
@@ -138,11 +143,11 @@ impl<R: RigidDynamics<N> + Send, const N: usize> Arm for Rigid<R, N> {
 
 impl<R: ElasticDynamics<N> + Send, const N: usize> Arm for Elastic<R, N> {
     fn evaluate(&self, kind: QuantityKind, args: &[&[f64]], count: usize, out: &mut [f64]) -> Result<(), BatchError> {
-        let r = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let r = locked(&self.0);
         evaluate_rows(&*r, kind, args, count, out)
     }
     fn law(&self, law: Law, x: [&[f64]; 5], ff: bool, count: usize, out: [&mut [f64]; 3]) -> Result<(), BatchError> {
-        let r = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let r = locked(&self.0);
         let [q, qd, th, thd, v] = x.map(rows::<N>);
         let [tau, qdd, q3] = out;
         let outs = tau
@@ -168,17 +173,11 @@ impl<R: ElasticDynamics<N> + Send, const N: usize> Arm for Elastic<R, N> {
     }
     fn transfer(&self, q: &[f64], i: usize, j: usize, theta: bool) -> Option<TransferCoefficients> {
         let q: &[f64; N] = q.try_into().ok()?;
-        self.0
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .transfer_pair(q, i, j, theta)
+        locked(&self.0).transfer_pair(q, i, j, theta)
     }
     fn decoupler(&self, q: &[f64], i: usize, j: usize, structure: DecouplerStructure) -> Option<DecouplerCoefficients> {
         let q: &[f64; N] = q.try_into().ok()?;
-        self.0
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .decoupler_pair(q, i, j, structure)
+        locked(&self.0).decoupler_pair(q, i, j, structure)
     }
 }
 
@@ -684,12 +683,7 @@ fn robustness_sample(py: Python<'_>, robot: &str, flags: Vec<String>, index: usi
     let parsed = StudyFlags::try_parse_from(words).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let a = parsed.study;
     let key: Vec<String> = std::iter::once(robot.to_string()).chain(flags).collect();
-    let cached = DESIGNS
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .iter()
-        .find(|(k, _)| *k == key)
-        .map(|(_, d)| d.clone());
+    let cached = locked(&DESIGNS).iter().find(|(k, _)| *k == key).map(|(_, d)| d.clone());
     let out = quietly(py, || {
         py.detach(|| {
             let model = a.robot.load_or(Some("scara2"))?;
@@ -718,7 +712,7 @@ fn robustness_sample(py: Python<'_>, robot: &str, flags: Vec<String>, index: usi
         })
     })?;
     let (designs, rows) = out.map_err(py_err)?;
-    let mut cache = DESIGNS.lock().unwrap_or_else(|p| p.into_inner());
+    let mut cache = locked(&DESIGNS);
     if !cache.iter().any(|(k, _)| *k == key) {
         cache.push((key, designs));
     }
@@ -751,13 +745,13 @@ fn study(py: Python<'_>, robot: &str, flags: Vec<String>, out: &str, progress: O
     let failed = callback_error.clone();
     let sink = move |line: &str| {
         if line.starts_with("warning") {
-            kept.lock().unwrap_or_else(|p| p.into_inner()).push(line.to_string());
+            locked(&kept).push(line.to_string());
         } else if let Some(cb) = &progress {
             // The stage's name, without the elapsed time the CLI adds.
             let stage = line.split(" (").next().unwrap_or(line).to_string();
             Python::attach(|py| {
                 if let Err(e) = cb.call1(py, (stage,)) {
-                    *failed.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                    *locked(&failed) = Some(e);
                 }
             });
         }
@@ -765,8 +759,8 @@ fn study(py: Python<'_>, robot: &str, flags: Vec<String>, out: &str, progress: O
     let ran = py.detach(|| {
         flexjoint_cli::console::with_notes(sink, || flexjoint_cli::commands::study::run(&parsed.study, true))
     });
-    warn(py, &warnings.lock().unwrap_or_else(|p| p.into_inner()))?;
-    if let Some(e) = callback_error.lock().unwrap_or_else(|p| p.into_inner()).take() {
+    warn(py, &locked(&warnings))?;
+    if let Some(e) = locked(&callback_error).take() {
         return Err(e);
     }
     ran.map_err(py_err)
